@@ -1,0 +1,106 @@
+#pragma once
+// What a run returns. Field names are those of result.json (see docs/results.md).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scene.hpp"
+
+namespace granudamp {
+
+// Energy bookkeeping over the whole run (MODEL.md "Contacts"): every term is measured on
+// its own, so the balance error is a real check of the integration, not an identity.
+struct EnergyBudget {
+  double work_by_link_J = 0;          // work the moving walls did on the granules
+  double work_by_gravity_J = 0;       // minus the change of potential energy
+  double dissipated_normal_J = 0;     // normal (Tsuji) damping
+  double dissipated_friction_J = 0;   // sliding friction and tangential damping
+  double dissipated_rolling_J = 0;    // rolling resistance
+  double kinetic_initial_J = 0, kinetic_final_J = 0;  // translational + rotational
+  double elastic_initial_J = 0, elastic_final_J = 0;  // normal Hertz + tangential springs
+  // |in - dissipated - change stored| / max(in, dissipated, stored terms)
+  double relative_balance_error = 0;
+};
+
+struct RunStats {
+  double time_step_s = 0;
+  double stability_bound_s = 0;
+  bool time_step_auto = false;
+  long steps = 0;
+  double simulated_time_s = 0;
+  double wall_time_s = 0;
+  double particle_steps_per_s = 0;
+  int threads = 1;
+  long neighbour_rebuilds = 0;
+  Effects effects;  // what was actually simulated
+  std::vector<std::string> warnings;
+  std::string engine_version = kEngineVersion;
+};
+
+struct ParticleState {
+  Vec3 position_m, velocity_m_s, angular_velocity_rad_s;
+};
+
+// One contact event: from first touch to separation. wall < 0 for particle-particle.
+struct ContactEvent {
+  int a = -1, b = -1, wall = -1;
+  double start_s = 0;
+  double peak_overlap_m = 0;
+  double peak_normal_force_N = 0;
+  double duration_s = 0;
+  bool ended = false;  // false: still in contact when the run stopped
+};
+
+struct ParticleResult {
+  std::vector<ParticleState> particles;
+  std::vector<ContactEvent> contacts;
+  EnergyBudget energy;
+  RunStats stats;
+};
+
+struct SeriesSample {
+  double t_s, z1_m, z2_m, floor_force_N, ceiling_force_N, wall_force_N;
+};
+
+struct SettleReport {
+  bool performed = false;
+  double settle_time_s = 0;
+  bool criterion_met = false;
+  double kinetic_energy_per_granule_J = 0;
+  double threshold_J = 0;
+  long steps = 0;
+  std::string source;  // "lattice", "random" or the packing file
+};
+
+// Axial force amplitude (N) the granules exert on each part of the link at the drive
+// frequency, from a sinusoid fit over the measurement window.
+struct ForceAmplitudes {
+  double floor_N = 0, ceiling_N = 0, wall_N = 0, total_N = 0;
+};
+
+struct DamperResult {
+  std::string model;  // link model name
+  double frequency_Hz = 0;
+  double excitation_amplitude_m = 0;
+  double link_amplitude_m = 0;
+  double transmissibility_dB = 0;
+  double bare_transmissibility_dB = 0;
+  double damping_effect_dB = 0;
+  int granule_count = 0;
+  double granule_mass_kg = 0;
+  bool steady_state_reached = false;
+  std::optional<double> steady_state_time_s;
+  double measurement_window_s = 0;
+  ForceAmplitudes contact_force_amplitude_N;
+  // prescribed model: what a shaker rig measures
+  std::optional<double> apparent_mass_kg;
+  std::optional<double> apparent_mass_phase_deg;
+  std::optional<double> dissipated_power_W;
+  bool closed_form = false;  // no granules: answered by the closed form, no DEM
+  SettleReport settle;
+  EnergyBudget energy;
+  RunStats stats;
+  std::vector<SeriesSample> series;
+};
+
+}  // namespace granudamp

@@ -1,0 +1,30 @@
+#pragma once
+// A JSON Schema (draft 2020-12 subset) validator: the keywords granudamp's own schemas
+// use, tested against the official JSON-Schema-Test-Suite for those keywords. Written here
+// because no Debian package offers a C++ validator for nlohmann::json.
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace granudamp::jsonschema {
+
+struct Violation {
+  std::string pointer;  // JSON pointer into the instance, "" for the root
+  std::string message;  // what is wrong and what would be accepted
+};
+
+class Validator {
+ public:
+  // Throws std::invalid_argument if the schema uses a keyword this validator lacks.
+  explicit Validator(nlohmann::json schema);
+  // Empty when the instance is valid.
+  std::vector<Violation> validate(const nlohmann::json& instance) const;
+  // The subschema that governs the value at `pointer` of an instance (following
+  // properties, items, $ref, allOf); nullptr if the schema admits no such location.
+  const nlohmann::json* subschema_at(const std::string& pointer) const;
+
+ private:
+  nlohmann::json schema_;
+};
+
+}  // namespace granudamp::jsonschema

@@ -1,0 +1,10 @@
+include(GoogleTest)
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(granudamp_tests ${TEST_SOURCES})
+target_link_libraries(granudamp_tests PRIVATE granudamp_scene_io GTest::gtest_main)
+target_compile_definitions(granudamp_tests PRIVATE
+  GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}"
+  GRANUDAMP_BINARY="$<TARGET_FILE:granudamp>"
+  JSON_SCHEMA_TEST_SUITE_DIR="/usr/share/json-schema-test-suite")
+add_dependencies(granudamp_tests granudamp)
+gtest_discover_tests(granudamp_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
