@@ -1,5 +1,5 @@
 #pragma once
-// A JSON Schema (draft 2020-12 subset) validator: the keywords granudamp's own schemas
+// A JSON Schema (draft-07 subset) validator: the keywords granudamp's own schemas
 // use, tested against the official JSON-Schema-Test-Suite for those keywords. Written here
 // because no Debian package offers a C++ validator for nlohmann::json.
 #include <nlohmann/json.hpp>
@@ -20,7 +20,7 @@ class Validator {
   // Empty when the instance is valid.
   std::vector<Violation> validate(const nlohmann::json& instance) const;
   // The subschema that governs the value at `pointer` of an instance (following
-  // properties, items, $ref, allOf); nullptr if the schema admits no such location.
+  // properties, additionalProperties, items, $ref, allOf); nullptr if the schema admits no such location.
   const nlohmann::json* subschema_at(const std::string& pointer) const;
 
  private:
