@@ -2,6 +2,7 @@
 // The engine's one error type. Input errors carry the JSON pointer of the offending
 // scene field (e.g. "/granules/mass_kg"); simulation errors leave it empty and say in
 // the message when (time, step), where (particle) and the likely cause.
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -17,5 +18,12 @@ class Error : public std::runtime_error {
  private:
   std::string pointer_;
 };
+
+// A number as a message shows it: shortest %g form, e.g. 2e-07, 0.3, 18000.
+inline std::string number_text(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", value);
+  return buffer;
+}
 
 }  // namespace granudamp

@@ -1,0 +1,42 @@
+#pragma once
+// Verlet neighbour list built from a cell grid: pairs (i, j > i) closer than
+// r_i + r_j + skin. Rebuilt only when some particle has moved more than half the skin
+// since the last build, so the list always holds every pair that can touch. Cost per
+// build is linear in the particle count; contact histories are carried across builds.
+#include <vector>
+
+#include "contact_laws.hpp"
+
+namespace granudamp {
+
+class NeighbourList {
+ public:
+  // Rebuilds the list if needed; returns true if it did.
+  bool update(const std::vector<Vec3>& position_m, const std::vector<double>& radius_m,
+              double skin_m);
+  // Forces a rebuild at the next update (after particles were moved by hand).
+  void invalidate() { valid_ = false; }
+
+  // CSR layout: the neighbours of i are neighbour[start[i] .. start[i+1]), ascending.
+  const std::vector<int>& start() const { return start_; }
+  const std::vector<int>& neighbour() const { return neighbour_; }
+  std::vector<ContactHistory>& history() { return history_; }
+  const std::vector<ContactHistory>& history() const { return history_; }
+  long builds() const { return builds_; }
+
+ private:
+  void build(const std::vector<Vec3>& position_m, const std::vector<double>& radius_m,
+             double skin_m);
+
+  bool valid_ = false;
+  long builds_ = 0;
+  std::vector<Vec3> reference_position_m_;
+  std::vector<int> start_, neighbour_;
+  std::vector<ContactHistory> history_;
+  // scratch, kept to avoid reallocating on every build
+  std::vector<int> old_start_, old_neighbour_;
+  std::vector<ContactHistory> old_history_;
+  std::vector<int> cell_start_, cell_particles_;
+};
+
+}  // namespace granudamp

@@ -1,0 +1,30 @@
+#pragma once
+// Initial granule positions inside the link (MODEL.md "Granules"): a lattice, random
+// sequential insertion, or a packing file written by another code.
+#include <string>
+#include <vector>
+
+#include "scene.hpp"
+
+namespace granudamp {
+
+struct Sphere {
+  Vec3 centre_m;
+  double radius_m;
+};
+
+// Every site the generator can place granules of this diameter on in the bore
+// (lowest first, so a partial fill starts as a bed on the bottom of the tube).
+std::vector<Sphere> packing_sites(const LinkSpec& link, double diameter_m, PackingMethod method,
+                                  std::uint64_t seed);
+
+// How many granules a scene asks for: its count, mass / granule mass, or fill ratio x
+// the most that fit. Throws Error (naming the most that fit) if they cannot be placed.
+int requested_granule_count(const GranulesSpec& granules, int most_that_fit);
+
+// Reads "x y z radius" per line (CSV or whitespace; a leading id column, as in a LAMMPS
+// `write_dump custom id x y z radius`, is recognised; lines that are not numbers are
+// skipped). Throws Error with the line number on a malformed or misplaced sphere.
+std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& link);
+
+}  // namespace granudamp

@@ -1,0 +1,345 @@
+// Damper scenes: the granule-filled link of the paper (MODEL.md).
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+#include "error.hpp"
+#include "packing.hpp"
+#include "run_setup.hpp"
+
+namespace granudamp {
+
+double ExcitationSpec::angular_frequency_rad_s() const {
+  return 2 * std::numbers::pi * frequency_Hz;
+}
+
+double ExcitationSpec::displacement_amplitude_m() const {
+  // MODEL.md "Excitation": z2 = a sin(wt), a = A / w^2.
+  if (amplitude_m) return *amplitude_m;
+  const double w = angular_frequency_rad_s();
+  return acceleration_m_s2.value_or(0.0) / (w * w);
+}
+
+double bare_transmissibility_dB(const LinkSpec& link, double frequency_Hz) {
+  if (link.model == LinkModel::prescribed) return 0.0;
+  const double w = 2 * std::numbers::pi * frequency_Hz;
+  const double n = link.model == LinkModel::two_isolator ? 2.0 : 1.0;
+  const std::complex<double> num(link.stiffness_N_per_m, link.damping_Ns_per_m * w);
+  const std::complex<double> den(n * link.stiffness_N_per_m - link.mass_kg * w * w,
+                                 n * link.damping_Ns_per_m * w);
+  return 20 * std::log10(std::abs(num) / std::abs(den));
+}
+
+namespace {
+
+constexpr int kSamplesPerPeriod = 64;
+constexpr int kCheckEvery = 64;
+constexpr int kParticlesPerThread = 500;  // steps between NaN / containment checks
+
+const char* model_name(LinkModel m) {
+  switch (m) {
+    case LinkModel::base_excited: return "base-excited";
+    case LinkModel::two_isolator: return "two-isolator";
+    case LinkModel::prescribed: return "prescribed";
+  }
+  return "?";
+}
+
+// Granules inside the (moving) bore, finite values: else a SimulationError-style Error.
+void check_state(const World& w, const LinkSpec& link, const TimeStepBounds& bounds) {
+  const double R = 0.5 * link.inner_diameter_m;
+  for (int i = 0; i < w.size(); ++i) {
+    const Vec3& x = w.position_m[i];
+    const std::string where = "t = " + number_text(w.time_s) + " s (step " + std::to_string(w.step) +
+                              "): granule " + std::to_string(i);
+    if (!x.allFinite() || !w.velocity_m_s[i].allFinite()) {
+      throw Error("", where + " has a non-finite position or velocity; likely cause: a time step "
+                              "above the stability bound (" +
+                              number_text(bounds.stability_bound_s) + " s)");
+    }
+    const double z = x.z() - w.link_z_m;
+    if (std::hypot(x.x(), x.y()) > R || z < 0 || z > link.length_m) {
+      throw Error("", where + " left the link (r = " + number_text(std::hypot(x.x(), x.y())) +
+                              " m, z - z1 = " + number_text(z) +
+                              " m); likely cause: an impact faster than the time step resolves");
+    }
+  }
+}
+
+struct Samples {
+  std::vector<double> t, z1, z2, floor, ceiling, wall;
+  double acc_floor = 0, acc_ceiling = 0, acc_wall = 0;
+  int acc_n = 0;
+};
+
+// Amplitude of z1 over whole drive cycles [begin, end) of the samples.
+double window_amplitude(const Samples& s, std::size_t begin, std::size_t end, double omega) {
+  const std::vector<double> t(s.t.begin() + begin, s.t.begin() + end);
+  const std::vector<double> z(s.z1.begin() + begin, s.z1.begin() + end);
+  return std::abs(fit_sinusoid(t, z, omega));
+}
+
+}  // namespace
+
+DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
+  RunClock clock(options);
+  DamperResult r;
+  r.model = model_name(s.link.model);
+  r.frequency_Hz = s.excitation.frequency_Hz;
+  r.excitation_amplitude_m = s.excitation.displacement_amplitude_m();
+  r.bare_transmissibility_dB = bare_transmissibility_dB(s.link, s.excitation.frequency_Hz);
+  r.stats.effects = s.effects;
+  const double omega = s.excitation.angular_frequency_rad_s();
+  const Material& g = s.granules.material;
+
+  // Where the granules start.
+  std::vector<Sphere> spheres;
+  if (!s.granules.packing_file.empty()) {
+    spheres = read_packing_file(s.granules.packing_file, s.link);
+    r.settle.source = s.granules.packing_file;
+  } else {
+    std::vector<Sphere> sites =
+        packing_sites(s.link, s.granules.diameter_m, s.granules.packing, s.numerics.seed);
+    const int count = requested_granule_count(s.granules, static_cast<int>(sites.size()));
+    sites.resize(count);
+    spheres = std::move(sites);
+    r.settle.source = s.granules.packing == PackingMethod::lattice ? "lattice" : "random";
+  }
+  r.granule_count = static_cast<int>(spheres.size());
+  for (const Sphere& sp : spheres) {
+    r.granule_mass_kg += g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(sp.radius_m, 3);
+  }
+
+  // No granules: the closed form is the answer (no DEM), unless a test forces the DEM path.
+  if (spheres.empty() && !options.force_dem_without_granules) {
+    r.closed_form = true;
+    r.transmissibility_dB = r.bare_transmissibility_dB;
+    r.damping_effect_dB = 0;
+    r.link_amplitude_m = r.excitation_amplitude_m * std::pow(10.0, r.transmissibility_dB / 20);
+    r.steady_state_reached = true;
+    r.steady_state_time_s = 0.0;
+    r.stats.effects = Effects{false, false, false, false};
+    return r;
+  }
+
+  const TimeStepBounds bounds = time_step_bounds(s);
+  const double dt = choose_time_step(s.numerics, bounds, r.stats);
+
+  World w;
+  w.effects = s.effects;
+  w.normal_tension = s.contact.normal_tension;
+  w.max_overlap_fraction = s.numerics.max_overlap_fraction;
+  // Threads pay off only beyond a few hundred granules; below that the barriers cost
+  // more than the work. The count is a function of the scene, so results stay
+  // bit-identical for a given request.
+  const int threads_asked = options.threads > 0 ? options.threads : omp_get_max_threads();
+  w.threads = std::clamp(static_cast<int>(spheres.size()) / kParticlesPerThread, 1, threads_asked);
+  const double alpha = material_alpha(g, s.contact.normal_tension);
+  w.material_count = 1;
+  w.pair.push_back(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, g.youngs_modulus_Pa,
+                                       g.poisson_ratio, alpha, g.friction, g.rolling_friction));
+  const double wall_alpha =
+      s.wall.restitution ? alpha_for_restitution(*s.wall.restitution, s.contact.normal_tension)
+                         : alpha;
+  for (const Sphere& sp : spheres) {
+    w.add_particle(sp.centre_m, Vec3::Zero(), Vec3::Zero(), sp.radius_m, g.density_kg_m3, 0);
+  }
+  Wall floor, ceiling, bore;
+  floor.name = "floor";
+  floor.normal = Vec3::UnitZ();
+  ceiling.name = "ceiling";
+  ceiling.point_m = Vec3(0, 0, s.link.length_m);
+  ceiling.normal = -Vec3::UnitZ();
+  bore.name = "wall";
+  bore.shape = WallShape::cylinder_inside;
+  bore.normal = Vec3::UnitZ();
+  bore.radius_m = 0.5 * s.link.inner_diameter_m;
+  for (Wall* wall : {&floor, &ceiling, &bore}) {
+    wall->moves_with_link = true;
+    w.walls.push_back(*wall);
+    w.wall_pair.push_back(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
+                                              s.wall.youngs_modulus_Pa, s.wall.poisson_ratio,
+                                              wall_alpha, s.granules.friction_wall,
+                                              g.rolling_friction));
+  }
+  w.skin_m = s.numerics.skin_fraction * s.granules.diameter_m;
+  w.count_contacts = static_cast<bool>(options.on_snapshot);
+  w.finalise();
+
+  LinkOscillator link;
+  link.enabled = true;
+  link.model = s.link.model;
+  link.mass_kg = s.link.mass_kg;
+  link.stiffness_N_per_m = s.link.stiffness_N_per_m;
+  link.damping_Ns_per_m = s.link.damping_Ns_per_m;
+  link.omega_rad_s = omega;
+  link.amplitude_m = r.excitation_amplitude_m;
+  link.excited = false;
+
+  Stepper stepper(w, link, s.numerics.integrator, dt);
+  stepper.initialise();
+
+  const bool settle = s.granules.packing_file.empty() && w.size() > 0 && s.effects.gravity;
+  const long settle_steps_max = settle ? std::lround(s.numerics.settle_max_s / dt) : 0;
+  const long excite_steps = std::max(1L, std::lround(s.numerics.duration_s / dt));
+  const double total_steps = static_cast<double>(settle_steps_max + excite_steps);
+  double next_snapshot = 0;
+  auto snapshot = [&](std::string_view phase) {
+    if (!options.on_snapshot || w.time_s + 0.5 * dt < next_snapshot) return;
+    next_snapshot += s.output.sample_interval_s;
+    Snapshot snap{w.time_s, phase, &w.position_m, &w.velocity_m_s, &w.radius_m, &w.contact_count};
+    options.on_snapshot(snap);
+  };
+
+  // Settle: link held still, gravity on, until the mean kinetic energy per granule falls
+  // below the threshold (checked every 100 steps) or settle_max_s passes.
+  r.settle.threshold_J = s.numerics.settle_kinetic_energy_J;
+  if (settle) {
+    r.settle.performed = true;
+    long k = 0;
+    // Let the bed start falling before testing the criterion (it starts at rest).
+    const long min_steps = std::min(settle_steps_max, std::lround(0.005 / dt));
+    for (; k < settle_steps_max; ++k) {
+      stepper.step();
+      snapshot("settle");
+      if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
+      if (k % 100 == 0 && k >= min_steps) {
+        const double ke = w.kinetic_energy_J() / w.size();
+        r.settle.kinetic_energy_per_granule_J = ke;
+        if (ke < s.numerics.settle_kinetic_energy_J) {
+          r.settle.criterion_met = true;
+          break;
+        }
+      }
+      clock.tick(k, "settle", static_cast<double>(k) / static_cast<double>(settle_steps_max), w.time_s,
+                 static_cast<double>(k) / total_steps);
+    }
+    r.settle.steps = k;
+    r.settle.settle_time_s = w.time_s;
+    r.settle.kinetic_energy_per_granule_J = w.kinetic_energy_J() / w.size();
+  }
+  const long settle_done = w.step;
+
+  // Excite.
+  link.excited = true;
+  link.time_origin_s = w.time_s;
+  const double t0 = w.time_s;
+  if (link.model == LinkModel::prescribed) {
+    link.z_m = 0;
+    link.v_m_s = link.z2_velocity(t0);
+  }
+  stepper.restart_energy();
+  const double period = 2 * std::numbers::pi / omega;
+  const int stride = std::max(1, static_cast<int>(std::lround(period / kSamplesPerPeriod / dt)));
+  const long series_stride = std::max(1L, std::lround(s.output.sample_interval_s / dt));
+  Samples samples;
+  std::vector<double> drive_force;  // force on the link from the granules, per sample
+  for (long k = 1; k <= excite_steps; ++k) {
+    stepper.step();
+    const StepTally& tally = stepper.tally();
+    samples.acc_floor += tally.wall_force_N[0].z();
+    samples.acc_ceiling += tally.wall_force_N[1].z();
+    samples.acc_wall += tally.wall_force_N[2].z();
+    ++samples.acc_n;
+    const double t = w.time_s - t0;
+    if (k % stride == 0) {
+      samples.t.push_back(t);
+      samples.z1.push_back(link.z_m);
+      samples.z2.push_back(link.z2(w.time_s));
+      samples.floor.push_back(samples.acc_floor / samples.acc_n);
+      samples.ceiling.push_back(samples.acc_ceiling / samples.acc_n);
+      samples.wall.push_back(samples.acc_wall / samples.acc_n);
+      samples.acc_floor = samples.acc_ceiling = samples.acc_wall = 0;
+      samples.acc_n = 0;
+    }
+    if (k % series_stride == 0) {
+      r.series.push_back({t, link.z_m, link.z2(w.time_s), tally.wall_force_N[0].z(),
+                          tally.wall_force_N[1].z(), tally.wall_force_N[2].z()});
+    }
+    snapshot("excite");
+    if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
+    clock.tick(k, "excite", static_cast<double>(k) / static_cast<double>(excite_steps), w.time_s,
+               static_cast<double>(settle_done + k) / static_cast<double>(settle_done + excite_steps));
+  }
+  check_state(w, s.link, bounds);
+  if (!std::isfinite(link.z_m)) throw Error("", "the link displacement is not finite");
+
+  // Measure over the last whole cycles (MODEL.md "What is measured").
+  const std::size_t per_window =
+      static_cast<std::size_t>(std::lround(s.numerics.steady_state_cycles * period / (stride * dt)));
+  const std::size_t n = samples.t.size();
+  if (per_window < 8 || n < per_window) {
+    throw Error("/numerics/duration_s",
+                "the excitation lasts " + number_text(s.numerics.duration_s) +
+                    " s, shorter than the measurement window of " +
+                    std::to_string(s.numerics.steady_state_cycles) + " cycles (" +
+                    number_text(s.numerics.steady_state_cycles * period) +
+                    " s); accepted: a duration of at least that, ideally several windows");
+  }
+  const std::size_t begin = n - per_window;
+  const std::vector<double> tw(samples.t.begin() + begin, samples.t.end());
+  auto window = [&](const std::vector<double>& y) {
+    return std::vector<double>(y.begin() + begin, y.end());
+  };
+  const std::complex<double> Z1 = fit_sinusoid(tw, window(samples.z1), omega);
+  r.link_amplitude_m = std::abs(Z1);
+  r.measurement_window_s = tw.back() - tw.front();
+  const std::complex<double> F_floor = fit_sinusoid(tw, window(samples.floor), omega);
+  const std::complex<double> F_ceiling = fit_sinusoid(tw, window(samples.ceiling), omega);
+  const std::complex<double> F_wall = fit_sinusoid(tw, window(samples.wall), omega);
+  r.contact_force_amplitude_N = {std::abs(F_floor), std::abs(F_ceiling), std::abs(F_wall),
+                                 std::abs(F_floor + F_ceiling + F_wall)};
+  if (link.model == LinkModel::prescribed) {
+    // Shaker rig: apparent mass = drive force / link acceleration at the drive frequency.
+    // The drive force is what holds the bed on the prescribed motion: minus the force
+    // the granules exert on the link. Power = (1/2) Re(F conj(V)).
+    const std::complex<double> Z2 = fit_sinusoid(tw, window(samples.z2), omega);
+    const std::complex<double> accel = -omega * omega * Z2;
+    const std::complex<double> drive = -(F_floor + F_ceiling + F_wall);
+    const std::complex<double> M = drive / accel;
+    r.apparent_mass_kg = std::abs(M);
+    r.apparent_mass_phase_deg = std::arg(M) * 180 / std::numbers::pi;
+    const std::complex<double> velocity = std::complex<double>(0, omega) * Z2;
+    r.dissipated_power_W = 0.5 * std::real(drive * std::conj(velocity));
+    r.transmissibility_dB = 0;
+  } else {
+    r.transmissibility_dB = 20 * std::log10(r.link_amplitude_m / r.excitation_amplitude_m);
+  }
+  r.damping_effect_dB = r.bare_transmissibility_dB - r.transmissibility_dB;
+
+  // Steady state: consecutive windows whose amplitudes agree to the tolerance, from
+  // some window on to the end.
+  // Windows are aligned to the end: the last window is the measurement window.
+  std::vector<double> amplitudes, window_end_s;
+  for (std::size_t e = n; e >= per_window; e -= per_window) {
+    amplitudes.insert(amplitudes.begin(), window_amplitude(samples, e - per_window, e, omega));
+    window_end_s.insert(window_end_s.begin(), samples.t[e - 1]);
+    if (e < 2 * per_window) break;
+  }
+  r.steady_state_reached = false;
+  for (std::size_t k = amplitudes.size(); k-- > 1;) {
+    const double change = std::abs(amplitudes[k] - amplitudes[k - 1]) / amplitudes[k];
+    if (change >= s.numerics.steady_state_tolerance) break;
+    r.steady_state_reached = true;
+    r.steady_state_time_s = window_end_s[k - 1];
+  }
+
+  r.energy = stepper.energy().finish(w, stepper.synchronised());
+  r.stats.time_step_s = dt;
+  r.stats.steps = w.step;
+  r.stats.simulated_time_s = w.time_s;
+  r.stats.wall_time_s = clock.elapsed_s();
+  r.stats.particle_steps_per_s =
+      r.stats.wall_time_s > 0 ? static_cast<double>(w.size()) * static_cast<double>(w.step) / r.stats.wall_time_s : 0;
+  r.stats.threads = w.threads;
+  r.stats.neighbour_rebuilds = w.neighbours.builds();
+  for (double v : {r.transmissibility_dB, r.link_amplitude_m, r.energy.relative_balance_error}) {
+    if (!std::isfinite(v)) throw Error("", "the result is not finite (a numerical failure)");
+  }
+  return r;
+}
+
+}  // namespace granudamp

@@ -1,0 +1,48 @@
+#include "run_setup.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+namespace granudamp {
+
+double material_alpha(const Material& m, NormalTension tension) {
+  return m.damping_alpha ? *m.damping_alpha
+                         : alpha_for_restitution(m.restitution.value_or(1.0), tension);
+}
+
+std::complex<double> fit_sinusoid(const std::vector<double>& t_s, const std::vector<double>& y,
+                                  double omega) {
+  // MODEL.md "What is measured": y ~ a cos(wt) + b sin(wt) + c by least squares;
+  // Y = a - i b so that y = c + Re(Y e^{iwt}).
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < t_s.size(); ++k) {
+    const Eigen::Vector3d basis(std::cos(omega * t_s[k]), std::sin(omega * t_s[k]), 1.0);
+    A += basis * basis.transpose();
+    rhs += basis * y[k];
+  }
+  const Eigen::Vector3d coef = A.ldlt().solve(rhs);
+  return {coef[0], -coef[1]};
+}
+
+double RunClock::elapsed_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void RunClock::tick(long step, std::string_view phase, double fraction, double simulated_s,
+                    double overall_fraction) {
+  if (step % 256 != 0) return;
+  if (options_.cancel && options_.cancel->load(std::memory_order_relaxed)) throw Cancelled();
+  if (!options_.on_progress) return;
+  const double now = elapsed_s();
+  if (last_report_s_ >= 0 && now - last_report_s_ < 1.0) return;
+  last_report_s_ = now;
+  Progress p;
+  p.phase = phase;
+  p.fraction = fraction;
+  p.simulated_time_s = simulated_s;
+  p.eta_s = overall_fraction > 1e-6 ? now * (1 - overall_fraction) / overall_fraction : 0.0;
+  options_.on_progress(p);
+}
+
+}  // namespace granudamp

@@ -1,0 +1,37 @@
+#pragma once
+// Pieces shared by run_damper and run_particles (internal to the engine).
+#include <chrono>
+#include <complex>
+#include <vector>
+
+#include "simulate.hpp"
+#include "stepper.hpp"
+#include "world.hpp"
+
+namespace granudamp {
+
+double choose_time_step(const Numerics& numerics, const TimeStepBounds& bounds, RunStats& stats);
+
+// Tsuji alpha for a material, from its damping_alpha or its restitution.
+double material_alpha(const Material& m, NormalTension tension);
+
+// Least-squares fit of samples y(t) ~ C + Re(Y exp(i w t)); returns Y.
+std::complex<double> fit_sinusoid(const std::vector<double>& t_s, const std::vector<double>& y,
+                                  double omega_rad_s);
+
+// Wall clock, progress reporting about once a second, and the cancel flag.
+class RunClock {
+ public:
+  explicit RunClock(const RunOptions& options) : options_(options) {}
+  // Call every step; reports progress and checks cancellation every 256 steps.
+  void tick(long step, std::string_view phase, double fraction, double simulated_s,
+            double overall_fraction);
+  double elapsed_s() const;
+
+ private:
+  const RunOptions& options_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  double last_report_s_ = -1;
+};
+
+}  // namespace granudamp

@@ -1,0 +1,159 @@
+// The automatic time step and the stability bound (docs/numerics.md).
+//
+// Accuracy first: a contact must be resolved by enough steps for the restitution and
+// the Hertz peak to come out right, so "auto" takes the Hertz contact duration at the
+// largest expected impact speed divided by kStepsPerContact. Stability second: the
+// explicit schemes are stable for dt < 2 (sqrt(1 + zeta^2) - zeta) / omega_max, with
+// omega_max the linearised contact frequency at the peak overlap of that impact
+// (normal, and tangential including the rolling inertia of a sphere), and zeta the
+// damping ratio of the Tsuji dashpot there. "auto" also stays below
+// kStabilitySafety times that bound and below kRayleighFraction of the Rayleigh time.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "error.hpp"
+#include "simulate.hpp"
+#include "run_setup.hpp"
+#include "world.hpp"
+
+namespace granudamp {
+namespace {
+
+constexpr double kStepsPerContact = 50.0;
+constexpr double kStabilitySafety = 0.2;
+constexpr double kRayleighFraction = 0.3;
+
+double rayleigh_time_s(const Material& m, double radius_m) {
+  const double shear = m.youngs_modulus_Pa / (2 * (1 + m.poisson_ratio));
+  return std::numbers::pi * radius_m * std::sqrt(m.density_kg_m3 / shear) /
+         (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+struct ContactCase {
+  double E_star, G_star, R_star, m_star, alpha;
+};
+
+void bound_contact(const ContactCase& c, double speed, bool rotation, TimeStepBounds& b) {
+  const HertzImpact impact = hertz_impact(c.E_star, c.R_star, c.m_star, speed);
+  const double k_n = 4.0 / 3.0 * c.E_star * std::sqrt(c.R_star);
+  const double k_lin = 1.5 * k_n * std::sqrt(impact.peak_overlap_m);
+  const double k_t = 8.0 * c.G_star * std::sqrt(c.R_star * impact.peak_overlap_m);
+  // A sphere's contact point moves 7/2 times as far tangentially per unit impulse as its
+  // centre when it can roll (1 + m r^2 / I = 7/2).
+  const double omega_n = std::sqrt(k_lin / c.m_star);
+  const double omega_t = std::sqrt(k_t * (rotation ? 3.5 : 1.0) / c.m_star);
+  const double omega = std::max(omega_n, omega_t);
+  const double zeta = c.alpha / (2 * std::sqrt(1.5));
+  const double bound = 2 * (std::sqrt(1 + zeta * zeta) - zeta) / omega;
+  b.contact_time_s = b.contact_time_s > 0 ? std::min(b.contact_time_s, impact.duration_s)
+                                          : impact.duration_s;
+  b.stability_bound_s =
+      b.stability_bound_s > 0 ? std::min(b.stability_bound_s, bound) : bound;
+}
+
+void finish(TimeStepBounds& b) {
+  b.auto_time_step_s = std::min({b.contact_time_s / kStepsPerContact,
+                                 kStabilitySafety * b.stability_bound_s,
+                                 kRayleighFraction * b.rayleigh_time_s});
+}
+
+}  // namespace
+
+TimeStepBounds time_step_bounds(const DamperScene& s) {
+  TimeStepBounds b;
+  const Material& g = s.granules.material;
+  const double r = 0.5 * s.granules.diameter_m;
+  b.rayleigh_time_s = rayleigh_time_s(g, r);
+  if (s.numerics.expected_max_speed_m_s) {
+    b.expected_max_speed_m_s = *s.numerics.expected_max_speed_m_s;
+  } else {
+    // A granule falling across the bore, plus twice the link's velocity amplitude as the
+    // bare link would have it at this frequency (granules meet a wall moving the other
+    // way).
+    const double fall = s.effects.gravity ? std::sqrt(2 * 9.81 * s.link.inner_diameter_m) : 0.0;
+    const double T = std::pow(10.0, bare_transmissibility_dB(s.link, s.excitation.frequency_Hz) / 20);
+    const double link_speed =
+        s.excitation.displacement_amplitude_m() * s.excitation.angular_frequency_rad_s() * T;
+    b.expected_max_speed_m_s = std::max(fall + 2 * link_speed, 0.05);
+  }
+  const double mass = g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  const PairConstants gg = make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
+                                               g.youngs_modulus_Pa, g.poisson_ratio, 0, 0, 0);
+  const PairConstants gw = make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
+                                               s.wall.youngs_modulus_Pa, s.wall.poisson_ratio, 0, 0, 0);
+  const double alpha = material_alpha(g, s.contact.normal_tension);
+  bound_contact({gg.E_star_Pa, gg.G_star_Pa, r / 2, mass / 2, alpha}, b.expected_max_speed_m_s,
+                s.effects.rotation, b);
+  bound_contact({gw.E_star_Pa, gw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s,
+                s.effects.rotation, b);
+  if (s.link.model != LinkModel::prescribed) {
+    // The link oscillator is integrated by the same explicit scheme.
+    const double n = s.link.model == LinkModel::two_isolator ? 2.0 : 1.0;
+    const double omega = std::sqrt(n * s.link.stiffness_N_per_m / s.link.mass_kg);
+    const double zeta = n * s.link.damping_Ns_per_m /
+                        (2 * std::sqrt(n * s.link.stiffness_N_per_m * s.link.mass_kg));
+    b.stability_bound_s =
+        std::min(b.stability_bound_s, 2 * (std::sqrt(1 + zeta * zeta) - zeta) / omega);
+  }
+  finish(b);
+  return b;
+}
+
+TimeStepBounds time_step_bounds(const ParticleScene& s) {
+  TimeStepBounds b;
+  double speed = 0, extent = 0;
+  for (const ParticleSpec& p : s.particles) {
+    speed = std::max(speed, p.velocity_m_s.norm() + p.angular_velocity_rad_s.norm() * p.diameter_m / 2);
+    extent = std::max(extent, p.position_m.norm());
+  }
+  // Two particles meeting head-on, plus what gravity can add across the scene.
+  b.expected_max_speed_m_s = s.numerics.expected_max_speed_m_s
+                                 ? *s.numerics.expected_max_speed_m_s
+                                 : std::max(2 * speed + (s.effects.gravity ? std::sqrt(2 * 9.81 * 2 * extent) : 0.0), 1e-3);
+  for (const ParticleSpec& p : s.particles) {
+    const Material& m = s.materials.at(p.material);
+    const double r = p.diameter_m / 2;
+    const double t_r = rayleigh_time_s(m, r);
+    b.rayleigh_time_s = b.rayleigh_time_s > 0 ? std::min(b.rayleigh_time_s, t_r) : t_r;
+    const double mass = m.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    const double alpha = material_alpha(m, s.contact.normal_tension);
+    const PairConstants pp = make_pair_constants(m.youngs_modulus_Pa, m.poisson_ratio,
+                                                 m.youngs_modulus_Pa, m.poisson_ratio, 0, 0, 0);
+    bound_contact({pp.E_star_Pa, pp.G_star_Pa, r / 2, mass / 2, alpha}, b.expected_max_speed_m_s,
+                  s.effects.rotation, b);
+    for (const PlaneWallSpec& w : s.walls) {
+      const Material& wm = s.materials.at(w.material);
+      const PairConstants pw = make_pair_constants(m.youngs_modulus_Pa, m.poisson_ratio,
+                                                   wm.youngs_modulus_Pa, wm.poisson_ratio, 0, 0, 0);
+      bound_contact({pw.E_star_Pa, pw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s,
+                    s.effects.rotation, b);
+    }
+  }
+  if (s.particles.empty()) b.contact_time_s = b.stability_bound_s = b.rayleigh_time_s = 1e-3;
+  finish(b);
+  return b;
+}
+
+// Picks the step a scene runs with, or refuses one above the stability bound.
+double choose_time_step(const Numerics& n, const TimeStepBounds& b, RunStats& stats) {
+  stats.stability_bound_s = b.stability_bound_s;
+  if (!n.time_step_s) {
+    stats.time_step_auto = true;
+    return b.auto_time_step_s;
+  }
+  const double dt = *n.time_step_s;
+  if (dt > b.stability_bound_s) {
+    const std::string msg = "time step " + number_text(dt) + " s is above the stability bound " +
+                            number_text(b.stability_bound_s) +
+                            " s for impacts up to " + number_text(b.expected_max_speed_m_s) +
+                            " m/s (accepted: at most the bound, or \"auto\" = " +
+                            number_text(b.auto_time_step_s) +
+                            " s; numerics.allow_unstable_time_step runs it anyway)";
+    if (!n.allow_unstable_time_step) throw Error("/numerics/time_step_s", msg);
+    stats.warnings.push_back(msg);
+  }
+  return dt;
+}
+
+}  // namespace granudamp
