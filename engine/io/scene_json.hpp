@@ -1,0 +1,44 @@
+#pragma once
+// Scene files: JSON text -> (overrides) -> schema check -> granudamp::Scene, and a Scene
+// back to its canonical JSON. The schema is schemas/scene.schema.json, read from the
+// directory GRANUDAMP_SCHEMA_DIR (compile definition; the environment variable of the same
+// name overrides it). Every problem is a granudamp::Error whose pointer names the scene
+// field and whose message says what would be accepted.
+#include <filesystem>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/scene.hpp"
+
+namespace granudamp::io {
+
+// One `--set PATH=VALUE`. PATH is dotted (granules.mass_kg, particles.0.diameter_m) or a
+// JSON pointer (/materials/steel.1/friction). VALUE is JSON; a bare word that is not JSON
+// (auto, clip) is taken as a string.
+struct Override {
+  std::string pointer;     // "/granules/mass_kg"
+  std::string value_text;  // "1.45"
+  std::string source;      // as written, for messages: "granules.mass_kg=1.45"
+};
+// Throws Error("", ...) if `assignment` has no '=' or an empty path.
+Override parse_override(std::string_view assignment);
+
+// Reads `file`, applies `overrides` in order and returns the validated scene. A relative
+// granules.packing_file is made relative to the file's directory.
+Scene load_scene(const std::filesystem::path& file, const std::vector<Override>& overrides = {});
+
+// The same from JSON text; `origin` names the text in messages (a file name). A
+// granules.packing_file is kept as written and not checked.
+Scene parse_scene(std::string_view json_text, const std::vector<Override>& overrides = {},
+                  std::string_view origin = "scene");
+
+// The scene as JSON with every field present (defaults filled), alternatives as given,
+// "description" dropped. parse_scene(canonical_scene_json(s)) reproduces s.
+nlohmann::json scene_to_json(const Scene& scene);
+// scene_to_json, dumped compactly with sorted keys: the same scene always gives the same
+// bytes, whatever the key order or the defaults left out of the file it came from.
+std::string canonical_scene_json(const Scene& scene);
+
+}  // namespace granudamp::io
