@@ -1,0 +1,30 @@
+#pragma once
+// The granudamp subcommands. Each lives in its own file (run_command.cpp, later
+// sweep_command.cpp, ...) and adds itself to the app; main.cpp lists them and turns what
+// an action throws into the process exit code.
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <stdexcept>
+
+namespace granudamp::cli {
+
+// Exit codes of every subcommand. A cancelled run exits with 128 + the signal number.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;    // the simulation (or writing its results) failed
+inline constexpr int kExitBadInput = 2;  // the scene, an override or an argument is wrong
+
+// Thrown by an action for input that is wrong even where the underlying error carries
+// no scene pointer (malformed JSON, an unreadable file, an output directory).
+class BadInput : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// What a parsed subcommand will do; returns the exit code.
+using Action = std::function<int()>;
+
+// Adds `run SCENE.json [--set PATH=VALUE]... [--out DIR] [--threads N] [--vtk DIR]`; when
+// it is the subcommand given, sets `action`.
+void add_run_command(CLI::App& app, Action& action);
+
+}  // namespace granudamp::cli
