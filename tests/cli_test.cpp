@@ -1,0 +1,118 @@
+// The granudamp command line, run as a real process (GRANUDAMP_BINARY): exit codes, what
+// goes to stdout and stderr, and the files --out writes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "engine/scene.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const fs::path kExamples = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes";
+
+struct Finished {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Runs `granudamp ARGS` (ARGS as shell words), stdout and stderr captured.
+Finished granudamp(const std::string& args) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("granudamp_cli_test_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string command = std::string("'") + GRANUDAMP_BINARY + "' " + args + " >'" +
+                              (dir / "out").string() + "' 2>'" + (dir / "err").string() + "'";
+  const int status = std::system(command.c_str());
+  Finished f;
+  f.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  f.out = read_text(dir / "out");
+  f.err = read_text(dir / "err");
+  fs::remove_all(dir);
+  return f;
+}
+
+// The example scene `name`, quoted for the shell.
+std::string scene(const char* name) {
+  std::string quoted = "'";
+  quoted += (kExamples / name).string();
+  quoted += '\'';
+  return quoted;
+}
+
+TEST(Cli, VersionPrintsTheEngineVersion) {
+  const Finished f = granudamp("--version");
+  EXPECT_EQ(f.exit_code, 0);
+  EXPECT_EQ(f.out, std::string(granudamp::kEngineVersion) + "\n");
+}
+
+TEST(Cli, OutOfRangeSetExitsWithTwoAndNamesTheRange) {
+  const Finished f = granudamp("run " + scene("quick.json") + " --set granules.mass_kg=-1");
+  EXPECT_EQ(f.exit_code, 2);
+  EXPECT_NE(f.err.find("/granules/mass_kg"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("accepted: number >= 0, kg"), std::string::npos) << f.err;
+  EXPECT_EQ(f.out, "") << "nothing ran, so no result";
+}
+
+TEST(Cli, UnknownSetPathExitsWithTwo) {
+  const Finished f = granudamp("run --set granules.mas_kg=1 " + scene("quick.json"));
+  EXPECT_EQ(f.exit_code, 2);
+  EXPECT_NE(f.err.find("/granules/mas_kg"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("mass_kg"), std::string::npos) << f.err;
+}
+
+TEST(Cli, WrongTypeSetExitsWithTwo) {
+  const Finished f = granudamp("run " + scene("quick.json") + " --set effects.gravity=maybe");
+  EXPECT_EQ(f.exit_code, 2);
+  EXPECT_NE(f.err.find("/effects/gravity"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("true or false"), std::string::npos) << f.err;
+}
+
+TEST(Cli, MissingOrMalformedSceneExitsWithTwo) {
+  EXPECT_EQ(granudamp("run /nonexistent/scene.json").exit_code, 2);
+  const fs::path bad = fs::temp_directory_path() / "granudamp_cli_test_bad.json";
+  std::ofstream(bad) << "{\"kind\": \"damper\",\n \"link\": }\n";
+  const Finished f = granudamp("run '" + bad.string() + "'");
+  EXPECT_EQ(f.exit_code, 2);
+  EXPECT_NE(f.err.find("line 2, column"), std::string::npos) << f.err;
+  fs::remove(bad);
+}
+
+TEST(Cli, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(granudamp("").exit_code, 2) << "a subcommand is required";
+  EXPECT_EQ(granudamp("run").exit_code, 2) << "a scene is required";
+  EXPECT_EQ(granudamp("run " + scene("quick.json") + " --threads 0").exit_code, 2);
+  EXPECT_EQ(granudamp("frobnicate").exit_code, 2);
+}
+
+// Runs the engine: passes once the DEM core is built.
+TEST(Cli, RunPrintsTheResultAndWritesOut) {
+  const fs::path out = fs::temp_directory_path() / "granudamp_cli_test_run";
+  fs::remove_all(out);
+  const Finished f = granudamp("run " + scene("particles-hertz-sphere-sphere.json") + " --out '" +
+                               out.string() + "' --threads 1");
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  const json result = json::parse(f.out);
+  ASSERT_EQ(result["particles"].size(), 2u);
+  EXPECT_EQ(json::parse(read_text(out / "result.json")), result);
+  EXPECT_TRUE(fs::exists(out / "scene.json"));
+  EXPECT_FALSE(fs::exists(out / "series.csv")) << "a particle scene has no link series";
+  fs::remove_all(out);
+}
+
+}  // namespace
