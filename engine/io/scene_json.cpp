@@ -27,49 +27,25 @@ using jsonschema::Validator;
 using nlohmann::json;
 
 // ---------------------------------------------------------------------------------------
-// JSON pointers
+// JSON pointers (RFC 6901): nlohmann's json_pointer, in the two shapes the loader uses.
 
 // `pointer` extended by the field or index `name`, escaped as RFC 6901 asks.
-std::string child(std::string_view pointer, std::string_view name) {
-  std::string out(pointer);
-  out += '/';
-  for (char c : name) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
+std::string child(const std::string& pointer, const std::string& name) {
+  return (json::json_pointer(pointer) / name).to_string();
 }
 
-// The unescaped reference tokens of a pointer ("" has none). Throws Error on a pointer
-// that does not start with '/' or has a bad '~' escape.
-std::vector<std::string> split_pointer(std::string_view pointer) {
+// The unescaped reference tokens of a pointer, outermost first ("" has none). Throws
+// Error on a string that is not a JSON pointer.
+std::vector<std::string> split_pointer(const std::string& pointer) {
+  json::json_pointer rest;
+  try {
+    rest = json::json_pointer(pointer);
+  } catch (const json::exception&) {
+    throw Error(pointer,
+                "is not a JSON pointer (accepted: \"/section/field\", ~0 for '~', ~1 for '/')");
+  }
   std::vector<std::string> tokens;
-  if (pointer.empty()) return tokens;
-  if (pointer.front() != '/') {
-    throw Error(std::string(pointer), "is not a JSON pointer (accepted: \"/section/field\")");
-  }
-  std::string token;
-  for (std::size_t i = 1; i <= pointer.size(); ++i) {
-    if (i == pointer.size() || pointer[i] == '/') {
-      tokens.push_back(std::move(token));
-      token.clear();
-    } else if (pointer[i] == '~') {
-      const char next = i + 1 < pointer.size() ? pointer[i + 1] : '\0';
-      if (next != '0' && next != '1') {
-        throw Error(std::string(pointer),
-                    "has a bad '~' escape (accepted: ~0 for '~', ~1 for '/')");
-      }
-      token += next == '0' ? '~' : '/';
-      ++i;
-    } else {
-      token += pointer[i];
-    }
-  }
+  for (; !rest.empty(); rest.pop_back()) tokens.insert(tokens.begin(), rest.back());
   return tokens;
 }
 
@@ -104,7 +80,7 @@ constexpr SuffixUnit kUnits[] = {
 
 // The unit of the value at `pointer`: that of the innermost field name (array indices
 // skipped, so /particles/0/position_m/2 is in m); "" when dimensionless or not a number.
-std::string_view unit_at(std::string_view pointer) {
+std::string_view unit_at(const std::string& pointer) {
   std::vector<std::string> tokens = split_pointer(pointer);
   for (auto it = tokens.rbegin(); it != tokens.rend(); ++it) {
     if (is_index(*it)) continue;
@@ -246,7 +222,7 @@ class SceneSchema {
   // does not have, what its nearest ancestor that the schema has accepts.
   std::string accepted_at(std::string_view kind, const std::string& pointer) const {
     const Validator& v = validator(kind);
-    const auto with_unit = [&](std::string what, std::string_view at) {
+    const auto with_unit = [&](std::string what, const std::string& at) {
       const std::string_view unit = unit_at(at);
       return unit.empty() ? what : what + ", " + std::string(unit);
     };
@@ -398,8 +374,9 @@ const AlternativeGroup kAlternatives[] = {
     {"/materials/*", {"restitution", "damping_alpha"}},
 };
 
-bool matches(std::string_view pattern, std::string_view pointer) {
-  const std::vector<std::string> want = split_pointer(pattern), have = split_pointer(pointer);
+bool matches(std::string_view pattern, const std::string& pointer) {
+  const std::vector<std::string> want = split_pointer(std::string(pattern)),
+                                 have = split_pointer(pointer);
   if (want.size() != have.size()) return false;
   for (std::size_t i = 0; i < want.size(); ++i) {
     if (want[i] != "*" && want[i] != have[i]) return false;
