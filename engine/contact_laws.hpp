@@ -18,6 +18,9 @@ struct PairConstants {
   double alpha = 0;        // Tsuji damping constant, MODEL.md eq. (9)
   double friction = 0;     // Coulomb mu
   double rolling_friction = 0;
+  // Derived, so the contact loop needs no square roots of constants:
+  double sqrt_normal_coefficient = 0;   // sqrt((4/3) E*)
+  double tangential_damping_ratio = 0;  // c_t / c_n = sqrt(8 G* / ((4/3) E*))
 };
 
 // Per-contact state kept for the contact's life.
@@ -101,20 +104,46 @@ struct ContactKinematics {
   Vec3 relative_angular_velocity_rad_s;  // omega_a - omega_b (rolling)
   double arm_a_m, arm_b_m;     // centre-to-contact distances (arm_b = 0 for a wall)
   double R_star_m, m_star_kg;
+  double sqrt_R_star, quarter_R_star, sqrt_m_star;  // R*^(1/2), R*^(1/4), m*^(1/2)
+};
+
+// Effective radius and mass of a contact with their roots (computed once per radius pair
+// where the bed is monodisperse).
+struct ContactScale {
+  double R_star_m = 0, m_star_kg = 0, sqrt_R_star = 0, quarter_R_star = 0, sqrt_m_star = 0;
+  static ContactScale of(double R_star_m, double m_star_kg) {
+    ContactScale s;
+    s.R_star_m = R_star_m;
+    s.m_star_kg = m_star_kg;
+    s.sqrt_R_star = std::sqrt(R_star_m);
+    s.quarter_R_star = std::sqrt(s.sqrt_R_star);
+    s.sqrt_m_star = std::sqrt(m_star_kg);
+    return s;
+  }
+  void apply(ContactKinematics& c) const {
+    c.R_star_m = R_star_m;
+    c.m_star_kg = m_star_kg;
+    c.sqrt_R_star = sqrt_R_star;
+    c.quarter_R_star = quarter_R_star;
+    c.sqrt_m_star = sqrt_m_star;
+  }
 };
 
 // One contact evaluation: forces, torques, and the energy each dissipative part took
 // this step (MODEL.md eqs. (8)-(18)). Updates the history.
 template <class Model>
-inline ContactForce evaluate_contact(const PairConstants& p, const ContactKinematics& c,
+[[gnu::always_inline]] inline ContactForce evaluate_contact(const PairConstants& p, const ContactKinematics& c,
                                      ContactHistory& h, double dt_s) {
   ContactForce out;
   const Vec3& n = c.normal;
   const double delta = c.overlap_m;
   const double sqrt_delta = std::sqrt(delta);
-  const double k_n = HertzNormal::stiffness(p, c.R_star_m);
+  const double quarter_delta = std::sqrt(sqrt_delta);
+  const double k_n = (4.0 / 3.0) * p.E_star_Pa * c.sqrt_R_star;  // HertzNormal::stiffness
   const double elastic = k_n * delta * sqrt_delta;
-  const double c_n = p.alpha * std::sqrt(c.m_star_kg * k_n) * std::sqrt(sqrt_delta);
+  // sqrt(m* k_n) delta^(1/4) from the precomputed roots.
+  const double c_n =
+      p.alpha * c.sqrt_m_star * p.sqrt_normal_coefficient * c.quarter_R_star * quarter_delta;
   const double v_n = c.relative_velocity_m_s.dot(n);  // > 0 approaching
   const double f_n = Model::damping::total(elastic, c_n, v_n);
   out.normal_force_N = f_n;
@@ -129,18 +158,19 @@ inline ContactForce evaluate_contact(const PairConstants& p, const ContactKinema
   if constexpr (Model::tangential::enabled) {
     const Vec3 v_t = c.relative_velocity_m_s - v_n * n;
     Vec3& xi = h.tangential_displacement_m;
-    const double k_t = 8.0 * p.G_star_Pa * std::sqrt(c.R_star_m * delta);
+    const double k_t = 8.0 * p.G_star_Pa * c.sqrt_R_star * sqrt_delta;
     const double xi_len2 = xi.squaredNorm();
     if (xi_len2 > 0) {
-      // Rotate into the tangent plane, keep the stored energy (see MindlinTangential).
+      // Rotate into the tangent plane keeping the length, and rescale by
+      // (k_t,old / k_t,new)^(1/2) = (delta_old / delta)^(1/4) to keep the stored energy.
       const double prev_overlap = h.overlap_m > 0 ? h.overlap_m : delta;
       xi -= xi.dot(n) * n;
       const double len2 = xi.squaredNorm();
-      if (len2 > 0) xi *= std::sqrt(xi_len2 / len2) * std::sqrt(std::sqrt(prev_overlap / delta));
+      if (len2 > 0) xi *= std::sqrt(xi_len2 / len2 * std::sqrt(prev_overlap / delta));
     }
     const double stored_before = 0.5 * k_t * xi.squaredNorm();
     xi += v_t * dt_s;
-    const double c_t = p.alpha * std::sqrt(c.m_star_kg * k_t);
+    const double c_t = c_n * p.tangential_damping_ratio;  // alpha sqrt(m* k_t)
     Vec3 f_t = -k_t * xi - c_t * v_t;
     const double limit = p.friction * std::abs(f_n);
     const double f_t_len2 = f_t.squaredNorm();

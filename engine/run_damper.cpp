@@ -108,6 +108,10 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
     spheres = std::move(sites);
     r.settle.source = s.granules.packing == PackingMethod::lattice ? "lattice" : "random";
   }
+  // Along the tube axis, so each thread's block of granules touches only its neighbour
+  // blocks at a thin slice (see World::compute_forces).
+  std::stable_sort(spheres.begin(), spheres.end(),
+                   [](const Sphere& a, const Sphere& b) { return a.centre_m.z() < b.centre_m.z(); });
   r.granule_count = static_cast<int>(spheres.size());
   for (const Sphere& sp : spheres) {
     r.granule_mass_kg += g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(sp.radius_m, 3);

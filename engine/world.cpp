@@ -30,10 +30,24 @@ void World::add_particle(const Vec3& x, const Vec3& v, const Vec3& w, double rad
 void World::finalise() {
   wall_history.assign(walls.size(), std::vector<ContactHistory>(position_m.size()));
   threads = std::max(1, threads);
-  thread_force_.assign(threads - 1, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
-  thread_torque_.assign(threads - 1, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
+  thread_force_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
+  thread_torque_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
+  partition_builds_ = -1;
   contact_count.assign(position_m.size(), 0);
   neighbours.invalidate();
+  uniform_particles = !position_m.empty();
+  for (int i = 1; i < size(); ++i) {
+    uniform_particles = uniform_particles && radius_m[i] == radius_m[0] && mass_kg[i] == mass_kg[0];
+  }
+  if (uniform_particles) {
+    const double r = radius_m[0], m = mass_kg[0];
+    uniform_pair_scale = ContactScale::of(r / 2, m / 2);
+    uniform_wall_scale.clear();
+    for (const Wall& wall : walls) {
+      const double curvature = wall.shape == WallShape::cylinder_inside ? 1.0 / wall.radius_m : 0.0;
+      uniform_wall_scale.push_back(ContactScale::of(1.0 / (1.0 / r - curvature), m));
+    }
+  }
 }
 
 namespace {
@@ -88,14 +102,28 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
   std::vector<ThreadTally> partial(threads);
   const int M = w.material_count;
 
+  // Each thread owns a contiguous block of particles [begin, end) and writes their
+  // forces directly; a pair (i, j > i) whose j lies past the block goes to the thread's
+  // overflow buffer, which covers [end, reach). Granules are sorted along the tube axis,
+  // so the overflow is a thin slice; it is added in a fixed order afterwards.
+  w.update_partition();
+  const std::vector<int>& begin = w.block_begin_;
+  const std::vector<int>& reach = w.block_reach_;
 #pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num();
-    Vec3* f = tid == 0 ? w.force_N.data() : w.thread_force_[tid - 1].data();
-    Vec3* t = tid == 0 ? w.torque_Nm.data() : w.thread_torque_[tid - 1].data();
-    for (int i = 0; i < n; ++i) {
+    const int i_begin = begin[tid], i_end = begin[tid + 1], i_reach = reach[tid];
+    Vec3* f = w.force_N.data();
+    Vec3* t = w.torque_Nm.data();
+    Vec3* f_over = w.thread_force_[tid].data();
+    Vec3* t_over = w.thread_torque_[tid].data();
+    for (int i = i_begin; i < i_end; ++i) {
       f[i].setZero();
       t[i].setZero();
+    }
+    for (int i = i_end; i < i_reach; ++i) {
+      f_over[i].setZero();
+      t_over[i].setZero();
     }
     ThreadTally& my = partial[tid];
     my.wall_force.assign(nwalls, Vec3::Zero());
@@ -111,8 +139,8 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       for (int i = 0; i < n; ++i) count[i] = 0;
     }
 
-#pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) {
+#pragma omp barrier
+    for (int i = i_begin; i < i_end; ++i) {
       const Vec3 xi = x[i];
       const double ri = r[i];
       for (int k = start[i]; k < start[i + 1]; ++k) {
@@ -144,17 +172,25 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           c.relative_velocity_m_s += (ri * om[i] + r[j] * om[j]).cross(c.normal);
           c.relative_angular_velocity_rad_s = om[i] - om[j];
         }
-        c.R_star_m = ri * r[j] / rsum;
-        c.m_star_kg = m[i] * m[j] / (m[i] + m[j]);
+        if (w.uniform_particles) {
+          w.uniform_pair_scale.apply(c);
+        } else {
+          ContactScale::of(ri * r[j] / rsum, m[i] * m[j] / (m[i] + m[j])).apply(c);
+        }
         const ContactForce cf =
             evaluate_contact<Model>(w.pair[mat[i] * M + mat[j]], c, h, dt);
         if constexpr (kEvents) track_event(w, h, i, j, -1, c.overlap_m, cf.normal_force_N, dt);
         h.overlap_m = c.overlap_m;
         h.active = true;
         f[i] += cf.force_on_a_N;
-        f[j] -= cf.force_on_a_N;
         t[i] += cf.torque_on_a_Nm;
-        t[j] += cf.torque_on_b_Nm;
+        if (j < i_end) {
+          f[j] -= cf.force_on_a_N;
+          t[j] += cf.torque_on_b_Nm;
+        } else {
+          f_over[j] -= cf.force_on_a_N;
+          t_over[j] += cf.torque_on_b_Nm;
+        }
         my.normal += cf.dissipated_normal_J;
         my.friction += cf.dissipated_friction_J;
         my.rolling += cf.dissipated_rolling_J;
@@ -187,7 +223,10 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         } else {
           const Vec3 rel = xi - wall.point_m;
           const Vec3 radial = rel - rel.dot(wall.normal) * wall.normal;
-          const double rho = radial.norm();
+          const double rho2 = radial.squaredNorm();
+          const double free_radius = wall.radius_m - ri;
+          if (rho2 <= free_radius * free_radius && !h.active && !kEvents) continue;
+          const double rho = std::sqrt(rho2);
           overlap = rho + ri - wall.radius_m;
           c.normal = rho > 0 ? Vec3(radial / rho) : Vec3::UnitX();
           curvature = 1.0 / wall.radius_m;
@@ -212,8 +251,11 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           c.relative_angular_velocity_rad_s = om[i];
         }
         // Concave wall: 1/R* = 1/r - 1/R_wall (MODEL.md: wall = the bore surface).
-        c.R_star_m = 1.0 / (1.0 / ri - curvature);
-        c.m_star_kg = m[i];
+        if (w.uniform_particles) {
+          w.uniform_wall_scale[wi].apply(c);
+        } else {
+          ContactScale::of(1.0 / (1.0 / ri - curvature), m[i]).apply(c);
+        }
         const ContactForce cf =
             evaluate_contact<Model>(w.wall_pair[wi * M + mat[i]], c, h, dt);
         if constexpr (kEvents) track_event(w, h, i, -1, wi, overlap, cf.normal_force_N, dt);
@@ -240,13 +282,13 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       }
     }
 
-    if (threads > 1) {
-#pragma omp for schedule(static)
-      for (int i = 0; i < n; ++i) {
-        for (int k = 0; k < threads - 1; ++k) {
-          w.force_N[i] += w.thread_force_[k][i];
-          w.torque_Nm[i] += w.thread_torque_[k][i];
-        }
+#pragma omp barrier
+    // Add the overflow of the lower blocks into this block, lowest thread first.
+    for (int k = 0; k < tid; ++k) {
+      const int lo = std::max(i_begin, begin[k + 1]), hi = std::min(i_end, reach[k]);
+      for (int i = lo; i < hi; ++i) {
+        f[i] += w.thread_force_[k][i];
+        t[i] += w.thread_torque_[k][i];
       }
     }
   }
@@ -295,6 +337,29 @@ std::string describe_partner(const World& w, int partner) {
 }
 
 }  // namespace
+
+void World::update_partition() {
+  if (partition_builds_ == neighbours.builds() &&
+      static_cast<int>(block_begin_.size()) == threads + 1) {
+    return;
+  }
+  partition_builds_ = neighbours.builds();
+  const int n = size();
+  block_begin_.assign(threads + 1, n);
+  block_reach_.assign(threads, n);
+  const auto& start = neighbours.start();
+  const auto& nb = neighbours.neighbour();
+  for (int t = 0; t < threads; ++t) {
+    block_begin_[t] = static_cast<int>(static_cast<long>(n) * t / threads);
+  }
+  for (int t = 0; t < threads; ++t) {
+    int far = block_begin_[t + 1];
+    for (int i = block_begin_[t]; i < block_begin_[t + 1]; ++i) {
+      if (start[i + 1] > start[i]) far = std::max(far, nb[start[i + 1] - 1] + 1);
+    }
+    block_reach_[t] = far;
+  }
+}
 
 void World::compute_forces(double dt_s, StepTally& tally) {
   if (track_events) threads = 1;  // the event log is written in order
@@ -379,6 +444,8 @@ PairConstants make_pair_constants(double E1, double nu1, double E2, double nu2, 
   p.alpha = alpha;
   p.friction = friction;
   p.rolling_friction = rolling_friction;
+  p.sqrt_normal_coefficient = std::sqrt(4.0 / 3.0 * p.E_star_Pa);
+  p.tangential_damping_ratio = std::sqrt(8.0 * p.G_star_Pa / (4.0 / 3.0 * p.E_star_Pa));
   return p;
 }
 

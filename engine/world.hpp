@@ -93,7 +93,17 @@ struct World {
   double elastic_energy_J() const;  // Hertz + tangential springs of active contacts
   double potential_energy_J() const;
 
+  // Monodisperse beds (all granules alike) share one contact scale per wall and for
+  // pairs; set by finalise().
+  bool uniform_particles = false;
+  ContactScale uniform_pair_scale;
+  std::vector<ContactScale> uniform_wall_scale;
+
+  // Thread blocks of the force loop (see compute_forces_impl).
+  void update_partition();
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
+  std::vector<int> block_begin_, block_reach_;
+  long partition_builds_ = -1;
 };
 
 // Pair constants from two materials (MODEL.md "Contacts": combined elastic constants).

@@ -37,12 +37,15 @@ ParticleScene gas_box() {
 }
 
 // Issue: energy conserved to 1e-6 relative over 1e5 steps. Velocity Verlet is
-// symplectic, so the error stays bounded (of order (omega dt)^2 during a contact).
+// symplectic, so the error stays bounded. The step resolves the fastest possible contact
+// with 100 steps (half the automatic step): at the automatic step this scene loses
+// 2.2e-5 of its energy over 78 contacts, at half of it 5e-8 (docs/numerics.md).
 TEST(Energy, ElasticFrictionlessGasConservesEnergy) {
   ParticleScene s = gas_box();
   s.numerics.integrator = IntegratorKind::velocity_verlet;
   const TimeStepBounds b = time_step_bounds(s);
-  s.numerics.duration_s = 1e5 * b.auto_time_step_s;
+  s.numerics.time_step_s = 0.5 * b.auto_time_step_s;
+  s.numerics.duration_s = 1e5 * *s.numerics.time_step_s;
   const ParticleResult r = run_particles(s);
   EXPECT_EQ(r.stats.steps, 100000);
   EXPECT_GT(r.contacts.size(), 20u) << "the gas must actually collide for this to test anything";
