@@ -20,6 +20,7 @@ median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 lammps_lines=()
 for ((k = 0; k < repeats; ++k)); do
   lammps_lines+=("$(bash "$lammps_dir/run.sh" "$cores" 150000 "$steps" "$work")")
+  echo "# lammps run $((k + 1)): ${lammps_lines[-1]}" >&2
 done
 if [ ! -f "$work/settled.dump" ] || [ "$work/settled.restart" -nt "$work/settled.dump" ]; then
   printf 'units si\natom_style sphere\natom_modify map array\nboundary f f f\nread_restart settled.restart\nwrite_dump all custom settled.dump id x y z radius modify sort id\n' > "$work/dump.in"

@@ -52,6 +52,8 @@ double measure(const DamperScene& s, int threads, int repeats, int& particles) {
     o.threads = threads;
     const DamperResult r = run_damper(s, o);
     rates.push_back(r.stats.particle_steps_per_s);
+    std::fprintf(stderr, "# granudamp run %d: particle_steps_per_s=%.4g\n", k + 1,
+                 r.stats.particle_steps_per_s);
     particles = r.granule_count;
   }
   return median(rates);

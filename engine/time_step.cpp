@@ -41,11 +41,18 @@ void bound_contact(const ContactCase& c, double speed, bool rotation, TimeStepBo
   const double k_t = 8.0 * c.G_star * std::sqrt(c.R_star * impact.peak_overlap_m);
   // A sphere's contact point moves 7/2 times as far tangentially per unit impulse as its
   // centre when it can roll (1 + m r^2 / I = 7/2).
+  const double inertia_factor = rotation ? 3.5 : 1.0;
   const double omega_n = std::sqrt(k_lin / c.m_star);
-  const double omega_t = std::sqrt(k_t * (rotation ? 3.5 : 1.0) / c.m_star);
-  const double omega = std::max(omega_n, omega_t);
-  const double zeta = c.alpha / (2 * std::sqrt(1.5));
-  const double bound = 2 * (std::sqrt(1 + zeta * zeta) - zeta) / omega;
+  const double omega_t = std::sqrt(k_t * inertia_factor / c.m_star);
+  // Damping ratios of the two modes: c_n = alpha sqrt(m* k_n) delta^(1/4) against the
+  // linearised stiffness 1.5 k_n sqrt(delta); c_t = alpha sqrt(m* k_t) against k_t with
+  // the effective mass m* / inertia_factor.
+  const double zeta_n = c.alpha / (2 * std::sqrt(1.5));
+  const double zeta_t = c.alpha * std::sqrt(inertia_factor) / 2;
+  auto mode_bound = [](double omega, double zeta) {
+    return 2 * (std::sqrt(1 + zeta * zeta) - zeta) / omega;
+  };
+  const double bound = std::min(mode_bound(omega_n, zeta_n), mode_bound(omega_t, zeta_t));
   b.contact_time_s = b.contact_time_s > 0 ? std::min(b.contact_time_s, impact.duration_s)
                                           : impact.duration_s;
   b.stability_bound_s =
