@@ -82,57 +82,29 @@ double window_amplitude(const Samples& s, std::size_t begin, std::size_t end, do
   return std::abs(fit_sinusoid(t, z, omega));
 }
 
-}  // namespace
-
-DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
-  RunClock clock(options);
-  DamperResult r;
-  r.model = model_name(s.link.model);
-  r.frequency_Hz = s.excitation.frequency_Hz;
-  r.excitation_amplitude_m = s.excitation.displacement_amplitude_m();
-  r.bare_transmissibility_dB = bare_transmissibility_dB(s.link, s.excitation.frequency_Hz);
-  r.stats.effects = s.effects;
-  const double omega = s.excitation.angular_frequency_rad_s();
-  const Material& g = s.granules.material;
-
-  // Where the granules start.
+// The granules' starting spheres: a packing file as it is, or the lattice / random
+// sites the scene asks for; sorted along the tube axis, so each thread's block of
+// granules touches only its neighbour blocks at a thin slice (World::compute_forces).
+std::vector<Sphere> starting_spheres(const DamperScene& s, std::string& source) {
   std::vector<Sphere> spheres;
   if (!s.granules.packing_file.empty()) {
     spheres = read_packing_file(s.granules.packing_file, s.link);
-    r.settle.source = s.granules.packing_file;
+    source = s.granules.packing_file;
   } else {
-    std::vector<Sphere> sites =
-        packing_sites(s.link, s.granules.diameter_m, s.granules.packing, s.numerics.seed);
-    const int count = requested_granule_count(s.granules, static_cast<int>(sites.size()));
-    sites.resize(count);
-    spheres = std::move(sites);
-    r.settle.source = s.granules.packing == PackingMethod::lattice ? "lattice" : "random";
+    spheres = packing_sites(s.link, s.granules.diameter_m, s.granules.packing, s.numerics.seed);
+    spheres.resize(requested_granule_count(s.granules, static_cast<int>(spheres.size())));
+    source = s.granules.packing == PackingMethod::lattice ? "lattice" : "random";
   }
-  // Along the tube axis, so each thread's block of granules touches only its neighbour
-  // blocks at a thin slice (see World::compute_forces).
   std::stable_sort(spheres.begin(), spheres.end(),
                    [](const Sphere& a, const Sphere& b) { return a.centre_m.z() < b.centre_m.z(); });
-  r.granule_count = static_cast<int>(spheres.size());
-  for (const Sphere& sp : spheres) {
-    r.granule_mass_kg += g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(sp.radius_m, 3);
-  }
+  return spheres;
+}
 
-  // No granules: the closed form is the answer (no DEM), unless a test forces the DEM path.
-  if (spheres.empty() && !options.force_dem_without_granules) {
-    r.closed_form = true;
-    r.transmissibility_dB = r.bare_transmissibility_dB;
-    r.damping_effect_dB = 0;
-    r.link_amplitude_m = r.excitation_amplitude_m * std::pow(10.0, r.transmissibility_dB / 20);
-    r.steady_state_reached = true;
-    r.steady_state_time_s = 0.0;
-    r.stats.effects = Effects{false, false, false, false};
-    return r;
-  }
-
-  const TimeStepBounds bounds = time_step_bounds(s);
-  const double dt = choose_time_step(s.numerics, bounds, r.stats);
-
-  World w;
+// The link with its granules as a World: one granule material, the floor, ceiling and
+// bore walls moving with the link.
+void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOptions& options,
+                        World& w) {
+  const Material& g = s.granules.material;
   w.effects = s.effects;
   w.normal_tension = s.contact.normal_tension;
   w.max_overlap_fraction = s.numerics.max_overlap_fraction;
@@ -140,7 +112,8 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
   // more than the work. The count is a function of the scene, so results stay
   // bit-identical for a given request.
   const int threads_asked = options.threads > 0 ? options.threads : omp_get_max_threads();
-  w.threads = std::clamp(static_cast<int>(spheres.size()) / kParticlesPerThread, 1, threads_asked);
+  w.threads = std::clamp(static_cast<int>(bed.radius_m.size()) / kParticlesPerThread, 1,
+                         threads_asked);
   const double alpha = material_alpha(g, s.contact.normal_tension);
   w.material_count = 1;
   w.pair.push_back(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, g.youngs_modulus_Pa,
@@ -148,8 +121,10 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
   const double wall_alpha =
       s.wall.restitution ? alpha_for_restitution(*s.wall.restitution, s.contact.normal_tension)
                          : alpha;
-  for (const Sphere& sp : spheres) {
-    w.add_particle(sp.centre_m, Vec3::Zero(), Vec3::Zero(), sp.radius_m, g.density_kg_m3, 0);
+  for (std::size_t i = 0; i < bed.radius_m.size(); ++i) {
+    w.add_particle(bed.position_m[i], bed.velocity_m_s[i],
+                   s.effects.rotation ? bed.angular_velocity_rad_s[i] : Vec3::Zero(),
+                   bed.radius_m[i], g.density_kg_m3, 0);
   }
   Wall floor, ceiling, bore;
   floor.name = "floor";
@@ -171,63 +146,189 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
   }
   w.skin_m = s.numerics.skin_fraction * s.granules.diameter_m;
   w.count_contacts = static_cast<bool>(options.on_snapshot);
+  w.time_s = bed.end_time_s;
+  w.step = bed.steps;
   w.finalise();
+}
 
+LinkOscillator make_link(const DamperScene& s) {
   LinkOscillator link;
   link.enabled = true;
   link.model = s.link.model;
   link.mass_kg = s.link.mass_kg;
   link.stiffness_N_per_m = s.link.stiffness_N_per_m;
   link.damping_Ns_per_m = s.link.damping_Ns_per_m;
-  link.omega_rad_s = omega;
-  link.amplitude_m = r.excitation_amplitude_m;
+  link.omega_rad_s = s.excitation.angular_frequency_rad_s();
+  link.amplitude_m = s.excitation.displacement_amplitude_m();
   link.excited = false;
+  return link;
+}
 
+// Calls the snapshot callback at the output sampling.
+class Snapshots {
+ public:
+  Snapshots(const RunOptions& o, const World& w, double interval_s, double dt_s)
+      : options_(o), w_(w), interval_s_(interval_s), dt_s_(dt_s), next_s_(w.time_s) {}
+  void maybe(std::string_view phase) {
+    if (!options_.on_snapshot || w_.time_s + 0.5 * dt_s_ < next_s_) return;
+    next_s_ += interval_s_;
+    Snapshot snap{w_.time_s, phase, &w_.position_m, &w_.velocity_m_s, &w_.radius_m,
+                  &w_.contact_count};
+    options_.on_snapshot(snap);
+  }
+
+ private:
+  const RunOptions& options_;
+  const World& w_;
+  double interval_s_, dt_s_, next_s_;
+};
+
+}  // namespace
+
+DamperScene settle_inputs(const DamperScene& s) {
+  DamperScene k;
+  k.link.length_m = s.link.length_m;
+  k.link.inner_diameter_m = s.link.inner_diameter_m;
+  k.granules = s.granules;
+  k.wall = s.wall;
+  k.effects = s.effects;
+  k.contact = s.contact;
+  k.numerics.time_step_s = s.numerics.time_step_s;
+  k.numerics.allow_unstable_time_step = s.numerics.allow_unstable_time_step;
+  k.numerics.integrator = s.numerics.integrator;
+  k.numerics.seed = s.numerics.seed;
+  k.numerics.settle_max_s = s.numerics.settle_max_s;
+  k.numerics.settle_kinetic_energy_J = s.numerics.settle_kinetic_energy_J;
+  k.numerics.max_overlap_fraction = s.numerics.max_overlap_fraction;
+  k.numerics.skin_fraction = s.numerics.skin_fraction;
+  k.numerics.expected_max_speed_m_s = s.numerics.expected_max_speed_m_s;
+  return k;
+}
+
+SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
+  RunClock clock(options);
+  SettledBed bed;
+  const std::vector<Sphere> spheres = starting_spheres(scene, bed.settle.source);
+  for (const Sphere& sp : spheres) {
+    bed.position_m.push_back(sp.centre_m);
+    bed.radius_m.push_back(sp.radius_m);
+  }
+  bed.velocity_m_s.assign(spheres.size(), Vec3::Zero());
+  bed.angular_velocity_rad_s.assign(spheres.size(), Vec3::Zero());
+  bed.settle.threshold_J = scene.numerics.settle_kinetic_energy_J;
+  const bool settle = scene.granules.packing_file.empty() && !spheres.empty() && scene.effects.gravity;
+  if (!settle) return bed;
+  {
+    // A step the whole scene cannot run is refused before any work, with the scene's
+    // own bound (settling alone sees slower impacts and a looser bound).
+    RunStats scene_stats;
+    choose_time_step(scene.numerics, time_step_bounds(scene), scene_stats);
+  }
+
+  // Settling sees only the settle inputs, so that every scene sharing them settles
+  // alike; in particular its step comes from them, not from the excitation.
+  const DamperScene s = settle_inputs(scene);
+  RunStats stats;
+  const TimeStepBounds bounds = time_step_bounds(s);
+  const double dt = choose_time_step(s.numerics, bounds, stats);
+  World w;
+  build_damper_world(s, bed, options, w);
+  LinkOscillator link = make_link(s);
   Stepper stepper(w, link, s.numerics.integrator, dt);
   stepper.initialise();
+  Snapshots snapshots(options, w, scene.output.sample_interval_s, dt);
 
-  const bool settle = s.granules.packing_file.empty() && w.size() > 0 && s.effects.gravity;
-  const long settle_steps_max = settle ? std::lround(s.numerics.settle_max_s / dt) : 0;
-  const long excite_steps = std::max(1L, std::lround(s.numerics.duration_s / dt));
-  const double total_steps = static_cast<double>(settle_steps_max + excite_steps);
-  double next_snapshot = 0;
-  auto snapshot = [&](std::string_view phase) {
-    if (!options.on_snapshot || w.time_s + 0.5 * dt < next_snapshot) return;
-    next_snapshot += s.output.sample_interval_s;
-    Snapshot snap{w.time_s, phase, &w.position_m, &w.velocity_m_s, &w.radius_m, &w.contact_count};
-    options.on_snapshot(snap);
-  };
-
-  // Settle: link held still, gravity on, until the mean kinetic energy per granule falls
-  // below the threshold (checked every 100 steps) or settle_max_s passes.
-  r.settle.threshold_J = s.numerics.settle_kinetic_energy_J;
-  if (settle) {
-    r.settle.performed = true;
-    long k = 0;
-    // Let the bed start falling before testing the criterion (it starts at rest).
-    const long min_steps = std::min(settle_steps_max, std::lround(0.005 / dt));
-    for (; k < settle_steps_max; ++k) {
-      stepper.step();
-      snapshot("settle");
-      if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
-      if (k % 100 == 0 && k >= min_steps) {
-        const double ke = w.kinetic_energy_J() / w.size();
-        r.settle.kinetic_energy_per_granule_J = ke;
-        if (ke < s.numerics.settle_kinetic_energy_J) {
-          r.settle.criterion_met = true;
-          break;
-        }
-      }
-      clock.tick(k, "settle", static_cast<double>(k) / static_cast<double>(settle_steps_max), w.time_s,
-                 static_cast<double>(k) / total_steps);
+  // Link held still, gravity on, until the mean kinetic energy per granule falls below
+  // the threshold (checked every 100 steps, after the first 5 ms: the bed starts at
+  // rest) or settle_max_s passes.
+  bed.settle.performed = true;
+  const long max_steps = std::lround(s.numerics.settle_max_s / dt);
+  const long min_steps = std::min(max_steps, std::lround(0.005 / dt));
+  long k = 0;
+  for (; k < max_steps; ++k) {
+    stepper.step();
+    snapshots.maybe("settle");
+    if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
+    if (k % 100 == 0 && k >= min_steps &&
+        w.kinetic_energy_J() / w.size() < s.numerics.settle_kinetic_energy_J) {
+      bed.settle.criterion_met = true;
+      break;
     }
-    r.settle.steps = k;
-    r.settle.settle_time_s = w.time_s;
-    r.settle.kinetic_energy_per_granule_J = w.kinetic_energy_J() / w.size();
+    const double done = static_cast<double>(k) / static_cast<double>(max_steps);
+    clock.tick(k, "settle", done, w.time_s, done);
   }
-  const long settle_done = w.step;
+  check_state(w, s.link, bounds);
+  bed.settle.steps = k;
+  bed.settle.settle_time_s = w.time_s;
+  bed.settle.kinetic_energy_per_granule_J = w.kinetic_energy_J() / w.size();
+  bed.position_m = w.position_m;
+  bed.velocity_m_s = w.velocity_m_s;
+  bed.angular_velocity_rad_s = w.angular_velocity_rad_s;
+  bed.end_time_s = w.time_s;
+  bed.steps = w.step;
+  bed.wall_time_s = clock.elapsed_s();
+  return bed;
+}
 
-  // Excite.
+DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
+  if (s.granules.packing_file.empty()) {
+    // No granules: no settling to do (and the closed form answers, below).
+    std::string source;
+    const std::size_t count = starting_spheres(s, source).size();
+    if (count == 0) return run_damper_from(s, SettledBed{}, options);
+  }
+  const SettledBed bed = settle_damper(s, options);
+  DamperResult r = run_damper_from(s, bed, options);
+  // One run: its figures cover both phases.
+  r.stats.steps += bed.steps;
+  r.stats.wall_time_s += bed.wall_time_s;
+  r.stats.particle_steps_per_s = r.stats.wall_time_s > 0
+                                     ? static_cast<double>(r.granule_count) *
+                                           static_cast<double>(r.stats.steps) / r.stats.wall_time_s
+                                     : 0;
+  return r;
+}
+
+DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
+                             const RunOptions& options) {
+  RunClock clock(options);
+  DamperResult r;
+  r.model = model_name(s.link.model);
+  r.frequency_Hz = s.excitation.frequency_Hz;
+  r.excitation_amplitude_m = s.excitation.displacement_amplitude_m();
+  r.bare_transmissibility_dB = bare_transmissibility_dB(s.link, s.excitation.frequency_Hz);
+  r.stats.effects = s.effects;
+  r.settle = bed.settle;
+  const double omega = s.excitation.angular_frequency_rad_s();
+  const Material& g = s.granules.material;
+  r.granule_count = static_cast<int>(bed.radius_m.size());
+  for (double radius : bed.radius_m) {
+    r.granule_mass_kg += g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(radius, 3);
+  }
+
+  // No granules: the closed form is the answer (no DEM), unless a test forces the DEM path.
+  if (bed.radius_m.empty() && !options.force_dem_without_granules) {
+    r.closed_form = true;
+    r.transmissibility_dB = r.bare_transmissibility_dB;
+    r.damping_effect_dB = 0;
+    r.link_amplitude_m = r.excitation_amplitude_m * std::pow(10.0, r.transmissibility_dB / 20);
+    r.steady_state_reached = true;
+    r.steady_state_time_s = 0.0;
+    r.stats.effects = Effects{false, false, false, false};
+    return r;
+  }
+
+  const TimeStepBounds bounds = time_step_bounds(s);
+  const double dt = choose_time_step(s.numerics, bounds, r.stats);
+  World w;
+  build_damper_world(s, bed, options, w);
+  LinkOscillator link = make_link(s);
+  Stepper stepper(w, link, s.numerics.integrator, dt);
+  const long excite_steps = std::max(1L, std::lround(s.numerics.duration_s / dt));
+  Snapshots snapshots(options, w, s.output.sample_interval_s, dt);
+  const long settle_done = bed.steps;
+
+  // Excite, from the link at rest in its equilibrium (prescribed: on its path).
   link.excited = true;
   link.time_origin_s = w.time_s;
   const double t0 = w.time_s;
@@ -235,7 +336,7 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
     link.z_m = 0;
     link.v_m_s = link.z2_velocity(t0);
   }
-  stepper.restart_energy();
+  stepper.initialise();
   const double period = 2 * std::numbers::pi / omega;
   const int stride = std::max(1, static_cast<int>(std::lround(period / kSamplesPerPeriod / dt)));
   const long series_stride = std::max(1L, std::lround(s.output.sample_interval_s / dt));
@@ -263,7 +364,7 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
       r.series.push_back({t, link.z_m, link.z2(w.time_s), tally.wall_force_N[0].z(),
                           tally.wall_force_N[1].z(), tally.wall_force_N[2].z()});
     }
-    snapshot("excite");
+    snapshots.maybe("excite");
     if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
     clock.tick(k, "excite", static_cast<double>(k) / static_cast<double>(excite_steps), w.time_s,
                static_cast<double>(settle_done + k) / static_cast<double>(settle_done + excite_steps));
@@ -333,11 +434,13 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
 
   r.energy = stepper.energy().finish(w, stepper.synchronised());
   r.stats.time_step_s = dt;
-  r.stats.steps = w.step;
+  r.stats.steps = w.step - settle_done;
   r.stats.simulated_time_s = w.time_s;
   r.stats.wall_time_s = clock.elapsed_s();
-  r.stats.particle_steps_per_s =
-      r.stats.wall_time_s > 0 ? static_cast<double>(w.size()) * static_cast<double>(w.step) / r.stats.wall_time_s : 0;
+  r.stats.particle_steps_per_s = r.stats.wall_time_s > 0 ? static_cast<double>(w.size()) *
+                                                               static_cast<double>(r.stats.steps) /
+                                                               r.stats.wall_time_s
+                                                         : 0;
   r.stats.threads = w.threads;
   r.stats.neighbour_rebuilds = w.neighbours.builds();
   for (double v : {r.transmissibility_dB, r.link_amplitude_m, r.energy.relative_balance_error}) {

@@ -36,6 +36,29 @@ struct RunOptions {
 };
 
 DamperResult run_damper(const DamperScene& scene, const RunOptions& options = {});
+
+// A poured and settled bed, handed from the settle phase to the excitation phase. A
+// sweep settles once for all jobs whose settle_inputs() agree (docs/numerics.md);
+// run_damper itself goes through the same hand-over, so a shared bed gives bit-identical
+// results to a fresh run.
+struct SettledBed {
+  std::vector<Vec3> position_m, velocity_m_s, angular_velocity_rad_s;
+  std::vector<double> radius_m;
+  SettleReport settle;
+  double end_time_s = 0;  // simulated time the settle phase took
+  long steps = 0;
+  double wall_time_s = 0;
+};
+// Places the granules and settles them with the link held still (no excitation).
+SettledBed settle_damper(const DamperScene& scene, const RunOptions& options = {});
+// The excitation phase from a settled bed; `bed` must come from settle_damper on a scene
+// with the same settle_inputs().
+DamperResult run_damper_from(const DamperScene& scene, const SettledBed& bed,
+                             const RunOptions& options = {});
+// The scene reduced to what settling depends on (granules, bore geometry, wall, effects,
+// contact, the seed and the settle numerics); everything else set to its default. Two
+// scenes with equal settle_inputs() settle identically.
+DamperScene settle_inputs(const DamperScene& scene);
 ParticleResult run_particles(const ParticleScene& scene, const RunOptions& options = {});
 
 // Closed-form transmissibility of the link without granules (MODEL.md "Link dynamics"):

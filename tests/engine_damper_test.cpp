@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <random>
 
 #include "engine/error.hpp"
@@ -263,6 +264,82 @@ TEST(Prescribed, RigidlyHeldMassHasItsOwnApparentMass) {
   ASSERT_TRUE(r.apparent_mass_kg.has_value());
   EXPECT_NEAR(*r.apparent_mass_kg / r.granule_mass_kg, 1.0, 0.3);
   EXPECT_TRUE(std::isfinite(*r.dissipated_power_W));
+}
+
+}  // namespace
+}  // namespace granudamp
+
+namespace granudamp {
+namespace {
+
+// A packing written by another code (LAMMPS `write_dump ... custom id x y z radius`) is
+// simulated as it is: same count, no settling.
+TEST(Packing, StartsFromALammpsDumpAsItIs) {
+  const std::string path = ::testing::TempDir() + "/packing.dump";
+  {
+    std::ofstream out(path);
+    out << "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: BOX BOUNDS ff ff ff\n"
+           "-0.02 0.02\n-0.02 0.02\n0 0.05\nITEM: ATOMS id x y z radius\n"
+           "1 0 -0.016 0.004 0.003\n2 0.0065 -0.0145 0.004 0.003\n3 0 -0.016 0.0105 0.003\n";
+  }
+  DamperScene s = testing::small_damper(0, 1.0);
+  s.granules.count.reset();
+  s.granules.packing_file = path;
+  const DamperResult r = run_damper(s);
+  EXPECT_EQ(r.granule_count, 3);
+  EXPECT_FALSE(r.settle.performed);
+  EXPECT_EQ(r.settle.source, path);
+  EXPECT_NEAR(r.granule_mass_kg, 3 * testing::sphere_mass(6e-3, lead().density_kg_m3), 1e-12);
+}
+
+TEST(Packing, SphereOutsideTheLinkInAPackingFileIsRefusedWithItsLine) {
+  const std::string path = ::testing::TempDir() + "/outside.csv";
+  {
+    std::ofstream out(path);
+    out << "x,y,z,radius\n0,0,0.01,0.003\n0.019,0,0.01,0.003\n";
+  }
+  DamperScene s = testing::small_damper(0, 1.0);
+  s.granules.count.reset();
+  s.granules.packing_file = path;
+  try {
+    run_damper(s);
+    FAIL() << "expected a refusal";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.pointer(), "/granules/packing_file");
+    EXPECT_NE(std::string(e.what()).find(path + ":3"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace granudamp
+
+namespace granudamp {
+namespace {
+
+// A sweep settles once for every job with the same settle inputs: handing a bed settled
+// for one excitation to another gives bit-identical results to a fresh run of it.
+TEST(SettleSharing, SharedBedGivesTheSameResultAsAFreshRun) {
+  DamperScene a = testing::small_damper(60, 1.0);
+  DamperScene b = a;
+  b.excitation.acceleration_m_s2 = 3.0;
+  b.link.mass_kg = 12.0;
+  const auto key = [](const DamperScene& s) {
+    const DamperScene k = settle_inputs(s);
+    return std::make_tuple(k.granules.count, k.link.length_m, k.numerics.seed,
+                           k.excitation.acceleration_m_s2, k.link.mass_kg);
+  };
+  EXPECT_EQ(key(a), key(b)) << "excitation and link dynamics are not settle inputs";
+  DamperScene c = a;
+  c.numerics.seed = 9;
+  EXPECT_NE(key(a), key(c)) << "the seed is";
+
+  const SettledBed bed = settle_damper(a);
+  EXPECT_TRUE(bed.settle.performed);
+  const DamperResult shared = run_damper_from(b, bed);
+  const DamperResult fresh = run_damper(b);
+  EXPECT_EQ(shared.transmissibility_dB, fresh.transmissibility_dB);
+  EXPECT_EQ(shared.energy.dissipated_friction_J, fresh.energy.dissipated_friction_J);
+  EXPECT_EQ(shared.settle.steps, fresh.settle.steps);
 }
 
 }  // namespace

@@ -1,0 +1,114 @@
+#pragma once
+// The results store: one SQLite file holding sweeps, their jobs, results and time series
+// (docs/results.md). WAL mode, foreign keys on, busy_timeout set, schema versioned by
+// PRAGMA user_version and migrated on open. Every method is one transaction: a process
+// killed at any instant (kill -9) leaves either the state before or after the call.
+//
+// Safe to use from several threads and processes at once, one Store object per thread.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace granudamp::results {
+
+enum class JobStatus { queued, running, succeeded, failed, cancelled };
+const char* to_string(JobStatus status);
+
+// One job of a sweep as the sweeper hands it over: a complete scene, its identity.
+struct NewJob {
+  std::string identity;      // hex hash of canonical scene JSON + engine model version
+  std::string scene_json;    // canonical scene JSON
+  std::string settle_key;    // hex hash of the scene's settle inputs ("" if none)
+  // Swept parameters of this job, path -> value, for the results view's columns.
+  std::vector<std::pair<std::string, double>> parameters;
+  int repeat = 0;            // 0 .. repeats-1
+};
+
+struct JobRecord {
+  std::int64_t job_id = 0;
+  std::int64_t sweep_id = 0;
+  int index = 0;             // position in the sweep's expansion order
+  std::string identity, scene_json, settle_key;
+  JobStatus status = JobStatus::queued;
+  int attempts = 0;
+  double progress = 0;       // 0-1
+  bool reused = false;       // result taken from an earlier job with the same identity
+  std::string error;
+  std::string worker;        // who holds the lease
+  double lease_expires_unix_s = 0;
+  double queued_unix_s = 0, started_unix_s = 0, finished_unix_s = 0;
+};
+
+struct SweepCounts {
+  int queued = 0, running = 0, succeeded = 0, failed = 0, cancelled = 0;
+  int total() const { return queued + running + succeeded + failed + cancelled; }
+};
+
+// A finished job's output. `scalars` are every scalar of the engine's result (dotted
+// names, e.g. "transmissibility_dB", "energy.dissipated_normal_J").
+struct JobOutput {
+  std::string result_json;
+  std::vector<std::pair<std::string, double>> scalars;
+  std::vector<double> series;  // row-major t,z1,z2,floor,ceiling,wall (6 per sample)
+  double wall_time_s = 0;
+};
+
+class Store {
+ public:
+  // Opens (creating if needed) and migrates to the current schema version.
+  explicit Store(const std::string& path);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  static int schema_version();
+
+  // Creates a sweep and queues its jobs in one transaction; a job whose identity already
+  // has a succeeded result (in any sweep) is stored as succeeded, reused, pointing at it.
+  // If a sweep with the same name and description hash exists, returns it unchanged
+  // (resume): no job is added twice.
+  std::int64_t create_sweep(const std::string& name, const std::string& description_json,
+                            const std::vector<NewJob>& jobs);
+
+  // Atomically hands the oldest queued job of `sweep_id` (any sweep if 0) to `worker`
+  // with a lease of `lease_s` seconds; first requeues jobs whose lease expired.
+  std::optional<JobRecord> claim_job(const std::string& worker, double lease_s,
+                                     std::int64_t sweep_id = 0);
+  // False if the lease is no longer this worker's (expired and reclaimed, or cancelled).
+  bool renew_lease(std::int64_t job_id, const std::string& worker, double lease_s,
+                   double progress);
+  void finish_job(std::int64_t job_id, const std::string& worker, const JobOutput& output);
+  void fail_job(std::int64_t job_id, const std::string& worker, const std::string& error);
+  // Running and queued jobs of the sweep become cancelled.
+  void cancel_sweep(std::int64_t sweep_id);
+  bool sweep_cancelled(std::int64_t sweep_id);
+  // A running job back to queued (e.g. on shutdown), keeping its attempts.
+  void release_job(std::int64_t job_id, const std::string& worker);
+
+  SweepCounts counts(std::int64_t sweep_id);
+  std::optional<JobRecord> job(std::int64_t job_id);
+  std::vector<JobRecord> jobs(std::int64_t sweep_id);
+  std::optional<std::string> result_json(std::int64_t job_id);
+  std::vector<double> series(std::int64_t job_id);
+
+  // The flat results table (the SQL view `results_view`): one row per job, the swept
+  // parameters as columns named by path with '.' -> '_', beside job_id, sweep_id, status,
+  // reused, transmissibility_dB, bare_transmissibility_dB, damping_effect_dB, steps,
+  // wall_time_s. sweep_id 0: all sweeps.
+  struct Table {
+    std::vector<std::string> columns;
+    std::vector<std::vector<std::optional<std::string>>> rows;  // text form; null = NULL
+  };
+  Table results_table(std::int64_t sweep_id = 0);
+
+  // Settled beds shared between jobs (opaque blobs keyed by settle_key).
+  void put_settled_bed(const std::string& settle_key, const std::string& blob);
+  std::optional<std::string> settled_bed(const std::string& settle_key);
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+}  // namespace granudamp::results
