@@ -91,6 +91,15 @@ void track_event(World& w, ContactHistory& h, int a, int b, int wall, double ove
   }
 }
 
+// A pair or wall contact with no overlap this step (event-tracking mode): closes its
+// event if one was open and keeps the gap for timing the next touch.
+void separated(World& w, ContactHistory& h, int a, int b, int wall, double overlap, double dt) {
+  track_event(w, h, a, b, wall, overlap, 0, dt);
+  h.overlap_m = overlap;
+  h.active = false;
+  h.tangential_displacement_m.setZero();
+}
+
 template <class Model, bool kEvents>
 void compute_forces_impl(World& w, double dt, StepTally& tally) {
   const int n = w.size();
@@ -151,11 +160,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         const double rsum = ri + r[j];
         if (dist2 >= rsum * rsum) {
           if constexpr (kEvents) {
-            const double gap_overlap = rsum - std::sqrt(dist2);
-            track_event(w, h, i, j, -1, gap_overlap, 0, dt);
-            h.overlap_m = gap_overlap;
-            h.active = false;
-            h.tangential_displacement_m.setZero();
+            separated(w, h, i, j, -1, rsum - std::sqrt(dist2), dt);
           } else if (h.active) {
             h = ContactHistory{};
           }
@@ -233,10 +238,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         }
         if (overlap <= 0) {
           if constexpr (kEvents) {
-            track_event(w, h, i, -1, wi, overlap, 0, dt);
-            h.overlap_m = overlap;
-            h.active = false;
-            h.tangential_displacement_m.setZero();
+            separated(w, h, i, -1, wi, overlap, dt);
           } else if (h.active) {
             h = ContactHistory{};
           }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <fstream>
 #include <random>
 
@@ -89,6 +90,27 @@ TEST(Link, BareLinkByDemMatchesClosedForm) {
   EXPECT_NEAR(bare_transmissibility_dB(s.link, 230), 19.8, 0.01);
   s.link.damping_Ns_per_m = 4.8e3;
   EXPECT_NEAR(bare_transmissibility_dB(s.link, 230), 14.83, 0.01);
+}
+
+// The printed two-isolator form of paper eq. (1): its own closed form
+// |k + i c w| / |2k - m0 w^2 + 2 i c w|, resonance at sqrt(2k/m0) = 325 Hz (MODEL.md).
+TEST(Link, TwoIsolatorModelMatchesItsClosedForm) {
+  for (double f : {230.0, 325.0}) {
+    DamperScene s = small_damper(0);
+    s.link.model = LinkModel::two_isolator;
+    s.excitation.frequency_Hz = f;
+    s.numerics.duration_s = 0.2;
+    s.numerics.time_step_s = 1e-6;
+    s.numerics.steady_state_cycles = 20;
+    RunOptions options;
+    options.force_dem_without_granules = true;
+    const DamperResult r = run_damper(s, options);
+    const double w = 2 * M_PI * f, k = s.link.stiffness_N_per_m, c = s.link.damping_Ns_per_m;
+    const double closed = 20 * std::log10(std::abs(std::complex<double>(k, c * w)) /
+                                          std::abs(std::complex<double>(2 * k - s.link.mass_kg * w * w, 2 * c * w)));
+    EXPECT_NEAR(bare_transmissibility_dB(s.link, f), closed, 1e-9);
+    EXPECT_NEAR(r.transmissibility_dB, closed, 0.05) << f << " Hz";
+  }
 }
 
 TEST(Link, NoGranulesIsAnsweredByTheClosedForm) {
@@ -340,6 +362,30 @@ TEST(SettleSharing, SharedBedGivesTheSameResultAsAFreshRun) {
   EXPECT_EQ(shared.transmissibility_dB, fresh.transmissibility_dB);
   EXPECT_EQ(shared.energy.dissipated_friction_J, fresh.energy.dissipated_friction_J);
   EXPECT_EQ(shared.settle.steps, fresh.settle.steps);
+}
+
+}  // namespace
+}  // namespace granudamp
+
+namespace granudamp {
+namespace {
+
+// Issue: an overlap beyond the stated fraction of the radius stops the job with an error
+// naming the time, the step, the particle and the likely cause.
+TEST(RunChecks, OverlapBeyondTheLimitStopsWithTimeStepParticleAndCause) {
+  ParticleScene s = testing::head_on_pair(0.1, 0.5, NormalTension::clip);
+  s.particles[1].position_m.x() = s.particles[0].position_m.x() + 0.6 * 3e-3;  // 40 % of d
+  s.numerics.duration_s = 1e-5;
+  try {
+    run_particles(s);
+    FAIL() << "expected the overlap check to stop the run";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    for (const char* part : {"t = ", "step ", "particle 0", "particle 1", "max_overlap_fraction",
+                             "likely cause"}) {
+      EXPECT_NE(what.find(part), std::string::npos) << part << " missing from: " << what;
+    }
+  }
 }
 
 }  // namespace
