@@ -21,7 +21,10 @@ namespace granudamp {
 namespace {
 
 constexpr double kStepsPerContact = 50.0;
-constexpr double kStabilitySafety = 0.2;
+// Half the bound: the tangential mode of a Tsuji-damped contact with e = 0.04 is
+// overdamped (zeta about 4.7), and at half its bound the explicit update still relaxes it
+// without overshoot (c dt / m_eff <= 1).
+constexpr double kStabilitySafety = 0.5;
 constexpr double kRayleighFraction = 0.3;
 
 double rayleigh_time_s(const Material& m, double radius_m) {

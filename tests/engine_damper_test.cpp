@@ -186,7 +186,7 @@ TEST(TimeStep, StepAboveStabilityBoundIsRefusedWithTheBound) {
 
 TEST(TimeStep, AutoStepIsWellInsideTheBoundAndResolvesContacts) {
   const TimeStepBounds b = time_step_bounds(small_damper(20));
-  EXPECT_LE(b.auto_time_step_s, 0.2 * b.stability_bound_s);
+  EXPECT_LE(b.auto_time_step_s, 0.5 * b.stability_bound_s);  // kStabilitySafety
   EXPECT_LE(b.auto_time_step_s, b.contact_time_s / 50);
   EXPECT_GT(b.auto_time_step_s, 0.0);
 }
