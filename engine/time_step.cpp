@@ -68,6 +68,20 @@ void finish(TimeStepBounds& b) {
                                  kRayleighFraction * b.rayleigh_time_s});
 }
 
+// How many granules a damper scene will hold, without building its packing: the count,
+// the mass over a granule's mass, or the fill ratio times the bore's volume at a solid
+// fraction of 0.64 (random close packing, above what the lattice places): an upper
+// estimate, which keeps the bound on the safe side.
+double expected_granule_count(const DamperScene& s) {
+  const double r = 0.5 * s.granules.diameter_m;
+  const double granule_volume = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  if (s.granules.count) return *s.granules.count;
+  if (s.granules.mass_kg) return *s.granules.mass_kg / (s.granules.material.density_kg_m3 * granule_volume);
+  const double R = 0.5 * s.link.inner_diameter_m;
+  const double bore = std::numbers::pi * R * R * s.link.length_m;
+  return s.granules.fill_ratio.value_or(1.0) * 0.64 * bore / granule_volume;
+}
+
 }  // namespace
 
 TimeStepBounds time_step_bounds(const DamperScene& s) {
@@ -98,11 +112,20 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
   bound_contact({gw.E_star_Pa, gw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s,
                 s.effects.rotation, b);
   if (s.link.model != LinkModel::prescribed) {
-    // The link oscillator is integrated by the same explicit scheme.
+    // The link oscillator is integrated by the same explicit scheme, and it is the other
+    // body of every granule-wall contact: its stiffness is the isolators' plus, at worst,
+    // every granule pressing on it at the peak overlap of the expected impact (a light
+    // link on a heavy bed is limited by this, not by the granules).
+    const HertzImpact impact = hertz_impact(gw.E_star_Pa, r, mass, b.expected_max_speed_m_s);
+    const double k_n = 4.0 / 3.0 * gw.E_star_Pa * std::sqrt(r);
+    const double k_contact = 1.5 * k_n * std::sqrt(impact.peak_overlap_m);
+    const double c_contact = alpha * std::sqrt(mass * k_n) * std::sqrt(std::sqrt(impact.peak_overlap_m));
+    const double granules = expected_granule_count(s);
     const double n = s.link.model == LinkModel::two_isolator ? 2.0 : 1.0;
-    const double omega = std::sqrt(n * s.link.stiffness_N_per_m / s.link.mass_kg);
-    const double zeta = n * s.link.damping_Ns_per_m /
-                        (2 * std::sqrt(n * s.link.stiffness_N_per_m * s.link.mass_kg));
+    const double k = n * s.link.stiffness_N_per_m + granules * k_contact;
+    const double c = n * s.link.damping_Ns_per_m + granules * c_contact;
+    const double omega = std::sqrt(k / s.link.mass_kg);
+    const double zeta = c / (2 * std::sqrt(k * s.link.mass_kg));
     b.stability_bound_s =
         std::min(b.stability_bound_s, 2 * (std::sqrt(1 + zeta * zeta) - zeta) / omega);
   }
