@@ -4,11 +4,16 @@
 // PRAGMA user_version and migrated on open. Every method is one transaction: a process
 // killed at any instant (kill -9) leaves either the state before or after the call.
 //
-// Safe to use from several threads and processes at once, one Store object per thread.
+// Safe to use from several threads and processes at once, one Store object per thread
+// (a Store shared by threads is safe too, its calls taking turns). Every failure is a
+// StoreError naming the file.
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "results/error.hpp"
 
 namespace granudamp::results {
 
@@ -17,25 +22,27 @@ const char* to_string(JobStatus status);
 
 // One job of a sweep as the sweeper hands it over: a complete scene, its identity.
 struct NewJob {
-  std::string identity;      // hex hash of canonical scene JSON + engine model version
-  std::string scene_json;    // canonical scene JSON
-  std::string settle_key;    // hex hash of the scene's settle inputs ("" if none)
+  std::string identity;    // hex hash of canonical scene JSON + engine model version
+  std::string scene_json;  // canonical scene JSON
+  std::string settle_key;  // hex hash of the scene's settle inputs ("" if none)
   // Swept parameters of this job, path -> value, for the results view's columns.
   std::vector<std::pair<std::string, double>> parameters;
-  int repeat = 0;            // 0 .. repeats-1
+  int repeat = 0;  // 0 .. repeats-1
 };
 
 struct JobRecord {
   std::int64_t job_id = 0;
   std::int64_t sweep_id = 0;
-  int index = 0;             // position in the sweep's expansion order
+  int index = 0;  // position in the sweep's expansion order
+  int repeat = 0;
   std::string identity, scene_json, settle_key;
   JobStatus status = JobStatus::queued;
   int attempts = 0;
-  double progress = 0;       // 0-1
-  bool reused = false;       // result taken from an earlier job with the same identity
+  double progress = 0;           // 0-1
+  bool reused = false;           // result taken from an earlier job with the same identity
+  std::int64_t reused_from = 0;  // that job (0 if not reused)
   std::string error;
-  std::string worker;        // who holds the lease
+  std::string worker;  // who holds the lease
   double lease_expires_unix_s = 0;
   double queued_unix_s = 0, started_unix_s = 0, finished_unix_s = 0;
 };
@@ -46,7 +53,9 @@ struct SweepCounts {
 };
 
 // A finished job's output. `scalars` are every scalar of the engine's result (dotted
-// names, e.g. "transmissibility_dB", "energy.dissipated_normal_J").
+// names, e.g. "transmissibility_dB", "energy.dissipated_normal_J"; booleans as 0/1).
+// results_view reads transmissibility_dB, bare_transmissibility_dB, damping_effect_dB,
+// steps, granule_mass_kg and granule_count among them.
 struct JobOutput {
   std::string result_json;
   std::vector<std::pair<std::string, double>> scalars;
@@ -66,43 +75,56 @@ class Store {
 
   // Creates a sweep and queues its jobs in one transaction; a job whose identity already
   // has a succeeded result (in any sweep) is stored as succeeded, reused, pointing at it.
-  // If a sweep with the same name and description hash exists, returns it unchanged
-  // (resume): no job is added twice.
+  // If a sweep with the same name and description hash (sha256_hex of description_json,
+  // compared byte for byte: pass it canonical) exists, returns it unchanged (resume): no
+  // job is added twice. description_json and every scene_json must be valid JSON.
   std::int64_t create_sweep(const std::string& name, const std::string& description_json,
                             const std::vector<NewJob>& jobs);
 
-  // Atomically hands the oldest queued job of `sweep_id` (any sweep if 0) to `worker`
-  // with a lease of `lease_s` seconds; first requeues jobs whose lease expired.
+  // Atomically hands the oldest queued job of `sweep_id` (any sweep if 0; lowest index,
+  // earlier sweeps first) to `worker` with a lease of `lease_s` seconds: running, attempts
+  // + 1, started now. First requeues every running job whose lease has expired (attempts
+  // kept, worker cleared). Two callers never get the same job.
   std::optional<JobRecord> claim_job(const std::string& worker, double lease_s,
                                      std::int64_t sweep_id = 0);
-  // False if the lease is no longer this worker's (expired and reclaimed, or cancelled).
-  bool renew_lease(std::int64_t job_id, const std::string& worker, double lease_s,
-                   double progress);
-  void finish_job(std::int64_t job_id, const std::string& worker, const JobOutput& output);
-  void fail_job(std::int64_t job_id, const std::string& worker, const std::string& error);
+  // renew_lease, finish_job, fail_job and release_job act only while the job is running
+  // under `worker`, and return whether they did: false means the lease is no longer this
+  // worker's (it expired and another worker claimed the job, or the sweep was cancelled),
+  // and nothing was written. A lease that expired but was not yet reclaimed still counts.
+  //
+  // renew_lease: the lease to now + lease_s, and progress (0-1; NaN leaves it as it was).
+  bool renew_lease(std::int64_t job_id, const std::string& worker, double lease_s, double progress);
+  // Status succeeded with result, scalars and series, in one transaction; queued jobs with
+  // the same identity become reused from this one.
+  bool finish_job(std::int64_t job_id, const std::string& worker, const JobOutput& output);
+  bool fail_job(std::int64_t job_id, const std::string& worker, const std::string& error);
   // Running and queued jobs of the sweep become cancelled.
   void cancel_sweep(std::int64_t sweep_id);
   bool sweep_cancelled(std::int64_t sweep_id);
   // A running job back to queued (e.g. on shutdown), keeping its attempts.
-  void release_job(std::int64_t job_id, const std::string& worker);
+  bool release_job(std::int64_t job_id, const std::string& worker);
 
   SweepCounts counts(std::int64_t sweep_id);
   std::optional<JobRecord> job(std::int64_t job_id);
   std::vector<JobRecord> jobs(std::int64_t sweep_id);
+  // A reused job answers with its source's result and series; no result: nullopt / {}.
   std::optional<std::string> result_json(std::int64_t job_id);
   std::vector<double> series(std::int64_t job_id);
 
   // The flat results table (the SQL view `results_view`): one row per job, the swept
   // parameters as columns named by path with '.' -> '_', beside job_id, sweep_id, status,
   // reused, transmissibility_dB, bare_transmissibility_dB, damping_effect_dB, steps,
-  // wall_time_s. sweep_id 0: all sweeps.
+  // wall_time_s; after the view's columns, one per swept path the view lacks (from the
+  // job's parameters). Rows in expansion order. Numbers are their shortest round-trip
+  // text. sweep_id 0: all sweeps.
   struct Table {
     std::vector<std::string> columns;
     std::vector<std::vector<std::optional<std::string>>> rows;  // text form; null = NULL
   };
   Table results_table(std::int64_t sweep_id = 0);
 
-  // Settled beds shared between jobs (opaque blobs keyed by settle_key).
+  // Settled beds shared between jobs (opaque blobs keyed by settle_key). The first bed
+  // put under a key is kept: beds with the same key are the same by construction.
   void put_settled_bed(const std::string& settle_key, const std::string& blob);
   std::optional<std::string> settled_bed(const std::string& settle_key);
 

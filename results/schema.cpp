@@ -1,0 +1,156 @@
+#include "results/schema.hpp"
+
+#include <array>
+
+namespace granudamp::results::schema {
+namespace {
+
+// Version 1: the tables. Times are Unix seconds (REAL); a column that only has a value in
+// some states is NULL outside them. The CHECKs are the invariants the store's methods
+// keep, so a bug or a hand edit in the sqlite3 shell that breaks one fails loudly.
+constexpr std::string_view kTables = R"sql(
+CREATE TABLE sweeps (
+  id               INTEGER PRIMARY KEY,
+  name             TEXT NOT NULL CHECK (name <> ''),
+  description_json TEXT NOT NULL
+                   CONSTRAINT description_json_is_json CHECK (json_valid(description_json)),
+  description_hash TEXT NOT NULL,  -- sha256_hex(description_json): name + hash is the resume key
+  created_unix_s   REAL NOT NULL,
+  cancelled        INTEGER NOT NULL DEFAULT 0 CHECK (cancelled IN (0, 1)),
+  UNIQUE (name, description_hash)
+);
+
+CREATE TABLE jobs (
+  id                   INTEGER PRIMARY KEY,  -- increases in expansion order
+  sweep_id             INTEGER NOT NULL REFERENCES sweeps (id) ON DELETE CASCADE,
+  job_index            INTEGER NOT NULL,     -- position in the sweep's expansion
+  repeat               INTEGER NOT NULL DEFAULT 0,
+  identity             TEXT NOT NULL CHECK (identity <> ''),
+  -- json_valid: results_view reads the scene with json_extract, which fails on bad JSON.
+  scene_json           TEXT NOT NULL CONSTRAINT scene_json_is_json CHECK (json_valid(scene_json)),
+  settle_key           TEXT,
+  status               TEXT NOT NULL DEFAULT 'queued'
+                       CHECK (status IN ('queued', 'running', 'succeeded', 'failed', 'cancelled')),
+  attempts             INTEGER NOT NULL DEFAULT 0 CHECK (attempts >= 0),
+  progress             REAL NOT NULL DEFAULT 0 CHECK (progress BETWEEN 0 AND 1),
+  reused               INTEGER NOT NULL DEFAULT 0 CHECK (reused IN (0, 1)),
+  reused_from          INTEGER REFERENCES jobs (id),
+  error                TEXT,
+  worker               TEXT,  -- who holds (or last held) the lease
+  lease_expires_unix_s REAL,
+  queued_unix_s        REAL NOT NULL,
+  started_unix_s       REAL,
+  finished_unix_s      REAL,
+  UNIQUE (sweep_id, job_index),
+  CONSTRAINT reused_has_source CHECK ((reused = 1) = (reused_from IS NOT NULL)),
+  CONSTRAINT running_has_lease
+    CHECK (status <> 'running' OR (worker IS NOT NULL AND lease_expires_unix_s IS NOT NULL))
+);
+-- claim_job: the oldest queued job, of one sweep or of all; and the running jobs whose
+-- lease has expired (as many as there are workers, so no index on the lease).
+CREATE INDEX jobs_by_status ON jobs (status, sweep_id, job_index);
+-- create_sweep and finish_job: a succeeded job with the same identity.
+CREATE INDEX jobs_by_identity ON jobs (identity, status);
+-- the foreign key reused_from, checked when a job is deleted.
+CREATE INDEX jobs_by_reused_from ON jobs (reused_from) WHERE reused_from IS NOT NULL;
+
+-- The swept parameters of each job, in the order of the sweep's axes (position).
+CREATE TABLE job_parameters (
+  job_id   INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+  path     TEXT NOT NULL,  -- dotted scene path, e.g. granules.mass_kg
+  position INTEGER NOT NULL,
+  value    REAL NOT NULL,
+  PRIMARY KEY (job_id, path)
+) WITHOUT ROWID;
+
+-- A succeeded job's output. A reused job has none of its own: it points at its source.
+CREATE TABLE results (
+  job_id      INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+  result_json TEXT NOT NULL,
+  wall_time_s REAL NOT NULL
+);
+-- Every scalar of result_json by dotted name (transmissibility_dB, energy.dissipated_normal_J).
+CREATE TABLE result_scalars (
+  job_id INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+  name   TEXT NOT NULL,
+  value  REAL NOT NULL,
+  PRIMARY KEY (job_id, name)
+) WITHOUT ROWID;
+-- t, z1, z2, floor, ceiling and wall force per sample, encoded by results/series_codec.hpp.
+CREATE TABLE series (
+  job_id INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+  blob   BLOB NOT NULL
+);
+
+-- Settled packings shared by jobs whose settle inputs agree (opaque to the store).
+CREATE TABLE settled_beds (
+  settle_key     TEXT PRIMARY KEY,
+  blob           BLOB NOT NULL,
+  created_unix_s REAL NOT NULL
+);
+)sql";
+
+// Version 2: the flat view for the sqlite3 shell. Kept apart from the tables so that a
+// change to it is a step that drops and recreates it, never touching data.
+//
+// Parameters come from the job's scene, so they exist for every job, swept or not, queued
+// or done. Where the scene gives one of a group of alternatives, the others are derived:
+// acceleration and amplitude from each other (A = a (2 pi f)^2, docs/scenes.md), granule
+// mass and count from the engine's realised granule_mass_kg / granule_count once the job
+// has a result. A reused job shows its source's figures.
+constexpr std::string_view kResultsView = R"sql(
+CREATE VIEW results_view AS
+SELECT
+  j.id AS job_id,
+  j.sweep_id,
+  j.status,
+  j.reused,
+  COALESCE(json_extract(j.scene_json, '$.granules.mass_kg'),
+           (SELECT value FROM result_scalars
+             WHERE job_id = j.source_id AND name = 'granule_mass_kg')) AS granules_mass_kg,
+  json_extract(j.scene_json, '$.granules.fill_ratio') AS granules_fill_ratio,
+  COALESCE(json_extract(j.scene_json, '$.granules.count'),
+           CAST((SELECT value FROM result_scalars
+                  WHERE job_id = j.source_id AND name = 'granule_count') AS INTEGER))
+    AS granules_count,
+  COALESCE(json_extract(j.scene_json, '$.excitation.acceleration_m_s2'),
+           json_extract(j.scene_json, '$.excitation.amplitude_m')
+             * (6.283185307179586 * json_extract(j.scene_json, '$.excitation.frequency_Hz'))
+             * (6.283185307179586 * json_extract(j.scene_json, '$.excitation.frequency_Hz')))
+    AS excitation_acceleration_m_s2,
+  COALESCE(json_extract(j.scene_json, '$.excitation.amplitude_m'),
+           json_extract(j.scene_json, '$.excitation.acceleration_m_s2')
+             / (6.283185307179586 * json_extract(j.scene_json, '$.excitation.frequency_Hz'))
+             / (6.283185307179586 * json_extract(j.scene_json, '$.excitation.frequency_Hz')))
+    AS excitation_amplitude_m,
+  json_extract(j.scene_json, '$.excitation.frequency_Hz') AS excitation_frequency_Hz,
+  json_extract(j.scene_json, '$.link.length_m') AS link_length_m,
+  json_extract(j.scene_json, '$.granules.friction_wall') AS granules_friction_wall,
+  json_extract(j.scene_json, '$.granules.friction_granule') AS granules_friction_granule,
+  json_extract(j.scene_json, '$.granules.diameter_m') AS granules_diameter_m,
+  json_extract(j.scene_json, '$.numerics.seed') AS numerics_seed,
+  (SELECT value FROM result_scalars
+    WHERE job_id = j.source_id AND name = 'transmissibility_dB') AS transmissibility_dB,
+  (SELECT value FROM result_scalars
+    WHERE job_id = j.source_id AND name = 'bare_transmissibility_dB') AS bare_transmissibility_dB,
+  (SELECT value FROM result_scalars
+    WHERE job_id = j.source_id AND name = 'damping_effect_dB') AS damping_effect_dB,
+  CAST((SELECT value FROM result_scalars
+         WHERE job_id = j.source_id AND name = 'steps') AS INTEGER) AS steps,
+  r.wall_time_s
+FROM (SELECT *, COALESCE(reused_from, id) AS source_id FROM jobs) AS j
+LEFT JOIN results AS r ON r.job_id = j.source_id;
+)sql";
+
+constexpr std::array<Migration, 2> kMigrations = {{
+    {1, "create the tables", kTables},
+    {2, "create results_view", kResultsView},
+}};
+
+}  // namespace
+
+std::span<const Migration> migrations() {
+  return kMigrations;
+}
+
+}  // namespace granudamp::results::schema

@@ -1,0 +1,720 @@
+#include "results/store.hpp"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <string_view>
+#include <thread>
+#include <unordered_map>
+
+#include "results/digest.hpp"
+#include "results/schema.hpp"
+#include "results/series_codec.hpp"
+
+namespace granudamp::results {
+namespace {
+
+// How long a call waits for another connection's write lock before giving up. Writes are
+// single short transactions, so a wait this long means something is stuck.
+constexpr int kBusyTimeout_ms = 10'000;
+constexpr std::size_t kSeriesColumns = 6;  // t, z1, z2, floor, ceiling, wall force
+
+double now_unix_s() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// The shortest text that reads back to the same double.
+std::string number_text(double value) {
+  char buffer[32];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+  return std::string(buffer, ec == std::errc() ? end : buffer);
+}
+
+// One prepared statement; every failure a StoreError naming the file and what was done.
+class Statement {
+ public:
+  Statement(sqlite3* db, std::string_view sql, const std::string& where) : db_(db), where_(where) {
+    if (sqlite3_prepare_v2(db, sql.data(), static_cast<int>(sql.size()), &statement_, nullptr) !=
+        SQLITE_OK) {
+      fail("preparing");
+    }
+  }
+  ~Statement() { sqlite3_finalize(statement_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& bind(int at, double value) {
+    return check(sqlite3_bind_double(statement_, at, value));
+  }
+  Statement& bind(int at, std::int64_t value) {
+    return check(sqlite3_bind_int64(statement_, at, value));
+  }
+  Statement& bind(int at, int value) { return check(sqlite3_bind_int(statement_, at, value)); }
+  Statement& bind(int at, std::string_view text) {
+    return check(sqlite3_bind_text64(statement_, at, text.data(), text.size(), SQLITE_TRANSIENT,
+                                     SQLITE_UTF8));
+  }
+  Statement& bind(int at, const char* text) { return bind(at, std::string_view(text)); }
+  Statement& bind(int at, const std::string& text) { return bind(at, std::string_view(text)); }
+  Statement& bind_blob(int at, std::string_view bytes) {
+    return check(sqlite3_bind_blob64(statement_, at, bytes.data(), bytes.size(), SQLITE_TRANSIENT));
+  }
+  Statement& bind_null(int at) { return check(sqlite3_bind_null(statement_, at)); }
+  // "" as NULL: for the optional text columns.
+  Statement& bind_text_or_null(int at, std::string_view text) {
+    return text.empty() ? bind_null(at) : bind(at, text);
+  }
+
+  // True with a row to read, false when done.
+  bool step() {
+    const int rc = sqlite3_step(statement_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    fail("running");
+  }
+  // Runs a statement that returns no rows.
+  void run() {
+    while (step()) {
+    }
+  }
+  void reset() {
+    sqlite3_reset(statement_);
+    sqlite3_clear_bindings(statement_);
+  }
+
+  int columns() const { return sqlite3_column_count(statement_); }
+  std::string name(int column) const { return sqlite3_column_name(statement_, column); }
+  bool null(int column) const { return sqlite3_column_type(statement_, column) == SQLITE_NULL; }
+  std::int64_t integer(int column) const { return sqlite3_column_int64(statement_, column); }
+  double real(int column) const { return sqlite3_column_double(statement_, column); }
+  std::string text(int column) const {
+    const auto* bytes = sqlite3_column_text(statement_, column);
+    return bytes ? std::string(reinterpret_cast<const char*>(bytes),
+                               static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
+                 : std::string();
+  }
+  std::string blob(int column) const {
+    const auto* bytes = static_cast<const char*>(sqlite3_column_blob(statement_, column));
+    return bytes ? std::string(bytes,
+                               static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
+                 : std::string();
+  }
+  // The value as results_table shows it: NULL as nullopt, numbers in shortest form.
+  std::optional<std::string> display(int column) const {
+    switch (sqlite3_column_type(statement_, column)) {
+      case SQLITE_NULL:
+        return std::nullopt;
+      case SQLITE_INTEGER:
+        return std::to_string(integer(column));
+      case SQLITE_FLOAT:
+        return number_text(real(column));
+      default:
+        return text(column);
+    }
+  }
+
+ private:
+  Statement& check(int rc) {
+    if (rc != SQLITE_OK) fail("binding a value for");
+    return *this;
+  }
+  [[noreturn]] void fail(const char* doing) const {
+    throw StoreError(where_ + ": " + doing + " \"" + first_line(sqlite3_sql(statement_)) +
+                     "\": " + sqlite3_errmsg(db_));
+  }
+  static std::string first_line(const char* sql) {
+    std::string_view text = sql ? sql : "";
+    while (!text.empty() && (text.front() == '\n' || text.front() == ' ')) text.remove_prefix(1);
+    return std::string(text.substr(0, text.find('\n')));
+  }
+  sqlite3* db_;
+  const std::string& where_;
+  sqlite3_stmt* statement_ = nullptr;
+};
+
+const char* const kStatusNames[] = {"queued", "running", "succeeded", "failed", "cancelled"};
+
+JobStatus status_from(const std::string& text, const std::string& where) {
+  for (int i = 0; i < 5; ++i) {
+    if (text == kStatusNames[i]) return static_cast<JobStatus>(i);
+  }
+  throw StoreError(where + ": a job has the unknown status \"" + text + "\"");
+}
+
+// The columns job_record reads, in its order.
+constexpr std::string_view kJobColumns =
+    "id, sweep_id, job_index, repeat, identity, scene_json, settle_key, status, attempts, "
+    "progress, reused, reused_from, error, worker, lease_expires_unix_s, queued_unix_s, "
+    "started_unix_s, finished_unix_s";
+
+JobRecord job_record(const Statement& row, const std::string& where) {
+  JobRecord job;
+  job.job_id = row.integer(0);
+  job.sweep_id = row.integer(1);
+  job.index = static_cast<int>(row.integer(2));
+  job.repeat = static_cast<int>(row.integer(3));
+  job.identity = row.text(4);
+  job.scene_json = row.text(5);
+  job.settle_key = row.text(6);
+  job.status = status_from(row.text(7), where);
+  job.attempts = static_cast<int>(row.integer(8));
+  job.progress = row.real(9);
+  job.reused = row.integer(10) != 0;
+  job.reused_from = row.integer(11);
+  job.error = row.text(12);
+  job.worker = row.text(13);
+  job.lease_expires_unix_s = row.real(14);
+  job.queued_unix_s = row.real(15);
+  job.started_unix_s = row.real(16);
+  job.finished_unix_s = row.real(17);
+  return job;
+}
+
+void exec(sqlite3* db, std::string_view sql, const std::string& where, const std::string& doing) {
+  char* message = nullptr;
+  if (sqlite3_exec(db, std::string(sql).c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
+    const std::string text = message ? message : sqlite3_errmsg(db);
+    sqlite3_free(message);
+    throw StoreError(where + ": " + doing + ": " + text);
+  }
+}
+
+// A transaction that rolls back unless committed. Writers take the write lock at BEGIN
+// (IMMEDIATE), so they queue on busy_timeout instead of failing when a read would have to
+// become a write under another writer.
+class Transaction {
+ public:
+  enum Kind { read, write };
+  Transaction(sqlite3* db, const std::string& where, Kind kind) : db_(db), where_(where) {
+    exec(db_, kind == write ? "BEGIN IMMEDIATE" : "BEGIN", where_, "starting a transaction");
+  }
+  ~Transaction() {
+    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  void commit() {
+    exec(db_, "COMMIT", where_, "committing");
+    done_ = true;
+  }
+
+ private:
+  sqlite3* db_;
+  const std::string& where_;
+  bool done_ = false;
+};
+
+}  // namespace
+
+const char* to_string(JobStatus status) {
+  return kStatusNames[static_cast<int>(status)];
+}
+
+struct Store::Impl {
+  std::string path;
+  sqlite3* db = nullptr;
+  std::mutex mutex;  // one call at a time on this connection
+
+  explicit Impl(const std::string& file);
+  ~Impl() { sqlite3_close_v2(db); }
+
+  void exec(std::string_view sql, const std::string& doing) { results::exec(db, sql, path, doing); }
+  std::int64_t pragma_integer(const char* pragma) {
+    Statement statement(db, std::string("PRAGMA ") + pragma, path);
+    return statement.step() ? statement.integer(0) : 0;
+  }
+  void enter_wal_mode();
+  void migrate();
+  void requeue_expired(double now);
+  std::int64_t reuse_source(const std::string& identity);
+};
+
+Store::Impl::Impl(const std::string& file) : path(file) {
+  const int rc =
+      sqlite3_open_v2(file.c_str(), &db,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_EXRESCODE, nullptr);
+  if (rc != SQLITE_OK) {
+    const std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+    sqlite3_close_v2(db);
+    db = nullptr;
+    throw StoreError(file + ": cannot open the results database: " + message);
+  }
+  try {
+    sqlite3_busy_timeout(db, kBusyTimeout_ms);
+    // Read-only checks first, in one snapshot (another process may be migrating the file
+    // this instant): a file this code must refuse is left exactly as it was
+    // (journal_mode=WAL below would rewrite its header).
+    {
+      Transaction snapshot(db, path, Transaction::read);
+      const std::int64_t version = pragma_integer("user_version");
+      const int current = Store::schema_version();
+      if (version > current) {
+        throw StoreError(file + ": schema version " + std::to_string(version) +
+                         " is newer than this granudamp understands (" + std::to_string(current) +
+                         "); it was written by a newer granudamp: use that, or another --db "
+                         "file. The file was not changed");
+      }
+      if (version == 0 && Statement(db, "SELECT 1 FROM sqlite_schema LIMIT 1", path).step()) {
+        throw StoreError(file +
+                         ": an SQLite database that is not a granudamp store (it has tables but "
+                         "no schema version); choose another --db file. The file was not changed");
+      }
+      snapshot.commit();
+    }
+    enter_wal_mode();
+    // FULL: a commit is on disk before the call returns, so a finished result survives a
+    // power cut as well as a kill -9. One fsync per call, small beside a job's run time.
+    exec("PRAGMA synchronous = FULL", "setting synchronous");
+    migrate();
+    exec("PRAGMA foreign_keys = ON", "enabling foreign keys");
+    if (pragma_integer("foreign_keys") != 1) {
+      throw StoreError(file + ": this SQLite cannot enforce foreign keys");
+    }
+  } catch (...) {
+    sqlite3_close_v2(db);
+    db = nullptr;
+    throw;
+  }
+}
+
+// Switching a file to WAL takes an exclusive lock, and SQLite answers "database is locked"
+// at once rather than waiting on busy_timeout when another connection holds the file (two
+// processes opening a new store together), so the wait is here.
+void Store::Impl::enter_wal_mode() {
+  const auto give_up =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(kBusyTimeout_ms);
+  for (;;) {
+    sqlite3_stmt* statement = nullptr;
+    int rc = sqlite3_prepare_v2(db, "PRAGMA journal_mode = WAL", -1, &statement, nullptr);
+    std::string mode;
+    if (rc == SQLITE_OK) {
+      rc = sqlite3_step(statement);
+      if (rc == SQLITE_ROW) {
+        mode = reinterpret_cast<const char*>(sqlite3_column_text(statement, 0));
+        rc = SQLITE_OK;
+      }
+    }
+    sqlite3_finalize(statement);
+    if (rc == SQLITE_OK && mode == "wal") return;
+    if (rc == SQLITE_OK) {
+      throw StoreError(path + ": cannot switch to WAL mode (the journal mode stays \"" + mode +
+                       "\"); the store needs a file on a local disk");
+    }
+    if ((rc & 0xff) != SQLITE_BUSY || std::chrono::steady_clock::now() > give_up) {
+      throw StoreError(path + ": switching to WAL mode: " + sqlite3_errmsg(db));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+// Each missing step in its own transaction, re-reading the version under the write lock
+// so that two processes opening an old file at once apply every step exactly once. Steps
+// run with foreign_keys off (it cannot change inside a transaction, and SQLite's recipe
+// for rebuilding a table needs it off) and are checked with foreign_key_check before
+// they commit.
+void Store::Impl::migrate() {
+  for (const schema::Migration& step : schema::migrations()) {
+    if (pragma_integer("user_version") >= step.version) continue;
+    Transaction transaction(db, path, Transaction::write);
+    const std::int64_t version = pragma_integer("user_version");
+    if (version >= step.version) continue;
+    if (version != step.version - 1) {
+      throw StoreError(path + ": schema version " + std::to_string(version) +
+                       " cannot be migrated by step " + std::to_string(step.version));
+    }
+    const std::string doing = "migrating to schema version " + std::to_string(step.version) + " (" +
+                              std::string(step.summary) + ")";
+    exec(step.sql, doing);
+    if (Statement(db, "PRAGMA foreign_key_check", path).step()) {
+      throw StoreError(path + ": " + doing + " left rows that break a foreign key");
+    }
+    exec("PRAGMA user_version = " + std::to_string(step.version), doing);
+    transaction.commit();
+  }
+}
+
+// Inside a write transaction.
+void Store::Impl::requeue_expired(double now) {
+  Statement(db,
+            "UPDATE jobs SET status = 'queued', worker = NULL, lease_expires_unix_s = NULL, "
+            "progress = 0 WHERE status = 'running' AND lease_expires_unix_s < ?1",
+            path)
+      .bind(1, now)
+      .run();
+}
+
+// The job whose result a job with this identity can reuse, 0 if none: the first that
+// succeeded by running (never a reused one, so a chain is one link long).
+std::int64_t Store::Impl::reuse_source(const std::string& identity) {
+  Statement source(db,
+                   "SELECT id FROM jobs WHERE identity = ?1 AND status = 'succeeded' AND "
+                   "reused = 0 ORDER BY id LIMIT 1",
+                   path);
+  source.bind(1, identity);
+  return source.step() ? source.integer(0) : 0;
+}
+
+Store::Store(const std::string& path) : impl_(new Impl(path)) {}
+Store::~Store() {
+  delete impl_;
+}
+
+int Store::schema_version() {
+  return schema::migrations().back().version;
+}
+
+std::int64_t Store::create_sweep(const std::string& name, const std::string& description_json,
+                                 const std::vector<NewJob>& jobs) {
+  std::lock_guard lock(impl_->mutex);
+  const std::string hash = sha256_hex(description_json);
+  Transaction transaction(impl_->db, impl_->path, Transaction::write);
+  Statement existing(impl_->db, "SELECT id FROM sweeps WHERE name = ?1 AND description_hash = ?2",
+                     impl_->path);
+  existing.bind(1, name).bind(2, hash);
+  if (existing.step()) return existing.integer(0);  // resume; nothing to commit
+
+  const double now = now_unix_s();
+  Statement sweep(impl_->db,
+                  "INSERT INTO sweeps (name, description_json, description_hash, created_unix_s) "
+                  "VALUES (?1, ?2, ?3, ?4)",
+                  impl_->path);
+  sweep.bind(1, name).bind(2, description_json).bind(3, hash).bind(4, now).run();
+  const std::int64_t sweep_id = sqlite3_last_insert_rowid(impl_->db);
+
+  Statement job(impl_->db,
+                "INSERT INTO jobs (sweep_id, job_index, repeat, identity, scene_json, settle_key, "
+                "status, progress, reused, reused_from, queued_unix_s, finished_unix_s) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+                impl_->path);
+  Statement parameter(impl_->db,
+                      "INSERT INTO job_parameters (job_id, path, position, value) "
+                      "VALUES (?1, ?2, ?3, ?4)",
+                      impl_->path);
+  for (std::size_t index = 0; index < jobs.size(); ++index) {
+    const NewJob& new_job = jobs[index];
+    const std::int64_t source = impl_->reuse_source(new_job.identity);
+    job.reset();
+    job.bind(1, sweep_id)
+        .bind(2, static_cast<std::int64_t>(index))
+        .bind(3, new_job.repeat)
+        .bind(4, new_job.identity)
+        .bind(5, new_job.scene_json)
+        .bind_text_or_null(6, new_job.settle_key)
+        .bind(7, source ? "succeeded" : "queued")
+        .bind(8, source ? 1.0 : 0.0)
+        .bind(9, source ? 1 : 0)
+        .bind(11, now);
+    if (source) job.bind(10, source).bind(12, now);
+    job.run();
+    const std::int64_t job_id = sqlite3_last_insert_rowid(impl_->db);
+    for (std::size_t position = 0; position < new_job.parameters.size(); ++position) {
+      const auto& [path, value] = new_job.parameters[position];
+      parameter.reset();
+      parameter.bind(1, job_id)
+          .bind(2, path)
+          .bind(3, static_cast<std::int64_t>(position))
+          .bind(4, value)
+          .run();
+    }
+  }
+  transaction.commit();
+  return sweep_id;
+}
+
+std::optional<JobRecord> Store::claim_job(const std::string& worker, double lease_s,
+                                          std::int64_t sweep_id) {
+  if (worker.empty() || !(lease_s > 0)) {
+    throw StoreError(impl_->path + ": claim_job needs a worker name and a lease > 0 s (got \"" +
+                     worker + "\", " + number_text(lease_s) + " s)");
+  }
+  std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, impl_->path, Transaction::write);
+  const double now = now_unix_s();
+  impl_->requeue_expired(now);
+  Statement claim(impl_->db,
+                  "UPDATE jobs SET status = 'running', worker = ?1, lease_expires_unix_s = ?2, "
+                  "attempts = attempts + 1, progress = 0, error = NULL, started_unix_s = ?3, "
+                  "finished_unix_s = NULL "
+                  "WHERE id = (SELECT id FROM jobs WHERE status = 'queued' "
+                  "AND (?4 = 0 OR sweep_id = ?4) ORDER BY sweep_id, job_index LIMIT 1) "
+                  "RETURNING " +
+                      std::string(kJobColumns),
+                  impl_->path);
+  claim.bind(1, worker).bind(2, now + lease_s).bind(3, now).bind(4, sweep_id);
+  std::optional<JobRecord> job;
+  if (claim.step()) job = job_record(claim, impl_->path);
+  claim.run();
+  transaction.commit();
+  return job;
+}
+
+bool Store::renew_lease(std::int64_t job_id, const std::string& worker, double lease_s,
+                        double progress) {
+  if (!(lease_s > 0)) {
+    throw StoreError(impl_->path + ": renew_lease needs a lease > 0 s, not " +
+                     number_text(lease_s));
+  }
+  std::lock_guard lock(impl_->mutex);
+  Statement renew(impl_->db,
+                  "UPDATE jobs SET lease_expires_unix_s = ?1, progress = COALESCE(?2, progress) "
+                  "WHERE id = ?3 AND status = 'running' AND worker = ?4",
+                  impl_->path);
+  renew.bind(1, now_unix_s() + lease_s).bind(3, job_id).bind(4, worker);
+  if (!std::isnan(progress)) renew.bind(2, std::clamp(progress, 0.0, 1.0));
+  renew.run();
+  return sqlite3_changes(impl_->db) == 1;
+}
+
+bool Store::finish_job(std::int64_t job_id, const std::string& worker, const JobOutput& output) {
+  // Everything that can be refused is checked before the transaction starts.
+  for (const auto& [name, value] : output.scalars) {
+    if (std::isnan(value)) {
+      throw StoreError(impl_->path + ": job " + std::to_string(job_id) + "'s result scalar " +
+                       name + " is NaN; a result holds numbers only");
+    }
+  }
+  const std::string series_blob = encode_series(output.series, kSeriesColumns);
+
+  std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, impl_->path, Transaction::write);
+  const double now = now_unix_s();
+  Statement finish(
+      impl_->db,
+      "UPDATE jobs SET status = 'succeeded', progress = 1, lease_expires_unix_s = NULL, "
+      "finished_unix_s = ?1 WHERE id = ?2 AND status = 'running' AND worker = ?3 "
+      "RETURNING identity",
+      impl_->path);
+  finish.bind(1, now).bind(2, job_id).bind(3, worker);
+  if (!finish.step()) return false;  // rolled back: not this worker's any more
+  const std::string identity = finish.text(0);
+  finish.run();
+
+  Statement(impl_->db, "INSERT INTO results (job_id, result_json, wall_time_s) VALUES (?1, ?2, ?3)",
+            impl_->path)
+      .bind(1, job_id)
+      .bind(2, output.result_json)
+      .bind(3, output.wall_time_s)
+      .run();
+  Statement scalar(impl_->db,
+                   "INSERT INTO result_scalars (job_id, name, value) VALUES (?1, ?2, ?3)",
+                   impl_->path);
+  for (const auto& [name, value] : output.scalars) {
+    scalar.reset();
+    scalar.bind(1, job_id).bind(2, name).bind(3, value).run();
+  }
+  Statement(impl_->db, "INSERT INTO series (job_id, blob) VALUES (?1, ?2)", impl_->path)
+      .bind(1, job_id)
+      .bind_blob(2, series_blob)
+      .run();
+  // Jobs queued with this identity (in this sweep or another) need not run any more.
+  Statement(impl_->db,
+            "UPDATE jobs SET status = 'succeeded', reused = 1, reused_from = ?1, progress = 1, "
+            "finished_unix_s = ?2 WHERE identity = ?3 AND status = 'queued'",
+            impl_->path)
+      .bind(1, job_id)
+      .bind(2, now)
+      .bind(3, identity)
+      .run();
+  transaction.commit();
+  return true;
+}
+
+bool Store::fail_job(std::int64_t job_id, const std::string& worker, const std::string& error) {
+  std::lock_guard lock(impl_->mutex);
+  Statement fail(impl_->db,
+                 "UPDATE jobs SET status = 'failed', error = ?1, lease_expires_unix_s = NULL, "
+                 "finished_unix_s = ?2 WHERE id = ?3 AND status = 'running' AND worker = ?4",
+                 impl_->path);
+  fail.bind(1, error).bind(2, now_unix_s()).bind(3, job_id).bind(4, worker).run();
+  return sqlite3_changes(impl_->db) == 1;
+}
+
+void Store::cancel_sweep(std::int64_t sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, impl_->path, Transaction::write);
+  Statement(impl_->db, "UPDATE sweeps SET cancelled = 1 WHERE id = ?1", impl_->path)
+      .bind(1, sweep_id)
+      .run();
+  if (sqlite3_changes(impl_->db) != 1) {
+    throw StoreError(impl_->path + ": there is no sweep " + std::to_string(sweep_id) +
+                     " to cancel");
+  }
+  Statement(impl_->db,
+            "UPDATE jobs SET status = 'cancelled', lease_expires_unix_s = NULL, "
+            "finished_unix_s = ?1 WHERE sweep_id = ?2 AND status IN ('queued', 'running')",
+            impl_->path)
+      .bind(1, now_unix_s())
+      .bind(2, sweep_id)
+      .run();
+  transaction.commit();
+}
+
+bool Store::sweep_cancelled(std::int64_t sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement sweep(impl_->db, "SELECT cancelled FROM sweeps WHERE id = ?1", impl_->path);
+  sweep.bind(1, sweep_id);
+  if (!sweep.step()) {
+    throw StoreError(impl_->path + ": there is no sweep " + std::to_string(sweep_id));
+  }
+  return sweep.integer(0) != 0;
+}
+
+bool Store::release_job(std::int64_t job_id, const std::string& worker) {
+  std::lock_guard lock(impl_->mutex);
+  Statement release(
+      impl_->db,
+      "UPDATE jobs SET status = 'queued', worker = NULL, lease_expires_unix_s = NULL, "
+      "progress = 0 WHERE id = ?1 AND status = 'running' AND worker = ?2",
+      impl_->path);
+  release.bind(1, job_id).bind(2, worker).run();
+  return sqlite3_changes(impl_->db) == 1;
+}
+
+SweepCounts Store::counts(std::int64_t sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement count(impl_->db,
+                  "SELECT status, count(*) FROM jobs WHERE ?1 = 0 OR sweep_id = ?1 GROUP BY status",
+                  impl_->path);
+  count.bind(1, sweep_id);
+  SweepCounts counts;
+  while (count.step()) {
+    const int n = static_cast<int>(count.integer(1));
+    switch (status_from(count.text(0), impl_->path)) {
+      case JobStatus::queued:
+        counts.queued = n;
+        break;
+      case JobStatus::running:
+        counts.running = n;
+        break;
+      case JobStatus::succeeded:
+        counts.succeeded = n;
+        break;
+      case JobStatus::failed:
+        counts.failed = n;
+        break;
+      case JobStatus::cancelled:
+        counts.cancelled = n;
+        break;
+    }
+  }
+  return counts;
+}
+
+std::optional<JobRecord> Store::job(std::int64_t job_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement job(impl_->db, "SELECT " + std::string(kJobColumns) + " FROM jobs WHERE id = ?1",
+                impl_->path);
+  job.bind(1, job_id);
+  if (!job.step()) return std::nullopt;
+  return job_record(job, impl_->path);
+}
+
+std::vector<JobRecord> Store::jobs(std::int64_t sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement job(impl_->db,
+                "SELECT " + std::string(kJobColumns) +
+                    " FROM jobs WHERE ?1 = 0 OR sweep_id = ?1 ORDER BY sweep_id, job_index",
+                impl_->path);
+  job.bind(1, sweep_id);
+  std::vector<JobRecord> jobs;
+  while (job.step()) jobs.push_back(job_record(job, impl_->path));
+  return jobs;
+}
+
+std::optional<std::string> Store::result_json(std::int64_t job_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement result(impl_->db,
+                   "SELECT r.result_json FROM jobs AS j JOIN results AS r "
+                   "ON r.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
+                   impl_->path);
+  result.bind(1, job_id);
+  if (!result.step()) return std::nullopt;
+  return result.text(0);
+}
+
+std::vector<double> Store::series(std::int64_t job_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement series(impl_->db,
+                   "SELECT s.blob FROM jobs AS j JOIN series AS s "
+                   "ON s.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
+                   impl_->path);
+  series.bind(1, job_id);
+  if (!series.step()) return {};
+  return decode_series(series.blob(0));
+}
+
+Store::Table Store::results_table(std::int64_t sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, impl_->path,
+                          Transaction::read);  // one snapshot for both queries
+  Table table;
+  std::unordered_map<std::int64_t, std::size_t> row_of_job;
+  Statement view(impl_->db,
+                 "SELECT * FROM results_view WHERE ?1 = 0 OR sweep_id = ?1 ORDER BY job_id",
+                 impl_->path);
+  view.bind(1, sweep_id);
+  for (int column = 0; column < view.columns(); ++column)
+    table.columns.push_back(view.name(column));
+  while (view.step()) {
+    row_of_job[view.integer(0)] = table.rows.size();
+    auto& row = table.rows.emplace_back();
+    for (int column = 0; column < view.columns(); ++column) row.push_back(view.display(column));
+  }
+
+  // Swept paths the view has no column for, in the order of the axes.
+  Statement parameters(impl_->db,
+                       "SELECT p.job_id, p.path, p.value FROM job_parameters AS p "
+                       "JOIN jobs AS j ON j.id = p.job_id WHERE ?1 = 0 OR j.sweep_id = ?1 "
+                       "ORDER BY j.sweep_id, p.position, p.job_id",
+                       impl_->path);
+  parameters.bind(1, sweep_id);
+  std::unordered_map<std::string, std::size_t> column_of_path;
+  const std::size_t view_columns = table.columns.size();
+  while (parameters.step()) {
+    const std::string path = parameters.text(1);
+    auto found = column_of_path.find(path);
+    if (found == column_of_path.end()) {
+      std::string name = path;
+      std::replace(name.begin(), name.end(), '.', '_');
+      const auto begin = table.columns.begin(), end = table.columns.end();
+      if (std::find(begin, begin + static_cast<std::ptrdiff_t>(view_columns), name) !=
+          begin + static_cast<std::ptrdiff_t>(view_columns)) {
+        continue;  // the view has it, from the scene
+      }
+      if (std::find(begin, end, name) != end) name = path;  // a.b_c and a_b.c: keep both
+      found = column_of_path.emplace(path, table.columns.size()).first;
+      table.columns.push_back(name);
+      for (auto& row : table.rows) row.emplace_back();
+    }
+    table.rows[row_of_job.at(parameters.integer(0))][found->second] =
+        number_text(parameters.real(2));
+  }
+  transaction.commit();
+  return table;
+}
+
+void Store::put_settled_bed(const std::string& settle_key, const std::string& blob) {
+  std::lock_guard lock(impl_->mutex);
+  Statement(impl_->db,
+            "INSERT INTO settled_beds (settle_key, blob, created_unix_s) VALUES (?1, ?2, ?3) "
+            "ON CONFLICT (settle_key) DO NOTHING",
+            impl_->path)
+      .bind(1, settle_key)
+      .bind_blob(2, blob)
+      .bind(3, now_unix_s())
+      .run();
+}
+
+std::optional<std::string> Store::settled_bed(const std::string& settle_key) {
+  std::lock_guard lock(impl_->mutex);
+  Statement bed(impl_->db, "SELECT blob FROM settled_beds WHERE settle_key = ?1", impl_->path);
+  bed.bind(1, settle_key);
+  if (!bed.step()) return std::nullopt;
+  return bed.blob(0);
+}
+
+}  // namespace granudamp::results
