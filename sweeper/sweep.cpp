@@ -1,0 +1,525 @@
+#include "sweeper/sweep.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "engine/error.hpp"
+#include "engine/simulate.hpp"
+#include "jsonschema/validator.hpp"
+#include "results/digest.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using nlohmann::json;
+
+// ---------------------------------------------------------------------------------------
+// The schema, from the same directory as the scene schema (GRANUDAMP_SCHEMA_DIR).
+
+std::string schema_dir() {
+  if (const char* env = std::getenv("GRANUDAMP_SCHEMA_DIR"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  return GRANUDAMP_SCHEMA_DIR;
+}
+
+std::string read_text(const std::filesystem::path& file, std::string_view what) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  if (in && std::filesystem::is_regular_file(file)) text << in.rdbuf();
+  if (!in || in.bad() || !std::filesystem::is_regular_file(file)) {
+    throw Error("", "cannot read " + std::string(what) + " " + file.string() +
+                        " (accepted: a readable file)");
+  }
+  return std::move(text).str();
+}
+
+const jsonschema::Validator& sweep_validator() {
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
+  const std::string dir = schema_dir();
+  const std::lock_guard lock(mutex);
+  auto& validator = loaded[dir];
+  if (!validator) {
+    const std::filesystem::path file = std::filesystem::path(dir) / "sweep.schema.json";
+    try {
+      validator = std::make_unique<const jsonschema::Validator>(
+          json::parse(read_text(file, "sweep schema")));
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error("", "sweep schema " + file.string() + " is unusable: " + e.what() +
+                          " (set GRANUDAMP_SCHEMA_DIR to the directory of sweep.schema.json)");
+    }
+  }
+  return *validator;
+}
+
+// ---------------------------------------------------------------------------------------
+// Values
+
+// The text a value is handed to the scene loader as: an integral value as an integer (so
+// that integer fields such as granules.count accept it), any other as the shortest text
+// that reads back to the same double.
+std::string value_text(double value) {
+  if (value == std::trunc(value) && std::abs(value) < 9.007199254740992e15) {
+    return std::to_string(static_cast<long long>(value));
+  }
+  return json(value).dump();
+}
+
+// Range points are rounded to 12 significant digits, so that 0.1 + 2 * 0.1 is 0.3 and a
+// range names the same jobs as a list of the numbers it prints.
+double tidy(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.12g", value);
+  return std::strtod(text, nullptr);
+}
+
+std::string pointer_of(const std::string& dotted_or_pointer) {
+  return io::parse_override(dotted_or_pointer + "=0").pointer;
+}
+
+std::string child(const std::string& pointer, const std::string& token) {
+  return (json::json_pointer(pointer) / token).to_string();
+}
+
+bool is_within(std::string_view pointer, std::string_view prefix) {
+  return pointer.starts_with(prefix) &&
+         (pointer.size() == prefix.size() || pointer[prefix.size()] == '/');
+}
+
+// How many points the axis at `at` lays out, checked before any is computed so that a
+// step of 1e-12 is refused by count, not by running out of memory.
+std::size_t range_count(const json& axis, const std::string& at, std::size_t limit) {
+  if (axis.contains("values")) return axis["values"].size();
+  if (axis.contains("num")) return axis["num"].get<std::size_t>();
+  const double start = axis["start"].get<double>(), stop = axis["stop"].get<double>();
+  const double step = axis["step"].get<double>();
+  const bool log = axis.value("scale", "linear") == "log";
+  const double intervals =
+      log ? std::abs(std::log(stop / start)) / std::log(step) : std::abs(stop - start) / step;
+  // A step that lands on stop up to rounding includes it.
+  const double count = std::floor(intervals * (1 + 1e-9) + 1e-9) + 1;
+  if (!(count <= static_cast<double>(limit))) {
+    throw Error(at + "/step", "lays out " + (std::isfinite(count) ? number_text(count) : "too") +
+                                  " values, more than the job limit of " + std::to_string(limit) +
+                                  " (accepted: a larger step, or num)");
+  }
+  return static_cast<std::size_t>(count);
+}
+
+std::vector<double> axis_values(const json& axis, std::size_t count) {
+  if (axis.contains("values")) return axis["values"].get<std::vector<double>>();
+  const double start = axis["start"].get<double>(), stop = axis["stop"].get<double>();
+  const bool log = axis.value("scale", "linear") == "log";
+  std::vector<double> values(count);
+  if (axis.contains("num")) {
+    // num points, start and stop exactly, equal differences (or ratios) between.
+    for (std::size_t i = 0; i < count; ++i) {
+      const double f = count == 1 ? 0 : static_cast<double>(i) / static_cast<double>(count - 1);
+      values[i] = log ? std::exp(std::log(start) + f * (std::log(stop) - std::log(start)))
+                      : start + f * (stop - start);
+    }
+    values.back() = count == 1 ? start : stop;
+    values.front() = start;
+  } else {
+    // From start towards stop by step (a ratio for log), while not past stop.
+    const double step = axis["step"].get<double>();
+    const double direction = stop >= start ? 1 : -1;
+    for (std::size_t i = 0; i < count; ++i) {
+      const double k = static_cast<double>(i);
+      values[i] =
+          log ? start * std::pow(direction > 0 ? step : 1 / step, k) : start + direction * k * step;
+    }
+  }
+  for (double& v : values) v = tidy(v);
+  return values;
+}
+
+std::string join(const std::vector<std::string>& parts, std::string_view separator) {
+  std::string out;
+  for (const std::string& part : parts) {
+    if (!out.empty()) out += separator;
+    out += part;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------
+// Scenes
+
+Scene make_scene(const Sweep& sweep, const std::vector<io::Override>& overrides) {
+  if (sweep.scene_file.empty()) {
+    return io::parse_scene(sweep.scene_text, overrides, "the sweep's inline scene");
+  }
+  return io::load_scene(sweep.scene_file, overrides);
+}
+
+io::Override axis_override(const Axis& axis, double value) {
+  io::Override o;
+  o.pointer = axis.pointer;
+  o.value_text = value_text(value);
+  o.source = axis.path + "=" + o.value_text;  // the messages' "from --set ..." words
+  return o;
+}
+
+// The words of apply_override (engine/io/scene_json.cpp) that mean the path, not the
+// value, is wrong.
+bool is_path_error(const Error& e) {
+  const std::string what = e.what();
+  for (const char* phrase : {"is not a field of", "is not an object, so it has no field",
+                             "is not an entry of", "is the whole scene"}) {
+    if (what.find(phrase) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// Fields the results view always names (issue 3: mass, fill ratio, acceleration,
+// frequency, length, mu1, mu2, diameter, seed), where the scene has them.
+constexpr const char* kReportedPaths[] = {
+    "granules.mass_kg",    "granules.fill_ratio",          "granules.count",
+    "granules.diameter_m", "excitation.acceleration_m_s2", "excitation.frequency_Hz",
+    "link.length_m",       "granules.friction_wall",       "granules.friction_granule",
+    "numerics.seed"};
+
+std::uint64_t& seed_of(Scene& scene) {
+  return std::visit([](auto& s) -> std::uint64_t& { return s.numerics.seed; }, scene);
+}
+
+// A description's word for a JSON value's type, for messages.
+std::string kind_of_value(const json& value) {
+  if (value.is_object()) return "an object";
+  if (value.is_array()) return "an array";
+  if (value.is_boolean()) return value.dump() + " (a boolean)";
+  return value.dump();
+}
+
+void check_axis_path(const Axis& axis, const json& base, const std::string& at) {
+  const json::json_pointer pointer(axis.pointer);
+  if (base.contains(pointer) && !base.at(pointer).is_number()) {
+    throw Error(at + "/path", axis.path + " is " + kind_of_value(base.at(pointer)) +
+                                  " in the base scene, not a number (accepted: a numeric scene " +
+                                  "field, e.g. granules.mass_kg, excitation.acceleration_m_s2)");
+  }
+}
+
+// The axis forms, checked before the schema because its oneOf would only say that none
+// of three alternatives matched.
+void check_axis_form(const json& axis, const std::string& at) {
+  if (!axis.is_object()) return;  // the schema says what an axis is
+  const auto given = [&](std::initializer_list<const char*> names) {
+    std::vector<std::string> present;
+    for (const char* name : names) {
+      if (axis.contains(name)) present.emplace_back(name);
+    }
+    return present;
+  };
+  const std::string accepted =
+      " (accepted: \"values\": [...], or \"start\", \"stop\" and one of \"num\", \"step\")";
+  if (axis.contains("values")) {
+    const std::vector<std::string> range = given({"start", "stop", "num", "step", "scale"});
+    if (!range.empty()) {
+      throw Error(at, "gives values and " + join(range, ", ") +
+                          ", but an axis is either a list or a range" + accepted);
+    }
+    return;
+  }
+  const std::vector<std::string> range = given({"start", "stop", "num", "step"});
+  if (range.empty()) throw Error(at, "gives neither values nor a range" + accepted);
+  if (given({"start", "stop"}).size() != 2 || given({"num", "step"}).size() != 1) {
+    throw Error(at, "gives " + join(range, ", ") + ", which is not a range" + accepted);
+  }
+}
+
+}  // namespace
+
+std::string dotted_path(const std::string& pointer) {
+  std::string dotted;
+  for (json::json_pointer rest(pointer); !rest.empty(); rest.pop_back()) {
+    dotted = rest.back() + (dotted.empty() ? "" : "." + dotted);
+  }
+  return dotted;
+}
+
+std::string job_identity(const std::string& canonical_scene_json) {
+  return results::sha256_hex(canonical_scene_json + "\n" + kEngineVersion);
+}
+
+std::string settle_key(const Scene& scene) {
+  const auto* damper = std::get_if<DamperScene>(&scene);
+  if (damper == nullptr || !damper->granules.packing_file.empty()) return "";
+  const GranulesSpec& g = damper->granules;
+  if ((g.count && *g.count == 0) || (g.mass_kg && *g.mass_kg == 0) ||
+      (g.fill_ratio && *g.fill_ratio == 0)) {
+    return "";
+  }
+  return job_identity(io::canonical_scene_json(settle_inputs(*damper)));
+}
+
+Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
+                  std::string_view origin) {
+  json doc;
+  nlohmann::ordered_json ordered;  // `set` is applied in the order written
+  try {
+    ordered = nlohmann::ordered_json::parse(json_text);
+    doc = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw Error("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
+                        " (accepted: a JSON document, RFC 8259)");
+  }
+  if (doc.is_object() && doc.contains("axes") && doc["axes"].is_array()) {
+    for (std::size_t i = 0; i < doc["axes"].size(); ++i) {
+      check_axis_form(doc["axes"][i], "/axes/" + std::to_string(i));
+    }
+  }
+  if (const auto violations = sweep_validator().validate(doc); !violations.empty()) {
+    // One line per violation; Error puts the first one's pointer in front of it.
+    std::string message = violations.front().message;
+    for (std::size_t i = 1; i < violations.size(); ++i) {
+      const jsonschema::Violation& v = violations[i];
+      message += "\n" + (v.pointer.empty() ? "(top level)" : v.pointer) + ": " + v.message;
+    }
+    throw Error(violations.front().pointer, message);
+  }
+
+  Sweep sweep;
+  sweep.name = doc["name"];
+  sweep.combine = doc.value("combine", "grid") == "zip" ? Combine::zip : Combine::grid;
+  sweep.repeats = doc.value("repeats", 1);
+  sweep.max_jobs = doc.value("max_jobs", kDefaultMaxJobs);
+  const std::size_t limit = static_cast<std::size_t>(sweep.max_jobs);
+  const std::string limit_words = "the job limit of " + std::to_string(limit) +
+                                  (doc.contains("max_jobs") ? " (max_jobs)" : " (the default)");
+
+  // The base scene: a file or inline, then `set`.
+  if (doc["scene"].is_string()) {
+    std::filesystem::path file = doc["scene"].get<std::string>();
+    if (file.is_relative()) file = (base_dir / file).lexically_normal();
+    if (!std::filesystem::is_regular_file(file)) {
+      throw Error("/scene", file.string() +
+                                " is not a file (accepted: a scene file, relative to the sweep "
+                                "file's directory, or an inline scene object)");
+    }
+    sweep.scene_file = file;
+  } else {
+    sweep.scene_text = doc["scene"].dump();
+  }
+  std::vector<std::string> set_keys;
+  if (ordered.contains("set")) {
+    for (const auto& [path, value] : ordered["set"].items()) {
+      const std::string at = child("/set", path);
+      try {
+        io::Override o = io::parse_override(path + "=" + value.dump());
+        sweep.set.push_back(std::move(o));
+        set_keys.push_back(at);
+      } catch (const Error& e) {
+        throw Error(at, e.what());
+      }
+    }
+  }
+  Scene base;
+  try {
+    base = make_scene(sweep, sweep.set);
+  } catch (const Error& e) {
+    // Blame the last `set` entry that wrote where the scene complains, else the scene.
+    for (std::size_t i = sweep.set.size(); i-- > 0;) {
+      const std::string& wrote = sweep.set[i].pointer;
+      if (is_within(e.pointer(), wrote) || (is_path_error(e) && is_within(wrote, e.pointer()))) {
+        throw Error(set_keys[i], e.what());
+      }
+    }
+    throw Error(
+        sweep.scene_file.empty() ? "/scene" + e.pointer() : "/scene",
+        (sweep.scene_file.empty() ? "" : sweep.scene_file.string() + ": ") + std::string(e.what()));
+  }
+  const json base_json = io::scene_to_json(base);
+
+  // Axes: how many points first, then each value through the scene loader.
+  const json axes = doc.value("axes", json::array());
+  // Counted in double: a product beyond 2^53 is over any limit, exact or not.
+  std::vector<std::string> sizes;
+  double points = 1;
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    const std::string at = "/axes/" + std::to_string(i);
+    const std::size_t count = range_count(axes[i], at, limit);
+    sizes.push_back(std::to_string(count));
+    if (sweep.combine == Combine::zip) {
+      if (i > 0 && static_cast<double>(count) != points) {
+        throw Error(at, "has " + std::to_string(count) + " values but /axes/0 has " +
+                            sizes.front() +
+                            " (accepted: with combine \"zip\", axes of equal length)");
+      }
+      points = static_cast<double>(count);
+    } else {
+      points *= static_cast<double>(count);
+    }
+  }
+  const double total = points * sweep.repeats;
+  if (total > static_cast<double>(limit)) {
+    const std::string shape =
+        (axes.empty() ? "1"
+                      : join(sizes, sweep.combine == Combine::zip ? " zipped with " : " x ")) +
+        " points" +
+        (sweep.repeats > 1 ? ", " + std::to_string(sweep.repeats) + " repeats each" : "");
+    throw Error(axes.empty() ? "/repeats" : "/axes",
+                "expands to " +
+                    (total < 1e15 ? std::to_string(std::llround(total)) : number_text(total)) +
+                    " jobs (" + shape + "), more than " + limit_words +
+                    "; nothing was queued (accepted: fewer points, or a larger max_jobs)");
+  }
+  sweep.job_count = static_cast<std::size_t>(total);
+
+  json axes_out = json::array();
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    const std::string at = "/axes/" + std::to_string(i);
+    Axis axis;
+    axis.path = axes[i]["path"];
+    try {
+      axis.pointer = pointer_of(axis.path);
+    } catch (const Error& e) {
+      throw Error(at + "/path", e.what());
+    }
+    check_axis_path(axis, base_json, at);
+    axis.values = axis_values(axes[i], range_count(axes[i], at, limit));
+    for (std::size_t j = 0; j < axis.values.size(); ++j) {
+      const std::string value_at =
+          axes[i].contains("values") ? at + "/values/" + std::to_string(j) : at;
+      std::vector<io::Override> overrides = sweep.set;
+      overrides.push_back(axis_override(axis, axis.values[j]));
+      try {
+        make_scene(sweep, overrides);
+      } catch (const Error& e) {
+        if (is_path_error(e)) throw Error(at + "/path", axis.path + ": " + e.what());
+        throw Error(value_at, axis.path + " = " + value_text(axis.values[j]) +
+                                  (axes[i].contains("values")
+                                       ? ""
+                                       : " (value " + std::to_string(j + 1) + " of the range)") +
+                                  ": " + e.what());
+      }
+    }
+    axes_out.push_back({{"path", axis.path}, {"values", axis.values}});
+    sweep.axes.push_back(std::move(axis));
+  }
+  // Every axis must still hold its value once all are applied: two axes on one path, or
+  // on alternatives (mass_kg and fill_ratio), would leave one without effect.
+  if (!sweep.axes.empty()) {
+    std::vector<io::Override> first_point = sweep.set;
+    for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
+      first_point.push_back(axis_override(sweep.axes[i], sweep.axes[i].values.front()));
+    }
+    json point_json;
+    try {
+      point_json = io::scene_to_json(make_scene(sweep, first_point));
+    } catch (const Error& e) {
+      throw Error("/axes", "the first point of the axes together is not a valid scene: " +
+                               std::string(e.what()));
+    }
+    for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
+      const Axis& axis = sweep.axes[i];
+      const json::json_pointer pointer(axis.pointer);
+      if (!point_json.contains(pointer) || !point_json.at(pointer).is_number() ||
+          point_json.at(pointer).get<double>() != axis.values.front()) {
+        throw Error("/axes/" + std::to_string(i) + "/path",
+                    axis.path + " is overridden by a later axis (accepted: each field on one " +
+                        "axis, and not two alternatives such as granules.mass_kg and " +
+                        "granules.fill_ratio)");
+      }
+    }
+  }
+  sweep.description_json = json{
+      {"name", sweep.name},
+      {"scene", base_json},
+      {"axes", axes_out},
+      {"combine", sweep.combine == Combine::zip ? "zip" : "grid"},
+      {"repeats",
+       sweep.repeats}}.dump();
+  return sweep;
+}
+
+Sweep load_sweep(const std::filesystem::path& file) {
+  const std::filesystem::path base = file.parent_path().empty() ? "." : file.parent_path();
+  return parse_sweep(read_text(file, "sweep file"), base, file.string());
+}
+
+std::vector<Job> expand(const Sweep& sweep) {
+  std::size_t points = sweep.axes.empty() ? 1 : (sweep.combine == Combine::zip ? 0 : 1);
+  for (const Axis& axis : sweep.axes) {
+    points = sweep.combine == Combine::zip ? axis.values.size() : points * axis.values.size();
+  }
+  std::vector<Job> jobs;
+  jobs.reserve(points * static_cast<std::size_t>(sweep.repeats));
+  std::vector<std::size_t> index(sweep.axes.size(), 0);
+  for (std::size_t p = 0; p < points; ++p) {
+    // Grid: p in mixed radix, the last axis the fastest digit. Zip: every axis at p.
+    std::size_t rest = p;
+    for (std::size_t a = sweep.axes.size(); a-- > 0;) {
+      if (sweep.combine == Combine::zip) {
+        index[a] = p;
+      } else {
+        index[a] = rest % sweep.axes[a].values.size();
+        rest /= sweep.axes[a].values.size();
+      }
+    }
+    std::vector<io::Override> overrides = sweep.set;
+    std::vector<std::pair<std::string, double>> swept;
+    std::vector<std::string> words;
+    for (std::size_t a = 0; a < sweep.axes.size(); ++a) {
+      const Axis& axis = sweep.axes[a];
+      const double value = axis.values[index[a]];
+      overrides.push_back(axis_override(axis, value));
+      swept.emplace_back(dotted_path(axis.pointer), value);
+      words.push_back(axis.path + "=" + value_text(value));
+    }
+    Scene point;
+    try {
+      point = make_scene(sweep, overrides);
+    } catch (const Error& e) {
+      // Each value passed alone (parse_sweep); together they can still clash.
+      throw Error("/axes", "the point " + join(words, ", ") + " (job " +
+                               std::to_string(jobs.size()) + ") is not a valid scene: " + e.what());
+    }
+    const std::uint64_t base_seed = seed_of(point);
+    for (int r = 0; r < sweep.repeats; ++r) {
+      Job job{point, {}};
+      seed_of(job.scene) = base_seed + static_cast<std::uint64_t>(r);
+      results::NewJob& record = job.record;
+      record.scene_json = io::canonical_scene_json(job.scene);
+      record.identity = job_identity(record.scene_json);
+      record.settle_key = settle_key(job.scene);
+      record.repeat = r;
+      record.parameters = swept;
+      const json scene_json = io::scene_to_json(job.scene);
+      for (const char* path : kReportedPaths) {
+        const std::string pointer = pointer_of(path);
+        const bool listed =
+            std::any_of(swept.begin(), swept.end(), [&](const auto& s) { return s.first == path; });
+        if (listed && std::string_view(path) != "numerics.seed") continue;
+        if (!scene_json.contains(json::json_pointer(pointer))) continue;
+        const json& value = scene_json.at(json::json_pointer(pointer));
+        if (!value.is_number()) continue;
+        if (listed) {
+          // A swept seed: the column shows the seed that ran, repeats included.
+          for (auto& s : record.parameters) {
+            if (s.first == path) s.second = value.get<double>();
+          }
+          continue;
+        }
+        record.parameters.emplace_back(path, value.get<double>());
+      }
+      jobs.push_back(std::move(job));
+    }
+  }
+  return jobs;
+}
+
+}  // namespace granudamp::sweeper

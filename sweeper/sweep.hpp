@@ -1,0 +1,76 @@
+#pragma once
+// Sweep descriptions (schemas/sweep.schema.json) and their expansion into jobs
+// (docs/sweeps.md). Everything wrong with a description is found by load_sweep /
+// parse_sweep, before anything is queued: a granudamp::Error whose pointer is into the
+// sweep description (e.g. /axes/1/path) and whose message says what would be accepted.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "engine/io/scene_json.hpp"
+#include "engine/scene.hpp"
+#include "results/store.hpp"
+
+namespace granudamp::sweeper {
+
+inline constexpr int kDefaultMaxJobs = 10000;
+
+enum class Combine { grid, zip };
+
+struct Axis {
+  std::string path;            // as written: "granules.mass_kg"
+  std::string pointer;         // "/granules/mass_kg"
+  std::vector<double> values;  // in order; ranges already laid out
+};
+
+// A checked description, ready to expand.
+struct Sweep {
+  std::string name;
+  // The base scene: a file's path (relative packing files resolve against its directory)
+  // or, when scene_file is empty, inline scene JSON text.
+  std::filesystem::path scene_file;
+  std::string scene_text;
+  std::vector<io::Override> set;  // the description's "set", applied to every job first
+  std::vector<Axis> axes;
+  Combine combine = Combine::grid;
+  int repeats = 1;
+  int max_jobs = kDefaultMaxJobs;
+  std::size_t job_count = 0;
+  // What the store compares to resume: name, the base scene after `set` in canonical
+  // form, axes laid out, combine and repeats. Editing the scene file changes it.
+  std::string description_json;
+};
+
+// Reads and checks a sweep file; a relative "scene" path is relative to its directory.
+Sweep load_sweep(const std::filesystem::path& file);
+// The same from JSON text; a relative "scene" path is relative to `base_dir`; `origin`
+// names the text in messages.
+Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
+                  std::string_view origin = "sweep");
+
+// One job: a complete scene and what the store keeps of it.
+struct Job {
+  Scene scene;
+  results::NewJob record;  // identity, canonical scene JSON, settle key, parameters, repeat
+};
+
+// The jobs in their fixed order: grid with the last axis fastest (or zipped), each point's
+// repeats side by side. The same Sweep always gives the same jobs in the same order.
+std::vector<Job> expand(const Sweep& sweep);
+
+// Hex SHA-256 (results::sha256_hex) of canonical_json + "\n" + kEngineVersion: equal for
+// equal scenes, and a new engine version never reuses an old result.
+std::string job_identity(const std::string& canonical_scene_json);
+// The identity of what settling depends on (engine settle_inputs()), for sharing one
+// settled bed among jobs; "" where nothing is settled (no granules, a packing file, a
+// particle scene).
+std::string settle_key(const Scene& scene);
+
+// "granules.mass_kg" for "/granules/mass_kg": the dotted form the results columns use.
+std::string dotted_path(const std::string& pointer);
+
+}  // namespace granudamp::sweeper
