@@ -1,0 +1,87 @@
+#include "sweeper/job_runner.hpp"
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "engine/io/result_json.hpp"
+#include "engine/io/scene_json.hpp"
+#include "engine/simulate.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using nlohmann::json;
+
+// Every number and boolean of a result, by dotted name ("energy.dissipated_normal_J");
+// strings, nulls and arrays (warnings) are not scalars.
+void flatten(const json& value, const std::string& name,
+             std::vector<std::pair<std::string, double>>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, member] : value.items()) {
+      flatten(member, name.empty() ? key : name + "." + key, out);
+    }
+  } else if (value.is_boolean()) {
+    out.emplace_back(name, value.get<bool>() ? 1.0 : 0.0);
+  } else if (value.is_number()) {
+    out.emplace_back(name, value.get<double>());
+  }
+}
+
+// Settling is the first part of a job that settles its own bed; here it counts as the
+// first 30 % of the job's progress.
+constexpr double kSettleShare = 0.3;
+
+}  // namespace
+
+results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
+                           SettledBedCache& beds, const JobSettings& settings) {
+  const auto started = std::chrono::steady_clock::now();
+  const Scene scene = io::parse_scene(job.scene_json, {}, "job " + std::to_string(job.job_id));
+  RunOptions options;
+  options.threads = settings.threads;
+  options.cancel = settings.cancel;
+  bool settling_here = false;
+  options.on_progress = [&](const Progress& p) {
+    if (!settings.on_progress) return;
+    if (p.phase == "settle") {
+      settling_here = true;
+      settings.on_progress(kSettleShare * p.fraction);
+    } else {
+      settings.on_progress(settling_here ? kSettleShare + (1 - kSettleShare) * p.fraction
+                                         : p.fraction);
+    }
+  };
+
+  json result;
+  std::vector<SeriesSample> series;
+  if (const auto* damper = std::get_if<DamperScene>(&scene)) {
+    DamperResult r;
+    if (settings.share_settled_beds && !job.settle_key.empty()) {
+      const std::shared_ptr<const SettledBed> bed =
+          beds.get(job.settle_key, store, [&] { return settle_damper(*damper, options); });
+      r = run_damper_from(*damper, *bed, options);
+      r.stats.steps += bed->steps;
+    } else {
+      r = run_damper(*damper, options);
+    }
+    result = io::result_to_json(r);
+    series = std::move(r.series);
+  } else {
+    result = io::result_to_json(run_particles(std::get<ParticleScene>(scene), options));
+  }
+
+  results::JobOutput output;
+  output.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  result["wall_time_s"] = output.wall_time_s;
+  flatten(result, "", output.scalars);
+  output.result_json = result.dump();
+  output.series.reserve(6 * series.size());
+  for (const SeriesSample& s : series) {
+    output.series.insert(output.series.end(), {s.t_s, s.z1_m, s.z2_m, s.floor_force_N,
+                                               s.ceiling_force_N, s.wall_force_N});
+  }
+  return output;
+}
+
+}  // namespace granudamp::sweeper

@@ -1,0 +1,31 @@
+#pragma once
+// One job from its stored record to the output the store keeps: the piece every
+// scheduler shares (the local worker pool now, a cluster backend later), so that a job
+// gives the same output wherever it runs.
+#include <atomic>
+#include <functional>
+
+#include "results/store.hpp"
+#include "sweeper/settled_beds.hpp"
+
+namespace granudamp::sweeper {
+
+struct JobSettings {
+  int threads = 1;                 // engine threads for this job (RunOptions::threads)
+  bool share_settled_beds = true;  // false: every job settles its own bed
+  const std::atomic<bool>* cancel = nullptr;
+  std::function<void(double fraction)> on_progress;  // 0-1, about once a second
+};
+
+// Runs the job's scene (its canonical JSON as stored). Damper scenes with a settle key
+// take their bed from `beds` (settling it if no job has yet) and excite from it. Throws
+// granudamp::Error when the run fails and Cancelled when `cancel` was raised.
+//
+// The output: result_json is io::result_to_json; scalars every number and boolean of it
+// by dotted name; series the damper's samples; wall_time_s the wall-clock time this job
+// took here (a bed another job settled costs it nothing). A shared bed's steps are
+// counted in "steps", as a run of its own would count them.
+results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
+                           SettledBedCache& beds, const JobSettings& settings);
+
+}  // namespace granudamp::sweeper

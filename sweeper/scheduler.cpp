@@ -1,0 +1,262 @@
+#include "sweeper/scheduler.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include "engine/simulate.hpp"
+#include "sweeper/job_runner.hpp"
+#include "sweeper/settled_beds.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+// How often a heartbeat looks for cancellation, and how long an idle worker waits before
+// it looks for work again (a job of another worker may still fail back to the queue).
+constexpr auto kWatchInterval = 250ms;
+constexpr auto kIdleWait = 200ms;
+constexpr auto kProgressInterval = 500ms;
+
+std::string host_name() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0) return "localhost";
+  return name;
+}
+
+// Worker names are "HOST:PID:wN": what the dead-worker check below reads back.
+std::string worker_name(int index) {
+  return host_name() + ":" + std::to_string(getpid()) + ":w" + std::to_string(index);
+}
+
+// True if `worker` names a process on this host that no longer exists. A pid reused by
+// another process reads as alive: the lease then expires as usual.
+bool is_dead_local_worker(const std::string& worker) {
+  const std::size_t first = worker.find(':');
+  const std::size_t second = worker.find(':', first == std::string::npos ? first : first + 1);
+  if (first == std::string::npos || second == std::string::npos) return false;
+  if (worker.substr(0, first) != host_name()) return false;
+  const std::string pid_text = worker.substr(first + 1, second - first - 1);
+  if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) {
+    return false;
+  }
+  const long pid = std::stol(pid_text);
+  if (pid <= 0 || pid == getpid()) return false;
+  return kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+}
+
+// Shared by the workers of one run.
+struct Pool {
+  Pool(const std::string& path, std::int64_t sweep, const RunSettings& run_settings)
+      : db_path(path), sweep_id(sweep), settings(run_settings) {}
+  const std::string& db_path;
+  std::int64_t sweep_id;
+  const RunSettings& settings;
+  SettledBedCache beds;
+  std::atomic<int> finished_here{0};
+  // Each worker's running job's progress (0-1), for the estimate of what is left.
+  std::vector<std::atomic<double>> progress =
+      std::vector<std::atomic<double>>(static_cast<std::size_t>(std::max(1, settings.workers)));
+  std::atomic<bool> abort{false};  // a worker's store failed: everyone stops
+  std::mutex error_mutex;
+  std::exception_ptr error;
+
+  bool stop_requested() const {
+    return abort.load() || (settings.stop != nullptr && settings.stop->load());
+  }
+};
+
+// The job a worker is running, as its heartbeat sees it.
+struct CurrentJob {
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::optional<std::int64_t> job_id;
+  double progress = 0;
+  bool quit = false;
+  std::atomic<bool> cancel{false};  // the engine's flag for this job
+};
+
+// Renews the lease of the worker's job every renew_every_s and raises its cancel flag
+// when the sweep is cancelled, the lease is lost or the pool is asked to stop.
+void heartbeat(Pool& pool, const std::string& worker, CurrentJob& current) {
+  results::Store store(pool.db_path);
+  std::optional<std::int64_t> renewed_job;
+  Clock::time_point renewed_at{};
+  std::unique_lock lock(current.mutex);
+  while (!current.quit) {
+    current.changed.wait_for(lock, kWatchInterval);
+    if (current.quit || !current.job_id) continue;
+    const std::int64_t job_id = *current.job_id;
+    const double progress = current.progress;
+    lock.unlock();
+    if (renewed_job != job_id) {
+      renewed_job = job_id;  // claim_job gave it a fresh lease
+      renewed_at = Clock::now();
+    }
+    bool lost = false;
+    if (pool.stop_requested() || store.sweep_cancelled(pool.sweep_id)) {
+      lost = true;
+    } else if (Clock::now() - renewed_at >=
+               std::chrono::duration<double>(pool.settings.renew_every_s)) {
+      lost = !store.renew_lease(job_id, worker, pool.settings.lease_s, progress);
+      renewed_at = Clock::now();
+    }
+    lock.lock();
+    if (lost && current.job_id == job_id) current.cancel = true;
+  }
+}
+
+void work(Pool& pool, int index) {
+  const std::string worker = worker_name(index);
+  results::Store store(pool.db_path);
+  CurrentJob current;
+  std::thread beat;
+  try {
+    beat = std::thread([&] {
+      try {
+        heartbeat(pool, worker, current);
+      } catch (...) {
+        const std::lock_guard lock(pool.error_mutex);
+        if (!pool.error) pool.error = std::current_exception();
+        pool.abort = true;
+        current.cancel = true;
+      }
+    });
+    while (!pool.stop_requested()) {
+      std::optional<results::JobRecord> job =
+          store.claim_job(worker, pool.settings.lease_s, pool.sweep_id);
+      if (!job) {
+        const results::SweepCounts counts = store.counts(pool.sweep_id);
+        if ((counts.queued == 0 && counts.running == 0) || store.sweep_cancelled(pool.sweep_id)) {
+          break;
+        }
+        std::this_thread::sleep_for(kIdleWait);  // others' jobs, or an expiring lease
+        continue;
+      }
+      {
+        const std::lock_guard lock(current.mutex);
+        current.job_id = job->job_id;
+        current.progress = 0;
+        current.cancel = false;
+      }
+      JobSettings settings;
+      settings.threads = pool.settings.threads_per_job;
+      settings.share_settled_beds = pool.settings.share_settled_beds;
+      settings.cancel = &current.cancel;
+      std::atomic<double>& progress = pool.progress[static_cast<std::size_t>(index)];
+      settings.on_progress = [&current, &progress](double fraction) {
+        progress = fraction;
+        const std::lock_guard lock(current.mutex);
+        current.progress = fraction;
+      };
+      std::optional<results::JobOutput> output;
+      std::optional<std::string> failure;
+      bool cancelled = false;
+      try {
+        output = run_job(*job, store, pool.beds, settings);
+      } catch (const Cancelled&) {
+        cancelled = true;
+      } catch (const std::exception& e) {
+        failure = e.what();
+      }
+      progress = 0;
+      {
+        const std::lock_guard lock(current.mutex);
+        current.job_id.reset();
+      }
+      // finish_job and fail_job write nothing if the lease is no longer this worker's.
+      if (output) {
+        if (store.finish_job(job->job_id, worker, *output)) ++pool.finished_here;
+      } else if (failure) {
+        if (store.fail_job(job->job_id, worker, *failure)) ++pool.finished_here;
+      } else if (cancelled && pool.stop_requested()) {
+        store.release_job(job->job_id, worker);
+      }
+      // Cancelled otherwise: the sweep was cancelled (the job already is) or the lease
+      // went to someone else; either way the job is no longer this worker's.
+    }
+  } catch (...) {
+    const std::lock_guard lock(pool.error_mutex);
+    if (!pool.error) pool.error = std::current_exception();
+    pool.abort = true;
+  }
+  {
+    const std::lock_guard lock(current.mutex);
+    current.quit = true;
+  }
+  current.changed.notify_all();
+  if (beat.joinable()) beat.join();
+}
+
+SweepProgress progress_of(results::Store& store, const Pool& pool, Clock::time_point started) {
+  SweepProgress p;
+  p.counts = store.counts(pool.sweep_id);
+  p.finished_here = pool.finished_here.load();
+  p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
+  // Work done here, in jobs, counting the running ones by their progress; the rest at the
+  // same rate.
+  double running_done = 0;
+  for (const std::atomic<double>& fraction : pool.progress) running_done += fraction.load();
+  const double done = p.finished_here + running_done;
+  const double left = p.counts.queued + p.counts.running - running_done;
+  if (p.counts.queued + p.counts.running == 0) {
+    p.eta_s = 0;
+  } else if (done > 0.02) {
+    p.eta_s = p.elapsed_s / done * std::max(0.0, left);
+  }
+  return p;
+}
+
+}  // namespace
+
+RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
+                           const RunSettings& settings, const ProgressCallback& progress) {
+  results::Store store(db_path);
+  for (const results::JobRecord& job : store.jobs(sweep_id)) {
+    if (job.status == results::JobStatus::running && is_dead_local_worker(job.worker)) {
+      store.release_job(job.job_id, job.worker);
+    }
+  }
+
+  Pool pool(db_path, sweep_id, settings);
+  const Clock::time_point started = Clock::now();
+  std::vector<std::thread> workers;
+  std::atomic<int> running_workers{std::max(1, settings.workers)};
+  for (int i = 0; i < std::max(1, settings.workers); ++i) {
+    workers.emplace_back([&pool, &running_workers, i] {
+      work(pool, i);
+      --running_workers;
+    });
+  }
+  Clock::time_point last_report{};
+  while (running_workers.load() > 0) {
+    std::this_thread::sleep_for(kProgressInterval / 10);
+    if (progress && Clock::now() - last_report >= kProgressInterval) {
+      last_report = Clock::now();
+      try {
+        progress(progress_of(store, pool, started));
+      } catch (...) {
+        pool.abort = true;  // e.g. the store is gone; the workers will say so too
+      }
+    }
+  }
+  for (std::thread& t : workers) t.join();
+  if (pool.error) std::rethrow_exception(pool.error);
+  if (progress) progress(progress_of(store, pool, started));
+  if (settings.stop != nullptr && settings.stop->load()) return RunEnd::stopped;
+  if (store.sweep_cancelled(sweep_id)) return RunEnd::cancelled;
+  return RunEnd::finished;
+}
+
+}  // namespace granudamp::sweeper

@@ -1,0 +1,181 @@
+#include "sweeper/settled_beds.hpp"
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+
+#include "engine/error.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+// Bump when SettledBed or SettleReport change shape: an old blob is then refused (and
+// the bed settled again) rather than misread.
+constexpr std::string_view kMagic = "granudamp-settled-bed 1\n";
+
+class Writer {
+ public:
+  void u64(std::uint64_t v) {
+    for (int i = 0; i < 8; ++i) out += static_cast<char>((v >> (8 * i)) & 0xff);
+  }
+  void f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
+  void i64(long v) { u64(static_cast<std::uint64_t>(v)); }
+  void flag(bool v) { u64(v ? 1 : 0); }
+  void text(const std::string& s) {
+    u64(s.size());
+    out += s;
+  }
+  void vectors(const std::vector<Vec3>& vs) {
+    for (const Vec3& v : vs) {
+      f64(v.x());
+      f64(v.y());
+      f64(v.z());
+    }
+  }
+  std::string out;
+};
+
+class Reader {
+ public:
+  explicit Reader(std::string_view in) : in_(in) {}
+  std::uint64_t u64() {
+    need(8);
+    std::uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) {
+      v |= std::uint64_t{static_cast<unsigned char>(in_[at_ + static_cast<std::size_t>(i)])}
+           << (8 * i);
+    }
+    at_ += 8;
+    return v;
+  }
+  double f64() { return std::bit_cast<double>(u64()); }
+  long i64() { return static_cast<long>(u64()); }
+  bool flag() { return u64() != 0; }
+  std::string text() {
+    const std::uint64_t n = u64();
+    need(n);
+    std::string s(in_.substr(at_, n));
+    at_ += n;
+    return s;
+  }
+  std::vector<Vec3> vectors(std::size_t n) {
+    need(n * 24);
+    std::vector<Vec3> vs(n);
+    for (Vec3& v : vs) {
+      const double x = f64(), y = f64(), z = f64();
+      v = Vec3(x, y, z);
+    }
+    return vs;
+  }
+  bool done() const { return at_ == in_.size(); }
+
+ private:
+  void need(std::uint64_t n) const {
+    if (n > in_.size() - at_) throw Error("", "a stored settled bed is truncated");
+  }
+  std::string_view in_;
+  std::size_t at_ = 0;
+};
+
+}  // namespace
+
+std::string encode_settled_bed(const SettledBed& bed) {
+  Writer w;
+  w.out = kMagic;
+  const std::size_t n = bed.radius_m.size();
+  w.u64(n);
+  w.vectors(bed.position_m);
+  w.vectors(bed.velocity_m_s);
+  w.vectors(bed.angular_velocity_rad_s);
+  for (double r : bed.radius_m) w.f64(r);
+  const SettleReport& s = bed.settle;
+  w.flag(s.performed);
+  w.f64(s.settle_time_s);
+  w.flag(s.criterion_met);
+  w.f64(s.kinetic_energy_per_granule_J);
+  w.f64(s.threshold_J);
+  w.i64(s.steps);
+  w.text(s.source);
+  w.f64(bed.end_time_s);
+  w.i64(bed.steps);
+  w.f64(bed.wall_time_s);
+  return std::move(w.out);
+}
+
+SettledBed decode_settled_bed(std::string_view blob) {
+  if (!blob.starts_with(kMagic)) {
+    throw Error("", "a stored settled bed is of another format (expected " +
+                        std::string(kMagic.substr(0, kMagic.size() - 1)) + ")");
+  }
+  Reader r(blob.substr(kMagic.size()));
+  SettledBed bed;
+  const std::uint64_t n = r.u64();
+  if (n > blob.size() / 80) throw Error("", "a stored settled bed is truncated");
+  bed.position_m = r.vectors(n);
+  bed.velocity_m_s = r.vectors(n);
+  bed.angular_velocity_rad_s = r.vectors(n);
+  bed.radius_m.resize(n);
+  for (double& radius : bed.radius_m) radius = r.f64();
+  SettleReport& s = bed.settle;
+  s.performed = r.flag();
+  s.settle_time_s = r.f64();
+  s.criterion_met = r.flag();
+  s.kinetic_energy_per_granule_J = r.f64();
+  s.threshold_J = r.f64();
+  s.steps = r.i64();
+  s.source = r.text();
+  bed.end_time_s = r.f64();
+  bed.steps = r.i64();
+  bed.wall_time_s = r.f64();
+  if (!r.done()) throw Error("", "a stored settled bed has trailing bytes");
+  return bed;
+}
+
+std::shared_ptr<const SettledBed> SettledBedCache::get(const std::string& key,
+                                                       results::Store& store,
+                                                       const std::function<SettledBed()>& settle) {
+  std::shared_ptr<Entry> entry;
+  {
+    const std::lock_guard lock(mutex_);
+    auto& slot = entries_[key];
+    if (!slot) {
+      if (entries_.size() > kMaxInMemory) {
+        for (auto it = entries_.begin(); it != entries_.end();) {
+          // An entry in use elsewhere (settling, or its bed being read) stays.
+          it = it->first != key && it->second.use_count() == 1 ? entries_.erase(it) : ++it;
+        }
+      }
+      slot = std::make_shared<Entry>();
+    }
+    entry = slot;
+  }
+  const std::lock_guard settling(entry->settling);
+  if (entry->bed) {
+    const std::lock_guard lock(mutex_);
+    ++counts_.from_memory;
+    return entry->bed;
+  }
+  if (const std::optional<std::string> blob = store.settled_bed(key)) {
+    try {
+      entry->bed = std::make_shared<const SettledBed>(decode_settled_bed(*blob));
+      const std::lock_guard lock(mutex_);
+      ++counts_.from_store;
+      return entry->bed;
+    } catch (const Error&) {
+      // Another format or damaged: settle again and replace it.
+    }
+  }
+  auto bed = std::make_shared<const SettledBed>(settle());
+  store.put_settled_bed(key, encode_settled_bed(*bed));
+  entry->bed = bed;
+  const std::lock_guard lock(mutex_);
+  ++counts_.settled;
+  return bed;
+}
+
+SettledBedCache::Counts SettledBedCache::counts() const {
+  const std::lock_guard lock(mutex_);
+  return counts_;
+}
+
+}  // namespace granudamp::sweeper

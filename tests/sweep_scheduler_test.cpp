@@ -1,0 +1,344 @@
+// The local worker pool (sweeper/scheduler.hpp) on real SQLite files: jobs run once and
+// their outputs land in the store, results are reused across sweeps, a failed job keeps
+// its error without stopping the sweep, cancelling stops running jobs within a second,
+// a stop request puts them back in the queue, and settled beds are shared.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <future>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/error.hpp"
+#include "engine/io/result_json.hpp"
+#include "engine/io/scene_json.hpp"
+#include "engine/simulate.hpp"
+#include "results/store.hpp"
+#include "sweeper/result_tables.hpp"
+#include "sweeper/scheduler.hpp"
+#include "sweeper/settled_beds.hpp"
+#include "sweeper/sweep.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
+
+// A fresh directory for one test's database.
+class SchedulerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("granudamp_sweep_scheduler_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    db_ = (dir_ / "sweeps.sqlite").string();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Queues `description` and returns the sweep id.
+  std::int64_t queue(const json& description) {
+    const Sweep sweep = parse_sweep(description.dump(), dir_, "test sweep");
+    std::vector<results::NewJob> records;
+    for (Job& job : expand(sweep)) records.push_back(std::move(job.record));
+    results::Store store(db_);
+    return store.create_sweep(sweep.name, sweep.description_json, records);
+  }
+
+  RunEnd run(std::int64_t sweep_id, RunSettings settings = {}) {
+    LocalScheduler scheduler;
+    return scheduler.run(db_, sweep_id, settings, {});
+  }
+
+  fs::path dir_;
+  std::string db_;
+};
+
+// Zero granules: the engine answers by the closed form at once (no DEM).
+json zero_granule_sweep(const std::string& name, const std::vector<double>& frequencies_Hz) {
+  return {{"name", name},
+          {"scene",
+           {{"kind", "damper"},
+            {"excitation", {{"acceleration_m_s2", 1.0}}},
+            {"granules", {{"count", 0}, {"restitution", 0.5}}}}},
+          {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
+}
+
+// Four granules of the quick scene, for `duration_s` of excitation (~0.6 s of wall time
+// per 0.01 s simulated on one core).
+json tiny_dem_sweep(const std::string& name, double duration_s, json axes) {
+  return {{"name", name},
+          {"scene", kQuick.string()},
+          {"set",
+           {{"granules.count", 4},
+            {"numerics.duration_s", duration_s},
+            {"numerics.settle_max_s", 0.005},
+            {"numerics.steady_state_cycles", 2}}},
+          {"axes", std::move(axes)}};
+}
+
+double scalar(const std::string& result_json, const char* name) {
+  return json::parse(result_json).at(name).get<double>();
+}
+
+TEST_F(SchedulerTest, EveryJobRunsOnceAndItsResultIsStored) {
+  const std::vector<double> frequencies = {80, 120, 230, 315};
+  const std::int64_t id = queue(zero_granule_sweep("closed form", frequencies));
+  RunSettings settings;
+  settings.workers = 2;
+  EXPECT_EQ(run(id, settings), RunEnd::finished);
+  results::Store store(db_);
+  const results::SweepCounts counts = store.counts(id);
+  EXPECT_EQ(counts.succeeded, 4);
+  EXPECT_EQ(counts.total(), 4);
+  const std::vector<results::JobRecord> jobs = store.jobs(id);
+  ASSERT_EQ(jobs.size(), 4u);
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    EXPECT_EQ(jobs[i].attempts, 1) << "job " << i;
+    const std::optional<std::string> result = store.result_json(jobs[i].job_id);
+    ASSERT_TRUE(result);
+    // The closed form (MODEL.md "Link dynamics"), computed by the engine directly.
+    EXPECT_EQ(scalar(*result, "transmissibility_dB"),
+              bare_transmissibility_dB(LinkSpec{}, frequencies[i]));
+    EXPECT_EQ(scalar(*result, "damping_effect_dB"), 0.0);
+  }
+}
+
+TEST_F(SchedulerTest, AnIdentityComputedInAnEarlierSweepIsReusedAndMarkedReused) {
+  const std::int64_t first = queue(zero_granule_sweep("first", {100, 200}));
+  ASSERT_EQ(run(first), RunEnd::finished);
+  const std::int64_t second = queue(zero_granule_sweep("second", {200, 300}));
+  ASSERT_NE(first, second);
+  results::Store store(db_);
+  // Reused at queueing time: before anything ran, the overlapping point is done.
+  std::vector<results::JobRecord> jobs = store.jobs(second);
+  ASSERT_EQ(jobs.size(), 2u);
+  EXPECT_TRUE(jobs[0].reused);
+  EXPECT_EQ(jobs[0].status, results::JobStatus::succeeded);
+  EXPECT_EQ(jobs[0].attempts, 0) << "a reused job never runs";
+  EXPECT_EQ(jobs[1].status, results::JobStatus::queued);
+
+  ASSERT_EQ(run(second), RunEnd::finished);
+  jobs = store.jobs(second);
+  EXPECT_EQ(jobs[0].attempts, 0);
+  EXPECT_EQ(jobs[1].attempts, 1);
+  EXPECT_FALSE(jobs[1].reused);
+  EXPECT_EQ(store.result_json(jobs[0].job_id), store.result_json(store.jobs(first)[1].job_id));
+  // The results view says so too.
+  const Table table =
+      select_columns(store.results_table(second), {"excitation_frequency_Hz", "reused", "status"});
+  ASSERT_EQ(table.rows.size(), 2u);
+  EXPECT_EQ(table.rows[0][1], "1");
+  EXPECT_EQ(table.rows[1][1], "0");
+}
+
+TEST_F(SchedulerTest, TheSameNameAndDescriptionResumeTheSameSweep) {
+  const std::int64_t id = queue(zero_granule_sweep("resumed", {100, 200}));
+  ASSERT_EQ(run(id), RunEnd::finished);
+  EXPECT_EQ(queue(zero_granule_sweep("resumed", {100, 200})), id);
+  results::Store store(db_);
+  EXPECT_EQ(store.counts(id).total(), 2) << "no job added twice";
+  // Another description under the same name is another sweep (reusing what it can).
+  EXPECT_NE(queue(zero_granule_sweep("resumed", {100, 250})), id);
+}
+
+TEST_F(SchedulerTest, AFailedJobKeepsItsErrorAndTheOthersStillRun) {
+  // 1e-4 s is far above the stability bound of lead granules (~2e-6 s), which the engine
+  // refuses when the run starts; without granules there is no bound and the job succeeds.
+  json sweep = tiny_dem_sweep("failing", 0.01,
+                              {{{"path", "granules.count"}, {"values", {0, 4}}},
+                               {{"path", "excitation.frequency_Hz"}, {"values", {100, 200}}}});
+  sweep["set"]["numerics.time_step_s"] = 1e-4;
+  const std::int64_t id = queue(sweep);
+  EXPECT_EQ(run(id), RunEnd::finished);
+  results::Store store(db_);
+  const std::vector<results::JobRecord> jobs = store.jobs(id);
+  ASSERT_EQ(jobs.size(), 4u);
+  EXPECT_EQ(jobs[0].status, results::JobStatus::succeeded);
+  EXPECT_EQ(jobs[1].status, results::JobStatus::succeeded);
+  for (int i : {2, 3}) {
+    EXPECT_EQ(jobs[i].status, results::JobStatus::failed) << "job " << i;
+    EXPECT_NE(jobs[i].error.find("above the stability bound"), std::string::npos) << jobs[i].error;
+    EXPECT_EQ(jobs[i].attempts, 1) << "a failed job is not retried";
+  }
+}
+
+// Long enough that the engine is mid-run when the test intervenes.
+json long_sweep(const std::string& name) {
+  return tiny_dem_sweep(name, 5.0,
+                        {{{"path", "excitation.acceleration_m_s2"}, {"values", {0.5, 1, 2}}}});
+}
+
+// Waits until `n` jobs of the sweep run (and a little more, so the engine is stepping).
+void wait_until_running(const std::string& db, std::int64_t id, int n) {
+  results::Store store(db);
+  const auto deadline = Clock::now() + 30s;
+  while (store.counts(id).running < n && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
+  ASSERT_EQ(store.counts(id).running, n);
+  std::this_thread::sleep_for(300ms);
+}
+
+TEST_F(SchedulerTest, CancellingTheSweepStopsItsRunningJobsWithinASecond) {
+  const std::int64_t id = queue(long_sweep("cancelled"));
+  RunSettings settings;
+  settings.workers = 2;
+  std::future<RunEnd> end = std::async(std::launch::async, [&] { return run(id, settings); });
+  wait_until_running(db_, id, 2);
+  results::Store store(db_);
+  const Clock::time_point cancelled_at = Clock::now();
+  store.cancel_sweep(id);
+  ASSERT_EQ(end.wait_for(5s), std::future_status::ready);
+  const double took_s = std::chrono::duration<double>(Clock::now() - cancelled_at).count();
+  EXPECT_EQ(end.get(), RunEnd::cancelled);
+  // The bound: heartbeat poll (0.25 s) + the engine's check every few hundred steps.
+  EXPECT_LT(took_s, 1.0);
+  for (const results::JobRecord& job : store.jobs(id)) {
+    EXPECT_EQ(job.status, results::JobStatus::cancelled) << "job " << job.job_id;
+    EXPECT_FALSE(store.result_json(job.job_id)) << "job " << job.job_id;
+  }
+}
+
+TEST_F(SchedulerTest, AStopRequestPutsTheRunningJobsBackInTheQueue) {
+  const std::int64_t id = queue(long_sweep("stopped"));
+  std::atomic<bool> stop{false};
+  RunSettings settings;
+  settings.workers = 2;
+  settings.stop = &stop;
+  std::future<RunEnd> end = std::async(std::launch::async, [&] { return run(id, settings); });
+  wait_until_running(db_, id, 2);
+  const Clock::time_point stopped_at = Clock::now();
+  stop = true;
+  ASSERT_EQ(end.wait_for(5s), std::future_status::ready);
+  EXPECT_EQ(end.get(), RunEnd::stopped);
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - stopped_at).count(), 1.0);
+  results::Store store(db_);
+  const results::SweepCounts counts = store.counts(id);
+  EXPECT_EQ(counts.queued, 3);
+  EXPECT_EQ(counts.running, 0);
+  int attempted = 0;
+  for (const results::JobRecord& job : store.jobs(id)) attempted += job.attempts;
+  EXPECT_EQ(attempted, 2) << "the two stopped jobs keep their attempt";
+}
+
+TEST_F(SchedulerTest, JobsSharingASettleKeyGiveTheResultsOfFreshRuns) {
+  const std::int64_t id = queue(tiny_dem_sweep(
+      "shared", 0.01, {{{"path", "excitation.acceleration_m_s2"}, {"values", {0.5, 2.0}}}}));
+  RunSettings settings;
+  settings.workers = 2;
+  ASSERT_EQ(run(id, settings), RunEnd::finished);
+  results::Store store(db_);
+  const std::vector<results::JobRecord> jobs = store.jobs(id);
+  ASSERT_EQ(jobs.size(), 2u);
+  ASSERT_FALSE(jobs[0].settle_key.empty());
+  EXPECT_EQ(jobs[0].settle_key, jobs[1].settle_key);
+  EXPECT_TRUE(store.settled_bed(jobs[0].settle_key)) << "kept for a later process";
+  for (const results::JobRecord& job : jobs) {
+    ASSERT_EQ(job.status, results::JobStatus::succeeded) << job.error;
+    const Scene scene = io::parse_scene(job.scene_json);
+    RunOptions options;
+    options.threads = 1;
+    const json fresh = io::result_to_json(run_damper(std::get<DamperScene>(scene), options));
+    const json shared = json::parse(*store.result_json(job.job_id));
+    // settle_damper / run_damper_from promise bit-identical results (engine/simulate.hpp).
+    for (const char* name :
+         {"transmissibility_dB", "link_amplitude_m", "damping_effect_dB", "steps"}) {
+      EXPECT_EQ(shared.at(name), fresh.at(name)) << name;
+    }
+    EXPECT_EQ(shared.at("energy"), fresh.at("energy"));
+  }
+}
+
+TEST(SettledBedCache, SettlesEachKeyOnceWhileOthersWaitForIt) {
+  const fs::path db =
+      fs::temp_directory_path() / ("granudamp_bed_cache_" + std::to_string(getpid()) + ".sqlite");
+  fs::remove(db);
+  SettledBedCache cache;
+  std::atomic<int> settles{0};
+  const auto settle = [&] {
+    ++settles;
+    std::this_thread::sleep_for(100ms);  // long enough for the others to arrive
+    SettledBed bed;
+    bed.radius_m = {1e-3};
+    bed.position_m = bed.velocity_m_s = bed.angular_velocity_rad_s = {Vec3(1, 2, 3)};
+    return bed;
+  };
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&] {
+      results::Store store(db.string());
+      EXPECT_EQ(cache.get("key", store, settle)->radius_m, std::vector<double>{1e-3});
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(settles.load(), 1);
+  EXPECT_EQ(cache.counts().settled, 1);
+  EXPECT_EQ(cache.counts().from_memory, 3);
+  // A second process (a fresh cache) finds it in the store.
+  SettledBedCache other;
+  results::Store store(db.string());
+  other.get("key", store, settle);
+  EXPECT_EQ(settles.load(), 1);
+  EXPECT_EQ(other.counts().from_store, 1);
+  fs::remove(db);
+  fs::remove(db.string() + "-wal");
+  fs::remove(db.string() + "-shm");
+}
+
+TEST(SettledBedCache, ABedReadsBackBitForBit) {
+  SettledBed bed;
+  bed.position_m = {Vec3(0.1, -0.2, 1.0 / 3.0), Vec3(1e-300, -0.0, 5e-324)};
+  bed.velocity_m_s = {Vec3(1, 2, 3), Vec3(-4, 5, -6)};
+  bed.angular_velocity_rad_s = {Vec3(0.5, 0.25, 0.125), Vec3(7, 8, 9)};
+  bed.radius_m = {3e-3, 2.9999999999999996e-3};
+  bed.settle = {true, 0.0421, true, 1.5e-10, 1e-9, 12345, "lattice"};
+  bed.end_time_s = 0.0421;
+  bed.steps = 12345;
+  bed.wall_time_s = 1.25;
+  const SettledBed back = decode_settled_bed(encode_settled_bed(bed));
+  EXPECT_EQ(back.position_m, bed.position_m);
+  EXPECT_EQ(back.velocity_m_s, bed.velocity_m_s);
+  EXPECT_EQ(back.angular_velocity_rad_s, bed.angular_velocity_rad_s);
+  EXPECT_EQ(back.radius_m, bed.radius_m);
+  EXPECT_EQ(back.settle.source, "lattice");
+  EXPECT_EQ(back.settle.steps, 12345);
+  EXPECT_EQ(back.settle.kinetic_energy_per_granule_J, 1.5e-10);
+  EXPECT_EQ(back.steps, 12345);
+  EXPECT_TRUE(std::signbit(back.position_m[1].y())) << "-0.0 kept";
+  std::string blob = encode_settled_bed(bed);
+  blob.pop_back();
+  EXPECT_THROW(decode_settled_bed(blob), Error);
+  EXPECT_THROW(decode_settled_bed("not a bed"), Error);
+}
+
+TEST(ResultTables, JsonGivesNumbersAsNumbersAndCsvQuotes) {
+  Table table;
+  table.columns = {"job_id", "status", "damping_effect_dB", "note"};
+  table.rows = {{"1", "succeeded", "2.5", "a, b"}, {"2", "failed", std::nullopt, "say \"x\""}};
+  const json rows = to_json(table);
+  ASSERT_TRUE(rows.is_array());
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["job_id"], 1);
+  EXPECT_EQ(rows[0]["damping_effect_dB"], 2.5);
+  EXPECT_TRUE(rows[1]["damping_effect_dB"].is_null());
+  EXPECT_EQ(rows[0]["status"], "succeeded");
+  EXPECT_EQ(to_csv(table),
+            "job_id,status,damping_effect_dB,note\r\n1,succeeded,2.5,\"a, b\"\r\n"
+            "2,failed,,\"say \"\"x\"\"\"\r\n");
+  EXPECT_EQ(select_columns(table, {"note", "missing", "job_id"}).columns,
+            (std::vector<std::string>{"note", "job_id"}));
+}
+
+}  // namespace
+}  // namespace granudamp::sweeper
