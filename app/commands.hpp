@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <stdexcept>
+#include <string>
 
 namespace granudamp::cli {
 
@@ -26,5 +27,11 @@ using Action = std::function<int()>;
 // Adds `run SCENE.json [--set PATH=VALUE]... [--out DIR] [--threads N] [--vtk DIR]`; when
 // it is the subcommand given, sets `action`.
 void add_run_command(CLI::App& app, Action& action);
+// `sweep SWEEP.json [--db FILE] [--workers N] [--threads-per-job N]` (sweep_command.cpp).
+void add_sweep_command(CLI::App& app, Action& action);
+// `results [--db FILE] [--sweep ID] [--format table|csv|json]` (results_command.cpp).
+void add_results_command(CLI::App& app, Action& action);
+// The database of `sweep` and `results` without --db: $GRANUDAMP_DB, else granudamp.sqlite.
+std::string default_database();
 
 }  // namespace granudamp::cli

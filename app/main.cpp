@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
 
   cli::Action action;
   cli::add_run_command(app, action);
+  cli::add_sweep_command(app, action);
+  cli::add_results_command(app, action);
 
   try {
     app.parse(argc, argv);

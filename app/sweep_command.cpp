@@ -1,0 +1,216 @@
+// granudamp sweep SWEEP.json [--db FILE] [--workers N] [--threads-per-job N]
+//                            [--no-settle-sharing]
+//
+// Checks and expands the sweep (refused before anything is queued if anything is wrong),
+// queues it in the database, or finds it there (the same name and description: resume,
+// finished jobs kept), runs the jobs on a pool of workers in this process with a progress
+// line on stderr, and prints the results table and how to query the database.
+// SIGINT/SIGTERM: the running jobs stop and go back to the queue; the next start resumes.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cancel_on_signal.hpp"
+#include "commands.hpp"
+#include "engine/error.hpp"
+#include "progress.hpp"
+#include "results/store.hpp"
+#include "sweeper/result_tables.hpp"
+#include "sweeper/scheduler.hpp"
+#include "sweeper/sweep.hpp"
+
+namespace granudamp::cli {
+namespace {
+
+struct SweepArguments {
+  std::filesystem::path sweep;
+  std::string db;
+  int workers = 0;  // 0: one per core, divided by threads-per-job
+  int threads_per_job = 1;
+  bool no_settle_sharing = false;
+};
+
+// The sweep's overall state on stderr: on a terminal one line updated in place,
+// otherwise a line every few seconds and when the sweep ends.
+class SweepProgressLine {
+ public:
+  explicit SweepProgressLine(std::string name)
+      : name_(std::move(name)), terminal_(isatty(fileno(stderr)) == 1) {}
+  ~SweepProgressLine() {
+    if (line_open_) std::fputc('\n', stderr);
+  }
+  SweepProgressLine(const SweepProgressLine&) = delete;
+  SweepProgressLine& operator=(const SweepProgressLine&) = delete;
+
+  void report(const sweeper::SweepProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    const results::SweepCounts& c = p.counts;
+    const bool over = c.queued == 0 && c.running == 0;
+    if (!terminal_ && !over && now - last_line_ < std::chrono::seconds(5)) return;
+    last_line_ = now;
+    const std::string cancelled =
+        c.cancelled > 0 ? ", " + std::to_string(c.cancelled) + " cancelled" : "";
+    const std::string left = over ? "nothing" : "about " + format_duration(p.eta_s);
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "granudamp: sweep %s: %d/%d done, %d running, %d failed%s, %s elapsed, %s left",
+                  name_.c_str(), c.succeeded + c.failed + c.cancelled, c.total(), c.running,
+                  c.failed, cancelled.c_str(), format_duration(p.elapsed_s).c_str(), left.c_str());
+    if (terminal_) {
+      std::fprintf(stderr, "\r%s\033[K", line);
+      line_open_ = true;
+    } else {
+      std::fprintf(stderr, "%s\n", line);
+    }
+    std::fflush(stderr);
+  }
+
+ private:
+  std::string name_;
+  bool terminal_;
+  bool line_open_ = false;
+  std::chrono::steady_clock::time_point last_line_{};
+};
+
+// The result columns the end-of-sweep table shows: the swept parameters, then the
+// damping figures.
+std::vector<std::string> summary_columns(const sweeper::Sweep& sweep) {
+  std::vector<std::string> columns = {"job_id"};
+  for (const sweeper::Axis& axis : sweep.axes) {
+    std::string column = sweeper::dotted_path(axis.pointer);
+    std::replace(column.begin(), column.end(), '.', '_');
+    columns.push_back(column);
+  }
+  if (sweep.repeats > 1) columns.push_back("numerics_seed");
+  for (const char* column : {"transmissibility_dB", "bare_transmissibility_dB", "damping_effect_dB",
+                             "wall_time_s", "status", "reused"}) {
+    columns.emplace_back(column);
+  }
+  return columns;
+}
+
+std::string shell_quoted(const std::string& word) {
+  std::string quoted = "'";
+  for (const char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+int run(const SweepArguments& args) {
+  sweeper::Sweep sweep;
+  std::vector<sweeper::Job> jobs;
+  try {
+    sweep = sweeper::load_sweep(args.sweep);
+    jobs = sweeper::expand(sweep);
+  } catch (const Error& e) {
+    throw BadInput(args.sweep.string() + ": " + e.what());
+  }
+  const std::string db = args.db;
+  std::vector<results::NewJob> records;
+  records.reserve(jobs.size());
+  for (sweeper::Job& job : jobs) records.push_back(std::move(job.record));
+
+  std::int64_t sweep_id = 0;
+  {
+    results::Store store(db);
+    sweep_id = store.create_sweep(sweep.name, sweep.description_json, records);
+    const results::SweepCounts c = store.counts(sweep_id);
+    int reused = 0;
+    for (const results::JobRecord& job : store.jobs(sweep_id)) reused += job.reused ? 1 : 0;
+    std::fprintf(stderr,
+                 "granudamp: sweep %s (id %lld in %s): %d jobs, %d already succeeded (%d "
+                 "reused), %d failed, %d to run\n",
+                 sweep.name.c_str(), static_cast<long long>(sweep_id), db.c_str(), c.total(),
+                 c.succeeded, reused, c.failed, c.queued + c.running);
+  }
+
+  sweeper::RunSettings settings;
+  settings.threads_per_job = args.threads_per_job;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  settings.workers = args.workers > 0 ? args.workers : std::max(1, cores / args.threads_per_job);
+  settings.share_settled_beds = !args.no_settle_sharing;
+  const CancelOnSignal cancel;
+  settings.stop = cancel.flag();
+
+  sweeper::RunEnd end;
+  {
+    SweepProgressLine line(sweep.name);
+    sweeper::LocalScheduler scheduler;
+    end = scheduler.run(db, sweep_id, settings,
+                        [&line](const sweeper::SweepProgress& p) { line.report(p); });
+  }
+  if (end == sweeper::RunEnd::stopped) {
+    const int signal = CancelOnSignal::signal_received();
+    std::fprintf(stderr,
+                 "granudamp: sweep %s stopped; its unfinished jobs are queued again. Run the "
+                 "same command to resume.\n",
+                 sweep.name.c_str());
+    return signal != 0 ? 128 + signal : kExitFailed;
+  }
+
+  results::Store store(db);
+  const sweeper::Table table =
+      sweeper::select_columns(store.results_table(sweep_id), summary_columns(sweep));
+  std::cout << sweeper::to_text(table);
+  int failed = 0;
+  for (const results::JobRecord& job : store.jobs(sweep_id)) {
+    if (job.status != results::JobStatus::failed) continue;
+    ++failed;
+    std::cout << "job " << job.job_id << " failed: " << job.error << "\n";
+  }
+  const std::string where = std::filesystem::absolute(db).lexically_normal().string();
+  std::string example = "select ";
+  for (std::size_t c = 1; c < table.columns.size() && c <= sweep.axes.size(); ++c) {
+    example += table.columns[c] + ", ";
+  }
+  example += "damping_effect_dB from results_view where sweep_id = " + std::to_string(sweep_id);
+  std::cout << "\nThe results are in " << where << " (sweep " << sweep_id << ").\n"
+            << "Query them with:  sqlite3 " << shell_quoted(where) << " " << shell_quoted(example)
+            << "\n"
+            << "or:               granudamp results --db " << shell_quoted(where) << " --sweep "
+            << sweep_id << " --format csv\n";
+  if (!std::cout.flush()) return kExitFailed;
+  if (end == sweeper::RunEnd::cancelled) {
+    std::fprintf(stderr, "granudamp: sweep %s was cancelled\n", sweep.name.c_str());
+    return kExitFailed;
+  }
+  return failed > 0 ? kExitFailed : kExitOk;
+}
+
+}  // namespace
+
+std::string default_database() {
+  if (const char* env = std::getenv("GRANUDAMP_DB"); env != nullptr && *env != '\0') return env;
+  return "granudamp.sqlite";
+}
+
+void add_sweep_command(CLI::App& app, Action& action) {
+  auto args = std::make_shared<SweepArguments>();
+  CLI::App* sweep_app = app.add_subcommand(
+      "sweep", "Queue (or resume) a parameter sweep and run its jobs; print the results table");
+  sweep_app->add_option("sweep", args->sweep, "Sweep file (schemas/sweep.schema.json)")->required();
+  sweep_app->add_option("--db", args->db,
+                        "Results database (default: $GRANUDAMP_DB, else granudamp.sqlite)");
+  sweep_app
+      ->add_option("--workers", args->workers,
+                   "Jobs run at once (default: the cores divided by --threads-per-job)")
+      ->check(CLI::Range(1, 1 << 12));
+  sweep_app->add_option("--threads-per-job", args->threads_per_job, "Engine threads of each job")
+      ->check(CLI::Range(1, 1 << 12));
+  sweep_app->add_flag("--no-settle-sharing", args->no_settle_sharing,
+                      "Settle every job's bed on its own (to measure what sharing saves)");
+  sweep_app->callback([args, &action] {
+    if (args->db.empty()) args->db = default_database();
+    action = [args] { return run(*args); };
+  });
+}
+
+}  // namespace granudamp::cli

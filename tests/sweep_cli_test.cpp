@@ -1,0 +1,334 @@
+// `granudamp sweep` and `granudamp results` as real processes (GRANUDAMP_BINARY): the
+// table and the database hint, resuming, refusals that queue nothing, SIGINT, and a
+// kill -9 in the middle of a sweep, after which a restart loses no finished result and
+// runs no finished job again.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "results/store.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+using granudamp::results::JobRecord;
+using granudamp::results::JobStatus;
+using granudamp::results::Store;
+
+const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string shell_word(const std::string& word) {
+  return "'" + word + "'";
+}
+
+// A running `granudamp ARGS...`, stdout and stderr to files.
+class Process {
+ public:
+  Process(const std::vector<std::string>& args, const fs::path& out, const fs::path& err) {
+    std::vector<std::string> argv_text = {GRANUDAMP_BINARY};
+    argv_text.insert(argv_text.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t files;
+    posix_spawn_file_actions_init(&files);
+    posix_spawn_file_actions_addopen(&files, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&files, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int rc = posix_spawn(&pid_, argv[0], &files, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&files);
+    if (rc != 0) pid_ = -1;
+  }
+  ~Process() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  pid_t pid() const { return pid_; }
+  void signal(int number) const { kill(pid_, number); }
+  // The exit code (128 + signal if killed by one), or -1 if it did not end in time.
+  int wait(std::chrono::seconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool exited_ = false;
+};
+
+class SweepCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("granudamp_sweep_cli_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    db_ = (dir_ / "results.sqlite").string();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  fs::path write_sweep(const json& description) {
+    const fs::path file = dir_ / "sweep.json";
+    std::ofstream(file) << description.dump(2);
+    return file;
+  }
+
+  struct Finished {
+    int exit_code = -1;
+    std::string out, err;
+  };
+  // Runs `granudamp ARGS...` to its end (at most `timeout`).
+  Finished granudamp(const std::vector<std::string>& args, std::chrono::seconds timeout = 120s) {
+    Process p(args, dir_ / "out", dir_ / "err");
+    Finished f;
+    f.exit_code = p.wait(timeout);
+    f.out = read_text(dir_ / "out");
+    f.err = read_text(dir_ / "err");
+    return f;
+  }
+
+  // Waits (up to a minute) until `done(store counts)` holds.
+  template <class Predicate>
+  void wait_for(std::int64_t sweep_id, Predicate done) {
+    const auto deadline = Clock::now() + 60s;
+    while (Clock::now() < deadline) {
+      if (fs::exists(db_)) {
+        Store store(db_);
+        if (done(store.counts(sweep_id))) return;
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+    FAIL() << "the sweep did not get there within a minute";
+  }
+
+  fs::path dir_;
+  std::string db_;
+};
+
+json zero_granule_sweep(const std::vector<double>& frequencies_Hz) {
+  return {{"name", "closed form"},
+          {"scene",
+           {{"kind", "damper"},
+            {"excitation", {{"acceleration_m_s2", 1.0}}},
+            {"granules", {{"count", 0}, {"restitution", 0.5}}}}},
+          {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
+}
+
+// Four granules of the quick scene: about 0.6 s a job on one core.
+json tiny_dem_sweep(double duration_s, const std::vector<double>& accelerations) {
+  return {{"name", "tiny"},
+          {"scene", kQuick.string()},
+          {"set",
+           {{"granules.count", 4},
+            {"numerics.duration_s", duration_s},
+            {"numerics.settle_max_s", 0.005},
+            {"numerics.steady_state_cycles", 2}}},
+          {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", accelerations}}}}};
+}
+
+TEST_F(SweepCli, PrintsTheTableAndAQueryThatWorks) {
+  const fs::path sweep = write_sweep(zero_granule_sweep({80, 230, 315}));
+  const Finished f = granudamp({"sweep", sweep.string(), "--db", db_});
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  EXPECT_NE(f.out.find("excitation_frequency_Hz"), std::string::npos) << f.out;
+  EXPECT_NE(f.out.find("damping_effect_dB"), std::string::npos) << f.out;
+  EXPECT_NE(f.out.find("succeeded"), std::string::npos) << f.out;
+  EXPECT_NE(f.err.find("3/3 done"), std::string::npos) << f.err;
+  // The printed query, run as printed, answers from results_view.
+  const std::size_t at = f.out.find("sqlite3 ");
+  ASSERT_NE(at, std::string::npos) << f.out;
+  const std::string query = f.out.substr(at, f.out.find('\n', at) - at);
+  EXPECT_NE(query.find(db_), std::string::npos) << query;
+  const std::string answer = (dir_ / "answer").string();
+  ASSERT_EQ(std::system((query + " > " + shell_word(answer)).c_str()), 0) << query;
+  std::istringstream rows(read_text(answer));
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(rows, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 3u) << read_text(answer);
+  EXPECT_EQ(lines[0].substr(0, 5), "80.0|") << "frequency, then the damping effect";
+}
+
+TEST_F(SweepCli, ResultsPrintsJsonRowsWithNumbersAndCsv) {
+  ASSERT_EQ(granudamp({"sweep", write_sweep(zero_granule_sweep({100, 200})).string(), "--db", db_})
+                .exit_code,
+            0);
+  const Finished as_json = granudamp({"results", "--db", db_, "--sweep", "1", "--format", "json"});
+  ASSERT_EQ(as_json.exit_code, 0) << as_json.err;
+  const json rows = json::parse(as_json.out);
+  ASSERT_TRUE(rows.is_array());
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1]["excitation_frequency_Hz"], 200);
+  EXPECT_TRUE(rows[0]["transmissibility_dB"].is_number());
+  EXPECT_EQ(rows[0]["status"], "succeeded");
+  EXPECT_EQ(rows[0]["reused"], 0);
+  const Finished as_csv = granudamp({"results", "--db", db_, "--format", "csv"});
+  ASSERT_EQ(as_csv.exit_code, 0) << as_csv.err;
+  EXPECT_EQ(as_csv.out.substr(0, as_csv.out.find(',')), "job_id") << as_csv.out;
+  EXPECT_EQ(std::count(as_csv.out.begin(), as_csv.out.end(), '\n'), 3);
+  const Finished missing = granudamp({"results", "--db", (dir_ / "none.sqlite").string()});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "none.sqlite")) << "asking does not create a database";
+}
+
+TEST_F(SweepCli, TheDatabaseDefaultsToGranudampDb) {
+  const fs::path sweep = write_sweep(zero_granule_sweep({100}));
+  const std::string command = "cd " + shell_word(dir_.string()) +
+                              " && GRANUDAMP_DB=" + shell_word(db_) + " '" + GRANUDAMP_BINARY +
+                              "' sweep " + shell_word(sweep.string()) + " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  EXPECT_TRUE(fs::exists(db_));
+  EXPECT_FALSE(fs::exists(dir_ / "granudamp.sqlite"));
+}
+
+TEST_F(SweepCli, AnInvalidSweepIsRefusedWithItsPointerAndQueuesNothing) {
+  json description = zero_granule_sweep({100, 200});
+  description["axes"].push_back({{"path", "excitation.frequency_hz"}, {"values", {1}}});
+  const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
+  EXPECT_EQ(f.exit_code, 2);
+  EXPECT_NE(f.err.find("/axes/1/path"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("frequency_Hz"), std::string::npos) << "what is accepted: " << f.err;
+  EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
+}
+
+TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
+  json description = tiny_dem_sweep(0.01, {1.0});
+  description["set"]["numerics.time_step_s"] = 1e-4;
+  description["axes"].push_back({{"path", "granules.count"}, {"values", {0, 4}}});
+  const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
+  EXPECT_EQ(f.exit_code, 1) << f.err;
+  EXPECT_NE(f.out.find("job 2 failed: "), std::string::npos) << f.out;
+  EXPECT_NE(f.out.find("stability bound"), std::string::npos) << f.out;
+  Store store(db_);
+  EXPECT_EQ(store.counts(1).succeeded, 1);
+  EXPECT_EQ(store.counts(1).failed, 1);
+}
+
+TEST_F(SweepCli, SigintReleasesTheRunningJobsAndTheNextStartResumes) {
+  const fs::path sweep = write_sweep(tiny_dem_sweep(5.0, {0.5, 1.0, 2.0}));
+  Process p({"sweep", sweep.string(), "--db", db_, "--workers", "2"}, dir_ / "out", dir_ / "err");
+  wait_for(1, [](const auto& c) { return c.running == 2; });
+  std::this_thread::sleep_for(300ms);
+  p.signal(SIGINT);
+  EXPECT_EQ(p.wait(5s), 128 + SIGINT) << read_text(dir_ / "err");
+  EXPECT_NE(read_text(dir_ / "err").find("resume"), std::string::npos) << read_text(dir_ / "err");
+  Store store(db_);
+  EXPECT_EQ(store.counts(1).queued, 3);
+  EXPECT_EQ(store.counts(1).running, 0);
+}
+
+// The fault test. The sweep's jobs take ~0.6 s each; the process is killed once
+// three have succeeded, with (normally) two more mid-run.
+TEST_F(SweepCli, KillMinus9LosesNoFinishedResultAndRunsNoFinishedJobAgain) {
+  std::vector<double> accelerations;
+  for (int i = 1; i <= 12; ++i) accelerations.push_back(0.25 * i);
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.01, accelerations));
+  const std::vector<std::string> command = {"sweep", sweep.string(), "--db", db_, "--workers", "2"};
+  {
+    Process first(command, dir_ / "out", dir_ / "err");
+    wait_for(1, [](const auto& c) { return c.succeeded >= 3; });
+    first.signal(SIGKILL);
+    ASSERT_EQ(first.wait(5s), 128 + SIGKILL);
+  }
+
+  // What the killed process left: finished jobs, and jobs it was running.
+  std::map<std::int64_t, JobRecord> before;
+  int succeeded_before = 0, running_before = 0;
+  {
+    Store store(db_);
+    for (const JobRecord& job : store.jobs(1)) {
+      before[job.job_id] = job;
+      succeeded_before += job.status == JobStatus::succeeded;
+      running_before += job.status == JobStatus::running;
+      if (job.status == JobStatus::succeeded) {
+        EXPECT_TRUE(store.result_json(job.job_id)) << "job " << job.job_id;
+      }
+    }
+  }
+  ASSERT_EQ(before.size(), 12u);
+  RecordProperty("succeeded_at_kill", succeeded_before);
+  RecordProperty("running_at_kill", running_before);
+  ASSERT_GE(succeeded_before, 3);
+  ASSERT_LT(succeeded_before, 12) << "the kill came after the end; nothing to resume";
+
+  const auto restarted = Clock::now();
+  const Finished second = granudamp(command);
+  const double restart_s = std::chrono::duration<double>(Clock::now() - restarted).count();
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  // The dead process's jobs were requeued at once, not after their 30 s leases.
+  EXPECT_LT(restart_s, 25.0);
+  EXPECT_NE(second.err.find(std::to_string(succeeded_before) + " already succeeded"),
+            std::string::npos)
+      << second.err;
+
+  Store store(db_);
+  const std::vector<JobRecord> after = store.jobs(1);
+  ASSERT_EQ(after.size(), 12u) << "no job forgotten, none added";
+  int ran_again = 0;
+  for (const JobRecord& job : after) {
+    const JobRecord& old = before.at(job.job_id);
+    ASSERT_EQ(job.status, JobStatus::succeeded) << "job " << job.job_id << ": " << job.error;
+    EXPECT_TRUE(store.result_json(job.job_id)) << "job " << job.job_id;
+    if (old.status == JobStatus::succeeded) {
+      // Finished before the kill: untouched since.
+      EXPECT_EQ(job.attempts, old.attempts) << "job " << job.job_id;
+      EXPECT_EQ(job.finished_unix_s, old.finished_unix_s) << "job " << job.job_id;
+      EXPECT_EQ(store.result_json(job.job_id), store.result_json(old.job_id));
+    } else if (old.status == JobStatus::running) {
+      EXPECT_EQ(job.attempts, 2) << "killed mid-run, run once more: job " << job.job_id;
+      ++ran_again;
+    } else {
+      EXPECT_EQ(job.attempts, 1) << "job " << job.job_id;
+    }
+  }
+  EXPECT_EQ(ran_again, running_before);
+  EXPECT_EQ(store.results_table(1).rows.size(), 12u);
+}
+
+TEST_F(SweepCli, RunningTheSameSweepAgainKeepsWhatIsDone) {
+  const fs::path sweep = write_sweep(zero_granule_sweep({100, 200, 300}));
+  ASSERT_EQ(granudamp({"sweep", sweep.string(), "--db", db_}).exit_code, 0);
+  const Finished again = granudamp({"sweep", sweep.string(), "--db", db_});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.err.find("3 jobs, 3 already succeeded"), std::string::npos) << again.err;
+  Store store(db_);
+  for (const JobRecord& job : store.jobs(1)) EXPECT_EQ(job.attempts, 1);
+}
+
+}  // namespace
