@@ -48,8 +48,9 @@ bool is_dead_local_worker(const std::string& worker) {
   if (first == std::string::npos || second == std::string::npos) return false;
   if (worker.substr(0, first) != host_name()) return false;
   const std::string pid_text = worker.substr(first + 1, second - first - 1);
-  if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) {
-    return false;
+  if (pid_text.empty() || pid_text.size() > 9 ||
+      pid_text.find_first_not_of("0123456789") != std::string::npos) {
+    return false;  // not a pid this host could have
   }
   const long pid = std::stol(pid_text);
   if (pid <= 0 || pid == getpid()) return false;
