@@ -1,0 +1,17 @@
+#pragma once
+// Reading the files users and the project provide: scene and sweep files, and the JSON
+// Schemas in schemas/ (one copy of these two rules for every loader).
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace granudamp::io {
+
+// Where the schemas are: $GRANUDAMP_SCHEMA_DIR if set, else the build's source tree.
+std::string schema_dir();
+
+// The whole file as text; Error("", "cannot read <what> <file> ...") if it is not a
+// readable regular file.
+std::string read_text(const std::filesystem::path& file, std::string_view what);
+
+}  // namespace granudamp::io
