@@ -9,6 +9,7 @@
 #include "error.hpp"
 #include "packing.hpp"
 #include "run_setup.hpp"
+#include "thread_binding.hpp"
 
 namespace granudamp {
 
@@ -114,6 +115,7 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   const int threads_asked = options.threads > 0 ? options.threads : omp_get_max_threads();
   w.threads = std::clamp(static_cast<int>(bed.radius_m.size()) / kParticlesPerThread, 1,
                          threads_asked);
+  bind_threads_once(w.threads);
   const double alpha = material_alpha(g, s.contact.normal_tension);
   w.material_count = 1;
   w.pair.push_back(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, g.youngs_modulus_Pa,
