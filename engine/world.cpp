@@ -3,6 +3,8 @@
 #include <omp.h>
 
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <numbers>
 #include <sstream>
 
@@ -498,6 +500,14 @@ double restitution_for_alpha(double alpha, NormalTension tension) {
 
 double alpha_for_restitution(double restitution, NormalTension tension) {
   if (restitution >= 1.0) return 0.0;
+  // Each answer costs some 60 impact integrations, and a run asks for the same few
+  // several times (time-step bounds, each phase's world): remember them.
+  static std::mutex mutex;
+  static std::map<std::pair<double, NormalTension>, double> known;
+  {
+    const std::lock_guard lock(mutex);
+    if (const auto it = known.find({restitution, tension}); it != known.end()) return it->second;
+  }
   // restitution_for_alpha decreases monotonically in alpha: bisect.
   double lo = 0, hi = 1;
   while (restitution_for_alpha(hi, tension) > restitution && hi < 1e3) hi *= 2;
@@ -505,7 +515,10 @@ double alpha_for_restitution(double restitution, NormalTension tension) {
     const double mid = 0.5 * (lo + hi);
     (restitution_for_alpha(mid, tension) > restitution ? lo : hi) = mid;
   }
-  return 0.5 * (lo + hi);
+  const double alpha = 0.5 * (lo + hi);
+  const std::lock_guard lock(mutex);
+  known.emplace(std::make_pair(restitution, tension), alpha);
+  return alpha;
 }
 
 HertzImpact hertz_impact(double E_star_Pa, double R_star_m, double m_star_kg, double speed_m_s) {
