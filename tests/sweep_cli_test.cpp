@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "results/store.hpp"
+#include "temp_dir_fixture.hpp"
 
 extern char** environ;
 
@@ -92,17 +93,9 @@ class Process {
   bool exited_ = false;
 };
 
-class SweepCli : public ::testing::Test {
+class SweepCli : public granudamp::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("granudamp_sweep_cli_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    db_ = (dir_ / "results.sqlite").string();
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  SweepCli() : TempDirTest("granudamp_sweep_cli_", "results.sqlite") {}
 
   fs::path write_sweep(const json& description) {
     const fs::path file = dir_ / "sweep.json";
@@ -138,8 +131,6 @@ class SweepCli : public ::testing::Test {
     FAIL() << "the sweep did not get there within a minute";
   }
 
-  fs::path dir_;
-  std::string db_;
 };
 
 json zero_granule_sweep(const std::vector<double>& frequencies_Hz) {

@@ -24,6 +24,7 @@
 #include "sweeper/scheduler.hpp"
 #include "sweeper/settled_beds.hpp"
 #include "sweeper/sweep.hpp"
+#include "temp_dir_fixture.hpp"
 
 namespace granudamp::sweeper {
 namespace {
@@ -36,17 +37,9 @@ using namespace std::chrono_literals;
 const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
 
 // A fresh directory for one test's database.
-class SchedulerTest : public ::testing::Test {
+class SchedulerTest : public granudamp::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("granudamp_sweep_scheduler_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    db_ = (dir_ / "sweeps.sqlite").string();
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  SchedulerTest() : TempDirTest("granudamp_sweep_scheduler_", "sweeps.sqlite") {}
 
   // Queues `description` and returns the sweep id.
   std::int64_t queue(const json& description) {
@@ -62,8 +55,6 @@ class SchedulerTest : public ::testing::Test {
     return scheduler.run(db_, sweep_id, settings, {});
   }
 
-  fs::path dir_;
-  std::string db_;
 };
 
 // Zero granules: the engine answers by the closed form at once (no DEM).
