@@ -110,6 +110,7 @@ int run(const SweepArguments& args) {
   try {
     sweep = sweeper::load_sweep(args.sweep);
     jobs = sweeper::expand(sweep);
+    sweeper::check_runnable(sweep, jobs);
   } catch (const Error& e) {
     throw BadInput(args.sweep.string() + ": " + e.what());
   }

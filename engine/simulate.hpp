@@ -77,6 +77,13 @@ struct TimeStepBounds {
 TimeStepBounds time_step_bounds(const DamperScene& scene);
 TimeStepBounds time_step_bounds(const ParticleScene& scene);
 
+// Throws the Error (with its scene pointer) that a run of `scene` would throw before its
+// first step: granules that do not fit, a time step above the stability bound. Cheap
+// (no simulation), so a sweep checks every job before it queues any. A packing file is
+// not read here; a run reports its faults.
+void check_runnable(const DamperScene& scene);
+void check_runnable(const ParticleScene& scene);
+
 // Thrown when a cancel flag is raised; a cancelled run has no result.
 class Cancelled : public std::exception {
  public:

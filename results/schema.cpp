@@ -142,9 +142,26 @@ FROM (SELECT *, COALESCE(reused_from, id) AS source_id FROM jobs) AS j
 LEFT JOIN results AS r ON r.job_id = j.source_id;
 )sql";
 
-constexpr std::array<Migration, 2> kMigrations = {{
+// Version 3: answers to POST requests that carried an Idempotency-Key (the HTTP API,
+// docs/api.md). A repeat of the request with the same key gets the stored answer; the
+// same key with another request is refused (request_hash differs).
+constexpr std::string_view kIdempotencyKeys = R"sql(
+CREATE TABLE idempotency_keys (
+  key            TEXT NOT NULL CHECK (key <> ''),
+  scope          TEXT NOT NULL,  -- method and path, e.g. "POST /v1/sweeps"
+  request_hash   TEXT NOT NULL,  -- sha256_hex of the request body
+  status         INTEGER NOT NULL CHECK (status BETWEEN 100 AND 599),
+  body           TEXT NOT NULL,
+  location       TEXT,
+  created_unix_s REAL NOT NULL,
+  PRIMARY KEY (scope, key)
+) WITHOUT ROWID;
+)sql";
+
+constexpr std::array<Migration, 3> kMigrations = {{
     {1, "create the tables", kTables},
     {2, "create results_view", kResultsView},
+    {3, "create idempotency_keys", kIdempotencyKeys},
 }};
 
 }  // namespace

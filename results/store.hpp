@@ -19,6 +19,8 @@ namespace granudamp::results {
 
 enum class JobStatus { queued, running, succeeded, failed, cancelled };
 const char* to_string(JobStatus status);
+// The status named `text` ("queued", ...), nullopt if none is.
+std::optional<JobStatus> parse_job_status(const std::string& text);
 
 // One job of a sweep as the sweeper hands it over: a complete scene, its identity.
 struct NewJob {
@@ -61,6 +63,36 @@ struct JobOutput {
   std::vector<std::pair<std::string, double>> scalars;
   std::vector<double> series;  // row-major t,z1,z2,floor,ceiling,wall (6 per sample)
   double wall_time_s = 0;
+};
+
+struct SweepRecord {
+  std::int64_t sweep_id = 0;
+  std::string name, description_json;
+  double created_unix_s = 0;
+  bool cancelled = false;
+};
+
+// A sweep's state in one read: its counts, and what an estimate of the time left needs.
+struct SweepState {
+  SweepCounts counts;
+  double running_progress = 0;     // sum of the running jobs' progress (0-1 each)
+  double first_started_unix_s = 0; // earliest start of a job that ran here (0: none yet)
+  double last_finished_unix_s = 0; // latest finish of such a job (0: none yet)
+  int finished_by_running = 0;     // succeeded or failed jobs that ran (not reused)
+};
+
+// Which jobs a listing returns (Store::jobs_after).
+struct JobFilter {
+  std::int64_t sweep_id = 0;  // 0: every sweep
+  std::optional<JobStatus> status;
+};
+
+// The answer given to a POST that carried an Idempotency-Key.
+struct StoredAnswer {
+  std::string request_hash;  // of the request it answered
+  int status = 0;
+  std::string body;
+  std::string location;  // "" if none
 };
 
 class Store {
@@ -122,6 +154,20 @@ class Store {
     std::vector<std::vector<std::optional<std::string>>> rows;  // text form; null = NULL
   };
   Table results_table(std::int64_t sweep_id = 0);
+
+  // Queries for listings and the HTTP API (store_queries.cpp).
+  std::optional<SweepRecord> sweep(std::int64_t sweep_id);
+  // At most `limit` sweeps with ids above `after_id`, in id order: a page of a listing.
+  std::vector<SweepRecord> sweeps_after(std::int64_t after_id, int limit);
+  SweepState sweep_state(std::int64_t sweep_id);
+  // At most `limit` jobs matching `filter` with ids above `after_job_id`, in id order.
+  std::vector<JobRecord> jobs_after(const JobFilter& filter, std::int64_t after_job_id, int limit);
+  // The answer stored under (scope, key), if any.
+  std::optional<StoredAnswer> stored_answer(const std::string& scope, const std::string& key);
+  // Stores `answer` under (scope, key) unless an answer is there already; returns the one
+  // that is stored afterwards (the first, if two requests raced).
+  StoredAnswer store_answer(const std::string& scope, const std::string& key,
+                            const StoredAnswer& answer);
 
   // Settled beds shared between jobs (opaque blobs keyed by settle_key). The first bed
   // put under a key is kept: beds with the same key are the same by construction.

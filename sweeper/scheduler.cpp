@@ -83,6 +83,7 @@ struct CurrentJob {
   std::mutex mutex;
   std::condition_variable changed;
   std::optional<std::int64_t> job_id;
+  std::int64_t sweep_id = 0;  // the job's sweep
   double progress = 0;
   bool quit = false;
   std::atomic<bool> cancel{false};  // the engine's flag for this job
@@ -99,6 +100,7 @@ void heartbeat(Pool& pool, const std::string& worker, CurrentJob& current) {
     current.changed.wait_for(lock, kWatchInterval);
     if (current.quit || !current.job_id) continue;
     const std::int64_t job_id = *current.job_id;
+    const std::int64_t sweep_id = current.sweep_id;
     const double progress = current.progress;
     lock.unlock();
     if (renewed_job != job_id) {
@@ -106,7 +108,7 @@ void heartbeat(Pool& pool, const std::string& worker, CurrentJob& current) {
       renewed_at = Clock::now();
     }
     bool lost = false;
-    if (pool.stop_requested() || store.sweep_cancelled(pool.sweep_id)) {
+    if (pool.stop_requested() || store.sweep_cancelled(sweep_id)) {
       lost = true;
     } else if (Clock::now() - renewed_at >=
                std::chrono::duration<double>(pool.settings.renew_every_s)) {
@@ -138,9 +140,12 @@ void work(Pool& pool, int index) {
       std::optional<results::JobRecord> job =
           store.claim_job(worker, pool.settings.lease_s, pool.sweep_id);
       if (!job) {
-        const results::SweepCounts counts = store.counts(pool.sweep_id);
-        if ((counts.queued == 0 && counts.running == 0) || store.sweep_cancelled(pool.sweep_id)) {
-          break;
+        if (!pool.settings.wait_for_work) {
+          const results::SweepCounts counts = store.counts(pool.sweep_id);
+          if ((counts.queued == 0 && counts.running == 0) ||
+              (pool.sweep_id != 0 && store.sweep_cancelled(pool.sweep_id))) {
+            break;
+          }
         }
         std::this_thread::sleep_for(kIdleWait);  // others' jobs, or an expiring lease
         continue;
@@ -148,6 +153,7 @@ void work(Pool& pool, int index) {
       {
         const std::lock_guard lock(current.mutex);
         current.job_id = job->job_id;
+        current.sweep_id = job->sweep_id;
         current.progress = 0;
         current.cancel = false;
       }
@@ -224,10 +230,14 @@ SweepProgress progress_of(results::Store& store, const Pool& pool, Clock::time_p
 RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
                            const RunSettings& settings, const ProgressCallback& progress) {
   results::Store store(db_path);
-  for (const results::JobRecord& job : store.jobs(sweep_id)) {
-    if (job.status == results::JobStatus::running && is_dead_local_worker(job.worker)) {
-      store.release_job(job.job_id, job.worker);
+  const results::JobFilter running{sweep_id, results::JobStatus::running};
+  for (std::int64_t after = 0;;) {
+    const std::vector<results::JobRecord> page = store.jobs_after(running, after, 1000);
+    if (page.empty()) break;
+    for (const results::JobRecord& job : page) {
+      if (is_dead_local_worker(job.worker)) store.release_job(job.job_id, job.worker);
     }
+    after = page.back().job_id;
   }
 
   Pool pool(db_path, sweep_id, settings);
@@ -256,7 +266,7 @@ RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
   if (pool.error) std::rethrow_exception(pool.error);
   if (progress) progress(progress_of(store, pool, started));
   if (settings.stop != nullptr && settings.stop->load()) return RunEnd::stopped;
-  if (store.sweep_cancelled(sweep_id)) return RunEnd::cancelled;
+  if (sweep_id != 0 && store.sweep_cancelled(sweep_id)) return RunEnd::cancelled;
   return RunEnd::finished;
 }
 

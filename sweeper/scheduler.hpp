@@ -21,6 +21,9 @@ struct RunSettings {
   // Raised (e.g. by SIGINT): stop claiming, cancel the running engines, release their
   // jobs back to queued, return. Not the same as cancelling the sweep.
   const std::atomic<bool>* stop = nullptr;
+  // A service's pool (granudamp serve): with sweep_id 0, the workers take the jobs of
+  // every sweep and, when none is queued, wait for more until `stop` is raised.
+  bool wait_for_work = false;
 };
 
 struct SweepProgress {
@@ -40,7 +43,8 @@ enum class RunEnd {
 class Scheduler {
  public:
   virtual ~Scheduler() = default;
-  // Runs the queued jobs of `sweep_id` in the store at `db_path` until none is left, the
+  // Runs the queued jobs of `sweep_id` (0: of every sweep, oldest sweep first) in the store
+  // at `db_path` until none is left (or, with settings.wait_for_work, until stopped), the
   // sweep is cancelled or settings.stop is raised; `progress` is called about twice a
   // second and once at the end. A job that fails is stored failed and the rest go on.
   // Throws only when the store itself fails.

@@ -215,15 +215,15 @@ void check_axis_form(const json& axis, const std::string& at) {
   if (axis.contains("values")) {
     const std::vector<std::string> range = given({"start", "stop", "num", "step", "scale"});
     if (!range.empty()) {
-      throw Error(at, "gives values and " + join(range, ", ") +
+      throw InvalidDescription(at, "gives values and " + join(range, ", ") +
                           ", but an axis is either a list or a range" + accepted);
     }
     return;
   }
   const std::vector<std::string> range = given({"start", "stop", "num", "step"});
-  if (range.empty()) throw Error(at, "gives neither values nor a range" + accepted);
+  if (range.empty()) throw InvalidDescription(at, "gives neither values nor a range" + accepted);
   if (given({"start", "stop"}).size() != 2 || given({"num", "step"}).size() != 1) {
-    throw Error(at, "gives " + join(range, ", ") + ", which is not a range" + accepted);
+    throw InvalidDescription(at, "gives " + join(range, ", ") + ", which is not a range" + accepted);
   }
 }
 
@@ -260,7 +260,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     ordered = nlohmann::ordered_json::parse(json_text);
     doc = json::parse(json_text);
   } catch (const json::parse_error& e) {
-    throw Error("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
+    throw InvalidDescription("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
                         " (accepted: a JSON document, RFC 8259)");
   }
   if (doc.is_object() && doc.contains("axes") && doc["axes"].is_array()) {
@@ -275,7 +275,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       const jsonschema::Violation& v = violations[i];
       message += "\n" + (v.pointer.empty() ? "(top level)" : v.pointer) + ": " + v.message;
     }
-    throw Error(violations.front().pointer, message);
+    throw InvalidDescription(violations.front().pointer, message);
   }
 
   Sweep sweep;
@@ -357,7 +357,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
                       : join(sizes, sweep.combine == Combine::zip ? " zipped with " : " x ")) +
         " points" +
         (sweep.repeats > 1 ? ", " + std::to_string(sweep.repeats) + " repeats each" : "");
-    throw Error(axes.empty() ? "/repeats" : "/axes",
+    throw TooManyJobs(axes.empty() ? "/repeats" : "/axes",
                 "expands to " +
                     (total < 1e15 ? std::to_string(std::llround(total)) : number_text(total)) +
                     " jobs (" + shape + "), more than " + limit_words +
@@ -506,6 +506,40 @@ std::vector<Job> expand(const Sweep& sweep) {
     }
   }
   return jobs;
+}
+
+}  // namespace granudamp::sweeper
+
+namespace granudamp::sweeper {
+
+void check_runnable(const Sweep& sweep, const std::vector<Job>& jobs) {
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    try {
+      std::visit([](const auto& scene) { granudamp::check_runnable(scene); }, jobs[j].scene);
+    } catch (const Error& e) {
+      // Blame what set the field: an axis, then a `set` entry, else the base scene.
+      std::string at = "/scene" + e.pointer();
+      for (std::size_t i = sweep.set.size(); i-- > 0;) {
+        if (is_within(e.pointer(), sweep.set[i].pointer)) {
+          at = child("/set", dotted_path(sweep.set[i].pointer));
+          break;
+        }
+      }
+      for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
+        if (is_within(e.pointer(), sweep.axes[i].pointer)) at = "/axes/" + std::to_string(i);
+      }
+      std::string point;  // the job's values of the axes
+      for (const auto& [path, value] : jobs[j].record.parameters) {
+        const bool swept = std::any_of(sweep.axes.begin(), sweep.axes.end(), [&](const Axis& a) {
+          return dotted_path(a.pointer) == path;
+        });
+        if (swept) point += (point.empty() ? "" : ", ") + path + " = " + number_text(value);
+      }
+      throw Error(at, "job " + std::to_string(j + 1) + " of " + std::to_string(jobs.size()) +
+                          (point.empty() ? "" : " (" + point + ")") + " cannot run: " + e.what() +
+                          "; nothing was queued");
+    }
+  }
 }
 
 }  // namespace granudamp::sweeper

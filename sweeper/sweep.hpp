@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/error.hpp"
 #include "engine/io/scene_json.hpp"
 #include "engine/scene.hpp"
 #include "results/store.hpp"
@@ -18,6 +19,21 @@
 namespace granudamp::sweeper {
 
 inline constexpr int kDefaultMaxJobs = 10000;
+
+// The kinds of fault in a description, for callers that answer each differently (the
+// HTTP API: 400, 413 and 422). Every other Error from parse_sweep is a well-formed
+// description that cannot run (an axis on a text field, a job the engine would refuse).
+//
+// Malformed JSON, or a document that breaks the schema.
+class InvalidDescription : public Error {
+ public:
+  using Error::Error;
+};
+// More jobs than the limit (max_jobs, or kDefaultMaxJobs).
+class TooManyJobs : public Error {
+ public:
+  using Error::Error;
+};
 
 enum class Combine { grid, zip };
 
@@ -61,6 +77,12 @@ struct Job {
 // The jobs in their fixed order: grid with the last axis fastest (or zipped), each point's
 // repeats side by side. The same Sweep always gives the same jobs in the same order.
 std::vector<Job> expand(const Sweep& sweep);
+
+// What the engine would refuse before a job's first step (granules that do not fit, a
+// time step above the stability bound; engine check_runnable), for every job, so that a
+// sweep with such a job is refused before anything is queued. The Error points at the
+// axis, the `set` entry or the base scene field that is to blame.
+void check_runnable(const Sweep& sweep, const std::vector<Job>& jobs);
 
 // Hex SHA-256 (results::sha256_hex) of canonical_json + "\n" + kEngineVersion: equal for
 // equal scenes, and a new engine version never reuses an old result.

@@ -218,14 +218,39 @@ TEST_F(SweepCli, AnInvalidSweepIsRefusedWithItsPointerAndQueuesNothing) {
   EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
 }
 
-TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
+TEST_F(SweepCli, AJobTheEngineWouldRefuseIsRefusedBeforeAnythingIsQueued) {
+  // 1e-4 s is far above the stability bound of lead granules (~2e-6 s); the job without
+  // granules has no bound and could run, but the sweep is refused whole.
   json description = tiny_dem_sweep(0.01, {1.0});
   description["set"]["numerics.time_step_s"] = 1e-4;
   description["axes"].push_back({{"path", "granules.count"}, {"values", {0, 4}}});
   const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("/set/numerics.time_step_s"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("job 2 of 2 (excitation.acceleration_m_s2 = 1, granules.count = 4) cannot"),
+            std::string::npos)
+      << f.err;
+  EXPECT_NE(f.err.find("stability bound"), std::string::npos) << f.err;
+  EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
+}
+
+TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
+  // A packing file is read when the job runs: its granule 1.5 mm in radius at r = 10 mm
+  // fits the 40 mm bore of job 1 but not the 10 mm bore of job 2.
+  const fs::path packing = dir_ / "pack.csv";
+  std::ofstream(packing) << "0.01 0 0.05 0.0015\n";
+  const json description = {
+      {"name", "packing"},
+      {"scene",
+       {{"kind", "damper"},
+        {"excitation", {{"acceleration_m_s2", 1}}},
+        {"granules", {{"packing_file", packing.string()}, {"restitution", 0.04}}},
+        {"numerics", {{"duration_s", 0.01}, {"steady_state_cycles", 2}}}}},
+      {"axes", {{{"path", "link.inner_diameter_m"}, {"values", {0.04, 0.01}}}}}};
+  const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
   EXPECT_EQ(f.exit_code, 1) << f.err;
   EXPECT_NE(f.out.find("job 2 failed: "), std::string::npos) << f.out;
-  EXPECT_NE(f.out.find("stability bound"), std::string::npos) << f.out;
+  EXPECT_NE(f.out.find("/granules/packing_file"), std::string::npos) << f.out;
   Store store(db_);
   EXPECT_EQ(store.counts(1).succeeded, 1);
   EXPECT_EQ(store.counts(1).failed, 1);

@@ -1,0 +1,130 @@
+// The store's read queries for listings and the HTTP API, and the idempotency answers.
+#include <string>
+#include <vector>
+
+#include "results/store.hpp"
+#include "results/store_internal.hpp"
+
+namespace granudamp::results {
+
+using namespace internal;
+
+namespace {
+
+SweepRecord sweep_record(const Statement& row) {
+  SweepRecord sweep;
+  sweep.sweep_id = row.integer(0);
+  sweep.name = row.text(1);
+  sweep.description_json = row.text(2);
+  sweep.created_unix_s = row.real(3);
+  sweep.cancelled = row.integer(4) != 0;
+  return sweep;
+}
+
+constexpr std::string_view kSweepColumns = "id, name, description_json, created_unix_s, cancelled";
+
+}  // namespace
+
+std::optional<SweepRecord> Store::sweep(std::int64_t sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement sweep(impl_->db, "SELECT " + std::string(kSweepColumns) + " FROM sweeps WHERE id = ?1",
+                  impl_->path);
+  sweep.bind(1, sweep_id);
+  if (!sweep.step()) return std::nullopt;
+  return sweep_record(sweep);
+}
+
+std::vector<SweepRecord> Store::sweeps_after(std::int64_t after_id, int limit) {
+  std::lock_guard lock(impl_->mutex);
+  Statement sweep(impl_->db,
+                  "SELECT " + std::string(kSweepColumns) +
+                      " FROM sweeps WHERE id > ?1 ORDER BY id LIMIT ?2",
+                  impl_->path);
+  sweep.bind(1, after_id).bind(2, limit);
+  std::vector<SweepRecord> sweeps;
+  while (sweep.step()) sweeps.push_back(sweep_record(sweep));
+  return sweeps;
+}
+
+SweepState Store::sweep_state(std::int64_t sweep_id) {
+  SweepState state;
+  state.counts = counts(sweep_id);
+  std::lock_guard lock(impl_->mutex);
+  Statement figures(impl_->db,
+                    "SELECT COALESCE(sum(CASE WHEN status = 'running' THEN progress END), 0), "
+                    "COALESCE(min(CASE WHEN reused = 0 THEN started_unix_s END), 0), "
+                    "COALESCE(max(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') "
+                    "THEN finished_unix_s END), 0), "
+                    "count(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN 1 END) "
+                    "FROM jobs WHERE sweep_id = ?1",
+                    impl_->path);
+  figures.bind(1, sweep_id);
+  if (figures.step()) {
+    state.running_progress = figures.real(0);
+    state.first_started_unix_s = figures.real(1);
+    state.last_finished_unix_s = figures.real(2);
+    state.finished_by_running = static_cast<int>(figures.integer(3));
+  }
+  return state;
+}
+
+std::vector<JobRecord> Store::jobs_after(const JobFilter& filter, std::int64_t after_job_id,
+                                         int limit) {
+  std::lock_guard lock(impl_->mutex);
+  Statement job(impl_->db,
+                "SELECT " + std::string(kJobColumns) +
+                    " FROM jobs WHERE id > ?1 AND (?2 = 0 OR sweep_id = ?2) "
+                    "AND (?3 IS NULL OR status = ?3) ORDER BY id LIMIT ?4",
+                impl_->path);
+  job.bind(1, after_job_id).bind(2, filter.sweep_id);
+  if (filter.status) {
+    job.bind(3, to_string(*filter.status));
+  } else {
+    job.bind_null(3);
+  }
+  job.bind(4, limit);
+  std::vector<JobRecord> jobs;
+  while (job.step()) jobs.push_back(job_record(job, impl_->path));
+  return jobs;
+}
+
+std::optional<JobStatus> parse_job_status(const std::string& text) {
+  for (int i = 0; i < 5; ++i) {
+    if (text == kStatusNames[i]) return static_cast<JobStatus>(i);
+  }
+  return std::nullopt;
+}
+
+std::optional<StoredAnswer> Store::stored_answer(const std::string& scope, const std::string& key) {
+  std::lock_guard lock(impl_->mutex);
+  Statement answer(impl_->db,
+                   "SELECT request_hash, status, body, location FROM idempotency_keys "
+                   "WHERE scope = ?1 AND key = ?2",
+                   impl_->path);
+  answer.bind(1, scope).bind(2, key);
+  if (!answer.step()) return std::nullopt;
+  return StoredAnswer{answer.text(0), static_cast<int>(answer.integer(1)), answer.text(2),
+                      answer.text(3)};
+}
+
+StoredAnswer Store::store_answer(const std::string& scope, const std::string& key,
+                                 const StoredAnswer& answer) {
+  {
+    std::lock_guard lock(impl_->mutex);
+    Statement(impl_->db,
+              "INSERT OR IGNORE INTO idempotency_keys (key, scope, request_hash, status, body, "
+              "location, created_unix_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+              impl_->path)
+        .bind(1, key)
+        .bind(2, scope)
+        .bind(3, answer.request_hash)
+        .bind(4, answer.status)
+        .bind(5, answer.body)
+        .bind_text_or_null(6, answer.location)
+        .bind(7, now_unix_s())
+        .run();
+  }
+  return stored_answer(scope, key).value_or(answer);
+}
+
+}  // namespace granudamp::results
