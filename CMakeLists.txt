@@ -45,6 +45,7 @@ add_subdirectory(jsonschema)
 add_subdirectory(engine)
 add_subdirectory(results)
 add_subdirectory(sweeper)
+add_subdirectory(server)
 add_subdirectory(app)
 add_subdirectory(bench)
 

@@ -1,7 +1,7 @@
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(granudamp ${APP_SOURCES})
 target_link_libraries(granudamp PRIVATE granudamp_scene_io CLI11::CLI11)
-foreach(optional granudamp_sweeper granudamp_results)
+foreach(optional granudamp_server granudamp_sweeper granudamp_results)
   if(TARGET ${optional})
     target_link_libraries(granudamp PRIVATE ${optional})
   endif()

@@ -31,6 +31,8 @@ void add_run_command(CLI::App& app, Action& action);
 void add_sweep_command(CLI::App& app, Action& action);
 // `results [--db FILE] [--sweep ID] [--format table|csv|json]` (results_command.cpp).
 void add_results_command(CLI::App& app, Action& action);
+// `serve [--db FILE] [--host H] [--port P] [--workers N] [--token T]` (serve_command.cpp).
+void add_serve_command(CLI::App& app, Action& action);
 // The database of `sweep` and `results` without --db: $GRANUDAMP_DB, else granudamp.sqlite.
 std::string default_database();
 

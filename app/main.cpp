@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   cli::add_run_command(app, action);
   cli::add_sweep_command(app, action);
   cli::add_results_command(app, action);
+  cli::add_serve_command(app, action);
 
   try {
     app.parse(argc, argv);

@@ -12,11 +12,15 @@ class Error : public std::runtime_error {
  public:
   Error(std::string pointer, const std::string& message)
       : std::runtime_error(pointer.empty() ? message : pointer + ": " + message),
-        pointer_(std::move(pointer)) {}
+        pointer_(std::move(pointer)),
+        message_(message) {}
   const std::string& pointer() const { return pointer_; }
+  // What is wrong, without the pointer in front.
+  const std::string& message() const { return message_; }
 
  private:
   std::string pointer_;
+  std::string message_;
 };
 
 // A number as a message shows it: shortest %g form, e.g. 2e-07, 0.3, 18000.

@@ -157,6 +157,9 @@ class Store {
 
   // Queries for listings and the HTTP API (store_queries.cpp).
   std::optional<SweepRecord> sweep(std::int64_t sweep_id);
+  // The sweep create_sweep would resume for this name and description, if there is one.
+  std::optional<std::int64_t> find_sweep(const std::string& name,
+                                         const std::string& description_json);
   // At most `limit` sweeps with ids above `after_id`, in id order: a page of a listing.
   std::vector<SweepRecord> sweeps_after(std::int64_t after_id, int limit);
   SweepState sweep_state(std::int64_t sweep_id);

@@ -2,6 +2,7 @@
 #include <string>
 #include <vector>
 
+#include "results/digest.hpp"
 #include "results/store.hpp"
 #include "results/store_internal.hpp"
 
@@ -32,6 +33,16 @@ std::optional<SweepRecord> Store::sweep(std::int64_t sweep_id) {
   sweep.bind(1, sweep_id);
   if (!sweep.step()) return std::nullopt;
   return sweep_record(sweep);
+}
+
+std::optional<std::int64_t> Store::find_sweep(const std::string& name,
+                                              const std::string& description_json) {
+  std::lock_guard lock(impl_->mutex);
+  Statement sweep(impl_->db, "SELECT id FROM sweeps WHERE name = ?1 AND description_hash = ?2",
+                  impl_->path);
+  sweep.bind(1, name).bind(2, sha256_hex(description_json));
+  if (!sweep.step()) return std::nullopt;
+  return sweep.integer(0);
 }
 
 std::vector<SweepRecord> Store::sweeps_after(std::int64_t after_id, int limit) {

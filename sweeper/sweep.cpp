@@ -324,9 +324,8 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
         throw Error(set_keys[i], e.what());
       }
     }
-    throw Error(
-        sweep.scene_file.empty() ? "/scene" + e.pointer() : "/scene",
-        (sweep.scene_file.empty() ? "" : sweep.scene_file.string() + ": ") + std::string(e.what()));
+    if (sweep.scene_file.empty()) throw Error("/scene" + e.pointer(), e.message());
+    throw Error("/scene", sweep.scene_file.string() + ": " + std::string(e.what()));
   }
   const json base_json = io::scene_to_json(base);
 

@@ -8,8 +8,10 @@ target_compile_definitions(granudamp_tests PRIVATE
   JSON_SCHEMA_TEST_SUITE_DIR="/usr/share/json-schema-test-suite")
 add_dependencies(granudamp_tests granudamp)
 gtest_discover_tests(granudamp_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-foreach(optional granudamp_sweeper granudamp_results)
+foreach(optional granudamp_server granudamp_sweeper granudamp_results)
   if(TARGET ${optional})
     target_link_libraries(granudamp_tests PRIVATE ${optional})
   endif()
 endforeach()
+# The API tests talk to a real server with cpp-httplib's client.
+target_link_libraries(granudamp_tests PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

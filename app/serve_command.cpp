@@ -1,0 +1,78 @@
+// granudamp serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--workers N]
+//                 [--threads-per-job N] [--token TOKEN]
+//
+// The HTTP API (docs/api.md) over the store, with a worker pool running what is queued.
+// Prints the address it serves on stdout (one line, "granudamp: serving http://HOST:PORT"),
+// so that scripts and tests that ask for --port 0 learn the port. SIGINT/SIGTERM: stop
+// accepting requests, release running jobs to the queue, exit 0; a restart resumes them.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "cancel_on_signal.hpp"
+#include "commands.hpp"
+#include "server/api_server.hpp"
+
+namespace granudamp::cli {
+namespace {
+
+int serve(server::ServeSettings settings) {
+  if (settings.token.empty()) {
+    if (const char* env = std::getenv("GRANUDAMP_TOKEN"); env != nullptr) settings.token = env;
+  }
+  std::unique_ptr<server::ApiServer> api;
+  try {
+    api = std::make_unique<server::ApiServer>(settings);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(e.what());
+  }
+  const CancelOnSignal signals;
+  std::printf("granudamp: serving http://%s:%d (database %s, %d workers)\n", settings.host.c_str(),
+              api->port(), settings.db.c_str(), settings.workers);
+  std::fflush(stdout);
+  api->serve(*signals.flag());
+  const int signal = CancelOnSignal::signal_received();
+  std::fprintf(stderr, "granudamp: serve stopped%s; running jobs went back to the queue\n",
+               signal != 0 ? " on a signal" : "");
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_serve_command(CLI::App& app, Action& action) {
+  auto settings = std::make_shared<server::ServeSettings>();
+  settings->db.clear();
+  settings->workers = 0;
+  CLI::App* serve_app =
+      app.add_subcommand("serve", "Serve the HTTP API (docs/api.md) and run what is submitted");
+  serve_app->add_option("--db", settings->db,
+                        "Results database (default: $GRANUDAMP_DB, else granudamp.sqlite)");
+  serve_app->add_option("--host", settings->host, "Address to listen on")
+      ->capture_default_str();
+  serve_app->add_option("--port", settings->port, "Port (0: any free port, printed on start)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  serve_app
+      ->add_option("--workers", settings->workers,
+                   "Jobs run at once (default: the cores divided by --threads-per-job)")
+      ->check(CLI::Range(1, 1 << 12));
+  serve_app->add_option("--threads-per-job", settings->threads_per_job, "Engine threads of each job")
+      ->check(CLI::Range(1, 1 << 12));
+  serve_app->add_option("--token", settings->token,
+                        "Bearer token every request but GET /v1/health must carry (default: "
+                        "$GRANUDAMP_TOKEN); required off loopback");
+  serve_app->callback([settings, &action] {
+    if (settings->db.empty()) settings->db = default_database();
+    if (settings->workers == 0) {
+      const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      settings->workers = std::max(1, cores / settings->threads_per_job);
+    }
+    action = [settings] { return serve(*settings); };
+  });
+}
+
+}  // namespace granudamp::cli

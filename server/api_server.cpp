@@ -1,0 +1,276 @@
+// The server around the routes: binding, bearer tokens, Idempotency-Key replay, problem
+// answers for what cpp-httplib refuses itself, and the worker pool beside the listener.
+#include "server/api_server.hpp"
+
+#include <arpa/inet.h>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <regex>
+#include <stdexcept>
+#include <thread>
+
+#include "engine/error.hpp"
+#include "results/digest.hpp"
+#include "server/http_support.hpp"
+#include "sweeper/scheduler.hpp"
+
+namespace granudamp::server {
+namespace {
+
+constexpr std::size_t kMaxIdempotencyKeyLength = 255;
+
+// "{id}" -> "([^/]+)", the rest literal: the regex cpp-httplib matches a route with.
+std::string route_regex(const std::string& path) {
+  std::string regex;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    if (path[i] == '{') {
+      i = path.find('}', i);
+      regex += "([^/]+)";
+    } else if (std::string(".+*?()[]^$|\\").find(path[i]) != std::string::npos) {
+      regex += std::string("\\") + path[i];
+    } else {
+      regex += path[i];
+    }
+  }
+  return regex;
+}
+
+// Compares in time independent of where the strings differ, so that response times do
+// not reveal a token's prefix.
+bool same_secret(const std::string& a, const std::string& b) {
+  unsigned char differ = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    differ |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
+  }
+  return differ == 0;
+}
+
+std::string instance_of(const httplib::Request& req) {
+  return req.path;
+}
+
+}  // namespace
+
+std::vector<Route> routes() {
+  std::vector<Route> out;
+  for (const RouteHandler& r : route_handlers()) out.push_back({r.method, r.path});
+  return out;
+}
+
+bool is_loopback(const std::string& host) {
+  if (host == "localhost" || host == "::1") return true;
+  in_addr address{};
+  return inet_pton(AF_INET, host.c_str(), &address) == 1 &&
+         (ntohl(address.s_addr) >> 24) == 127;
+}
+
+struct ApiServer::Impl {
+  ServeSettings settings;
+  StorePool stores;
+  Context context{settings, stores};
+  httplib::Server http;
+  int port = 0;
+
+  explicit Impl(ServeSettings s) : settings(std::move(s)), stores(settings.db) {}
+
+  bool authorised(const httplib::Request& req) const {
+    if (settings.token.empty()) return true;
+    if (req.method == "GET" && req.path == "/v1/health") return true;
+    const std::string header = req.get_header_value("Authorization");
+    const std::string prefix = "Bearer ";
+    return header.compare(0, prefix.size(), prefix) == 0 &&
+           same_secret(header.substr(prefix.size()), settings.token);
+  }
+
+  // Runs a handler, turning what it throws into a problem answer.
+  void run(const Handler& handler, const httplib::Request& req, httplib::Response& res) {
+    try {
+      handler(req, res, context);
+    } catch (const Problem& p) {
+      send_problem(res, p, instance_of(req));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "granudamp serve: %s %s failed: %s\n", req.method.c_str(),
+                   req.path.c_str(), e.what());
+      send_problem(res, Problem(500, "internal", "Internal error", e.what()), instance_of(req));
+    }
+  }
+
+  // A POST with an Idempotency-Key: the first answer for the key is stored and given
+  // again for every repeat; the same key on another body is refused.
+  void run_idempotent(const Handler& handler, const httplib::Request& req,
+                      httplib::Response& res) {
+    const std::string key = req.get_header_value("Idempotency-Key");
+    if (!req.has_header("Idempotency-Key")) return run(handler, req, res);
+    if (key.empty() || key.size() > kMaxIdempotencyKeyLength) {
+      return send_problem(res,
+                          Problem(400, "invalid-header", "Invalid Idempotency-Key",
+                                  "the Idempotency-Key header must have 1 to 255 characters"),
+                          instance_of(req));
+    }
+    const std::string scope = req.method + " " + req.path;
+    const std::string request_hash = results::sha256_hex(req.body);
+    const auto replay = [&](const results::StoredAnswer& answer) {
+      if (answer.request_hash != request_hash) {
+        return send_problem(
+            res,
+            Problem(422, "idempotency-key-reused", "Idempotency-Key reused",
+                    "the Idempotency-Key '" + key + "' was used for another request to " +
+                        req.path + " (accepted: a new key for a new request, or the same body)"),
+            instance_of(req));
+      }
+      res.status = answer.status;
+      res.set_content(answer.body, answer.status >= 400 ? "application/problem+json"
+                                                        : "application/json");
+      if (!answer.location.empty()) res.set_header("Location", answer.location);
+      res.set_header("Idempotent-Replayed", "true");
+    };
+    try {
+      StorePool::Lease store = stores.get();
+      if (const auto stored = store->stored_answer(scope, key)) return replay(*stored);
+    } catch (const std::exception& e) {
+      return send_problem(res, Problem(500, "internal", "Internal error", e.what()),
+                          instance_of(req));
+    }
+    run(handler, req, res);
+    if (res.status >= 500) return;  // not an answer worth keeping: the repeat may succeed
+    try {
+      StorePool::Lease store = stores.get();
+      const results::StoredAnswer mine{request_hash, res.status, res.body,
+                                       res.get_header_value("Location")};
+      const results::StoredAnswer first = store->store_answer(scope, key, mine);
+      if (first.body != mine.body || first.status != mine.status) {
+        res.headers.clear();
+        res.body.clear();
+        replay(first);  // a repeat raced this request and answered first
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "granudamp serve: storing the answer for Idempotency-Key %s: %s\n",
+                   key.c_str(), e.what());
+    }
+  }
+
+  // What cpp-httplib answers itself (no route, a body over the limit) as a problem.
+  httplib::Server::HandlerResponse on_error(const httplib::Request& req,
+                                            httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    Problem problem(res.status, "http-" + std::to_string(res.status), "HTTP error",
+                    "the server could not answer this request");
+    if (res.status == 404) {
+      std::string allowed;
+      for (const RouteHandler& r : route_handlers()) {
+        if (std::regex_match(req.path, std::regex(route_regex(r.path)))) {
+          allowed += (allowed.empty() ? "" : ", ") + r.method;
+        }
+      }
+      if (!allowed.empty()) {
+        res.status = 405;
+        res.set_header("Allow", allowed);
+        problem = Problem(405, "method-not-allowed", "Method not allowed",
+                          req.method + " is not served on " + req.path + " (accepted: " +
+                              allowed + ")");
+      } else {
+        problem = Problem(404, "no-route", "No such resource",
+                          "nothing is served at " + req.path +
+                              " (the routes are listed in GET /v1/openapi.json)");
+      }
+    } else if (res.status == 413) {
+      problem = Problem(413, "body-too-large", "Request body too large",
+                        "the body is over the limit of " + std::to_string(settings.max_body_bytes) +
+                            " bytes (accepted: smaller documents; a sweep's jobs are expanded "
+                            "by the server)");
+    }
+    send_problem(res, problem, instance_of(req));
+    return httplib::Server::HandlerResponse::Handled;
+  }
+
+  void install_routes() {
+    http.set_payload_max_length(settings.max_body_bytes);
+    const int threads = settings.http_threads;
+    http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+    http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      if (authorised(req)) return httplib::Server::HandlerResponse::Unhandled;
+      res.set_header("WWW-Authenticate", "Bearer");
+      send_problem(res,
+                   Problem(401, "unauthorised", "Unauthorised",
+                           "this server needs the header Authorization: Bearer <token>"),
+                   instance_of(req));
+      return httplib::Server::HandlerResponse::Handled;
+    });
+    http.set_error_handler(httplib::Server::HandlerWithResponse(
+        [this](const httplib::Request& req, httplib::Response& res) { return on_error(req, res); }));
+    for (const RouteHandler& route : route_handlers()) {
+      const Handler& handler = route.handler;
+      const std::string pattern = route_regex(route.path);
+      if (route.method == "GET") {
+        http.Get(pattern, [this, &handler](const httplib::Request& req, httplib::Response& res) {
+          run(handler, req, res);
+        });
+      } else if (route.method == "POST") {
+        http.Post(pattern, [this, &handler](const httplib::Request& req, httplib::Response& res) {
+          run_idempotent(handler, req, res);
+        });
+      } else {
+        throw std::logic_error("a route with method " + route.method);
+      }
+    }
+  }
+};
+
+ApiServer::ApiServer(ServeSettings settings) : impl_(std::make_unique<Impl>(std::move(settings))) {
+  const ServeSettings& s = impl_->settings;
+  if (!is_loopback(s.host) && s.token.empty()) {
+    throw std::invalid_argument(
+        "--host " + s.host +
+        " is not a loopback address, so the server needs a token (accepted: --token TOKEN or "
+        "GRANUDAMP_TOKEN, or --host 127.0.0.1)");
+  }
+  { results::Store store(s.db); }  // creates or migrates the file now, failing early
+  impl_->install_routes();
+  if (s.port == 0) {
+    impl_->port = impl_->http.bind_to_any_port(s.host);
+  } else {
+    impl_->port = impl_->http.bind_to_port(s.host, s.port) ? s.port : -1;
+  }
+  if (impl_->port <= 0) {
+    throw std::runtime_error("cannot listen on " + s.host + ":" + std::to_string(s.port) +
+                             " (is another server on that port?)");
+  }
+}
+
+ApiServer::~ApiServer() = default;
+
+int ApiServer::port() const {
+  return impl_->port;
+}
+
+void ApiServer::serve(const std::atomic<bool>& stop) {
+  std::atomic<bool> pool_stop{false};
+  std::exception_ptr pool_error;
+  std::atomic<bool> pool_over{false};
+  std::thread pool([&] {
+    try {
+      sweeper::RunSettings run;
+      run.workers = impl_->settings.workers;
+      run.threads_per_job = impl_->settings.threads_per_job;
+      run.stop = &pool_stop;
+      run.wait_for_work = true;
+      sweeper::LocalScheduler().run(impl_->settings.db, 0, run, nullptr);
+    } catch (...) {
+      pool_error = std::current_exception();
+    }
+    pool_over = true;
+  });
+  std::thread listener([this] { impl_->http.listen_after_bind(); });
+  while (!stop.load() && !pool_over.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  impl_->http.stop();  // no new connections; requests in flight finish
+  listener.join();
+  pool_stop = true;  // running jobs are cancelled back to queued
+  pool.join();
+  if (pool_error) std::rethrow_exception(pool_error);
+}
+
+}  // namespace granudamp::server

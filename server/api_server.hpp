@@ -1,0 +1,59 @@
+#pragma once
+// The HTTP API of granudamp serve (docs/api.md): JSON under /v1 on cpp-httplib, over the
+// same store and worker pool as granudamp sweep. This header keeps cpp-httplib and
+// nlohmann-json out of its includers.
+#include <atomic>
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace granudamp::server {
+
+struct ServeSettings {
+  std::string db = "granudamp.sqlite";
+  std::string host = "127.0.0.1";
+  int port = 8080;  // 0: any free port (ApiServer::port says which)
+  int workers = 1;
+  int threads_per_job = 1;
+  // Required for any host but loopback; when set, every request but GET /v1/health
+  // needs "Authorization: Bearer <token>".
+  std::string token;
+  std::size_t max_body_bytes = 4 << 20;
+  int http_threads = 64;  // connections served at once (each keep-alive client holds one)
+};
+
+// A route as served and as the OpenAPI document names it ("/v1/sweeps/{id}").
+struct Route {
+  std::string method;
+  std::string path;
+};
+// Every route the server answers, in the order registered.
+std::vector<Route> routes();
+
+// True for 127.0.0.0/8, ::1 and localhost.
+bool is_loopback(const std::string& host);
+
+class ApiServer {
+ public:
+  // Opens (and migrates) the store and binds the socket. Throws std::invalid_argument for
+  // settings that are refused (a non-loopback host without a token) and
+  // std::runtime_error if the address cannot be bound.
+  explicit ApiServer(ServeSettings settings);
+  ~ApiServer();
+  ApiServer(const ApiServer&) = delete;
+  ApiServer& operator=(const ApiServer&) = delete;
+
+  int port() const;  // the bound port
+
+  // Serves requests and runs queued jobs until `stop` is raised; then stops accepting
+  // requests, lets the requests in flight finish, cancels the running jobs back to
+  // queued (the next start resumes them) and returns. Throws if the store fails.
+  void serve(const std::atomic<bool>& stop);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace granudamp::server

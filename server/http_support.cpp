@@ -1,0 +1,145 @@
+#include "server/http_support.hpp"
+
+#include <charconv>
+#include <cstdio>
+
+namespace granudamp::server {
+namespace {
+
+constexpr int kMaxPageSize = 1000;
+
+// A positive decimal integer, or nullopt.
+std::optional<std::int64_t> positive_integer(const std::string& text) {
+  std::int64_t value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || value <= 0) return std::nullopt;
+  return value;
+}
+
+}  // namespace
+
+json problem_json(const Problem& problem, const std::string& instance) {
+  json body = {{"type", "urn:granudamp:problem:" + problem.slug},
+               {"title", problem.title},
+               {"status", problem.status},
+               {"detail", problem.detail},
+               {"instance", instance}};
+  if (!problem.errors.empty()) {
+    json errors = json::array();
+    for (const FieldError& e : problem.errors) {
+      json error = {{"detail", e.detail}};
+      if (!e.parameter.empty()) {
+        error["parameter"] = e.parameter;
+      } else {
+        error["pointer"] = e.pointer;
+      }
+      errors.push_back(std::move(error));
+    }
+    body["errors"] = std::move(errors);
+  }
+  return body;
+}
+
+void send_problem(httplib::Response& res, const Problem& problem, const std::string& instance) {
+  res.status = problem.status;
+  res.set_content(problem_json(problem, instance).dump(2) + "\n", "application/problem+json");
+}
+
+void send_json(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(2) + "\n", "application/json");
+}
+
+StorePool::Lease StorePool::get() {
+  {
+    const std::lock_guard lock(mutex_);
+    if (!idle_.empty()) {
+      std::unique_ptr<results::Store> store = std::move(idle_.back());
+      idle_.pop_back();
+      return Lease(*this, std::move(store));
+    }
+  }
+  return Lease(*this, std::make_unique<results::Store>(path_));
+}
+
+void StorePool::give_back(std::unique_ptr<results::Store> store) {
+  if (!store) return;
+  const std::lock_guard lock(mutex_);
+  idle_.push_back(std::move(store));
+}
+
+json parse_body(const httplib::Request& req) {
+  try {
+    return json::parse(req.body);
+  } catch (const json::parse_error& e) {
+    throw Problem(400, "malformed-json", "The request body is not JSON",
+                  std::string("the body is not a JSON document: ") + e.what() +
+                      " (accepted: one JSON document, RFC 8259, in UTF-8)",
+                  {{"", "", e.what()}});
+  }
+}
+
+std::int64_t path_id(const httplib::Request& req, int index, const std::string& what) {
+  const std::string text = req.matches[static_cast<std::size_t>(index)].str();
+  const std::optional<std::int64_t> id = positive_integer(text);
+  if (!id) {
+    throw Problem(404, "not-found", "No such " + what,
+                  "there is no " + what + " '" + text + "' (" + what +
+                      " ids are positive integers)");
+  }
+  return *id;
+}
+
+std::optional<std::int64_t> query_id(const httplib::Request& req, const std::string& name) {
+  if (!req.has_param(name.c_str())) return std::nullopt;
+  const std::string text = req.get_param_value(name.c_str());
+  const std::optional<std::int64_t> id = positive_integer(text);
+  if (!id) {
+    throw Problem(400, "invalid-parameter", "Invalid query parameter",
+                  name + "=" + text + " is not an id (accepted: a positive integer)",
+                  {{"", name, "not a positive integer: '" + text + "'"}});
+  }
+  return id;
+}
+
+Page page_of(const httplib::Request& req) {
+  Page page;
+  if (req.has_param("page_size")) {
+    const std::string text = req.get_param_value("page_size");
+    const std::optional<std::int64_t> size = positive_integer(text);
+    if (!size || *size > kMaxPageSize) {
+      throw Problem(400, "invalid-parameter", "Invalid query parameter",
+                    "page_size=" + text + " is out of range (accepted: 1 to " +
+                        std::to_string(kMaxPageSize) + ")",
+                    {{"", "page_size", "accepted: an integer from 1 to 1000"}});
+    }
+    page.size = static_cast<int>(*size);
+  }
+  if (req.has_param("page_token")) {
+    // The token is "n" + the last id of the previous page in hex. Clients treat it as
+    // opaque, so its form may change.
+    const std::string token = req.get_param_value("page_token");
+    std::int64_t after = 0;
+    const char* begin = token.data() + 1;
+    const char* end = token.data() + token.size();
+    const auto [stop, ec] = std::from_chars(begin, end, after, 16);
+    if (token.size() < 2 || token[0] != 'n' || ec != std::errc() || stop != end || after <= 0) {
+      throw Problem(400, "invalid-parameter", "Invalid query parameter",
+                    "page_token '" + token +
+                        "' is not a token this server gave (accepted: the next_page_token of "
+                        "the previous page, unchanged)",
+                    {{"", "page_token", "not a token this server gave"}});
+    }
+    page.after_id = after;
+  }
+  return page;
+}
+
+json next_page_token(std::int64_t last_id, std::size_t returned, const Page& page) {
+  if (returned < static_cast<std::size_t>(page.size)) return nullptr;
+  char token[32];
+  std::snprintf(token, sizeof token, "n%llx", static_cast<unsigned long long>(last_id));
+  return token;
+}
+
+}  // namespace granudamp::server

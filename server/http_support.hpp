@@ -1,0 +1,117 @@
+#pragma once
+// What the server's implementation files share (internal to server/): problems (RFC 9457
+// error answers), the pool of store connections and the request helpers.
+#include <httplib.h>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "results/store.hpp"
+#include "server/api_server.hpp"
+
+namespace granudamp::server {
+
+using json = nlohmann::json;
+
+// One offending field of a request: where (a JSON pointer into the body, or a query
+// parameter's name) and what is wrong with it, including what would be accepted.
+struct FieldError {
+  std::string pointer;    // "/axes/1/path"; "" when the whole body is at fault
+  std::string parameter;  // "page_size" for a query parameter; "" otherwise
+  std::string detail;
+};
+
+// An error answer: thrown by a handler, written as application/problem+json.
+class Problem : public std::runtime_error {
+ public:
+  // `slug` names the kind ("invalid-document"); it becomes the type URI
+  // urn:granudamp:problem:<slug>.
+  Problem(int status_code, std::string kind, std::string title_text, std::string detail_text,
+          std::vector<FieldError> field_errors = {})
+      : std::runtime_error(detail_text),
+        status(status_code),
+        slug(std::move(kind)),
+        title(std::move(title_text)),
+        detail(std::move(detail_text)),
+        errors(std::move(field_errors)) {}
+  int status;
+  std::string slug, title, detail;
+  std::vector<FieldError> errors;
+};
+
+// The problem document for `problem`, answering the request at `instance`.
+json problem_json(const Problem& problem, const std::string& instance);
+void send_problem(httplib::Response& res, const Problem& problem, const std::string& instance);
+void send_json(httplib::Response& res, int status, const json& body);
+
+// One Store (SQLite connection) per request at a time; connections are kept for reuse.
+class StorePool {
+ public:
+  explicit StorePool(std::string path) : path_(std::move(path)) {}
+  class Lease {
+   public:
+    Lease(StorePool& pool, std::unique_ptr<results::Store> store)
+        : pool_(pool), store_(std::move(store)) {}
+    ~Lease() { pool_.give_back(std::move(store_)); }
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    results::Store& operator*() { return *store_; }
+    results::Store* operator->() { return store_.get(); }
+
+   private:
+    StorePool& pool_;
+    std::unique_ptr<results::Store> store_;
+  };
+  Lease get();
+  const std::string& path() const { return path_; }
+
+ private:
+  void give_back(std::unique_ptr<results::Store> store);
+  std::string path_;
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<results::Store>> idle_;
+};
+
+// What every handler gets.
+struct Context {
+  const ServeSettings& settings;
+  StorePool& stores;
+};
+
+using Handler = std::function<void(const httplib::Request&, httplib::Response&, Context&)>;
+
+// A route with its handler. `path` is the OpenAPI form; "{name}" matches one segment,
+// handed to the handler as req.matches[1], [2], ...
+struct RouteHandler {
+  std::string method;
+  std::string path;
+  Handler handler;
+};
+// Every route of the API (routes.cpp).
+const std::vector<RouteHandler>& route_handlers();
+
+// Request helpers; each throws a Problem naming what is wrong.
+json parse_body(const httplib::Request& req);
+// The path segment `index` as a positive id; 404 naming `what` ("sweep") otherwise.
+std::int64_t path_id(const httplib::Request& req, int index, const std::string& what);
+// A query parameter as a positive id, nullopt if absent; 400 if it is not one.
+std::optional<std::int64_t> query_id(const httplib::Request& req, const std::string& name);
+
+// Pagination: page_size (1-1000, default 100) and the opaque page_token.
+struct Page {
+  int size = 100;
+  std::int64_t after_id = 0;
+};
+Page page_of(const httplib::Request& req);
+// The token for the page after the one that ended at `last_id`; null when the page was
+// not full (nothing follows).
+json next_page_token(std::int64_t last_id, std::size_t returned, const Page& page);
+
+}  // namespace granudamp::server

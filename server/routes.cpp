@@ -1,0 +1,527 @@
+// The endpoints of /v1 (docs/api.md, schemas/openapi.json). Each handler reads the request,
+// asks the sweeper or the store, and answers JSON or a problem; none runs a simulation.
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <variant>
+
+#include "engine/error.hpp"
+#include "engine/io/files.hpp"
+#include "engine/io/result_json.hpp"
+#include "engine/scene.hpp"
+#include "jsonschema/validator.hpp"
+#include "results/digest.hpp"
+#include "server/http_support.hpp"
+#include "sweeper/result_tables.hpp"
+#include "sweeper/sweep.hpp"
+
+namespace granudamp::server {
+namespace {
+
+using results::JobRecord;
+using results::JobStatus;
+using results::Store;
+
+double now_unix_s() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// A time column: null where the event has not happened (the store keeps 0).
+json time_or_null(double unix_s) {
+  return unix_s > 0 ? json(unix_s) : json(nullptr);
+}
+
+json counts_json(const results::SweepCounts& c) {
+  return {{"queued", c.queued},       {"running", c.running},     {"succeeded", c.succeeded},
+          {"failed", c.failed},       {"cancelled", c.cancelled}, {"total", c.total()}};
+}
+
+// queued (nothing started), running, succeeded (all done, none failed), failed (all done,
+// some failed) or cancelled.
+std::string sweep_status(const results::SweepRecord& sweep, const results::SweepCounts& c) {
+  if (sweep.cancelled) return "cancelled";
+  if (c.queued + c.running == 0) return c.failed > 0 ? "failed" : "succeeded";
+  if (c.running > 0 || c.succeeded + c.failed + c.cancelled > 0) return "running";
+  return "queued";
+}
+
+json sweep_json(Store& store, const results::SweepRecord& sweep, bool with_description) {
+  const results::SweepState state = store.sweep_state(sweep.sweep_id);
+  const results::SweepCounts& c = state.counts;
+  const int done = c.succeeded + c.failed + c.cancelled;
+  const int left = c.queued + c.running;
+  const double progress = c.total() == 0 ? 1.0 : (done + state.running_progress) / c.total();
+  // Time left at the rate this sweep's jobs have run so far, over the whole pool.
+  json eta_s = nullptr;
+  if (left == 0) {
+    eta_s = 0.0;
+  } else if (state.first_started_unix_s > 0 && !sweep.cancelled) {
+    const double work_done = state.finished_by_running + state.running_progress;
+    if (work_done >= 0.05) {
+      const double elapsed_s = now_unix_s() - state.first_started_unix_s;
+      eta_s = elapsed_s / work_done * std::max(0.0, left - state.running_progress);
+    }
+  }
+  const std::string id = std::to_string(sweep.sweep_id);
+  json body = {{"id", sweep.sweep_id},
+               {"name", sweep.name},
+               {"status", sweep_status(sweep, c)},
+               {"created_unix_s", sweep.created_unix_s},
+               {"counts", counts_json(c)},
+               {"progress", progress},
+               {"eta_s", eta_s},
+               {"links",
+                {{"self", "/v1/sweeps/" + id},
+                 {"jobs", "/v1/jobs?sweep=" + id},
+                 {"results", "/v1/results?sweep=" + id}}}};
+  if (with_description) body["description"] = json::parse(sweep.description_json);
+  return body;
+}
+
+json job_summary_json(const JobRecord& job) {
+  const std::string id = std::to_string(job.job_id);
+  json body = {{"id", job.job_id},
+               {"sweep_id", job.sweep_id},
+               {"index", job.index},
+               {"repeat", job.repeat},
+               {"status", results::to_string(job.status)},
+               {"progress", job.status == JobStatus::succeeded ? 1.0 : job.progress},
+               {"attempts", job.attempts},
+               {"reused", job.reused},
+               {"reused_from", job.reused ? json(job.reused_from) : json(nullptr)},
+               {"error", job.error.empty() ? json(nullptr) : json(job.error)},
+               {"queued_unix_s", time_or_null(job.queued_unix_s)},
+               {"started_unix_s", time_or_null(job.started_unix_s)},
+               {"finished_unix_s", time_or_null(job.finished_unix_s)},
+               {"links", {{"self", "/v1/jobs/" + id}, {"series", "/v1/jobs/" + id + "/series"}}}};
+  return body;
+}
+
+json job_json(Store& store, const JobRecord& job) {
+  json body = job_summary_json(job);
+  body["identity"] = job.identity;
+  body["scene"] = json::parse(job.scene_json);
+  const std::optional<std::string> result = store.result_json(job.job_id);
+  body["result"] = result ? json::parse(*result) : json(nullptr);
+  body["wall_time_s"] = result ? body["result"].value("wall_time_s", json(nullptr)) : json(nullptr);
+  body["running_time_s"] = job.started_unix_s > 0 && job.finished_unix_s > job.started_unix_s
+                               ? json(job.finished_unix_s - job.started_unix_s)
+                               : json(nullptr);
+  return body;
+}
+
+results::SweepRecord sweep_or_404(Store& store, std::int64_t id) {
+  std::optional<results::SweepRecord> sweep = store.sweep(id);
+  if (!sweep) {
+    throw Problem(404, "not-found", "No such sweep", "there is no sweep " + std::to_string(id));
+  }
+  return *sweep;
+}
+
+JobRecord job_or_404(Store& store, std::int64_t id) {
+  std::optional<JobRecord> job = store.job(id);
+  if (!job) throw Problem(404, "not-found", "No such job", "there is no job " + std::to_string(id));
+  return *job;
+}
+
+// The field errors of a description error: its first line names e.pointer(), each further
+// line (several schema violations) its own pointer.
+std::vector<FieldError> field_errors(const Error& e) {
+  std::vector<FieldError> errors;
+  std::string text = e.what();
+  const std::string prefix = e.pointer().empty() ? "" : e.pointer() + ": ";
+  if (text.compare(0, prefix.size(), prefix) == 0) text.erase(0, prefix.size());
+  std::istringstream lines(text);
+  std::string line;
+  bool first = true;
+  while (std::getline(lines, line)) {
+    if (first) {
+      errors.push_back({e.pointer(), "", line});
+      first = false;
+      continue;
+    }
+    const std::size_t colon = line.find(": ");
+    if (colon != std::string::npos && (line[0] == '/' || line.rfind("(top level)", 0) == 0)) {
+      const std::string pointer = line[0] == '/' ? line.substr(0, colon) : "";
+      errors.push_back({pointer, "", line.substr(colon + 2)});
+    } else {
+      errors.back().detail += "\n" + line;
+    }
+  }
+  return errors;
+}
+
+// A description the sweeper refused, as the problem its kind calls for.
+[[noreturn]] void refuse(const Error& e, const std::string& what) {
+  const std::vector<FieldError> errors = field_errors(e);
+  if (dynamic_cast<const sweeper::InvalidDescription*>(&e) != nullptr) {
+    throw Problem(400, "invalid-document", "Invalid " + what, e.what(), errors);
+  }
+  if (dynamic_cast<const sweeper::TooManyJobs*>(&e) != nullptr) {
+    throw Problem(413, "too-many-jobs", "Too many jobs", e.what(), errors);
+  }
+  throw Problem(422, "cannot-run", "The " + what + " cannot run", e.what(), errors);
+}
+
+// Checks `doc` against schemas/<name>.schema.json: 400 with every violation, pointers
+// prefixed by `at` (where doc is in the body).
+void validate(const std::string& name, const json& doc, const std::string& at,
+              const std::string& what) {
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
+  const std::string file = io::schema_dir() + "/" + name + ".schema.json";
+  const jsonschema::Validator* validator = nullptr;
+  {
+    const std::lock_guard lock(mutex);
+    std::unique_ptr<const jsonschema::Validator>& slot = loaded[file];
+    if (!slot) {
+      slot = std::make_unique<const jsonschema::Validator>(json::parse(io::read_text(file, "schema")));
+    }
+    validator = slot.get();
+  }
+  const std::vector<jsonschema::Violation> violations = validator->validate(doc);
+  if (violations.empty()) return;
+  std::vector<FieldError> errors;
+  std::string detail;
+  for (const jsonschema::Violation& v : violations) {
+    errors.push_back({at + v.pointer, "", v.message});
+    detail += (detail.empty() ? "" : "; ") + (at + v.pointer) + ": " + v.message;
+  }
+  throw Problem(400, "invalid-document", "Invalid " + what,
+                "the " + what + " does not follow schemas/" + name + ".schema.json: " + detail,
+                errors);
+}
+
+// A sweep description from a client, checked and expanded; nothing is queued.
+struct CheckedSweep {
+  sweeper::Sweep sweep;
+  std::vector<results::NewJob> records;
+};
+
+CheckedSweep check_sweep(const json& doc, const std::string& what) {
+  // The server reads no file a client names: the scene comes inline, and so would its
+  // granules (no packing_file).
+  if (doc.is_object() && doc.contains("scene") && doc["scene"].is_string()) {
+    throw Problem(422, "cannot-run", "The " + what + " cannot run",
+                  "/scene: over HTTP the scene must be an inline object (the server does not "
+                  "read files a client names); put the scene file's contents in its place",
+                  {{"/scene", "", "a file name; accepted: the scene as an inline object"}});
+  }
+  if (doc.is_object() && doc.contains("scene")) validate("scene", doc["scene"], "/scene", what);
+  CheckedSweep checked;
+  std::vector<sweeper::Job> jobs;
+  try {
+    checked.sweep = sweeper::parse_sweep(doc.dump(), std::filesystem::path(), "request body");
+    jobs = sweeper::expand(checked.sweep);
+    for (const sweeper::Job& job : jobs) {
+      const auto* damper = std::get_if<DamperScene>(&job.scene);
+      if (damper != nullptr && !damper->granules.packing_file.empty()) {
+        throw Error("/scene/granules/packing_file",
+                    "over HTTP the granules cannot come from a packing file (the server does "
+                    "not read files a client names; accepted: count, mass_kg or fill_ratio)");
+      }
+    }
+    sweeper::check_runnable(checked.sweep, jobs);
+  } catch (const Error& e) {
+    refuse(e, what);
+  }
+  checked.records.reserve(jobs.size());
+  for (sweeper::Job& job : jobs) checked.records.push_back(std::move(job.record));
+  return checked;
+}
+
+// Queues a checked sweep, or finds it queued already (the same name and description):
+// its id and whether it is new.
+std::pair<std::int64_t, bool> queue(Store& store, const CheckedSweep& checked) {
+  const bool existed =
+      store.find_sweep(checked.sweep.name, checked.sweep.description_json).has_value();
+  const std::int64_t id =
+      store.create_sweep(checked.sweep.name, checked.sweep.description_json, checked.records);
+  return {id, !existed};
+}
+
+void post_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const CheckedSweep checked = check_sweep(parse_body(req), "sweep");
+  StorePool::Lease store = ctx.stores.get();
+  const auto [id, created] = queue(*store, checked);
+  res.set_header("Location", "/v1/sweeps/" + std::to_string(id));
+  send_json(res, created ? 201 : 200, sweep_json(*store, sweep_or_404(*store, id), true));
+}
+
+void list_sweeps(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const Page page = page_of(req);
+  StorePool::Lease store = ctx.stores.get();
+  const std::vector<results::SweepRecord> sweeps = store->sweeps_after(page.after_id, page.size);
+  json items = json::array();
+  for (const results::SweepRecord& sweep : sweeps) items.push_back(sweep_json(*store, sweep, false));
+  send_json(res, 200,
+            {{"sweeps", items},
+             {"next_page_token",
+              next_page_token(sweeps.empty() ? 0 : sweeps.back().sweep_id, sweeps.size(), page)}});
+}
+
+void get_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  send_json(res, 200, sweep_json(*store, sweep_or_404(*store, path_id(req, 1, "sweep")), true));
+}
+
+void cancel_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  const results::SweepRecord sweep = sweep_or_404(*store, path_id(req, 1, "sweep"));
+  const results::SweepCounts c = store->counts(sweep.sweep_id);
+  if (!sweep.cancelled && c.queued + c.running == 0) {
+    throw Problem(409, "sweep-finished", "The sweep has finished",
+                  "sweep " + std::to_string(sweep.sweep_id) + " has finished (" +
+                      std::to_string(c.succeeded) + " succeeded, " + std::to_string(c.failed) +
+                      " failed): there is nothing left to cancel");
+  }
+  if (!sweep.cancelled) store->cancel_sweep(sweep.sweep_id);
+  send_json(res, 200, sweep_json(*store, sweep_or_404(*store, sweep.sweep_id), false));
+}
+
+void post_run(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const json scene = parse_body(req);
+  if (!scene.is_object()) {
+    throw Problem(400, "invalid-document", "Invalid scene",
+                  "the body must be a scene object (schemas/scene.schema.json)",
+                  {{"", "", "accepted: a JSON object"}});
+  }
+  validate("scene", scene, "", "scene");
+  // A sweep of one point, named by the scene: the same scene posted again is the same run.
+  const json description = {{"name", "run-" + results::sha256_hex(scene.dump()).substr(0, 16)},
+                            {"scene", scene}};
+  CheckedSweep checked;
+  try {
+    checked = check_sweep(description, "scene");
+  } catch (Problem& p) {
+    for (FieldError& e : p.errors) {
+      if (e.pointer.rfind("/scene", 0) == 0) e.pointer.erase(0, 6);  // into the body
+    }
+    throw;
+  }
+  StorePool::Lease store = ctx.stores.get();
+  const auto [sweep_id, created] = queue(*store, checked);
+  const std::vector<JobRecord> jobs = store->jobs_after({sweep_id, std::nullopt}, 0, 1);
+  if (jobs.empty()) throw std::runtime_error("a run was queued without its job");
+  res.set_header("Location", "/v1/jobs/" + std::to_string(jobs.front().job_id));
+  send_json(res, created ? 201 : 200, job_json(*store, jobs.front()));
+}
+
+void list_jobs(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const Page page = page_of(req);
+  results::JobFilter filter;
+  StorePool::Lease store = ctx.stores.get();
+  if (const std::optional<std::int64_t> sweep = query_id(req, "sweep")) {
+    filter.sweep_id = sweep_or_404(*store, *sweep).sweep_id;
+  }
+  if (req.has_param("status")) {
+    const std::string text = req.get_param_value("status");
+    filter.status = results::parse_job_status(text);
+    if (!filter.status) {
+      throw Problem(400, "invalid-parameter", "Invalid query parameter",
+                    "status=" + text +
+                        " is not a job status (accepted: queued, running, succeeded, failed, "
+                        "cancelled)",
+                    {{"", "status", "accepted: queued, running, succeeded, failed, cancelled"}});
+    }
+  }
+  const std::vector<JobRecord> jobs = store->jobs_after(filter, page.after_id, page.size);
+  json items = json::array();
+  for (const JobRecord& job : jobs) items.push_back(job_summary_json(job));
+  send_json(res, 200,
+            {{"jobs", items},
+             {"next_page_token",
+              next_page_token(jobs.empty() ? 0 : jobs.back().job_id, jobs.size(), page)}});
+}
+
+void get_job(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  send_json(res, 200, job_json(*store, job_or_404(*store, path_id(req, 1, "job"))));
+}
+
+void get_series(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  const JobRecord job = job_or_404(*store, path_id(req, 1, "job"));
+  const std::string accept = req.get_header_value("Accept");
+  const bool csv = accept.find("text/csv") != std::string::npos;
+  const bool json_ok = accept.empty() || accept.find("application/json") != std::string::npos ||
+                       accept.find("*/*") != std::string::npos ||
+                       accept.find("application/*") != std::string::npos;
+  if (!csv && !json_ok) {
+    throw Problem(406, "not-acceptable", "Not acceptable",
+                  "the series is served as text/csv or application/json, not " + accept);
+  }
+  const std::vector<double> flat = store->series(job.job_id);
+  if (flat.empty()) {
+    throw Problem(404, "no-series", "No series",
+                  "job " + std::to_string(job.job_id) + " has no time series (it is " +
+                      results::to_string(job.status) +
+                      "; a series exists once a job with granules has succeeded)");
+  }
+  std::vector<SeriesSample> samples(flat.size() / 6);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double* row = &flat[6 * i];
+    samples[i] = {row[0], row[1], row[2], row[3], row[4], row[5]};
+  }
+  if (csv) {
+    std::ostringstream out;
+    io::write_series_csv(out, samples);
+    res.status = 200;
+    res.set_content(out.str(), "text/csv");
+    return;
+  }
+  json columns = json::object();
+  const char* names[] = {"t_s", "z1_m", "z2_m", "floor_force_N", "ceiling_force_N", "wall_force_N"};
+  for (int c = 0; c < 6; ++c) {
+    json values = json::array();
+    for (std::size_t i = 0; i < samples.size(); ++i) values.push_back(flat[6 * i + c]);
+    columns[names[c]] = std::move(values);
+  }
+  send_json(res, 200, {{"job_id", job.job_id}, {"samples", samples.size()}, {"series", columns}});
+}
+
+std::optional<double> number_of(const std::string& text) {
+  double value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+// A filter on one column: "=1.45" (equal, as numbers when both are), "=0.5..1.5" (from,
+// to, inclusive; either end may be left out), or text.
+bool passes(const std::optional<std::string>& cell, const std::string& wanted) {
+  if (!cell) return false;
+  const std::size_t dots = wanted.find("..");
+  const std::optional<double> value = number_of(*cell);
+  if (dots != std::string::npos) {
+    if (!value) return false;
+    const std::optional<double> low = number_of(wanted.substr(0, dots));
+    const std::optional<double> high = number_of(wanted.substr(dots + 2));
+    return (!low || *value >= *low) && (!high || *value <= *high);
+  }
+  const std::optional<double> target = number_of(wanted);
+  if (value && target) return *value == *target;
+  return *cell == wanted;
+}
+
+void get_results(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  std::int64_t sweep_id = 0;
+  if (const std::optional<std::int64_t> sweep = query_id(req, "sweep")) {
+    sweep_id = sweep_or_404(*store, *sweep).sweep_id;
+  }
+  const std::string format = req.has_param("format") ? req.get_param_value("format") : "json";
+  if (format != "json" && format != "csv") {
+    throw Problem(400, "invalid-parameter", "Invalid query parameter",
+                  "format=" + format + " is not served (accepted: json, csv)",
+                  {{"", "format", "accepted: json, csv"}});
+  }
+  sweeper::Table table = store->results_table(sweep_id);
+  for (const auto& [name, wanted] : req.params) {
+    if (name == "sweep" || name == "format") continue;
+    const auto column = std::find(table.columns.begin(), table.columns.end(), name);
+    if (column == table.columns.end()) {
+      std::string accepted;
+      for (const std::string& c : table.columns) accepted += (accepted.empty() ? "" : ", ") + c;
+      throw Problem(400, "invalid-parameter", "Invalid query parameter",
+                    name + " is not a column of these results (accepted: sweep, format, or a "
+                           "column: " + accepted + ")",
+                    {{"", name, "not a column; accepted: " + accepted}});
+    }
+    const std::size_t at = static_cast<std::size_t>(column - table.columns.begin());
+    std::erase_if(table.rows, [&](const auto& row) { return !passes(row[at], wanted); });
+  }
+  if (format == "csv") {
+    res.status = 200;
+    res.set_content(sweeper::to_csv(table), "text/csv");
+    return;
+  }
+  send_json(res, 200, {{"columns", table.columns}, {"rows", sweeper::to_json(table)}});
+}
+
+void get_health(const httplib::Request&, httplib::Response& res, Context&) {
+  send_json(res, 200,
+            {{"status", "ok"},
+             {"engine_version", kEngineVersion},
+             {"schema_version", Store::schema_version()}});
+}
+
+// The JSON Schemas in schemas/ by name ("scene" or "scene.schema.json").
+std::filesystem::path schema_file(const std::string& name) {
+  const std::string suffix = ".schema.json";
+  const std::string base = name.size() > suffix.size() &&
+                                   name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0
+                               ? name.substr(0, name.size() - suffix.size())
+                               : name;
+  return std::filesystem::path(io::schema_dir()) / (base + suffix);
+}
+
+std::vector<std::string> schema_names() {
+  std::vector<std::string> names;
+  const std::string suffix = ".schema.json";
+  for (const auto& entry : std::filesystem::directory_iterator(io::schema_dir())) {
+    const std::string file = entry.path().filename().string();
+    if (file.size() > suffix.size() &&
+        file.compare(file.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      names.push_back(file.substr(0, file.size() - suffix.size()));
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+void list_schemas(const httplib::Request&, httplib::Response& res, Context&) {
+  json items = json::array();
+  for (const std::string& name : schema_names()) {
+    items.push_back({{"name", name}, {"link", "/v1/schemas/" + name}});
+  }
+  send_json(res, 200, {{"schemas", items}});
+}
+
+void get_schema(const httplib::Request& req, httplib::Response& res, Context&) {
+  const std::string name = req.matches[1].str();
+  const std::vector<std::string> names = schema_names();
+  const std::filesystem::path file = schema_file(name);
+  if (std::find(names.begin(), names.end(), file.stem().stem().string()) == names.end()) {
+    std::string accepted;
+    for (const std::string& n : names) accepted += (accepted.empty() ? "" : ", ") + n;
+    throw Problem(404, "not-found", "No such schema",
+                  "there is no schema '" + name + "' (accepted: " + accepted + ")");
+  }
+  res.status = 200;
+  res.set_content(io::read_text(file, "schema"), "application/schema+json");
+}
+
+void get_openapi(const httplib::Request&, httplib::Response& res, Context&) {
+  const std::filesystem::path file = std::filesystem::path(io::schema_dir()) / "openapi.json";
+  res.status = 200;
+  res.set_content(io::read_text(file, "OpenAPI description"), "application/json");
+}
+
+}  // namespace
+
+const std::vector<RouteHandler>& route_handlers() {
+  static const std::vector<RouteHandler> table = {
+      {"POST", "/v1/sweeps", post_sweep},
+      {"GET", "/v1/sweeps", list_sweeps},
+      {"GET", "/v1/sweeps/{id}", get_sweep},
+      {"POST", "/v1/sweeps/{id}/cancel", cancel_sweep},
+      {"POST", "/v1/runs", post_run},
+      {"GET", "/v1/jobs", list_jobs},
+      {"GET", "/v1/jobs/{id}", get_job},
+      {"GET", "/v1/jobs/{id}/series", get_series},
+      {"GET", "/v1/results", get_results},
+      {"GET", "/v1/health", get_health},
+      {"GET", "/v1/schemas", list_schemas},
+      {"GET", "/v1/schemas/{name}", get_schema},
+      {"GET", "/v1/openapi.json", get_openapi},
+  };
+  return table;
+}
+
+}  // namespace granudamp::server
