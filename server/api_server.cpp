@@ -187,6 +187,9 @@ struct ApiServer::Impl {
 
   void install_routes() {
     http.set_payload_max_length(settings.max_body_bytes);
+    // Scripts and notebooks keep their connection: let them, rather than closing it after
+    // cpp-httplib's default of 5 requests.
+    http.set_keep_alive_max_count(100000);
     const int threads = settings.http_threads;
     http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {

@@ -2,11 +2,7 @@
 // table and the database hint, resuming, refusals that queue nothing, SIGINT, and a
 // kill -9 in the middle of a sweep, after which a restart loses no finished result and
 // runs no finished job again.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -22,9 +18,8 @@
 #include <vector>
 
 #include "results/store.hpp"
+#include "process.hpp"
 #include "temp_dir_fixture.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -35,6 +30,7 @@ using namespace std::chrono_literals;
 using granudamp::results::JobRecord;
 using granudamp::results::JobStatus;
 using granudamp::results::Store;
+using granudamp::testing::Process;
 
 const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
 
@@ -48,50 +44,6 @@ std::string read_text(const fs::path& file) {
 std::string shell_word(const std::string& word) {
   return "'" + word + "'";
 }
-
-// A running `granudamp ARGS...`, stdout and stderr to files.
-class Process {
- public:
-  Process(const std::vector<std::string>& args, const fs::path& out, const fs::path& err) {
-    std::vector<std::string> argv_text = {GRANUDAMP_BINARY};
-    argv_text.insert(argv_text.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& a : argv_text) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t files;
-    posix_spawn_file_actions_init(&files);
-    posix_spawn_file_actions_addopen(&files, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&files, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int rc = posix_spawn(&pid_, argv[0], &files, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&files);
-    if (rc != 0) pid_ = -1;
-  }
-  ~Process() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  pid_t pid() const { return pid_; }
-  void signal(int number) const { kill(pid_, number); }
-  // The exit code (128 + signal if killed by one), or -1 if it did not end in time.
-  int wait(std::chrono::seconds timeout) {
-    const auto deadline = Clock::now() + timeout;
-    while (Clock::now() < deadline) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        exited_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-    return -1;
-  }
-
- private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-};
 
 class SweepCli : public granudamp::testing::TempDirTest {
  protected:
