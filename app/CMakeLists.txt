@@ -6,3 +6,5 @@ foreach(optional granudamp_server granudamp_sweeper granudamp_results)
     target_link_libraries(granudamp PRIVATE ${optional})
   endif()
 endforeach()
+# sweep --server talks to granudamp serve (api_client.cpp).
+target_link_libraries(granudamp PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

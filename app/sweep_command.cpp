@@ -19,6 +19,12 @@
 #include <thread>
 #include <vector>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "api_client.hpp"
 #include "cancel_on_signal.hpp"
 #include "commands.hpp"
 #include "engine/error.hpp"
@@ -31,12 +37,18 @@
 namespace granudamp::cli {
 namespace {
 
+using nlohmann::json;
+
+std::string read_text_file(const std::filesystem::path& file);
+
 struct SweepArguments {
   std::filesystem::path sweep;
   std::string db;
   int workers = 0;  // 0: one per core, divided by threads-per-job
   int threads_per_job = 1;
   bool no_settle_sharing = false;
+  std::string server;  // "http://HOST:PORT": submit to granudamp serve instead
+  std::string token;
 };
 
 // The sweep's overall state on stderr: on a terminal one line updated in place,
@@ -186,6 +198,117 @@ int run(const SweepArguments& args) {
   return failed > 0 ? kExitFailed : kExitOk;
 }
 
+
+// The sweep file as the server takes it: a scene file named by it is put inline (the
+// server reads no file a client names).
+json inline_description(const std::filesystem::path& file, const sweeper::Sweep& sweep) {
+  json doc = json::parse(read_text_file(file));
+  if (doc["scene"].is_string()) doc["scene"] = json::parse(read_text_file(sweep.scene_file));
+  return doc;
+}
+
+// A problem answer (RFC 9457) as one message: its detail, then each field error.
+std::string problem_text(const ApiClient::Answer& a) {
+  try {
+    const json p = json::parse(a.body);
+    std::string text = "HTTP " + std::to_string(a.status) + ": " + p.value("detail", a.body);
+    return text;
+  } catch (const json::exception&) {
+    return "HTTP " + std::to_string(a.status) + ": " + a.body;
+  }
+}
+
+int run_on_server(const SweepArguments& args) {
+  sweeper::Sweep sweep;
+  json description;
+  try {
+    sweep = sweeper::load_sweep(args.sweep);
+    description = inline_description(args.sweep, sweep);
+  } catch (const Error& e) {
+    throw BadInput(args.sweep.string() + ": " + e.what());
+  }
+  ApiClient api(args.server, args.token);
+  const ApiClient::Answer created = api.post("/v1/sweeps", description.dump());
+  if (created.status != 200 && created.status != 201) {
+    const std::string message = args.sweep.string() + ": " + problem_text(created);
+    if (created.status >= 400 && created.status < 500 && created.status != 401) {
+      throw BadInput(message);
+    }
+    throw std::runtime_error(message);
+  }
+  const std::int64_t id = json::parse(created.body)["id"];
+  const std::string path = "/v1/sweeps/" + std::to_string(id);
+  std::fprintf(stderr, "granudamp: sweep %s is sweep %lld on %s (%s)\n", sweep.name.c_str(),
+               static_cast<long long>(id), args.server.c_str(),
+               created.status == 201 ? "queued" : "queued before: following it");
+
+  // Follow it until it ends; Ctrl-C stops following (the server goes on).
+  const CancelOnSignal cancel;
+  json state;
+  {
+    SweepProgressLine line(sweep.name);
+    const auto started = std::chrono::steady_clock::now();
+    for (;;) {
+      const ApiClient::Answer a = api.get(path);
+      if (a.status != 200) throw std::runtime_error(path + ": " + problem_text(a));
+      state = json::parse(a.body);
+      sweeper::SweepProgress p;
+      const json& c = state["counts"];
+      p.counts = {c["queued"], c["running"], c["succeeded"], c["failed"], c["cancelled"]};
+      p.elapsed_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      p.eta_s = state["eta_s"].is_number() ? state["eta_s"].get<double>() : -1.0;
+      line.report(p);
+      if (p.counts.queued + p.counts.running == 0 || state["status"] == "cancelled") break;
+      if (cancel.flag()->load()) {
+        std::fprintf(stderr,
+                     "\ngranudamp: stopped following; sweep %lld goes on on the server (GET "
+                     "%s%s)\n",
+                     static_cast<long long>(id), args.server.c_str(), path.c_str());
+        return 128 + CancelOnSignal::signal_received();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+  }
+
+  const ApiClient::Answer results = api.get("/v1/results?sweep=" + std::to_string(id));
+  if (results.status != 200) throw std::runtime_error(problem_text(results));
+  const json doc = json::parse(results.body);
+  sweeper::Table table;
+  table.columns = doc["columns"].get<std::vector<std::string>>();
+  for (const json& row : doc["rows"]) {
+    std::vector<std::optional<std::string>> cells;
+    for (const std::string& column : table.columns) {
+      const json& v = row[column];
+      if (v.is_null()) {
+        cells.emplace_back(std::nullopt);
+      } else if (v.is_string()) {
+        cells.emplace_back(v.get<std::string>());
+      } else {
+        cells.emplace_back(v.dump());
+      }
+    }
+    table.rows.push_back(std::move(cells));
+  }
+  std::cout << sweeper::to_text(sweeper::select_columns(table, summary_columns(sweep)));
+  std::cout << "\nThe results are on " << args.server << ":  curl " << shell_quoted(
+                   args.server + "/v1/results?sweep=" + std::to_string(id) + "&format=csv")
+            << "\n";
+  if (!std::cout.flush()) return kExitFailed;
+  const int failed = state["counts"]["failed"];
+  if (state["status"] == "cancelled") {
+    std::fprintf(stderr, "granudamp: sweep %s was cancelled\n", sweep.name.c_str());
+    return kExitFailed;
+  }
+  return failed > 0 ? kExitFailed : kExitOk;
+}
+
+std::string read_text_file(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
 }  // namespace
 
 std::string default_database() {
@@ -208,8 +331,21 @@ void add_sweep_command(CLI::App& app, Action& action) {
       ->check(CLI::Range(1, 1 << 12));
   sweep_app->add_flag("--no-settle-sharing", args->no_settle_sharing,
                       "Settle every job's bed on its own (to measure what sharing saves)");
+  sweep_app->add_option("--server", args->server,
+                        "Submit to a granudamp serve at this address (http://HOST:PORT), "
+                        "follow it there and print its results; --db and --workers are then "
+                        "the server's");
+  sweep_app->add_option("--token", args->token,
+                        "Bearer token for --server (default: $GRANUDAMP_TOKEN)");
   sweep_app->callback([args, &action] {
     if (args->db.empty()) args->db = default_database();
+    if (args->token.empty()) {
+      if (const char* env = std::getenv("GRANUDAMP_TOKEN"); env != nullptr) args->token = env;
+    }
+    if (!args->server.empty()) {
+      action = [args] { return run_on_server(*args); };
+      return;
+    }
     action = [args] { return run(*args); };
   });
 }

@@ -4,3 +4,8 @@ foreach(src ${BENCH_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE granudamp_scene_io)
 endforeach()
+# api_bench drives a real server with cpp-httplib's client.
+if(TARGET api_bench)
+  target_link_libraries(api_bench PRIVATE granudamp_server PkgConfig::HTTPLIB
+                        nlohmann_json::nlohmann_json)
+endif()
