@@ -10,6 +10,7 @@ struct ApiClient::Impl {
   Impl(const std::string& server_url, const std::string& bearer)
       : url(server_url), client(server_url) {
     client.set_keep_alive(true);
+    client.set_tcp_nodelay(true);
     client.set_connection_timeout(10, 0);
     client.set_read_timeout(120, 0);
     if (!bearer.empty()) client.set_bearer_token_auth(bearer.c_str());

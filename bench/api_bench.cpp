@@ -44,6 +44,7 @@ Figures measure(int port, int clients, double seconds,
     threads.emplace_back([&, c] {
       httplib::Client http("127.0.0.1", port);
       http.set_keep_alive(true);
+      http.set_tcp_nodelay(true);
       std::mt19937_64 random(static_cast<unsigned>(c + 1));
       std::vector<double> mine;
       while (Clock::now() < end) {

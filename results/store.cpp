@@ -21,6 +21,19 @@ namespace granudamp::results {
 
 using namespace internal;
 
+namespace {
+
+// SQLite's busy handler: try again after a millisecond, for up to kBusyTimeout_ms.
+// sqlite3_busy_timeout's own waits grow to 100 ms, which makes a writer that just missed
+// the lock wait long after it is free.
+int retry_soon(void*, int tries_so_far) {
+  if (tries_so_far >= kBusyTimeout_ms) return 0;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  return 1;
+}
+
+}  // namespace
+
 
 const char* to_string(JobStatus status) {
   return kStatusNames[static_cast<int>(status)];
@@ -38,7 +51,7 @@ Store::Impl::Impl(const std::string& file) : path(file) {
     throw StoreError(file + ": cannot open the results database: " + message);
   }
   try {
-    sqlite3_busy_timeout(db, kBusyTimeout_ms);
+    sqlite3_busy_handler(db, retry_soon, nullptr);
     // Read-only checks first, in one snapshot (another process may be migrating the file
     // this instant): a file this code must refuse is left exactly as it was
     // (journal_mode=WAL below would rewrite its header).

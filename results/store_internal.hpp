@@ -7,6 +7,8 @@
 #include <charconv>
 #include <chrono>
 #include <cstdint>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -184,10 +186,23 @@ inline void exec(sqlite3* db, std::string_view sql, const std::string& where, co
 // A transaction that rolls back unless committed. Writers take the write lock at BEGIN
 // (IMMEDIATE), so they queue on busy_timeout instead of failing when a read would have to
 // become a write under another writer.
+// Writers of one file in this process take turns here before SQLite's write lock:
+// waiting on a mutex is first come, first served, where SQLite's busy wait lets a
+// late writer win and an early one sleep again (seconds, under a few dozen writers).
+inline std::mutex& writer_turn(const std::string& path) {
+  static std::mutex registry_mutex;
+  static std::map<std::string, std::unique_ptr<std::mutex>> turns;
+  const std::lock_guard lock(registry_mutex);
+  std::unique_ptr<std::mutex>& turn = turns[path];
+  if (!turn) turn = std::make_unique<std::mutex>();
+  return *turn;
+}
+
 class Transaction {
  public:
   enum Kind { read, write };
   Transaction(sqlite3* db, const std::string& where, Kind kind) : db_(db), where_(where) {
+    if (kind == write) turn_ = std::unique_lock(writer_turn(where_));
     exec(db_, kind == write ? "BEGIN IMMEDIATE" : "BEGIN", where_, "starting a transaction");
   }
   ~Transaction() {
@@ -203,9 +218,9 @@ class Transaction {
  private:
   sqlite3* db_;
   const std::string& where_;
+  std::unique_lock<std::mutex> turn_;
   bool done_ = false;
 };
-
 
 }  // namespace granudamp::results::internal
 

@@ -3,6 +3,7 @@
 #include "server/api_server.hpp"
 
 #include <arpa/inet.h>
+#include <sys/socket.h>
 
 #include <chrono>
 #include <cstdio>
@@ -72,6 +73,7 @@ struct ApiServer::Impl {
   Context context{settings, stores};
   httplib::Server http;
   int port = 0;
+  int listening_socket = -1;  // the bound socket (set_socket_options)
 
   explicit Impl(ServeSettings s) : settings(std::move(s)), stores(settings.db) {}
 
@@ -190,6 +192,14 @@ struct ApiServer::Impl {
     // Scripts and notebooks keep their connection: let them, rather than closing it after
     // cpp-httplib's default of 5 requests.
     http.set_keep_alive_max_count(100000);
+    // An answer goes out as headers, then body: without TCP_NODELAY the body waits for the
+    // client's delayed ACK (40 ms on Linux) on every keep-alive request.
+    http.set_tcp_nodelay(true);
+    http.set_socket_options([this](int sock) {
+      int yes = 1;  // what cpp-httplib's default options set
+      setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+      listening_socket = sock;
+    });
     const int threads = settings.http_threads;
     http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
@@ -236,6 +246,10 @@ ApiServer::ApiServer(ServeSettings settings) : impl_(std::make_unique<Impl>(std:
   } else {
     impl_->port = impl_->http.bind_to_port(s.host, s.port) ? s.port : -1;
   }
+  // cpp-httplib listens with a backlog of 5 (fixed when the library was compiled): more
+  // clients connecting at once lose their handshakes and stall a second or fail. Linux
+  // takes a second listen() on a listening socket as a new backlog.
+  if (impl_->port > 0) ::listen(impl_->listening_socket, SOMAXCONN);
   if (impl_->port <= 0) {
     throw std::runtime_error("cannot listen on " + s.host + ":" + std::to_string(s.port) +
                              " (is another server on that port?)");

@@ -105,6 +105,7 @@ class Server {
     auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
     c->set_read_timeout(60, 0);
     c->set_connection_timeout(5, 0);
+    c->set_tcp_nodelay(true);
     return c;
   }
 
@@ -550,7 +551,9 @@ TEST(ApiLoad, ThirtyTwoClientsLoseAndDuplicateNoJob) {
   constexpr int kClients = 32;
 
   std::mutex mutex;
-  std::vector<double> latencies_ms;
+  const char* const kinds[] = {"POST /v1/runs", "GET /v1/jobs/{id}", "GET /v1/sweeps",
+                               "GET /v1/jobs?status=queued"};
+  std::vector<double> latencies_ms[4];
   std::vector<int> submitted;  // job ids the POSTs answered with
   std::atomic<int> failures{0}, server_errors{0};
   std::vector<std::thread> clients;
@@ -560,11 +563,12 @@ TEST(ApiLoad, ThirtyTwoClientsLoseAndDuplicateNoJob) {
       auto http = server.client();
       http->set_keep_alive(true);
       std::mt19937 random(static_cast<unsigned>(c));
-      std::vector<double> mine;
+      std::vector<double> mine[4];
       std::vector<int> my_jobs;
       for (int n = 0; Clock::now() < end; ++n) {
         const auto start = Clock::now();
-        const int kind = static_cast<int>(random() % 4);
+        int kind = static_cast<int>(random() % 4);
+        if (kind == 1 && my_jobs.empty()) kind = 0;
         const httplib::Result r = [&] {
           if (kind == 0) {
             // A scene no other request sends: a new job.
@@ -573,38 +577,48 @@ TEST(ApiLoad, ThirtyTwoClientsLoseAndDuplicateNoJob) {
             if (posted && posted->status == 201) my_jobs.push_back(json::parse(posted->body)["id"]);
             return posted;
           }
-          if (kind == 1 && !my_jobs.empty()) {
+          if (kind == 1) {
             return http->Get(("/v1/jobs/" + std::to_string(my_jobs[random() % my_jobs.size()])).c_str());
           }
           if (kind == 2) return http->Get("/v1/sweeps?page_size=20");
           return http->Get("/v1/jobs?status=queued&page_size=20");
         }();
-        mine.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+        mine[kind].push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
         if (!r) {
           if (failures++ < 5) {
-            std::fprintf(stderr, "no answer: %s\n", httplib::to_string(r.error()).c_str());
+            std::fprintf(stderr, "no answer to %s after %.0f ms: %s\n", kinds[kind],
+                         mine[kind].back(), httplib::to_string(r.error()).c_str());
           }
         } else if (r->status >= 500) {
           ++server_errors;
         }
       }
       const std::lock_guard lock(mutex);
-      latencies_ms.insert(latencies_ms.end(), mine.begin(), mine.end());
+      for (int k = 0; k < 4; ++k) {
+        latencies_ms[k].insert(latencies_ms[k].end(), mine[k].begin(), mine[k].end());
+      }
       submitted.insert(submitted.end(), my_jobs.begin(), my_jobs.end());
     });
   }
   for (std::thread& t : clients) t.join();
   EXPECT_EQ(failures.load(), 0) << "requests without an answer";
   EXPECT_EQ(server_errors.load(), 0) << "5xx answers; " << server.errors();
-  ASSERT_FALSE(latencies_ms.empty());
-  std::sort(latencies_ms.begin(), latencies_ms.end());
-  const auto quantile = [&](double q) {
-    return latencies_ms[static_cast<std::size_t>(q * static_cast<double>(latencies_ms.size() - 1))];
+  std::vector<double> all;
+  const auto quantile = [](std::vector<double>& v, double q) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
   };
+  for (int k = 0; k < 4; ++k) {
+    all.insert(all.end(), latencies_ms[k].begin(), latencies_ms[k].end());
+    std::printf("api load: %-28s %6zu requests, p50 %7.2f ms, p99 %7.2f ms\n", kinds[k],
+                latencies_ms[k].size(), quantile(latencies_ms[k], 0.5),
+                quantile(latencies_ms[k], 0.99));
+  }
+  ASSERT_FALSE(all.empty());
   std::printf("api load: %d clients, %.0f s: %zu requests, %.0f requests/s, p50 %.2f ms, p99 "
               "%.2f ms, %zu runs submitted\n",
-              kClients, seconds, latencies_ms.size(), static_cast<double>(latencies_ms.size()) / seconds, quantile(0.5),
-              quantile(0.99), submitted.size());
+              kClients, seconds, all.size(), static_cast<double>(all.size()) / seconds,
+              quantile(all, 0.5), quantile(all, 0.99), submitted.size());
 
   std::set<int> unique(submitted.begin(), submitted.end());
   EXPECT_EQ(unique.size(), submitted.size()) << "two submissions answered with one job";
