@@ -203,13 +203,26 @@ struct ApiServer::Impl {
     const int threads = settings.http_threads;
     http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
-      if (authorised(req)) return httplib::Server::HandlerResponse::Unhandled;
-      res.set_header("WWW-Authenticate", "Bearer");
-      send_problem(res,
-                   Problem(401, "unauthorised", "Unauthorised",
-                           "this server needs the header Authorization: Bearer <token>"),
-                   instance_of(req));
-      return httplib::Server::HandlerResponse::Handled;
+      if (!authorised(req)) {
+        res.set_header("WWW-Authenticate", "Bearer");
+        send_problem(res,
+                     Problem(401, "unauthorised", "Unauthorised",
+                             "this server needs the header Authorization: Bearer <token>"),
+                     instance_of(req));
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      // cpp-httplib reads a POST without Content-Length to the end of the connection,
+      // which a keep-alive client never closes: ask for the length instead.
+      if (req.method == "POST" && !req.has_header("Content-Length") &&
+          !req.has_header("Transfer-Encoding")) {
+        send_problem(res,
+                     Problem(411, "length-required", "Length required",
+                             "a POST needs a Content-Length header, even for an empty body "
+                             "(curl: -d '' or --data @FILE)"),
+                     instance_of(req));
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      return httplib::Server::HandlerResponse::Unhandled;
     });
     http.set_error_handler(httplib::Server::HandlerWithResponse(
         [this](const httplib::Request& req, httplib::Response& res) { return on_error(req, res); }));

@@ -2,8 +2,12 @@
 // with cpp-httplib's client: every endpoint and error answer, idempotency, pagination,
 // tokens, cancellation, SIGTERM and SIGKILL restarts, the OpenAPI description against
 // the routes served, and a 32-client load that must lose or duplicate no job.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -330,6 +334,29 @@ TEST_F(Api, UnknownIdsRoutesAndMethodsAreProblems) {
   const Answer wrong_method = answer_of(http_->Delete("/v1/sweeps"));
   expect_problem(wrong_method, 405);
   EXPECT_NE(wrong_method.headers.find("Allow"), wrong_method.headers.end());
+}
+
+// What curl -X POST without -d sends: no Content-Length. Written on a raw socket, as
+// cpp-httplib's client always sends one.
+TEST_F(Api, APostWithoutContentLengthIsAskedForIt) {
+  const int sock = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(sock, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<std::uint16_t>(server_->port()));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(connect(sock, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  const std::string request = "POST /v1/sweeps/1/cancel HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+  ASSERT_EQ(send(sock, request.data(), request.size(), 0), static_cast<ssize_t>(request.size()));
+  timeval timeout{5, 0};
+  setsockopt(sock, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  char buffer[4096] = {};
+  const ssize_t got = recv(sock, buffer, sizeof buffer - 1, 0);
+  close(sock);
+  ASSERT_GT(got, 0) << "no answer within 5 s";
+  const std::string answer(buffer, static_cast<std::size_t>(got));
+  EXPECT_EQ(answer.rfind("HTTP/1.1 411", 0), 0u) << answer;
+  EXPECT_NE(answer.find("application/problem+json"), std::string::npos) << answer;
 }
 
 TEST_F(Api, JobsArePagedWithOpaqueTokensAndFilteredByStatus) {
