@@ -17,6 +17,7 @@
 #include "jsonschema/validator.hpp"
 #include "results/digest.hpp"
 #include "server/http_support.hpp"
+#include "server/route_tables.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/sweep.hpp"
 
@@ -156,8 +157,9 @@ std::vector<FieldError> field_errors(const Error& e) {
   return errors;
 }
 
-// A description the sweeper refused, as the problem its kind calls for.
-[[noreturn]] void refuse(const Error& e, const std::string& what) {
+}  // namespace
+
+[[noreturn]] void refuse_description(const Error& e, const std::string& what) {
   const std::vector<FieldError> errors = field_errors(e);
   if (dynamic_cast<const sweeper::InvalidDescription*>(&e) != nullptr) {
     throw Problem(400, "invalid-document", "Invalid " + what, e.what(), errors);
@@ -168,10 +170,8 @@ std::vector<FieldError> field_errors(const Error& e) {
   throw Problem(422, "cannot-run", "The " + what + " cannot run", e.what(), errors);
 }
 
-// Checks `doc` against schemas/<name>.schema.json: 400 with every violation, pointers
-// prefixed by `at` (where doc is in the body).
-void validate(const std::string& name, const json& doc, const std::string& at,
-              const std::string& what) {
+void validate_against(const std::string& name, const json& doc, const std::string& at,
+                      const std::string& what) {
   static std::mutex mutex;
   static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
   const std::string file = io::schema_dir() + "/" + name + ".schema.json";
@@ -197,6 +197,8 @@ void validate(const std::string& name, const json& doc, const std::string& at,
                 errors);
 }
 
+namespace {
+
 // A sweep description from a client, checked and expanded; nothing is queued.
 struct CheckedSweep {
   sweeper::Sweep sweep;
@@ -212,7 +214,7 @@ CheckedSweep check_sweep(const json& doc, const std::string& what) {
                   "read files a client names); put the scene file's contents in its place",
                   {{"/scene", "", "a file name; accepted: the scene as an inline object"}});
   }
-  if (doc.is_object() && doc.contains("scene")) validate("scene", doc["scene"], "/scene", what);
+  if (doc.is_object() && doc.contains("scene")) validate_against("scene", doc["scene"], "/scene", what);
   CheckedSweep checked;
   std::vector<sweeper::Job> jobs;
   try {
@@ -228,7 +230,7 @@ CheckedSweep check_sweep(const json& doc, const std::string& what) {
     }
     sweeper::check_runnable(checked.sweep, jobs);
   } catch (const Error& e) {
-    refuse(e, what);
+    refuse_description(e, what);
   }
   checked.records.reserve(jobs.size());
   for (sweeper::Job& job : jobs) checked.records.push_back(std::move(job.record));
@@ -291,7 +293,7 @@ void post_run(const httplib::Request& req, httplib::Response& res, Context& ctx)
                   "the body must be a scene object (schemas/scene.schema.json)",
                   {{"", "", "accepted: a JSON object"}});
   }
-  validate("scene", scene, "", "scene");
+  validate_against("scene", scene, "", "scene");
   // A sweep of one point, named by the scene: the same scene posted again is the same run.
   const json description = {{"name", "run-" + results::sha256_hex(scene.dump()).substr(0, 16)},
                             {"scene", scene}};
@@ -505,8 +507,8 @@ void get_openapi(const httplib::Request&, httplib::Response& res, Context&) {
 
 }  // namespace
 
-const std::vector<RouteHandler>& route_handlers() {
-  static const std::vector<RouteHandler> table = {
+std::vector<RouteHandler> sweep_routes() {
+  return {
       {"POST", "/v1/sweeps", post_sweep},
       {"GET", "/v1/sweeps", list_sweeps},
       {"GET", "/v1/sweeps/{id}", get_sweep},
@@ -521,6 +523,13 @@ const std::vector<RouteHandler>& route_handlers() {
       {"GET", "/v1/schemas/{name}", get_schema},
       {"GET", "/v1/openapi.json", get_openapi},
   };
+}
+
+const std::vector<RouteHandler>& route_handlers() {
+  static const std::vector<RouteHandler> table = [] {
+    std::vector<RouteHandler> all = sweep_routes();
+    return all;
+  }();
   return table;
 }
 

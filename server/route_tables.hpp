@@ -1,0 +1,22 @@
+#pragma once
+// The route groups of the API and the checks their handlers share (internal to server/).
+#include <string>
+#include <vector>
+
+#include "engine/error.hpp"
+#include "server/http_support.hpp"
+
+namespace granudamp::server {
+
+// Checks `doc` against schemas/<name>.schema.json: a 400 Problem listing every violation,
+// their pointers prefixed by `at` (where `doc` sits in the request body).
+void validate_against(const std::string& name, const json& doc, const std::string& at,
+                      const std::string& what);
+// A description the sweeper refused, as the Problem its kind calls for: 400 for malformed
+// or schema-invalid documents, 413 for too many jobs, 422 for the rest.
+[[noreturn]] void refuse_description(const Error& e, const std::string& what);
+
+// The routes of sweeps, runs, jobs, results and the service (routes.cpp).
+std::vector<RouteHandler> sweep_routes();
+
+}  // namespace granudamp::server
