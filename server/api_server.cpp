@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
-#include <regex>
 #include <stdexcept>
 #include <thread>
 
@@ -36,6 +35,22 @@ std::string route_regex(const std::string& path) {
     }
   }
   return regex;
+}
+
+// Whether `path` is an instance of the route path `route` ("{id}" is any one segment).
+bool route_matches(const std::string& route, const std::string& path) {
+  std::size_t r = 0, p = 0;
+  while (r < route.size() && p < path.size()) {
+    if (route[r] == '{') {
+      const std::size_t segment_end = path.find('/', p);
+      if (segment_end == p) return false;  // an empty segment
+      p = segment_end == std::string::npos ? path.size() : segment_end;
+      r = route.find('}', r) + 1;
+    } else if (route[r++] != path[p++]) {
+      return false;
+    }
+  }
+  return r == route.size() && p == path.size();
 }
 
 // Compares in time independent of where the strings differ, so that response times do
@@ -162,7 +177,7 @@ struct ApiServer::Impl {
     if (res.status == 404) {
       std::string allowed;
       for (const RouteHandler& r : route_handlers()) {
-        if (std::regex_match(req.path, std::regex(route_regex(r.path)))) {
+        if (route_matches(r.path, req.path)) {
           allowed += (allowed.empty() ? "" : ", ") + r.method;
         }
       }
