@@ -29,6 +29,9 @@ using Action = std::function<int()>;
 void add_run_command(CLI::App& app, Action& action);
 // `sweep SWEEP.json [--db FILE] [--workers N] [--threads-per-job N]` (sweep_command.cpp).
 void add_sweep_command(CLI::App& app, Action& action);
+// `optimise OPT.json [--db FILE] [--workers N] [--threads-per-job N] [--format text|json]`
+// (optimise_command.cpp).
+void add_optimise_command(CLI::App& app, Action& action);
 // `results [--db FILE] [--sweep ID] [--format table|csv|json]` (results_command.cpp).
 void add_results_command(CLI::App& app, Action& action);
 // The database of `sweep` and `results` without --db: $GRANUDAMP_DB, else granudamp.sqlite.

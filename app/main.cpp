@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   cli::Action action;
   cli::add_run_command(app, action);
   cli::add_sweep_command(app, action);
+  cli::add_optimise_command(app, action);
   cli::add_results_command(app, action);
 
   try {

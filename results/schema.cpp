@@ -158,10 +158,51 @@ CREATE TABLE idempotency_keys (
 ) WITHOUT ROWID;
 )sql";
 
-constexpr std::array<Migration, 3> kMigrations = {{
+// Version 4: design optimisations (docs/optimise.md). One row per optimisation, one per
+// evaluated design point, each written as the evaluation ends. An evaluation's jobs are
+// an ordinary sweep (sweep_id), so they are reused by identity like any other job.
+constexpr std::string_view kOptimisations = R"sql(
+CREATE TABLE optimisations (
+  id               INTEGER PRIMARY KEY,
+  name             TEXT NOT NULL CHECK (name <> ''),
+  -- the checked description in normal form (scene inline, `set` applied): what a run reads
+  description_json TEXT NOT NULL
+                   CONSTRAINT optimisation_description_is_json CHECK (json_valid(description_json)),
+  description_hash TEXT NOT NULL,  -- sha256_hex(description_json): name + hash is the resume key
+  status           TEXT NOT NULL DEFAULT 'queued'
+                   CHECK (status IN ('queued', 'running', 'succeeded', 'failed', 'cancelled')),
+  cancelled        INTEGER NOT NULL DEFAULT 0 CHECK (cancelled IN (0, 1)),
+  error            TEXT,
+  -- the base scene's evaluation (objective, scatter, constraints, sweep_id, error), or NULL
+  base_json        TEXT CONSTRAINT base_is_json CHECK (base_json IS NULL OR json_valid(base_json)),
+  best_evaluation  INTEGER,  -- the evaluation of the best feasible design so far, or NULL
+  created_unix_s   REAL NOT NULL,
+  started_unix_s   REAL,
+  finished_unix_s  REAL,
+  UNIQUE (name, description_hash)
+);
+
+CREATE TABLE optimisation_iterations (
+  optimisation_id  INTEGER NOT NULL REFERENCES optimisations (id) ON DELETE CASCADE,
+  evaluation       INTEGER NOT NULL CHECK (evaluation >= 1),  -- 1, 2, ... in the order run
+  design_json      TEXT NOT NULL CONSTRAINT design_is_json CHECK (json_valid(design_json)),
+  objective        REAL,  -- NULL when the evaluation failed
+  scatter          REAL,  -- standard deviation of the objective over the repeats
+  constraints_json TEXT NOT NULL CONSTRAINT constraints_are_json CHECK (json_valid(constraints_json)),
+  feasible         INTEGER NOT NULL CHECK (feasible IN (0, 1)),
+  best_so_far      REAL,  -- the best feasible objective up to here, NULL while none
+  sweep_id         INTEGER REFERENCES sweeps (id),
+  error            TEXT,
+  created_unix_s   REAL NOT NULL,
+  PRIMARY KEY (optimisation_id, evaluation)
+) WITHOUT ROWID;
+)sql";
+
+constexpr std::array<Migration, 4> kMigrations = {{
     {1, "create the tables", kTables},
     {2, "create results_view", kResultsView},
     {3, "create idempotency_keys", kIdempotencyKeys},
+    {4, "create the optimisation tables", kOptimisations},
 }};
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "results/error.hpp"
+#include "results/optimisation_records.hpp"
 
 namespace granudamp::results {
 
@@ -173,6 +174,36 @@ class Store {
   // put under a key is kept: beds with the same key are the same by construction.
   void put_settled_bed(const std::string& settle_key, const std::string& blob);
   std::optional<std::string> settled_bed(const std::string& settle_key);
+
+  // ---- Design optimisations (store_optimisations.cpp; docs/optimise.md) ----------------
+  // Creates an optimisation (status queued), or returns the one with the same name and
+  // description hash (sha256_hex of description_json, byte for byte): resume.
+  std::int64_t create_optimisation(const std::string& name, const std::string& description_json);
+  std::optional<OptimisationRecord> optimisation(std::int64_t optimisation_id);
+  // At most `limit` optimisations with ids above `after_id`, in id order: a page of a listing.
+  std::vector<OptimisationRecord> optimisations_after(std::int64_t after_id, int limit);
+  // Raises the cancel flag that a running optimisation watches (it stops within a second
+  // and ends cancelled); a queued one becomes cancelled at once. False if there is no such
+  // optimisation or it has already ended (succeeded, failed).
+  bool cancel_optimisation(std::int64_t optimisation_id);
+  bool optimisation_cancelled(std::int64_t optimisation_id);
+  // The status and, for an end state, the error ("" for none) and the finish time; running
+  // sets the start time. Does not overwrite a cancelled optimisation's status.
+  void set_optimisation_status(std::int64_t optimisation_id, const std::string& status,
+                               const std::string& error = "");
+  void set_optimisation_base(std::int64_t optimisation_id, const std::string& base_json);
+  // Stores one evaluation (replacing a row with the same number) and, if it is marked
+  // new_best, makes it the optimisation's best.
+  void put_iteration(const IterationRecord& iteration);
+  // Forgets evaluations `from_evaluation` and later (a history that took another path).
+  void delete_iterations_from(std::int64_t optimisation_id, int from_evaluation);
+  std::vector<IterationRecord> iterations(std::int64_t optimisation_id);
+  // A scalar of a job's result by dotted name (a reused job answers with its source's);
+  // nullopt if the job has no result or the result no such scalar.
+  std::optional<double> result_scalar(std::int64_t job_id, const std::string& name);
+  // A cancelled sweep back in business: the flag cleared, its cancelled jobs queued again
+  // (attempts kept). For an evaluation's sweep that an earlier cancel stopped.
+  void reopen_sweep(std::int64_t sweep_id);
 
  private:
   struct Impl;

@@ -53,16 +53,6 @@ const jsonschema::Validator& sweep_validator() {
 // ---------------------------------------------------------------------------------------
 // Values
 
-// The text a value is handed to the scene loader as: an integral value as an integer (so
-// that integer fields such as granules.count accept it), any other as the shortest text
-// that reads back to the same double.
-std::string value_text(double value) {
-  if (value == std::trunc(value) && std::abs(value) < 9.007199254740992e15) {
-    return std::to_string(static_cast<long long>(value));
-  }
-  return json(value).dump();
-}
-
 // Range points are rounded to 12 significant digits, so that 0.1 + 2 * 0.1 is 0.3 and a
 // range names the same jobs as a list of the numbers it prints.
 double tidy(double value) {
@@ -159,17 +149,6 @@ io::Override axis_override(const Axis& axis, double value) {
   return o;
 }
 
-// The words of apply_override (engine/io/scene_json.cpp) that mean the path, not the
-// value, is wrong.
-bool is_path_error(const Error& e) {
-  const std::string what = e.what();
-  for (const char* phrase : {"is not a field of", "is not an object, so it has no field",
-                             "is not an entry of", "is the whole scene"}) {
-    if (what.find(phrase) != std::string::npos) return true;
-  }
-  return false;
-}
-
 // Fields the results view always names (issue 3: mass, fill ratio, acceleration,
 // frequency, length, mu1, mu2, diameter, seed), where the scene has them.
 constexpr const char* kReportedPaths[] = {
@@ -228,6 +207,22 @@ void check_axis_form(const json& axis, const std::string& at) {
 }
 
 }  // namespace
+
+std::string value_text(double value) {
+  if (value == std::trunc(value) && std::abs(value) < 9.007199254740992e15) {
+    return std::to_string(static_cast<long long>(value));
+  }
+  return json(value).dump();
+}
+
+bool is_path_error(const Error& e) {
+  const std::string what = e.what();
+  for (const char* phrase : {"is not a field of", "is not an object, so it has no field",
+                             "is not an entry of", "is the whole scene"}) {
+    if (what.find(phrase) != std::string::npos) return true;
+  }
+  return false;
+}
 
 std::string dotted_path(const std::string& pointer) {
   std::string dotted;

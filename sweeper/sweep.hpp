@@ -95,4 +95,13 @@ std::string settle_key(const Scene& scene);
 // "granules.mass_kg" for "/granules/mass_kg": the dotted form the results columns use.
 std::string dotted_path(const std::string& pointer);
 
+// Shared with the optimisation descriptions (optimisation.cpp):
+// The text a value is handed to the scene loader as: an integral value as an integer (so
+// that integer fields such as granules.count accept it), any other as the shortest text
+// that reads back to the same double.
+std::string value_text(double value);
+// Whether a scene loader Error (io::parse_scene with an override) means that the path,
+// not the value, is wrong (the words of apply_override, engine/io/scene_json.cpp).
+bool is_path_error(const Error& e);
+
 }  // namespace granudamp::sweeper

@@ -1,0 +1,233 @@
+// granudamp optimise OPT.json [--db FILE] [--workers N] [--threads-per-job N]
+//                             [--format text|json]
+//
+// Checks the optimisation (refused before anything is queued if anything is wrong),
+// queues it in the database or finds it there (the same name and description: resume),
+// runs it with every evaluation's jobs on a pool of workers in this process, shows the
+// evaluations used and the best so far on stderr, and prints the best design, its
+// objective with the scatter over the repeats and the base scene's for comparison
+// (--format json: the whole stored optimisation as one JSON object).
+// SIGINT/SIGTERM: the running jobs go back to the queue; the same command resumes.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+#include "cancel_on_signal.hpp"
+#include "commands.hpp"
+#include "engine/error.hpp"
+#include "progress.hpp"
+#include "results/store.hpp"
+#include "sweeper/optimisation.hpp"
+#include "sweeper/scheduler.hpp"
+
+namespace granudamp::cli {
+namespace {
+
+using nlohmann::json;
+
+struct OptimiseArguments {
+  std::filesystem::path optimisation;
+  std::string db;
+  int workers = 0;  // 0: one per core, divided by threads-per-job
+  int threads_per_job = 1;
+  std::string format = "text";
+};
+
+std::string number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
+std::string number_or_dash(const json& value) {
+  return value.is_number() ? number(value.get<double>()) : "-";
+}
+
+// Evaluations used and the best so far on stderr: on a terminal one line updated in
+// place, otherwise a line every few seconds and at the end.
+class OptimisationProgressLine {
+ public:
+  OptimisationProgressLine(std::string name, std::string quantity)
+      : name_(std::move(name)), quantity_(std::move(quantity)),
+        terminal_(isatty(fileno(stderr)) == 1) {}
+  ~OptimisationProgressLine() {
+    if (line_open_) std::fputc('\n', stderr);
+  }
+  OptimisationProgressLine(const OptimisationProgressLine&) = delete;
+  OptimisationProgressLine& operator=(const OptimisationProgressLine&) = delete;
+
+  void report(const sweeper::OptimisationProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    const bool over = p.done;
+    if (!terminal_ && !over && now - last_line_ < std::chrono::seconds(5)) return;
+    last_line_ = now;
+    const std::string best =
+        p.best_objective ? "best " + quantity_ + " " + number(*p.best_objective) : "no feasible design yet";
+    const std::string replayed =
+        p.replayed > 0 ? " (" + std::to_string(p.replayed) + " from the store)" : "";
+    char line[512];
+    std::snprintf(line, sizeof line, "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed",
+                  name_.c_str(), p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
+                  format_duration(p.elapsed_s).c_str());
+    if (terminal_) {
+      std::fprintf(stderr, "\r%s\033[K", line);
+      line_open_ = true;
+    } else {
+      std::fprintf(stderr, "%s\n", line);
+    }
+    std::fflush(stderr);
+  }
+
+ private:
+  std::string name_, quantity_;
+  bool terminal_;
+  bool line_open_ = false;
+  std::chrono::steady_clock::time_point last_line_{};
+};
+
+// The end of a run as text: the best design, its objective and the base scene's, and the
+// history as a table.
+void print_text(const json& doc, std::ostream& out) {
+  const std::string quantity = doc["quantity"];
+  out << "optimisation " << doc["name"].get<std::string>() << " (id " << doc["id"] << "): "
+      << doc["status"].get<std::string>() << ", " << doc["evaluations"] << " of "
+      << doc["max_evaluations"] << " evaluations, algorithm " << doc["algorithm"].get<std::string>()
+      << ", " << doc["goal"].get<std::string>() << " " << quantity << "\n\n";
+  out << "evaluation";
+  const json& history = doc["history"];
+  std::vector<std::string> paths;
+  if (!history.empty()) {
+    for (const auto& [path, value] : history.front()["design"].items()) paths.push_back(path);
+  }
+  for (const std::string& path : paths) out << "  " << path;
+  out << "  " << quantity << "  scatter  feasible  best_so_far\n";
+  for (const json& row : history) {
+    out << row["evaluation"];
+    for (const std::string& path : paths) out << "  " << number_or_dash(row["design"][path]);
+    out << "  " << number_or_dash(row["objective"]) << "  " << number_or_dash(row["scatter"])
+        << "  " << (row["feasible"].get<bool>() ? "yes" : "no") << "  "
+        << number_or_dash(row["best_so_far"]);
+    if (row.contains("error")) out << "  error: " << row["error"].get<std::string>();
+    out << "\n";
+  }
+  out << "\n";
+  if (doc["best"].is_null()) {
+    out << "no feasible design was found\n";
+  } else {
+    const json& best = doc["best"];
+    out << "best design (evaluation " << best["evaluation"] << ", sweep " << best["sweep_id"] << "):\n";
+    for (const auto& [path, value] : best["design"].items()) {
+      out << "  " << path << " = " << number_or_dash(value) << "\n";
+    }
+    out << "  " << quantity << " = " << number_or_dash(best["objective"]) << " +- "
+        << number_or_dash(best["scatter"]) << " (standard deviation over the repeats)\n";
+    const json& base = doc["base"];
+    if (!base.is_null() && base["objective"].is_number() && best["objective"].is_number()) {
+      const double change = best["objective"].get<double>() - base["objective"].get<double>();
+      out << "base scene: " << quantity << " = " << number(base["objective"].get<double>())
+          << " +- " << number_or_dash(base["scatter"]) << "; the best design is "
+          << (change >= 0 ? "+" : "") << number(change) << " from it\n";
+    } else if (!base.is_null() && base.contains("error")) {
+      out << "base scene: failed: " << base["error"].get<std::string>() << "\n";
+    }
+  }
+}
+
+int run(const OptimiseArguments& args) {
+  sweeper::Optimisation optimisation;
+  try {
+    optimisation = sweeper::load_optimisation(args.optimisation);
+  } catch (const Error& e) {
+    throw BadInput(args.optimisation.string() + ": " + e.what());
+  }
+  std::int64_t id = 0;
+  {
+    results::Store store(args.db);
+    id = sweeper::queue_optimisation(store, optimisation);
+    std::fprintf(stderr,
+                 "granudamp: optimisation %s (id %lld in %s): algorithm %s, %d variables, budget "
+                 "%d evaluations, %zu already stored\n",
+                 optimisation.name.c_str(), static_cast<long long>(id), args.db.c_str(),
+                 optimisation.algorithm.c_str(), static_cast<int>(optimisation.variables.size()),
+                 optimisation.max_evaluations, store.iterations(id).size());
+  }
+
+  sweeper::RunSettings settings;
+  settings.threads_per_job = args.threads_per_job;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  settings.workers = args.workers > 0 ? args.workers : std::max(1, cores / args.threads_per_job);
+  const std::string db = args.db;
+  const sweeper::SweepRunner run_sweep = [db, settings](std::int64_t sweep_id,
+                                                       const std::atomic<bool>& stop) {
+    sweeper::RunSettings with_stop = settings;
+    with_stop.stop = &stop;
+    sweeper::LocalScheduler scheduler;
+    return scheduler.run(db, sweep_id, with_stop, {});
+  };
+  const CancelOnSignal cancel;
+  sweeper::OptimisationEnd end;
+  {
+    OptimisationProgressLine line(optimisation.name, optimisation.objective.quantity);
+    end = sweeper::run_optimisation(db, id, run_sweep, cancel.flag(),
+                                    [&line](const sweeper::OptimisationProgress& p) { line.report(p); });
+  }
+  if (end == sweeper::OptimisationEnd::stopped) {
+    const int signal = CancelOnSignal::signal_received();
+    std::fprintf(stderr,
+                 "granudamp: optimisation %s stopped; what it evaluated is stored. Run the same "
+                 "command to resume.\n",
+                 optimisation.name.c_str());
+    return signal != 0 ? 128 + signal : kExitFailed;
+  }
+  results::Store store(db);
+  const json doc = json::parse(sweeper::optimisation_json(store, id));
+  if (args.format == "json") {
+    std::cout << doc.dump(2) << "\n";
+  } else {
+    print_text(doc, std::cout);
+  }
+  if (!std::cout.flush()) return kExitFailed;
+  if (end == sweeper::OptimisationEnd::cancelled) {
+    std::fprintf(stderr, "granudamp: optimisation %s was cancelled\n", optimisation.name.c_str());
+    return kExitFailed;
+  }
+  if (end == sweeper::OptimisationEnd::failed) {
+    std::fprintf(stderr, "granudamp: optimisation %s failed: %s\n", optimisation.name.c_str(),
+                 doc.value("error", std::string("?")).c_str());
+    return kExitFailed;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_optimise_command(CLI::App& app, Action& action) {
+  auto args = std::make_shared<OptimiseArguments>();
+  CLI::App* sub = app.add_subcommand(
+      "optimise", "Queue (or resume) a design optimisation and run it; print the best design");
+  sub->add_option("optimisation", args->optimisation,
+                  "Optimisation file (schemas/optimisation.schema.json)")
+      ->required();
+  sub->add_option("--db", args->db,
+                  "Results database (default: $GRANUDAMP_DB, else granudamp.sqlite)");
+  sub->add_option("--workers", args->workers,
+                  "Jobs run at once (default: the cores divided by --threads-per-job)")
+      ->check(CLI::Range(1, 1 << 12));
+  sub->add_option("--threads-per-job", args->threads_per_job, "Engine threads of each job")
+      ->check(CLI::Range(1, 1 << 12));
+  sub->add_option("--format", args->format, "Output: text (default) or json")
+      ->check(CLI::IsMember({"text", "json"}));
+  sub->callback([args, &action] {
+    if (args->db.empty()) args->db = default_database();
+    action = [args] { return run(*args); };
+  });
+}
+
+}  // namespace granudamp::cli

@@ -1,0 +1,39 @@
+#pragma once
+// What the store keeps of design optimisations (tables optimisations and
+// optimisation_iterations, schema version 4; docs/optimise.md). The optimisation logic is
+// the sweeper's (sweeper/optimisation.hpp); the store only keeps rows.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace granudamp::results {
+
+struct OptimisationRecord {
+  std::int64_t optimisation_id = 0;
+  std::string name, description_json;
+  // The job states' words: "queued" (not started, or stopped and resumable), "running",
+  // "succeeded", "failed" (no feasible design, or the run broke) or "cancelled".
+  std::string status;
+  bool cancelled = false;
+  std::string error;
+  std::string base_json;  // the base scene's evaluation as JSON, "" before it ran
+  std::optional<int> best_evaluation;
+  double created_unix_s = 0, started_unix_s = 0, finished_unix_s = 0;  // 0: not yet
+};
+
+// One evaluated design point.
+struct IterationRecord {
+  std::int64_t optimisation_id = 0;
+  int evaluation = 0;           // 1, 2, ... in the order evaluated
+  std::string design_json;      // {"granules.mass_kg": 1.2, ...}
+  std::optional<double> objective, scatter;  // nullopt: the evaluation failed
+  std::string constraints_json = "{}";       // {"granule_mass_kg": 1.19, ...}
+  bool feasible = false;
+  std::optional<double> best_so_far;  // best feasible objective up to here
+  bool new_best = false;              // this evaluation is that best (the first to reach it)
+  std::int64_t sweep_id = 0;          // the sweep whose jobs evaluated it (0: none)
+  std::string error;
+  double created_unix_s = 0;
+};
+
+}  // namespace granudamp::results

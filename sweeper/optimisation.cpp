@@ -1,0 +1,443 @@
+// Optimisation descriptions: reading, checking, the normal form, and the stored
+// optimisation as a JSON document. The run itself is in optimisation_run.cpp.
+#include "sweeper/optimisation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <variant>
+
+#include "engine/io/files.hpp"
+#include "engine/io/result_json.hpp"
+#include "engine/simulate.hpp"
+#include "jsonschema/validator.hpp"
+#include "sweeper/optimisation_internal.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using nlohmann::json;
+
+const jsonschema::Validator& optimisation_validator() {
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
+  const std::string dir = io::schema_dir();
+  const std::lock_guard lock(mutex);
+  auto& validator = loaded[dir];
+  if (!validator) {
+    const std::filesystem::path file = std::filesystem::path(dir) / "optimisation.schema.json";
+    try {
+      validator = std::make_unique<const jsonschema::Validator>(
+          json::parse(io::read_text(file, "optimisation schema")));
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error("", "optimisation schema " + file.string() + " is unusable: " + e.what() +
+                          " (set GRANUDAMP_SCHEMA_DIR to the directory of "
+                          "optimisation.schema.json)");
+    }
+  }
+  return *validator;
+}
+
+void flatten_names(const json& value, const std::string& name, std::set<std::string>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, member] : value.items()) {
+      flatten_names(member, name.empty() ? key : name + "." + key, out);
+    }
+  } else if (value.is_number() || value.is_boolean()) {
+    out.insert(name);
+  }
+}
+
+std::string join(const std::vector<std::string>& parts, std::string_view separator) {
+  std::string out;
+  for (const std::string& part : parts) {
+    if (!out.empty()) out += separator;
+    out += part;
+  }
+  return out;
+}
+
+std::string pointer_of(const std::string& dotted) {
+  return io::parse_override(dotted + "=0").pointer;
+}
+
+std::string kind_of_value(const json& value) {
+  if (value.is_object()) return "an object";
+  if (value.is_array()) return "an array";
+  if (value.is_boolean()) return value.dump() + " (a boolean)";
+  return value.dump();
+}
+
+Scene scene_with(const std::string& base_scene_json, const std::vector<io::Override>& overrides) {
+  return io::parse_scene(base_scene_json, overrides, "the optimisation's base scene");
+}
+
+std::string at_variable(std::size_t i, const char* field) {
+  return "/variables/" + std::to_string(i) + "/" + field;
+}
+
+}  // namespace
+
+const std::set<std::string>& result_quantities() {
+  static const std::set<std::string> names = [] {
+    DamperResult r;  // every optional present, so that every name is listed
+    r.steady_state_time_s = 0;
+    r.apparent_mass_kg = 0;
+    r.apparent_mass_phase_deg = 0;
+    r.dissipated_power_W = 0;
+    std::set<std::string> out;
+    flatten_names(io::result_to_json(r), "", out);
+    return out;
+  }();
+  return names;
+}
+
+const std::vector<std::string>& accepted_algorithms() {
+  // Derivative-free NLopt algorithms only: an evaluation is a simulation, without a
+  // gradient. Each finds the closed-form optimum of tests/optimise_test.cpp.
+  static const std::vector<std::string> names = {
+      "GN_DIRECT",  "GN_DIRECT_L",    "GN_ORIG_DIRECT", "GN_ORIG_DIRECT_L",
+      "GN_CRS2_LM", "GN_ISRES",       "GN_ESCH",        "LN_SBPLX",
+      "LN_BOBYQA",  "LN_COBYLA",      "LN_NELDERMEAD",  "LN_PRAXIS",
+      "LN_NEWUOA_BOUND"};
+  return names;
+}
+
+bool supports_inequality_constraints(const std::string& algorithm) {
+  return algorithm == "LN_COBYLA" || algorithm == "GN_ISRES" || algorithm == "GN_ORIG_DIRECT" ||
+         algorithm == "GN_ORIG_DIRECT_L";
+}
+
+io::Override design_override(const DesignVariable& variable, double value) {
+  io::Override o;
+  o.pointer = variable.pointer;
+  o.value_text = value_text(value);
+  o.source = variable.path + "=" + o.value_text;
+  return o;
+}
+
+double middle(const DesignVariable& v) {
+  return v.scale == Scale::log ? std::sqrt(v.lower * v.upper) : 0.5 * (v.lower + v.upper);
+}
+
+Optimisation parse_optimisation(std::string_view json_text, const std::filesystem::path& base_dir,
+                                std::string_view origin) {
+  json doc;
+  nlohmann::ordered_json ordered;  // `set` is applied in the order written
+  try {
+    ordered = nlohmann::ordered_json::parse(json_text);
+    doc = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw InvalidDescription("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
+                                     " (accepted: a JSON document, RFC 8259)");
+  }
+  if (const auto violations = optimisation_validator().validate(doc); !violations.empty()) {
+    std::string message = violations.front().message;
+    for (std::size_t i = 1; i < violations.size(); ++i) {
+      const jsonschema::Violation& v = violations[i];
+      message += "\n" + (v.pointer.empty() ? "(top level)" : v.pointer) + ": " + v.message;
+    }
+    throw InvalidDescription(violations.front().pointer, message);
+  }
+
+  Optimisation opt;
+  opt.name = doc["name"];
+
+  // The base scene and `set`, checked exactly as a sweep's (the same pointers: /scene,
+  // /set/PATH); the one job of a sweep without axes is the base scene in canonical form.
+  {
+    nlohmann::ordered_json base_sweep = {{"name", opt.name}, {"scene", ordered["scene"]}};
+    if (ordered.contains("set")) base_sweep["set"] = ordered["set"];
+    const Sweep sweep = parse_sweep(base_sweep.dump(), base_dir, origin);
+    opt.base_scene_json = expand(sweep).front().record.scene_json;
+  }
+  const json base = json::parse(opt.base_scene_json);
+  if (base.value("kind", "") != "damper") {
+    throw Error("/scene", "is a " + base.value("kind", std::string("?")) +
+                              " scene (accepted: a damper scene: kind \"damper\")");
+  }
+
+  // Variables: the path, the bounds, and every bound applied through the scene loader.
+  std::set<std::string> pointers;
+  for (std::size_t i = 0; i < doc["variables"].size(); ++i) {
+    const json& v = doc["variables"][i];
+    DesignVariable variable;
+    variable.path = v["path"];
+    variable.lower = v["lower"];
+    variable.upper = v["upper"];
+    if (v.contains("start")) variable.start = v["start"].get<double>();
+    variable.scale = v.value("scale", "linear") == "log" ? Scale::log : Scale::linear;
+    try {
+      variable.pointer = pointer_of(variable.path);
+    } catch (const Error& e) {
+      throw Error(at_variable(i, "path"), e.what());
+    }
+    if (!pointers.insert(variable.pointer).second) {
+      throw Error(at_variable(i, "path"),
+                  variable.path + " is already a design variable (accepted: each field once)");
+    }
+    const json::json_pointer pointer(variable.pointer);
+    if (base.contains(pointer) && !base.at(pointer).is_number()) {
+      throw Error(at_variable(i, "path"),
+                  variable.path + " is " + kind_of_value(base.at(pointer)) +
+                      " in the base scene, not a number (accepted: a numeric scene field, e.g. "
+                      "granules.mass_kg, granules.friction_wall)");
+    }
+    if (variable.lower == variable.upper) {
+      throw Error(at_variable(i, "upper"),
+                  "the bounds are empty: lower = upper = " + number_text(variable.lower) +
+                      " (accepted: upper above lower; to fix a field, put it in \"set\")");
+    }
+    if (variable.lower > variable.upper) {
+      throw Error(at_variable(i, "lower"), number_text(variable.lower) + " is above upper = " +
+                                               number_text(variable.upper) +
+                                               " (accepted: lower below upper)");
+    }
+    if (variable.scale == Scale::log && variable.lower <= 0) {
+      throw Error(at_variable(i, "lower"),
+                  number_text(variable.lower) +
+                      " with scale \"log\" (accepted: lower > 0, or scale \"linear\")");
+    }
+    if (variable.start && (*variable.start < variable.lower || *variable.start > variable.upper)) {
+      throw Error(at_variable(i, "start"), number_text(*variable.start) +
+                                               " is outside the bounds (accepted: a number from " +
+                                               number_text(variable.lower) + " to " +
+                                               number_text(variable.upper) + ")");
+    }
+    const std::vector<std::pair<const char*, double>> probes = {
+        {"lower", variable.lower}, {"upper", variable.upper}};
+    for (const auto& [field, value] : probes) {
+      try {
+        const Scene scene = scene_with(opt.base_scene_json, {design_override(variable, value)});
+        std::visit([](const auto& s) { granudamp::check_runnable(s); }, scene);
+      } catch (const Error& e) {
+        if (is_path_error(e)) throw Error(at_variable(i, "path"), variable.path + ": " + e.what());
+        throw Error(at_variable(i, field),
+                    variable.path + " = " + value_text(value) + ": " + e.what());
+      }
+    }
+    opt.variables.push_back(std::move(variable));
+  }
+  // Every variable must hold its value with all applied: not two alternatives such as
+  // granules.mass_kg and granules.fill_ratio.
+  {
+    std::vector<io::Override> all;
+    for (const DesignVariable& v : opt.variables) all.push_back(design_override(v, middle(v)));
+    json point;
+    try {
+      point = io::scene_to_json(scene_with(opt.base_scene_json, all));
+    } catch (const Error& e) {
+      throw Error("/variables", "the middle of the bounds together is not a valid scene: " +
+                                    std::string(e.what()));
+    }
+    for (std::size_t i = 0; i < opt.variables.size(); ++i) {
+      const DesignVariable& v = opt.variables[i];
+      const json::json_pointer pointer(v.pointer);
+      if (!point.contains(pointer) || !point.at(pointer).is_number()) {
+        throw Error(at_variable(i, "path"),
+                    v.path + " is overridden by a later variable (accepted: not two "
+                             "alternatives such as granules.mass_kg and granules.fill_ratio)");
+      }
+    }
+  }
+
+  // The objective.
+  const json& objective = doc["objective"];
+  opt.objective.quantity = objective["quantity"];
+  opt.objective.goal = objective["goal"] == "minimise" ? Goal::minimise : Goal::maximise;
+  const std::string reduce = objective.value("reduce", "mean");
+  opt.objective.reduce = reduce == "min" ? Reduce::min : reduce == "max" ? Reduce::max : Reduce::mean;
+  const std::set<std::string>& quantities = result_quantities();
+  const std::string quantity_list =
+      "damping_effect_dB, transmissibility_dB, bare_transmissibility_dB, link_amplitude_m, "
+      "granule_mass_kg, contact_force_amplitude_N.total, energy.dissipated_friction_J, ... "
+      "(docs/results.md, result.json)";
+  if (!quantities.contains(opt.objective.quantity)) {
+    throw Error("/objective/quantity", opt.objective.quantity +
+                                           " is not a result quantity (accepted: " +
+                                           quantity_list + ")");
+  }
+  if (objective.contains("band")) {
+    Band band{objective["band"]["start"], objective["band"]["stop"], objective["band"]["num"]};
+    if (band.num > 1 && !(band.start_Hz < band.stop_Hz)) {
+      throw Error("/objective/band", "start " + number_text(band.start_Hz) + " Hz is not below stop " +
+                                         number_text(band.stop_Hz) +
+                                         " Hz (accepted: start < stop, or num 1)");
+    }
+    for (const DesignVariable& v : opt.variables) {
+      if (v.pointer == "/excitation/frequency_Hz") {
+        throw Error("/objective/band", "the band sets excitation.frequency_Hz, which is a design "
+                                       "variable (accepted: one of the two)");
+      }
+    }
+    for (const double f : {band.start_Hz, band.stop_Hz}) {
+      try {
+        io::Override o{"/excitation/frequency_Hz", value_text(f), "excitation.frequency_Hz"};
+        scene_with(opt.base_scene_json, {o});
+      } catch (const Error& e) {
+        throw Error("/objective/band", e.what());
+      }
+    }
+    opt.objective.band = band;
+  }
+
+  // Constraints: a design variable's field tightens its bounds; a result quantity is an
+  // inequality constraint; a scene field no variable changes is checked once, here.
+  const json constraints = doc.value("constraints", json::array());
+  for (std::size_t i = 0; i < constraints.size(); ++i) {
+    const std::string at = "/constraints/" + std::to_string(i);
+    const std::string path = constraints[i]["path"];
+    std::optional<double> min, max;
+    if (constraints[i].contains("min")) min = constraints[i]["min"].get<double>();
+    if (constraints[i].contains("max")) max = constraints[i]["max"].get<double>();
+    if (min && max && *min > *max) {
+      throw Error(at + "/min", number_text(*min) + " is above max = " + number_text(*max) +
+                                   " (accepted: min <= max)");
+    }
+    if (quantities.contains(path)) {
+      opt.constraints.push_back({path, min, max});
+      continue;
+    }
+    std::string pointer;
+    try {
+      pointer = pointer_of(path);
+    } catch (const Error&) {
+    }
+    const auto variable = std::find_if(opt.variables.begin(), opt.variables.end(),
+                                       [&](const DesignVariable& v) { return v.pointer == pointer; });
+    if (variable != opt.variables.end()) {
+      const double lower = std::max(variable->lower, min.value_or(variable->lower));
+      const double upper = std::min(variable->upper, max.value_or(variable->upper));
+      if (!(lower < upper)) {
+        throw Error(at, "leaves " + path + " no room: its bounds " + number_text(variable->lower) +
+                            " to " + number_text(variable->upper) + " become " +
+                            number_text(lower) + " to " + number_text(upper) +
+                            " (accepted: a constraint that overlaps the variable's bounds)");
+      }
+      variable->lower = lower;
+      variable->upper = upper;
+      if (variable->start) variable->start = std::clamp(*variable->start, lower, upper);
+      continue;
+    }
+    if (!pointer.empty() && base.contains(json::json_pointer(pointer)) &&
+        base.at(json::json_pointer(pointer)).is_number()) {
+      const double value = base.at(json::json_pointer(pointer)).get<double>();
+      if ((min && value < *min) || (max && value > *max)) {
+        throw Error(at, path + " is " + number_text(value) +
+                            " in the base scene and no design variable changes it, so no design "
+                            "meets the constraint (accepted: a design variable on " + path +
+                            ", or bounds that admit " + number_text(value) + ")");
+      }
+      continue;  // always met
+    }
+    throw Error(at + "/path", path + " is neither a result quantity nor a numeric field of the base "
+                                     "scene (accepted: a result quantity: " +
+                                     quantity_list + "; or a scene field such as a design "
+                                     "variable's path)");
+  }
+
+  // The algorithm and its stopping rules.
+  opt.algorithm = doc.value("algorithm", "default");
+  const std::vector<std::string>& algorithms = accepted_algorithms();
+  if (opt.algorithm != "default" &&
+      std::find(algorithms.begin(), algorithms.end(), opt.algorithm) == algorithms.end()) {
+    throw Error("/algorithm", "\"" + opt.algorithm +
+                                  "\" is not an accepted algorithm (accepted: \"default\", " +
+                                  join(algorithms, ", ") + ")");
+  }
+  opt.max_evaluations = doc["max_evaluations"];
+  opt.repeats = doc.value("repeats", 1);
+  opt.seed = doc.value("seed", 1ul);
+  opt.xtol_rel = doc.value("xtol_rel", 1e-3);
+  opt.ftol_abs = doc.value("ftol_abs", 0.0);
+  opt.ftol_rel = doc.value("ftol_rel", 0.0);
+  opt.max_wall_time_s = doc.value("max_wall_time_s", 0.0);
+
+  // The normal form: a valid description itself, so parse_optimisation reproduces it.
+  json normal = doc;
+  normal.erase("description");
+  normal.erase("set");
+  normal["scene"] = base;
+  normal["algorithm"] = opt.algorithm;
+  normal["repeats"] = opt.repeats;
+  normal["seed"] = opt.seed;
+  normal["xtol_rel"] = opt.xtol_rel;
+  normal["ftol_abs"] = opt.ftol_abs;
+  normal["ftol_rel"] = opt.ftol_rel;
+  normal["max_wall_time_s"] = opt.max_wall_time_s;
+  normal["objective"]["reduce"] = reduce;
+  for (json& v : normal["variables"]) {
+    if (!v.contains("scale")) v["scale"] = "linear";
+  }
+  if (!normal.contains("constraints")) normal["constraints"] = json::array();
+  opt.description_json = normal.dump();
+  return opt;
+}
+
+Optimisation load_optimisation(const std::filesystem::path& file) {
+  const std::filesystem::path base = file.parent_path().empty() ? "." : file.parent_path();
+  return parse_optimisation(io::read_text(file, "optimisation file"), base, file.string());
+}
+
+std::int64_t queue_optimisation(results::Store& store, const Optimisation& optimisation) {
+  return store.create_optimisation(optimisation.name, optimisation.description_json);
+}
+
+std::string optimisation_json(results::Store& store, std::int64_t optimisation_id) {
+  const std::optional<results::OptimisationRecord> record = store.optimisation(optimisation_id);
+  if (!record) {
+    throw Error("", "there is no optimisation " + std::to_string(optimisation_id));
+  }
+  const json description = json::parse(record->description_json);
+  const auto optional_number = [](const std::optional<double>& value) {
+    return value ? json(*value) : json(nullptr);
+  };
+  json history = json::array();
+  json best = nullptr;
+  for (const results::IterationRecord& it : store.iterations(optimisation_id)) {
+    json row = {{"evaluation", it.evaluation},
+                {"design", json::parse(it.design_json)},
+                {"objective", optional_number(it.objective)},
+                {"scatter", optional_number(it.scatter)},
+                {"constraints", json::parse(it.constraints_json)},
+                {"feasible", it.feasible},
+                {"best_so_far", optional_number(it.best_so_far)},
+                {"sweep_id", it.sweep_id > 0 ? json(it.sweep_id) : json(nullptr)}};
+    if (!it.error.empty()) row["error"] = it.error;
+    if (record->best_evaluation && *record->best_evaluation == it.evaluation) {
+      best = {{"evaluation", it.evaluation},
+              {"design", row["design"]},
+              {"objective", row["objective"]},
+              {"scatter", row["scatter"]},
+              {"constraints", row["constraints"]},
+              {"sweep_id", row["sweep_id"]}};
+    }
+    history.push_back(std::move(row));
+  }
+  json out = {{"id", record->optimisation_id},
+              {"name", record->name},
+              {"status", record->status},
+              {"algorithm", description["algorithm"]},
+              {"quantity", description["objective"]["quantity"]},
+              {"goal", description["objective"]["goal"]},
+              {"evaluations", history.size()},
+              {"max_evaluations", description["max_evaluations"]},
+              {"best", best},
+              {"base", record->base_json.empty() ? json(nullptr) : json::parse(record->base_json)},
+              {"history", history},
+              {"created_unix_s", record->created_unix_s},
+              {"started_unix_s", record->started_unix_s > 0 ? json(record->started_unix_s)
+                                                            : json(nullptr)},
+              {"finished_unix_s", record->finished_unix_s > 0 ? json(record->finished_unix_s)
+                                                              : json(nullptr)}};
+  if (!record->error.empty()) out["error"] = record->error;
+  return out.dump();
+}
+
+}  // namespace granudamp::sweeper

@@ -1,0 +1,136 @@
+#pragma once
+// Design optimisation (schemas/optimisation.schema.json, docs/optimise.md): NLopt varies
+// scene fields within bounds to minimise or maximise a result quantity. Each design point
+// is evaluated by a sweep in the store (the base scene, `set`, the design values, the
+// frequency band, the repeats), so every evaluation benefits from reuse by identity and a
+// rerun replays from the store. NLopt and nlohmann/json stay out of this header (the HTTP
+// server includes it).
+//
+// Everything wrong with a description is found by load_optimisation /
+// parse_optimisation before anything is queued: InvalidDescription for malformed JSON or
+// a schema violation, another granudamp::Error for a well-formed description that cannot
+// run (an unknown path, empty bounds, an unknown algorithm), each with the JSON pointer
+// into the description and what would be accepted.
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/error.hpp"
+#include "engine/io/scene_json.hpp"
+#include "results/store.hpp"
+#include "sweeper/scheduler.hpp"
+#include "sweeper/sweep.hpp"
+
+namespace granudamp::sweeper {
+
+enum class Scale { linear, log };
+enum class Goal { minimise, maximise };
+enum class Reduce { min, max, mean };
+
+struct DesignVariable {
+  std::string path;     // as written: "granules.mass_kg"
+  std::string pointer;  // "/granules/mass_kg"
+  double lower = 0, upper = 0;  // after tightening by scene-value constraints
+  std::optional<double> start;
+  Scale scale = Scale::linear;
+};
+
+struct Band {
+  double start_Hz = 0, stop_Hz = 0;
+  int num = 1;
+};
+
+struct Objective {
+  std::string quantity;  // a result scalar by dotted name: "damping_effect_dB"
+  Goal goal = Goal::maximise;
+  std::optional<Band> band;  // none: the scene's frequency
+  Reduce reduce = Reduce::mean;
+};
+
+// A bound on a result quantity: an inequality constraint. (Bounds on a design variable's
+// scene field tighten its bounds instead and do not appear here.)
+struct ResultConstraint {
+  std::string quantity;
+  std::optional<double> min, max;
+};
+
+struct Optimisation {
+  std::string name;
+  // The base scene after `set`, as canonical scene JSON (design values are applied to it).
+  std::string base_scene_json;
+  std::vector<DesignVariable> variables;
+  Objective objective;
+  std::vector<ResultConstraint> constraints;
+  std::string algorithm = "default";  // an NLopt name ("LN_SBPLX") or "default"
+  int max_evaluations = 0;
+  int repeats = 1;
+  unsigned long seed = 1;  // of NLopt's random numbers
+  double xtol_rel = 1e-3, ftol_abs = 0, ftol_rel = 0, max_wall_time_s = 0;
+  // The description in normal form: scene inline and after `set`, every default written.
+  // What the store compares to resume, and what run_optimisation reads back (it is
+  // itself a valid description).
+  std::string description_json;
+};
+
+// Reads and checks an optimisation file; a relative "scene" path is relative to its
+// directory.
+Optimisation load_optimisation(const std::filesystem::path& file);
+// The same from JSON text; a relative "scene" path is relative to `base_dir`; `origin`
+// names the text in messages.
+Optimisation parse_optimisation(std::string_view json_text, const std::filesystem::path& base_dir,
+                                std::string_view origin = "optimisation");
+
+// The NLopt names a description accepts (besides "default"), in the order docs list them.
+const std::vector<std::string>& accepted_algorithms();
+
+// Creates the stored optimisation (queued), or finds the one with the same name and
+// description (resume). Returns its id.
+std::int64_t queue_optimisation(results::Store& store, const Optimisation& optimisation);
+
+// Runs one queued sweep (an evaluation's jobs) to its end and says how it ended. Returns
+// RunEnd::stopped soon (within a second) once `stop` is raised, the sweep's unfinished
+// jobs released to the queue or cancelled. The command line passes a runner that runs
+// LocalScheduler on the sweep; a server one that waits while its own pool runs it.
+using SweepRunner = std::function<RunEnd(std::int64_t sweep_id, const std::atomic<bool>& stop)>;
+
+struct OptimisationProgress {
+  int evaluations = 0;  // used of the budget, failed ones included
+  int max_evaluations = 0;
+  std::optional<double> best_objective;  // best feasible so far (the quantity's unit)
+  int replayed = 0;  // of `evaluations`, answered from the stored history
+  double elapsed_s = 0;
+  bool done = false;  // the last call, once the run ends (however it ends)
+};
+using OptimisationProgressCallback = std::function<void(const OptimisationProgress&)>;
+
+enum class OptimisationEnd {
+  succeeded,  // the budget or a stopping rule ended it with a feasible best design
+  failed,     // no evaluation gave a feasible design (the error says why)
+  cancelled,  // Store::cancel_optimisation; it stays cancelled
+  stopped,    // `stop` was raised (e.g. SIGINT): status queued again, a rerun resumes
+};
+
+// Runs the stored optimisation: the base scene's evaluation, then the algorithm, each
+// evaluation stored as it ends. An evaluation already in the stored history (same number,
+// same design) is answered from it, so a stopped or killed optimisation run again replays
+// the same deterministic path in seconds and continues. The cancel flag in the store and
+// `stop` are watched every 0.25 s. An optimisation that already ended returns at once.
+// Throws granudamp::Error for an unknown id and StoreError when the store fails.
+OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimisation_id,
+                                 const SweepRunner& run_sweep, const std::atomic<bool>* stop,
+                                 const OptimisationProgressCallback& progress = {});
+
+// The stored optimisation as one JSON document: {"id", "name", "status", "algorithm",
+// "evaluations", "max_evaluations", "goal", "quantity", "best": {"design", "objective",
+// "scatter", "evaluation", "sweep_id"} or null, "base": {"objective", "scatter",
+// "constraints", "sweep_id", "error"?} or null, "history": [{"evaluation", "design",
+// "objective", "scatter", "constraints", "feasible", "best_so_far", "sweep_id",
+// "error"?}], "error"?}. Throws granudamp::Error for an unknown id.
+std::string optimisation_json(results::Store& store, std::int64_t optimisation_id);
+
+}  // namespace granudamp::sweeper
