@@ -101,11 +101,11 @@ const std::set<std::string>& result_quantities() {
 const std::vector<std::string>& accepted_algorithms() {
   // Derivative-free NLopt algorithms only: an evaluation is a simulation, without a
   // gradient. Each finds the closed-form optimum of tests/optimise_test.cpp.
+  // (Not GN_ESCH: it stops far from that optimum; not LN_NEWUOA_BOUND: it refuses one
+  // variable, and LN_BOBYQA is its successor.)
   static const std::vector<std::string> names = {
-      "GN_DIRECT",  "GN_DIRECT_L",    "GN_ORIG_DIRECT", "GN_ORIG_DIRECT_L",
-      "GN_CRS2_LM", "GN_ISRES",       "GN_ESCH",        "LN_SBPLX",
-      "LN_BOBYQA",  "LN_COBYLA",      "LN_NELDERMEAD",  "LN_PRAXIS",
-      "LN_NEWUOA_BOUND"};
+      "GN_DIRECT", "GN_DIRECT_L", "GN_ORIG_DIRECT", "GN_ORIG_DIRECT_L", "GN_CRS2_LM", "GN_ISRES",
+      "LN_SBPLX",  "LN_BOBYQA",   "LN_COBYLA",      "LN_NELDERMEAD",    "LN_PRAXIS"};
   return names;
 }
 

@@ -570,7 +570,11 @@ class OptimisationRun {
                                         kConstraintTolerance);
       }
     }
-    nlopt_set_maxeval(opt, opt_.max_evaluations - evaluations_);
+    // check_budget counts the evaluations; NLopt's own count includes the points answered
+    // from this run's history (the grid's best, where the default's polish starts), so its
+    // limit is only a guard against an algorithm that keeps asking for points it has had
+    // (LN_PRAXIS near its end).
+    nlopt_set_maxeval(opt, 100 * (opt_.max_evaluations - evaluations_) + 1000);
     if (opt_.xtol_rel > 0) nlopt_set_xtol_abs1(opt, opt_.xtol_rel);  // of the unit range
     if (opt_.ftol_abs > 0) nlopt_set_ftol_abs(opt, opt_.ftol_abs);
     if (opt_.ftol_rel > 0) nlopt_set_ftol_rel(opt, opt_.ftol_rel);
