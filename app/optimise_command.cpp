@@ -131,7 +131,7 @@ void print_text(const json& doc, std::ostream& out) {
     const json& base = doc["base"];
     if (!base.is_null() && base["objective"].is_number() && best["objective"].is_number()) {
       const double change = best["objective"].get<double>() - base["objective"].get<double>();
-      out << "base scene: " << quantity << " = " << number(base["objective"].get<double>())
+      out << "base scene as given (constraints not applied): " << quantity << " = " << number(base["objective"].get<double>())
           << " +- " << number_or_dash(base["scatter"]) << "; the best design is "
           << (change >= 0 ? "+" : "") << number(change) << " from it\n";
     } else if (!base.is_null() && base.contains("error")) {

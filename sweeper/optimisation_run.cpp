@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <map>
@@ -150,13 +152,17 @@ class OptimisationRun {
     if (v.scale == Scale::log) return (std::log(x) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower));
     return (x - v.lower) / (v.upper - v.lower);
   }
+  // Rounded to 12 significant digits, as sweep ranges are: the design reads as it prints
+  // (0.9, not 0.8999999999999999) and names the same jobs as a sweep over those numbers.
   static double from_unit(const DesignVariable& v, double u) {
     if (u <= 0) return v.lower;
     if (u >= 1) return v.upper;
-    if (v.scale == Scale::log) {
-      return std::exp(std::log(v.lower) + u * (std::log(v.upper) - std::log(v.lower)));
-    }
-    return v.lower + u * (v.upper - v.lower);
+    const double x = v.scale == Scale::log
+                         ? std::exp(std::log(v.lower) + u * (std::log(v.upper) - std::log(v.lower)))
+                         : v.lower + u * (v.upper - v.lower);
+    char text[32];
+    std::snprintf(text, sizeof text, "%.12g", x);
+    return std::clamp(std::strtod(text, nullptr), v.lower, v.upper);
   }
   std::vector<double> design_of(const std::vector<double>& unit) const {
     std::vector<double> x(unit.size());
@@ -261,6 +267,7 @@ class OptimisationRun {
       Sweep point;
       point.name = sweep_name;
       point.scene_text = opt_.base_scene_json;
+      // An empty design is the base scene as it is.
       for (std::size_t i = 0; i < designs[p].size(); ++i) {
         point.set.push_back(design_override(opt_.variables[i], designs[p][i]));
       }
@@ -424,7 +431,7 @@ class OptimisationRun {
     if (need_base || !to_run.empty()) {
       if (halt_.load()) throw Halted{};
       std::vector<std::vector<double>> batch = to_run;
-      if (need_base) batch.insert(batch.begin(), base_design());
+      if (need_base) batch.insert(batch.begin(), std::vector<double>{});
       const std::string name =
           "optimisation " + opt_.name + ": " + (need_base ? std::string("base scene") : "") +
           (need_base && !to_run.empty() ? " and " : "") +
@@ -440,25 +447,24 @@ class OptimisationRun {
       const bool was_stored = replayed[p].has_value();
       const Evaluation& e = was_stored ? *replayed[p] : fresh[next_fresh++];
       record(e, static_cast<int>(p) + 1, was_stored, first[p]);
-      seen_.emplace(first[p], e);
+      seen_.emplace(design_of(first[p]), e);
     }
   }
 
-  // The base scene's values of the variables (its own, where it has the field; else the
-  // middle of the bounds, which is then what the "base" evaluation ran).
-  std::vector<double> base_design() const {
+  // The base scene's values of the variables, where it has the field (null where it gives
+  // an alternative instead, e.g. a fill ratio for granules.mass_kg).
+  json base_design_json() const {
     const json base = json::parse(opt_.base_scene_json);
-    std::vector<double> x;
+    json d = json::object();
     for (const DesignVariable& v : opt_.variables) {
       const json::json_pointer pointer(v.pointer);
-      x.push_back(base.contains(pointer) && base.at(pointer).is_number() ? base.at(pointer).get<double>()
-                                                                         : middle(v));
+      d[v.path] = base.contains(pointer) ? base.at(pointer) : json(nullptr);
     }
-    return x;
+    return d;
   }
 
   void store_base(const Evaluation& e) {
-    json base = {{"design", design_json(e.design)},
+    json base = {{"design", base_design_json()},
                  {"objective", e.objective ? json(*e.objective) : json(nullptr)},
                  {"scatter", e.scatter ? json(*e.scatter) : json(nullptr)},
                  {"constraints", constraints_json(e)},
@@ -468,12 +474,14 @@ class OptimisationRun {
     store_.set_optimisation_base(id_, base.dump());
   }
 
-  // One point for NLopt: from the history of this run (COBYLA asks the constraints at the
-  // point it just evaluated), from the stored history, or as a new sweep.
+  // One point for NLopt: from this run's evaluations (COBYLA asks the constraints at the
+  // point it just evaluated; SBPLX comes back to points), from the stored history, or as
+  // a new sweep.
   const Evaluation& evaluate_point(const std::vector<double>& unit) {
-    if (const auto found = seen_.find(unit); found != seen_.end()) return found->second;
-    check_budget();
+    // By design, not by u: points NLopt tells apart by 1e-17 are one design once rounded.
     const std::vector<double> design = design_of(unit);
+    if (const auto found = seen_.find(design); found != seen_.end()) return found->second;
+    check_budget();
     const int number = evaluations_ + 1;
     std::optional<Evaluation> e = replay(number, design);
     const bool was_stored = e.has_value();
@@ -483,7 +491,7 @@ class OptimisationRun {
               .front();
     }
     record(*e, number, was_stored, unit);
-    return seen_.emplace(unit, std::move(*e)).first->second;
+    return seen_.emplace(design, std::move(*e)).first->second;
   }
 
   // What NLopt is told the objective is (minimised). A failed point, and for algorithms
@@ -610,7 +618,7 @@ class OptimisationRun {
   Clock::time_point started_;
   std::string opt_hash_;
   std::map<int, results::IterationRecord> stored_;
-  std::map<std::vector<double>, Evaluation> seen_;
+  std::map<std::vector<double>, Evaluation> seen_;  // this run's evaluations by design
   int evaluations_ = 0, replayed_ = 0;
   int grid_per_axis_ = 2;
   std::optional<Best> best_;
