@@ -8,9 +8,14 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <optional>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
+// Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
+// Eigen (a parameter of that name), which the engine headers include.
+#include "sweeper/optimisation.hpp"
 #include "engine/error.hpp"
 #include "results/digest.hpp"
 #include "server/http_support.hpp"
@@ -65,6 +70,55 @@ bool same_secret(const std::string& a, const std::string& b) {
 
 std::string instance_of(const httplib::Request& req) {
   return req.path;
+}
+
+// Runs the stored optimisations that are queued (or were running when a server died),
+// one at a time, their evaluations' sweeps run by the pool; until `stop`.
+void run_optimisations(const ServeSettings& settings, const std::atomic<bool>& stop) {
+  results::Store store(settings.db);
+  // The server's runner: the pool already takes every sweep's jobs, so wait for this one.
+  const sweeper::SweepRunner wait_for_pool = [&settings](std::int64_t sweep_id,
+                                                         const std::atomic<bool>& halt) {
+    results::Store watcher(settings.db);
+    while (!halt.load()) {
+      const results::SweepCounts c = watcher.counts(sweep_id);
+      if (watcher.sweep_cancelled(sweep_id)) return sweeper::RunEnd::cancelled;
+      if (c.queued + c.running == 0) return sweeper::RunEnd::finished;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return sweeper::RunEnd::stopped;
+  };
+  std::set<std::int64_t> ended_here;  // each is run once per process at most
+  while (!stop.load()) {
+    std::optional<std::int64_t> next;
+    for (std::int64_t after = 0; !next;) {
+      const std::vector<results::OptimisationRecord> page = store.optimisations_after(after, 100);
+      if (page.empty()) break;
+      for (const results::OptimisationRecord& r : page) {
+        if (!r.cancelled && (r.status == "queued" || r.status == "running") &&
+            ended_here.count(r.optimisation_id) == 0) {
+          next = r.optimisation_id;
+          break;
+        }
+      }
+      after = page.back().optimisation_id;
+    }
+    if (!next) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+      continue;
+    }
+    try {
+      if (sweeper::run_optimisation(settings.db, *next, wait_for_pool, &stop) !=
+          sweeper::OptimisationEnd::stopped) {
+        ended_here.insert(*next);
+      }
+    } catch (const Error& e) {
+      std::fprintf(stderr, "granudamp serve: optimisation %lld failed: %s\n",
+                   static_cast<long long>(*next), e.what());
+      store.set_optimisation_status(*next, "failed", e.what());
+      ended_here.insert(*next);
+    }
+  }
 }
 
 }  // namespace
@@ -308,14 +362,24 @@ void ApiServer::serve(const std::atomic<bool>& stop) {
     pool_over = true;
   });
   std::thread listener([this] { impl_->http.listen_after_bind(); });
+  std::exception_ptr optimiser_error;
+  std::thread optimiser([&] {
+    try {
+      run_optimisations(impl_->settings, pool_stop);
+    } catch (...) {
+      optimiser_error = std::current_exception();
+    }
+  });
   while (!stop.load() && !pool_over.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   impl_->http.stop();  // no new connections; requests in flight finish
   listener.join();
-  pool_stop = true;  // running jobs are cancelled back to queued
+  pool_stop = true;  // running jobs are cancelled back to queued, optimisations stop
+  optimiser.join();
   pool.join();
   if (pool_error) std::rethrow_exception(pool_error);
+  if (optimiser_error) std::rethrow_exception(optimiser_error);
 }
 
 }  // namespace granudamp::server

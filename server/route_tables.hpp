@@ -18,5 +18,7 @@ void validate_against(const std::string& name, const json& doc, const std::strin
 
 // The routes of sweeps, runs, jobs, results and the service (routes.cpp).
 std::vector<RouteHandler> sweep_routes();
+// The routes of design optimisations (optimisation_routes.cpp).
+std::vector<RouteHandler> optimisation_routes();
 
 }  // namespace granudamp::server

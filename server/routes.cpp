@@ -528,6 +528,7 @@ std::vector<RouteHandler> sweep_routes() {
 const std::vector<RouteHandler>& route_handlers() {
   static const std::vector<RouteHandler> table = [] {
     std::vector<RouteHandler> all = sweep_routes();
+    for (RouteHandler& route : optimisation_routes()) all.push_back(std::move(route));
     return all;
   }();
   return table;

@@ -437,6 +437,83 @@ TEST_F(Api, CancellingStopsRunningJobsAndAFinishedSweepCannotBeCancelled) {
                  409);
 }
 
+// The closed-form bare link: the resonant mass k / w^2 maximises the transmissibility.
+json bare_optimisation(const std::string& algorithm, int budget) {
+  return {{"name", "bare-" + algorithm},
+          {"scene", bare_scene(230)},
+          {"variables", {{{"path", "link.mass_kg"}, {"lower", 5}, {"upper", 50}}}},
+          {"objective", {{"quantity", "bare_transmissibility_dB"}, {"goal", "maximise"}}},
+          {"algorithm", algorithm},
+          {"max_evaluations", budget}};
+}
+
+TEST_F(Api, AnOptimisationRunsOnTheServerAndItsHistoryIsServed) {
+  const Answer created = post("/v1/optimisations", bare_optimisation("LN_SBPLX", 40));
+  ASSERT_EQ(created.status, 201) << created.body;
+  const std::string path = created.location;
+  EXPECT_EQ(path, "/v1/optimisations/" + std::to_string(created.doc()["id"].get<int>()));
+  const json done = wait_for(path, [](const json& o) {
+    return o["status"] != "queued" && o["status"] != "running";
+  }, 120s);
+  ASSERT_EQ(done["status"], "succeeded") << done.dump();
+  // The default link: k = 3.76e7 N/m (scene.schema.json), f = 230 Hz; the issue's
+  // tolerance is 0.1 kg.
+  const double w_rad_s = 2 * 3.14159265358979323846 * 230;
+  EXPECT_NEAR(done["best"]["design"]["link.mass_kg"].get<double>(), 3.76e7 / (w_rad_s * w_rad_s), 0.1);
+  EXPECT_EQ(done["history"].size(), done["evaluations"].get<std::size_t>());
+  EXPECT_LE(done["evaluations"].get<int>(), 40);
+  const json list = get("/v1/optimisations?page_size=10").doc();
+  ASSERT_EQ(list["optimisations"].size(), 1u);
+  EXPECT_FALSE(list["optimisations"][0].contains("history")) << "a listing leaves the history out";
+  expect_problem(post(path + "/cancel", std::string()), 409);
+  const Answer again = post("/v1/optimisations", bare_optimisation("LN_SBPLX", 40));
+  EXPECT_EQ(again.status, 200) << "the same description is the same optimisation";
+  EXPECT_EQ(again.doc()["id"], created.doc()["id"]);
+}
+
+TEST_F(Api, CancellingAnOptimisationStopsIt) {
+  // A DEM objective: each evaluation simulates 20 s, far longer than the test waits.
+  json description = bare_optimisation("LN_COBYLA", 10);
+  description["name"] = "long";
+  description["scene"] = quick_scene();
+  description["set"] = {{"granules.count", 4},
+                        {"numerics.duration_s", 20.0},
+                        {"numerics.settle_max_s", 0.005},
+                        {"numerics.steady_state_cycles", 2}};
+  description["variables"] = {{{"path", "granules.friction_granule"}, {"lower", 0.1}, {"upper", 0.6}}};
+  description["objective"]["quantity"] = "damping_effect_dB";
+  const Answer created = post("/v1/optimisations", description);
+  ASSERT_EQ(created.status, 201) << created.body;
+  wait_for("/v1/jobs?status=running", [](const json& p) { return p["jobs"].size() == 1; });
+  const Answer cancelled = post(created.location + "/cancel", std::string());
+  ASSERT_EQ(cancelled.status, 200) << cancelled.body;
+  wait_for(created.location, [](const json& o) { return o["status"] == "cancelled"; }, 10s);
+  wait_for("/v1/jobs?status=running", [](const json& p) { return p["jobs"].empty(); }, 10s);
+}
+
+TEST_F(Api, BadOptimisationsAreRefusedWithPointers) {
+  const auto with = [](const std::function<void(json&)>& change) {
+    json d = bare_optimisation("LN_SBPLX", 10);
+    change(d);
+    return d;
+  };
+  expect_problem(post("/v1/optimisations", with([](json& d) { d["variables"][0]["upper"] = 5; })),
+                 422, "/variables/0/upper", "empty");
+  expect_problem(post("/v1/optimisations", with([](json& d) { d["variables"][0]["lower"] = 60; })),
+                 422, "/variables/0/lower");
+  expect_problem(post("/v1/optimisations", with([](json& d) { d["variables"][0]["path"] = "link.mass"; })),
+                 422, "/variables/0/path", "mass_kg");
+  expect_problem(post("/v1/optimisations", with([](json& d) { d["algorithm"] = "LN_FOO"; })), 422,
+                 "/algorithm", "LN_SBPLX");
+  expect_problem(post("/v1/optimisations", with([](json& d) { d["max_evaluations"] = 0; })), 400,
+                 "/max_evaluations");
+  expect_problem(post("/v1/optimisations", with([](json& d) { d["scene"] = kQuick.string(); })), 422,
+                 "/scene");
+  expect_problem(post("/v1/optimisations", std::string("{")), 400);
+  expect_problem(get("/v1/optimisations/999"), 404);
+  EXPECT_EQ(get("/v1/optimisations").doc()["optimisations"].size(), 0u) << "nothing stored";
+}
+
 TEST_F(Api, SchemasAreServedByName) {
   const json list = get("/v1/schemas").doc();
   std::set<std::string> names;

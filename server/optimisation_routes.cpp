@@ -1,0 +1,113 @@
+// The optimisation endpoints of /v1 (docs/optimise.md): submit, list, follow and cancel
+// design optimisations. The server's optimiser thread runs them (api_server.cpp).
+#include <chrono>
+#include <filesystem>
+
+// Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
+// Eigen (a parameter of that name), which the engine headers include.
+#include "sweeper/optimisation.hpp"
+#include "engine/error.hpp"
+#include "server/http_support.hpp"
+#include "server/route_tables.hpp"
+
+namespace granudamp::server {
+namespace {
+
+double now_unix_s() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+results::OptimisationRecord optimisation_or_404(results::Store& store, std::int64_t id) {
+  std::optional<results::OptimisationRecord> record = store.optimisation(id);
+  if (!record) {
+    throw Problem(404, "not-found", "No such optimisation",
+                  "there is no optimisation " + std::to_string(id));
+  }
+  return *record;
+}
+
+json optimisation_document(results::Store& store, std::int64_t id, bool with_history) {
+  json doc = json::parse(sweeper::optimisation_json(store, id));
+  if (!with_history) doc.erase("history");
+  doc["links"] = {{"self", "/v1/optimisations/" + std::to_string(id)}};
+  return doc;
+}
+
+void post_optimisation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const json doc = parse_body(req);
+  if (doc.is_object() && doc.contains("scene") && doc["scene"].is_string()) {
+    throw Problem(422, "cannot-run", "The optimisation cannot run",
+                  "/scene: over HTTP the scene must be an inline object (the server does not "
+                  "read files a client names); put the scene file's contents in its place",
+                  {{"/scene", "", "a file name; accepted: the scene as an inline object"}});
+  }
+  if (doc.is_object() && doc.contains("scene")) {
+    validate_against("scene", doc["scene"], "/scene", "optimisation");
+  }
+  sweeper::Optimisation optimisation;
+  try {
+    optimisation = sweeper::parse_optimisation(doc.dump(), std::filesystem::path(), "request body");
+    const json scene = json::parse(optimisation.base_scene_json);
+    if (!scene.value("/granules/packing_file"_json_pointer, std::string()).empty()) {
+      throw Error("/scene/granules/packing_file",
+                  "over HTTP the granules cannot come from a packing file (the server does "
+                  "not read files a client names; accepted: count, mass_kg or fill_ratio)");
+    }
+  } catch (const Error& e) {
+    refuse_description(e, "optimisation");
+  }
+  StorePool::Lease store = ctx.stores.get();
+  const double asked_unix_s = now_unix_s();
+  const std::int64_t id = sweeper::queue_optimisation(*store, optimisation);
+  const bool created = optimisation_or_404(*store, id).created_unix_s >= asked_unix_s - 1e-3;
+  res.set_header("Location", "/v1/optimisations/" + std::to_string(id));
+  send_json(res, created ? 201 : 200, optimisation_document(*store, id, true));
+}
+
+void list_optimisations(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const Page page = page_of(req);
+  StorePool::Lease store = ctx.stores.get();
+  const std::vector<results::OptimisationRecord> records =
+      store->optimisations_after(page.after_id, page.size);
+  json items = json::array();
+  for (const results::OptimisationRecord& r : records) {
+    items.push_back(optimisation_document(*store, r.optimisation_id, false));
+  }
+  send_json(res, 200,
+            {{"optimisations", items},
+             {"next_page_token",
+              next_page_token(records.empty() ? 0 : records.back().optimisation_id,
+                              records.size(), page)}});
+}
+
+void get_optimisation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  const std::int64_t id = optimisation_or_404(*store, path_id(req, 1, "optimisation")).optimisation_id;
+  send_json(res, 200, optimisation_document(*store, id, true));
+}
+
+void cancel_optimisation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  const results::OptimisationRecord record =
+      optimisation_or_404(*store, path_id(req, 1, "optimisation"));
+  if (record.status == "succeeded" || record.status == "failed") {
+    throw Problem(409, "optimisation-finished", "The optimisation has finished",
+                  "optimisation " + std::to_string(record.optimisation_id) + " has " +
+                      record.status + ": there is nothing left to cancel");
+  }
+  if (!record.cancelled) store->cancel_optimisation(record.optimisation_id);
+  send_json(res, 200, optimisation_document(*store, record.optimisation_id, false));
+}
+
+}  // namespace
+
+std::vector<RouteHandler> optimisation_routes() {
+  return {
+      {"POST", "/v1/optimisations", post_optimisation},
+      {"GET", "/v1/optimisations", list_optimisations},
+      {"GET", "/v1/optimisations/{id}", get_optimisation},
+      {"POST", "/v1/optimisations/{id}/cancel", cancel_optimisation},
+  };
+}
+
+}  // namespace granudamp::server
