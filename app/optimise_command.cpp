@@ -55,7 +55,8 @@ std::string number_or_dash(const json& value) {
 class OptimisationProgressLine {
  public:
   OptimisationProgressLine(std::string name, std::string quantity)
-      : name_(std::move(name)), quantity_(std::move(quantity)),
+      : name_(std::move(name)),
+        quantity_(std::move(quantity)),
         terminal_(isatty(fileno(stderr)) == 1) {}
   ~OptimisationProgressLine() {
     if (line_open_) std::fputc('\n', stderr);
@@ -68,13 +69,15 @@ class OptimisationProgressLine {
     const bool over = p.done;
     if (!terminal_ && !over && now - last_line_ < std::chrono::seconds(5)) return;
     last_line_ = now;
-    const std::string best =
-        p.best_objective ? "best " + quantity_ + " " + number(*p.best_objective) : "no feasible design yet";
+    const std::string best = p.best_objective
+                                 ? "best " + quantity_ + " " + number(*p.best_objective)
+                                 : "no feasible design yet";
     const std::string replayed =
         p.replayed > 0 ? " (" + std::to_string(p.replayed) + " from the store)" : "";
     char line[512];
-    std::snprintf(line, sizeof line, "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed",
-                  name_.c_str(), p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
+    std::snprintf(line, sizeof line,
+                  "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed", name_.c_str(),
+                  p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
                   format_duration(p.elapsed_s).c_str());
     if (terminal_) {
       std::fprintf(stderr, "\r%s\033[K", line);
@@ -96,8 +99,8 @@ class OptimisationProgressLine {
 // history as a table.
 void print_text(const json& doc, std::ostream& out) {
   const std::string quantity = doc["quantity"];
-  out << "optimisation " << doc["name"].get<std::string>() << " (id " << doc["id"] << "): "
-      << doc["status"].get<std::string>() << ", " << doc["evaluations"] << " of "
+  out << "optimisation " << doc["name"].get<std::string>() << " (id " << doc["id"]
+      << "): " << doc["status"].get<std::string>() << ", " << doc["evaluations"] << " of "
       << doc["max_evaluations"] << " evaluations, algorithm " << doc["algorithm"].get<std::string>()
       << ", " << doc["goal"].get<std::string>() << " " << quantity << "\n\n";
   out << "evaluation";
@@ -122,7 +125,8 @@ void print_text(const json& doc, std::ostream& out) {
     out << "no feasible design was found\n";
   } else {
     const json& best = doc["best"];
-    out << "best design (evaluation " << best["evaluation"] << ", sweep " << best["sweep_id"] << "):\n";
+    out << "best design (evaluation " << best["evaluation"] << ", sweep " << best["sweep_id"]
+        << "):\n";
     for (const auto& [path, value] : best["design"].items()) {
       out << "  " << path << " = " << number_or_dash(value) << "\n";
     }
@@ -131,9 +135,9 @@ void print_text(const json& doc, std::ostream& out) {
     const json& base = doc["base"];
     if (!base.is_null() && base["objective"].is_number() && best["objective"].is_number()) {
       const double change = best["objective"].get<double>() - base["objective"].get<double>();
-      out << "base scene as given (constraints not applied): " << quantity << " = " << number(base["objective"].get<double>())
-          << " +- " << number_or_dash(base["scatter"]) << "; the best design is "
-          << (change >= 0 ? "+" : "") << number(change) << " from it\n";
+      out << "base scene as given (constraints not applied): " << quantity << " = "
+          << number(base["objective"].get<double>()) << " +- " << number_or_dash(base["scatter"])
+          << "; the best design is " << (change >= 0 ? "+" : "") << number(change) << " from it\n";
     } else if (!base.is_null() && base.contains("error")) {
       out << "base scene: failed: " << base["error"].get<std::string>() << "\n";
     }
@@ -165,7 +169,7 @@ int run(const OptimiseArguments& args) {
   settings.workers = args.workers > 0 ? args.workers : std::max(1, cores / args.threads_per_job);
   const std::string db = args.db;
   const sweeper::SweepRunner run_sweep = [db, settings](std::int64_t sweep_id,
-                                                       const std::atomic<bool>& stop) {
+                                                        const std::atomic<bool>& stop) {
     sweeper::RunSettings with_stop = settings;
     with_stop.stop = &stop;
     sweeper::LocalScheduler scheduler;
@@ -175,8 +179,9 @@ int run(const OptimiseArguments& args) {
   sweeper::OptimisationEnd end;
   {
     OptimisationProgressLine line(optimisation.name, optimisation.objective.quantity);
-    end = sweeper::run_optimisation(db, id, run_sweep, cancel.flag(),
-                                    [&line](const sweeper::OptimisationProgress& p) { line.report(p); });
+    end = sweeper::run_optimisation(
+        db, id, run_sweep, cancel.flag(),
+        [&line](const sweeper::OptimisationProgress& p) { line.report(p); });
   }
   if (end == sweeper::OptimisationEnd::stopped) {
     const int signal = CancelOnSignal::signal_received();

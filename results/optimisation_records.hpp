@@ -24,8 +24,8 @@ struct OptimisationRecord {
 // One evaluated design point.
 struct IterationRecord {
   std::int64_t optimisation_id = 0;
-  int evaluation = 0;           // 1, 2, ... in the order evaluated
-  std::string design_json;      // {"granules.mass_kg": 1.2, ...}
+  int evaluation = 0;                        // 1, 2, ... in the order evaluated
+  std::string design_json;                   // {"granules.mass_kg": 1.2, ...}
   std::optional<double> objective, scatter;  // nullopt: the evaluation failed
   std::string constraints_json = "{}";       // {"granule_mass_kg": 1.19, ...}
   bool feasible = false;

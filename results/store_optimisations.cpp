@@ -178,8 +178,7 @@ void Store::put_iteration(const IterationRecord& it) {
   }
   insert.run();
   if (it.new_best) {
-    Statement(impl_->db, "UPDATE optimisations SET best_evaluation = ?2 WHERE id = ?1",
-              impl_->path)
+    Statement(impl_->db, "UPDATE optimisations SET best_evaluation = ?2 WHERE id = ?1", impl_->path)
         .bind(1, it.optimisation_id)
         .bind(2, it.evaluation)
         .run();

@@ -195,8 +195,8 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
                       " (accepted: upper above lower; to fix a field, put it in \"set\")");
     }
     if (variable.lower > variable.upper) {
-      throw Error(at_variable(i, "lower"), number_text(variable.lower) + " is above upper = " +
-                                               number_text(variable.upper) +
+      throw Error(at_variable(i, "lower"), number_text(variable.lower) +
+                                               " is above upper = " + number_text(variable.upper) +
                                                " (accepted: lower below upper)");
     }
     if (variable.scale == Scale::log && variable.lower <= 0) {
@@ -210,8 +210,8 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
                                                number_text(variable.lower) + " to " +
                                                number_text(variable.upper) + ")");
     }
-    const std::vector<std::pair<const char*, double>> probes = {
-        {"lower", variable.lower}, {"upper", variable.upper}};
+    const std::vector<std::pair<const char*, double>> probes = {{"lower", variable.lower},
+                                                                {"upper", variable.upper}};
     for (const auto& [field, value] : probes) {
       try {
         const Scene scene = scene_with(opt.base_scene_json, {design_override(variable, value)});
@@ -241,8 +241,9 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       const json::json_pointer pointer(v.pointer);
       if (!point.contains(pointer) || !point.at(pointer).is_number()) {
         throw Error(at_variable(i, "path"),
-                    v.path + " is overridden by a later variable (accepted: not two "
-                             "alternatives such as granules.mass_kg and granules.fill_ratio)");
+                    v.path +
+                        " is overridden by a later variable (accepted: not two "
+                        "alternatives such as granules.mass_kg and granules.fill_ratio)");
       }
     }
   }
@@ -252,28 +253,31 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
   opt.objective.quantity = objective["quantity"];
   opt.objective.goal = objective["goal"] == "minimise" ? Goal::minimise : Goal::maximise;
   const std::string reduce = objective.value("reduce", "mean");
-  opt.objective.reduce = reduce == "min" ? Reduce::min : reduce == "max" ? Reduce::max : Reduce::mean;
+  opt.objective.reduce = reduce == "min"   ? Reduce::min
+                         : reduce == "max" ? Reduce::max
+                                           : Reduce::mean;
   const std::set<std::string>& quantities = result_quantities();
   const std::string quantity_list =
       "damping_effect_dB, transmissibility_dB, bare_transmissibility_dB, link_amplitude_m, "
       "granule_mass_kg, contact_force_amplitude_N.total, energy.dissipated_friction_J, ... "
       "(docs/results.md, result.json)";
   if (!quantities.contains(opt.objective.quantity)) {
-    throw Error("/objective/quantity", opt.objective.quantity +
-                                           " is not a result quantity (accepted: " +
-                                           quantity_list + ")");
+    throw Error(
+        "/objective/quantity",
+        opt.objective.quantity + " is not a result quantity (accepted: " + quantity_list + ")");
   }
   if (objective.contains("band")) {
     Band band{objective["band"]["start"], objective["band"]["stop"], objective["band"]["num"]};
     if (band.num > 1 && !(band.start_Hz < band.stop_Hz)) {
-      throw Error("/objective/band", "start " + number_text(band.start_Hz) + " Hz is not below stop " +
-                                         number_text(band.stop_Hz) +
+      throw Error("/objective/band", "start " + number_text(band.start_Hz) +
+                                         " Hz is not below stop " + number_text(band.stop_Hz) +
                                          " Hz (accepted: start < stop, or num 1)");
     }
     for (const DesignVariable& v : opt.variables) {
       if (v.pointer == "/excitation/frequency_Hz") {
-        throw Error("/objective/band", "the band sets excitation.frequency_Hz, which is a design "
-                                       "variable (accepted: one of the two)");
+        throw Error("/objective/band",
+                    "the band sets excitation.frequency_Hz, which is a design "
+                    "variable (accepted: one of the two)");
       }
     }
     for (const double f : {band.start_Hz, band.stop_Hz}) {
@@ -309,8 +313,9 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       pointer = pointer_of(path);
     } catch (const Error&) {
     }
-    const auto variable = std::find_if(opt.variables.begin(), opt.variables.end(),
-                                       [&](const DesignVariable& v) { return v.pointer == pointer; });
+    const auto variable =
+        std::find_if(opt.variables.begin(), opt.variables.end(),
+                     [&](const DesignVariable& v) { return v.pointer == pointer; });
     if (variable != opt.variables.end()) {
       const double lower = std::max(variable->lower, min.value_or(variable->lower));
       const double upper = std::min(variable->upper, max.value_or(variable->upper));
@@ -331,15 +336,17 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       if ((min && value < *min) || (max && value > *max)) {
         throw Error(at, path + " is " + number_text(value) +
                             " in the base scene and no design variable changes it, so no design "
-                            "meets the constraint (accepted: a design variable on " + path +
-                            ", or bounds that admit " + number_text(value) + ")");
+                            "meets the constraint (accepted: a design variable on " +
+                            path + ", or bounds that admit " + number_text(value) + ")");
       }
       continue;  // always met
     }
-    throw Error(at + "/path", path + " is neither a result quantity nor a numeric field of the base "
-                                     "scene (accepted: a result quantity: " +
-                                     quantity_list + "; or a scene field such as a design "
-                                     "variable's path)");
+    throw Error(at + "/path", path +
+                                  " is neither a result quantity nor a numeric field of the base "
+                                  "scene (accepted: a result quantity: " +
+                                  quantity_list +
+                                  "; or a scene field such as a design "
+                                  "variable's path)");
   }
 
   // The algorithm and its stopping rules.
@@ -389,7 +396,8 @@ std::int64_t queue_optimisation(results::Store& store, const Optimisation& optim
   return store.create_optimisation(optimisation.name, optimisation.description_json);
 }
 
-std::string optimisation_json(results::Store& store, std::int64_t optimisation_id) {
+std::string optimisation_json(results::Store& store, std::int64_t optimisation_id,
+                              bool with_history) {
   const std::optional<results::OptimisationRecord> record = store.optimisation(optimisation_id);
   if (!record) {
     throw Error("", "there is no optimisation " + std::to_string(optimisation_id));
@@ -411,32 +419,30 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
                 {"sweep_id", it.sweep_id > 0 ? json(it.sweep_id) : json(nullptr)}};
     if (!it.error.empty()) row["error"] = it.error;
     if (record->best_evaluation && *record->best_evaluation == it.evaluation) {
-      best = {{"evaluation", it.evaluation},
-              {"design", row["design"]},
-              {"objective", row["objective"]},
-              {"scatter", row["scatter"]},
-              {"constraints", row["constraints"]},
-              {"sweep_id", row["sweep_id"]}};
+      best = {{"evaluation", it.evaluation},       {"design", row["design"]},
+              {"objective", row["objective"]},     {"scatter", row["scatter"]},
+              {"constraints", row["constraints"]}, {"sweep_id", row["sweep_id"]}};
     }
     history.push_back(std::move(row));
   }
-  json out = {{"id", record->optimisation_id},
-              {"name", record->name},
-              {"status", record->status},
-              {"algorithm", description["algorithm"]},
-              {"quantity", description["objective"]["quantity"]},
-              {"goal", description["objective"]["goal"]},
-              {"evaluations", history.size()},
-              {"max_evaluations", description["max_evaluations"]},
-              {"best", best},
-              {"base", record->base_json.empty() ? json(nullptr) : json::parse(record->base_json)},
-              {"history", history},
-              {"created_unix_s", record->created_unix_s},
-              {"started_unix_s", record->started_unix_s > 0 ? json(record->started_unix_s)
-                                                            : json(nullptr)},
-              {"finished_unix_s", record->finished_unix_s > 0 ? json(record->finished_unix_s)
-                                                              : json(nullptr)}};
+  json out = {
+      {"id", record->optimisation_id},
+      {"name", record->name},
+      {"status", record->status},
+      {"algorithm", description["algorithm"]},
+      {"quantity", description["objective"]["quantity"]},
+      {"goal", description["objective"]["goal"]},
+      {"evaluations", history.size()},
+      {"max_evaluations", description["max_evaluations"]},
+      {"best", best},
+      {"base", record->base_json.empty() ? json(nullptr) : json::parse(record->base_json)},
+      {"history", history},
+      {"created_unix_s", record->created_unix_s},
+      {"started_unix_s", record->started_unix_s > 0 ? json(record->started_unix_s) : json(nullptr)},
+      {"finished_unix_s",
+       record->finished_unix_s > 0 ? json(record->finished_unix_s) : json(nullptr)}};
   if (!record->error.empty()) out["error"] = record->error;
+  if (!with_history) out.erase("history");
   return out.dump();
 }
 

@@ -33,8 +33,8 @@ enum class Goal { minimise, maximise };
 enum class Reduce { min, max, mean };
 
 struct DesignVariable {
-  std::string path;     // as written: "granules.mass_kg"
-  std::string pointer;  // "/granules/mass_kg"
+  std::string path;             // as written: "granules.mass_kg"
+  std::string pointer;          // "/granules/mass_kg"
   double lower = 0, upper = 0;  // after tightening by scene-value constraints
   std::optional<double> start;
   Scale scale = Scale::linear;
@@ -102,7 +102,7 @@ struct OptimisationProgress {
   int evaluations = 0;  // used of the budget, failed ones included
   int max_evaluations = 0;
   std::optional<double> best_objective;  // best feasible so far (the quantity's unit)
-  int replayed = 0;  // of `evaluations`, answered from the stored history
+  int replayed = 0;                      // of `evaluations`, answered from the stored history
   double elapsed_s = 0;
   bool done = false;  // the last call, once the run ends (however it ends)
 };
@@ -130,7 +130,10 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
 // "scatter", "evaluation", "sweep_id"} or null, "base": {"objective", "scatter",
 // "constraints", "sweep_id", "error"?} or null, "history": [{"evaluation", "design",
 // "objective", "scatter", "constraints", "feasible", "best_so_far", "sweep_id",
-// "error"?}], "error"?}. Throws granudamp::Error for an unknown id.
-std::string optimisation_json(results::Store& store, std::int64_t optimisation_id);
+// "error"?}], "error"?, "created_unix_s", "started_unix_s", "finished_unix_s"}. Without
+// the history (a listing's rows) "history" is left out; "evaluations" stays. Throws
+// granudamp::Error for an unknown id.
+std::string optimisation_json(results::Store& store, std::int64_t optimisation_id,
+                              bool with_history = true);
 
 }  // namespace granudamp::sweeper

@@ -149,7 +149,8 @@ class OptimisationRun {
 
   // ---- design space: each variable as u in [0, 1] (linear, or linear in its log) -----
   static double to_unit(const DesignVariable& v, double x) {
-    if (v.scale == Scale::log) return (std::log(x) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower));
+    if (v.scale == Scale::log)
+      return (std::log(x) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower));
     return (x - v.lower) / (v.upper - v.lower);
   }
   // Rounded to 12 significant digits, as sweep ranges are: the design reads as it prints
@@ -176,11 +177,13 @@ class OptimisationRun {
   std::vector<std::vector<double>> grid_points() {
     const std::size_t d = opt_.variables.size();
     const int half = std::max(1, opt_.max_evaluations / 2);
-    int n = std::max(2, static_cast<int>(std::floor(std::pow(half, 1.0 / static_cast<double>(d)) + 1e-9)));
+    int n = std::max(
+        2, static_cast<int>(std::floor(std::pow(half, 1.0 / static_cast<double>(d)) + 1e-9)));
     std::vector<std::vector<double>> points;
     if (std::pow(n, static_cast<double>(d)) <= half) {
       grid_per_axis_ = n;
-      const std::size_t count = static_cast<std::size_t>(std::llround(std::pow(n, static_cast<double>(d))));
+      const std::size_t count =
+          static_cast<std::size_t>(std::llround(std::pow(n, static_cast<double>(d))));
       for (std::size_t p = 0; p < count; ++p) {
         std::vector<double> u(d);
         std::size_t rest = p;
@@ -272,8 +275,8 @@ class OptimisationRun {
         point.set.push_back(design_override(opt_.variables[i], designs[p][i]));
       }
       if (opt_.objective.band) {
-        point.axes.push_back(
-            {"excitation.frequency_Hz", "/excitation/frequency_Hz", band_frequencies(*opt_.objective.band)});
+        point.axes.push_back({"excitation.frequency_Hz", "/excitation/frequency_Hz",
+                              band_frequencies(*opt_.objective.band)});
       }
       point.repeats = opt_.repeats;
       const std::size_t begin = records.size();
@@ -325,11 +328,11 @@ class OptimisationRun {
           if (static_cast<std::size_t>(j.index) == index) job = &j;
         }
         if (job == nullptr || job->status != results::JobStatus::succeeded) {
-          e.error = job == nullptr ? "a job of the evaluation is missing"
-                    : job->status == results::JobStatus::failed
-                        ? "job " + std::to_string(job->job_id) + " failed: " + job->error
-                        : "job " + std::to_string(job->job_id) + " is " +
-                              results::to_string(job->status);
+          e.error =
+              job == nullptr ? "a job of the evaluation is missing"
+              : job->status == results::JobStatus::failed
+                  ? "job " + std::to_string(job->job_id) + " failed: " + job->error
+                  : "job " + std::to_string(job->job_id) + " is " + results::to_string(job->status);
           return;
         }
         for (std::size_t q = 0; q < quantities.size(); ++q) {
@@ -418,7 +421,8 @@ class OptimisationRun {
 
   // The base scene (stored once, not counted), then `first` (numbered from 1), together.
   void evaluate_base_and(std::vector<std::vector<double>> first) {
-    first.resize(std::min<std::size_t>(first.size(), static_cast<std::size_t>(opt_.max_evaluations)));
+    first.resize(
+        std::min<std::size_t>(first.size(), static_cast<std::size_t>(opt_.max_evaluations)));
     const std::optional<results::OptimisationRecord> stored = store_.optimisation(id_);
     const bool need_base = !stored || stored->base_json.empty();
     std::vector<std::vector<double>> to_run;
@@ -486,8 +490,8 @@ class OptimisationRun {
     std::optional<Evaluation> e = replay(number, design);
     const bool was_stored = e.has_value();
     if (!e) {
-      e = evaluate_batch({design}, "optimisation " + opt_.name + ": evaluation " +
-                                       std::to_string(number))
+      e = evaluate_batch({design},
+                         "optimisation " + opt_.name + ": evaluation " + std::to_string(number))
               .front();
     }
     record(*e, number, was_stored, unit);
@@ -499,7 +503,8 @@ class OptimisationRun {
   // worst + max(1, worst - best) (+ the relative violation), so it is never the best and
   // the algorithm turns away from it.
   double nlopt_value(const Evaluation& e, bool algorithm_takes_constraints) const {
-    const double barrier = worst_ ? *worst_ + std::max(1.0, *worst_ - best_any_.value_or(*worst_)) : 1e6;
+    const double barrier =
+        worst_ ? *worst_ + std::max(1.0, *worst_ - best_any_.value_or(*worst_)) : 1e6;
     if (!e.objective) return barrier;
     if (e.feasible || algorithm_takes_constraints) return minimised(*e.objective);
     double total = 0;

@@ -103,8 +103,8 @@ class OptimiseTest : public granudamp::testing::TempDirTest {
   OptimiseTest() : TempDirTest("granudamp_optimise_", "results.sqlite") {}
 
   // Queues and runs `description` in this process; returns the stored document.
-  json optimise(const json& description, sweeper::OptimisationEnd expected_end =
-                                             sweeper::OptimisationEnd::succeeded) {
+  json optimise(const json& description,
+                sweeper::OptimisationEnd expected_end = sweeper::OptimisationEnd::succeeded) {
     const sweeper::Optimisation opt = sweeper::parse_optimisation(description.dump(), dir_);
     Store store(db_);
     const std::int64_t id = sweeper::queue_optimisation(store, opt);
@@ -273,6 +273,11 @@ TEST_F(OptimiseTest, EveryEvaluationIsStoredAndTheNormalFormReadsBackTheSame) {
   // The base scene (link.mass_kg = 18 kg, the default) is evaluated beside the history.
   EXPECT_EQ(doc["base"]["design"]["link.mass_kg"], 18.0);
   EXPECT_EQ(store.optimisations_after(0, 10).size(), 1u);
+  // A listing's row: the same figures without the history.
+  const json row = json::parse(sweeper::optimisation_json(store, doc["id"], false));
+  EXPECT_FALSE(row.contains("history"));
+  EXPECT_EQ(row["evaluations"], doc["evaluations"]);
+  EXPECT_EQ(row["best"], doc["best"]);
 }
 
 TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReusesEveryJob) {
@@ -303,8 +308,8 @@ TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReuses
 // ---------------------------------------------------------------------------------------
 // (c) A tiny DEM damper: four 6 mm granules, very short runs (about 0.5 s a job).
 
-json tiny_dem_optimisation(const std::string& name, const std::string& algorithm,
-                           double duration_s, int budget) {
+json tiny_dem_optimisation(const std::string& name, const std::string& algorithm, double duration_s,
+                           int budget) {
   return {{"name", name},
           {"scene", kQuick.string()},
           {"set",
@@ -314,7 +319,10 @@ json tiny_dem_optimisation(const std::string& name, const std::string& algorithm
             {"numerics.steady_state_cycles", 2}}},
           {"variables",
            {{{"path", "granules.friction_wall"}, {"lower", 0.1}, {"upper", 0.6}},
-            {{"path", "excitation.acceleration_m_s2"}, {"lower", 0.5}, {"upper", 4}, {"scale", "log"}}}},
+            {{"path", "excitation.acceleration_m_s2"},
+             {"lower", 0.5},
+             {"upper", 4},
+             {"scale", "log"}}}},
           {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
           {"algorithm", algorithm},
           {"max_evaluations", budget}};
@@ -322,8 +330,8 @@ json tiny_dem_optimisation(const std::string& name, const std::string& algorithm
 
 TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEngine) {
   const fs::path file = write(tiny_dem_optimisation("tiny", "default", 0.02, 4));
-  const Finished run = granudamp({"optimise", file.string(), "--db", db_, "--workers", "2",
-                                  "--format", "json"});
+  const Finished run =
+      granudamp({"optimise", file.string(), "--db", db_, "--workers", "2", "--format", "json"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json doc = json::parse(run.out);
   ASSERT_EQ(doc["history"].size(), 4u) << "the whole budget of 4 evaluations";
@@ -344,8 +352,10 @@ TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEng
     EXPECT_GE(ran, 4) << "the first run ran the engine";
   }
   // The same optimisation under another name: every evaluation's jobs are reused.
-  const fs::path renamed = write(tiny_dem_optimisation("tiny again", "default", 0.02, 4), "again.json");
-  const Finished replay = granudamp({"optimise", renamed.string(), "--db", db_, "--format", "json"});
+  const fs::path renamed =
+      write(tiny_dem_optimisation("tiny again", "default", 0.02, 4), "again.json");
+  const Finished replay =
+      granudamp({"optimise", renamed.string(), "--db", db_, "--format", "json"});
   ASSERT_EQ(replay.exit_code, 0) << replay.err;
   const json replayed = json::parse(replay.out);
   EXPECT_EQ(replayed["best"]["design"], doc["best"]["design"]);
@@ -365,8 +375,8 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
   const fs::path file = write(tiny_dem_optimisation("resume", "LN_SBPLX", 0.03, 4));
   bool signalled = false;
   Clock::time_point signalled_at;
-  const Finished stopped = granudamp(
-      {"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
+  const Finished stopped =
+      granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
         if (signalled || !fs::exists(db_)) return;
         Store store(db_);
         const auto list = store.optimisations_after(0, 1);
@@ -414,7 +424,8 @@ TEST_F(OptimiseTest, CancellingInTheStoreStopsARunningOptimisationWithinASecond)
   });
   Store store(db_);
   const auto deadline = Clock::now() + 60s;
-  while (Clock::now() < deadline && store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty()) {
+  while (Clock::now() < deadline &&
+         store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty()) {
     std::this_thread::sleep_for(20ms);
   }
   ASSERT_FALSE(store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty());
@@ -448,8 +459,8 @@ TEST_F(OptimiseTest, BadDescriptionsAreRefusedWithTheirPointerAndNothingIsStored
   const std::vector<BadCase> cases = {
       {"empty bounds", [](json& d) { d["variables"][0]["upper"] = 5; }, "/variables/0/upper",
        "upper above lower"},
-      {"lower above upper", [](json& d) { d["variables"][0]["lower"] = 60; },
-       "/variables/0/lower", "lower below upper"},
+      {"lower above upper", [](json& d) { d["variables"][0]["lower"] = 60; }, "/variables/0/lower",
+       "lower below upper"},
       {"unknown path", [](json& d) { d["variables"][0]["path"] = "link.mas_kg"; },
        "/variables/0/path", "mass_kg"},
       {"value the scene refuses", [](json& d) { d["variables"][0]["lower"] = -1; },
@@ -466,7 +477,9 @@ TEST_F(OptimiseTest, BadDescriptionsAreRefusedWithTheirPointerAndNothingIsStored
       {"start outside the bounds", [](json& d) { d["variables"][0]["start"] = 51; },
        "/variables/0/start", "from 5 to 50"},
       {"constraint on an unknown quantity",
-       [](json& d) { d["constraints"] = {{{"path", "damping_efect_dB"}, {"max", 1}}}; },
+       [](json& d) {
+         d["constraints"] = {{{"path", "damping_efect_dB"}, {"max", 1}}};
+       },
        "/constraints/0/path", "damping_effect_dB"},
       {"unknown objective quantity", [](json& d) { d["objective"]["quantity"] = "T_dB"; },
        "/objective/quantity", "transmissibility_dB"},
