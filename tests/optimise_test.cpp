@@ -408,6 +408,116 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
   const json doc = json::parse(resumed.out);
   EXPECT_EQ(doc["history"].size(), 4u);
   EXPECT_EQ(doc["status"], "succeeded");
+  // The stop changed nothing: the same description under another name (a fresh path,
+  // every job reused from the store) evaluates the same designs in the same order.
+  std::int64_t last_job = 0;
+  {
+    Store store(db_);
+    for (const auto& job : store.jobs_after({}, 0, 1000)) last_job = job.job_id;
+  }
+  const fs::path renamed =
+      write(tiny_dem_optimisation("resume, uninterrupted", "LN_SBPLX", 0.03, 4), "renamed.json");
+  const Finished fresh = granudamp({"optimise", renamed.string(), "--db", db_, "--format", "json"});
+  ASSERT_EQ(fresh.exit_code, 0) << fresh.err;
+  const json uninterrupted = json::parse(fresh.out);
+  ASSERT_EQ(uninterrupted["history"].size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(uninterrupted["history"][i]["design"], doc["history"][i]["design"]) << i;
+    EXPECT_EQ(uninterrupted["history"][i]["objective"], doc["history"][i]["objective"]) << i;
+  }
+  Store store(db_);
+  for (const auto& job : store.jobs_after({}, last_job, 1000)) {
+    EXPECT_TRUE(job.reused) << "job " << job.job_id;
+  }
+}
+
+TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
+  const fs::path file = write(tiny_dem_optimisation("kill -9", "LN_SBPLX", 0.03, 4));
+  bool killed = false;
+  const Finished first =
+      granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
+        if (killed || !fs::exists(db_)) return;
+        Store store(db_);
+        const auto list = store.optimisations_after(0, 1);
+        if (list.empty() || store.iterations(list[0].optimisation_id).size() < 2) return;
+        kill(pid, SIGKILL);
+        killed = true;
+      });
+  ASSERT_TRUE(killed) << first.err;
+  EXPECT_EQ(first.exit_code, 128 + SIGKILL);
+  std::size_t stored = 0;
+  {
+    Store store(db_);
+    EXPECT_EQ(store.optimisation(1)->status, "running") << "nobody could say otherwise";
+    stored = store.iterations(1).size();
+  }
+  const Finished resumed = granudamp({"optimise", file.string(), "--db", db_, "--format", "json"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find(std::to_string(stored) + " already stored"), std::string::npos)
+      << resumed.err;
+  const json doc = json::parse(resumed.out);
+  EXPECT_EQ(doc["history"].size(), 4u);
+  EXPECT_EQ(doc["status"], "succeeded");
+  Store store(db_);
+  for (const auto& job : store.jobs_after({}, 0, 1000)) {
+    EXPECT_EQ(job.status, granudamp::results::JobStatus::succeeded)
+        << "job " << job.job_id << ": the killed process's job was requeued and ran";
+  }
+}
+
+TEST_F(OptimiseTest, AFailedEvaluationIsRecordedCountedAndInfeasible) {
+  // A packing file is read when a job runs: its granule (radius 1.5 mm at r = 10 mm) fits
+  // a bore of 23 mm or more, so designs below fail in the engine, not in the checks.
+  const fs::path packing = dir_ / "pack.csv";
+  std::ofstream(packing) << "0.01 0 0.05 0.0015\n";
+  const json description = {
+      {"name", "failing designs"},
+      {"scene",
+       {{"kind", "damper"},
+        {"excitation", {{"acceleration_m_s2", 1}}},
+        {"granules", {{"packing_file", packing.string()}, {"restitution", 0.04}}},
+        {"numerics", {{"duration_s", 0.01}, {"steady_state_cycles", 2}}}}},
+      {"variables", {{{"path", "link.inner_diameter_m"}, {"lower", 0.01}, {"upper", 0.04}}}},
+      {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
+      {"max_evaluations", 6}};
+  const json doc = optimise(description);
+  // The grid's cell centres are 15, 25 and 35 mm: the first fails.
+  int failed = 0;
+  for (const json& row : doc["history"]) {
+    const double bore_m = row["design"]["link.inner_diameter_m"];
+    if (bore_m < 0.023) {
+      ++failed;
+      EXPECT_TRUE(row["objective"].is_null()) << row.dump();
+      EXPECT_FALSE(row["feasible"].get<bool>());
+      EXPECT_NE(row["error"].get<std::string>().find("failed"), std::string::npos) << row.dump();
+    } else {
+      EXPECT_TRUE(row["feasible"].get<bool>()) << row.dump();
+    }
+  }
+  EXPECT_GE(failed, 1);
+  EXPECT_EQ(doc["evaluations"], doc["history"].size()) << "failed ones count";
+  EXPECT_EQ(doc["status"], "succeeded");
+  EXPECT_GE(doc["best"]["design"]["link.inner_diameter_m"].get<double>(), 0.023);
+}
+
+TEST_F(OptimiseTest, TheCommandPrintsTheBestDesignAndTheBaseScene) {
+  const Finished f = granudamp({"optimise", write(bare_link_optimisation("LN_BOBYQA", 40)).string(),
+                                "--db", db_, "--workers", "1"});
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  // 18.0041 kg printed with 6 digits; the tolerance of the tests above.
+  const std::size_t at = f.out.find("link.mass_kg = ");
+  ASSERT_NE(at, std::string::npos) << f.out;
+  EXPECT_NEAR(std::stod(f.out.substr(at + 15)), kResonantMass_kg, 0.1) << f.out;
+  EXPECT_NE(f.out.find("best design (evaluation"), std::string::npos) << f.out;
+  EXPECT_NE(f.out.find("base scene as given"), std::string::npos) << f.out;
+  EXPECT_NE(f.err.find("evaluations, best bare_transmissibility_dB"), std::string::npos) << f.err;
+  // Again: the stored answer, at once.
+  const auto started = Clock::now();
+  const Finished again =
+      granudamp({"optimise", write(bare_link_optimisation("LN_BOBYQA", 40)).string(), "--db", db_});
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(again.out, f.out);
+  EXPECT_LT(Clock::now() - started, 5s) << "answered from the store";
 }
 
 TEST_F(OptimiseTest, CancellingInTheStoreStopsARunningOptimisationWithinASecond) {
