@@ -98,6 +98,28 @@ sweeper::SweepRunner local_pool(const std::string& db, int workers) {
   };
 }
 
+// A tiny DEM damper: four 6 mm granules of the quick scene, very short runs (about 0.5 s
+// a job), two variables.
+json tiny_dem_optimisation(const std::string& name, const std::string& algorithm, double duration_s,
+                           int budget) {
+  return {{"name", name},
+          {"scene", kQuick.string()},
+          {"set",
+           {{"granules.count", 4},
+            {"numerics.duration_s", duration_s},
+            {"numerics.settle_max_s", 0.005},
+            {"numerics.steady_state_cycles", 2}}},
+          {"variables",
+           {{{"path", "granules.friction_wall"}, {"lower", 0.1}, {"upper", 0.6}},
+            {{"path", "excitation.acceleration_m_s2"},
+             {"lower", 0.5},
+             {"upper", 4},
+             {"scale", "log"}}}},
+          {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
+          {"algorithm", algorithm},
+          {"max_evaluations", budget}};
+}
+
 class OptimiseTest : public granudamp::testing::TempDirTest {
  protected:
   OptimiseTest() : TempDirTest("granudamp_optimise_", "results.sqlite") {}
@@ -247,6 +269,62 @@ TEST_F(OptimiseTest, AConstraintOnAResultMovesTheOptimumToWhereItBinds) {
   }
 }
 
+TEST_F(OptimiseTest, ABandReducedByItsWorstCaseHasItsOptimumWhereTheEndsAgree) {
+  // Maximise the lowest T over 220, 230 and 240 Hz: the ends are the lowest, and the best
+  // mass is where T(m, 220 Hz) = T(m, 240 Hz), between their resonant masses k / w^2
+  // (19.7 and 16.5 kg). Found here by bisection on the closed form (c = 4.8e3 N s/m, the
+  // default link damping).
+  const auto transmissibility = [](double m_kg, double f_Hz) {
+    const double k = kLinkStiffness_N_per_m, c = 4.8e3, w = 2 * std::numbers::pi * f_Hz;
+    return std::hypot(k, c * w) / std::hypot(k - m_kg * w * w, c * w);
+  };
+  double lo = 16.0, hi = 20.0;  // T(220) - T(240) < 0 at lo, > 0 at hi
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (transmissibility(mid, 220) < transmissibility(mid, 240) ? lo : hi) = mid;
+  }
+  json description = bare_link_optimisation("default", 60);
+  description["objective"]["band"] = {{"start", 220}, {"stop", 240}, {"num", 3}};
+  description["objective"]["reduce"] = "min";
+  const json doc = optimise(description);
+  ASSERT_FALSE(doc["best"].is_null()) << doc.dump();
+  EXPECT_NEAR(doc["best"]["design"]["link.mass_kg"].get<double>(), lo, 0.1);
+  // The objective is the band's minimum: 20 log10 T at the optimum, within the 0.1 kg.
+  EXPECT_NEAR(doc["best"]["objective"].get<double>(), 20 * std::log10(transmissibility(lo, 220)),
+              0.05);
+  Store store(db_);
+  const auto jobs = store.jobs(doc["best"]["sweep_id"].get<std::int64_t>());
+  EXPECT_EQ(jobs.size(), 3u) << "one job per band frequency";
+}
+
+TEST_F(OptimiseTest, TheObjectiveIsTheMeanOverTheRepeatsAndTheScatterTheirDeviation) {
+  // Random packing: the seed changes the bed, so two repeats differ.
+  json description = tiny_dem_optimisation("repeats", "LN_SBPLX", 0.02, 1);
+  description["set"]["granules.packing"] = "random";
+  description["repeats"] = 2;
+  const json doc = optimise(description);
+  ASSERT_EQ(doc["history"].size(), 1u);
+  const json& row = doc["history"][0];
+  Store store(db_);
+  const auto jobs = store.jobs(row["sweep_id"].get<std::int64_t>());
+  ASSERT_EQ(jobs.size(), 2u);
+  EXPECT_EQ(jobs[0].repeat, 0);
+  EXPECT_EQ(jobs[1].repeat, 1);
+  const double a = store.result_scalar(jobs[0].job_id, "damping_effect_dB").value();
+  const double b = store.result_scalar(jobs[1].job_id, "damping_effect_dB").value();
+  EXPECT_NE(a, b) << "the seeds gave different beds";
+  // Mean and sample standard deviation of two values; rounding only.
+  EXPECT_NEAR(row["objective"].get<double>(), 0.5 * (a + b), 1e-12);
+  EXPECT_NEAR(row["scatter"].get<double>(), std::abs(a - b) / std::sqrt(2.0), 1e-12);
+  // The same seeds at every design point: the base scene's jobs use seeds s and s + 1 too.
+  const auto base_jobs = store.jobs(doc["base"]["sweep_id"].get<std::int64_t>());
+  ASSERT_EQ(base_jobs.size(), 2u);
+  for (std::size_t r = 0; r < 2; ++r) {
+    EXPECT_EQ(json::parse(base_jobs[r].scene_json)["numerics"]["seed"],
+              json::parse(jobs[r].scene_json)["numerics"]["seed"]);
+  }
+}
+
 // ---------------------------------------------------------------------------------------
 // The stored history and reuse.
 
@@ -306,27 +384,7 @@ TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReuses
 }
 
 // ---------------------------------------------------------------------------------------
-// (c) A tiny DEM damper: four 6 mm granules, very short runs (about 0.5 s a job).
-
-json tiny_dem_optimisation(const std::string& name, const std::string& algorithm, double duration_s,
-                           int budget) {
-  return {{"name", name},
-          {"scene", kQuick.string()},
-          {"set",
-           {{"granules.count", 4},
-            {"numerics.duration_s", duration_s},
-            {"numerics.settle_max_s", 0.005},
-            {"numerics.steady_state_cycles", 2}}},
-          {"variables",
-           {{{"path", "granules.friction_wall"}, {"lower", 0.1}, {"upper", 0.6}},
-            {{"path", "excitation.acceleration_m_s2"},
-             {"lower", 0.5},
-             {"upper", 4},
-             {"scale", "log"}}}},
-          {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
-          {"algorithm", algorithm},
-          {"max_evaluations", budget}};
-}
+// (c) The tiny DEM damper: stored, replayed, stopped, killed, cancelled.
 
 TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEngine) {
   const fs::path file = write(tiny_dem_optimisation("tiny", "default", 0.02, 4));
