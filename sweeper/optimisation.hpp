@@ -98,6 +98,13 @@ std::int64_t queue_optimisation(results::Store& store, const Optimisation& optim
 // LocalScheduler on the sweep; a server one that waits while its own pool runs it.
 using SweepRunner = std::function<RunEnd(std::int64_t sweep_id, const std::atomic<bool>& stop)>;
 
+// The runner for a process whose worker pool already serves every sweep (a
+// LocalScheduler with sweep_id 0 and RunSettings::wait_for_work, as `granudamp serve`
+// runs): it only waits, looking at the sweep's counts every 0.1 s, until none of its jobs
+// is queued or running (finished), the sweep is cancelled (cancelled) or `stop` rises
+// (stopped; the pool keeps the jobs).
+SweepRunner wait_for_pool(std::string db_path);
+
 struct OptimisationProgress {
   int evaluations = 0;  // used of the budget, failed ones included
   int max_evaluations = 0;

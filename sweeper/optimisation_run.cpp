@@ -679,6 +679,19 @@ class Watcher {
 
 }  // namespace
 
+SweepRunner wait_for_pool(std::string db_path) {
+  return [db_path = std::move(db_path)](std::int64_t sweep_id, const std::atomic<bool>& stop) {
+    results::Store store(db_path);
+    while (!stop.load()) {
+      const results::SweepCounts counts = store.counts(sweep_id);
+      if (counts.queued + counts.running == 0) return RunEnd::finished;
+      if (store.sweep_cancelled(sweep_id)) return RunEnd::cancelled;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return RunEnd::stopped;
+  };
+}
+
 OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimisation_id,
                                  const SweepRunner& run_sweep, const std::atomic<bool>* stop,
                                  const OptimisationProgressCallback& progress) {

@@ -383,6 +383,35 @@ TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReuses
   }
 }
 
+TEST_F(OptimiseTest, AServersPoolRunsTheEvaluationsWhileTheRunnerWaits) {
+  // The HTTP server's arrangement: one pool for every sweep, waiting for work, and
+  // optimisations whose runner only waits for their sweeps.
+  std::atomic<bool> stop_pool{false};
+  std::thread pool([&] {
+    sweeper::RunSettings settings;
+    settings.workers = 2;
+    settings.wait_for_work = true;
+    settings.stop = &stop_pool;
+    sweeper::LocalScheduler().run(db_, 0, settings, {});
+  });
+  const sweeper::Optimisation opt =
+      sweeper::parse_optimisation(bare_link_optimisation("LN_BOBYQA", 40).dump(), dir_);
+  std::int64_t id = 0;
+  {
+    Store store(db_);
+    id = sweeper::queue_optimisation(store, opt);
+  }
+  const sweeper::OptimisationEnd end =
+      sweeper::run_optimisation(db_, id, sweeper::wait_for_pool(db_), nullptr);
+  stop_pool = true;
+  pool.join();
+  EXPECT_EQ(end, sweeper::OptimisationEnd::succeeded);
+  Store store(db_);
+  const json doc = json::parse(sweeper::optimisation_json(store, id));
+  // The tolerance of the closed-form tests above.
+  EXPECT_NEAR(doc["best"]["design"]["link.mass_kg"].get<double>(), kResonantMass_kg, 0.1);
+}
+
 // ---------------------------------------------------------------------------------------
 // (c) The tiny DEM damper: stored, replayed, stopped, killed, cancelled.
 
