@@ -16,8 +16,10 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "cancel_on_signal.hpp"
 #include "commands.hpp"
@@ -25,6 +27,7 @@
 #include "progress.hpp"
 #include "results/store.hpp"
 #include "sweeper/optimisation.hpp"
+#include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
 
 namespace granudamp::cli {
@@ -103,23 +106,35 @@ void print_text(const json& doc, std::ostream& out) {
       << "): " << doc["status"].get<std::string>() << ", " << doc["evaluations"] << " of "
       << doc["max_evaluations"] << " evaluations, algorithm " << doc["algorithm"].get<std::string>()
       << ", " << doc["goal"].get<std::string>() << " " << quantity << "\n\n";
-  out << "evaluation";
   const json& history = doc["history"];
   std::vector<std::string> paths;
   if (!history.empty()) {
     for (const auto& [path, value] : history.front()["design"].items()) paths.push_back(path);
   }
-  for (const std::string& path : paths) out << "  " << path;
-  out << "  " << quantity << "  scatter  feasible  best_so_far\n";
-  for (const json& row : history) {
-    out << row["evaluation"];
-    for (const std::string& path : paths) out << "  " << number_or_dash(row["design"][path]);
-    out << "  " << number_or_dash(row["objective"]) << "  " << number_or_dash(row["scatter"])
-        << "  " << (row["feasible"].get<bool>() ? "yes" : "no") << "  "
-        << number_or_dash(row["best_so_far"]);
-    if (row.contains("error")) out << "  error: " << row["error"].get<std::string>();
-    out << "\n";
+  sweeper::Table table;
+  table.columns = {"evaluation"};
+  table.columns.insert(table.columns.end(), paths.begin(), paths.end());
+  for (const char* column : {"scatter", "feasible", "best_so_far", "sweep_id", "error"}) {
+    table.columns.emplace_back(column);
   }
+  table.columns.insert(table.columns.begin() + 1 + static_cast<long>(paths.size()), quantity);
+  const auto cell = [](const json& value) -> std::optional<std::string> {
+    if (value.is_null()) return std::nullopt;
+    if (value.is_string()) return value.get<std::string>();
+    return value.dump();
+  };
+  for (const json& row : history) {
+    std::vector<std::optional<std::string>> cells = {cell(row["evaluation"])};
+    for (const std::string& path : paths) cells.push_back(cell(row["design"][path]));
+    cells.push_back(cell(row["objective"]));
+    cells.push_back(cell(row["scatter"]));
+    cells.emplace_back(row["feasible"].get<bool>() ? "yes" : "no");
+    cells.push_back(cell(row["best_so_far"]));
+    cells.push_back(cell(row["sweep_id"]));
+    cells.push_back(row.contains("error") ? cell(row["error"]) : std::nullopt);
+    table.rows.push_back(std::move(cells));
+  }
+  out << sweeper::to_text(table);
   out << "\n";
   if (doc["best"].is_null()) {
     out << "no feasible design was found\n";
