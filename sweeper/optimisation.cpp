@@ -78,6 +78,14 @@ Scene scene_with(const std::string& base_scene_json, const std::vector<io::Overr
   return io::parse_scene(base_scene_json, overrides, "the optimisation's base scene");
 }
 
+// Scene values a scene may leave to an alternative, and the result quantity that reports
+// what the engine made of them.
+const std::map<std::string, std::string> kDerivedSceneValues = {
+    {"granules.mass_kg", "granule_mass_kg"},
+    {"granules.count", "granule_count"},
+    {"excitation.amplitude_m", "excitation_amplitude_m"},
+};
+
 std::string at_variable(std::size_t i, const char* field) {
   return "/variables/" + std::to_string(i) + "/" + field;
 }
@@ -226,10 +234,10 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
   }
   // Every variable must hold its value with all applied: not two alternatives such as
   // granules.mass_kg and granules.fill_ratio.
+  json point;  // the scene at the middle of every variable's bounds
   {
     std::vector<io::Override> all;
     for (const DesignVariable& v : opt.variables) all.push_back(design_override(v, middle(v)));
-    json point;
     try {
       point = io::scene_to_json(scene_with(opt.base_scene_json, all));
     } catch (const Error& e) {
@@ -292,7 +300,8 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
   }
 
   // Constraints: a design variable's field tightens its bounds; a result quantity is an
-  // inequality constraint; a scene field no variable changes is checked once, here.
+  // inequality constraint; a scene field no variable changes is checked once, here; a
+  // scene value the design changes through an alternative is its result quantity.
   const json constraints = doc.value("constraints", json::array());
   for (std::size_t i = 0; i < constraints.size(); ++i) {
     const std::string at = "/constraints/" + std::to_string(i);
@@ -330,9 +339,9 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       if (variable->start) variable->start = std::clamp(*variable->start, lower, upper);
       continue;
     }
-    if (!pointer.empty() && base.contains(json::json_pointer(pointer)) &&
-        base.at(json::json_pointer(pointer)).is_number()) {
-      const double value = base.at(json::json_pointer(pointer)).get<double>();
+    if (!pointer.empty() && point.contains(json::json_pointer(pointer)) &&
+        point.at(json::json_pointer(pointer)).is_number()) {
+      const double value = point.at(json::json_pointer(pointer)).get<double>();
       if ((min && value < *min) || (max && value > *max)) {
         throw Error(at, path + " is " + number_text(value) +
                             " in the base scene and no design variable changes it, so no design "
@@ -340,6 +349,12 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
                             path + ", or bounds that admit " + number_text(value) + ")");
       }
       continue;  // always met
+    }
+    // A scene value the design changes through an alternative (the mass of a fill ratio):
+    // the result's realised value.
+    if (const auto derived = kDerivedSceneValues.find(path); derived != kDerivedSceneValues.end()) {
+      opt.constraints.push_back({derived->second, min, max});
+      continue;
     }
     throw Error(at + "/path", path +
                                   " is neither a result quantity nor a numeric field of the base "

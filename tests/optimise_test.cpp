@@ -269,6 +269,27 @@ TEST_F(OptimiseTest, AConstraintOnAResultMovesTheOptimumToWhereItBinds) {
   }
 }
 
+TEST_F(OptimiseTest, AConstraintOnADerivedSceneValueIsCheckedOnTheResult) {
+  // The scene gives the acceleration; its displacement amplitude a / w^2 is derived, and
+  // the result reports it (excitation_amplitude_m). The link's amplitude grows with the
+  // excitation, so a cap on the excitation's amplitude binds: the best acceleration is
+  // cap x w^2 = 2 m/s^2.
+  const double cap_m = 2.0 / (kOmega_rad_s * kOmega_rad_s);
+  json description = bare_link_optimisation("default", 40);
+  description["variables"] = {
+      {{"path", "excitation.acceleration_m_s2"}, {"lower", 0.5}, {"upper", 4}}};
+  description["objective"] = {{"quantity", "link_amplitude_m"}, {"goal", "maximise"}};
+  description["constraints"] = {{{"path", "excitation.amplitude_m"}, {"max", cap_m}}};
+  const sweeper::Optimisation opt = sweeper::parse_optimisation(description.dump(), dir_);
+  ASSERT_EQ(opt.constraints.size(), 1u);
+  EXPECT_EQ(opt.constraints[0].quantity, "excitation_amplitude_m");
+  const json doc = optimise(description);
+  ASSERT_FALSE(doc["best"].is_null()) << doc.dump();
+  // 0.5 % of the answer: COBYLA ends on the boundary to within its tolerances.
+  EXPECT_NEAR(doc["best"]["design"]["excitation.acceleration_m_s2"].get<double>(), 2.0, 0.01);
+  EXPECT_LE(doc["best"]["constraints"]["excitation_amplitude_m"].get<double>(), cap_m * (1 + 1e-6));
+}
+
 TEST_F(OptimiseTest, ABandReducedByItsWorstCaseHasItsOptimumWhereTheEndsAgree) {
   // Maximise the lowest T over 220, 230 and 240 Hz: the ends are the lowest, and the best
   // mass is where T(m, 220 Hz) = T(m, 240 Hz), between their resonant masses k / w^2
