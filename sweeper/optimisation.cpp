@@ -384,6 +384,8 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
   // The normal form: a valid description itself, so parse_optimisation reproduces it.
   json normal = doc;
   normal.erase("description");
+  // Another engine version is another optimisation: its stored history is not replayed.
+  normal["engine_version"] = kEngineVersion;
   normal.erase("set");
   normal["scene"] = base;
   normal["algorithm"] = opt.algorithm;

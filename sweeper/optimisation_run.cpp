@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <thread>
 
 #include "results/digest.hpp"
@@ -195,13 +196,20 @@ class OptimisationRun {
       }
       return points;
     }
+    // Point k takes level (k g_a mod m) of variable a, with generators g_a coprime to m so
+    // that each variable runs through all m levels.
     const int m = half;
     grid_per_axis_ = m;
-    static constexpr int kPrimes[] = {1, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53};
+    // (More variables than such numbers below m take them again in turn.)
+    std::vector<int> coprime;
+    for (int g = 1; g <= m; ++g) {
+      if (std::gcd(g, m) == 1) coprime.push_back(g);
+    }
     for (int k = 0; k < m; ++k) {
       std::vector<double> u(d);
       for (std::size_t a = 0; a < d; ++a) {
-        u[a] = (static_cast<double>((k * kPrimes[a % 16]) % m) + 0.5) / m;
+        const int g = coprime[a % coprime.size()];
+        u[a] = (static_cast<double>((k * g) % m) + 0.5) / m;
       }
       points.push_back(std::move(u));
     }

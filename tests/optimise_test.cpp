@@ -18,6 +18,7 @@
 #include <future>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -288,6 +289,30 @@ TEST_F(OptimiseTest, AConstraintOnADerivedSceneValueIsCheckedOnTheResult) {
   // 0.5 % of the answer: COBYLA ends on the boundary to within its tolerances.
   EXPECT_NEAR(doc["best"]["design"]["excitation.acceleration_m_s2"].get<double>(), 2.0, 0.01);
   EXPECT_LE(doc["best"]["constraints"]["excitation_amplitude_m"].get<double>(), cap_m * (1 + 1e-6));
+}
+
+TEST_F(OptimiseTest, WithMoreVariablesThanTheBudgetGridsTheFirstPhaseIsALatinHypercube) {
+  // Three variables and a budget of 10: a 2 x 2 x 2 grid is more than half the budget, so
+  // the default lays out 5 points in which every variable takes each of 5 levels once.
+  json description = bare_link_optimisation("default", 10);
+  description["variables"] = {
+      {{"path", "link.mass_kg"}, {"lower", 5}, {"upper", 50}},
+      {{"path", "link.stiffness_N_per_m"}, {"lower", 1e7}, {"upper", 1e8}, {"scale", "log"}},
+      {{"path", "link.damping_Ns_per_m"}, {"lower", 1e3}, {"upper", 1e4}}};
+  const json doc = optimise(description);
+  ASSERT_GE(doc["history"].size(), 5u);
+  for (const char* path : {"link.mass_kg", "link.stiffness_N_per_m", "link.damping_Ns_per_m"}) {
+    std::set<double> levels;
+    for (std::size_t i = 0; i < 5; ++i)
+      levels.insert(doc["history"][i]["design"][path].get<double>());
+    EXPECT_EQ(levels.size(), 5u) << path;
+  }
+  // The grid's cell centres of [5, 50]: 9.5, 18.5, ..., 45.5 kg (12 digits).
+  std::set<double> masses;
+  for (std::size_t i = 0; i < 5; ++i)
+    masses.insert(doc["history"][i]["design"]["link.mass_kg"].get<double>());
+  EXPECT_EQ(masses, (std::set<double>{9.5, 18.5, 27.5, 36.5, 45.5}));
+  EXPECT_EQ(doc["history"].size(), 10u) << "then the polish spends the rest";
 }
 
 TEST_F(OptimiseTest, ABandReducedByItsWorstCaseHasItsOptimumWhereTheEndsAgree) {
