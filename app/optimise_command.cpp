@@ -16,8 +16,10 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "cancel_on_signal.hpp"
 #include "commands.hpp"
@@ -25,6 +27,7 @@
 #include "progress.hpp"
 #include "results/store.hpp"
 #include "sweeper/optimisation.hpp"
+#include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
 
 namespace granudamp::cli {
@@ -55,7 +58,8 @@ std::string number_or_dash(const json& value) {
 class OptimisationProgressLine {
  public:
   OptimisationProgressLine(std::string name, std::string quantity)
-      : name_(std::move(name)), quantity_(std::move(quantity)),
+      : name_(std::move(name)),
+        quantity_(std::move(quantity)),
         terminal_(isatty(fileno(stderr)) == 1) {}
   ~OptimisationProgressLine() {
     if (line_open_) std::fputc('\n', stderr);
@@ -68,13 +72,15 @@ class OptimisationProgressLine {
     const bool over = p.done;
     if (!terminal_ && !over && now - last_line_ < std::chrono::seconds(5)) return;
     last_line_ = now;
-    const std::string best =
-        p.best_objective ? "best " + quantity_ + " " + number(*p.best_objective) : "no feasible design yet";
+    const std::string best = p.best_objective
+                                 ? "best " + quantity_ + " " + number(*p.best_objective)
+                                 : "no feasible design yet";
     const std::string replayed =
         p.replayed > 0 ? " (" + std::to_string(p.replayed) + " from the store)" : "";
     char line[512];
-    std::snprintf(line, sizeof line, "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed",
-                  name_.c_str(), p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
+    std::snprintf(line, sizeof line,
+                  "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed", name_.c_str(),
+                  p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
                   format_duration(p.elapsed_s).c_str());
     if (terminal_) {
       std::fprintf(stderr, "\r%s\033[K", line);
@@ -96,33 +102,46 @@ class OptimisationProgressLine {
 // history as a table.
 void print_text(const json& doc, std::ostream& out) {
   const std::string quantity = doc["quantity"];
-  out << "optimisation " << doc["name"].get<std::string>() << " (id " << doc["id"] << "): "
-      << doc["status"].get<std::string>() << ", " << doc["evaluations"] << " of "
+  out << "optimisation " << doc["name"].get<std::string>() << " (id " << doc["id"]
+      << "): " << doc["status"].get<std::string>() << ", " << doc["evaluations"] << " of "
       << doc["max_evaluations"] << " evaluations, algorithm " << doc["algorithm"].get<std::string>()
       << ", " << doc["goal"].get<std::string>() << " " << quantity << "\n\n";
-  out << "evaluation";
   const json& history = doc["history"];
   std::vector<std::string> paths;
   if (!history.empty()) {
     for (const auto& [path, value] : history.front()["design"].items()) paths.push_back(path);
   }
-  for (const std::string& path : paths) out << "  " << path;
-  out << "  " << quantity << "  scatter  feasible  best_so_far\n";
-  for (const json& row : history) {
-    out << row["evaluation"];
-    for (const std::string& path : paths) out << "  " << number_or_dash(row["design"][path]);
-    out << "  " << number_or_dash(row["objective"]) << "  " << number_or_dash(row["scatter"])
-        << "  " << (row["feasible"].get<bool>() ? "yes" : "no") << "  "
-        << number_or_dash(row["best_so_far"]);
-    if (row.contains("error")) out << "  error: " << row["error"].get<std::string>();
-    out << "\n";
+  sweeper::Table table;
+  table.columns = {"evaluation"};
+  table.columns.insert(table.columns.end(), paths.begin(), paths.end());
+  for (const char* column : {"scatter", "feasible", "best_so_far", "sweep_id", "error"}) {
+    table.columns.emplace_back(column);
   }
+  table.columns.insert(table.columns.begin() + 1 + static_cast<long>(paths.size()), quantity);
+  const auto cell = [](const json& value) -> std::optional<std::string> {
+    if (value.is_null()) return std::nullopt;
+    if (value.is_string()) return value.get<std::string>();
+    return value.dump();
+  };
+  for (const json& row : history) {
+    std::vector<std::optional<std::string>> cells = {cell(row["evaluation"])};
+    for (const std::string& path : paths) cells.push_back(cell(row["design"][path]));
+    cells.push_back(cell(row["objective"]));
+    cells.push_back(cell(row["scatter"]));
+    cells.emplace_back(row["feasible"].get<bool>() ? "yes" : "no");
+    cells.push_back(cell(row["best_so_far"]));
+    cells.push_back(cell(row["sweep_id"]));
+    cells.push_back(row.contains("error") ? cell(row["error"]) : std::nullopt);
+    table.rows.push_back(std::move(cells));
+  }
+  out << sweeper::to_text(table);
   out << "\n";
   if (doc["best"].is_null()) {
     out << "no feasible design was found\n";
   } else {
     const json& best = doc["best"];
-    out << "best design (evaluation " << best["evaluation"] << ", sweep " << best["sweep_id"] << "):\n";
+    out << "best design (evaluation " << best["evaluation"] << ", sweep " << best["sweep_id"]
+        << "):\n";
     for (const auto& [path, value] : best["design"].items()) {
       out << "  " << path << " = " << number_or_dash(value) << "\n";
     }
@@ -131,9 +150,9 @@ void print_text(const json& doc, std::ostream& out) {
     const json& base = doc["base"];
     if (!base.is_null() && base["objective"].is_number() && best["objective"].is_number()) {
       const double change = best["objective"].get<double>() - base["objective"].get<double>();
-      out << "base scene as given (constraints not applied): " << quantity << " = " << number(base["objective"].get<double>())
-          << " +- " << number_or_dash(base["scatter"]) << "; the best design is "
-          << (change >= 0 ? "+" : "") << number(change) << " from it\n";
+      out << "base scene as given (constraints not applied): " << quantity << " = "
+          << number(base["objective"].get<double>()) << " +- " << number_or_dash(base["scatter"])
+          << "; the best design is " << (change >= 0 ? "+" : "") << number(change) << " from it\n";
     } else if (!base.is_null() && base.contains("error")) {
       out << "base scene: failed: " << base["error"].get<std::string>() << "\n";
     }
@@ -165,7 +184,7 @@ int run(const OptimiseArguments& args) {
   settings.workers = args.workers > 0 ? args.workers : std::max(1, cores / args.threads_per_job);
   const std::string db = args.db;
   const sweeper::SweepRunner run_sweep = [db, settings](std::int64_t sweep_id,
-                                                       const std::atomic<bool>& stop) {
+                                                        const std::atomic<bool>& stop) {
     sweeper::RunSettings with_stop = settings;
     with_stop.stop = &stop;
     sweeper::LocalScheduler scheduler;
@@ -175,8 +194,9 @@ int run(const OptimiseArguments& args) {
   sweeper::OptimisationEnd end;
   {
     OptimisationProgressLine line(optimisation.name, optimisation.objective.quantity);
-    end = sweeper::run_optimisation(db, id, run_sweep, cancel.flag(),
-                                    [&line](const sweeper::OptimisationProgress& p) { line.report(p); });
+    end = sweeper::run_optimisation(
+        db, id, run_sweep, cancel.flag(),
+        [&line](const sweeper::OptimisationProgress& p) { line.report(p); });
   }
   if (end == sweeper::OptimisationEnd::stopped) {
     const int signal = CancelOnSignal::signal_received();

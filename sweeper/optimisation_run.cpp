@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <thread>
 
 #include "results/digest.hpp"
@@ -149,7 +150,8 @@ class OptimisationRun {
 
   // ---- design space: each variable as u in [0, 1] (linear, or linear in its log) -----
   static double to_unit(const DesignVariable& v, double x) {
-    if (v.scale == Scale::log) return (std::log(x) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower));
+    if (v.scale == Scale::log)
+      return (std::log(x) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower));
     return (x - v.lower) / (v.upper - v.lower);
   }
   // Rounded to 12 significant digits, as sweep ranges are: the design reads as it prints
@@ -176,11 +178,13 @@ class OptimisationRun {
   std::vector<std::vector<double>> grid_points() {
     const std::size_t d = opt_.variables.size();
     const int half = std::max(1, opt_.max_evaluations / 2);
-    int n = std::max(2, static_cast<int>(std::floor(std::pow(half, 1.0 / static_cast<double>(d)) + 1e-9)));
+    int n = std::max(
+        2, static_cast<int>(std::floor(std::pow(half, 1.0 / static_cast<double>(d)) + 1e-9)));
     std::vector<std::vector<double>> points;
     if (std::pow(n, static_cast<double>(d)) <= half) {
       grid_per_axis_ = n;
-      const std::size_t count = static_cast<std::size_t>(std::llround(std::pow(n, static_cast<double>(d))));
+      const std::size_t count =
+          static_cast<std::size_t>(std::llround(std::pow(n, static_cast<double>(d))));
       for (std::size_t p = 0; p < count; ++p) {
         std::vector<double> u(d);
         std::size_t rest = p;
@@ -192,13 +196,20 @@ class OptimisationRun {
       }
       return points;
     }
+    // Point k takes level (k g_a mod m) of variable a, with generators g_a coprime to m so
+    // that each variable runs through all m levels.
     const int m = half;
     grid_per_axis_ = m;
-    static constexpr int kPrimes[] = {1, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53};
+    // (More variables than such numbers below m take them again in turn.)
+    std::vector<int> coprime;
+    for (int g = 1; g <= m; ++g) {
+      if (std::gcd(g, m) == 1) coprime.push_back(g);
+    }
     for (int k = 0; k < m; ++k) {
       std::vector<double> u(d);
       for (std::size_t a = 0; a < d; ++a) {
-        u[a] = (static_cast<double>((k * kPrimes[a % 16]) % m) + 0.5) / m;
+        const int g = coprime[a % coprime.size()];
+        u[a] = (static_cast<double>((k * g) % m) + 0.5) / m;
       }
       points.push_back(std::move(u));
     }
@@ -272,8 +283,8 @@ class OptimisationRun {
         point.set.push_back(design_override(opt_.variables[i], designs[p][i]));
       }
       if (opt_.objective.band) {
-        point.axes.push_back(
-            {"excitation.frequency_Hz", "/excitation/frequency_Hz", band_frequencies(*opt_.objective.band)});
+        point.axes.push_back({"excitation.frequency_Hz", "/excitation/frequency_Hz",
+                              band_frequencies(*opt_.objective.band)});
       }
       point.repeats = opt_.repeats;
       const std::size_t begin = records.size();
@@ -325,11 +336,11 @@ class OptimisationRun {
           if (static_cast<std::size_t>(j.index) == index) job = &j;
         }
         if (job == nullptr || job->status != results::JobStatus::succeeded) {
-          e.error = job == nullptr ? "a job of the evaluation is missing"
-                    : job->status == results::JobStatus::failed
-                        ? "job " + std::to_string(job->job_id) + " failed: " + job->error
-                        : "job " + std::to_string(job->job_id) + " is " +
-                              results::to_string(job->status);
+          e.error =
+              job == nullptr ? "a job of the evaluation is missing"
+              : job->status == results::JobStatus::failed
+                  ? "job " + std::to_string(job->job_id) + " failed: " + job->error
+                  : "job " + std::to_string(job->job_id) + " is " + results::to_string(job->status);
           return;
         }
         for (std::size_t q = 0; q < quantities.size(); ++q) {
@@ -418,7 +429,8 @@ class OptimisationRun {
 
   // The base scene (stored once, not counted), then `first` (numbered from 1), together.
   void evaluate_base_and(std::vector<std::vector<double>> first) {
-    first.resize(std::min<std::size_t>(first.size(), static_cast<std::size_t>(opt_.max_evaluations)));
+    first.resize(
+        std::min<std::size_t>(first.size(), static_cast<std::size_t>(opt_.max_evaluations)));
     const std::optional<results::OptimisationRecord> stored = store_.optimisation(id_);
     const bool need_base = !stored || stored->base_json.empty();
     std::vector<std::vector<double>> to_run;
@@ -486,8 +498,8 @@ class OptimisationRun {
     std::optional<Evaluation> e = replay(number, design);
     const bool was_stored = e.has_value();
     if (!e) {
-      e = evaluate_batch({design}, "optimisation " + opt_.name + ": evaluation " +
-                                       std::to_string(number))
+      e = evaluate_batch({design},
+                         "optimisation " + opt_.name + ": evaluation " + std::to_string(number))
               .front();
     }
     record(*e, number, was_stored, unit);
@@ -499,7 +511,8 @@ class OptimisationRun {
   // worst + max(1, worst - best) (+ the relative violation), so it is never the best and
   // the algorithm turns away from it.
   double nlopt_value(const Evaluation& e, bool algorithm_takes_constraints) const {
-    const double barrier = worst_ ? *worst_ + std::max(1.0, *worst_ - best_any_.value_or(*worst_)) : 1e6;
+    const double barrier =
+        worst_ ? *worst_ + std::max(1.0, *worst_ - best_any_.value_or(*worst_)) : 1e6;
     if (!e.objective) return barrier;
     if (e.feasible || algorithm_takes_constraints) return minimised(*e.objective);
     double total = 0;
@@ -673,6 +686,19 @@ class Watcher {
 };
 
 }  // namespace
+
+SweepRunner wait_for_pool(std::string db_path) {
+  return [db_path = std::move(db_path)](std::int64_t sweep_id, const std::atomic<bool>& stop) {
+    results::Store store(db_path);
+    while (!stop.load()) {
+      const results::SweepCounts counts = store.counts(sweep_id);
+      if (counts.queued + counts.running == 0) return RunEnd::finished;
+      if (store.sweep_cancelled(sweep_id)) return RunEnd::cancelled;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return RunEnd::stopped;
+  };
+}
 
 OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimisation_id,
                                  const SweepRunner& run_sweep, const std::atomic<bool>* stop,

@@ -18,6 +18,7 @@
 #include <future>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -98,13 +99,35 @@ sweeper::SweepRunner local_pool(const std::string& db, int workers) {
   };
 }
 
+// A tiny DEM damper: four 6 mm granules of the quick scene, very short runs (about 0.5 s
+// a job), two variables.
+json tiny_dem_optimisation(const std::string& name, const std::string& algorithm, double duration_s,
+                           int budget) {
+  return {{"name", name},
+          {"scene", kQuick.string()},
+          {"set",
+           {{"granules.count", 4},
+            {"numerics.duration_s", duration_s},
+            {"numerics.settle_max_s", 0.005},
+            {"numerics.steady_state_cycles", 2}}},
+          {"variables",
+           {{{"path", "granules.friction_wall"}, {"lower", 0.1}, {"upper", 0.6}},
+            {{"path", "excitation.acceleration_m_s2"},
+             {"lower", 0.5},
+             {"upper", 4},
+             {"scale", "log"}}}},
+          {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
+          {"algorithm", algorithm},
+          {"max_evaluations", budget}};
+}
+
 class OptimiseTest : public granudamp::testing::TempDirTest {
  protected:
   OptimiseTest() : TempDirTest("granudamp_optimise_", "results.sqlite") {}
 
   // Queues and runs `description` in this process; returns the stored document.
-  json optimise(const json& description, sweeper::OptimisationEnd expected_end =
-                                             sweeper::OptimisationEnd::succeeded) {
+  json optimise(const json& description,
+                sweeper::OptimisationEnd expected_end = sweeper::OptimisationEnd::succeeded) {
     const sweeper::Optimisation opt = sweeper::parse_optimisation(description.dump(), dir_);
     Store store(db_);
     const std::int64_t id = sweeper::queue_optimisation(store, opt);
@@ -247,6 +270,107 @@ TEST_F(OptimiseTest, AConstraintOnAResultMovesTheOptimumToWhereItBinds) {
   }
 }
 
+TEST_F(OptimiseTest, AConstraintOnADerivedSceneValueIsCheckedOnTheResult) {
+  // The scene gives the acceleration; its displacement amplitude a / w^2 is derived, and
+  // the result reports it (excitation_amplitude_m). The link's amplitude grows with the
+  // excitation, so a cap on the excitation's amplitude binds: the best acceleration is
+  // cap x w^2 = 2 m/s^2.
+  const double cap_m = 2.0 / (kOmega_rad_s * kOmega_rad_s);
+  json description = bare_link_optimisation("default", 40);
+  description["variables"] = {
+      {{"path", "excitation.acceleration_m_s2"}, {"lower", 0.5}, {"upper", 4}}};
+  description["objective"] = {{"quantity", "link_amplitude_m"}, {"goal", "maximise"}};
+  description["constraints"] = {{{"path", "excitation.amplitude_m"}, {"max", cap_m}}};
+  const sweeper::Optimisation opt = sweeper::parse_optimisation(description.dump(), dir_);
+  ASSERT_EQ(opt.constraints.size(), 1u);
+  EXPECT_EQ(opt.constraints[0].quantity, "excitation_amplitude_m");
+  const json doc = optimise(description);
+  ASSERT_FALSE(doc["best"].is_null()) << doc.dump();
+  // 0.5 % of the answer: COBYLA ends on the boundary to within its tolerances.
+  EXPECT_NEAR(doc["best"]["design"]["excitation.acceleration_m_s2"].get<double>(), 2.0, 0.01);
+  EXPECT_LE(doc["best"]["constraints"]["excitation_amplitude_m"].get<double>(), cap_m * (1 + 1e-6));
+}
+
+TEST_F(OptimiseTest, WithMoreVariablesThanTheBudgetGridsTheFirstPhaseIsALatinHypercube) {
+  // Three variables and a budget of 10: a 2 x 2 x 2 grid is more than half the budget, so
+  // the default lays out 5 points in which every variable takes each of 5 levels once.
+  json description = bare_link_optimisation("default", 10);
+  description["variables"] = {
+      {{"path", "link.mass_kg"}, {"lower", 5}, {"upper", 50}},
+      {{"path", "link.stiffness_N_per_m"}, {"lower", 1e7}, {"upper", 1e8}, {"scale", "log"}},
+      {{"path", "link.damping_Ns_per_m"}, {"lower", 1e3}, {"upper", 1e4}}};
+  const json doc = optimise(description);
+  ASSERT_GE(doc["history"].size(), 5u);
+  for (const char* path : {"link.mass_kg", "link.stiffness_N_per_m", "link.damping_Ns_per_m"}) {
+    std::set<double> levels;
+    for (std::size_t i = 0; i < 5; ++i)
+      levels.insert(doc["history"][i]["design"][path].get<double>());
+    EXPECT_EQ(levels.size(), 5u) << path;
+  }
+  // The grid's cell centres of [5, 50]: 9.5, 18.5, ..., 45.5 kg (12 digits).
+  std::set<double> masses;
+  for (std::size_t i = 0; i < 5; ++i)
+    masses.insert(doc["history"][i]["design"]["link.mass_kg"].get<double>());
+  EXPECT_EQ(masses, (std::set<double>{9.5, 18.5, 27.5, 36.5, 45.5}));
+  EXPECT_EQ(doc["history"].size(), 10u) << "then the polish spends the rest";
+}
+
+TEST_F(OptimiseTest, ABandReducedByItsWorstCaseHasItsOptimumWhereTheEndsAgree) {
+  // Maximise the lowest T over 220, 230 and 240 Hz: the ends are the lowest, and the best
+  // mass is where T(m, 220 Hz) = T(m, 240 Hz), between their resonant masses k / w^2
+  // (19.7 and 16.5 kg). Found here by bisection on the closed form (c = 4.8e3 N s/m, the
+  // default link damping).
+  const auto transmissibility = [](double m_kg, double f_Hz) {
+    const double k = kLinkStiffness_N_per_m, c = 4.8e3, w = 2 * std::numbers::pi * f_Hz;
+    return std::hypot(k, c * w) / std::hypot(k - m_kg * w * w, c * w);
+  };
+  double lo = 16.0, hi = 20.0;  // T(220) - T(240) < 0 at lo, > 0 at hi
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (transmissibility(mid, 220) < transmissibility(mid, 240) ? lo : hi) = mid;
+  }
+  json description = bare_link_optimisation("default", 60);
+  description["objective"]["band"] = {{"start", 220}, {"stop", 240}, {"num", 3}};
+  description["objective"]["reduce"] = "min";
+  const json doc = optimise(description);
+  ASSERT_FALSE(doc["best"].is_null()) << doc.dump();
+  EXPECT_NEAR(doc["best"]["design"]["link.mass_kg"].get<double>(), lo, 0.1);
+  // The objective is the band's minimum: 20 log10 T at the optimum, within the 0.1 kg.
+  EXPECT_NEAR(doc["best"]["objective"].get<double>(), 20 * std::log10(transmissibility(lo, 220)),
+              0.05);
+  Store store(db_);
+  const auto jobs = store.jobs(doc["best"]["sweep_id"].get<std::int64_t>());
+  EXPECT_EQ(jobs.size(), 3u) << "one job per band frequency";
+}
+
+TEST_F(OptimiseTest, TheObjectiveIsTheMeanOverTheRepeatsAndTheScatterTheirDeviation) {
+  // Random packing: the seed changes the bed, so two repeats differ.
+  json description = tiny_dem_optimisation("repeats", "LN_SBPLX", 0.02, 1);
+  description["set"]["granules.packing"] = "random";
+  description["repeats"] = 2;
+  const json doc = optimise(description);
+  ASSERT_EQ(doc["history"].size(), 1u);
+  const json& row = doc["history"][0];
+  Store store(db_);
+  const auto jobs = store.jobs(row["sweep_id"].get<std::int64_t>());
+  ASSERT_EQ(jobs.size(), 2u);
+  EXPECT_EQ(jobs[0].repeat, 0);
+  EXPECT_EQ(jobs[1].repeat, 1);
+  const double a = store.result_scalar(jobs[0].job_id, "damping_effect_dB").value();
+  const double b = store.result_scalar(jobs[1].job_id, "damping_effect_dB").value();
+  EXPECT_NE(a, b) << "the seeds gave different beds";
+  // Mean and sample standard deviation of two values; rounding only.
+  EXPECT_NEAR(row["objective"].get<double>(), 0.5 * (a + b), 1e-12);
+  EXPECT_NEAR(row["scatter"].get<double>(), std::abs(a - b) / std::sqrt(2.0), 1e-12);
+  // The same seeds at every design point: the base scene's jobs use seeds s and s + 1 too.
+  const auto base_jobs = store.jobs(doc["base"]["sweep_id"].get<std::int64_t>());
+  ASSERT_EQ(base_jobs.size(), 2u);
+  for (std::size_t r = 0; r < 2; ++r) {
+    EXPECT_EQ(json::parse(base_jobs[r].scene_json)["numerics"]["seed"],
+              json::parse(jobs[r].scene_json)["numerics"]["seed"]);
+  }
+}
+
 // ---------------------------------------------------------------------------------------
 // The stored history and reuse.
 
@@ -273,6 +397,11 @@ TEST_F(OptimiseTest, EveryEvaluationIsStoredAndTheNormalFormReadsBackTheSame) {
   // The base scene (link.mass_kg = 18 kg, the default) is evaluated beside the history.
   EXPECT_EQ(doc["base"]["design"]["link.mass_kg"], 18.0);
   EXPECT_EQ(store.optimisations_after(0, 10).size(), 1u);
+  // A listing's row: the same figures without the history.
+  const json row = json::parse(sweeper::optimisation_json(store, doc["id"], false));
+  EXPECT_FALSE(row.contains("history"));
+  EXPECT_EQ(row["evaluations"], doc["evaluations"]);
+  EXPECT_EQ(row["best"], doc["best"]);
 }
 
 TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReusesEveryJob) {
@@ -300,30 +429,42 @@ TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReuses
   }
 }
 
-// ---------------------------------------------------------------------------------------
-// (c) A tiny DEM damper: four 6 mm granules, very short runs (about 0.5 s a job).
-
-json tiny_dem_optimisation(const std::string& name, const std::string& algorithm,
-                           double duration_s, int budget) {
-  return {{"name", name},
-          {"scene", kQuick.string()},
-          {"set",
-           {{"granules.count", 4},
-            {"numerics.duration_s", duration_s},
-            {"numerics.settle_max_s", 0.005},
-            {"numerics.steady_state_cycles", 2}}},
-          {"variables",
-           {{{"path", "granules.friction_wall"}, {"lower", 0.1}, {"upper", 0.6}},
-            {{"path", "excitation.acceleration_m_s2"}, {"lower", 0.5}, {"upper", 4}, {"scale", "log"}}}},
-          {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
-          {"algorithm", algorithm},
-          {"max_evaluations", budget}};
+TEST_F(OptimiseTest, AServersPoolRunsTheEvaluationsWhileTheRunnerWaits) {
+  // The HTTP server's arrangement: one pool for every sweep, waiting for work, and
+  // optimisations whose runner only waits for their sweeps.
+  std::atomic<bool> stop_pool{false};
+  std::thread pool([&] {
+    sweeper::RunSettings settings;
+    settings.workers = 2;
+    settings.wait_for_work = true;
+    settings.stop = &stop_pool;
+    sweeper::LocalScheduler().run(db_, 0, settings, {});
+  });
+  const sweeper::Optimisation opt =
+      sweeper::parse_optimisation(bare_link_optimisation("LN_BOBYQA", 40).dump(), dir_);
+  std::int64_t id = 0;
+  {
+    Store store(db_);
+    id = sweeper::queue_optimisation(store, opt);
+  }
+  const sweeper::OptimisationEnd end =
+      sweeper::run_optimisation(db_, id, sweeper::wait_for_pool(db_), nullptr);
+  stop_pool = true;
+  pool.join();
+  EXPECT_EQ(end, sweeper::OptimisationEnd::succeeded);
+  Store store(db_);
+  const json doc = json::parse(sweeper::optimisation_json(store, id));
+  // The tolerance of the closed-form tests above.
+  EXPECT_NEAR(doc["best"]["design"]["link.mass_kg"].get<double>(), kResonantMass_kg, 0.1);
 }
+
+// ---------------------------------------------------------------------------------------
+// (c) The tiny DEM damper: stored, replayed, stopped, killed, cancelled.
 
 TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEngine) {
   const fs::path file = write(tiny_dem_optimisation("tiny", "default", 0.02, 4));
-  const Finished run = granudamp({"optimise", file.string(), "--db", db_, "--workers", "2",
-                                  "--format", "json"});
+  const Finished run =
+      granudamp({"optimise", file.string(), "--db", db_, "--workers", "2", "--format", "json"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json doc = json::parse(run.out);
   ASSERT_EQ(doc["history"].size(), 4u) << "the whole budget of 4 evaluations";
@@ -344,8 +485,10 @@ TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEng
     EXPECT_GE(ran, 4) << "the first run ran the engine";
   }
   // The same optimisation under another name: every evaluation's jobs are reused.
-  const fs::path renamed = write(tiny_dem_optimisation("tiny again", "default", 0.02, 4), "again.json");
-  const Finished replay = granudamp({"optimise", renamed.string(), "--db", db_, "--format", "json"});
+  const fs::path renamed =
+      write(tiny_dem_optimisation("tiny again", "default", 0.02, 4), "again.json");
+  const Finished replay =
+      granudamp({"optimise", renamed.string(), "--db", db_, "--format", "json"});
   ASSERT_EQ(replay.exit_code, 0) << replay.err;
   const json replayed = json::parse(replay.out);
   EXPECT_EQ(replayed["best"]["design"], doc["best"]["design"]);
@@ -365,8 +508,8 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
   const fs::path file = write(tiny_dem_optimisation("resume", "LN_SBPLX", 0.03, 4));
   bool signalled = false;
   Clock::time_point signalled_at;
-  const Finished stopped = granudamp(
-      {"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
+  const Finished stopped =
+      granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
         if (signalled || !fs::exists(db_)) return;
         Store store(db_);
         const auto list = store.optimisations_after(0, 1);
@@ -398,6 +541,116 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
   const json doc = json::parse(resumed.out);
   EXPECT_EQ(doc["history"].size(), 4u);
   EXPECT_EQ(doc["status"], "succeeded");
+  // The stop changed nothing: the same description under another name (a fresh path,
+  // every job reused from the store) evaluates the same designs in the same order.
+  std::int64_t last_job = 0;
+  {
+    Store store(db_);
+    for (const auto& job : store.jobs_after({}, 0, 1000)) last_job = job.job_id;
+  }
+  const fs::path renamed =
+      write(tiny_dem_optimisation("resume, uninterrupted", "LN_SBPLX", 0.03, 4), "renamed.json");
+  const Finished fresh = granudamp({"optimise", renamed.string(), "--db", db_, "--format", "json"});
+  ASSERT_EQ(fresh.exit_code, 0) << fresh.err;
+  const json uninterrupted = json::parse(fresh.out);
+  ASSERT_EQ(uninterrupted["history"].size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(uninterrupted["history"][i]["design"], doc["history"][i]["design"]) << i;
+    EXPECT_EQ(uninterrupted["history"][i]["objective"], doc["history"][i]["objective"]) << i;
+  }
+  Store store(db_);
+  for (const auto& job : store.jobs_after({}, last_job, 1000)) {
+    EXPECT_TRUE(job.reused) << "job " << job.job_id;
+  }
+}
+
+TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
+  const fs::path file = write(tiny_dem_optimisation("kill -9", "LN_SBPLX", 0.03, 4));
+  bool killed = false;
+  const Finished first =
+      granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
+        if (killed || !fs::exists(db_)) return;
+        Store store(db_);
+        const auto list = store.optimisations_after(0, 1);
+        if (list.empty() || store.iterations(list[0].optimisation_id).size() < 2) return;
+        kill(pid, SIGKILL);
+        killed = true;
+      });
+  ASSERT_TRUE(killed) << first.err;
+  EXPECT_EQ(first.exit_code, 128 + SIGKILL);
+  std::size_t stored = 0;
+  {
+    Store store(db_);
+    EXPECT_EQ(store.optimisation(1)->status, "running") << "nobody could say otherwise";
+    stored = store.iterations(1).size();
+  }
+  const Finished resumed = granudamp({"optimise", file.string(), "--db", db_, "--format", "json"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find(std::to_string(stored) + " already stored"), std::string::npos)
+      << resumed.err;
+  const json doc = json::parse(resumed.out);
+  EXPECT_EQ(doc["history"].size(), 4u);
+  EXPECT_EQ(doc["status"], "succeeded");
+  Store store(db_);
+  for (const auto& job : store.jobs_after({}, 0, 1000)) {
+    EXPECT_EQ(job.status, granudamp::results::JobStatus::succeeded)
+        << "job " << job.job_id << ": the killed process's job was requeued and ran";
+  }
+}
+
+TEST_F(OptimiseTest, AFailedEvaluationIsRecordedCountedAndInfeasible) {
+  // A packing file is read when a job runs: its granule (radius 1.5 mm at r = 10 mm) fits
+  // a bore of 23 mm or more, so designs below fail in the engine, not in the checks.
+  const fs::path packing = dir_ / "pack.csv";
+  std::ofstream(packing) << "0.01 0 0.05 0.0015\n";
+  const json description = {
+      {"name", "failing designs"},
+      {"scene",
+       {{"kind", "damper"},
+        {"excitation", {{"acceleration_m_s2", 1}}},
+        {"granules", {{"packing_file", packing.string()}, {"restitution", 0.04}}},
+        {"numerics", {{"duration_s", 0.01}, {"steady_state_cycles", 2}}}}},
+      {"variables", {{{"path", "link.inner_diameter_m"}, {"lower", 0.01}, {"upper", 0.04}}}},
+      {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
+      {"max_evaluations", 6}};
+  const json doc = optimise(description);
+  // The grid's cell centres are 15, 25 and 35 mm: the first fails.
+  int failed = 0;
+  for (const json& row : doc["history"]) {
+    const double bore_m = row["design"]["link.inner_diameter_m"];
+    if (bore_m < 0.023) {
+      ++failed;
+      EXPECT_TRUE(row["objective"].is_null()) << row.dump();
+      EXPECT_FALSE(row["feasible"].get<bool>());
+      EXPECT_NE(row["error"].get<std::string>().find("failed"), std::string::npos) << row.dump();
+    } else {
+      EXPECT_TRUE(row["feasible"].get<bool>()) << row.dump();
+    }
+  }
+  EXPECT_GE(failed, 1);
+  EXPECT_EQ(doc["evaluations"], doc["history"].size()) << "failed ones count";
+  EXPECT_EQ(doc["status"], "succeeded");
+  EXPECT_GE(doc["best"]["design"]["link.inner_diameter_m"].get<double>(), 0.023);
+}
+
+TEST_F(OptimiseTest, TheCommandPrintsTheBestDesignAndTheBaseScene) {
+  const Finished f = granudamp({"optimise", write(bare_link_optimisation("LN_BOBYQA", 40)).string(),
+                                "--db", db_, "--workers", "1"});
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  // 18.0041 kg printed with 6 digits; the tolerance of the tests above.
+  const std::size_t at = f.out.find("link.mass_kg = ");
+  ASSERT_NE(at, std::string::npos) << f.out;
+  EXPECT_NEAR(std::stod(f.out.substr(at + 15)), kResonantMass_kg, 0.1) << f.out;
+  EXPECT_NE(f.out.find("best design (evaluation"), std::string::npos) << f.out;
+  EXPECT_NE(f.out.find("base scene as given"), std::string::npos) << f.out;
+  EXPECT_NE(f.err.find("evaluations, best bare_transmissibility_dB"), std::string::npos) << f.err;
+  // Again: the stored answer, at once.
+  const auto started = Clock::now();
+  const Finished again =
+      granudamp({"optimise", write(bare_link_optimisation("LN_BOBYQA", 40)).string(), "--db", db_});
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(again.out, f.out);
+  EXPECT_LT(Clock::now() - started, 5s) << "answered from the store";
 }
 
 TEST_F(OptimiseTest, CancellingInTheStoreStopsARunningOptimisationWithinASecond) {
@@ -414,7 +667,8 @@ TEST_F(OptimiseTest, CancellingInTheStoreStopsARunningOptimisationWithinASecond)
   });
   Store store(db_);
   const auto deadline = Clock::now() + 60s;
-  while (Clock::now() < deadline && store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty()) {
+  while (Clock::now() < deadline &&
+         store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty()) {
     std::this_thread::sleep_for(20ms);
   }
   ASSERT_FALSE(store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty());
@@ -448,8 +702,8 @@ TEST_F(OptimiseTest, BadDescriptionsAreRefusedWithTheirPointerAndNothingIsStored
   const std::vector<BadCase> cases = {
       {"empty bounds", [](json& d) { d["variables"][0]["upper"] = 5; }, "/variables/0/upper",
        "upper above lower"},
-      {"lower above upper", [](json& d) { d["variables"][0]["lower"] = 60; },
-       "/variables/0/lower", "lower below upper"},
+      {"lower above upper", [](json& d) { d["variables"][0]["lower"] = 60; }, "/variables/0/lower",
+       "lower below upper"},
       {"unknown path", [](json& d) { d["variables"][0]["path"] = "link.mas_kg"; },
        "/variables/0/path", "mass_kg"},
       {"value the scene refuses", [](json& d) { d["variables"][0]["lower"] = -1; },
@@ -466,7 +720,9 @@ TEST_F(OptimiseTest, BadDescriptionsAreRefusedWithTheirPointerAndNothingIsStored
       {"start outside the bounds", [](json& d) { d["variables"][0]["start"] = 51; },
        "/variables/0/start", "from 5 to 50"},
       {"constraint on an unknown quantity",
-       [](json& d) { d["constraints"] = {{{"path", "damping_efect_dB"}, {"max", 1}}}; },
+       [](json& d) {
+         d["constraints"] = {{{"path", "damping_efect_dB"}, {"max", 1}}};
+       },
        "/constraints/0/path", "damping_effect_dB"},
       {"unknown objective quantity", [](json& d) { d["objective"]["quantity"] = "T_dB"; },
        "/objective/quantity", "transmissibility_dB"},
