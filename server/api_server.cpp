@@ -76,18 +76,8 @@ std::string instance_of(const httplib::Request& req) {
 // one at a time, their evaluations' sweeps run by the pool; until `stop`.
 void run_optimisations(const ServeSettings& settings, const std::atomic<bool>& stop) {
   results::Store store(settings.db);
-  // The server's runner: the pool already takes every sweep's jobs, so wait for this one.
-  const sweeper::SweepRunner wait_for_pool = [&settings](std::int64_t sweep_id,
-                                                         const std::atomic<bool>& halt) {
-    results::Store watcher(settings.db);
-    while (!halt.load()) {
-      const results::SweepCounts c = watcher.counts(sweep_id);
-      if (watcher.sweep_cancelled(sweep_id)) return sweeper::RunEnd::cancelled;
-      if (c.queued + c.running == 0) return sweeper::RunEnd::finished;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return sweeper::RunEnd::stopped;
-  };
+  // The pool already takes every sweep's jobs: an evaluation only waits for its sweep.
+  const sweeper::SweepRunner wait_for_pool = sweeper::wait_for_pool(settings.db);
   std::set<std::int64_t> ended_here;  // each is run once per process at most
   while (!stop.load()) {
     std::optional<std::int64_t> next;
