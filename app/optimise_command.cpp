@@ -67,21 +67,41 @@ class OptimisationProgressLine {
   OptimisationProgressLine(const OptimisationProgressLine&) = delete;
   OptimisationProgressLine& operator=(const OptimisationProgressLine&) = delete;
 
+  // After each evaluation.
   void report(const sweeper::OptimisationProgress& p) {
+    last_ = p;
+    jobs_.reset();
+    print(p.done);
+  }
+  // While an evaluation's sweep runs (about twice a second): its jobs.
+  void report_jobs(const sweeper::SweepProgress& p) {
+    jobs_ = p;
+    print(false);
+  }
+
+ private:
+  void print(bool over) {
     const auto now = std::chrono::steady_clock::now();
-    const bool over = p.done;
     if (!terminal_ && !over && now - last_line_ < std::chrono::seconds(5)) return;
     last_line_ = now;
+    const sweeper::OptimisationProgress& p = last_;
     const std::string best = p.best_objective
                                  ? "best " + quantity_ + " " + number(*p.best_objective)
                                  : "no feasible design yet";
     const std::string replayed =
         p.replayed > 0 ? " (" + std::to_string(p.replayed) + " from the store)" : "";
+    std::string running;
+    if (jobs_) {
+      const results::SweepCounts& c = jobs_->counts;
+      running = "; evaluating: " + std::to_string(c.succeeded + c.failed + c.cancelled) + "/" +
+                std::to_string(c.total()) + " jobs done";
+    }
+    const double elapsed_s = std::chrono::duration<double>(now - started_).count();
     char line[512];
     std::snprintf(line, sizeof line,
-                  "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed", name_.c_str(),
-                  p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
-                  format_duration(p.elapsed_s).c_str());
+                  "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed%s",
+                  name_.c_str(), p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
+                  format_duration(elapsed_s).c_str(), running.c_str());
     if (terminal_) {
       std::fprintf(stderr, "\r%s\033[K", line);
       line_open_ = true;
@@ -91,11 +111,13 @@ class OptimisationProgressLine {
     std::fflush(stderr);
   }
 
- private:
   std::string name_, quantity_;
   bool terminal_;
   bool line_open_ = false;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   std::chrono::steady_clock::time_point last_line_{};
+  sweeper::OptimisationProgress last_;
+  std::optional<sweeper::SweepProgress> jobs_;
 };
 
 // The end of a run as text: the best design, its objective and the base scene's, and the
@@ -183,17 +205,19 @@ int run(const OptimiseArguments& args) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   settings.workers = args.workers > 0 ? args.workers : std::max(1, cores / args.threads_per_job);
   const std::string db = args.db;
-  const sweeper::SweepRunner run_sweep = [db, settings](std::int64_t sweep_id,
-                                                        const std::atomic<bool>& stop) {
-    sweeper::RunSettings with_stop = settings;
-    with_stop.stop = &stop;
-    sweeper::LocalScheduler scheduler;
-    return scheduler.run(db, sweep_id, with_stop, {});
-  };
   const CancelOnSignal cancel;
   sweeper::OptimisationEnd end;
   {
     OptimisationProgressLine line(optimisation.name, optimisation.objective.quantity);
+    line.report({0, optimisation.max_evaluations, std::nullopt, 0, 0, false});
+    const sweeper::SweepRunner run_sweep = [&db, &settings, &line](std::int64_t sweep_id,
+                                                                   const std::atomic<bool>& stop) {
+      sweeper::RunSettings with_stop = settings;
+      with_stop.stop = &stop;
+      return sweeper::LocalScheduler().run(
+          db, sweep_id, with_stop,
+          [&line](const sweeper::SweepProgress& p) { line.report_jobs(p); });
+    };
     end = sweeper::run_optimisation(
         db, id, run_sweep, cancel.flag(),
         [&line](const sweeper::OptimisationProgress& p) { line.report(p); });
