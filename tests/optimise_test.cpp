@@ -291,6 +291,29 @@ TEST_F(OptimiseTest, AConstraintOnADerivedSceneValueIsCheckedOnTheResult) {
   EXPECT_LE(doc["best"]["constraints"]["excitation_amplitude_m"].get<double>(), cap_m * (1 + 1e-6));
 }
 
+TEST_F(OptimiseTest, TheWallTimeLimitEndsTheRunWithTheBestSoFar) {
+  // Evaluations made slow (0.1 s each) and a limit of 0.5 s: about 5 of the 100 budgeted.
+  json description = bare_link_optimisation("LN_SBPLX", 100);
+  description["max_wall_time_s"] = 0.5;
+  const sweeper::Optimisation opt = sweeper::parse_optimisation(description.dump(), dir_);
+  Store store(db_);
+  const std::int64_t id = sweeper::queue_optimisation(store, opt);
+  const std::string db = db_;
+  const sweeper::SweepRunner slow = [db](std::int64_t sweep_id, const std::atomic<bool>& stop) {
+    std::this_thread::sleep_for(100ms);
+    return run_in_this_thread(db, sweep_id, stop);
+  };
+  const auto started = Clock::now();
+  EXPECT_EQ(sweeper::run_optimisation(db_, id, slow, nullptr), sweeper::OptimisationEnd::succeeded);
+  // The limit, plus the base scene's and the last started evaluation (0.1 s each), plus
+  // margin for a loaded machine.
+  EXPECT_LT(Clock::now() - started, 2s);
+  const json doc = json::parse(sweeper::optimisation_json(store, id));
+  EXPECT_GE(doc["evaluations"].get<int>(), 2);
+  EXPECT_LE(doc["evaluations"].get<int>(), 6);
+  EXPECT_FALSE(doc["best"].is_null());
+}
+
 TEST_F(OptimiseTest, WithMoreVariablesThanTheBudgetGridsTheFirstPhaseIsALatinHypercube) {
   // Three variables and a budget of 10: a 2 x 2 x 2 grid is more than half the budget, so
   // the default lays out 5 points in which every variable takes each of 5 levels once.
