@@ -6,8 +6,8 @@
 
 Left: the objective of every evaluation (filled: feasible, hollow red: infeasible or
 failed), the best so far as a step line, the base scene as a dashed line. Right, for two
-design variables: the evaluated designs in the plane of the two, numbered in order, the
-best one circled. Plain SVG, no plotting library.
+design variables: the evaluated designs in the plane of the two, numbered in order (where the
+numbers would not overlap), the best one circled. Plain SVG, no plotting library.
 """
 import json
 import math
@@ -117,11 +117,15 @@ def main(source, target):
         q = Panel(580, 50, 340, 260, min(xs), max(xs), min(ys), max(ys))
         svg += q.axes(paths[0], paths[1])
         best = doc["best"]["evaluation"] if doc.get("best") else None
+        labelled = []  # label positions so far: a label that would overlap one is left out
         for r, X0, Y0 in zip(history, xs, ys):
             X, Y = q.x(X0), q.y(Y0)
             colour = "#1f77b4" if r["feasible"] else "#d62728"
             svg.append(f'<circle cx="{X:.1f}" cy="{Y:.1f}" r="3" fill="{colour}"/>')
-            svg.append(f'<text x="{X + 5:.1f}" y="{Y - 4:.1f}" font-size="10">{r["evaluation"]}</text>')
+            if all(abs(X - a) > 14 or abs(Y - b) > 10 for a, b in labelled):
+                svg.append(f'<text x="{X + 5:.1f}" y="{Y - 4:.1f}" font-size="10">'
+                           f'{r["evaluation"]}</text>')
+                labelled.append((X, Y))
             if r["evaluation"] == best:
                 svg.append(f'<circle cx="{X:.1f}" cy="{Y:.1f}" r="8" fill="none" stroke="black"/>')
         svg.append(f'<text x="{q.x0}" y="{q.y0 - 8}">designs in order (circled: the best)</text>')
