@@ -129,10 +129,8 @@ void print_text(const json& doc, std::ostream& out) {
       << doc["max_evaluations"] << " evaluations, algorithm " << doc["algorithm"].get<std::string>()
       << ", " << doc["goal"].get<std::string>() << " " << quantity << "\n\n";
   const json& history = doc["history"];
-  std::vector<std::string> paths;
-  if (!history.empty()) {
-    for (const auto& [path, value] : history.front()["design"].items()) paths.push_back(path);
-  }
+  std::vector<std::string> paths;  // in the description's order
+  for (const json& variable : doc["variables"]) paths.push_back(variable["path"]);
   sweeper::Table table;
   table.columns = {"evaluation"};
   table.columns.insert(table.columns.end(), paths.begin(), paths.end());
@@ -164,8 +162,8 @@ void print_text(const json& doc, std::ostream& out) {
     const json& best = doc["best"];
     out << "best design (evaluation " << best["evaluation"] << ", sweep " << best["sweep_id"]
         << "):\n";
-    for (const auto& [path, value] : best["design"].items()) {
-      out << "  " << path << " = " << number_or_dash(value) << "\n";
+    for (const std::string& path : paths) {
+      out << "  " << path << " = " << number_or_dash(best["design"][path]) << "\n";
     }
     out << "  " << quantity << " = " << number_or_dash(best["objective"]) << " +- "
         << number_or_dash(best["scatter"]) << " (standard deviation over the repeats)\n";

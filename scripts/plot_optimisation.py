@@ -77,7 +77,10 @@ def main(source, target):
     base = doc["base"]["objective"] if doc.get("base") and doc["base"].get("objective") is not None else None
     lo = min(values + ([base] if base is not None else []))
     hi = max(values + ([base] if base is not None else []))
-    paths = list(history[0]["design"].keys()) if history else []
+    if "variables" in doc:
+        paths = [v["path"] for v in doc["variables"]]  # the description's order
+    else:
+        paths = list(history[0]["design"].keys()) if history else []
     two = len(paths) == 2
     width = 960 if two else 520
     svg = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="380" '

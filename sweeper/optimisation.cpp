@@ -423,6 +423,15 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
   const auto optional_number = [](const std::optional<double>& value) {
     return value ? json(*value) : json(nullptr);
   };
+  // The variables in the description's order (a design object's keys are sorted), with
+  // the bounds as written.
+  json variables = json::array();
+  for (const json& v : description["variables"]) {
+    variables.push_back({{"path", v["path"]},
+                         {"lower", v["lower"]},
+                         {"upper", v["upper"]},
+                         {"scale", v.value("scale", "linear")}});
+  }
   json history = json::array();
   json best = nullptr;
   for (const results::IterationRecord& it : store.iterations(optimisation_id)) {
@@ -448,6 +457,7 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
       {"status", record->status},
       {"algorithm", description["algorithm"]},
       {"quantity", description["objective"]["quantity"]},
+      {"variables", variables},
       {"goal", description["objective"]["goal"]},
       {"evaluations", history.size()},
       {"max_evaluations", description["max_evaluations"]},

@@ -133,7 +133,8 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
                                  const OptimisationProgressCallback& progress = {});
 
 // The stored optimisation as one JSON document: {"id", "name", "status", "algorithm",
-// "evaluations", "max_evaluations", "goal", "quantity", "best": {"design", "objective",
+// "evaluations", "max_evaluations", "goal", "quantity", "variables": [{"path", "lower",
+// "upper", "scale"}] (in the description's order), "best": {"design", "objective",
 // "scatter", "evaluation", "sweep_id"} or null, "base": {"objective", "scatter",
 // "constraints", "sweep_id", "error"?} or null, "history": [{"evaluation", "design",
 // "objective", "scatter", "constraints", "feasible", "best_so_far", "sweep_id",
