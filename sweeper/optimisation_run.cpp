@@ -14,6 +14,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <optional>
 #include <thread>
 
 #include "results/digest.hpp"
@@ -647,15 +648,16 @@ class Watcher {
  public:
   Watcher(const std::string& db_path, std::int64_t id, const std::atomic<bool>* stop)
       : thread_([this, db_path, id, stop] {
-          results::Store store(db_path);
+          std::optional<results::Store> store;
           std::unique_lock lock(mutex_);
           while (!done_) {
             if (stop != nullptr && stop->load()) halt = true;
             bool cancelled_now = false;
             try {
-              cancelled_now = store.optimisation_cancelled(id);
+              if (!store) store.emplace(db_path);
+              cancelled_now = store->optimisation_cancelled(id);
             } catch (const std::exception&) {
-              // a busy store: look again next time
+              // a busy or unreadable store: look again next time (the run reports it)
             }
             if (cancelled_now) {
               cancelled = true;
