@@ -85,7 +85,9 @@ void run_optimisations(const ServeSettings& settings, const std::atomic<bool>& s
       const std::vector<results::OptimisationRecord> page = store.optimisations_after(after, 100);
       if (page.empty()) break;
       for (const results::OptimisationRecord& r : page) {
-        if (!r.cancelled && (r.status == "queued" || r.status == "running") &&
+        // A cancelled one still queued or running (cancelled while no process ran it) is
+        // run once too: run_optimisation sees the flag and records the end.
+        if ((r.status == "queued" || r.status == "running") &&
             ended_here.count(r.optimisation_id) == 0) {
           next = r.optimisation_id;
           break;
