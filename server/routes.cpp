@@ -172,19 +172,7 @@ std::vector<FieldError> field_errors(const Error& e) {
 
 void validate_against(const std::string& name, const json& doc, const std::string& at,
                       const std::string& what) {
-  static std::mutex mutex;
-  static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
-  const std::string file = io::schema_dir() + "/" + name + ".schema.json";
-  const jsonschema::Validator* validator = nullptr;
-  {
-    const std::lock_guard lock(mutex);
-    std::unique_ptr<const jsonschema::Validator>& slot = loaded[file];
-    if (!slot) {
-      slot = std::make_unique<const jsonschema::Validator>(json::parse(io::read_text(file, "schema")));
-    }
-    validator = slot.get();
-  }
-  const std::vector<jsonschema::Violation> violations = validator->validate(doc);
+  const std::vector<jsonschema::Violation> violations = io::schema_validator(name).validate(doc);
   if (violations.empty()) return;
   std::vector<FieldError> errors;
   std::string detail;

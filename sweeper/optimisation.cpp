@@ -22,27 +22,6 @@ namespace {
 
 using nlohmann::json;
 
-const jsonschema::Validator& optimisation_validator() {
-  static std::mutex mutex;
-  static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
-  const std::string dir = io::schema_dir();
-  const std::lock_guard lock(mutex);
-  auto& validator = loaded[dir];
-  if (!validator) {
-    const std::filesystem::path file = std::filesystem::path(dir) / "optimisation.schema.json";
-    try {
-      validator = std::make_unique<const jsonschema::Validator>(
-          json::parse(io::read_text(file, "optimisation schema")));
-    } catch (const Error&) {
-      throw;
-    } catch (const std::exception& e) {
-      throw Error("", "optimisation schema " + file.string() + " is unusable: " + e.what() +
-                          " (set GRANUDAMP_SCHEMA_DIR to the directory of "
-                          "optimisation.schema.json)");
-    }
-  }
-  return *validator;
-}
 
 void flatten_names(const json& value, const std::string& name, std::set<std::string>& out) {
   if (value.is_object()) {
@@ -145,13 +124,9 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     throw InvalidDescription("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
                                      " (accepted: a JSON document, RFC 8259)");
   }
-  if (const auto violations = optimisation_validator().validate(doc); !violations.empty()) {
-    std::string message = violations.front().message;
-    for (std::size_t i = 1; i < violations.size(); ++i) {
-      const jsonschema::Violation& v = violations[i];
-      message += "\n" + (v.pointer.empty() ? "(top level)" : v.pointer) + ": " + v.message;
-    }
-    throw InvalidDescription(violations.front().pointer, message);
+  if (const auto violations = io::schema_validator("optimisation").validate(doc);
+      !violations.empty()) {
+    throw InvalidDescription(violations.front().pointer, io::violations_text(violations));
   }
 
   Optimisation opt;

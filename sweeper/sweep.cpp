@@ -29,26 +29,6 @@ using nlohmann::json;
 using io::read_text;
 using io::schema_dir;
 
-const jsonschema::Validator& sweep_validator() {
-  static std::mutex mutex;
-  static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
-  const std::string dir = schema_dir();
-  const std::lock_guard lock(mutex);
-  auto& validator = loaded[dir];
-  if (!validator) {
-    const std::filesystem::path file = std::filesystem::path(dir) / "sweep.schema.json";
-    try {
-      validator = std::make_unique<const jsonschema::Validator>(
-          json::parse(read_text(file, "sweep schema")));
-    } catch (const Error&) {
-      throw;
-    } catch (const std::exception& e) {
-      throw Error("", "sweep schema " + file.string() + " is unusable: " + e.what() +
-                          " (set GRANUDAMP_SCHEMA_DIR to the directory of sweep.schema.json)");
-    }
-  }
-  return *validator;
-}
 
 // ---------------------------------------------------------------------------------------
 // Values
@@ -263,14 +243,8 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       check_axis_form(doc["axes"][i], "/axes/" + std::to_string(i));
     }
   }
-  if (const auto violations = sweep_validator().validate(doc); !violations.empty()) {
-    // One line per violation; Error puts the first one's pointer in front of it.
-    std::string message = violations.front().message;
-    for (std::size_t i = 1; i < violations.size(); ++i) {
-      const jsonschema::Violation& v = violations[i];
-      message += "\n" + (v.pointer.empty() ? "(top level)" : v.pointer) + ": " + v.message;
-    }
-    throw InvalidDescription(violations.front().pointer, message);
+  if (const auto violations = io::schema_validator("sweep").validate(doc); !violations.empty()) {
+    throw InvalidDescription(violations.front().pointer, io::violations_text(violations));
   }
 
   Sweep sweep;

@@ -2,9 +2,14 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "engine/error.hpp"
+#include "jsonschema/validator.hpp"
 
 namespace granudamp::io {
 
@@ -24,6 +29,36 @@ std::string read_text(const std::filesystem::path& file, std::string_view what) 
                         " (accepted: a readable file)");
   }
   return std::move(text).str();
+}
+
+const jsonschema::Validator& schema_validator(const std::string& name) {
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<const jsonschema::Validator>> loaded;
+  const std::filesystem::path file = std::filesystem::path(schema_dir()) / (name + ".schema.json");
+  const std::lock_guard lock(mutex);
+  std::unique_ptr<const jsonschema::Validator>& validator = loaded[file.string()];
+  if (!validator) {
+    try {
+      validator = std::make_unique<const jsonschema::Validator>(
+          nlohmann::json::parse(read_text(file, name + " schema")));
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error("", name + " schema " + file.string() + " is unusable: " + e.what() +
+                          " (set GRANUDAMP_SCHEMA_DIR to the directory of " + name +
+                          ".schema.json)");
+    }
+  }
+  return *validator;
+}
+
+std::string violations_text(const std::vector<jsonschema::Violation>& violations) {
+  std::string message = violations.empty() ? "" : violations.front().message;
+  for (std::size_t i = 1; i < violations.size(); ++i) {
+    const jsonschema::Violation& v = violations[i];
+    message += "\n" + (v.pointer.empty() ? "(top level)" : v.pointer) + ": " + v.message;
+  }
+  return message;
 }
 
 }  // namespace granudamp::io
