@@ -70,6 +70,19 @@ struct Pool {
   std::vector<std::atomic<double>> progress =
       std::vector<std::atomic<double>>(static_cast<std::size_t>(std::max(1, settings.workers)));
   std::atomic<bool> abort{false};  // a worker's store failed: everyone stops
+  // Raised when a worker puts a job down or stops: idle workers and the run's loop look
+  // again at once rather than after their wait (a sweep of short jobs would otherwise
+  // end up to kIdleWait after its last job).
+  std::mutex activity_mutex;
+  std::condition_variable activity;
+  void notify_activity() {
+    { const std::lock_guard lock(activity_mutex); }
+    activity.notify_all();
+  }
+  void wait_for_activity(std::chrono::milliseconds at_most) {
+    std::unique_lock lock(activity_mutex);
+    activity.wait_for(lock, at_most);
+  }
   std::mutex error_mutex;
   std::exception_ptr error;
 
@@ -147,7 +160,7 @@ void work(Pool& pool, int index) {
             break;
           }
         }
-        std::this_thread::sleep_for(kIdleWait);  // others' jobs, or an expiring lease
+        pool.wait_for_activity(kIdleWait);  // others' jobs, or an expiring lease
         continue;
       }
       {
@@ -192,6 +205,7 @@ void work(Pool& pool, int index) {
       }
       // Cancelled otherwise: the sweep was cancelled (the job already is) or the lease
       // went to someone else; either way the job is no longer this worker's.
+      pool.notify_activity();
     }
   } catch (...) {
     const std::lock_guard lock(pool.error_mutex);
@@ -248,11 +262,12 @@ RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
     workers.emplace_back([&pool, &running_workers, i] {
       work(pool, i);
       --running_workers;
+      pool.notify_activity();
     });
   }
   Clock::time_point last_report{};
   while (running_workers.load() > 0) {
-    std::this_thread::sleep_for(kProgressInterval / 10);
+    pool.wait_for_activity(kProgressInterval / 10);
     if (progress && Clock::now() - last_report >= kProgressInterval) {
       last_report = Clock::now();
       try {
