@@ -15,6 +15,7 @@
 #include "engine/io/result_json.hpp"
 #include "engine/simulate.hpp"
 #include "jsonschema/validator.hpp"
+#include "sweeper/description_json.hpp"
 #include "sweeper/optimisation_internal.hpp"
 
 namespace granudamp::sweeper {
@@ -115,19 +116,10 @@ double middle(const DesignVariable& v) {
 
 Optimisation parse_optimisation(std::string_view json_text, const std::filesystem::path& base_dir,
                                 std::string_view origin) {
-  json doc;
-  nlohmann::ordered_json ordered;  // `set` is applied in the order written
-  try {
-    ordered = nlohmann::ordered_json::parse(json_text);
-    doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    throw InvalidDescription("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
-                                     " (accepted: a JSON document, RFC 8259)");
-  }
-  if (const auto violations = io::schema_validator("optimisation").validate(doc);
-      !violations.empty()) {
-    throw InvalidDescription(violations.front().pointer, io::violations_text(violations));
-  }
+  const DescriptionJson parsed = parse_description_json(json_text, origin);
+  const json& doc = parsed.doc;
+  const nlohmann::ordered_json& ordered = parsed.ordered;
+  check_against_schema(doc, "optimisation");
 
   Optimisation opt;
   opt.name = doc["name"];

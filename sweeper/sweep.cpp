@@ -17,6 +17,7 @@
 #include "engine/simulate.hpp"
 #include "jsonschema/validator.hpp"
 #include "results/digest.hpp"
+#include "sweeper/description_json.hpp"
 
 namespace granudamp::sweeper {
 namespace {
@@ -227,25 +228,35 @@ std::string settle_key(const Scene& scene) {
   return job_identity(io::canonical_scene_json(settle_inputs(*damper)));
 }
 
-Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
-                  std::string_view origin) {
-  json doc;
-  nlohmann::ordered_json ordered;  // `set` is applied in the order written
+DescriptionJson parse_description_json(std::string_view json_text, std::string_view origin) {
+  DescriptionJson parsed;
   try {
-    ordered = nlohmann::ordered_json::parse(json_text);
-    doc = json::parse(json_text);
+    parsed.ordered = nlohmann::ordered_json::parse(json_text);
+    parsed.doc = json::parse(json_text);
   } catch (const json::parse_error& e) {
     throw InvalidDescription("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
-                        " (accepted: a JSON document, RFC 8259)");
+                                     " (accepted: a JSON document, RFC 8259)");
   }
+  return parsed;
+}
+
+void check_against_schema(const json& doc, const std::string& schema) {
+  if (const auto violations = io::schema_validator(schema).validate(doc); !violations.empty()) {
+    throw InvalidDescription(violations.front().pointer, io::violations_text(violations));
+  }
+}
+
+Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
+                  std::string_view origin) {
+  const DescriptionJson parsed = parse_description_json(json_text, origin);
+  const json& doc = parsed.doc;
+  const nlohmann::ordered_json& ordered = parsed.ordered;
   if (doc.is_object() && doc.contains("axes") && doc["axes"].is_array()) {
     for (std::size_t i = 0; i < doc["axes"].size(); ++i) {
       check_axis_form(doc["axes"][i], "/axes/" + std::to_string(i));
     }
   }
-  if (const auto violations = io::schema_validator("sweep").validate(doc); !violations.empty()) {
-    throw InvalidDescription(violations.front().pointer, io::violations_text(violations));
-  }
+  check_against_schema(doc, "sweep");
 
   Sweep sweep;
   sweep.name = doc["name"];
