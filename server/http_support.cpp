@@ -18,6 +18,10 @@ std::optional<std::int64_t> positive_integer(const std::string& text) {
 
 }  // namespace
 
+double now_unix_s() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
 json problem_json(const Problem& problem, const std::string& instance) {
   json body = {{"type", "urn:granudamp:problem:" + problem.slug},
                {"title", problem.title},

@@ -4,6 +4,7 @@
 #include <httplib.h>
 
 #include <cstdint>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -45,6 +46,8 @@ class Problem : public std::runtime_error {
   std::string slug, title, detail;
   std::vector<FieldError> errors;
 };
+
+double now_unix_s();
 
 // The problem document for `problem`, answering the request at `instance`.
 json problem_json(const Problem& problem, const std::string& instance);

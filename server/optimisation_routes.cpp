@@ -1,6 +1,5 @@
 // The optimisation endpoints of /v1 (docs/optimise.md): submit, list, follow and cancel
 // design optimisations. The server's optimiser thread runs them (api_server.cpp).
-#include <chrono>
 #include <filesystem>
 
 // Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
@@ -12,10 +11,6 @@
 
 namespace granudamp::server {
 namespace {
-
-double now_unix_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 results::OptimisationRecord optimisation_or_404(results::Store& store, std::int64_t id) {
   std::optional<results::OptimisationRecord> record = store.optimisation(id);
@@ -35,24 +30,12 @@ json optimisation_document(results::Store& store, std::int64_t id, bool with_his
 
 void post_optimisation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   const json doc = parse_body(req);
-  if (doc.is_object() && doc.contains("scene") && doc["scene"].is_string()) {
-    throw Problem(422, "cannot-run", "The optimisation cannot run",
-                  "/scene: over HTTP the scene must be an inline object (the server does not "
-                  "read files a client names); put the scene file's contents in its place",
-                  {{"/scene", "", "a file name; accepted: the scene as an inline object"}});
-  }
-  if (doc.is_object() && doc.contains("scene")) {
-    validate_against("scene", doc["scene"], "/scene", "optimisation");
-  }
+  check_inline_scene(doc, "optimisation");
   sweeper::Optimisation optimisation;
   try {
     optimisation = sweeper::parse_optimisation(doc.dump(), std::filesystem::path(), "request body");
     const json scene = json::parse(optimisation.base_scene_json);
-    if (!scene.value("/granules/packing_file"_json_pointer, std::string()).empty()) {
-      throw Error("/scene/granules/packing_file",
-                  "over HTTP the granules cannot come from a packing file (the server does "
-                  "not read files a client names; accepted: count, mass_kg or fill_ratio)");
-    }
+    refuse_packing_file(scene.value("/granules/packing_file"_json_pointer, std::string()));
   } catch (const Error& e) {
     refuse_description(e, "optimisation");
   }

@@ -16,6 +16,12 @@ void validate_against(const std::string& name, const json& doc, const std::strin
 // or schema-invalid documents, 413 for too many jobs, 422 for the rest.
 [[noreturn]] void refuse_description(const Error& e, const std::string& what);
 
+// The server reads no file a client names. check_inline_scene: a description's "scene"
+// must be inline (422) and follow scene.schema.json (400). refuse_packing_file: an Error
+// at /scene/granules/packing_file if a scene's granules come from one.
+void check_inline_scene(const json& doc, const std::string& what);
+void refuse_packing_file(const std::string& packing_file);
+
 // The routes of sweeps, runs, jobs, results and the service (routes.cpp).
 std::vector<RouteHandler> sweep_routes();
 // The routes of design optimisations (optimisation_routes.cpp).

@@ -4,9 +4,6 @@
 #include <charconv>
 #include <chrono>
 #include <filesystem>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <sstream>
 #include <variant>
 
@@ -27,10 +24,6 @@ namespace {
 using results::JobRecord;
 using results::JobStatus;
 using results::Store;
-
-double now_unix_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 // A time column: null where the event has not happened (the store keeps 0).
 json time_or_null(double unix_s) {
@@ -170,6 +163,24 @@ std::vector<FieldError> field_errors(const Error& e) {
   throw Problem(422, "cannot-run", "The " + what + " cannot run", e.what(), errors);
 }
 
+void check_inline_scene(const json& doc, const std::string& what) {
+  if (!doc.is_object() || !doc.contains("scene")) return;  // the schema check says so
+  if (doc["scene"].is_string()) {
+    throw Problem(422, "cannot-run", "The " + what + " cannot run",
+                  "/scene: over HTTP the scene must be an inline object (the server does not "
+                  "read files a client names); put the scene file's contents in its place",
+                  {{"/scene", "", "a file name; accepted: the scene as an inline object"}});
+  }
+  validate_against("scene", doc["scene"], "/scene", what);
+}
+
+void refuse_packing_file(const std::string& packing_file) {
+  if (packing_file.empty()) return;
+  throw Error("/scene/granules/packing_file",
+              "over HTTP the granules cannot come from a packing file (the server does not "
+              "read files a client names; accepted: count, mass_kg or fill_ratio)");
+}
+
 void validate_against(const std::string& name, const json& doc, const std::string& at,
                       const std::string& what) {
   const std::vector<jsonschema::Violation> violations = io::schema_validator(name).validate(doc);
@@ -194,26 +205,15 @@ struct CheckedSweep {
 };
 
 CheckedSweep check_sweep(const json& doc, const std::string& what) {
-  // The server reads no file a client names: the scene comes inline, and so would its
-  // granules (no packing_file).
-  if (doc.is_object() && doc.contains("scene") && doc["scene"].is_string()) {
-    throw Problem(422, "cannot-run", "The " + what + " cannot run",
-                  "/scene: over HTTP the scene must be an inline object (the server does not "
-                  "read files a client names); put the scene file's contents in its place",
-                  {{"/scene", "", "a file name; accepted: the scene as an inline object"}});
-  }
-  if (doc.is_object() && doc.contains("scene")) validate_against("scene", doc["scene"], "/scene", what);
+  check_inline_scene(doc, what);
   CheckedSweep checked;
   std::vector<sweeper::Job> jobs;
   try {
     checked.sweep = sweeper::parse_sweep(doc.dump(), std::filesystem::path(), "request body");
     jobs = sweeper::expand(checked.sweep);
     for (const sweeper::Job& job : jobs) {
-      const auto* damper = std::get_if<DamperScene>(&job.scene);
-      if (damper != nullptr && !damper->granules.packing_file.empty()) {
-        throw Error("/scene/granules/packing_file",
-                    "over HTTP the granules cannot come from a packing file (the server does "
-                    "not read files a client names; accepted: count, mass_kg or fill_ratio)");
+      if (const auto* damper = std::get_if<DamperScene>(&job.scene)) {
+        refuse_packing_file(damper->granules.packing_file);
       }
     }
     sweeper::check_runnable(checked.sweep, jobs);
