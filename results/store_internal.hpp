@@ -139,9 +139,7 @@ class Statement {
 inline const char* const kStatusNames[] = {"queued", "running", "succeeded", "failed", "cancelled"};
 
 inline JobStatus status_from(const std::string& text, const std::string& where) {
-  for (int i = 0; i < 5; ++i) {
-    if (text == kStatusNames[i]) return static_cast<JobStatus>(i);
-  }
+  if (const std::optional<JobStatus> status = parse_job_status(text)) return *status;
   throw StoreError(where + ": a job has the unknown status \"" + text + "\"");
 }
 
