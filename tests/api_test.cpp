@@ -30,6 +30,7 @@
 #include "process.hpp"
 #include "results/store.hpp"
 #include "server/api_server.hpp"
+#include "description_fixtures.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace {
@@ -65,11 +66,7 @@ json bare_sweep(const std::string& name, const std::vector<double>& frequencies_
 json dem_sweep(const std::string& name, double duration_s, const std::vector<double>& accelerations) {
   return {{"name", name},
           {"scene", quick_scene()},
-          {"set",
-           {{"granules.count", 4},
-            {"numerics.duration_s", duration_s},
-            {"numerics.settle_max_s", 0.005},
-            {"numerics.steady_state_cycles", 2}}},
+          {"set", granudamp::testing::tiny_dem_set(duration_s)},
           {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", accelerations}}}}};
 }
 
@@ -476,10 +473,7 @@ TEST_F(Api, CancellingAnOptimisationStopsIt) {
   json description = bare_optimisation("LN_COBYLA", 10);
   description["name"] = "long";
   description["scene"] = quick_scene();
-  description["set"] = {{"granules.count", 4},
-                        {"numerics.duration_s", 20.0},
-                        {"numerics.settle_max_s", 0.005},
-                        {"numerics.steady_state_cycles", 2}};
+  description["set"] = granudamp::testing::tiny_dem_set(20.0);
   description["variables"] = {{{"path", "granules.friction_granule"}, {"lower", 0.1}, {"upper", 0.6}}};
   description["objective"]["quantity"] = "damping_effect_dB";
   const Answer created = post("/v1/optimisations", description);

@@ -29,6 +29,7 @@
 #include "sweeper/optimisation.hpp"
 #include "sweeper/scheduler.hpp"
 #include "sweeper/settled_beds.hpp"
+#include "description_fixtures.hpp"
 #include "temp_dir_fixture.hpp"
 
 extern char** environ;
@@ -105,11 +106,7 @@ json tiny_dem_optimisation(const std::string& name, const std::string& algorithm
                            int budget) {
   return {{"name", name},
           {"scene", kQuick.string()},
-          {"set",
-           {{"granules.count", 4},
-            {"numerics.duration_s", duration_s},
-            {"numerics.settle_max_s", 0.005},
-            {"numerics.steady_state_cycles", 2}}},
+          {"set", granudamp::testing::tiny_dem_set(duration_s)},
           {"variables",
            {{{"path", "granules.friction_wall"}, {"lower", 0.1}, {"upper", 0.6}},
             {{"path", "excitation.acceleration_m_s2"},
@@ -628,11 +625,7 @@ TEST_F(OptimiseTest, AFailedEvaluationIsRecordedCountedAndInfeasible) {
   std::ofstream(packing) << "0.01 0 0.05 0.0015\n";
   const json description = {
       {"name", "failing designs"},
-      {"scene",
-       {{"kind", "damper"},
-        {"excitation", {{"acceleration_m_s2", 1}}},
-        {"granules", {{"packing_file", packing.string()}, {"restitution", 0.04}}},
-        {"numerics", {{"duration_s", 0.01}, {"steady_state_cycles", 2}}}}},
+      {"scene", granudamp::testing::packing_file_scene(packing)},
       {"variables", {{{"path", "link.inner_diameter_m"}, {"lower", 0.01}, {"upper", 0.04}}}},
       {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
       {"max_evaluations", 6}};

@@ -19,6 +19,7 @@
 
 #include "results/store.hpp"
 #include "process.hpp"
+#include "description_fixtures.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace {
@@ -98,11 +99,7 @@ json zero_granule_sweep(const std::vector<double>& frequencies_Hz) {
 json tiny_dem_sweep(double duration_s, const std::vector<double>& accelerations) {
   return {{"name", "tiny"},
           {"scene", kQuick.string()},
-          {"set",
-           {{"granules.count", 4},
-            {"numerics.duration_s", duration_s},
-            {"numerics.settle_max_s", 0.005},
-            {"numerics.steady_state_cycles", 2}}},
+          {"set", granudamp::testing::tiny_dem_set(duration_s)},
           {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", accelerations}}}}};
 }
 
@@ -193,11 +190,7 @@ TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
   std::ofstream(packing) << "0.01 0 0.05 0.0015\n";
   const json description = {
       {"name", "packing"},
-      {"scene",
-       {{"kind", "damper"},
-        {"excitation", {{"acceleration_m_s2", 1}}},
-        {"granules", {{"packing_file", packing.string()}, {"restitution", 0.04}}},
-        {"numerics", {{"duration_s", 0.01}, {"steady_state_cycles", 2}}}}},
+      {"scene", granudamp::testing::packing_file_scene(packing)},
       {"axes", {{{"path", "link.inner_diameter_m"}, {"values", {0.04, 0.01}}}}}};
   const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
   EXPECT_EQ(f.exit_code, 1) << f.err;

@@ -24,6 +24,7 @@
 #include "sweeper/scheduler.hpp"
 #include "sweeper/settled_beds.hpp"
 #include "sweeper/sweep.hpp"
+#include "description_fixtures.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace granudamp::sweeper {
@@ -72,11 +73,7 @@ json zero_granule_sweep(const std::string& name, const std::vector<double>& freq
 json tiny_dem_sweep(const std::string& name, double duration_s, json axes) {
   return {{"name", name},
           {"scene", kQuick.string()},
-          {"set",
-           {{"granules.count", 4},
-            {"numerics.duration_s", duration_s},
-            {"numerics.settle_max_s", 0.005},
-            {"numerics.steady_state_cycles", 2}}},
+          {"set", granudamp::testing::tiny_dem_set(duration_s)},
           {"axes", std::move(axes)}};
 }
 

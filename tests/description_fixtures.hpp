@@ -1,0 +1,27 @@
+#pragma once
+// Pieces of sweep and optimisation descriptions that the sweep, optimisation and API
+// tests share.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+namespace granudamp::testing {
+
+// The `set` that makes quick.json a tiny DEM damper: four 6 mm granules, a short settle
+// and `duration_s` of excitation (about 0.6 s of wall time per 0.01 s simulated).
+inline nlohmann::json tiny_dem_set(double duration_s) {
+  return {{"granules.count", 4},
+          {"numerics.duration_s", duration_s},
+          {"numerics.settle_max_s", 0.005},
+          {"numerics.steady_state_cycles", 2}};
+}
+
+// An inline damper scene whose granules come from `packing`, which is read only when a
+// job runs (the checks before queueing do not open it).
+inline nlohmann::json packing_file_scene(const std::filesystem::path& packing) {
+  return {{"kind", "damper"},
+          {"excitation", {{"acceleration_m_s2", 1}}},
+          {"granules", {{"packing_file", packing.string()}, {"restitution", 0.04}}},
+          {"numerics", {{"duration_s", 0.01}, {"steady_state_cycles", 2}}}};
+}
+
+}  // namespace granudamp::testing
