@@ -18,6 +18,7 @@
 #include "sweeper/optimisation.hpp"
 #include "engine/error.hpp"
 #include "results/digest.hpp"
+#include "server/dashboard.hpp"
 #include "server/http_support.hpp"
 #include "sweeper/scheduler.hpp"
 
@@ -141,6 +142,7 @@ struct ApiServer::Impl {
   bool authorised(const httplib::Request& req) const {
     if (settings.token.empty()) return true;
     if (req.method == "GET" && req.path == "/v1/health") return true;
+    if (req.method == "GET" && is_dashboard_path(req.path)) return true;
     const std::string header = req.get_header_value("Authorization");
     const std::string prefix = "Bearer ";
     return header.compare(0, prefix.size(), prefix) == 0 &&
@@ -302,6 +304,7 @@ struct ApiServer::Impl {
         throw std::logic_error("a route with method " + route.method);
       }
     }
+    register_dashboard(http);
   }
 };
 

@@ -434,11 +434,28 @@ void get_results(const httplib::Request& req, httplib::Response& res, Context& c
   send_json(res, 200, {{"columns", table.columns}, {"rows", sweeper::to_json(table)}});
 }
 
-void get_health(const httplib::Request&, httplib::Response& res, Context&) {
+// The database file and its write-ahead log, in bytes (0 for one not there).
+std::uintmax_t store_bytes(const std::string& db) {
+  std::uintmax_t bytes = 0;
+  for (const std::string& file : {db, db + "-wal"}) {
+    std::error_code error;
+    const std::uintmax_t size = std::filesystem::file_size(file, error);
+    if (!error) bytes += size;
+  }
+  return bytes;
+}
+
+void get_health(const httplib::Request&, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  const results::SweepCounts jobs = store->counts(0);
   send_json(res, 200,
             {{"status", "ok"},
              {"engine_version", kEngineVersion},
-             {"schema_version", Store::schema_version()}});
+             {"schema_version", Store::schema_version()},
+             {"workers", ctx.settings.workers},
+             {"jobs_running", jobs.running},
+             {"jobs_queued", jobs.queued},
+             {"store_bytes", store_bytes(ctx.stores.path())}});
 }
 
 // The JSON Schemas in schemas/ by name ("scene" or "scene.schema.json").

@@ -1,0 +1,196 @@
+// One sweep: its state (live), its jobs (sortable, filterable), its results plotted
+// against a swept axis (a line per value of a second axis, or a heat map over two), and
+// the results as CSV.
+import { api, allPages } from './api.js';
+import { h, statusBadge, progressBar, duration, when, num, axisLabel } from './format.js';
+import { DataTable } from './table.js';
+import { lineChart, heatMap } from './charts.js';
+import { cancelSweep } from './sweeps.js';
+
+// Columns of results_view that are not results: identity and the scene's parameters end
+// at numerics_seed (results/schema.cpp); what follows it is a result.
+const NOT_QUANTITIES = new Set(['job_id', 'sweep_id', 'status', 'reused', 'steps']);
+const PREFERRED = ['damping_effect_dB', 'transmissibility_dB', 'bare_transmissibility_dB'];
+
+// The swept axes as results columns: "granules.count" is the column granules_count.
+function axesOf(description, columns) {
+  return (description.axes || []).map((a) => ({ path: a.path, column: a.path.replace(/\./g, '_') }))
+    .map((a) => ({ ...a, plottable: columns.includes(a.column) }));
+}
+
+function quantitiesOf(columns) {
+  const seed = columns.indexOf('numerics_seed');
+  const results = columns.slice(seed + 1).filter((c) => !NOT_QUANTITIES.has(c));
+  return [...PREFERRED.filter((c) => results.includes(c)), ...results.filter((c) => !PREFERRED.includes(c))];
+}
+
+function distinct(values) {
+  return [...new Set(values.filter((v) => v !== null && v !== undefined))].sort((a, b) => a - b);
+}
+
+// Mean of y over the rows sharing (series value, x): repeats of a point are averaged.
+export function groupMeans(rows, x, y, by) {
+  const sums = new Map();
+  for (const r of rows) {
+    if (r[y] === null || r[y] === undefined || r[x] === null || r[x] === undefined) continue;
+    const key = `${by ? r[by] : ''}|${r[x]}`;
+    const s = sums.get(key) || { sum: 0, n: 0 };
+    s.sum += r[y]; s.n++;
+    sums.set(key, s);
+  }
+  return (seriesValue, xValue) => {
+    const s = sums.get(`${by ? seriesValue : ''}|${xValue}`);
+    return s ? s.sum / s.n : null;
+  };
+}
+
+export function showSweep(main, [id]) {
+  const state = { sweep: null, jobs: [], results: { columns: [], rows: [] }, fetchedCounts: '', fetchMs: 0, lastFetch: 0 };
+  const choice = { quantity: null, x: null, by: null, view: 'lines', fixed: {} };
+  let chart = null;
+
+  const title = h('h2', {}, `Sweep ${id}`);
+  const summary = h('div', { class: 'summary', 'aria-live': 'polite' });
+  const controls = h('div', { class: 'plot-controls' });
+  const figure = h('div', { class: 'chart', id: 'sweep-chart' });
+  const caption = h('p', { class: 'chart-note' });
+  const jobsTable = new DataTable({
+    caption: 'Jobs of this sweep',
+    key: (j) => j.id,
+    open: (j) => { location.hash = `#/jobs/${j.id}`; },
+    statusFilter: true,
+    columns: [
+      { id: 'id', label: 'job', numeric: true, value: (j) => j.id, render: (j) => h('a', { href: `#/jobs/${j.id}` }, String(j.id)) },
+      { id: 'index', label: 'point', numeric: true, value: (j) => j.index },
+      { id: 'repeat', label: 'repeat', numeric: true, value: (j) => j.repeat },
+      { id: 'status', label: 'status', value: (j) => j.status, render: (j) => statusBadge(j.status) },
+      { id: 'wall', label: 'wall time (s)', numeric: true, value: (j) => j.wall_time_s, render: (j) => num(j.wall_time_s, 3) },
+      { id: 'attempts', label: 'attempts', numeric: true, value: (j) => j.attempts },
+      { id: 'reused', label: 'reused', value: (j) => (j.reused ? `yes, from job ${j.reused_from}` : 'no') },
+      { id: 'error', label: 'error', value: (j) => j.error || '', render: (j) => (j.error ? h('span', { class: 'error-text' }, j.error) : '') },
+    ],
+  });
+  const csvButton = h('button', { type: 'button', onclick: () => downloadCsv() }, 'Download results (CSV)');
+  const cancelButton = h('button', { type: 'button', class: 'danger', onclick: () => cancelSweep(state.sweep, refresh) }, 'Cancel sweep');
+
+  main.append(title, summary, h('p', { class: 'actions' }, cancelButton, ' ', csvButton),
+    h('section', { 'aria-labelledby': 'plot-title' }, h('h3', { id: 'plot-title' }, 'Results'), controls, figure, caption),
+    h('section', { 'aria-labelledby': 'jobs-title' }, h('h3', { id: 'jobs-title' }, 'Jobs'), jobsTable.element));
+
+  async function downloadCsv() {
+    const csv = await api(`/v1/results?sweep=${id}&format=csv`, { text: true, accept: 'text/csv' });
+    const url = URL.createObjectURL(new Blob([csv], { type: 'text/csv' }));
+    const a = h('a', { href: url, download: `sweep-${id}-results.csv` });
+    document.body.append(a); a.click(); a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+  }
+
+  function renderSummary() {
+    const s = state.sweep;
+    title.textContent = `Sweep ${s.id}: ${s.name}`;
+    const live = s.status === 'queued' || s.status === 'running';
+    summary.replaceChildren(h('dl', { class: 'facts' },
+      h('dt', {}, 'status'), h('dd', { id: 'sweep-status' }, statusBadge(s.status)),
+      h('dt', {}, 'progress'), h('dd', {}, progressBar(s.progress, 'progress of the sweep')),
+      h('dt', {}, 'ETA'), h('dd', {}, live ? duration(s.eta_s) : '–'),
+      h('dt', {}, 'jobs'), h('dd', {}, `${s.counts.succeeded} succeeded, ${s.counts.failed} failed, ${s.counts.running} running, ${s.counts.queued} queued, ${s.counts.cancelled} cancelled (${s.counts.total} in all)`),
+      h('dt', {}, 'created'), h('dd', {}, when(s.created_unix_s))));
+    cancelButton.hidden = !live;
+  }
+
+  function select(label, key, options, onChange) {
+    const sid = `choose-${key}`;
+    const element = h('select', { id: sid, onchange: () => { onChange(element.value); draw(); } },
+      options.map(([value, text]) => h('option', { value, selected: value === String(choice[key] ?? '') }, text)));
+    return h('span', { class: 'control' }, h('label', { for: sid }, label), ' ', element);
+  }
+
+  function draw() {
+    const { columns, rows } = state.results;
+    const axes = axesOf(state.sweep.description, columns).filter((a) => a.plottable);
+    const quantities = quantitiesOf(columns);
+    const done = rows.filter((r) => r.status === 'succeeded');
+    if (chart) { chart.dispose(); chart = null; }
+    if (!axes.length || !quantities.length) {
+      controls.replaceChildren();
+      figure.replaceChildren(h('p', {}, axes.length ? 'No results yet.' : 'This sweep has no axis to plot against (every job is the same point).'));
+      figure.dataset.points = '0';
+      caption.textContent = '';
+      return;
+    }
+    if (!quantities.includes(choice.quantity)) choice.quantity = quantities[0];
+    if (!axes.some((a) => a.column === choice.x)) choice.x = axes[0].column;
+    const others = axes.filter((a) => a.column !== choice.x);
+    if (choice.by !== '' && !others.some((a) => a.column === choice.by)) choice.by = others.length ? others[0].column : '';
+    if (others.length === 0) choice.view = 'lines';
+    const parts = [
+      select('Quantity', 'quantity', quantities.map((q) => [q, axisLabel(q)]), (v) => { choice.quantity = v; }),
+      select('Against', 'x', axes.map((a) => [a.column, axisLabel(a.column)]), (v) => { choice.x = v; }),
+    ];
+    if (others.length) {
+      parts.push(select(choice.view === 'heatmap' ? 'Up the side' : 'A line per', 'by', [...(choice.view === 'heatmap' ? [] : [['', 'none (all together)']]), ...others.map((a) => [a.column, axisLabel(a.column)])], (v) => { choice.by = v; }));
+      parts.push(select('View', 'view', [['lines', 'lines'], ['heatmap', 'heat map']], (v) => { choice.view = v; if (v === 'heatmap' && !choice.by) choice.by = others[0].column; }));
+    }
+    // Axes neither along nor across are held at one value each.
+    let shown = done;
+    for (const a of others.filter((o) => o.column !== choice.by)) {
+      const values = distinct(rows.map((r) => r[a.column]));
+      if (!values.includes(choice.fixed[a.column])) choice.fixed[a.column] = values[0];
+      const sid = `fix-${a.column}`;
+      const element = h('select', { id: sid, onchange: () => { choice.fixed[a.column] = Number(element.value); draw(); } },
+        values.map((v) => h('option', { value: String(v), selected: v === choice.fixed[a.column] }, num(v))));
+      parts.push(h('span', { class: 'control' }, h('label', { for: sid }, `at ${axisLabel(a.column)}`), ' ', element));
+      shown = shown.filter((r) => r[a.column] === choice.fixed[a.column]);
+    }
+    controls.replaceChildren(...parts);
+
+    const x = choice.x, y = choice.quantity, by = choice.by || null;
+    const mean = groupMeans(shown, x, y, by);
+    const xs = distinct(rows.map((r) => r[x]));
+    const bys = by ? distinct(rows.map((r) => r[by])) : [null];
+    if (choice.view === 'heatmap' && by) {
+      chart = heatMap(figure, { xName: x, yName: by, zName: y, xs, ys: bys, values: bys.map((b) => xs.map((v) => mean(b, v))) });
+    } else {
+      chart = lineChart(figure, {
+        xName: x, yName: y, xs,
+        series: bys.map((b) => ({ label: by ? `${axisLabel(by)} = ${num(b)}` : axisLabel(y), values: xs.map((v) => mean(b, v)) })),
+      });
+    }
+    const repeats = Math.max(...state.jobs.map((j) => j.repeat + 1), 1);
+    caption.textContent = `${figure.dataset.points} points from ${done.length} succeeded jobs of ${rows.length}` +
+      (repeats > 1 ? `; each point is the mean of its ${repeats} repeats` : '') + '.';
+  }
+
+  // Jobs and results are fetched again when the counts have moved, at most every few
+  // fetch times so that a large sweep does not keep the server busy.
+  async function fetchData() {
+    const started = performance.now();
+    const [jobs, results] = await Promise.all([
+      allPages(`/v1/jobs?sweep=${id}`, 'jobs'),
+      api(`/v1/results?sweep=${id}&format=json`),
+    ]);
+    const wall = new Map(results.rows.map((r) => [r.job_id, r.wall_time_s]));
+    for (const j of jobs) j.wall_time_s = wall.get(j.id) ?? null;
+    state.jobs = jobs;
+    state.results = results;
+    state.fetchMs = performance.now() - started;
+    state.lastFetch = performance.now();
+    jobsTable.setRows(jobs);
+    draw();
+  }
+
+  async function refresh() {
+    state.sweep = await api(`/v1/sweeps/${id}`);
+    renderSummary();
+    const c = state.sweep.counts;
+    const counts = `${c.succeeded}/${c.failed}/${c.cancelled}/${c.running}/${c.queued}`;
+    const due = performance.now() - state.lastFetch > Math.max(1000, 5 * state.fetchMs);
+    const finished = c.queued + c.running === 0;
+    if (counts !== state.fetchedCounts && (due || finished)) {
+      state.fetchedCounts = counts;
+      await fetchData();
+    }
+  }
+
+  return { ready: refresh(), refresh, everyMs: 1000, dispose: () => chart && chart.dispose() };
+}

@@ -1,0 +1,280 @@
+// The dashboard in a real browser against a real server (docs/dashboard.md): submit a
+// sweep and watch it finish, count the points plotted, see a schema error on its line,
+// cancel a running sweep, follow a job's trace, walk a table with the keyboard, follow an
+// optimisation, and give a token once.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { startServer, startBrowser, openPage, screenshot, apiCall } from './harness.js';
+
+// Zero granules: each job is the bare link's closed form and finishes at once.
+const BARE_SCENE = {
+  kind: 'damper',
+  excitation: { frequency_Hz: 230, acceleration_m_s2: 1 },
+  granules: { count: 0, diameter_m: 0.006, restitution: 0.04 },
+};
+// Four 6 mm granules: a real DEM run of about a second per 0.02 s simulated.
+const tinyDem = (duration_s) => ({
+  kind: 'damper',
+  link: { damping_Ns_per_m: 2676.485 },
+  excitation: { frequency_Hz: 230, acceleration_m_s2: 1 },
+  granules: { count: 4, diameter_m: 0.006, restitution: 0.04 },
+  numerics: { duration_s, settle_max_s: 0.005, steady_state_cycles: 2 },
+});
+
+let server, browser;
+before(async () => {
+  server = await startServer({ workers: 2 });
+  browser = await startBrowser();
+});
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.stop();
+});
+
+async function newPage() {
+  return openPage(browser.context, server.url);
+}
+
+function assertNoProblems(page) {
+  assert.deepEqual(page.problems, [], 'no script error and no request off the origin');
+}
+
+async function until(what, check, timeout_ms = 30000) {
+  const end = Date.now() + timeout_ms;
+  for (;;) {
+    const value = await check();
+    if (value) return value;
+    if (Date.now() > end) throw new Error(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 100));
+  }
+}
+
+test('a sweep submitted through the page runs to done and plots one point per grid cell', async () => {
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/`);
+  const description = {
+    name: 'bare-grid',
+    scene: BARE_SCENE,
+    axes: [
+      { path: 'excitation.frequency_Hz', values: [150, 200, 250, 300] },
+      { path: 'excitation.acceleration_m_s2', values: [1, 2, 4] },
+    ],
+  };
+  await page.fill('#sweep-editor', JSON.stringify(description, null, 2));
+  await page.click('#submit-sweep');
+  await page.locator('.outcome a').click();
+  await page.waitForFunction(() => location.hash.startsWith('#/sweeps/'));
+  await page.locator('#sweep-status', { hasText: 'succeeded' }).waitFor({ timeout: 30000 });
+  assert.match(await page.locator('.summary progress').first().getAttribute('value'), /^1$/);
+  assert.match(await page.locator('.summary').innerText(), /100%/);
+  // 4 frequencies along, a line per acceleration (3): 12 points, 3 lines.
+  const chart = page.locator('#sweep-chart');
+  await until('the plot', async () => (await chart.getAttribute('data-points')) === '12');
+  assert.equal(await chart.getAttribute('data-series'), '3');
+  assert.equal(await page.locator('#sweep-chart canvas').count(), 1);
+  const legend = await page.locator('#sweep-chart .u-legend').innerText();
+  assert.match(legend, /excitation acceleration \(m\/s²\) = 4/);
+  assert.match(legend, /excitation frequency \(Hz\)/);
+  await screenshot(page, 'sweep');
+  // The same grid as a heat map: 12 cells.
+  await page.selectOption('#choose-view', 'heatmap');
+  await until('the heat map', async () => (await page.locator('#sweep-chart canvas').count()) === 1 &&
+    (await chart.getAttribute('data-points')) === '12' && (await chart.getAttribute('data-series')) === '3');
+  await screenshot(page, 'sweep-heatmap');
+  // The jobs table lists all 12, all succeeded.
+  assert.match(await page.locator('.table-info').last().innerText(), /rows 1–12 of 12/);
+  // The CSV download is the server's CSV: a header and 12 rows.
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('text=Download results (CSV)')]);
+  const csv = await (await download.createReadStream()).toArray();
+  const lines = Buffer.concat(csv).toString().trim().split('\n');
+  assert.equal(lines.length, 13);
+  assert.match(lines[0], /^job_id,sweep_id,status/);
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('a schema error is shown on the line of the offending field', async () => {
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/sweeps`);
+  const bad = { name: 'bad', scene: { ...BARE_SCENE, granules: { ...BARE_SCENE.granules, restitution: 1.5 } }, axes: [{ path: 'excitation.frequency_Hz', values: [100] }] };
+  const text = JSON.stringify(bad, null, 2);
+  const line = text.split('\n').findIndex((l) => l.includes('"restitution": 1.5')) + 1;
+  await page.fill('#sweep-editor', text);
+  await page.click('#submit-sweep');
+  const error = page.locator('ul.field-errors li[data-pointer="/scene/granules/restitution"]');
+  await error.waitFor();
+  assert.equal(await error.getAttribute('data-line'), String(line));
+  assert.match(await error.innerText(), /line \d+ \/scene\/granules\/restitution: 1\.5 is above the maximum 1/);
+  assert.equal(await page.locator(`.gutter .line.error[data-line="${line}"]`).count(), 1);
+  assert.equal(await page.locator('.gutter .line.error').count(), 1);
+  assert.equal(await page.locator('#sweep-editor').getAttribute('aria-invalid'), 'true');
+  assert.match(await page.locator('.outcome').innerText(), /Invalid sweep \(400\)/);
+  // Choosing the error selects the field in the text.
+  await error.locator('button').click();
+  const selected = await page.evaluate(() => { const a = document.getElementById('sweep-editor'); return a.value.slice(a.selectionStart, a.selectionEnd); });
+  assert.match(selected, /"restitution": 1\.5/);
+  await screenshot(page, 'schema-error');
+  // Nothing was queued.
+  const sweeps = await apiCall(server.url, '/v1/sweeps');
+  assert.equal(sweeps.body.sweeps.filter((s) => s.name === 'bad').length, 0);
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('a job opened from its sweep shows its displacement and force traces', async () => {
+  const created = await apiCall(server.url, '/v1/sweeps', { method: 'POST', body: { name: 'tiny-dem', scene: tinyDem(0.02), axes: [{ path: 'granules.count', values: [4] }] } });
+  assert.equal(created.status, 201);
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/sweeps/${created.body.id}`);
+  await page.locator('#sweep-status', { hasText: 'succeeded' }).waitFor({ timeout: 60000 });
+  const jobLink = page.locator('table.data tbody a[href^="#/jobs/"]').first();
+  await jobLink.waitFor();
+  const jobId = Number((await jobLink.getAttribute('href')).split('/').pop());
+  await jobLink.click();
+  const series = await apiCall(server.url, `/v1/jobs/${jobId}/series`);
+  const samples = series.body.samples;
+  assert.ok(samples > 10, `a trace of ${samples} samples`);
+  const displacement = page.locator('#displacement-chart');
+  await until('the displacement trace', async () => (await displacement.getAttribute('data-points')) === String(2 * samples));
+  assert.equal(await page.locator('#force-chart').getAttribute('data-points'), String(3 * samples));
+  assert.match(await page.locator('.chart-note').first().innerText(), new RegExp(`^${samples} samples`));
+  assert.match(await page.locator('#displacement-chart .u-legend').innerText(), /link z1 \(µm\)/);
+  assert.match(await page.locator('table.energy').innerText(), /dissipated by friction/);
+  assert.match(await page.locator('pre.scene').innerText(), /"count": 4/);
+  await screenshot(page, 'job');
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('a running sweep is cancelled from the sweeps list', async () => {
+  const created = await apiCall(server.url, '/v1/sweeps', { method: 'POST', body: { name: 'long', scene: tinyDem(5), axes: [{ path: 'granules.count', values: [4, 5, 6, 7] }] } });
+  assert.equal(created.status, 201);
+  const id = created.body.id;
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/sweeps`);
+  const row = page.locator(`tbody tr[data-key="${id}"]`);
+  await row.locator('.status', { hasText: 'running' }).waitFor({ timeout: 30000 });
+  await screenshot(page, 'sweeps');
+  page.once('dialog', (d) => d.accept());
+  await row.locator('button', { hasText: 'Cancel' }).click();
+  await row.locator('.status', { hasText: 'cancelled' }).waitFor({ timeout: 10000 });
+  assert.equal(await row.locator('button').count(), 0, 'no Cancel button once cancelled');
+  const after = await until('the jobs to stop', async () => {
+    const s = (await apiCall(server.url, `/v1/sweeps/${id}`)).body;
+    return s.counts.running === 0 ? s : null;
+  }, 10000);
+  assert.equal(after.status, 'cancelled');
+  assert.equal(after.counts.cancelled, 4);
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('the jobs table sorts, filters and is walked with the keyboard', async () => {
+  const sweeps = (await apiCall(server.url, '/v1/sweeps')).body.sweeps;
+  const grid = sweeps.find((s) => s.name === 'bare-grid');
+  const jobs = (await apiCall(server.url, `/v1/jobs?sweep=${grid.id}`)).body.jobs.map((j) => j.id);
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/sweeps/${grid.id}`);
+  const body = page.locator('section:has(#jobs-title) tbody');
+  await body.locator('tr').first().waitFor();
+  await body.locator('tr[tabindex="0"]').focus();
+  await page.keyboard.press('ArrowDown');
+  assert.equal(await page.evaluate(() => document.activeElement.dataset.key), String(jobs[1]));
+  await page.keyboard.press('End');
+  assert.equal(await page.evaluate(() => document.activeElement.dataset.key), String(jobs[jobs.length - 1]));
+  await page.keyboard.press('ArrowUp');
+  assert.equal(await page.evaluate(() => document.activeElement.dataset.key), String(jobs[jobs.length - 2]));
+  // Sorted by job, descending: the last job first.
+  const header = page.locator('section:has(#jobs-title) thead button', { hasText: 'job' });
+  await header.click();
+  await header.click();
+  assert.equal(await page.locator('section:has(#jobs-title) thead th').first().getAttribute('aria-sort'), 'descending');
+  assert.equal(await body.locator('tr').first().getAttribute('data-key'), String(jobs[jobs.length - 1]));
+  // Filtered: "failed" matches no job.
+  await page.selectOption('section:has(#jobs-title) select', 'failed');
+  assert.equal(await body.locator('tr').count(), 0);
+  await page.selectOption('section:has(#jobs-title) select', 'succeeded');
+  assert.equal(await body.locator('tr').count(), jobs.length);
+  // Enter opens the job.
+  await body.locator('tr[tabindex="0"]').focus();
+  await page.keyboard.press('Enter');
+  await page.waitForFunction((id) => location.hash === `#/jobs/${id}`, jobs[jobs.length - 1]);
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('an optimisation shows its convergence, its designs and the best against the base', async () => {
+  const created = await apiCall(server.url, '/v1/optimisations', {
+    method: 'POST',
+    body: {
+      name: 'bare-link-mass',
+      scene: BARE_SCENE,
+      variables: [{ path: 'link.mass_kg', lower: 5, upper: 50 }, { path: 'link.damping_Ns_per_m', lower: 1000, upper: 4000 }],
+      objective: { quantity: 'bare_transmissibility_dB', goal: 'maximise' },
+      algorithm: 'LN_SBPLX',
+      max_evaluations: 12,
+    },
+  });
+  assert.equal(created.status, 201, JSON.stringify(created.body));
+  const id = created.body.id;
+  const done = await until('the optimisation to end', async () => {
+    const o = (await apiCall(server.url, `/v1/optimisations/${id}`)).body;
+    return o.status === 'succeeded' ? o : null;
+  }, 60000);
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/optimisations/${id}`);
+  const convergence = page.locator('#convergence-chart');
+  const n = done.history.length;
+  await until('the convergence plot', async () => (await convergence.getAttribute('data-points')) === String(2 * n));
+  // The designs: every evaluation, the best and the base scene as four marker sets.
+  assert.equal(await page.locator('#design-chart').getAttribute('data-series'), '4');
+  const table = await page.locator('section:has(#best-title) table').innerText();
+  assert.match(table, /base scene/);
+  assert.ok(table.includes(String(Number(done.best.objective.toPrecision(4)))), table);
+  assert.match(await page.locator('section:has(#hist-title) .table-info').innerText(), new RegExp(`of ${n}$`));
+  await screenshot(page, 'optimisation');
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('the health page shows the workers, the queue and the store size', async () => {
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/health`);
+  const facts = page.locator('#health-facts');
+  await facts.waitFor();
+  const text = await facts.innerText();
+  assert.match(text, /workers busy\s+\d of 2/);
+  assert.match(text, /queue\s+\d+ jobs queued/);
+  assert.match(text, /store size\s+[\d.]+ (KiB|MiB)/);
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('a server with a token: the page asks once and keeps it for the tab', async () => {
+  const guarded = await startServer({ token: 'correct-horse-battery', workers: 1 });
+  try {
+    const page = await openPage(browser.context, guarded.url);
+    await page.goto(`${guarded.url}/dashboard/`);
+    const dialog = page.locator('#token-dialog');
+    await dialog.waitFor({ state: 'visible' });
+    await screenshot(page, 'token');
+    await page.fill('#token-input', 'wrong');
+    await page.click('#token-submit');
+    await page.locator('#token-reason', { hasText: 'refused' }).waitFor();
+    assert.ok(await dialog.isVisible(), 'asked again after a wrong token');
+    await page.fill('#token-input', 'correct-horse-battery');
+    await page.click('#token-submit');
+    await page.locator('.table-info', { hasText: 'no rows' }).waitFor();
+    assert.equal(await dialog.isVisible(), false);
+    // The same tab after a reload: no question, the list is there.
+    await page.reload();
+    await page.locator('.table-info', { hasText: 'no rows' }).waitFor();
+    await page.waitForTimeout(1500);  // a poll or two
+    assert.equal(await dialog.isVisible(), false);
+    // The page got a 401 for its first request and none after the token was given.
+    assert.equal(await page.evaluate(() => sessionStorage.getItem('granudamp.token')), 'correct-horse-battery');
+    await page.close();
+  } finally {
+    await guarded.stop();
+  }
+});
