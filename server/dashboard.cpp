@@ -27,8 +27,9 @@ std::string content_type(std::string_view path) {
 
 const EmbeddedFile* find_file(std::string_view name) {
   const std::vector<EmbeddedFile>& files = dashboard_files();
-  const auto at = std::lower_bound(files.begin(), files.end(), name,
-                                   [](const EmbeddedFile& f, std::string_view n) { return f.path < n; });
+  const auto at =
+      std::lower_bound(files.begin(), files.end(), name,
+                       [](const EmbeddedFile& f, std::string_view n) { return f.path < n; });
   return at != files.end() && at->path == name ? &*at : nullptr;
 }
 

@@ -15,3 +15,9 @@ foreach(optional granudamp_server granudamp_sweeper granudamp_results)
 endforeach()
 # The API tests talk to a real server with cpp-httplib's client.
 target_link_libraries(granudamp_tests PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+# The dashboard in a real browser (tests/browser/, docs/dashboard.md): node, npm and
+# chromium come from scripts/install-deps.sh, playwright-core from the committed lock file.
+add_test(NAME DashboardBrowser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh $<TARGET_FILE:granudamp>
+                 ${CMAKE_BINARY_DIR}/dashboard-screenshots)
+set_tests_properties(DashboardBrowser PROPERTIES TIMEOUT 300)

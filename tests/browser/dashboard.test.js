@@ -75,12 +75,12 @@ test('a sweep submitted through the page runs to done and plots one point per gr
   const legend = await page.locator('#sweep-chart .u-legend').innerText();
   assert.match(legend, /excitation acceleration \(m\/s²\) = 4/);
   assert.match(legend, /excitation frequency \(Hz\)/);
-  await screenshot(page, 'sweep');
+  await screenshot(page.locator('section:has(#plot-title)'), 'sweep-plot');
   // The same grid as a heat map: 12 cells.
   await page.selectOption('#choose-view', 'heatmap');
   await until('the heat map', async () => (await page.locator('#sweep-chart canvas').count()) === 1 &&
     (await chart.getAttribute('data-points')) === '12' && (await chart.getAttribute('data-series')) === '3');
-  await screenshot(page, 'sweep-heatmap');
+  await screenshot(page.locator('section:has(#plot-title)'), 'sweep-heatmap');
   // The jobs table lists all 12, all succeeded.
   assert.match(await page.locator('.table-info').last().innerText(), /rows 1–12 of 12/);
   // The CSV download is the server's CSV: a header and 12 rows.
@@ -113,7 +113,7 @@ test('a schema error is shown on the line of the offending field', async () => {
   await error.locator('button').click();
   const selected = await page.evaluate(() => { const a = document.getElementById('sweep-editor'); return a.value.slice(a.selectionStart, a.selectionEnd); });
   assert.match(selected, /"restitution": 1\.5/);
-  await screenshot(page, 'schema-error');
+  await screenshot(page.locator('details.submit'), 'schema-error');
   // Nothing was queued.
   const sweeps = await apiCall(server.url, '/v1/sweeps');
   assert.equal(sweeps.body.sweeps.filter((s) => s.name === 'bad').length, 0);
@@ -141,7 +141,7 @@ test('a job opened from its sweep shows its displacement and force traces', asyn
   assert.match(await page.locator('#displacement-chart .u-legend').innerText(), /link z1 \(µm\)/);
   assert.match(await page.locator('table.energy').innerText(), /dissipated by friction/);
   assert.match(await page.locator('pre.scene').innerText(), /"count": 4/);
-  await screenshot(page, 'job');
+  await screenshot(page.locator('section:has(#trace-title)'), 'job-trace');
   assertNoProblems(page);
   await page.close();
 });
@@ -228,11 +228,14 @@ test('an optimisation shows its convergence, its designs and the best against th
   await until('the convergence plot', async () => (await convergence.getAttribute('data-points')) === String(2 * n));
   // The designs: every evaluation, the best and the base scene as four marker sets.
   assert.equal(await page.locator('#design-chart').getAttribute('data-series'), '4');
+  // Every evaluation, the best once more and the base scene: a marker each.
+  assert.equal(await page.locator('#design-chart').getAttribute('data-points'), String(n + 2));
   const table = await page.locator('section:has(#best-title) table').innerText();
   assert.match(table, /base scene/);
   assert.ok(table.includes(String(Number(done.best.objective.toPrecision(4)))), table);
   assert.match(await page.locator('section:has(#hist-title) .table-info').innerText(), new RegExp(`of ${n}$`));
-  await screenshot(page, 'optimisation');
+  await screenshot(page.locator('section:has(#conv-title)'), 'optimisation-convergence');
+  await screenshot(page.locator('section:has(#plane-title)'), 'optimisation-designs');
   assertNoProblems(page);
   await page.close();
 });

@@ -76,10 +76,11 @@ export async function openPage(context, origin) {
   return page;
 }
 
-export async function screenshot(page, name) {
+// A PNG of `what` (a page: its viewport; a locator: that element) as SCREENSHOTS/name.png.
+export async function screenshot(what, name) {
   if (!SCREENSHOTS) return;
   mkdirSync(SCREENSHOTS, { recursive: true });
-  await page.screenshot({ path: join(SCREENSHOTS, `${name}.png`) });
+  await what.screenshot({ path: join(SCREENSHOTS, `${name}.png`) });
 }
 
 // A request to the API from the test (not through the page).

@@ -55,6 +55,7 @@ async function route() {
       if (a.dataset.nav === nav) a.setAttribute('aria-current', 'page'); else a.removeAttribute('aria-current');
     }
     main.replaceChildren();
+    const started = performance.now();
     const page = show(main, m.slice(1).map(Number));
     current = page;
     try {
@@ -63,6 +64,8 @@ async function route() {
       if (current === page) main.append(h('p', { class: 'error', role: 'alert' }, errorText(error)));
     }
     if (current === page) {
+      // For the benchmark (tests/browser/bench.js): when the page was first drawn.
+      window.dashboardReady = { hash, route_ms: performance.now() - started, since_navigation_ms: performance.now() };
       document.body.dataset.ready = hash;
       if (page.everyMs) poll(page);
     }

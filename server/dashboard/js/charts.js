@@ -14,7 +14,9 @@ function width(element) {
 // Draws into `target` (emptied); answers the uPlot. xs: ascending numbers; series:
 // [{label, values (null where missing), points: true for markers only, size}].
 // xName/yName are field names whose units label the axes (or give xLabel/yLabel).
-export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, height = 300, title }) {
+// integerX: ticks on whole numbers only (evaluations, counts). A series with `stepped` is
+// drawn as a staircase (a best-so-far holds until the next improvement).
+export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, height = 300, title, integerX = false }) {
   target.replaceChildren();
   const options = {
     title,
@@ -24,7 +26,7 @@ export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, he
     cursor: { focus: { prox: 24 } },
     legend: { live: true },
     axes: [
-      { label: xLabel || axisLabel(xName), labelSize: 24 },
+      { label: xLabel || axisLabel(xName), labelSize: 24, incrs: integerX ? [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000] : undefined },
       { label: yLabel || axisLabel(yName), labelSize: 24, size: 70 },
     ],
     series: [
@@ -35,10 +37,11 @@ export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, he
         width: s.points ? 0 : 2,
         dash: s.points ? undefined : DASHES[i % DASHES.length],
         spanGaps: true,
-        paths: s.points ? () => null : undefined,
+        paths: s.points ? () => null : s.stepped ? uPlot.paths.stepped({ align: 1 }) : undefined,
         value: (u, v) => num(v),
         points: {
-          show: true,
+          // Markers on every point of a short line; a long trace is drawn as a line.
+          show: s.points || xs.length <= 80,
           size: s.size || (s.points ? 8 : 7),
           width: 2,
           // Filled and hollow markers take turns, a second cue beside the colour.

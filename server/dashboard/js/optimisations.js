@@ -82,11 +82,15 @@ export function showOptimisation(main, [id]) {
       ['best design', doc.best ? [doc.best] : [], 14],
       ['base scene', doc.base && doc.base.design && doc.base.design[choice.x] !== undefined ? [doc.base] : [], 12],
     ];
-    const xs = [...new Set(groups.flatMap(([, list]) => list.map((e) => e.design[choice.x])))].sort((a, b) => a - b);
-    const yOf = (list) => xs.map((x) => { const e = list.find((d) => d.design[choice.x] === x); return e ? e.design[choice.y] : null; });
+    // One x per design, sorted (equal x allowed); each marker set has its y at its own
+    // designs and null elsewhere.
+    const entries = groups.flatMap(([, list], g) => list.map((e) => ({ g, x: e.design[choice.x], y: e.design[choice.y] })))
+      .sort((a, b) => a.x - b.x);
+    const xs = entries.map((e) => e.x);
+    const yOf = (g) => entries.map((e) => (e.g === g ? e.y : null));
     charts.push(lineChart(plane, {
       xName: choice.x, yName: choice.y, xs,
-      series: groups.map(([label, list, size]) => ({ label, values: yOf(list), points: true, size })),
+      series: groups.map(([label, , size], g) => ({ label, values: yOf(g), points: true, size })),
     }));
     planeNote.textContent = `${evaluations.length} designs; the best is the largest marker.` +
       (paths.length > 2 ? ` The other variables (${paths.filter((p) => p !== choice.x && p !== choice.y).join(', ')}) are in the history below.` : '');
@@ -96,10 +100,10 @@ export function showOptimisation(main, [id]) {
     for (const c of charts.splice(0)) c.dispose();
     const evaluations = doc.history.map((e) => e.evaluation);
     charts.push(lineChart(convergence, {
-      xName: 'evaluation', xLabel: 'evaluation (count)', yName: doc.quantity, xs: evaluations,
+      xName: 'evaluation', xLabel: 'evaluation (count)', yName: doc.quantity, xs: evaluations, integerX: true,
       series: [
-        { label: `${doc.quantity} of the evaluation`, values: doc.history.map((e) => (typeof e.objective === 'number' ? e.objective : null)), points: true },
-        { label: 'best so far', values: doc.history.map((e) => (typeof e.best_so_far === 'number' ? e.best_so_far : null)) },
+        { label: `${axisLabel(doc.quantity)} of the evaluation`, values: doc.history.map((e) => (typeof e.objective === 'number' ? e.objective : null)), points: true },
+        { label: 'best so far', stepped: true, values: doc.history.map((e) => (typeof e.best_so_far === 'number' ? e.best_so_far : null)) },
       ],
     }));
     drawPlane();

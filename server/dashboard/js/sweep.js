@@ -118,13 +118,16 @@ export function showSweep(main, [id]) {
       caption.textContent = '';
       return;
     }
-    if (!quantities.includes(choice.quantity)) choice.quantity = quantities[0];
+    // The first quantity that differs between the results, unless one was chosen.
+    if (!choice.quantityChosen || !quantities.includes(choice.quantity)) {
+      choice.quantity = quantities.find((q) => distinct(done.map((r) => r[q])).length > 1) || quantities[0];
+    }
     if (!axes.some((a) => a.column === choice.x)) choice.x = axes[0].column;
     const others = axes.filter((a) => a.column !== choice.x);
     if (choice.by !== '' && !others.some((a) => a.column === choice.by)) choice.by = others.length ? others[0].column : '';
     if (others.length === 0) choice.view = 'lines';
     const parts = [
-      select('Quantity', 'quantity', quantities.map((q) => [q, axisLabel(q)]), (v) => { choice.quantity = v; }),
+      select('Quantity', 'quantity', quantities.map((q) => [q, axisLabel(q)]), (v) => { choice.quantity = v; choice.quantityChosen = true; }),
       select('Against', 'x', axes.map((a) => [a.column, axisLabel(a.column)]), (v) => { choice.x = v; }),
     ];
     if (others.length) {

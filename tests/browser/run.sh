@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Runs the dashboard's browser tests (dashboard.test.js) against BINARY: installs
+# playwright-core from the committed package-lock.json when it is missing or stale (it
+# downloads no browser: the tests drive Debian's chromium), then node's test runner.
+# usage: tests/browser/run.sh BINARY [SCREENSHOT_DIR]
+#        tests/browser/run.sh --bench BINARY [LOADS]   (bench.js: 10,000 jobs listed and plotted)
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+bench=false
+if [ "${1:-}" = "--bench" ]; then bench=true; shift; fi
+binary=$(realpath "$1")
+cd "$here"
+if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
+  PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error
+fi
+if $bench; then GRANUDAMP_BINARY=$binary exec node bench.js "${2:-5}"; fi
+GRANUDAMP_BINARY=$binary GRANUDAMP_SCREENSHOTS=${2:-} exec node --test --test-concurrency=1 dashboard.test.js
