@@ -266,6 +266,12 @@ struct ApiServer::Impl {
     const int threads = settings.http_threads;
     http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      // cpp-httplib 0.11 compresses every text or JSON answer for a client that accepts it,
+      // with brotli at its slowest quality (11) when "br" is accepted, as browsers do: a
+      // 1000-job listing took 10.9 s instead of 0.06 s, uPlot's 51 kB 0.95 s. Answers go
+      // out uncompressed (a proxy in front may compress). The request is not const: the
+      // library hands its own object to this handler as const.
+      const_cast<httplib::Request&>(req).headers.erase("Accept-Encoding");
       if (!authorised(req)) {
         res.set_header("WWW-Authenticate", "Bearer");
         send_problem(res,

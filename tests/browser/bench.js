@@ -1,7 +1,8 @@
 // How long the dashboard takes to list and plot a sweep of 10,000 jobs (docs/dashboard.md):
 // a real server runs a 100 x 100 grid of bare-link jobs, then chromium loads the sweep's
 // page afresh N times; printed are the medians of the time from navigation to the first
-// drawing (jobs table filled, 10,000 points plotted), and the same for the sweeps list.
+// drawing (jobs table filled, 10,000 points plotted), until the jobs listing's details are
+// in, and the same first drawing for the sweeps list.
 // usage: tests/browser/run.sh --bench BINARY [N]
 import { startServer, startBrowser, openPage, apiCall } from './harness.js';
 
@@ -30,7 +31,7 @@ try {
   }
   console.log(`a sweep of 10,000 jobs ran in ${((Date.now() - made) / 1000).toFixed(1)} s`);
   const page = await openPage(browser.context, server.url);
-  const measure = async (hash, check) => {
+  const measure = async (hash, check, details = null) => {
     const times = [];
     for (let i = 0; i < runs; i++) {
       await page.goto(`${server.url}/dashboard/${hash}`, { waitUntil: 'commit' });
@@ -38,19 +39,25 @@ try {
       const ready = await page.evaluate(() => window.dashboardReady);
       if (check) await check();
       times.push(ready.since_navigation_ms);
+      if (details) {
+        await page.waitForFunction(() => window.dashboardDetails, null, { timeout: 60000 });
+        details.push(await page.evaluate(() => window.dashboardDetails.since_navigation_ms));
+      }
       await page.goto('about:blank');
     }
     return times;
   };
+  const details = [];
   const sweep = await measure(`#/sweeps/${id}`, async () => {
     const points = await page.locator('#sweep-chart').getAttribute('data-points');
     const rows = await page.locator('section:has(#jobs-title) .table-info').innerText();
     if (points !== '10000' || !rows.includes('of 10000')) throw new Error(`drawn ${points} points, ${rows}`);
-  });
+  }, details);
   const list = await measure('#/sweeps');
   console.log(`| page | loads | median | fastest | slowest |`);
   console.log(`|---|---|---|---|---|`);
-  for (const [name, times] of [[`one sweep of 10,000 jobs (#/sweeps/${id}): table and plot`, sweep], ['the sweeps list (#/sweeps)', list]]) {
+  for (const [name, times] of [[`one sweep of 10,000 jobs: table (status, reused, wall time) and plot`, sweep],
+    ['the same page: every job's attempts, point, repeat and error added', details], ['the sweeps list', list]]) {
     console.log(`| ${name} | ${times.length} | ${median(times).toFixed(0)} ms | ${Math.min(...times).toFixed(0)} ms | ${Math.max(...times).toFixed(0)} ms |`);
   }
   if (page.problems.length) throw new Error(page.problems.join('\n'));

@@ -24,7 +24,8 @@ export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, he
     height,
     scales: { x: { time: false } },
     cursor: { focus: { prox: 24 } },
-    legend: { live: true },
+    // Past a dozen lines a legend is a wall of labels: the caption says what they are.
+    legend: { show: series.length <= 12, live: true },
     axes: [
       { label: xLabel || axisLabel(xName), labelSize: 24, incrs: integerX ? [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000] : undefined },
       { label: yLabel || axisLabel(yName), labelSize: 24, size: 70 },

@@ -97,7 +97,7 @@ export class JsonEditor {
     const fragment = document.createDocumentFragment();
     for (let n = 1; n <= lines; n++) {
       const marked = this.marks.has(n);
-      fragment.append(h('div', { class: marked ? 'line error' : 'line', 'data-line': String(n) }, marked ? `✖ ${n}` : String(n)));
+      fragment.append(h('div', { class: marked ? 'line error' : 'line', 'data-line': String(n), title: marked ? this.marks.get(n).join('\n') : null }, marked ? `✖ ${n}` : String(n)));
     }
     this.gutter.replaceChildren(fragment);
     this.gutter.scrollTop = this.area.scrollTop;

@@ -11,6 +11,7 @@ import { cancelSweep } from './sweeps.js';
 // at numerics_seed (results/schema.cpp); what follows it is a result.
 const NOT_QUANTITIES = new Set(['job_id', 'sweep_id', 'status', 'reused', 'steps']);
 const PREFERRED = ['damping_effect_dB', 'transmissibility_dB', 'bare_transmissibility_dB'];
+const MAX_LINES = 8;  // more values across than this: the grid is shown as a heat map
 
 // The swept axes as results columns: "granules.count" is the column granules_count.
 function axesOf(description, columns) {
@@ -22,6 +23,45 @@ function quantitiesOf(columns) {
   const seed = columns.indexOf('numerics_seed');
   const results = columns.slice(seed + 1).filter((c) => !NOT_QUANTITIES.has(c));
   return [...PREFERRED.filter((c) => results.includes(c)), ...results.filter((c) => !PREFERRED.includes(c))];
+}
+
+// The server's results CSV (sweeper::to_csv: a header, then a row per job; an empty
+// cell is a missing value) as {columns, rows}, numbers as numbers.
+export function parseCsv(text) {
+  const lines = text.split('\n');
+  if (lines.length && lines[lines.length - 1] === '') lines.pop();
+  const split = (line) => (line.includes('"') ? splitQuoted(line) : line.split(','));
+  const columns = lines.length ? split(lines[0].replace(/\r$/, '')) : [];
+  const rows = new Array(Math.max(0, lines.length - 1));
+  for (let i = 1; i < lines.length; i++) {
+    const cells = split(lines[i].replace(/\r$/, ''));
+    const row = {};
+    for (let k = 0; k < columns.length; k++) {
+      const v = cells[k];
+      if (v === undefined || v === '') row[columns[k]] = null;
+      else {
+        const x = Number(v);
+        row[columns[k]] = Number.isNaN(x) ? v : x;
+      }
+    }
+    rows[i - 1] = row;
+  }
+  return { columns, rows };
+}
+
+// One CSV line with quoted cells ("a ""b"", c" is one cell).
+function splitQuoted(line) {
+  const cells = [];
+  let cell = '', quoted = false;
+  for (let i = 0; i < line.length; i++) {
+    const c = line[i];
+    if (quoted) {
+      if (c === '"' && line[i + 1] === '"') { cell += '"'; i++; } else if (c === '"') quoted = false; else cell += c;
+    } else if (c === '"') quoted = true;
+    else if (c === ',') { cells.push(cell); cell = ''; } else cell += c;
+  }
+  cells.push(cell);
+  return cells;
 }
 
 function distinct(values) {
@@ -45,7 +85,7 @@ export function groupMeans(rows, x, y, by) {
 }
 
 export function showSweep(main, [id]) {
-  const state = { sweep: null, jobs: [], results: { columns: [], rows: [] }, fetchedCounts: '', fetchMs: 0, lastFetch: 0 };
+  const state = { sweep: null, jobs: [], results: { columns: [], rows: [] }, details: null, fetchedCounts: '', fetchMs: 0, lastFetch: 0 };
   const choice = { quantity: null, x: null, by: null, view: 'lines', fixed: {} };
   let chart = null;
 
@@ -126,13 +166,18 @@ export function showSweep(main, [id]) {
     const others = axes.filter((a) => a.column !== choice.x);
     if (choice.by !== '' && !others.some((a) => a.column === choice.by)) choice.by = others.length ? others[0].column : '';
     if (others.length === 0) choice.view = 'lines';
+    // A line per value is legible for a few values; a grid with more is a heat map.
+    if (!choice.viewChosen && others.length) {
+      const across = choice.by || others[0].column;
+      choice.view = distinct(rows.map((r) => r[across])).length > MAX_LINES ? 'heatmap' : 'lines';
+    }
     const parts = [
       select('Quantity', 'quantity', quantities.map((q) => [q, axisLabel(q)]), (v) => { choice.quantity = v; choice.quantityChosen = true; }),
       select('Against', 'x', axes.map((a) => [a.column, axisLabel(a.column)]), (v) => { choice.x = v; }),
     ];
     if (others.length) {
       parts.push(select(choice.view === 'heatmap' ? 'Up the side' : 'A line per', 'by', [...(choice.view === 'heatmap' ? [] : [['', 'none (all together)']]), ...others.map((a) => [a.column, axisLabel(a.column)])], (v) => { choice.by = v; }));
-      parts.push(select('View', 'view', [['lines', 'lines'], ['heatmap', 'heat map']], (v) => { choice.view = v; if (v === 'heatmap' && !choice.by) choice.by = others[0].column; }));
+      parts.push(select('View', 'view', [['lines', 'lines'], ['heatmap', 'heat map']], (v) => { choice.view = v; choice.viewChosen = true; if (v === 'heatmap' && !choice.by) choice.by = others[0].column; }));
     }
     // Axes neither along nor across are held at one value each.
     let shown = done;
@@ -164,20 +209,42 @@ export function showSweep(main, [id]) {
       (repeats > 1 ? `; each point is the mean of its ${repeats} repeats` : '') + '.';
   }
 
-  // Jobs and results are fetched again when the counts have moved, at most every few
-  // fetch times so that a large sweep does not keep the server busy.
+  // The results (as CSV: a fifth of the JSON's bytes, and faster to make) fill the plot
+  // and the jobs table at once; the jobs listing, ten requests for 10,000 jobs, then adds
+  // each job's attempts, point, repeat and error. Both are fetched again when the counts
+  // have moved, at most every few fetch times, so that a large sweep does not keep the
+  // server busy.
   async function fetchData() {
     const started = performance.now();
-    const [jobs, results] = await Promise.all([
-      allPages(`/v1/jobs?sweep=${id}`, 'jobs'),
-      api(`/v1/results?sweep=${id}&format=json`),
-    ]);
+    const csv = await api(`/v1/results?sweep=${id}&format=csv`, { text: true, accept: 'text/csv' });
+    const fetched = performance.now();
+    const results = parseCsv(csv);
+    const parsed = performance.now();
+    state.results = results;
+    const known = new Map(state.jobs.map((j) => [j.id, j]));
+    state.jobs = results.rows.map((r) => ({
+      ...(known.get(r.job_id) || { index: null, repeat: null, attempts: null, error: null }),
+      id: r.job_id, status: r.status, reused: r.reused === 1, wall_time_s: r.wall_time_s,
+    }));
+    jobsTable.setRows(state.jobs);
+    const listed = performance.now();
+    draw();
+    // Where the first drawing's time goes (the benchmark prints it).
+    window.dashboardTimings = { results_fetch_ms: fetched - started, csv_parse_ms: parsed - fetched, table_ms: listed - parsed, plot_ms: performance.now() - listed };
+    state.details = fetchDetails(results).then(() => {
+      state.fetchMs = performance.now() - started;
+      window.dashboardDetails = { sweep: id, since_navigation_ms: performance.now() };
+    });
+    state.lastFetch = performance.now();
+    state.fetchMs = state.lastFetch - started;
+  }
+
+  async function fetchDetails(results) {
+    const jobs = await allPages(`/v1/jobs?sweep=${id}`, 'jobs');
+    if (state.results !== results) return;  // a newer fetch is under way
     const wall = new Map(results.rows.map((r) => [r.job_id, r.wall_time_s]));
     for (const j of jobs) j.wall_time_s = wall.get(j.id) ?? null;
     state.jobs = jobs;
-    state.results = results;
-    state.fetchMs = performance.now() - started;
-    state.lastFetch = performance.now();
     jobsTable.setRows(jobs);
     draw();
   }
@@ -187,6 +254,7 @@ export function showSweep(main, [id]) {
     renderSummary();
     const c = state.sweep.counts;
     const counts = `${c.succeeded}/${c.failed}/${c.cancelled}/${c.running}/${c.queued}`;
+    if (state.details) await state.details;  // one fetch at a time
     const due = performance.now() - state.lastFetch > Math.max(1000, 5 * state.fetchMs);
     const finished = c.queued + c.running === 0;
     if (counts !== state.fetchedCounts && (due || finished)) {
