@@ -130,6 +130,23 @@ TEST_F(Dashboard, ItsFilesNeedNoTokenWhileTheApiDoes) {
   EXPECT_EQ(allowed->status, 200);
 }
 
+// cpp-httplib 0.11 compresses with brotli at quality 11 for a client that accepts "br", as
+// every browser does: seconds for a job listing. The server answers such a client plainly.
+TEST_F(Dashboard, ABrowserThatAcceptsBrotliGetsPlainAnswers) {
+  start();
+  const httplib::Headers browser = {{"Accept-Encoding", "gzip, deflate, br, zstd"}};
+  for (const std::string path :
+       {"/dashboard/vendor/uPlot.iife.min.js", "/v1/sweeps", "/v1/health"}) {
+    const httplib::Result r = get(path, browser);
+    ASSERT_TRUE(r) << path;
+    EXPECT_EQ(r->status, 200) << path;
+    EXPECT_FALSE(r->has_header("Content-Encoding"))
+        << path << ": " << r->get_header_value("Content-Encoding");
+  }
+  EXPECT_EQ(get("/dashboard/vendor/uPlot.iife.min.js", browser)->body,
+            read_file(kDashboard / "vendor" / "uPlot.iife.min.js"));
+}
+
 TEST_F(Dashboard, HealthCountsTheWorkersTheQueueAndTheStoreBytes) {
   start("", 1);
   // Three long DEM jobs on one worker: one runs, two wait.

@@ -39,6 +39,7 @@ try {
       const ready = await page.evaluate(() => window.dashboardReady);
       if (check) await check();
       times.push(ready.since_navigation_ms);
+      if (details) phases.push(await page.evaluate(() => window.dashboardTimings));
       if (details) {
         await page.waitForFunction(() => window.dashboardDetails, null, { timeout: 60000 });
         details.push(await page.evaluate(() => window.dashboardDetails.since_navigation_ms));
@@ -48,6 +49,7 @@ try {
     return times;
   };
   const details = [];
+  const phases = [];  // where the sweep page's first drawing went (js/sweep.js)
   const sweep = await measure(`#/sweeps/${id}`, async () => {
     const points = await page.locator('#sweep-chart').getAttribute('data-points');
     const rows = await page.locator('section:has(#jobs-title) .table-info').innerText();
@@ -57,9 +59,11 @@ try {
   console.log(`| page | loads | median | fastest | slowest |`);
   console.log(`|---|---|---|---|---|`);
   for (const [name, times] of [[`one sweep of 10,000 jobs: table (status, reused, wall time) and plot`, sweep],
-    ['the same page: every job's attempts, point, repeat and error added', details], ['the sweeps list', list]]) {
+    ['the same page: every job\'s attempts, point, repeat and error added', details], ['the sweeps list', list]]) {
     console.log(`| ${name} | ${times.length} | ${median(times).toFixed(0)} ms | ${Math.min(...times).toFixed(0)} ms | ${Math.max(...times).toFixed(0)} ms |`);
   }
+  console.log('\nthe sweep page\'s first drawing, medians:');
+  for (const key of Object.keys(phases[0])) console.log(`  ${key}: ${median(phases.map((p) => p[key])).toFixed(0)} ms`);
   if (page.problems.length) throw new Error(page.problems.join('\n'));
 } finally {
   await browser.close();
