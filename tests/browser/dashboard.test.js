@@ -203,13 +203,14 @@ test('the jobs table sorts, filters and is walked with the keyboard', async () =
   await page.close();
 });
 
-test('an optimisation shows its convergence, its designs and the best against the base', async () => {
+test('an optimisation shows its convergence, its designs (plane and parallel coordinates) and the best against the base', async () => {
   const created = await apiCall(server.url, '/v1/optimisations', {
     method: 'POST',
     body: {
-      name: 'bare-link-mass',
+      name: 'bare-link-three',
       scene: BARE_SCENE,
-      variables: [{ path: 'link.mass_kg', lower: 5, upper: 50 }, { path: 'link.damping_Ns_per_m', lower: 1000, upper: 4000 }],
+      variables: [{ path: 'link.mass_kg', lower: 5, upper: 50 }, { path: 'link.damping_Ns_per_m', lower: 1000, upper: 4000 },
+        { path: 'excitation.frequency_Hz', lower: 150, upper: 300 }],
       objective: { quantity: 'bare_transmissibility_dB', goal: 'maximise' },
       algorithm: 'LN_SBPLX',
       max_evaluations: 12,
@@ -230,6 +231,10 @@ test('an optimisation shows its convergence, its designs and the best against th
   assert.equal(await page.locator('#design-chart').getAttribute('data-series'), '4');
   // Every evaluation, the best once more and the base scene: a marker each.
   assert.equal(await page.locator('#design-chart').getAttribute('data-points'), String(n + 2));
+  // Three variables: parallel coordinates too, a line per evaluation, the base and the
+  // best, each across the 3 variables and the objective.
+  assert.equal(await page.locator('#parallel-chart').getAttribute('data-series'), String(n + 2));
+  assert.equal(await page.locator('#parallel-chart').getAttribute('data-points'), String(4 * (n + 2)));
   const table = await page.locator('section:has(#best-title) table').innerText();
   assert.match(table, /base scene/);
   assert.ok(table.includes(String(Number(done.best.objective.toPrecision(4)))), table);

@@ -147,3 +147,57 @@ export function heatMap(target, { xName, yName, zName, xs, ys, values, height = 
   observer.observe(target);
   return { dispose: () => observer.disconnect() };
 }
+
+// Parallel coordinates: a vertical axis per field (from its lower to its upper value,
+// labelled with its unit), a polyline per design across them. Lines with `style` 'best'
+// are thick and solid, 'base' thick and dashed, the rest thin: told apart without colour.
+export function parallelCoordinates(target, { axes, lines, height = 320 }) {
+  target.replaceChildren();
+  const canvas = h('canvas', { role: 'img', 'aria-label': `parallel coordinates of ${lines.length} designs over ${axes.map((a) => axisLabel(a.name)).join(', ')}` });
+  target.append(canvas);
+  const margin = { left: 60, right: 60, top: 40, bottom: 30 };
+  const draw = () => {
+    const w = width(target);
+    const ratio = window.devicePixelRatio || 1;
+    canvas.width = w * ratio; canvas.height = height * ratio;
+    canvas.style.width = `${w}px`; canvas.style.height = `${height}px`;
+    const g = canvas.getContext('2d');
+    g.scale(ratio, ratio);
+    g.fillStyle = '#fff'; g.fillRect(0, 0, w, height);
+    const plotH = height - margin.top - margin.bottom;
+    const gap = (w - margin.left - margin.right) / Math.max(1, axes.length - 1);
+    const at = (k, v) => {
+      const a = axes[k];
+      const t = a.upper > a.lower ? (v - a.lower) / (a.upper - a.lower) : 0.5;
+      return [margin.left + k * gap, margin.top + (1 - t) * plotH];
+    };
+    const order = [...lines].sort((a, b) => (a.style ? 1 : 0) - (b.style ? 1 : 0));  // emphasis on top
+    for (const line of order) {
+      g.beginPath();
+      g.setLineDash(line.style === 'base' ? [8, 4] : []);
+      g.lineWidth = line.style ? 3 : 1;
+      g.strokeStyle = line.style === 'best' ? '#009E73' : line.style === 'base' ? '#CC79A7' : 'rgba(0,114,178,0.55)';
+      line.values.forEach((v, k) => { const [x, y] = at(k, v); if (k === 0) g.moveTo(x, y); else g.lineTo(x, y); });
+      g.stroke();
+    }
+    g.setLineDash([]);
+    g.fillStyle = '#000'; g.strokeStyle = '#000'; g.lineWidth = 1;
+    g.font = '12px system-ui, sans-serif'; g.textAlign = 'center';
+    axes.forEach((a, k) => {
+      const x = margin.left + k * gap;
+      g.beginPath(); g.moveTo(x, margin.top); g.lineTo(x, margin.top + plotH); g.stroke();
+      // A label kept inside the canvas at either end.
+      const label = axisLabel(a.name);
+      const half = g.measureText(label).width / 2;
+      g.textBaseline = 'bottom'; g.fillText(label, Math.min(w - half - 2, Math.max(half + 2, x)), margin.top - 18);
+      g.fillText(num(a.upper, 3), x, margin.top - 3);
+      g.textBaseline = 'top'; g.fillText(num(a.lower, 3), x, margin.top + plotH + 4);
+    });
+  };
+  draw();
+  target.dataset.series = String(lines.length);
+  target.dataset.points = String(lines.length * axes.length);
+  const observer = new ResizeObserver(() => draw());
+  observer.observe(target);
+  return { dispose: () => observer.disconnect() };
+}

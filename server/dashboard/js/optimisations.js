@@ -4,7 +4,7 @@
 import { api, allPages, ApiError } from './api.js';
 import { h, statusBadge, num, when, axisLabel } from './format.js';
 import { DataTable } from './table.js';
-import { lineChart } from './charts.js';
+import { lineChart, parallelCoordinates } from './charts.js';
 
 const isLive = (o) => o.status === 'queued' || o.status === 'running';
 
@@ -51,19 +51,21 @@ export function showOptimisation(main, [id]) {
   const planeControls = h('div', { class: 'plot-controls' });
   const plane = h('div', { class: 'chart', id: 'design-chart' });
   const planeNote = h('p', { class: 'chart-note' });
+  const parallel = h('div', { class: 'chart', id: 'parallel-chart' });
+  const parallelNote = h('p', { class: 'chart-note' });
   const comparison = h('div');
   const history = new DataTable({ caption: 'Evaluations', key: (e) => e.evaluation, columns: [] });
   main.append(title, facts, h('p', { class: 'actions' }, cancelButton),
     h('section', { 'aria-labelledby': 'conv-title' }, h('h3', { id: 'conv-title' }, 'Convergence'), convergence),
-    h('section', { 'aria-labelledby': 'plane-title' }, h('h3', { id: 'plane-title' }, 'Designs'), planeControls, plane, planeNote),
+    h('section', { 'aria-labelledby': 'plane-title' }, h('h3', { id: 'plane-title' }, 'Designs'), planeControls, plane, planeNote, parallel, parallelNote),
     h('section', { 'aria-labelledby': 'best-title' }, h('h3', { id: 'best-title' }, 'Best design against the base scene'), comparison),
     h('section', { 'aria-labelledby': 'hist-title' }, h('h3', { id: 'hist-title' }, 'History'), history.element));
   const charts = [];
   const choice = { x: null, y: null };
-  let doc = null, drawn = '';
+  let doc = null, drawn = '', planeChart = null, parallelChart = null;
 
   function drawPlane() {
-    while (charts.length > 1) charts.pop().dispose();
+    if (planeChart) planeChart.dispose();
     const paths = doc.variables.map((v) => v.path);
     if (!paths.includes(choice.x)) choice.x = paths[0];
     if (!paths.includes(choice.y)) choice.y = paths[1] || paths[0];
@@ -88,12 +90,31 @@ export function showOptimisation(main, [id]) {
       .sort((a, b) => a.x - b.x);
     const xs = entries.map((e) => e.x);
     const yOf = (g) => entries.map((e) => (e.g === g ? e.y : null));
-    charts.push(lineChart(plane, {
+    planeChart = (lineChart(plane, {
       xName: choice.x, yName: choice.y, xs,
       series: groups.map(([label, , size], g) => ({ label, values: yOf(g), points: true, size })),
     }));
-    planeNote.textContent = `${evaluations.length} designs; the best is the largest marker.` +
-      (paths.length > 2 ? ` The other variables (${paths.filter((p) => p !== choice.x && p !== choice.y).join(', ')}) are in the history below.` : '');
+    planeNote.textContent = `${evaluations.length} designs; the best is the largest marker.`;
+  }
+
+  // More than two variables: every design across all of them and its objective.
+  function drawParallel() {
+    if (doc.variables.length <= 2) { parallel.replaceChildren(); parallelNote.textContent = ''; return; }
+    const objectives = doc.history.map((e) => e.objective).filter((v) => typeof v === 'number');
+    // A variable's axis spans its bounds, and the base scene's value where that lies outside.
+    const baseValue = (p) => (doc.base && doc.base.design && typeof doc.base.design[p] === 'number' ? doc.base.design[p] : null);
+    const axes = [...doc.variables.map((v) => {
+      const b = baseValue(v.path);
+      return { name: v.path, lower: b === null ? v.lower : Math.min(v.lower, b), upper: b === null ? v.upper : Math.max(v.upper, b) };
+    }),
+      { name: doc.quantity, lower: Math.min(...objectives), upper: Math.max(...objectives) }];
+    const lineOf = (e, style) => ({ style, values: [...doc.variables.map((v) => e.design[v.path]), e.objective] });
+    const lines = doc.history.filter((e) => e.design && typeof e.objective === 'number').map((e) => lineOf(e, null));
+    if (doc.base && doc.base.design && typeof doc.base.objective === 'number') lines.push(lineOf(doc.base, 'base'));
+    if (doc.best) lines.push(lineOf(doc.best, 'best'));
+    if (parallelChart) parallelChart.dispose();
+    parallelChart = parallelCoordinates(parallel, { axes, lines });
+    parallelNote.textContent = `Parallel coordinates: each design is a line across the ${doc.variables.length} variables (their bounds, widened to the base scene's value) and ${axisLabel(doc.quantity)}; the best is thick and solid, the base scene thick and dashed.`;
   }
 
   function draw() {
@@ -107,6 +128,7 @@ export function showOptimisation(main, [id]) {
       ],
     }));
     drawPlane();
+    drawParallel();
     const variables = doc.variables.map((v) => v.path);
     const row = (label, of) => h('tr', {}, h('th', { scope: 'row' }, label), h('td', { class: 'num' }, of(doc.base)), h('td', { class: 'num' }, of(doc.best)));
     comparison.replaceChildren(h('table', { class: 'data' },
@@ -144,5 +166,5 @@ export function showOptimisation(main, [id]) {
     const key = `${doc.status}/${doc.history.length}`;
     if (key !== drawn) { drawn = key; draw(); }
   }
-  return { ready: refresh(), refresh, everyMs: 2000, dispose: () => { for (const c of charts) c.dispose(); } };
+  return { ready: refresh(), refresh, everyMs: 2000, dispose: () => { for (const c of [...charts, planeChart, parallelChart]) if (c) c.dispose(); } };
 }
