@@ -36,6 +36,8 @@ void add_optimise_command(CLI::App& app, Action& action);
 void add_results_command(CLI::App& app, Action& action);
 // `serve [--db FILE] [--host H] [--port P] [--workers N] [--token T]` (serve_command.cpp).
 void add_serve_command(CLI::App& app, Action& action);
+// `worker TASK_FILE | --manifest FILE --task N`: one Slurm array task (worker_command.cpp).
+void add_worker_command(CLI::App& app, Action& action);
 // The database of `sweep` and `results` without --db: $GRANUDAMP_DB, else granudamp.sqlite.
 std::string default_database();
 

@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   cli::add_optimise_command(app, action);
   cli::add_results_command(app, action);
   cli::add_serve_command(app, action);
+  cli::add_worker_command(app, action);
 
   try {
     app.parse(argc, argv);

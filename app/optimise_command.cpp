@@ -26,6 +26,7 @@
 #include "engine/error.hpp"
 #include "progress.hpp"
 #include "results/store.hpp"
+#include "scheduler_options.hpp"
 #include "sweeper/optimisation.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
@@ -41,6 +42,7 @@ struct OptimiseArguments {
   int workers = 0;  // 0: one per core, divided by threads-per-job
   int threads_per_job = 1;
   std::string format = "text";
+  SchedulerOptions scheduler;
 };
 
 std::string number(double value) {
@@ -180,6 +182,7 @@ void print_text(const json& doc, std::ostream& out) {
 }
 
 int run(const OptimiseArguments& args) {
+  const std::unique_ptr<sweeper::Scheduler> scheduler = make_scheduler(args.scheduler);
   sweeper::Optimisation optimisation;
   try {
     optimisation = sweeper::load_optimisation(args.optimisation);
@@ -202,20 +205,21 @@ int run(const OptimiseArguments& args) {
   settings.threads_per_job = args.threads_per_job;
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   settings.workers = args.workers > 0 ? args.workers : std::max(1, cores / args.threads_per_job);
+  if (args.scheduler.slurm_chosen() && args.workers == 0)
+    settings.workers = kDefaultSlurmTasksAtOnce;
   const std::string db = args.db;
   const CancelOnSignal cancel;
   sweeper::OptimisationEnd end;
   {
     OptimisationProgressLine line(optimisation.name, optimisation.objective.quantity);
     line.report({0, optimisation.max_evaluations, std::nullopt, 0, 0, false});
-    const sweeper::SweepRunner run_sweep = [&db, &settings, &line](std::int64_t sweep_id,
-                                                                   const std::atomic<bool>& stop) {
-      sweeper::RunSettings with_stop = settings;
-      with_stop.stop = &stop;
-      return sweeper::LocalScheduler().run(
-          db, sweep_id, with_stop,
-          [&line](const sweeper::SweepProgress& p) { line.report_jobs(p); });
-    };
+    const sweeper::SweepRunner run_sweep =
+        [&db, &settings, &line, &scheduler](std::int64_t sweep_id, const std::atomic<bool>& stop) {
+          sweeper::RunSettings with_stop = settings;
+          with_stop.stop = &stop;
+          return scheduler->run(db, sweep_id, with_stop,
+                                [&line](const sweeper::SweepProgress& p) { line.report_jobs(p); });
+        };
     end = sweeper::run_optimisation(
         db, id, run_sweep, cancel.flag(),
         [&line](const sweeper::OptimisationProgress& p) { line.report(p); });
@@ -266,6 +270,7 @@ void add_optimise_command(CLI::App& app, Action& action) {
       ->check(CLI::Range(1, 1 << 12));
   sub->add_option("--format", args->format, "Output: text (default) or json")
       ->check(CLI::IsMember({"text", "json"}));
+  add_scheduler_options(*sub, args->scheduler);
   sub->callback([args, &action] {
     if (args->db.empty()) args->db = default_database();
     action = [args] { return run(*args); };

@@ -15,12 +15,14 @@
 
 #include "cancel_on_signal.hpp"
 #include "commands.hpp"
+#include "scheduler_options.hpp"
 #include "server/api_server.hpp"
 
 namespace granudamp::cli {
 namespace {
 
-int serve(server::ServeSettings settings) {
+int serve(server::ServeSettings settings, const SchedulerOptions& scheduler) {
+  if (scheduler.slurm_chosen()) settings.scheduler = make_scheduler(scheduler);
   if (settings.token.empty()) {
     if (const char* env = std::getenv("GRANUDAMP_TOKEN"); env != nullptr) settings.token = env;
   }
@@ -45,14 +47,14 @@ int serve(server::ServeSettings settings) {
 
 void add_serve_command(CLI::App& app, Action& action) {
   auto settings = std::make_shared<server::ServeSettings>();
+  auto scheduler = std::make_shared<SchedulerOptions>();
   settings->db.clear();
   settings->workers = 0;
   CLI::App* serve_app =
       app.add_subcommand("serve", "Serve the HTTP API (docs/api.md) and run what is submitted");
   serve_app->add_option("--db", settings->db,
                         "Results database (default: $GRANUDAMP_DB, else granudamp.sqlite)");
-  serve_app->add_option("--host", settings->host, "Address to listen on")
-      ->capture_default_str();
+  serve_app->add_option("--host", settings->host, "Address to listen on")->capture_default_str();
   serve_app->add_option("--port", settings->port, "Port (0: any free port, printed on start)")
       ->capture_default_str()
       ->check(CLI::Range(0, 65535));
@@ -60,18 +62,23 @@ void add_serve_command(CLI::App& app, Action& action) {
       ->add_option("--workers", settings->workers,
                    "Jobs run at once (default: the cores divided by --threads-per-job)")
       ->check(CLI::Range(1, 1 << 12));
-  serve_app->add_option("--threads-per-job", settings->threads_per_job, "Engine threads of each job")
+  serve_app
+      ->add_option("--threads-per-job", settings->threads_per_job, "Engine threads of each job")
       ->check(CLI::Range(1, 1 << 12));
   serve_app->add_option("--token", settings->token,
                         "Bearer token every request but GET /v1/health must carry (default: "
                         "$GRANUDAMP_TOKEN); required off loopback");
-  serve_app->callback([settings, &action] {
+  add_scheduler_options(*serve_app, *scheduler);
+  serve_app->callback([settings, scheduler, &action] {
     if (settings->db.empty()) settings->db = default_database();
+    if (scheduler->slurm_chosen() && settings->workers == 0) {
+      settings->workers = kDefaultSlurmTasksAtOnce;
+    }
     if (settings->workers == 0) {
       const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
       settings->workers = std::max(1, cores / settings->threads_per_job);
     }
-    action = [settings] { return serve(*settings); };
+    action = [settings, scheduler] { return serve(*settings, *scheduler); };
   });
 }
 

@@ -30,6 +30,7 @@
 #include "engine/error.hpp"
 #include "progress.hpp"
 #include "results/store.hpp"
+#include "scheduler_options.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
 #include "sweeper/sweep.hpp"
@@ -49,6 +50,7 @@ struct SweepArguments {
   bool no_settle_sharing = false;
   std::string server;  // "http://HOST:PORT": submit to granudamp serve instead
   std::string token;
+  SchedulerOptions scheduler;
 };
 
 // The sweep's overall state on stderr: on a terminal one line updated in place,
@@ -117,6 +119,7 @@ std::string shell_quoted(const std::string& word) {
 }
 
 int run(const SweepArguments& args) {
+  const std::unique_ptr<sweeper::Scheduler> scheduler = make_scheduler(args.scheduler);
   sweeper::Sweep sweep;
   std::vector<sweeper::Job> jobs;
   try {
@@ -149,6 +152,8 @@ int run(const SweepArguments& args) {
   settings.threads_per_job = args.threads_per_job;
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   settings.workers = args.workers > 0 ? args.workers : std::max(1, cores / args.threads_per_job);
+  if (args.scheduler.slurm_chosen() && args.workers == 0)
+    settings.workers = kDefaultSlurmTasksAtOnce;
   settings.share_settled_beds = !args.no_settle_sharing;
   const CancelOnSignal cancel;
   settings.stop = cancel.flag();
@@ -156,9 +161,23 @@ int run(const SweepArguments& args) {
   sweeper::RunEnd end;
   {
     SweepProgressLine line(sweep.name);
-    sweeper::LocalScheduler scheduler;
-    end = scheduler.run(db, sweep_id, settings,
-                        [&line](const sweeper::SweepProgress& p) { line.report(p); });
+    end = scheduler->run(db, sweep_id, settings,
+                         [&line](const sweeper::SweepProgress& p) { line.report(p); });
+  }
+  if (const auto* slurm = dynamic_cast<const sweeper::SlurmScheduler*>(scheduler.get())) {
+    const sweeper::SlurmRunStats s = slurm->stats();
+    std::fprintf(stderr,
+                 "granudamp: slurm: %d tasks in %d arrays submitted in %.3f s, %d results "
+                 "stored in %.3f s\n",
+                 s.tasks_submitted, s.arrays_submitted, s.submit_s, s.results_ingested, s.ingest_s);
+  }
+  if (end == sweeper::RunEnd::stopped && args.scheduler.slurm_chosen()) {
+    std::fprintf(stderr,
+                 "granudamp: sweep %s stopped; its Slurm tasks go on. Run the same command to "
+                 "collect them, or cancel the sweep to scancel them.\n",
+                 sweep.name.c_str());
+    const int signal = CancelOnSignal::signal_received();
+    return signal != 0 ? 128 + signal : kExitFailed;
   }
   if (end == sweeper::RunEnd::stopped) {
     const int signal = CancelOnSignal::signal_received();
@@ -197,7 +216,6 @@ int run(const SweepArguments& args) {
   }
   return failed > 0 ? kExitFailed : kExitOk;
 }
-
 
 // The sweep file as the server takes it: a scene file named by it is put inline (the
 // server reads no file a client names).
@@ -291,8 +309,8 @@ int run_on_server(const SweepArguments& args) {
     table.rows.push_back(std::move(cells));
   }
   std::cout << sweeper::to_text(sweeper::select_columns(table, summary_columns(sweep)));
-  std::cout << "\nThe results are on " << args.server << ":  curl " << shell_quoted(
-                   args.server + "/v1/results?sweep=" + std::to_string(id) + "&format=csv")
+  std::cout << "\nThe results are on " << args.server << ":  curl "
+            << shell_quoted(args.server + "/v1/results?sweep=" + std::to_string(id) + "&format=csv")
             << "\n";
   if (!std::cout.flush()) return kExitFailed;
   const int failed = state["counts"]["failed"];
@@ -337,6 +355,7 @@ void add_sweep_command(CLI::App& app, Action& action) {
                         "the server's");
   sweep_app->add_option("--token", args->token,
                         "Bearer token for --server (default: $GRANUDAMP_TOKEN)");
+  add_scheduler_options(*sweep_app, args->scheduler);
   sweep_app->callback([args, &action] {
     if (args->db.empty()) args->db = default_database();
     if (args->token.empty()) {

@@ -198,11 +198,27 @@ CREATE TABLE optimisation_iterations (
 ) WITHOUT ROWID;
 )sql";
 
-constexpr std::array<Migration, 4> kMigrations = {{
+// Version 5: the Slurm task that runs each job sent to a cluster (docs/cluster.md). The
+// process that owns the store submits the tasks and is the store's only writer; these rows
+// let it, restarted after a crash, find its tasks in Slurm again instead of running the
+// jobs twice. A row belongs to the job's attempt `attempt`: one of an earlier attempt is
+// history, not a task to follow.
+constexpr std::string_view kSlurmTasks = R"sql(
+CREATE TABLE slurm_tasks (
+  job_id           INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+  task             TEXT NOT NULL CHECK (task <> ''),  -- "ARRAYID_INDEX", as squeue names it
+  settle_task      TEXT,  -- the settle task it waits for (--dependency=afterok), or NULL
+  attempt          INTEGER NOT NULL CHECK (attempt >= 1),
+  submitted_unix_s REAL NOT NULL
+);
+)sql";
+
+constexpr std::array<Migration, 5> kMigrations = {{
     {1, "create the tables", kTables},
     {2, "create results_view", kResultsView},
     {3, "create idempotency_keys", kIdempotencyKeys},
     {4, "create the optimisation tables", kOptimisations},
+    {5, "create slurm_tasks", kSlurmTasks},
 }};
 
 }  // namespace

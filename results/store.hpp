@@ -66,6 +66,15 @@ struct JobOutput {
   double wall_time_s = 0;
 };
 
+// A job's Slurm task as the store owner submitted it (sweeper/slurm_scheduler.hpp).
+struct SlurmTask {
+  std::int64_t job_id = 0;
+  std::string task;         // "ARRAYID_INDEX", as squeue and scancel name it
+  std::string settle_task;  // the settle task it waits for, "" if none
+  int attempt = 0;          // the job's attempts when it was submitted
+  double submitted_unix_s = 0;
+};
+
 struct SweepRecord {
   std::int64_t sweep_id = 0;
   std::string name, description_json;
@@ -177,6 +186,13 @@ class Store {
   // put under a key is kept: beds with the same key are the same by construction.
   void put_settled_bed(const std::string& settle_key, const std::string& blob);
   std::optional<std::string> settled_bed(const std::string& settle_key);
+
+  // ---- Slurm tasks (store_slurm.cpp; docs/cluster.md) -----------------------------------
+  // Records the tasks (replacing a job's earlier row), in one transaction.
+  void put_slurm_tasks(const std::vector<SlurmTask>& tasks);
+  // The rows of the jobs of `sweep_id` (0: every sweep) that are running under `worker`
+  // and whose row is of their current attempt, in job order.
+  std::vector<SlurmTask> slurm_tasks(std::int64_t sweep_id, const std::string& worker);
 
   // ---- Design optimisations (store_optimisations.cpp; docs/optimise.md) ----------------
   // Creates an optimisation (status queued), or returns the one with the same name and

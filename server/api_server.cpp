@@ -347,7 +347,10 @@ void ApiServer::serve(const std::atomic<bool>& stop) {
       run.threads_per_job = impl_->settings.threads_per_job;
       run.stop = &pool_stop;
       run.wait_for_work = true;
-      sweeper::LocalScheduler().run(impl_->settings.db, 0, run, nullptr);
+      sweeper::LocalScheduler local;
+      sweeper::Scheduler& scheduler =
+          impl_->settings.scheduler ? *impl_->settings.scheduler : local;
+      scheduler.run(impl_->settings.db, 0, run, nullptr);
     } catch (...) {
       pool_error = std::current_exception();
     }

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "sweeper/scheduler.hpp"
+
 namespace granudamp::server {
 
 struct ServeSettings {
@@ -21,6 +23,8 @@ struct ServeSettings {
   std::string token;
   std::size_t max_body_bytes = 4 << 20;
   int http_threads = 64;  // connections served at once (each keep-alive client holds one)
+  // Runs what is queued (sweep 0, wait_for_work); null: a LocalScheduler of `workers`.
+  std::shared_ptr<sweeper::Scheduler> scheduler;
 };
 
 // A route as served and as the OpenAPI document names it ("/v1/sweeps/{id}").

@@ -33,13 +33,28 @@ constexpr double kSettleShare = 0.3;
 
 }  // namespace
 
-results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
-                           SettledBedCache& beds, const JobSettings& settings) {
-  const auto started = std::chrono::steady_clock::now();
-  const Scene scene = io::parse_scene(job.scene_json, {}, "job " + std::to_string(job.job_id));
+RunOptions job_run_options(const JobSettings& settings) {
   RunOptions options;
   options.threads = settings.threads;
   options.cancel = settings.cancel;
+  return options;
+}
+
+results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
+                           SettledBedCache& beds, const JobSettings& settings) {
+  return run_job(
+      job,
+      [&](const std::string& key, const std::function<SettledBed()>& settle) {
+        return beds.get(key, store, settle);
+      },
+      settings);
+}
+
+results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
+                           const JobSettings& settings) {
+  const auto started = std::chrono::steady_clock::now();
+  const Scene scene = io::parse_scene(job.scene_json, {}, "job " + std::to_string(job.job_id));
+  RunOptions options = job_run_options(settings);
   bool settling_here = false;
   options.on_progress = [&](const Progress& p) {
     if (!settings.on_progress) return;
@@ -58,7 +73,7 @@ results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
     DamperResult r;
     if (settings.share_settled_beds && !job.settle_key.empty()) {
       const std::shared_ptr<const SettledBed> bed =
-          beds.get(job.settle_key, store, [&] { return settle_damper(*damper, options); });
+          beds(job.settle_key, [&] { return settle_damper(*damper, options); });
       r = run_damper_from(*damper, *bed, options);
       r.stats.steps += bed->steps;
     } else {

@@ -4,6 +4,8 @@
 // gives the same output wherever it runs.
 #include <atomic>
 #include <functional>
+#include <memory>
+#include <string>
 
 #include "results/store.hpp"
 #include "sweeper/settled_beds.hpp"
@@ -27,5 +29,16 @@ struct JobSettings {
 // counted in "steps", as a run of its own would count them.
 results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
                            SettledBedCache& beds, const JobSettings& settings);
+
+// Where a damper job with a settle key takes its bed from: the bed for `settle_key`,
+// calling `settle` if there is none yet. The overload above uses the cache and the store;
+// a Slurm task (granudamp worker) a bed file in the spool.
+using BedSource = std::function<std::shared_ptr<const SettledBed>(
+    const std::string& settle_key, const std::function<SettledBed()>& settle)>;
+results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
+                           const JobSettings& settings);
+
+// The options a job's engine runs with: its threads, cancel flag and progress.
+RunOptions job_run_options(const JobSettings& settings);
 
 }  // namespace granudamp::sweeper

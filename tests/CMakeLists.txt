@@ -15,3 +15,25 @@ foreach(optional granudamp_server granudamp_sweeper granudamp_results)
 endforeach()
 # The API tests talk to a real server with cpp-httplib's client.
 target_link_libraries(granudamp_tests PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+
+# The Slurm backend against a real single-node cluster (tests/slurm/). ctest brings the
+# cluster up before these tests (scripts/slurm-up.sh: as root; otherwise it records why
+# not and the tests skip saying so) and stops it after them; one test at a time on it.
+set(SLURM_TEST_CLUSTER ${CMAKE_BINARY_DIR}/slurm-cluster)
+add_executable(granudamp_slurm_tests slurm/slurm_backend_test.cpp)
+target_include_directories(granudamp_slurm_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granudamp_slurm_tests PRIVATE granudamp_results GTest::gtest_main
+                      nlohmann_json::nlohmann_json SQLite::SQLite3)
+target_compile_definitions(granudamp_slurm_tests PRIVATE
+  GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}"
+  GRANUDAMP_BINARY="$<TARGET_FILE:granudamp>")
+add_dependencies(granudamp_slurm_tests granudamp)
+add_test(NAME slurm_cluster_up
+         COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/slurm-up.sh ${SLURM_TEST_CLUSTER})
+add_test(NAME slurm_cluster_down
+         COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/slurm-down.sh ${SLURM_TEST_CLUSTER})
+set_tests_properties(slurm_cluster_up PROPERTIES FIXTURES_SETUP slurm_cluster)
+set_tests_properties(slurm_cluster_down PROPERTIES FIXTURES_CLEANUP slurm_cluster)
+gtest_discover_tests(granudamp_slurm_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED slurm_cluster RESOURCE_LOCK slurm_cluster
+             ENVIRONMENT "GRANUDAMP_SLURM_DIR=${SLURM_TEST_CLUSTER}")

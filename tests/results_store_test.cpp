@@ -295,7 +295,7 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   { Store store(scratch.file()); }
   RawDb raw(scratch.file());
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
-  EXPECT_EQ(Store::schema_version(), 4);  // 4: the optimisation tables
+  EXPECT_EQ(Store::schema_version(), 5);  // 5: slurm_tasks
   EXPECT_EQ(raw.value("PRAGMA journal_mode"), "wal");
   const auto objects =
       raw.rows("SELECT name FROM sqlite_schema WHERE type IN ('table', 'view') ORDER BY name");

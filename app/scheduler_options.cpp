@@ -1,0 +1,76 @@
+#include "scheduler_options.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+
+#include "commands.hpp"
+
+namespace granudamp::cli {
+
+void add_scheduler_options(CLI::App& app, SchedulerOptions& options) {
+  app.add_option("--scheduler", options.scheduler,
+                 "Where jobs run: local (worker threads here, the default) or slurm (one Slurm "
+                 "array task per job; docs/cluster.md)")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  const std::string group = "Slurm (with --scheduler slurm)";
+  sweeper::SlurmSettings& s = options.slurm;
+  if (const char* env = std::getenv("GRANUDAMP_SPOOL"); env != nullptr && *env != '\0') {
+    s.spool_dir = env;
+  }
+  app.add_option("--spool", s.spool_dir,
+                 "Directory on a file system the nodes share, for task and result files "
+                 "(default: $GRANUDAMP_SPOOL, else ./granudamp-spool)")
+      ->group(group);
+  app.add_option("--partition", s.partition, "sbatch --partition (default: the cluster's)")
+      ->group(group);
+  app.add_option("--account", s.account, "sbatch --account (default: yours)")->group(group);
+  app.add_option("--time-limit", s.time_limit,
+                 "sbatch --time of each task, e.g. 30 (minutes) or 2:00:00 (default: the "
+                 "partition's)")
+      ->group(group);
+  app.add_option("--cpus-per-task", s.cpus_per_task,
+                 "sbatch --cpus-per-task (default: --threads-per-job)")
+      ->check(CLI::Range(1, 1 << 12))
+      ->group(group);
+  app.add_option("--mem", s.memory, "sbatch --mem of each task, e.g. 2G (default: the cluster's)")
+      ->group(group);
+  app.add_option(
+         "--sbatch-arg", s.extra_sbatch_args,
+         "One more sbatch argument, as given (repeat for more), e.g. --sbatch-arg=--qos=long")
+      ->allow_extra_args(false)
+      ->group(group);
+  app.add_option("--max-attempts", s.max_attempts,
+                 "Tasks a job gets (timed out, preempted, killed) before it fails")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100))
+      ->group(group);
+  app.add_option("--poll-s", s.poll_interval_s, "Seconds between looks at squeue and the spool")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 3600.0))
+      ->group(group);
+  app.add_option("--result-grace-s", s.result_grace_s,
+                 "Seconds a task that ended may take to show its result file on the shared file "
+                 "system before it counts as lost")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0))
+      ->group(group);
+  app.add_option("--slurm-worker", s.worker_command,
+                 "The granudamp the nodes run (default: this executable)")
+      ->group(group);
+}
+
+std::unique_ptr<sweeper::Scheduler> make_scheduler(SchedulerOptions options) {
+  if (!options.slurm_chosen()) return std::make_unique<sweeper::LocalScheduler>();
+  if (options.slurm.worker_command.empty()) {
+    std::error_code ec;
+    options.slurm.worker_command = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  }
+  try {
+    return std::make_unique<sweeper::SlurmScheduler>(options.slurm);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(e.what());
+  }
+}
+
+}  // namespace granudamp::cli

@@ -1,0 +1,79 @@
+// granudamp worker TASK_FILE
+// granudamp worker --manifest FILE --task N
+//
+// One Slurm array task (docs/cluster.md): runs the task file (the Nth line of the manifest
+// names it, counting from 0) and writes its result file atomically. Touches no database:
+// the process that submitted the task stores the result. Exit 0 when the task succeeded,
+// 1 when it failed (its error is in the result file), 2 for a wrong argument or task file.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "engine/error.hpp"
+#include "sweeper/slurm_spool.hpp"
+
+namespace granudamp::cli {
+namespace {
+
+struct WorkerArguments {
+  std::string task_file;
+  std::string manifest;
+  int task = -1;
+};
+
+std::string task_file_of(const WorkerArguments& args) {
+  if (args.manifest.empty()) return args.task_file;
+  std::ifstream in(args.manifest);
+  if (!in) throw BadInput("--manifest: cannot read " + args.manifest);
+  std::string line;
+  for (int i = 0; i <= args.task; ++i) {
+    if (!std::getline(in, line)) {
+      throw BadInput("--task " + std::to_string(args.task) + ": the manifest " + args.manifest +
+                     " has only " + std::to_string(i) + " tasks");
+    }
+  }
+  return line;
+}
+
+int work(const WorkerArguments& args) {
+  const std::string file = task_file_of(args);
+  sweeper::slurm::TaskFile task;
+  try {
+    task = sweeper::slurm::read_task_file(file);
+  } catch (const Error& e) {
+    throw BadInput(e.what());
+  }
+  std::fprintf(stderr, "granudamp worker: %s of job %lld (%s)\n",
+               task.kind == sweeper::slurm::TaskFile::Kind::run ? "running" : "settling the bed",
+               static_cast<long long>(task.job_id), file.c_str());
+  const bool ok = sweeper::slurm::run_task(task);
+  std::fprintf(stderr, "granudamp worker: job %lld %s; result in %s\n",
+               static_cast<long long>(task.job_id), ok ? "succeeded" : "failed",
+               task.result_file.c_str());
+  return ok ? kExitOk : kExitFailed;
+}
+
+}  // namespace
+
+void add_worker_command(CLI::App& app, Action& action) {
+  auto args = std::make_shared<WorkerArguments>();
+  CLI::App* sub = app.add_subcommand(
+      "worker", "Run one task file of a Slurm array (what --scheduler slurm submits)");
+  sub->add_option("task_file", args->task_file, "Task file to run");
+  sub->add_option("--manifest", args->manifest, "Manifest of an array: one task file a line");
+  sub->add_option("--task", args->task, "Line of the manifest (SLURM_ARRAY_TASK_ID), from 0")
+      ->check(CLI::NonNegativeNumber);
+  sub->callback([args, &action] {
+    if (args->manifest.empty() == args->task_file.empty()) {
+      throw CLI::ValidationError("worker", "give a task file or --manifest with --task");
+    }
+    if (!args->manifest.empty() && args->task < 0) {
+      throw CLI::ValidationError("--task", "--manifest needs --task N");
+    }
+    action = [args] { return work(*args); };
+  });
+}
+
+}  // namespace granudamp::cli

@@ -1,0 +1,184 @@
+#include "sweeper/slurm_spool.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "engine/error.hpp"
+#include "engine/io/scene_json.hpp"
+#include "sweeper/job_runner.hpp"
+#include "sweeper/settled_beds.hpp"
+
+namespace granudamp::sweeper::slurm {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+const char* kind_name(TaskFile::Kind kind) {
+  return kind == TaskFile::Kind::run ? "run" : "settle";
+}
+
+template <class T>
+T field(const json& doc, const char* name, const fs::path& file) {
+  try {
+    return doc.at(name).get<T>();
+  } catch (const json::exception&) {
+    throw Error(
+        "", file.string() + ": the task file's \"" + name + "\" is missing or of the wrong type");
+  }
+}
+
+// A NaN series value is written as null (JSON has no NaN) and read back as NaN.
+double number_or_nan(const json& value) {
+  return value.is_number() ? value.get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+void write_file_atomically(const fs::path& file, const std::string& text) {
+  const fs::path temporary =
+      file.parent_path() / ("." + file.filename().string() + ".tmp" + std::to_string(getpid()));
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) throw Error("", "cannot write " + temporary.string());
+  }
+  std::error_code ec;
+  fs::rename(temporary, file, ec);
+  if (ec) {
+    fs::remove(temporary, ec);
+    throw Error("", "cannot rename " + temporary.string() + " to " + file.string());
+  }
+}
+
+std::optional<std::string> read_file(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void write_task_file(const fs::path& file, const TaskFile& task) {
+  const json doc = {{"kind", kind_name(task.kind)},
+                    {"job_id", task.job_id},
+                    {"scene_json", task.scene_json},
+                    {"settle_key", task.settle_key},
+                    {"threads", task.threads},
+                    {"share_settled_beds", task.share_settled_beds},
+                    {"result_file", task.result_file.string()},
+                    {"progress_file", task.progress_file.string()},
+                    {"bed_file", task.bed_file.string()}};
+  write_file_atomically(file, doc.dump());
+}
+
+TaskFile read_task_file(const fs::path& file) {
+  const std::optional<std::string> text = read_file(file);
+  if (!text) throw Error("", "cannot read the task file " + file.string());
+  json doc;
+  try {
+    doc = json::parse(*text);
+  } catch (const json::exception& e) {
+    throw Error("", file.string() + ": not a task file (" + e.what() + ")");
+  }
+  TaskFile task;
+  const std::string kind = field<std::string>(doc, "kind", file);
+  if (kind != "run" && kind != "settle") {
+    throw Error("", file.string() + ": the task file's \"kind\" is \"" + kind +
+                        "\"; accepted: \"run\", \"settle\"");
+  }
+  task.kind = kind == "run" ? TaskFile::Kind::run : TaskFile::Kind::settle;
+  task.job_id = field<std::int64_t>(doc, "job_id", file);
+  task.scene_json = field<std::string>(doc, "scene_json", file);
+  task.settle_key = field<std::string>(doc, "settle_key", file);
+  task.threads = field<int>(doc, "threads", file);
+  task.share_settled_beds = field<bool>(doc, "share_settled_beds", file);
+  task.result_file = field<std::string>(doc, "result_file", file);
+  task.progress_file = field<std::string>(doc, "progress_file", file);
+  task.bed_file = field<std::string>(doc, "bed_file", file);
+  return task;
+}
+
+bool run_task(const TaskFile& task) {
+  JobSettings settings;
+  settings.threads = task.threads;
+  settings.share_settled_beds = task.share_settled_beds;
+  settings.on_progress = [&task](double fraction) {
+    try {
+      write_file_atomically(task.progress_file, std::to_string(fraction));
+    } catch (const Error&) {
+      // Progress is a courtesy; the result file is what counts.
+    }
+  };
+  results::JobRecord job;
+  job.job_id = task.job_id;
+  job.scene_json = task.scene_json;
+  job.settle_key = task.settle_key;
+  json outcome;
+  try {
+    if (task.kind == TaskFile::Kind::settle) {
+      const Scene scene =
+          io::parse_scene(task.scene_json, {}, "job " + std::to_string(task.job_id));
+      const auto* damper = std::get_if<DamperScene>(&scene);
+      if (damper == nullptr) throw Error("", "a settle task needs a damper scene");
+      write_file_atomically(task.bed_file,
+                            encode_settled_bed(settle_damper(*damper, job_run_options(settings))));
+      outcome = {{"settled", task.settle_key}};
+    } else {
+      const BedSource beds = [&task](const std::string&,
+                                     const std::function<SettledBed()>& settle) {
+        if (const std::optional<std::string> blob = read_file(task.bed_file)) {
+          return std::make_shared<const SettledBed>(decode_settled_bed(*blob));
+        }
+        return std::make_shared<const SettledBed>(settle());
+      };
+      const results::JobOutput output = run_job(job, beds, settings);
+      json scalars = json::object();
+      for (const auto& [name, value] : output.scalars) scalars[name] = value;
+      json series = json::array();
+      for (const double v : output.series) series.push_back(std::isfinite(v) ? json(v) : json());
+      outcome = {{"result_json", output.result_json},
+                 {"scalars", scalars},
+                 {"series", series},
+                 {"wall_time_s", output.wall_time_s}};
+    }
+  } catch (const std::exception& e) {
+    outcome = {{"error", e.what()}};
+  }
+  outcome["job_id"] = task.job_id;
+  write_file_atomically(task.result_file, outcome.dump());
+  return !outcome.contains("error");
+}
+
+std::optional<TaskOutcome> read_outcome(const fs::path& result_file) {
+  const std::optional<std::string> text = read_file(result_file);
+  if (!text) return std::nullopt;
+  try {
+    const json doc = json::parse(*text);
+    TaskOutcome outcome;
+    if (doc.contains("error")) {
+      outcome.error = doc["error"].get<std::string>();
+      if (outcome.error.empty()) outcome.error = "the task failed without a message";
+    } else if (doc.contains("result_json")) {
+      results::JobOutput output;
+      output.result_json = doc["result_json"].get<std::string>();
+      for (const auto& [name, value] : doc["scalars"].items()) {
+        output.scalars.emplace_back(name, value.get<double>());
+      }
+      for (const json& v : doc["series"]) output.series.push_back(number_or_nan(v));
+      output.wall_time_s = doc["wall_time_s"].get<double>();
+      outcome.output = std::move(output);
+    }
+    return outcome;
+  } catch (const json::exception& e) {
+    throw Error("", result_file.string() + ": a damaged result file (" + e.what() + ")");
+  }
+}
+
+}  // namespace granudamp::sweeper::slurm

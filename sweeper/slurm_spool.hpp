@@ -1,0 +1,52 @@
+#pragma once
+// The files through which the store's owner and its Slurm tasks talk (docs/cluster.md).
+// Only the owner touches the store; a task reads its task file and writes its result
+// file, its progress file and (a settle task) a bed file, each atomically (a temporary
+// file in the same directory, then rename), so that a reader on the shared file system
+// sees a whole file or none.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "results/store.hpp"
+
+namespace granudamp::sweeper::slurm {
+
+// What one task does: run a job, or settle the bed that jobs with its settle key share.
+struct TaskFile {
+  enum class Kind { run, settle };
+  Kind kind = Kind::run;
+  std::int64_t job_id = 0;  // settle: a job that needs the bed (its scene is settled)
+  std::string scene_json;   // canonical scene JSON
+  std::string settle_key;   // "" if none
+  int threads = 1;
+  bool share_settled_beds = true;
+  std::filesystem::path result_file;    // written when the task ends, success or error
+  std::filesystem::path progress_file;  // the fraction done (0-1) as text, about once a second
+  std::filesystem::path bed_file;       // the shared bed: read by run, written by settle
+};
+
+void write_task_file(const std::filesystem::path& file, const TaskFile& task);
+// Throws granudamp::Error naming the file and the field when it is not a task file.
+TaskFile read_task_file(const std::filesystem::path& file);
+
+// Runs the task where this process is (the `granudamp worker` subcommand) and writes its
+// result file; true if it succeeded. A run whose bed file is not there settles its own
+// bed. Throws only when the result file cannot be written.
+bool run_task(const TaskFile& task);
+
+// A task's result file as the owner reads it back: the job's output, or the error.
+struct TaskOutcome {
+  std::optional<results::JobOutput> output;  // run tasks that succeeded
+  std::string error;                         // "" unless it failed
+};
+// nullopt while there is no result file; throws granudamp::Error for a damaged one.
+std::optional<TaskOutcome> read_outcome(const std::filesystem::path& result_file);
+
+// `text` into `file` through a temporary file beside it and a rename.
+void write_file_atomically(const std::filesystem::path& file, const std::string& text);
+// The whole file; nullopt if it cannot be opened.
+std::optional<std::string> read_file(const std::filesystem::path& file);
+
+}  // namespace granudamp::sweeper::slurm

@@ -1,0 +1,390 @@
+// The Slurm backend (sweeper/slurm_scheduler.hpp) against a real single-node Slurm that
+// ctest brings up before these tests (scripts/slurm-up.sh, as root; fixture
+// slurm_cluster) and stops after them. Every owner here is a real `granudamp sweep
+// --scheduler slurm` process; tasks are killed with the real scancel and the owner with a
+// real SIGKILL. Where the cluster could not be brought up (not root), each test says why
+// and skips.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "description_fixtures.hpp"
+#include "process.hpp"
+#include "results/store.hpp"
+#include "temp_dir_fixture.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+using granudamp::results::JobRecord;
+using granudamp::results::JobStatus;
+using granudamp::results::Store;
+using granudamp::testing::Process;
+
+const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// stdout of a shell command line (for squeue and scancel, as a user would type them).
+std::string shell(const std::string& command) {
+  std::string out;
+  if (FILE* pipe = popen((command + " 2>&1").c_str(), "r")) {
+    char buffer[512];
+    while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+    pclose(pipe);
+  }
+  return out;
+}
+
+// Rows of a query on the database, each column as text ("NULL" for NULL).
+std::vector<std::vector<std::string>> query(const std::string& db, const std::string& sql) {
+  sqlite3* handle = nullptr;
+  std::vector<std::vector<std::string>> rows;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_busy_timeout(handle, 5000);
+    sqlite3_stmt* statement = nullptr;
+    if (sqlite3_prepare_v2(handle, sql.c_str(), -1, &statement, nullptr) == SQLITE_OK) {
+      while (sqlite3_step(statement) == SQLITE_ROW) {
+        auto& row = rows.emplace_back();
+        for (int i = 0; i < sqlite3_column_count(statement); ++i) {
+          const auto* text = sqlite3_column_text(statement, i);
+          row.push_back(text ? reinterpret_cast<const char*>(text) : "NULL");
+        }
+      }
+    }
+    sqlite3_finalize(statement);
+  }
+  sqlite3_close(handle);
+  return rows;
+}
+
+json zero_granule_sweep(const std::string& name, const std::vector<double>& frequencies_Hz) {
+  return {{"name", name},
+          {"scene",
+           {{"kind", "damper"},
+            {"excitation", {{"acceleration_m_s2", 1.0}}},
+            {"granules", {{"count", 0}, {"restitution", 0.5}}}}},
+          {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
+}
+
+// Four granules of the quick scene; the accelerations share one settle key.
+json tiny_dem_sweep(double duration_s, const std::vector<double>& accelerations) {
+  return {{"name", "tiny"},
+          {"scene", kQuick.string()},
+          {"set", granudamp::testing::tiny_dem_set(duration_s)},
+          {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", accelerations}}}}};
+}
+
+class SlurmBackend : public granudamp::testing::TempDirTest {
+ protected:
+  SlurmBackend() : TempDirTest("granudamp_slurm_", "results.sqlite") {}
+
+  void SetUp() override {
+    const char* cluster = std::getenv("GRANUDAMP_SLURM_DIR");
+    if (cluster == nullptr)
+      GTEST_SKIP() << "no Slurm cluster: GRANUDAMP_SLURM_DIR is not set (ctest sets it)";
+    const fs::path dir = cluster;
+    if (fs::exists(dir / "unavailable")) {
+      GTEST_SKIP() << "Slurm could not be brought up here: " << read_text(dir / "unavailable");
+    }
+    if (!fs::exists(dir / "slurm.conf")) {
+      GTEST_SKIP() << "no Slurm cluster: " << dir << " has no slurm.conf (scripts/slurm-up.sh)";
+    }
+    setenv("SLURM_CONF", (dir / "slurm.conf").c_str(), 1);
+    TempDirTest::SetUp();
+    spool_ = dir_ / "spool";
+  }
+
+  fs::path write_sweep(const json& description) {
+    const fs::path file = dir_ / "sweep.json";
+    std::ofstream(file) << description.dump(2);
+    return file;
+  }
+
+  // `granudamp sweep FILE --scheduler slurm ...` with the test's short intervals.
+  std::vector<std::string> sweep_args(const fs::path& sweep,
+                                      const std::vector<std::string>& more = {}) {
+    std::vector<std::string> args = {
+        "sweep",   sweep.string(),  "--db",     db_,   "--scheduler",      "slurm",
+        "--spool", spool_.string(), "--poll-s", "0.2", "--result-grace-s", "1"};
+    args.insert(args.end(), more.begin(), more.end());
+    return args;
+  }
+
+  struct Finished {
+    int exit_code = -1;
+    std::string out, err;
+  };
+  Finished granudamp(const std::vector<std::string>& args, std::chrono::seconds timeout = 120s) {
+    Process p(args, dir_ / "out", dir_ / "err");
+    Finished f;
+    f.exit_code = p.wait(timeout);
+    f.out = read_text(dir_ / "out");
+    f.err = read_text(dir_ / "err");
+    return f;
+  }
+
+  // Waits (up to `within`) until `done()` holds.
+  template <class Predicate>
+  bool wait_until(Predicate done, std::chrono::seconds within = 60s) {
+    const auto deadline = Clock::now() + within;
+    while (Clock::now() < deadline) {
+      if (done()) return true;
+      std::this_thread::sleep_for(50ms);
+    }
+    return false;
+  }
+
+  // The Slurm task of each job, as the store recorded it ("ARRAY_INDEX").
+  std::vector<std::string> recorded_tasks() {
+    std::vector<std::string> tasks;
+    for (const auto& row : query(db_, "SELECT task FROM slurm_tasks ORDER BY job_id")) {
+      tasks.push_back(row[0]);
+    }
+    return tasks;
+  }
+
+  // squeue's state of a task ("RUNNING", ...), "" if squeue does not show it.
+  static std::string state_of(const std::string& task) {
+    std::string out = shell("squeue --noheader --array --states=all --format=%T --jobs=" + task);
+    while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+    return out.find("Invalid") != std::string::npos ? "" : out;
+  }
+
+  fs::path spool_;
+};
+
+// Results of the same sweep run by local workers, by job index: a job gives the same
+// output wherever it runs (sweeper/job_runner.hpp), so they must agree exactly.
+std::vector<std::string> local_transmissibilities(const fs::path& dir, const fs::path& sweep) {
+  const std::string db = (dir / "local.sqlite").string();
+  Process p({"sweep", sweep.string(), "--db", db}, dir / "local.out", dir / "local.err");
+  if (p.wait(120s) != 0) return {"local run failed: " + read_text(dir / "local.err")};
+  std::vector<std::string> values;
+  for (const auto& row :
+       query(db, "SELECT transmissibility_dB FROM results_view ORDER BY job_id")) {
+    values.push_back(row[0]);
+  }
+  return values;
+}
+
+TEST_F(SlurmBackend, ClosedFormSweepRunsAsOneArrayAndMatchesLocalWorkers) {
+  const fs::path sweep = write_sweep(zero_granule_sweep("closed form", {80, 230, 315, 400}));
+  const Finished f = granudamp(sweep_args(sweep, {"--workers", "2"}));
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  Store store(db_);
+  const std::vector<JobRecord> jobs = store.jobs(1);
+  ASSERT_EQ(jobs.size(), 4u);
+  for (const JobRecord& job : jobs) {
+    EXPECT_EQ(job.status, JobStatus::succeeded) << job.error;
+    EXPECT_EQ(job.attempts, 1);
+    EXPECT_EQ(job.worker, "slurm");
+  }
+  // One array of four tasks, each job its own task.
+  const std::vector<std::string> tasks = recorded_tasks();
+  ASSERT_EQ(tasks.size(), 4u);
+  std::set<std::string> arrays, distinct(tasks.begin(), tasks.end());
+  for (const std::string& t : tasks) arrays.insert(t.substr(0, t.find('_')));
+  EXPECT_EQ(arrays.size(), 1u);
+  EXPECT_EQ(distinct.size(), 4u);
+  EXPECT_EQ(state_of(tasks[0]), "COMPLETED");
+  EXPECT_NE(f.err.find("4 tasks in 1 arrays submitted"), std::string::npos) << f.err;
+  // Bit for bit what local workers store (shortest round-trip text of each double).
+  std::vector<std::string> here;
+  for (const auto& row :
+       query(db_, "SELECT transmissibility_dB FROM results_view ORDER BY job_id")) {
+    here.push_back(row[0]);
+  }
+  EXPECT_EQ(here, local_transmissibilities(dir_, sweep));
+  // The spool keeps nothing of a job that succeeded but its log-free trace.
+  EXPECT_TRUE(fs::is_empty(spool_ / "results"));
+  EXPECT_TRUE(fs::is_empty(spool_ / "tasks"));
+}
+
+TEST_F(SlurmBackend, DemJobsWithOneSettleKeyWaitForOneSettleTask) {
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.01, {1.0, 2.0, 3.0}));
+  const Finished f = granudamp(sweep_args(sweep, {"--workers", "2"}));
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  const auto rows = query(db_,
+                          "SELECT t.settle_task, j.status, j.settle_key FROM slurm_tasks t "
+                          "JOIN jobs j ON j.id = t.job_id ORDER BY j.id");
+  ASSERT_EQ(rows.size(), 3u);
+  for (const auto& row : rows) {
+    EXPECT_NE(row[0], "NULL") << "each job waited for a settle task";
+    EXPECT_EQ(row[0], rows[0][0]) << "one settle task for the one key";
+    EXPECT_EQ(row[1], "succeeded");
+  }
+  EXPECT_EQ(state_of(rows[0][0]), "COMPLETED");
+  // The bed is in the spool and, for later runs, in the store.
+  EXPECT_TRUE(fs::exists(spool_ / "beds" / (rows[0][2] + ".bed")));
+  EXPECT_EQ(query(db_, "SELECT count(*) FROM settled_beds")[0][0], "1");
+  EXPECT_NE(f.err.find("4 tasks in 2 arrays submitted"), std::string::npos) << f.err;
+  // The same figures as local workers, who share the bed in memory.
+  std::vector<std::string> here;
+  for (const auto& row :
+       query(db_, "SELECT transmissibility_dB FROM results_view ORDER BY job_id")) {
+    here.push_back(row[0]);
+  }
+  EXPECT_EQ(here, local_transmissibilities(dir_, sweep));
+}
+
+TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
+  // One job of about 3 s (0.05 s simulated), so that it is caught running.
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {2.0}));
+  Process owner(sweep_args(sweep, {"--no-settle-sharing"}), dir_ / "out", dir_ / "err");
+  std::string first;
+  ASSERT_TRUE(wait_until([&] {
+    const std::vector<std::string> tasks = recorded_tasks();
+    if (tasks.empty() || state_of(tasks[0]) != "RUNNING") return false;
+    first = tasks[0];
+    return true;
+  })) << read_text(dir_ / "err");
+  shell("scancel " + first);
+  ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+  Store store(db_);
+  const std::optional<JobRecord> job = store.job(1);
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->status, JobStatus::succeeded) << job->error;
+  EXPECT_EQ(job->attempts, 2) << "the cancelled task, then the one that succeeded";
+  const std::vector<std::string> tasks = recorded_tasks();
+  ASSERT_EQ(tasks.size(), 1u);
+  EXPECT_NE(tasks[0], first) << "the job's row names the task that ran it";
+  EXPECT_EQ(state_of(first), "CANCELLED");
+  EXPECT_EQ(query(db_, "SELECT count(*) FROM results")[0][0], "1");
+  EXPECT_EQ(
+      query(db_, "SELECT count(*) FROM result_scalars WHERE name = 'transmissibility_dB'")[0][0],
+      "1");
+  EXPECT_TRUE(fs::exists(spool_ / "logs" / (first + ".log"))) << "the lost task's log is kept";
+}
+
+TEST_F(SlurmBackend, OwnerKilledMidSweepAndRestartedLosesNothingAndRunsNothingTwice) {
+  const fs::path sweep = write_sweep(zero_granule_sweep("killed owner", {80, 150, 230, 315, 400}));
+  {
+    // One task at a time (%1): the sweep takes a few seconds of Slurm's scheduling.
+    Process owner(sweep_args(sweep, {"--workers", "1"}), dir_ / "out", dir_ / "err");
+    ASSERT_TRUE(wait_until([&] { return fs::exists(db_) && Store(db_).counts(1).succeeded >= 1; }))
+        << read_text(dir_ / "err");
+    owner.signal(SIGKILL);
+    ASSERT_EQ(owner.wait(10s), 128 + SIGKILL);
+  }
+  const int stored_at_kill = Store(db_).counts(1).succeeded;
+  ASSERT_LT(stored_at_kill, 5) << "the owner was killed after the sweep ended";
+  // The tasks go on without their owner: a result waits in the spool.
+  ASSERT_TRUE(wait_until([&] {
+    return fs::exists(spool_ / "results") && !fs::is_empty(spool_ / "results");
+  })) << "no task finished while the owner was gone";
+  const Finished f = granudamp(sweep_args(sweep, {"--workers", "1"}));
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  Store store(db_);
+  const std::vector<JobRecord> jobs = store.jobs(1);
+  ASSERT_EQ(jobs.size(), 5u);
+  for (const JobRecord& job : jobs) {
+    EXPECT_EQ(job.status, JobStatus::succeeded) << job.error;
+    EXPECT_EQ(job.attempts, 1) << "job " << job.job_id << " was submitted again";
+  }
+  EXPECT_EQ(query(db_, "SELECT count(*) FROM results")[0][0], "5");
+  // The restarted owner submitted nothing: it followed the array it found in the store.
+  EXPECT_NE(f.err.find("0 tasks in 0 arrays submitted"), std::string::npos) << f.err;
+  const std::vector<std::string> tasks = recorded_tasks();
+  std::set<std::string> arrays;
+  for (const std::string& t : tasks) arrays.insert(t.substr(0, t.find('_')));
+  EXPECT_EQ(arrays.size(), 1u);
+}
+
+TEST_F(SlurmBackend, CancelledSweepTakesItsTasksOutOfTheQueue) {
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {1.0, 2.0, 3.0, 4.0}));
+  Process owner(sweep_args(sweep, {"--workers", "1", "--no-settle-sharing"}), dir_ / "out",
+                dir_ / "err");
+  std::vector<std::string> tasks;
+  ASSERT_TRUE(wait_until([&] {
+    tasks = recorded_tasks();
+    return tasks.size() == 4 && state_of(tasks[0]) == "RUNNING";
+  })) << read_text(dir_ / "err");
+  Store(db_).cancel_sweep(1);  // what DELETE /v1/sweeps/1 does
+  EXPECT_EQ(owner.wait(60s), 1) << read_text(dir_ / "err");
+  const std::string array = tasks[0].substr(0, tasks[0].find('_'));
+  // squeue without --states=all: what is pending, running or completing.
+  EXPECT_TRUE(
+      wait_until([&] { return shell("squeue --noheader --array --jobs=" + array).empty(); }, 20s))
+      << shell("squeue --array --jobs=" + array);
+  for (const std::string& t : tasks) EXPECT_EQ(state_of(t), "CANCELLED") << t;
+  Store store(db_);
+  EXPECT_EQ(store.counts(1).cancelled, 4);
+}
+
+TEST_F(SlurmBackend, FailingTaskKeepsItsErrorAndLog) {
+  const fs::path missing = dir_ / "no-such-packing.json";
+  const fs::path sweep =
+      write_sweep({{"name", "failing"},
+                   {"scene", granudamp::testing::packing_file_scene(missing)},
+                   {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {80}}}}}});
+  const Finished f = granudamp(sweep_args(sweep));
+  EXPECT_EQ(f.exit_code, 1) << f.err;
+  Store store(db_);
+  const std::optional<JobRecord> job = store.job(1);
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->status, JobStatus::failed);
+  EXPECT_EQ(job->attempts, 1) << "an engine error is not retried: it would fail the same way";
+  EXPECT_NE(job->error.find(missing.string()), std::string::npos) << job->error;
+  const std::vector<std::string> tasks = recorded_tasks();
+  ASSERT_EQ(tasks.size(), 1u);
+  EXPECT_EQ(state_of(tasks[0]), "FAILED");
+  const fs::path log = spool_ / "logs" / (tasks[0] + ".log");
+  EXPECT_NE(job->error.find(log.string()), std::string::npos) << job->error;
+  ASSERT_TRUE(fs::exists(log));
+  EXPECT_NE(read_text(log).find("job 1 failed"), std::string::npos) << read_text(log);
+}
+
+TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {2.0}));
+  Process owner(sweep_args(sweep, {"--no-settle-sharing", "--max-attempts", "1"}), dir_ / "out",
+                dir_ / "err");
+  std::string task;
+  ASSERT_TRUE(wait_until([&] {
+    const std::vector<std::string> tasks = recorded_tasks();
+    if (tasks.empty() || state_of(tasks[0]) != "RUNNING") return false;
+    task = tasks[0];
+    return true;
+  })) << read_text(dir_ / "err");
+  shell("scancel " + task);
+  EXPECT_EQ(owner.wait(60s), 1) << read_text(dir_ / "err");
+  const std::optional<JobRecord> job = Store(db_).job(1);
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->status, JobStatus::failed);
+  EXPECT_NE(
+      job->error.find("Slurm task " + task + " ended CANCELLED without a result after 1 attempts"),
+      std::string::npos)
+      << job->error;
+  EXPECT_NE(job->error.find("granudamp worker: running"), std::string::npos)
+      << "the end of its log: " << job->error;
+}
+
+TEST_F(SlurmBackend, WrongSlurmSettingIsRefusedNamingTheOption) {
+  const fs::path sweep = write_sweep(zero_granule_sweep("refused", {80}));
+  const Finished f = granudamp(sweep_args(sweep, {"--time-limit", "soon"}));
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("--time-limit \"soon\""), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("HH:MM:SS"), std::string::npos) << f.err;
+}
+
+}  // namespace
