@@ -327,7 +327,13 @@ TEST_F(SlurmBackend, CancelledSweepTakesItsTasksOutOfTheQueue) {
   EXPECT_TRUE(
       wait_until([&] { return shell("squeue --noheader --array --jobs=" + array).empty(); }, 20s))
       << shell("squeue --array --jobs=" + array);
-  for (const std::string& t : tasks) EXPECT_EQ(state_of(t), "CANCELLED") << t;
+  // The running task was cancelled; the pending ones never started: squeue shows what is
+  // left of them only as the array's record, "ARRAY|CANCELLED".
+  EXPECT_EQ(state_of(tasks[0]), "CANCELLED");
+  for (const std::string& t : tasks) {
+    const std::string state = state_of(t);
+    EXPECT_TRUE(state == "CANCELLED" || state.empty()) << t << ": " << state;
+  }
   Store store(db_);
   EXPECT_EQ(store.counts(1).cancelled, 4);
 }
