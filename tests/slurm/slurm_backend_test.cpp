@@ -5,6 +5,7 @@
 // real SIGKILL. Where the cluster could not be brought up (not root), each test says why
 // and skips.
 #include <gtest/gtest.h>
+#include <httplib.h>
 #include <sqlite3.h>
 #include <unistd.h>
 
@@ -171,6 +172,17 @@ class SlurmBackend : public granudamp::testing::TempDirTest {
     return out.find("Invalid") != std::string::npos ? "" : out;
   }
 
+  // The first job's task once squeue shows it running ("" if not within a minute).
+  std::string running_task() {
+    const auto deadline = Clock::now() + 60s;
+    while (Clock::now() < deadline) {
+      const std::vector<std::string> tasks = recorded_tasks();
+      if (!tasks.empty() && state_of(tasks.front()) == "RUNNING") return tasks.front();
+      std::this_thread::sleep_for(50ms);
+    }
+    return "";
+  }
+
   fs::path spool_;
 };
 
@@ -252,13 +264,8 @@ TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
   // One job of about 3 s (0.05 s simulated), so that it is caught running.
   const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {2.0}));
   Process owner(sweep_args(sweep, {"--no-settle-sharing"}), dir_ / "out", dir_ / "err");
-  std::string first;
-  ASSERT_TRUE(wait_until([&] {
-    const std::vector<std::string> tasks = recorded_tasks();
-    if (tasks.empty() || state_of(tasks[0]) != "RUNNING") return false;
-    first = tasks[0];
-    return true;
-  })) << read_text(dir_ / "err");
+  const std::string first = running_task();
+  ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
   shell("scancel " + first);
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
   Store store(db_);
@@ -320,6 +327,13 @@ TEST_F(SlurmBackend, CancelledSweepTakesItsTasksOutOfTheQueue) {
     tasks = recorded_tasks();
     return tasks.size() == 4 && state_of(tasks[0]) == "RUNNING";
   })) << read_text(dir_ / "err");
+  // The running task's progress reaches the store (and so GET /v1/sweeps/1).
+  EXPECT_TRUE(wait_until([&] {
+    for (const JobRecord& job : Store(db_).jobs(1)) {
+      if (job.status == JobStatus::running && job.progress > 0 && job.progress < 1) return true;
+    }
+    return false;
+  })) << read_text(dir_ / "err");
   Store(db_).cancel_sweep(1);  // what DELETE /v1/sweeps/1 does
   EXPECT_EQ(owner.wait(60s), 1) << read_text(dir_ / "err");
   const std::string array = tasks[0].substr(0, tasks[0].find('_'));
@@ -365,13 +379,8 @@ TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
   const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {2.0}));
   Process owner(sweep_args(sweep, {"--no-settle-sharing", "--max-attempts", "1"}), dir_ / "out",
                 dir_ / "err");
-  std::string task;
-  ASSERT_TRUE(wait_until([&] {
-    const std::vector<std::string> tasks = recorded_tasks();
-    if (tasks.empty() || state_of(tasks[0]) != "RUNNING") return false;
-    task = tasks[0];
-    return true;
-  })) << read_text(dir_ / "err");
+  const std::string task = running_task();
+  ASSERT_FALSE(task.empty()) << read_text(dir_ / "err");
   shell("scancel " + task);
   EXPECT_EQ(owner.wait(60s), 1) << read_text(dir_ / "err");
   const std::optional<JobRecord> job = Store(db_).job(1);
@@ -383,6 +392,41 @@ TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
       << job->error;
   EXPECT_NE(job->error.find("granudamp worker: running"), std::string::npos)
       << "the end of its log: " << job->error;
+}
+
+TEST_F(SlurmBackend, ServeRunsApiSubmittedSweepsAsSlurmTasks) {
+  Process serve({"serve", "--db", db_, "--port", "0", "--scheduler", "slurm", "--spool",
+                 spool_.string(), "--poll-s", "0.2"},
+                dir_ / "serve.out", dir_ / "serve.err");
+  int port = 0;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const std::string out = read_text(dir_ / "serve.out");
+        const std::size_t at = out.find("serving http://127.0.0.1:");
+        if (at == std::string::npos) return false;
+        port = std::atoi(out.c_str() + at + std::string("serving http://127.0.0.1:").size());
+        return port > 0;
+      },
+      20s))
+      << read_text(dir_ / "serve.err");
+  httplib::Client client("127.0.0.1", port);
+  const httplib::Result created = client.Post(
+      "/v1/sweeps", zero_granule_sweep("served", {80, 230, 315}).dump(), "application/json");
+  ASSERT_TRUE(created);
+  ASSERT_EQ(created->status, 201) << created->body;
+  const std::int64_t id = json::parse(created->body)["id"];
+  json state;
+  ASSERT_TRUE(wait_until([&] {
+    const httplib::Result r = client.Get("/v1/sweeps/" + std::to_string(id));
+    if (!r || r->status != 200) return false;
+    state = json::parse(r->body);
+    return state["counts"]["succeeded"] == 3;
+  })) << state.dump()
+      << read_text(dir_ / "serve.err");
+  serve.signal(SIGTERM);
+  EXPECT_EQ(serve.wait(30s), 0) << read_text(dir_ / "serve.err");
+  EXPECT_EQ(recorded_tasks().size(), 3u) << "each job ran as a Slurm task";
+  for (const JobRecord& job : Store(db_).jobs(id)) EXPECT_EQ(job.worker, "slurm");
 }
 
 TEST_F(SlurmBackend, WrongSlurmSettingIsRefusedNamingTheOption) {
