@@ -261,8 +261,8 @@ TEST_F(SlurmBackend, DemJobsWithOneSettleKeyWaitForOneSettleTask) {
 }
 
 TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
-  // One job of about 3 s (0.05 s simulated), so that it is caught running.
-  const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {2.0}));
+  // One job of a few seconds (0.1 s simulated), so that it is caught running.
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.1, {2.0}));
   Process owner(sweep_args(sweep, {"--no-settle-sharing"}), dir_ / "out", dir_ / "err");
   const std::string first = running_task();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
@@ -376,7 +376,8 @@ TEST_F(SlurmBackend, FailingTaskKeepsItsErrorAndLog) {
 }
 
 TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
-  const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {2.0}));
+  // Long enough (0.5 s simulated) never to end before the scancel; it is not run again.
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.5, {2.0}));
   Process owner(sweep_args(sweep, {"--no-settle-sharing", "--max-attempts", "1"}), dir_ / "out",
                 dir_ / "err");
   const std::string task = running_task();
@@ -390,8 +391,10 @@ TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
       job->error.find("Slurm task " + task + " ended CANCELLED without a result after 1 attempts"),
       std::string::npos)
       << job->error;
-  EXPECT_NE(job->error.find("granudamp worker: running"), std::string::npos)
-      << "the end of its log: " << job->error;
+  // The end of its log, where slurmstepd wrote why the task stopped.
+  const std::size_t tail = job->error.find("--- end of its log ---");
+  ASSERT_NE(tail, std::string::npos) << job->error;
+  EXPECT_NE(job->error.find("CANCELLED AT", tail), std::string::npos) << job->error;
 }
 
 TEST_F(SlurmBackend, ServeRunsApiSubmittedSweepsAsSlurmTasks) {
