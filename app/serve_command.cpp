@@ -1,5 +1,5 @@
 // granudamp serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--workers N]
-//                 [--threads-per-job N] [--token TOKEN]
+//                 [--threads-per-job N] [--token TOKEN] [--scheduler local|slurm ...]
 //
 // The HTTP API (docs/api.md) over the store, with a worker pool running what is queued.
 // Prints the address it serves on stdout (one line, "granudamp: serving http://HOST:PORT"),

@@ -1,9 +1,10 @@
 // granudamp sweep SWEEP.json [--db FILE] [--workers N] [--threads-per-job N]
-//                            [--no-settle-sharing]
+//                            [--no-settle-sharing] [--scheduler local|slurm ...]
 //
 // Checks and expands the sweep (refused before anything is queued if anything is wrong),
 // queues it in the database, or finds it there (the same name and description: resume,
-// finished jobs kept), runs the jobs on a pool of workers in this process with a progress
+// finished jobs kept), runs the jobs on a pool of workers in this process (or, with
+// --scheduler slurm, as Slurm array tasks: docs/cluster.md) with a progress
 // line on stderr, and prints the results table and how to query the database.
 // SIGINT/SIGTERM: the running jobs stop and go back to the queue; the next start resumes.
 #include <unistd.h>

@@ -3,6 +3,8 @@
 // tests share.
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 namespace granudamp::testing {
 
@@ -22,6 +24,18 @@ inline nlohmann::json packing_file_scene(const std::filesystem::path& packing) {
           {"excitation", {{"acceleration_m_s2", 1}}},
           {"granules", {{"packing_file", packing.string()}, {"restitution", 0.04}}},
           {"numerics", {{"duration_s", 0.01}, {"steady_state_cycles", 2}}}};
+}
+
+// Zero granules: the engine answers by the closed form at once (no DEM), one job per
+// frequency.
+inline nlohmann::json zero_granule_sweep(const std::string& name,
+                                         const std::vector<double>& frequencies_Hz) {
+  return {{"name", name},
+          {"scene",
+           {{"kind", "damper"},
+            {"excitation", {{"acceleration_m_s2", 1.0}}},
+            {"granules", {{"count", 0}, {"restitution", 0.5}}}}},
+          {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
 }
 
 }  // namespace granudamp::testing

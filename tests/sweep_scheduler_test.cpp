@@ -58,15 +58,7 @@ class SchedulerTest : public granudamp::testing::TempDirTest {
 
 };
 
-// Zero granules: the engine answers by the closed form at once (no DEM).
-json zero_granule_sweep(const std::string& name, const std::vector<double>& frequencies_Hz) {
-  return {{"name", name},
-          {"scene",
-           {{"kind", "damper"},
-            {"excitation", {{"acceleration_m_s2", 1.0}}},
-            {"granules", {{"count", 0}, {"restitution", 0.5}}}}},
-          {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
-}
+using granudamp::testing::zero_granule_sweep;
 
 // Four granules of the quick scene, for `duration_s` of excitation (~0.6 s of wall time
 // per 0.01 s simulated on one core).

@@ -36,6 +36,7 @@ using granudamp::results::JobRecord;
 using granudamp::results::JobStatus;
 using granudamp::results::Store;
 using granudamp::testing::Process;
+using granudamp::testing::zero_granule_sweep;
 
 const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
 
@@ -77,15 +78,6 @@ std::vector<std::vector<std::string>> query(const std::string& db, const std::st
   }
   sqlite3_close(handle);
   return rows;
-}
-
-json zero_granule_sweep(const std::string& name, const std::vector<double>& frequencies_Hz) {
-  return {{"name", name},
-          {"scene",
-           {{"kind", "damper"},
-            {"excitation", {{"acceleration_m_s2", 1.0}}},
-            {"granules", {{"count", 0}, {"restitution", 0.5}}}}},
-          {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
 }
 
 // Four granules of the quick scene; the accelerations share one settle key.
@@ -186,18 +178,23 @@ class SlurmBackend : public granudamp::testing::TempDirTest {
   fs::path spool_;
 };
 
-// Results of the same sweep run by local workers, by job index: a job gives the same
-// output wherever it runs (sweeper/job_runner.hpp), so they must agree exactly.
-std::vector<std::string> local_transmissibilities(const fs::path& dir, const fs::path& sweep) {
-  const std::string db = (dir / "local.sqlite").string();
-  Process p({"sweep", sweep.string(), "--db", db}, dir / "local.out", dir / "local.err");
-  if (p.wait(120s) != 0) return {"local run failed: " + read_text(dir / "local.err")};
+// transmissibility_dB of each job, in job order, as results_view shows it.
+std::vector<std::string> transmissibilities(const std::string& db) {
   std::vector<std::string> values;
   for (const auto& row :
        query(db, "SELECT transmissibility_dB FROM results_view ORDER BY job_id")) {
     values.push_back(row[0]);
   }
   return values;
+}
+
+// Results of the same sweep run by local workers, by job index: a job gives the same
+// output wherever it runs (sweeper/job_runner.hpp), so they must agree exactly.
+std::vector<std::string> local_transmissibilities(const fs::path& dir, const fs::path& sweep) {
+  const std::string db = (dir / "local.sqlite").string();
+  Process p({"sweep", sweep.string(), "--db", db}, dir / "local.out", dir / "local.err");
+  if (p.wait(120s) != 0) return {"local run failed: " + read_text(dir / "local.err")};
+  return transmissibilities(db);
 }
 
 TEST_F(SlurmBackend, ClosedFormSweepRunsAsOneArrayAndMatchesLocalWorkers) {
@@ -222,12 +219,7 @@ TEST_F(SlurmBackend, ClosedFormSweepRunsAsOneArrayAndMatchesLocalWorkers) {
   EXPECT_EQ(state_of(tasks[0]), "COMPLETED");
   EXPECT_NE(f.err.find("4 tasks in 1 arrays submitted"), std::string::npos) << f.err;
   // Bit for bit what local workers store (shortest round-trip text of each double).
-  std::vector<std::string> here;
-  for (const auto& row :
-       query(db_, "SELECT transmissibility_dB FROM results_view ORDER BY job_id")) {
-    here.push_back(row[0]);
-  }
-  EXPECT_EQ(here, local_transmissibilities(dir_, sweep));
+  EXPECT_EQ(transmissibilities(db_), local_transmissibilities(dir_, sweep));
   // The spool keeps nothing of a job that succeeded but its log-free trace.
   EXPECT_TRUE(fs::is_empty(spool_ / "results"));
   EXPECT_TRUE(fs::is_empty(spool_ / "tasks"));
@@ -252,12 +244,7 @@ TEST_F(SlurmBackend, DemJobsWithOneSettleKeyWaitForOneSettleTask) {
   EXPECT_EQ(query(db_, "SELECT count(*) FROM settled_beds")[0][0], "1");
   EXPECT_NE(f.err.find("4 tasks in 2 arrays submitted"), std::string::npos) << f.err;
   // The same figures as local workers, who share the bed in memory.
-  std::vector<std::string> here;
-  for (const auto& row :
-       query(db_, "SELECT transmissibility_dB FROM results_view ORDER BY job_id")) {
-    here.push_back(row[0]);
-  }
-  EXPECT_EQ(here, local_transmissibilities(dir_, sweep));
+  EXPECT_EQ(transmissibilities(db_), local_transmissibilities(dir_, sweep));
 }
 
 TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
