@@ -11,6 +11,18 @@ function width(element) {
   return Math.max(280, Math.floor(element.getBoundingClientRect().width || 640));
 }
 
+// Calls redraw when the element's width changes (not for the first report, which a
+// ResizeObserver makes at once: the chart was just drawn at that width).
+function onWidthChange(element, redraw) {
+  let drawnAt = width(element);
+  const observer = new ResizeObserver(() => {
+    const now = width(element);
+    if (now !== drawnAt) { drawnAt = now; redraw(); }
+  });
+  observer.observe(element);
+  return observer;
+}
+
 // Draws into `target` (emptied); answers the uPlot. xs: ascending numbers; series:
 // [{label, values (null where missing), points: true for markers only, size}].
 // xName/yName are field names whose units label the axes (or give xLabel/yLabel).
@@ -57,8 +69,7 @@ export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, he
   for (const s of series) for (const v of s.values) if (v !== null && v !== undefined) points++;
   target.dataset.points = String(points);
   target.dataset.series = String(series.length);
-  const observer = new ResizeObserver(() => chart.setSize({ width: width(target), height }));
-  observer.observe(target);
+  const observer = onWidthChange(target, () => chart.setSize({ width: width(target), height }));
   chart.dispose = () => { observer.disconnect(); chart.destroy(); };
   return chart;
 }
@@ -143,8 +154,7 @@ export function heatMap(target, { xName, yName, zName, xs, ys, values, height = 
   draw();
   target.dataset.points = String(points);
   target.dataset.series = String(ys.length);
-  const observer = new ResizeObserver(() => draw());
-  observer.observe(target);
+  const observer = onWidthChange(target, draw);
   return { dispose: () => observer.disconnect() };
 }
 
@@ -197,7 +207,6 @@ export function parallelCoordinates(target, { axes, lines, height = 320 }) {
   draw();
   target.dataset.series = String(lines.length);
   target.dataset.points = String(lines.length * axes.length);
-  const observer = new ResizeObserver(() => draw());
-  observer.observe(target);
+  const observer = onWidthChange(target, draw);
   return { dispose: () => observer.disconnect() };
 }

@@ -246,7 +246,7 @@ export function showSweep(main, [id]) {
     for (const j of jobs) j.wall_time_s = wall.get(j.id) ?? null;
     state.jobs = jobs;
     jobsTable.setRows(jobs);
-    draw();
+    if (jobs.some((j) => j.repeat > 0)) draw();  // the caption names the repeats averaged
   }
 
   async function refresh() {
