@@ -80,6 +80,8 @@ export function showJob(main, [id]) {
       job.error ? [h('dt', {}, 'error'), h('dd', { class: 'error-text' }, job.error)] : null));
     if (drawnStatus === job.status) return;
     drawnStatus = job.status;
+    // A finished job changes no more: look again now and then only.
+    if (['succeeded', 'failed', 'cancelled'].includes(job.status)) page.everyMs = 10000;
     scene.textContent = JSON.stringify(job.scene, null, 2);
     const r = job.result;
     if (!r) {
@@ -93,8 +95,10 @@ export function showJob(main, [id]) {
     await drawTrace();
   }
 
-  return {
-    ready: refresh(), refresh, everyMs: 1000,
+  const page = {
+    refresh, everyMs: 1000,
     dispose: () => { for (const c of charts) c.dispose(); },
   };
+  page.ready = refresh();
+  return page;
 }
