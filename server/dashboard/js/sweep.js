@@ -84,6 +84,8 @@ export function groupMeans(rows, x, y, by) {
   };
 }
 
+const countsKey = (c) => `${c.succeeded}/${c.failed}/${c.cancelled}/${c.running}/${c.queued}`;
+
 export function showSweep(main, [id]) {
   const state = { sweep: null, jobs: [], results: { columns: [], rows: [] }, details: null, fetchedCounts: '', fetchMs: 0, lastFetch: 0 };
   const choice = { quantity: null, x: null, by: null, view: 'lines', fixed: {} };
@@ -214,9 +216,11 @@ export function showSweep(main, [id]) {
   // each job's attempts, point, repeat and error. Both are fetched again when the counts
   // have moved, at most every few fetch times, so that a large sweep does not keep the
   // server busy.
-  async function fetchData() {
+  const fetchCsv = () => api(`/v1/results?sweep=${id}&format=csv`, { text: true, accept: 'text/csv' });
+
+  async function fetchData(csvRequest = fetchCsv()) {
     const started = performance.now();
-    const csv = await api(`/v1/results?sweep=${id}&format=csv`, { text: true, accept: 'text/csv' });
+    const csv = await csvRequest;
     const fetched = performance.now();
     const results = parseCsv(csv);
     const parsed = performance.now();
@@ -250,10 +254,23 @@ export function showSweep(main, [id]) {
   }
 
   async function refresh() {
+    // The first time, the results are asked for beside the sweep's state, not after it.
+    const first = state.sweep === null;
+    const csvRequest = first ? fetchCsv() : null;
+    if (csvRequest) csvRequest.catch(() => {});  // its error is met below, or with the state's
     state.sweep = await api(`/v1/sweeps/${id}`);
+    if (first) {
+      renderSummary();
+      // Results asked for beside a live sweep's state may predate its counts: the next
+      // look fetches them again. A finished sweep's are final.
+      const c = state.sweep.counts;
+      state.fetchedCounts = c.queued + c.running === 0 ? countsKey(c) : '';
+      await fetchData(csvRequest);
+      return;
+    }
     renderSummary();
     const c = state.sweep.counts;
-    const counts = `${c.succeeded}/${c.failed}/${c.cancelled}/${c.running}/${c.queued}`;
+    const counts = countsKey(c);
     if (state.details) await state.details;  // one fetch at a time
     const due = performance.now() - state.lastFetch > Math.max(1000, 5 * state.fetchMs);
     const finished = c.queued + c.running === 0;
