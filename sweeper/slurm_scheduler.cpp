@@ -261,17 +261,22 @@ class Owner {
     }
     scancel(unwanted);
 
+    // squeue first, the spool after: a task squeue shows ended has written its result
+    // file by then, so it is found in this round (the grace is for slow file systems).
     const std::optional<std::map<std::string, std::string>> states = task_states();
+    const std::set<std::int64_t> with_results = jobs_with_result_files();
     const auto now = Clock::now();
     for (auto it = followed_.begin(); it != followed_.end();) {
       const std::int64_t job_id = it->first;
       Followed& f = it->second;
-      if (ingest(job_id, f)) {
+      if (with_results.count(job_id) > 0 && ingest(job_id, f)) {
         it = followed_.erase(it);
         continue;
       }
+      bool task_running = false;
       if (states) {
         const auto state = states->find(f.task);
+        task_running = state != states->end() && state->second == "RUNNING";
         if (state == states->end() || is_end_state(state->second)) {
           if (!f.ended_at) {
             f.ended_at = now;
@@ -286,7 +291,7 @@ class Owner {
         it = followed_.erase(it);
         continue;
       }
-      renew(job_id, f, now);
+      renew(job_id, f, task_running, now);
       ++it;
     }
     // Settle tasks that ended: their bed (if they wrote one) goes into the store too, for
@@ -304,6 +309,24 @@ class Owner {
         it = settling_.erase(it);
       }
     }
+  }
+
+  // The jobs whose result file is in the spool: one directory listing, not a look per job.
+  std::set<std::int64_t> jobs_with_result_files() const {
+    std::set<std::int64_t> jobs;
+    std::error_code ec;
+    for (fs::directory_iterator it(spool_.root / "results", ec), end; !ec && it != end;
+         it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (name.rfind("job-", 0) != 0 || it->path().extension() != ".json") continue;
+      const std::string digits = name.substr(4, name.size() - 4 - 5);
+      if (digits.empty() || digits.size() > 18 ||
+          digits.find_first_not_of("0123456789") != std::string::npos) {
+        continue;
+      }
+      jobs.insert(std::stoll(digits));
+    }
+    return jobs;
   }
 
   // Stores the job's result file if there is one; true if the job is done with here.
@@ -368,8 +391,10 @@ class Owner {
     store_.release_job(job_id, kSlurmWorker);  // submitted again by the next claim
   }
 
-  void renew(std::int64_t job_id, Followed& f, Clock::time_point now) {
-    if (const std::optional<std::string> text = slurm::read_file(spool_.progress_file(job_id))) {
+  // The job's lease, and its progress while its task runs.
+  void renew(std::int64_t job_id, Followed& f, bool running, Clock::time_point now) {
+    if (const std::optional<std::string> text =
+            running ? slurm::read_file(spool_.progress_file(job_id)) : std::nullopt) {
       try {
         f.progress = std::clamp(std::stod(*text), 0.0, 1.0);
       } catch (const std::exception&) {
