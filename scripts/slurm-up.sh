@@ -3,12 +3,14 @@
 # its own munged, slurmctld and slurmd, all state under DIR, configured for this machine's
 # cores and memory, on ports of its own so that it leaves any other Slurm alone.
 # usage: scripts/slurm-up.sh DIR [CTLD_PORT]     stop it with scripts/slurm-down.sh DIR
+# The ports (CTLD_PORT and the one above it, for slurmd) default to a pair in 16800-18799
+# picked from DIR's path, so that clusters of two build directories do not collide.
 # Writes DIR/slurm.conf (point SLURM_CONF at it) and, where the cluster cannot be brought
 # up because this is not root or Slurm is not installed, DIR/unavailable with the reason
 # (and exits 0: the tests that need Slurm read it and skip).
 set -euo pipefail
 dir=$(mkdir -p "$1" && cd "$1" && pwd)
-port=${2:-16817}
+port=${2:-$(( 16800 + $(printf '%s' "$dir" | cksum | cut -d' ' -f1) % 1000 * 2 ))}
 rm -f "$dir/unavailable"
 unavailable() { echo "$*" > "$dir/unavailable"; echo "slurm-up: $*" >&2; exit 0; }
 [ "$(id -u)" = 0 ] || unavailable "not root: slurmd must run as root to start tasks"
