@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian packages granudamp builds and tests with, if any is missing.
 # Needs root (apt-get); does nothing when everything is present.
+# --build: only what compiling granudamp needs (the build stage of docker/Dockerfile).
 set -euo pipefail
 packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev libnlopt-cxx-dev
           libsqlite3-dev sqlite3 nlohmann-json3-dev libcpp-httplib-dev libgtest-dev libgmock-dev
           libcli11-dev json-schema-test-suite)
+# The suite alone needs these: scripts/container-test.sh builds and runs the image with them.
+suite_only=(buildah podman debootstrap docker-compose jq curl)
+apt_options=()
+if [ "${1:-}" = "--build" ]; then apt_options=(--no-install-recommends); else packages+=("${suite_only[@]}"); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -13,5 +18,5 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "installing: ${missing[*]}" >&2
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq "${missing[@]}" >/dev/null
+  apt-get install -y -qq "${apt_options[@]}" "${missing[@]}" >/dev/null
 fi

@@ -15,3 +15,7 @@ foreach(optional granudamp_server granudamp_sweeper granudamp_results)
 endforeach()
 # The API tests talk to a real server with cpp-httplib's client.
 target_link_libraries(granudamp_tests PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+# The image (docker/Dockerfile) built with buildah and run with podman (docs/containers.md);
+# exit 77 (skipped) where that cannot run: not root, no buildah, no mount namespaces.
+add_test(NAME ContainerImage COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/container-test.sh)
+set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800)
