@@ -23,19 +23,21 @@ RUN rm -f /etc/apt/apt.conf.d/docker-clean \
  && echo 'Binary::apt::APT::Keep-Downloaded-Packages "true";' >/etc/apt/apt.conf.d/90keep-downloads
 WORKDIR ${SOURCE_DIR}
 COPY scripts/install-deps.sh scripts/
-RUN --mount=type=cache,id=granudamp-apt-lists,target=/var/lib/apt/lists,sharing=locked \
-    --mount=type=cache,id=granudamp-apt-archives,target=/var/cache/apt/archives,sharing=locked \
+RUN --mount=type=cache,id=granudamp-apt-lists,target=/var/lib/apt/lists \
+    --mount=type=cache,id=granudamp-apt-archives,target=/var/cache/apt/archives \
     scripts/install-deps.sh --build
 COPY . .
 RUN --mount=type=cache,id=granudamp-ccache,target=/var/cache/granudamp-ccache \
-    cmake -S . -B build-image -DCMAKE_BUILD_TYPE=Release >/dev/null \
+    export CCACHE_STATSLOG=/tmp/ccache-calls \
+ && cmake -S . -B build-image -DCMAKE_BUILD_TYPE=Release >/dev/null \
  && cmake --build build-image -j"$(nproc)" --target granudamp \
  && mkdir -p /out/bin \
  && cp build-image/app/granudamp docker/entrypoint.sh docker/healthcheck.sh /out/bin/ \
  && strip /out/bin/granudamp \
  && cp -r schemas examples /out/ \
  && docker/runtime-packages.sh /out/bin/granudamp >/runtime-packages \
- && { ccache --show-stats || true; }
+ && echo "ccache calls of this build: $(sort /tmp/ccache-calls | uniq -c | tr -s ' \n' ' ')" \
+ && rm -f /tmp/ccache-calls
 
 FROM ${BASE_IMAGE}
 ARG VERSION=unknown
@@ -47,8 +49,8 @@ LABEL org.opencontainers.image.title="granudamp" \
       org.opencontainers.image.revision="${REVISION}" \
       org.opencontainers.image.source="${SOURCE}"
 COPY --from=build /runtime-packages /tmp/runtime-packages
-RUN --mount=type=cache,id=granudamp-apt-lists,target=/var/lib/apt/lists,sharing=locked \
-    --mount=type=cache,id=granudamp-apt-archives,target=/var/cache/apt/archives,sharing=locked \
+RUN --mount=type=cache,id=granudamp-apt-lists,target=/var/lib/apt/lists \
+    --mount=type=cache,id=granudamp-apt-archives,target=/var/cache/apt/archives \
     rm -f /etc/apt/apt.conf.d/docker-clean \
  && echo 'Binary::apt::APT::Keep-Downloaded-Packages "true";' >/etc/apt/apt.conf.d/90keep-downloads \
  && apt_install() { DEBIAN_FRONTEND=noninteractive xargs apt-get install -y -qq --no-install-recommends \

@@ -45,7 +45,7 @@ step() {
 
 image=localhost/granudamp:test
 name=granudamp-test-$$
-work=$(mktemp -d)
+work=$(mktemp -d /tmp/granudamp-container-test.XXXXXX)
 cleanup() {
   podman "${buildah_storage[@]}" rm --force --time 0 "$name" >/dev/null 2>&1 || true
   rm -rf "$work"
@@ -75,10 +75,12 @@ bud() {
     fail "buildah bud $* (log above)"
   }
 }
+# Working containers a killed build left behind (each a full copy of its root with vfs).
+buildah "${buildah_storage[@]}" rm --all >/dev/null
 # The build stage is tagged too, so that pruning keeps its layers for the next build.
 bud --target build -t localhost/granudamp-build:test
 bud -t "$image"
-grep -E '^ *(Hits|Misses|Cacheable calls):' "$work/build.log" | sed 's/^ */container-test:   ccache /' || true
+sed -n 's/^ccache calls of this build:/container-test:   ccache:/p' "$work/build.log"
 podman "${buildah_storage[@]}" image prune --force >/dev/null
 
 step "checking the image"
