@@ -55,6 +55,13 @@ trap cleanup EXIT
 step "base image debian:12 (debootstrap, once per cache)"
 "$top/docker/make-base-image.sh"
 
+# Can podman start a container here at all? (In some CI containers the runtime may not set the
+# rlimits podman asks for: "crun: setrlimit ... Operation not permitted".) Probed on the base
+# image before the long build, and skipped with the runtime's own words if not.
+if ! probe=$(podman "${buildah_storage[@]}" run --rm --network host --no-healthcheck debian:12 /bin/true 2>&1); then
+  skip "podman cannot start a container on this machine: $(echo "$probe" | tail -n 1)"
+fi
+
 step "building $image"
 version=$(sed -n 's/^project(granudamp VERSION \([0-9.]*\).*/\1/p' "$top/CMakeLists.txt")
 revision=$(git -C "$top" rev-parse HEAD 2>/dev/null || echo unknown)
@@ -70,18 +77,25 @@ build_args=(--build-arg "VERSION=$version" --build-arg "REVISION=$revision"
 bud() {
   buildah "${buildah_storage[@]}" bud --isolation chroot --layers --format docker --pull=never \
     --ignorefile "$top/docker/Dockerfile.dockerignore" -f "$top/docker/Dockerfile" \
-    "${build_args[@]}" "$@" "$top" >"$work/build.log" 2>&1 || {
+    "${build_args[@]}" "$@" "$top" >>"$work/build.log" 2>&1 || {
     tail -n 40 "$work/build.log" >&2
     fail "buildah bud $* (log above)"
   }
 }
-# Working containers a killed build left behind (each a full copy of its root with vfs).
-buildah "${buildah_storage[@]}" rm --all >/dev/null
-# The build stage is tagged too, so that pruning keeps its layers for the next build.
-bud --target build -t localhost/granudamp-build:test
-bud -t "$image"
-sed -n 's/^ccache calls of this build:/container-test:   ccache:/p' "$work/build.log"
-podman "${buildah_storage[@]}" image prune --force >/dev/null
+if [ -n "${GRANUDAMP_CONTAINER_TEST_REUSE_IMAGE:-}" ] &&
+  podman "${buildah_storage[@]}" image exists "$image"; then
+  echo "container-test:   GRANUDAMP_CONTAINER_TEST_REUSE_IMAGE: testing the image built before"
+  revision=$(podman "${buildah_storage[@]}" image inspect --format \
+    '{{index .Config.Labels "org.opencontainers.image.revision"}}' "$image")
+else
+  # Working containers a killed build left behind (each a full copy of its root with vfs).
+  buildah "${buildah_storage[@]}" rm --all >/dev/null
+  # The build stage is tagged too, so that pruning keeps its layers for the next build.
+  bud --target build -t localhost/granudamp-build:test
+  bud -t "$image"
+  sed -n 's/^ccache calls of this build:/container-test:   ccache:/p' "$work/build.log"
+  podman "${buildah_storage[@]}" image prune --force >/dev/null
+fi
 
 step "checking the image"
 size=$(podman "${buildah_storage[@]}" image inspect --format '{{.Size}}' "$image")
@@ -93,12 +107,16 @@ label() {
 }
 [ "$(label version)" = "$version" ] || fail "label version is '$(label version)', not $version"
 [ "$(label revision)" = "$revision" ] || fail "label revision is '$(label revision)', not $revision"
-podman "${buildah_storage[@]}" image inspect --format '{{.Healthcheck.Test}}' "$image" | grep -q healthcheck.sh ||
+podman "${buildah_storage[@]}" image inspect --format '{{.HealthCheck.Test}}' "$image" | grep -q healthcheck.sh ||
   fail "the image has no HEALTHCHECK"
-run_in_image() { podman "${buildah_storage[@]}" run --rm --network host "$@"; }
-if run_in_image --entrypoint /bin/sh "$image" -c 'command -v c++ || command -v cmake || command -v g++'; then
-  fail "the runtime image holds a compiler or cmake"
-fi
+# Host network (tests talk to 127.0.0.1 only); the host's rlimits (raising RLIMIT_NOFILE, podman's
+# default, is refused in some CI containers); the HEALTHCHECK is run by hand below (podman would
+# schedule it with systemd timers).
+podman_run=(podman "${buildah_storage[@]}" run --network host --ulimit "nofile=$(ulimit -Sn):$(ulimit -Hn)" --ulimit "nproc=$(ulimit -Su):$(ulimit -Hu)" --no-healthcheck)
+run_in_image() { "${podman_run[@]}" --rm "$@"; }
+# shellcheck disable=SC2016  # $t expands inside the container
+run_in_image --entrypoint /bin/sh "$image" -c 'for t in cc c++ g++ cmake; do command -v $t && exit 1; done; exit 0' ||
+  fail "the runtime image holds a compiler or cmake (or /bin/sh did not run)"
 
 step "granudamp run: a lead sphere hits a steel plane at 0.5 m/s, restitution 0.5"
 run_in_image "$image" run /opt/granudamp/examples/scenes/particles-hertz-sphere-wall.json \
@@ -111,7 +129,7 @@ step "serve in the container, the store on a host directory as /data"
 mkdir -p "$work/data"
 chown 10001:10001 "$work/data"
 token=container-test-token-$$
-podman "${buildah_storage[@]}" run --detach --name "$name" --network host -v "$work/data:/data" \
+"${podman_run[@]}" --detach --name "$name" -v "$work/data:/data" \
   -e GRANUDAMP_TOKEN="$token" "$image" serve --host 127.0.0.1 --port 0 --workers 2 >/dev/null
 port=""
 for _ in $(seq 100); do
