@@ -8,7 +8,8 @@
 #   5. `serve` in the container (host network, 127.0.0.1, a port the kernel picks, the store on a
 #      host directory as /data): /v1/health, the HEALTHCHECK command, a small sweep of the bare
 #      link checked against its closed form, then SIGTERM: exit 0 and the store intact;
-#   6. docker/compose.yaml against the Compose specification (docker-compose config).
+#   0. docker/compose.yaml against the Compose specification (docker-compose config), first:
+#      it needs no container runtime.
 # Exit 0: passed; 77: skipped (not root, buildah/podman missing, no mount namespaces), saying why.
 # Caches (kept between runs): $GRANUDAMP_CONTAINER_CACHE, default /var/cache/granudamp-containers
 # (docker/buildah-env.sh). Each step prints its wall time; docs/containers.md has the figures.
@@ -51,6 +52,9 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
+
+step "docker/compose.yaml against the Compose specification"
+docker-compose -f "$top/docker/compose.yaml" config --quiet || fail "docker/compose.yaml is not valid Compose"
 
 step "base image debian:12 (debootstrap, once per cache)"
 "$top/docker/make-base-image.sh"
@@ -182,6 +186,4 @@ store=$work/data/granudamp.sqlite
 [ "$(sqlite3 "$store" "select count(*) from jobs where sweep_id = $sweep and status = 'succeeded'")" = 3 ] ||
   fail "the store does not hold the sweep's 3 succeeded jobs"
 
-step "docker/compose.yaml against the Compose specification"
-docker-compose -f "$top/docker/compose.yaml" config --quiet || fail "docker/compose.yaml is not valid Compose"
 step "passed"
