@@ -24,7 +24,7 @@ fail() {
   exit 1
 }
 [ "$(id -u)" -eq 0 ] || skip "needs root (buildah and podman run here as root, without a daemon)"
-for tool in buildah podman debootstrap docker-compose jq curl sqlite3; do
+for tool in buildah podman runc debootstrap docker-compose jq curl sqlite3; do
   command -v "$tool" >/dev/null || skip "$tool is not installed (scripts/install-deps.sh installs it)"
 done
 unshare --mount true 2>/dev/null || skip "this machine cannot make mount namespaces (buildah needs them)"
@@ -62,7 +62,14 @@ step "base image debian:12 (debootstrap, once per cache)"
 # Can podman start a container here at all? (In some CI containers the runtime may not set the
 # rlimits podman asks for: "crun: setrlimit ... Operation not permitted".) Probed on the base
 # image before the long build, and skipped with the runtime's own words if not.
-if ! probe=$(podman "${buildah_storage[@]}" run --rm --network host --no-healthcheck debian:12 /bin/true 2>&1); then
+# How containers run here: host network (tests talk to 127.0.0.1 only); runc, which works with
+# the hybrid cgroup layout of CI containers (crun refuses it); explicit rlimits no higher than
+# this shell's (podman's default raises RLIMIT_NOFILE, refused without CAP_SYS_RESOURCE; the
+# host's own nproc is refused too, so 8192); the HEALTHCHECK run by hand below (podman would
+# schedule it with systemd timers).
+podman_run=(podman "${buildah_storage[@]}" --runtime runc run --network host --no-healthcheck
+            --ulimit "nofile=$(ulimit -Sn):$(ulimit -Hn)" --ulimit nproc=8192:8192)
+if ! probe=$("${podman_run[@]}" --rm debian:12 /bin/true 2>&1); then
   skip "podman cannot start a container on this machine: $(echo "$probe" | tail -n 1)"
 fi
 
@@ -113,10 +120,6 @@ label() {
 [ "$(label revision)" = "$revision" ] || fail "label revision is '$(label revision)', not $revision"
 podman "${buildah_storage[@]}" image inspect --format '{{.HealthCheck.Test}}' "$image" | grep -q healthcheck.sh ||
   fail "the image has no HEALTHCHECK"
-# Host network (tests talk to 127.0.0.1 only); the host's rlimits (raising RLIMIT_NOFILE, podman's
-# default, is refused in some CI containers); the HEALTHCHECK is run by hand below (podman would
-# schedule it with systemd timers).
-podman_run=(podman "${buildah_storage[@]}" run --network host --ulimit "nofile=$(ulimit -Sn):$(ulimit -Hn)" --ulimit "nproc=$(ulimit -Su):$(ulimit -Hu)" --no-healthcheck)
 run_in_image() { "${podman_run[@]}" --rm "$@"; }
 # shellcheck disable=SC2016  # $t expands inside the container
 run_in_image --entrypoint /bin/sh "$image" -c 'for t in cc c++ g++ cmake; do command -v $t && exit 1; done; exit 0' ||

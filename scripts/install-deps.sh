@@ -7,7 +7,7 @@ packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev lib
           libsqlite3-dev sqlite3 nlohmann-json3-dev libcpp-httplib-dev libgtest-dev libgmock-dev
           libcli11-dev json-schema-test-suite)
 # The suite alone needs these: scripts/container-test.sh builds and runs the image with them.
-suite_only=(buildah podman debootstrap docker-compose jq curl)
+suite_only=(buildah podman runc debootstrap docker-compose jq curl)
 apt_options=()
 if [ "${1:-}" = "--build" ]; then apt_options=(--no-install-recommends); else packages+=("${suite_only[@]}"); fi
 missing=()
