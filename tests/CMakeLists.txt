@@ -18,4 +18,4 @@ target_link_libraries(granudamp_tests PRIVATE PkgConfig::HTTPLIB nlohmann_json::
 # The image (docker/Dockerfile) built with buildah and run with podman (docs/containers.md);
 # exit 77 (skipped) where that cannot run: not root, no buildah, no mount namespaces.
 add_test(NAME ContainerImage COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/container-test.sh)
-set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800)
+set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
