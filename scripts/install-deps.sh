@@ -1,19 +1,30 @@
 #!/usr/bin/env bash
 # Installs the Debian packages granudamp builds and tests with, if any is missing.
 # Needs root (apt-get); does nothing when everything is present.
+# --build: only what compiling granudamp needs (the build stage of docker/Dockerfile).
 set -euo pipefail
 packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev libnlopt-cxx-dev
           libsqlite3-dev sqlite3 nlohmann-json3-dev libcpp-httplib-dev libgtest-dev libgmock-dev
-          libcli11-dev json-schema-test-suite chromium slurm-wlm munge)
+          libcli11-dev json-schema-test-suite)
+# The suite alone needs these (the browser and Slurm tests), not the image's build stage.
+suite_only=(chromium slurm-wlm munge)
+# scripts/container-test.sh builds and runs the image with these (scripts/test.sh --containers).
+container_tools=(buildah podman runc debootstrap docker-compose jq curl)
+apt_options=()
+case "${1:-}" in
+  --build) apt_options=(--no-install-recommends) ;;
+  --containers) packages+=("${suite_only[@]}" "${container_tools[@]}") ;;
+  *) packages+=("${suite_only[@]}") ;;
+esac
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 # The dashboard's browser tests run on node and npm (any packaging of them will do).
-command -v npm >/dev/null || missing+=(nodejs npm)
+[ "${1:-}" = "--build" ] || command -v npm >/dev/null || missing+=(nodejs npm)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "installing: ${missing[*]}" >&2
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq "${missing[@]}" >/dev/null
+  apt-get install -y -qq "${apt_options[@]}" "${missing[@]}" >/dev/null
 fi
