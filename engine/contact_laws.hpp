@@ -80,7 +80,14 @@ struct NoTangential {
 };
 
 // Constant-torque rolling resistance (not in the paper, off by default):
-// |M_r| = mu_r R* F_n opposing the relative rolling velocity.
+// |M_r| = mu_r R* F_n opposing the relative rolling velocity w, regularised near w = 0
+// (docs/contact-laws.md "Rolling resistance"): the torque is at most
+// kRollingStopFraction I |w| / dt, I the inertia of the spin alone (1/I = 1/I_a + 1/I_b),
+// so it brings the spin to rest over a few steps instead of reversing it every step.
+// With the predicted velocity the capped update has eigenvalues of
+// l^2 - (1 - 1.5 b) l - b/2 = 0; b = 2/3 gives the fastest decay (|l| = 0.58 per step),
+// b = 1 would oscillate for ever (l = -1: the chatter).
+constexpr double kRollingStopFraction = 2.0 / 3.0;
 struct ConstantTorqueRolling {
   static constexpr bool enabled = true;
 };
@@ -103,6 +110,7 @@ struct ContactKinematics {
   Vec3 relative_velocity_m_s;  // of a's contact point relative to b's
   Vec3 relative_angular_velocity_rad_s;  // omega_a - omega_b (rolling)
   double arm_a_m, arm_b_m;     // centre-to-contact distances (arm_b = 0 for a wall)
+  double inv_inertia_sum = 0;  // 1/I_a + 1/I_b (1/I_a for a wall): rolling only
   double R_star_m, m_star_kg;
   double sqrt_R_star, quarter_R_star, sqrt_m_star;  // R*^(1/2), R*^(1/4), m*^(1/2)
 };
@@ -192,8 +200,9 @@ template <class Model>
   if constexpr (Model::rolling::enabled) {
     const Vec3 w = c.relative_angular_velocity_rad_s - c.relative_angular_velocity_rad_s.dot(n) * n;
     const double w_len = w.norm();
-    if (w_len > 1e-12) {
-      const double torque = p.rolling_friction * c.R_star_m * std::abs(f_n);
+    if (w_len > 0) {
+      const double torque = std::min(p.rolling_friction * c.R_star_m * std::abs(f_n),
+                                     kRollingStopFraction * w_len / (c.inv_inertia_sum * dt_s));
       const Vec3 m_r = -torque * w / w_len;
       out.torque_on_a_Nm += m_r;
       out.torque_on_b_Nm -= m_r;

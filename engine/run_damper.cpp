@@ -151,6 +151,48 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   w.time_s = bed.end_time_s;
   w.step = bed.steps;
   w.finalise();
+  if (bed.contacts.empty()) return;
+  // The bed's contact histories, onto the neighbour list built here from the same
+  // positions (the first evaluation finds it valid and keeps it).
+  w.neighbours.update(w.position_m, w.radius_m, w.skin_m);
+  const auto& start = w.neighbours.start();
+  const auto& nb = w.neighbours.neighbour();
+  auto& hist = w.neighbours.history();
+  for (const SettledContact& c : bed.contacts) {
+    ContactHistory h;
+    h.tangential_displacement_m = c.tangential_displacement_m;
+    h.overlap_m = c.overlap_m;
+    h.active = true;
+    if (c.b < 0) {
+      w.wall_history.at(-1 - c.b).at(c.a) = h;
+      continue;
+    }
+    const auto row_end = nb.begin() + start.at(c.a + 1);
+    const auto it = std::lower_bound(nb.begin() + start[c.a], row_end, c.b);
+    if (it != row_end && *it == c.b) hist[it - nb.begin()] = h;
+  }
+}
+
+// The active contacts of a world with their histories (the inverse of the above).
+std::vector<SettledContact> active_contacts(const World& w) {
+  std::vector<SettledContact> out;
+  const auto& start = w.neighbours.start();
+  const auto& nb = w.neighbours.neighbour();
+  const auto& hist = w.neighbours.history();
+  for (int i = 0; i + 1 < static_cast<int>(start.size()); ++i) {
+    for (int k = start[i]; k < start[i + 1]; ++k) {
+      if (hist[k].active)
+        out.push_back({i, nb[k], hist[k].tangential_displacement_m, hist[k].overlap_m});
+    }
+  }
+  for (std::size_t wi = 0; wi < w.wall_history.size(); ++wi) {
+    for (int i = 0; i < w.size(); ++i) {
+      const ContactHistory& h = w.wall_history[wi][i];
+      if (h.active)
+        out.push_back({i, -1 - static_cast<int>(wi), h.tangential_displacement_m, h.overlap_m});
+    }
+  }
+  return out;
 }
 
 LinkOscillator make_link(const DamperScene& s) {
@@ -266,6 +308,7 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   bed.position_m = w.position_m;
   bed.velocity_m_s = w.velocity_m_s;
   bed.angular_velocity_rad_s = w.angular_velocity_rad_s;
+  bed.contacts = active_contacts(w);
   bed.end_time_s = w.time_s;
   bed.steps = w.step;
   bed.wall_time_s = clock.elapsed_s();

@@ -41,9 +41,18 @@ DamperResult run_damper(const DamperScene& scene, const RunOptions& options = {}
 // sweep settles once for all jobs whose settle_inputs() agree (docs/numerics.md);
 // run_damper itself goes through the same hand-over, so a shared bed gives bit-identical
 // results to a fresh run.
+// One contact of a settled bed with its history, so the tangential springs carry the
+// bed's load across the hand-over instead of restarting at zero.
+struct SettledContact {
+  int a = 0;  // granule
+  int b = 0;  // granule b > a, or -1 - wall index (floor 0, ceiling 1, bore 2)
+  Vec3 tangential_displacement_m = Vec3::Zero();
+  double overlap_m = 0;
+};
 struct SettledBed {
   std::vector<Vec3> position_m, velocity_m_s, angular_velocity_rad_s;
   std::vector<double> radius_m;
+  std::vector<SettledContact> contacts;  // active at the end of settling (may be empty)
   SettleReport settle;
   double end_time_s = 0;  // simulated time the settle phase took
   long steps = 0;

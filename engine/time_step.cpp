@@ -2,28 +2,30 @@
 //
 // Accuracy first: a contact must be resolved by enough steps for the restitution and
 // the Hertz peak to come out right, so "auto" takes the Hertz contact duration at the
-// largest expected impact speed divided by kStepsPerContact. Stability second: the
-// explicit schemes are stable for dt < 2 (sqrt(1 + zeta^2) - zeta) / omega_max, with
-// omega_max the linearised contact frequency at the peak overlap of that impact
-// (normal, and tangential including the rolling inertia of a sphere), and zeta the
-// damping ratio of the Tsuji dashpot there. "auto" also stays below
+// largest expected impact speed divided by kStepsPerContact. Stability second: each
+// linearised mode at the peak overlap of that impact (normal; tangential, with the
+// rolling inertia of a sphere, when friction is on; the link oscillator) has the step
+// limit of engine/stability.hpp, derived from the amplification matrix of the update as
+// implemented (damping with the predicted velocity). "auto" also stays below
 // kStabilitySafety times that bound and below kRayleighFraction of the Rayleigh time.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
 #include "error.hpp"
-#include "simulate.hpp"
 #include "run_setup.hpp"
+#include "simulate.hpp"
+#include "stability.hpp"
 #include "world.hpp"
 
 namespace granudamp {
 namespace {
 
 constexpr double kStepsPerContact = 50.0;
-// Half the bound: the tangential mode of a Tsuji-damped contact with e = 0.04 is
-// overdamped (zeta about 4.7), and at half its bound the explicit update still relaxes it
-// without overshoot (c dt / m_eff <= 1).
+// Half the bound: the bound is exact only for the linearised mode at the expected peak
+// overlap; a harder impact, several contacts on one granule and the Hertz stiffening
+// within a step all raise the effective frequency, and at half the bound a mode with
+// twice the frequency (four times the stiffness) is still stable.
 constexpr double kStabilitySafety = 0.5;
 constexpr double kRayleighFraction = 0.3;
 
@@ -37,7 +39,8 @@ struct ContactCase {
   double E_star, G_star, R_star, m_star, alpha;
 };
 
-void bound_contact(const ContactCase& c, double speed, bool rotation, TimeStepBounds& b) {
+void bound_contact(const ContactCase& c, double speed, const Effects& effects, TimeStepBounds& b) {
+  const bool rotation = effects.rotation;
   const HertzImpact impact = hertz_impact(c.E_star, c.R_star, c.m_star, speed);
   const double k_n = 4.0 / 3.0 * c.E_star * std::sqrt(c.R_star);
   const double k_lin = 1.5 * k_n * std::sqrt(impact.peak_overlap_m);
@@ -52,10 +55,10 @@ void bound_contact(const ContactCase& c, double speed, bool rotation, TimeStepBo
   // the effective mass m* / inertia_factor.
   const double zeta_n = c.alpha / (2 * std::sqrt(1.5));
   const double zeta_t = c.alpha * std::sqrt(inertia_factor) / 2;
-  auto mode_bound = [](double omega, double zeta) {
-    return 2 * (std::sqrt(1 + zeta * zeta) - zeta) / omega;
-  };
-  const double bound = std::min(mode_bound(omega_n, zeta_n), mode_bound(omega_t, zeta_t));
+  // Without friction there is no tangential spring (NoTangential): no tangential mode.
+  const double bound = effects.friction ? std::min(normal_mode_step_limit_s(omega_n, zeta_n),
+                                                   tangential_mode_step_limit_s(omega_t, zeta_t))
+                                        : normal_mode_step_limit_s(omega_n, zeta_n);
   b.contact_time_s = b.contact_time_s > 0 ? std::min(b.contact_time_s, impact.duration_s)
                                           : impact.duration_s;
   b.stability_bound_s =
@@ -108,9 +111,14 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
                                                s.wall.youngs_modulus_Pa, s.wall.poisson_ratio, 0, 0, 0);
   const double alpha = material_alpha(g, s.contact.normal_tension);
   bound_contact({gg.E_star_Pa, gg.G_star_Pa, r / 2, mass / 2, alpha}, b.expected_max_speed_m_s,
-                s.effects.rotation, b);
-  bound_contact({gw.E_star_Pa, gw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s,
-                s.effects.rotation, b);
+                s.effects, b);
+  bound_contact({gw.E_star_Pa, gw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s, s.effects,
+                b);
+  Wall bore;
+  bore.shape = WallShape::cylinder_inside;
+  bore.radius_m = 0.5 * s.link.inner_diameter_m;
+  bound_contact({gw.E_star_Pa, gw.G_star_Pa, wall_contact_radius_m(bore, r), mass, alpha},
+                b.expected_max_speed_m_s, s.effects, b);
   if (s.link.model != LinkModel::prescribed) {
     // The link oscillator is integrated by the same explicit scheme, and it is the other
     // body of every granule-wall contact: its stiffness is the isolators' plus, at worst,
@@ -126,8 +134,7 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
     const double c = n * s.link.damping_Ns_per_m + granules * c_contact;
     const double omega = std::sqrt(k / s.link.mass_kg);
     const double zeta = c / (2 * std::sqrt(k * s.link.mass_kg));
-    b.stability_bound_s =
-        std::min(b.stability_bound_s, 2 * (std::sqrt(1 + zeta * zeta) - zeta) / omega);
+    b.stability_bound_s = std::min(b.stability_bound_s, normal_mode_step_limit_s(omega, zeta));
   }
   finish(b);
   return b;
@@ -154,13 +161,13 @@ TimeStepBounds time_step_bounds(const ParticleScene& s) {
     const PairConstants pp = make_pair_constants(m.youngs_modulus_Pa, m.poisson_ratio,
                                                  m.youngs_modulus_Pa, m.poisson_ratio, 0, 0, 0);
     bound_contact({pp.E_star_Pa, pp.G_star_Pa, r / 2, mass / 2, alpha}, b.expected_max_speed_m_s,
-                  s.effects.rotation, b);
+                  s.effects, b);
     for (const PlaneWallSpec& w : s.walls) {
       const Material& wm = s.materials.at(w.material);
       const PairConstants pw = make_pair_constants(m.youngs_modulus_Pa, m.poisson_ratio,
                                                    wm.youngs_modulus_Pa, wm.poisson_ratio, 0, 0, 0);
       bound_contact({pw.E_star_Pa, pw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s,
-                    s.effects.rotation, b);
+                    s.effects, b);
     }
   }
   if (s.particles.empty()) b.contact_time_s = b.stability_bound_s = b.rayleigh_time_s = 1e-3;

@@ -46,10 +46,17 @@ void World::finalise() {
     uniform_pair_scale = ContactScale::of(r / 2, m / 2);
     uniform_wall_scale.clear();
     for (const Wall& wall : walls) {
-      const double curvature = wall.shape == WallShape::cylinder_inside ? 1.0 / wall.radius_m : 0.0;
-      uniform_wall_scale.push_back(ContactScale::of(1.0 / (1.0 / r - curvature), m));
+      uniform_wall_scale.push_back(ContactScale::of(wall_contact_radius_m(wall, r), m));
     }
   }
+}
+
+double wall_contact_radius_m(const Wall& wall, double r_m) {
+  if (wall.shape == WallShape::plane) return r_m;
+  const double axial = r_m;                                       // 1/R' = 1/r + 0
+  const double around = 1.0 / (1.0 / r_m - 1.0 / wall.radius_m);  // 1/R'' = 1/r - 1/R
+  const double f2 = 1.0 - std::pow(std::pow(around / axial, 0.0684) - 1.0, 1.531);
+  return std::sqrt(axial * around) / (f2 * f2 * f2);
 }
 
 namespace {
@@ -179,6 +186,8 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           c.relative_velocity_m_s += (ri * om[i] + r[j] * om[j]).cross(c.normal);
           c.relative_angular_velocity_rad_s = om[i] - om[j];
         }
+        if constexpr (Model::rolling::enabled)
+          c.inv_inertia_sum = w.inv_inertia[i] + w.inv_inertia[j];
         if (w.uniform_particles) {
           w.uniform_pair_scale.apply(c);
         } else {
@@ -220,7 +229,6 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         ContactHistory& h = w.wall_history[wi][i];
         ContactKinematics c;
         double overlap;
-        double curvature = 0;  // 1 / wall radius of curvature, concave positive
         if (wall.shape == WallShape::plane) {
           Vec3 p = wall.point_m;
           if (wall.moves_with_link) p.z() += w.link_z_m;
@@ -236,7 +244,6 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           const double rho = std::sqrt(rho2);
           overlap = rho + ri - wall.radius_m;
           c.normal = rho > 0 ? Vec3(radial / rho) : Vec3::UnitX();
-          curvature = 1.0 / wall.radius_m;
         }
         if (overlap <= 0) {
           if constexpr (kEvents) {
@@ -254,11 +261,12 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           c.relative_velocity_m_s += (ri * om[i]).cross(c.normal);
           c.relative_angular_velocity_rad_s = om[i];
         }
-        // Concave wall: 1/R* = 1/r - 1/R_wall (MODEL.md: wall = the bore surface).
+        if constexpr (Model::rolling::enabled) c.inv_inertia_sum = w.inv_inertia[i];
+        // The bore: Hertz's non-conformal contact with both principal curvatures.
         if (w.uniform_particles) {
           w.uniform_wall_scale[wi].apply(c);
         } else {
-          ContactScale::of(1.0 / (1.0 / ri - curvature), m[i]).apply(c);
+          ContactScale::of(wall_contact_radius_m(wall, ri), m[i]).apply(c);
         }
         const ContactForce cf =
             evaluate_contact<Model>(w.wall_pair[wi * M + mat[i]], c, h, dt);
@@ -433,8 +441,8 @@ double World::elastic_energy_J() const {
     for (int i = 0; i < size(); ++i) {
       const ContactHistory& h = wall_history[wi][i];
       if (!h.active) continue;
-      const double curvature = walls[wi].shape == WallShape::cylinder_inside ? 1.0 / walls[wi].radius_m : 0;
-      add(wall_pair[wi * M + material[i]], 1.0 / (1.0 / radius_m[i] - curvature), h.overlap_m, h);
+      add(wall_pair[wi * M + material[i]], wall_contact_radius_m(walls[wi], radius_m[i]),
+          h.overlap_m, h);
     }
   }
   return e;

@@ -24,6 +24,13 @@ struct Wall {
   std::string name;
 };
 
+// Effective radius R* of a granule of radius r touching a wall (docs/contact-laws.md
+// "Bore"): r for a plane; inside a cylinder of radius R the relative curvatures are 1/r
+// along the axis and 1/r - 1/R around it, and Hertz's non-conformal contact gives
+// R* = sqrt(R' R'') / F2^3 with Johnson's (Greenwood's) approximation of the ellipticity
+// factor of the approach, F2 = 1 - ((R''/R')^0.0684 - 1)^1.531.
+double wall_contact_radius_m(const Wall& wall, double r_m);
+
 // Elastic constants of a wall material; pair constants come from World::wall_pair.
 struct WallMaterial {
   double youngs_modulus_Pa = 0, poisson_ratio = 0;

@@ -9,9 +9,11 @@
 namespace granudamp::sweeper {
 namespace {
 
-// Bump when SettledBed or SettleReport change shape: an old blob is then refused (and
-// the bed settled again) rather than misread.
-constexpr std::string_view kMagic = "granudamp-settled-bed 1\n";
+// Bump when SettledBed or SettleReport change shape: an unknown blob is then refused (and
+// the bed settled again) rather than misread. Version 2 appends the contact histories;
+// a version-1 blob still loads, as a bed without histories.
+constexpr std::string_view kMagic = "granudamp-settled-bed 2\n";
+constexpr std::string_view kMagicWithoutContacts = "granudamp-settled-bed 1\n";
 
 class Writer {
  public:
@@ -99,11 +101,19 @@ std::string encode_settled_bed(const SettledBed& bed) {
   w.f64(bed.end_time_s);
   w.i64(bed.steps);
   w.f64(bed.wall_time_s);
+  w.u64(bed.contacts.size());
+  for (const SettledContact& c : bed.contacts) {
+    w.i64(c.a);
+    w.i64(c.b);
+    w.vectors({c.tangential_displacement_m});
+    w.f64(c.overlap_m);
+  }
   return std::move(w.out);
 }
 
 SettledBed decode_settled_bed(std::string_view blob) {
-  if (!blob.starts_with(kMagic)) {
+  const bool with_contacts = blob.starts_with(kMagic);
+  if (!with_contacts && !blob.starts_with(kMagicWithoutContacts)) {
     throw Error("", "a stored settled bed is of another format (expected " +
                         std::string(kMagic.substr(0, kMagic.size() - 1)) + ")");
   }
@@ -127,6 +137,21 @@ SettledBed decode_settled_bed(std::string_view blob) {
   bed.end_time_s = r.f64();
   bed.steps = r.i64();
   bed.wall_time_s = r.f64();
+  if (with_contacts) {
+    const std::uint64_t contacts = r.u64();
+    if (contacts > blob.size() / 48) throw Error("", "a stored settled bed is truncated");
+    bed.contacts.resize(contacts);
+    for (SettledContact& c : bed.contacts) {
+      c.a = static_cast<int>(r.i64());
+      c.b = static_cast<int>(r.i64());
+      c.tangential_displacement_m = r.vectors(1)[0];
+      c.overlap_m = r.f64();
+      if (c.a < 0 || c.a >= static_cast<long>(n) || c.b >= static_cast<long>(n) || c.b < -3 ||
+          (c.b >= 0 && c.b <= c.a)) {
+        throw Error("", "a stored settled bed names a contact of granules it does not hold");
+      }
+    }
+  }
   if (!r.done()) throw Error("", "a stored settled bed has trailing bytes");
   return bed;
 }

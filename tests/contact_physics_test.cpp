@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "engine/stepper.hpp"
 #include "engine/world.hpp"
 #include "test_scenes.hpp"
 
@@ -146,6 +147,93 @@ TEST(ObliqueImpact, GrossSlidingTangentialRestitution) {
         << "tan(theta) " << tan_theta;
     EXPECT_NEAR(r.particles[0].velocity_m_s.z() / vn, e, 0.01 * e);
   }
+}
+
+// A granule's impact on the bore: a sphere inside a cylinder is curved in one direction
+// only, so Hertz's non-conformal contact (docs/contact-laws.md "Bore") gives
+// R* = sqrt(r * r R / (R - r)) / F2^3. A 6 mm lead sphere in a 20 mm bore, elastic, moving
+// radially at 0.1 m/s: peak overlap, peak force and duration against Johnson's closed
+// form with that R* to 0.5 % (the tolerance for the plane); the spherical-cavity
+// radius 1/(1/r - 1/R) would be 8.8 % stiffer (peak force about 3 % higher), well outside it.
+TEST(HertzImpact, GranuleOnTheBoreMatchesTheNonConformalClosedForm) {
+  const double d = 6e-3, r = d / 2, bore_radius = 10e-3, speed = 0.1;
+  World w;
+  w.effects = {false, false, false, false};
+  w.normal_tension = NormalTension::allow;
+  w.track_events = true;
+  const PairConstants pair =
+      make_pair_constants(lead().youngs_modulus_Pa, lead().poisson_ratio, steel().youngs_modulus_Pa,
+                          steel().poisson_ratio, 0, 0, 0);
+  w.pair = {pair};
+  w.wall_pair = {pair};
+  Wall bore;
+  bore.shape = WallShape::cylinder_inside;
+  bore.normal = Vec3::UnitZ();
+  bore.radius_m = bore_radius;
+  bore.name = "wall";
+  w.walls = {bore};
+  const double gap = 1e-3 * d;
+  w.add_particle(Vec3(bore_radius - r - gap, 0, 0), Vec3(speed, 0, 0), Vec3::Zero(), r,
+                 lead().density_kg_m3, 0);
+  w.skin_m = 0.1 * d;
+  w.finalise();
+  const double m = sphere_mass(d, lead().density_kg_m3);
+  const double R_star = wall_contact_radius_m(bore, r);
+  const double around = r * bore_radius / (bore_radius - r);
+  EXPECT_NEAR(R_star / std::sqrt(r * around), 1.0, 0.02) << "F2 is a correction of about 1 %";
+  const HertzImpact theory = hertz_impact(pair.E_star_Pa, R_star, m, speed);
+  const HertzImpact cavity = hertz_impact(pair.E_star_Pa, around, m, speed);
+  ASSERT_GT(cavity.peak_force_N / theory.peak_force_N, 1.02);
+  LinkOscillator no_link;
+  const double dt = theory.duration_s / 1000;
+  Stepper stepper(w, no_link, IntegratorKind::velocity_verlet, dt);
+  stepper.initialise();
+  const long steps = std::lround((gap / speed + 2 * theory.duration_s) / dt);
+  for (long k = 0; k < steps; ++k) stepper.step();
+  ASSERT_EQ(w.events.size(), 1u);
+  const ContactEvent& c = w.events[0];
+  EXPECT_TRUE(c.ended);
+  EXPECT_NEAR(c.peak_overlap_m / theory.peak_overlap_m, 1.0, 0.005);
+  EXPECT_NEAR(c.peak_normal_force_N / theory.peak_force_N, 1.0, 0.005);
+  EXPECT_NEAR(c.duration_s / theory.duration_s, 1.0, 0.005);
+  EXPECT_NEAR(w.velocity_m_s[0].x(), -speed, 0.005 * speed);
+}
+
+// Rolling resistance: a sphere rolling without slip on a plane under a constant resisting
+// torque M = mu_r r m g decelerates at (5/7) mu_r g (rigid body, I = (2/5) m r^2 about the
+// centre, m r^2 + I about the contact point), so it stops after t = 7 v0 / (5 mu_r g) at
+// s = 7 v0^2 / (10 mu_r g). Tolerance 1 %: the contact's compliance and the last steps'
+// regularisation shift the stop by far less. After the stop the spin does not chatter: it
+// stays below a thousandth of the one-step spin change M dt / I the unregularised
+// constant torque reverses every step.
+TEST(RollingResistance, SphereRollingOnAPlaneStopsAtTheClosedFormDistance) {
+  const double mu_r = 0.05, v0 = 0.01, d = 3e-3, r = d / 2, g = 9.81;
+  ParticleScene s;
+  Material m = lead(0.5, 0.5);
+  m.rolling_friction = mu_r;
+  Material wall = steel(0.5, 0.5);
+  wall.rolling_friction = mu_r;
+  s.materials["lead"] = m;
+  s.materials["steel"] = wall;
+  s.effects = {true, true, true, true};
+  const double mass = sphere_mass(d, m.density_kg_m3);
+  const double k_n = 4.0 / 3.0 * e_star(m, wall) * std::sqrt(r);
+  const double delta0 = std::pow(mass * g / k_n, 2.0 / 3.0);
+  // Rolling along +x on the plane y = 0 (gravity -y): omega_z = -v0 / r.
+  s.particles = {
+      ParticleSpec{"lead", d, Vec3(0, r - delta0, 0), Vec3(v0, 0, 0), Vec3(0, 0, -v0 / r)}};
+  s.walls = {PlaneWallSpec{Vec3::Zero(), Vec3::UnitY(), "steel"}};
+  const double t_stop = 7 * v0 / (5 * mu_r * g);
+  s.numerics.duration_s = 1.5 * t_stop;
+  const ParticleResult res = run_particles(s);
+  const double distance = 7 * v0 * v0 / (10 * mu_r * g);
+  EXPECT_NEAR(res.particles[0].position_m.x() / distance, 1.0, 0.01);
+  const double chatter = mu_r * r * mass * g * res.stats.time_step_s * 2.5 / (mass * r * r);
+  EXPECT_LT(res.particles[0].angular_velocity_rad_s.norm(), 1e-3 * chatter);
+  EXPECT_LT(res.particles[0].velocity_m_s.norm(), 1e-3 * chatter * r);
+  // What the torque took is the kinetic energy the sphere had (within the same 1 %).
+  const double kinetic0 = 0.5 * mass * v0 * v0 + 0.5 * 0.4 * mass * r * r * (v0 / r) * (v0 / r);
+  EXPECT_NEAR(res.energy.dissipated_rolling_J / kinetic0, 1.0, 0.01);
 }
 
 }  // namespace

@@ -310,6 +310,33 @@ TEST(SettledBedCache, ABedReadsBackBitForBit) {
   EXPECT_THROW(decode_settled_bed("not a bed"), Error);
 }
 
+// Settled beds carry their contact histories (format 2); a bed stored before that
+// (format 1, no histories) still loads, as a bed without them.
+TEST(SettledBedCache, ContactHistoriesReadBackAndOldBedsStillLoad) {
+  SettledBed bed;
+  bed.position_m = {Vec3(0, 0, 0), Vec3(0, 0, 3e-3)};
+  bed.velocity_m_s = bed.angular_velocity_rad_s = {Vec3::Zero(), Vec3::Zero()};
+  bed.radius_m = {1.5e-3, 1.5e-3};
+  bed.contacts = {{0, 1, Vec3(1e-9, -2e-9, 0), 3e-8}, {1, -3, Vec3(0, 0, 5e-10), 1e-8}};
+  const SettledBed back = decode_settled_bed(encode_settled_bed(bed));
+  ASSERT_EQ(back.contacts.size(), 2u);
+  EXPECT_EQ(back.contacts[0].b, 1);
+  EXPECT_EQ(back.contacts[1].b, -3);
+  EXPECT_EQ(back.contacts[0].tangential_displacement_m, bed.contacts[0].tangential_displacement_m);
+  EXPECT_EQ(back.contacts[1].overlap_m, 1e-8);
+  // The same bed as format 1 wrote it: version 1 in the header, no contact section.
+  bed.contacts.clear();
+  std::string old = encode_settled_bed(bed);
+  old.resize(old.size() - 8);
+  old[std::string("granudamp-settled-bed ").size()] = '1';
+  const SettledBed loaded = decode_settled_bed(old);
+  EXPECT_TRUE(loaded.contacts.empty());
+  EXPECT_EQ(loaded.position_m, bed.position_m);
+  // A contact naming a granule the bed does not hold is refused.
+  bed.contacts = {{0, 7, Vec3::Zero(), 0}};
+  EXPECT_THROW(decode_settled_bed(encode_settled_bed(bed)), Error);
+}
+
 TEST(ResultTables, JsonGivesNumbersAsNumbersAndCsvQuotes) {
   Table table;
   table.columns = {"job_id", "status", "damping_effect_dB", "note"};
