@@ -10,6 +10,7 @@
 // kStabilitySafety times that bound and below kRayleighFraction of the Rayleigh time.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "error.hpp"
@@ -119,6 +120,12 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
   bore.radius_m = 0.5 * s.link.inner_diameter_m;
   bound_contact({gw.E_star_Pa, gw.G_star_Pa, wall_contact_radius_m(bore, r), mass, alpha},
                 b.expected_max_speed_m_s, s.effects, b);
+  const bool no_granules = expected_granule_count(s) == 0;
+  if (no_granules && s.link.model != LinkModel::prescribed) {
+    // No granule, no contact mode: the link's own mode is the only one (the DEM path of
+    // a bare link). The contact time still sets the accuracy limit of "auto".
+    b.stability_bound_s = std::numeric_limits<double>::max();
+  }
   if (s.link.model != LinkModel::prescribed) {
     // The link oscillator is integrated by the same explicit scheme, and it is the other
     // body of every granule-wall contact: its stiffness is the isolators' plus, at worst,
