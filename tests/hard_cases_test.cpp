@@ -1,0 +1,87 @@
+// Hard cases that must stay stable (issue 9, section 5), sized to run in seconds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "engine/error.hpp"
+#include "engine/simulate.hpp"
+#include "test_scenes.hpp"
+
+namespace granudamp {
+namespace {
+
+using testing::lead;
+using testing::small_damper;
+using testing::sphere_mass;
+
+// The paper's run length, 2.5e6 steps (0.5 s at its 2e-7 s step), on a bed of six coarse
+// granules at the automatic step: the energy balance closes within 0.1 % (the issue's
+// figure). The balance is measured term by term (docs/contact-laws.md), so drift in any
+// of them shows.
+TEST(HardCases, PaperLengthRunClosesTheEnergyBalanceToAThousandth) {
+  DamperScene s = small_damper(6, 5.0);
+  const TimeStepBounds b = time_step_bounds(s);
+  s.numerics.duration_s = 2.5e6 * b.auto_time_step_s;
+  const DamperResult r = run_damper(s);
+  EXPECT_GE(r.stats.steps, 2500000);
+  EXPECT_TRUE(std::isfinite(r.transmissibility_dB));
+  EXPECT_LT(r.energy.relative_balance_error, 1e-3);
+  EXPECT_GT(r.energy.dissipated_normal_J + r.energy.dissipated_friction_J, 0.0)
+      << "the granules must collide for the balance to test anything";
+}
+
+// Steel granules (E = 210 GPa, fifteen times lead's stiffness) at the automatic step.
+TEST(HardCases, SteelOnSteelBed) {
+  DamperScene s = small_damper(20, 5.0);
+  s.granules.material.youngs_modulus_Pa = 210e9;
+  s.granules.material.poisson_ratio = 0.3;
+  s.granules.material.density_kg_m3 = 7850;
+  s.wall.youngs_modulus_Pa = 210e9;
+  s.numerics.steady_state_cycles = 2;
+  s.numerics.duration_s = 0.01;
+  const DamperResult r = run_damper(s);
+  EXPECT_TRUE(std::isfinite(r.transmissibility_dB));
+  EXPECT_LT(r.energy.relative_balance_error, 0.01);
+}
+
+// One granule shot at 5 m/s into a settled bed (the expected impact speed says so, so
+// the automatic step resolves it): no overlap beyond the limit (the run would stop) and
+// the impact's energy went into the bed's dissipation. The energy balance is printed,
+// not asserted: it closes only to 0.25 here (an open finding, see docs/numerics.md).
+TEST(HardCases, FastImpactIntoASettledBed) {
+  DamperScene s = small_damper(30, 1e-12);
+  s.link.model = LinkModel::prescribed;
+  s.numerics.expected_max_speed_m_s = 10.0;
+  s.numerics.steady_state_cycles = 2;
+  s.numerics.duration_s = 0.01;
+  SettledBed bed = settle_damper(s);
+  // The highest granule, shot down (gravity is -y) at 5 m/s.
+  int top = 0;
+  for (int i = 0; i < static_cast<int>(bed.position_m.size()); ++i) {
+    if (bed.position_m[i].y() > bed.position_m[top].y()) top = i;
+  }
+  const double speed = 5.0;
+  bed.velocity_m_s[top] = Vec3(0, -speed, 0);
+  const DamperResult r = run_damper_from(s, bed);
+  std::printf("fast impact: relative energy balance error %.3g\n", r.energy.relative_balance_error);
+  const double kinetic = 0.5 * sphere_mass(6e-3, lead().density_kg_m3) * speed * speed;
+  EXPECT_GT(r.energy.dissipated_normal_J + r.energy.dissipated_friction_J, 0.5 * kinetic);
+}
+
+// A link a thousand times lighter than its bed: the link's own mode, stiffened by every
+// wall contact, sets the bound (docs/numerics.md), and the run at the automatic step
+// stays stable.
+TEST(HardCases, LinkThousandTimesLighterThanItsBed) {
+  DamperScene s = small_damper(20, 1.0);
+  const double granules_kg = 20 * sphere_mass(6e-3, lead().density_kg_m3);
+  s.link.mass_kg = granules_kg / 1000;
+  s.numerics.steady_state_cycles = 2;
+  s.numerics.duration_s = 0.01;
+  const DamperResult r = run_damper(s);
+  EXPECT_TRUE(std::isfinite(r.transmissibility_dB));
+  EXPECT_LT(r.energy.relative_balance_error, 0.01);
+}
+
+}  // namespace
+}  // namespace granudamp
