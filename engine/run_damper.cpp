@@ -72,7 +72,10 @@ void check_state(const World& w, const LinkSpec& link, const TimeStepBounds& bou
 
 struct Samples {
   std::vector<double> t, z1, z2, floor, ceiling, wall;
-  double acc_floor = 0, acc_ceiling = 0, acc_wall = 0;
+  // Wall forces and the drive z2 are averaged over the same steps of each sample, so
+  // the averaging delays both alike and the apparent mass's phase carries no lag (a z2
+  // taken at the sample's end would lead the averaged forces by half a sample, pi/64 rad).
+  double acc_floor = 0, acc_ceiling = 0, acc_wall = 0, acc_z2 = 0;
   int acc_n = 0;
 };
 
@@ -393,16 +396,17 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     samples.acc_floor += tally.wall_force_N[0].z();
     samples.acc_ceiling += tally.wall_force_N[1].z();
     samples.acc_wall += tally.wall_force_N[2].z();
+    samples.acc_z2 += link.z2(w.time_s);
     ++samples.acc_n;
     const double t = w.time_s - t0;
     if (k % stride == 0) {
       samples.t.push_back(t);
       samples.z1.push_back(link.z_m);
-      samples.z2.push_back(link.z2(w.time_s));
+      samples.z2.push_back(samples.acc_z2 / samples.acc_n);
       samples.floor.push_back(samples.acc_floor / samples.acc_n);
       samples.ceiling.push_back(samples.acc_ceiling / samples.acc_n);
       samples.wall.push_back(samples.acc_wall / samples.acc_n);
-      samples.acc_floor = samples.acc_ceiling = samples.acc_wall = 0;
+      samples.acc_floor = samples.acc_ceiling = samples.acc_wall = samples.acc_z2 = 0;
       samples.acc_n = 0;
     }
     if (k % series_stride == 0) {

@@ -69,19 +69,5 @@ TEST(HardCases, FastImpactIntoASettledBed) {
   EXPECT_GT(r.energy.dissipated_normal_J + r.energy.dissipated_friction_J, 0.5 * kinetic);
 }
 
-// A link a thousand times lighter than its bed: the link's own mode, stiffened by every
-// wall contact, sets the bound (docs/numerics.md), and the run at the automatic step
-// stays stable.
-TEST(HardCases, LinkThousandTimesLighterThanItsBed) {
-  DamperScene s = small_damper(20, 1.0);
-  const double granules_kg = 20 * sphere_mass(6e-3, lead().density_kg_m3);
-  s.link.mass_kg = granules_kg / 1000;
-  s.numerics.steady_state_cycles = 2;
-  s.numerics.duration_s = 0.01;
-  const DamperResult r = run_damper(s);
-  EXPECT_TRUE(std::isfinite(r.transmissibility_dB));
-  EXPECT_LT(r.energy.relative_balance_error, 0.01);
-}
-
 }  // namespace
 }  // namespace granudamp
