@@ -72,7 +72,10 @@ void check_state(const World& w, const LinkSpec& link, const TimeStepBounds& bou
 
 struct Samples {
   std::vector<double> t, z1, z2, floor, ceiling, wall;
-  double acc_floor = 0, acc_ceiling = 0, acc_wall = 0;
+  // Wall forces and the drive z2 are averaged over the same steps of each sample, so
+  // the averaging delays both alike and the apparent mass's phase carries no lag (a z2
+  // taken at the sample's end would lead the averaged forces by half a sample, pi/64 rad).
+  double acc_floor = 0, acc_ceiling = 0, acc_wall = 0, acc_z2 = 0;
   int acc_n = 0;
 };
 
@@ -151,6 +154,48 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   w.time_s = bed.end_time_s;
   w.step = bed.steps;
   w.finalise();
+  if (bed.contacts.empty()) return;
+  // The bed's contact histories, onto the neighbour list built here from the same
+  // positions (the first evaluation finds it valid and keeps it).
+  w.neighbours.update(w.position_m, w.radius_m, w.skin_m);
+  const auto& start = w.neighbours.start();
+  const auto& nb = w.neighbours.neighbour();
+  auto& hist = w.neighbours.history();
+  for (const SettledContact& c : bed.contacts) {
+    ContactHistory h;
+    h.tangential_displacement_m = c.tangential_displacement_m;
+    h.overlap_m = c.overlap_m;
+    h.active = true;
+    if (c.b < 0) {
+      w.wall_history.at(-1 - c.b).at(c.a) = h;
+      continue;
+    }
+    const auto row_end = nb.begin() + start.at(c.a + 1);
+    const auto it = std::lower_bound(nb.begin() + start[c.a], row_end, c.b);
+    if (it != row_end && *it == c.b) hist[it - nb.begin()] = h;
+  }
+}
+
+// The active contacts of a world with their histories (the inverse of the above).
+std::vector<SettledContact> active_contacts(const World& w) {
+  std::vector<SettledContact> out;
+  const auto& start = w.neighbours.start();
+  const auto& nb = w.neighbours.neighbour();
+  const auto& hist = w.neighbours.history();
+  for (int i = 0; i + 1 < static_cast<int>(start.size()); ++i) {
+    for (int k = start[i]; k < start[i + 1]; ++k) {
+      if (hist[k].active)
+        out.push_back({i, nb[k], hist[k].tangential_displacement_m, hist[k].overlap_m});
+    }
+  }
+  for (std::size_t wi = 0; wi < w.wall_history.size(); ++wi) {
+    for (int i = 0; i < w.size(); ++i) {
+      const ContactHistory& h = w.wall_history[wi][i];
+      if (h.active)
+        out.push_back({i, -1 - static_cast<int>(wi), h.tangential_displacement_m, h.overlap_m});
+    }
+  }
+  return out;
 }
 
 LinkOscillator make_link(const DamperScene& s) {
@@ -266,6 +311,7 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   bed.position_m = w.position_m;
   bed.velocity_m_s = w.velocity_m_s;
   bed.angular_velocity_rad_s = w.angular_velocity_rad_s;
+  bed.contacts = active_contacts(w);
   bed.end_time_s = w.time_s;
   bed.steps = w.step;
   bed.wall_time_s = clock.elapsed_s();
@@ -350,16 +396,17 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     samples.acc_floor += tally.wall_force_N[0].z();
     samples.acc_ceiling += tally.wall_force_N[1].z();
     samples.acc_wall += tally.wall_force_N[2].z();
+    samples.acc_z2 += link.z2(w.time_s);
     ++samples.acc_n;
     const double t = w.time_s - t0;
     if (k % stride == 0) {
       samples.t.push_back(t);
       samples.z1.push_back(link.z_m);
-      samples.z2.push_back(link.z2(w.time_s));
+      samples.z2.push_back(samples.acc_z2 / samples.acc_n);
       samples.floor.push_back(samples.acc_floor / samples.acc_n);
       samples.ceiling.push_back(samples.acc_ceiling / samples.acc_n);
       samples.wall.push_back(samples.acc_wall / samples.acc_n);
-      samples.acc_floor = samples.acc_ceiling = samples.acc_wall = 0;
+      samples.acc_floor = samples.acc_ceiling = samples.acc_wall = samples.acc_z2 = 0;
       samples.acc_n = 0;
     }
     if (k % series_stride == 0) {
