@@ -597,7 +597,9 @@ TEST_F(Api, SigtermPutsRunningJobsBackAndARestartFinishesThem) {
   }
   server_ = std::make_unique<Server>(dir_, db_);
   http_ = server_->client();
-  const json done = wait_until_finished(sweep["id"], 120s);
+  // A guard against a stall, not a speed figure: the two 0.6 s DEM jobs at the automatic
+  // step (half the stability bound of docs/numerics.md) take about 100 s on two loaded cores.
+  const json done = wait_until_finished(sweep["id"], 300s);
   EXPECT_EQ(done["counts"]["succeeded"], 2) << done.dump();
 }
 
