@@ -86,6 +86,11 @@ struct DamperResult {
   double transmissibility_dB = 0;
   double bare_transmissibility_dB = 0;
   double damping_effect_dB = 0;
+  // Mass and dissipation (engine/rigid_mass.hpp): the closed form with the bed moving
+  // rigidly with the link, its effect, and what the granules add beyond dead mass.
+  double rigid_mass_transmissibility_dB = 0;
+  double rigid_mass_damping_effect_dB = 0;
+  double dissipative_damping_effect_dB = 0;
   int granule_count = 0;
   double granule_mass_kg = 0;
   bool steady_state_reached = false;

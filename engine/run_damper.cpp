@@ -8,6 +8,7 @@
 
 #include "error.hpp"
 #include "packing.hpp"
+#include "rigid_mass.hpp"
 #include "run_setup.hpp"
 #include "thread_binding.hpp"
 
@@ -317,6 +318,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     r.steady_state_reached = true;
     r.steady_state_time_s = 0.0;
     r.stats.effects = Effects{false, false, false, false};
+    add_rigid_mass_split(s.link, r);
     return r;
   }
 
@@ -448,6 +450,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   for (double v : {r.transmissibility_dB, r.link_amplitude_m, r.energy.relative_balance_error}) {
     if (!std::isfinite(v)) throw Error("", "the result is not finite (a numerical failure)");
   }
+  add_rigid_mass_split(s.link, r);
   return r;
 }
 

@@ -1,6 +1,8 @@
 #include "results/schema.hpp"
 
 #include <array>
+#include <stdexcept>
+#include <string>
 
 namespace granudamp::results::schema {
 namespace {
@@ -198,17 +200,39 @@ CREATE TABLE optimisation_iterations (
 ) WITHOUT ROWID;
 )sql";
 
-constexpr std::array<Migration, 4> kMigrations = {{
-    {1, "create the tables", kTables},
-    {2, "create results_view", kResultsView},
-    {3, "create idempotency_keys", kIdempotencyKeys},
-    {4, "create the optimisation tables", kOptimisations},
-}};
+// Version 5: results_view gains the split of the damping effect into added mass and
+// dissipation (engine/rigid_mass.hpp), placed after damping_effect_dB. Written as version
+// 2's view with the columns inserted, so the two cannot drift apart in their other
+// columns. NULL for results written before the engine computed the split.
+std::string results_view_with_mass_split() {
+  std::string view = "DROP VIEW results_view;\n" + std::string(kResultsView);
+  const std::string anchor =
+      "  CAST((SELECT value FROM result_scalars\n         WHERE job_id = "
+      "j.source_id AND name = 'steps')";
+  std::string columns;
+  for (const char* name : {"rigid_mass_transmissibility_dB", "rigid_mass_damping_effect_dB",
+                           "dissipative_damping_effect_dB"}) {
+    columns += "  (SELECT value FROM result_scalars\n    WHERE job_id = j.source_id AND name = '" +
+               std::string(name) + "') AS " + name + ",\n";
+  }
+  const std::size_t at = view.find(anchor);
+  if (at == std::string::npos) throw std::logic_error("results_view: the steps column moved");
+  view.insert(at, columns);
+  return view;
+}
 
 }  // namespace
 
 std::span<const Migration> migrations() {
-  return kMigrations;
+  static const std::string view_v5 = results_view_with_mass_split();
+  static const std::array<Migration, 5> all = {{
+      {1, "create the tables", kTables},
+      {2, "create results_view", kResultsView},
+      {3, "create idempotency_keys", kIdempotencyKeys},
+      {4, "create the optimisation tables", kOptimisations},
+      {5, "results_view: the damping effect split into mass and dissipation", view_v5},
+  }};
+  return all;
 }
 
 }  // namespace granudamp::results::schema

@@ -171,6 +171,9 @@ JobOutput output_with(double transmissibility_dB, std::size_t samples = 50) {
   output.scalars = {{"transmissibility_dB", transmissibility_dB},
                     {"bare_transmissibility_dB", 19.8},
                     {"damping_effect_dB", 19.8 - transmissibility_dB},
+                    {"rigid_mass_transmissibility_dB", 17.9},
+                    {"rigid_mass_damping_effect_dB", 19.8 - 17.9},
+                    {"dissipative_damping_effect_dB", 17.9 - transmissibility_dB},
                     {"steps", 168780},
                     {"granule_mass_kg", 0.1005},
                     {"granule_count", 78},
@@ -295,7 +298,7 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   { Store store(scratch.file()); }
   RawDb raw(scratch.file());
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
-  EXPECT_EQ(Store::schema_version(), 4);  // 4: the optimisation tables
+  EXPECT_EQ(Store::schema_version(), 5);  // 5: results_view with the mass/dissipation split
   EXPECT_EQ(raw.value("PRAGMA journal_mode"), "wal");
   const auto objects =
       raw.rows("SELECT name FROM sqlite_schema WHERE type IN ('table', 'view') ORDER BY name");
@@ -845,6 +848,9 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
                                                      "transmissibility_dB",
                                                      "bare_transmissibility_dB",
                                                      "damping_effect_dB",
+                                                     "rigid_mass_transmissibility_dB",
+                                                     "rigid_mass_damping_effect_dB",
+                                                     "dissipative_damping_effect_dB",
                                                      "steps",
                                                      "wall_time_s",
                                                      "granules_restitution",
@@ -870,6 +876,9 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
       {"transmissibility_dB", "12.5"},
       {"bare_transmissibility_dB", "19.8"},
       {"damping_effect_dB", text(19.8 - 12.5)},
+      {"rigid_mass_transmissibility_dB", "17.9"},
+      {"rigid_mass_damping_effect_dB", text(19.8 - 17.9)},
+      {"dissipative_damping_effect_dB", text(17.9 - 12.5)},
       {"steps", "168780"},
       {"wall_time_s", "2.5"},
       {"granules_restitution", "0.04"},

@@ -1,0 +1,234 @@
+#!/usr/bin/env python3
+"""Tables and the error-vs-wall-time plot of the accuracy study (docs/accuracy.md).
+
+    scripts/accuracy_study.py examples/studies/results/*.jsonl.gz \
+        --markdown docs/accuracy-tables.md --svg docs/accuracy-quick.svg
+
+Reads `granudamp export` files (JSON lines, plain or gzip). The study's sweeps are named
+`study-<scene>-<knob>` (examples/studies/): `study-<scene>-reference` holds the reference
+settings over several seeds (random packings), every other one changes one knob of the
+reference, on seed 1 unless it says otherwise. For each job the error is the absolute
+difference of its damping effect (and of its transmissibility) from the reference job with
+the same seed, beside the reference's seed-to-seed scatter (sample standard deviation):
+an error below the scatter is below the noise floor of one packing.
+
+Plain Python 3 standard library, no plotting package.
+"""
+import argparse
+import gzip
+import json
+import math
+import statistics
+import sys
+
+
+def read_export(path):
+    opener = gzip.open if path.endswith(".gz") else open
+    sweeps, jobs, results = {}, [], {}
+    with opener(path, "rt", encoding="utf-8") as f:
+        for number, line in enumerate(f, 1):
+            if not line.strip():
+                continue
+            record = json.loads(line)
+            if number == 1:
+                if record.get("format") != "granudamp-export":
+                    sys.exit(f"{path}: not a granudamp export")
+                continue
+            if "sweep" in record:
+                s = record["sweep"]
+                sweeps[(path, s["id"])] = s["name"]
+            elif "job" in record:
+                jobs.append((path, record["job"]))
+            elif "result" in record:
+                r = record["result"]
+                results[r["identity"]] = r
+    return sweeps, jobs, results
+
+
+class Job:
+    def __init__(self, sweep, job, result):
+        self.sweep = sweep
+        self.scene = json.loads(job["scene_json"])
+        self.parameters = job["parameters"]
+        self.result = json.loads(result["result_json"]) if result else None
+        self.wall_time_s = result["wall_time_s"] if result else None
+        self.seed = self.scene["numerics"]["seed"]
+
+    @property
+    def knob(self):
+        """The swept value(s) of the job, as text (seed left out)."""
+        values = [f"{p}={v:g}" for p, v in self.parameters if p != "numerics.seed"]
+        return ", ".join(values) if values else "(reference settings)"
+
+    def value(self, name):
+        return self.result[name] if self.result else None
+
+
+def load(paths):
+    sweeps, jobs, results = {}, [], {}
+    for path in paths:
+        s, j, r = read_export(path)
+        sweeps.update(s)
+        jobs.extend(j)
+        results.update(r)
+    by_sweep = {}
+    for path, job in jobs:
+        name = sweeps[(path, job["sweep"])]
+        by_sweep.setdefault(name, []).append(Job(name, job, results.get(job["identity"])))
+    return by_sweep
+
+
+def fmt(v, digits=3):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return f"{v:.{digits}f}"
+
+
+def study_tables(by_sweep, scene):
+    prefix = f"study-{scene}-"
+    reference = [j for j in by_sweep.get(prefix + "reference", []) if j.result]
+    if not reference:
+        return None, []
+    ref_by_seed = {j.seed: j for j in reference}
+    effects = [j.value("damping_effect_dB") for j in reference]
+    trans = [j.value("transmissibility_dB") for j in reference]
+    scatter = statistics.stdev(effects) if len(effects) > 1 else None
+    lines = [f"### Scene `{scene}`: reference ({len(reference)} seeds)", ""]
+    lines.append("| seed | transmissibility_dB | damping_effect_dB | dissipative_damping_effect_dB "
+                 "| steady state | wall_time_s |")
+    lines.append("|---|---|---|---|---|---|")
+    for j in sorted(reference, key=lambda j: j.seed):
+        lines.append(f"| {j.seed} | {fmt(j.value('transmissibility_dB'))} | "
+                     f"{fmt(j.value('damping_effect_dB'))} | "
+                     f"{fmt(j.value('dissipative_damping_effect_dB'))} | "
+                     f"{fmt(j.result['steady_state']['reached'])} | {fmt(j.wall_time_s, 1)} |")
+    lines.append("")
+    lines.append(f"Mean damping effect {statistics.mean(effects):.3f} dB, seed-to-seed scatter "
+                 f"(sample standard deviation) {fmt(scatter)} dB; mean transmissibility "
+                 f"{statistics.mean(trans):.3f} dB; rigid-mass effect "
+                 f"{reference[0].value('rigid_mass_damping_effect_dB'):.3f} dB.")
+    lines.append("")
+    points = []  # (wall time, error, label) for the plot
+    for name in sorted(by_sweep):
+        if not name.startswith(prefix) or name == prefix + "reference":
+            continue
+        knob = name[len(prefix):]
+        lines.append(f"#### Knob `{knob}`")
+        lines.append("")
+        lines.append("| setting | seed | damping_effect_dB | error dB (effect) | error dB "
+                     "(transmissibility) | steady state | wall_time_s | time / reference |")
+        lines.append("|---|---|---|---|---|---|---|---|")
+        for j in by_sweep[name]:
+            if not j.result:
+                lines.append(f"| {j.knob} | {j.seed} | not run | | | | | |")
+                continue
+            ref = ref_by_seed.get(j.seed)
+            err = abs(j.value("damping_effect_dB") - ref.value("damping_effect_dB")) if ref else None
+            err_t = (abs(j.value("transmissibility_dB") - ref.value("transmissibility_dB"))
+                     if ref else None)
+            ratio = j.wall_time_s / ref.wall_time_s if ref and ref.wall_time_s else None
+            lines.append(f"| {j.knob} | {j.seed} | {fmt(j.value('damping_effect_dB'))} | "
+                         f"{fmt(err)} | {fmt(err_t)} | "
+                         f"{fmt(j.result['steady_state']['reached'])} | {fmt(j.wall_time_s, 1)} | "
+                         f"{fmt(ratio, 2)} |")
+            if err is not None:
+                points.append((j.wall_time_s, err, f"{knob}: {j.knob}"))
+        lines.append("")
+    ref1 = ref_by_seed.get(1)
+    if ref1:
+        points.append((ref1.wall_time_s, 0.0, "reference (seed 1)"))
+    return {"scatter": scatter, "lines": lines}, points
+
+
+def pareto(points):
+    """Points no other point beats in both wall time and error."""
+    front = []
+    for p in sorted(points, key=lambda p: (p[0], p[1])):
+        if not front or p[1] < front[-1][1]:
+            front.append(p)
+    return front
+
+
+def svg_plot(points, scatter, title):
+    W, H, L, R, T, B = 760, 460, 70, 20, 40, 50
+    xs = [p[0] for p in points]
+    ys = [p[1] for p in points]
+    xlo, xhi = math.log10(min(xs)) - 0.1, math.log10(max(xs)) + 0.1
+    yhi = max(ys + [scatter or 0]) * 1.1 or 1
+    X = lambda v: L + (math.log10(v) - xlo) / (xhi - xlo) * (W - L - R)
+    Y = lambda v: T + (1 - v / yhi) * (H - T - B)
+    s = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" '
+         f'font-family="sans-serif" font-size="11">',
+         f'<text x="{W / 2}" y="20" text-anchor="middle" font-size="13">{title}</text>',
+         f'<rect x="{L}" y="{T}" width="{W - L - R}" height="{H - T - B}" fill="none" stroke="#444"/>']
+    decade = math.floor(xlo)
+    while decade <= xhi:
+        for m in (1, 2, 5):
+            v = m * 10 ** decade
+            if xlo <= math.log10(v) <= xhi:
+                s.append(f'<line x1="{X(v):.1f}" y1="{H - B}" x2="{X(v):.1f}" y2="{H - B + 4}" stroke="#444"/>')
+                s.append(f'<text x="{X(v):.1f}" y="{H - B + 16}" text-anchor="middle">{v:g}</text>')
+        decade += 1
+    step = 10 ** math.floor(math.log10(yhi / 4))
+    for m in (1, 2, 5):
+        if yhi / (m * step) <= 6:
+            step *= m
+            break
+    v = 0.0
+    while v <= yhi:
+        s.append(f'<line x1="{L - 4}" y1="{Y(v):.1f}" x2="{L}" y2="{Y(v):.1f}" stroke="#444"/>')
+        s.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">{v:g}</text>')
+        v += step
+    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">wall time of the job (s, log scale)</text>')
+    s.append(f'<text x="16" y="{(T + H - B) / 2}" text-anchor="middle" '
+             f'transform="rotate(-90 16 {(T + H - B) / 2})">|error| of damping_effect_dB vs reference (dB)</text>')
+    if scatter:
+        s.append(f'<line x1="{L}" y1="{Y(scatter):.1f}" x2="{W - R}" y2="{Y(scatter):.1f}" '
+                 f'stroke="#888" stroke-dasharray="5,4"/>')
+        s.append(f'<text x="{W - R - 4}" y="{Y(scatter) - 4:.1f}" text-anchor="end" fill="#666">'
+                 f'seed-to-seed scatter of the reference ({scatter:.3f} dB)</text>')
+    front = pareto(points)
+    s.append('<polyline fill="none" stroke="#c33" stroke-width="1.5" points="' +
+             " ".join(f"{X(p[0]):.1f},{Y(p[1]):.1f}" for p in front) + '"/>')
+    for p in points:
+        on = p in front
+        s.append(f'<circle cx="{X(p[0]):.1f}" cy="{Y(p[1]):.1f}" r="4" '
+                 f'fill="{"#c33" if on else "#36c"}" stroke="none"/>')
+        s.append(f'<text x="{X(p[0]) + 6:.1f}" y="{Y(p[1]) - 5:.1f}" fill="#333">{p[2]}</text>')
+    s.append(f'<text x="{L + 6}" y="{T + 14}" fill="#c33">red: the Pareto front (nothing both faster and more accurate)</text>')
+    s.append("</svg>")
+    return "\n".join(s) + "\n"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("exports", nargs="+")
+    parser.add_argument("--scene", action="append", help="scene name(s) of the study (default: all)")
+    parser.add_argument("--markdown", help="write the tables here (default: standard output)")
+    parser.add_argument("--svg", help="write the error-vs-wall-time plot of the first scene here")
+    args = parser.parse_args()
+    by_sweep = load(args.exports)
+    scenes = args.scene or sorted({n.split("-")[1] for n in by_sweep if n.startswith("study-")})
+    out, plotted = [], False
+    for scene in scenes:
+        tables, points = study_tables(by_sweep, scene)
+        if tables is None:
+            out.append(f"### Scene `{scene}`: no reference results yet\n")
+            continue
+        out.extend(tables["lines"])
+        if args.svg and not plotted and len(points) > 1:
+            with open(args.svg, "w", encoding="utf-8") as f:
+                f.write(svg_plot(points, tables["scatter"], f"Accuracy vs wall time, scene {scene}"))
+            plotted = True
+    text = "\n".join(out) + "\n"
+    if args.markdown:
+        with open(args.markdown, "w", encoding="utf-8") as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+
+
+if __name__ == "__main__":
+    main()
