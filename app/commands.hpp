@@ -36,6 +36,14 @@ void add_optimise_command(CLI::App& app, Action& action);
 void add_results_command(CLI::App& app, Action& action);
 // `serve [--db FILE] [--host H] [--port P] [--workers N] [--token T]` (serve_command.cpp).
 void add_serve_command(CLI::App& app, Action& action);
+// `export [--db FILE] [--sweep ID] [--out FILE]` and `import [--db FILE] EXPORT`
+// (transfer_command.cpp).
+void add_transfer_commands(CLI::App& app, Action& action);
+// `plan SCENE|SWEEP|OPTIMISATION [--format text|json] [--allow-bed-changes]` (plan_command.cpp).
+void add_plan_command(CLI::App& app, Action& action);
+// Throws BadInput naming --db unless `db` is an existing file (results_command.cpp): the
+// commands that read a store must not create an empty one.
+void require_existing_database(const std::string& db);
 // The database of `sweep` and `results` without --db: $GRANUDAMP_DB, else granudamp.sqlite.
 std::string default_database();
 

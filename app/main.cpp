@@ -54,6 +54,8 @@ int main(int argc, char** argv) {
   cli::add_optimise_command(app, action);
   cli::add_results_command(app, action);
   cli::add_serve_command(app, action);
+  cli::add_transfer_commands(app, action);
+  cli::add_plan_command(app, action);
 
   try {
     app.parse(argc, argv);

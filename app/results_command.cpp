@@ -2,6 +2,7 @@
 //
 // Prints the results table (the database's results_view, one row per job) of one sweep or
 // of all: aligned for reading, CSV for a spreadsheet, or one JSON array of row objects.
+// The aligned form of one sweep over frequency ends with its band peaks (band_peaks.hpp).
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -10,6 +11,7 @@
 
 #include "commands.hpp"
 #include "results/store.hpp"
+#include "sweeper/band_peaks.hpp"
 #include "sweeper/result_tables.hpp"
 
 namespace granudamp::cli {
@@ -22,13 +24,7 @@ struct ResultsArguments {
 };
 
 int run(const ResultsArguments& args) {
-  // Opening a Store creates the file; asking for results of a file that is not there is
-  // a mistake to report, not an empty database to make.
-  if (!std::filesystem::is_regular_file(args.db)) {
-    throw BadInput("--db " + args.db +
-                   ": no such database (accepted: a file `granudamp sweep` wrote; "
-                   "GRANUDAMP_DB or --db names it)");
-  }
+  require_existing_database(args.db);
   results::Store store(args.db);
   const sweeper::Table table = store.results_table(args.sweep_id);
   if (args.format == "csv") {
@@ -37,11 +33,23 @@ int run(const ResultsArguments& args) {
     std::cout << sweeper::to_json(table).dump(2) << "\n";
   } else {
     std::cout << sweeper::to_text(table);
+    if (args.sweep_id != 0)
+      std::cout << sweeper::band_peaks_text(sweeper::band_peaks(store, args.sweep_id));
   }
   return std::cout.flush() ? kExitOk : kExitFailed;
 }
 
 }  // namespace
+
+void require_existing_database(const std::string& db) {
+  // Opening a Store creates the file; asking for results of a file that is not there is
+  // a mistake to report, not an empty database to make.
+  if (!std::filesystem::is_regular_file(db)) {
+    throw BadInput("--db " + db +
+                   ": no such database (accepted: a file `granudamp sweep` wrote; "
+                   "GRANUDAMP_DB or --db names it)");
+  }
+}
 
 void add_results_command(CLI::App& app, Action& action) {
   auto args = std::make_shared<ResultsArguments>();

@@ -20,6 +20,7 @@
 #include "engine/io/vtk.hpp"
 #include "engine/simulate.hpp"
 #include "progress.hpp"
+#include "sweeper/plan_estimate.hpp"
 
 namespace granudamp::cli {
 namespace {
@@ -82,6 +83,7 @@ int run(const RunArguments& args) {
     if (const auto* damper = std::get_if<DamperScene>(&scene)) {
       DamperResult r = run_damper(*damper, options);
       result = io::result_to_json(r);
+      sweeper::add_accuracy_plan(result, scene);
       series = std::move(r.series);
     } else {
       result = io::result_to_json(run_particles(std::get<ParticleScene>(scene), options));

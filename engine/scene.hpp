@@ -68,6 +68,10 @@ struct Numerics {
   // Largest relative speed expected at a contact, for the automatic time step and the
   // stability bound; empty: estimated from the scene.
   std::optional<double> expected_max_speed_m_s;
+  // Damper only: a target error (dB) on the damping effect; when set, the loader replaces
+  // time_step_s and duration_s by the cheapest measured setting that meets it
+  // (engine/accuracy_plan.hpp).
+  std::optional<double> accuracy_dB;
 };
 
 struct Output {

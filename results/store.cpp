@@ -14,7 +14,6 @@
 #include "results/digest.hpp"
 #include "results/schema.hpp"
 #include "results/series_codec.hpp"
-
 #include "results/store_internal.hpp"
 
 namespace granudamp::results {
@@ -34,11 +33,9 @@ int retry_soon(void*, int tries_so_far) {
 
 }  // namespace
 
-
 const char* to_string(JobStatus status) {
   return kStatusNames[static_cast<int>(status)];
 }
-
 
 Store::Impl::Impl(const std::string& file) : path(file) {
   const int rc =
@@ -276,14 +273,51 @@ bool Store::renew_lease(std::int64_t job_id, const std::string& worker, double l
   return sqlite3_changes(impl_->db) == 1;
 }
 
-bool Store::finish_job(std::int64_t job_id, const std::string& worker, const JobOutput& output) {
-  // Everything that can be refused is checked before the transaction starts.
+namespace internal {
+
+void check_output(const std::string& path, std::int64_t job_id, const JobOutput& output) {
   for (const auto& [name, value] : output.scalars) {
     if (std::isnan(value)) {
-      throw StoreError(impl_->path + ": job " + std::to_string(job_id) + "'s result scalar " +
-                       name + " is NaN; a result holds numbers only");
+      throw StoreError(path + ": job " + std::to_string(job_id) + "'s result scalar " + name +
+                       " is NaN; a result holds numbers only");
     }
   }
+}
+
+void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
+                   const std::string& identity, const JobOutput& output,
+                   const std::string& series_blob, double now) {
+  Statement(db, "INSERT INTO results (job_id, result_json, wall_time_s) VALUES (?1, ?2, ?3)", path)
+      .bind(1, job_id)
+      .bind(2, output.result_json)
+      .bind(3, output.wall_time_s)
+      .run();
+  Statement scalar(db, "INSERT INTO result_scalars (job_id, name, value) VALUES (?1, ?2, ?3)",
+                   path);
+  for (const auto& [name, value] : output.scalars) {
+    scalar.reset();
+    scalar.bind(1, job_id).bind(2, name).bind(3, value).run();
+  }
+  Statement(db, "INSERT INTO series (job_id, blob) VALUES (?1, ?2)", path)
+      .bind(1, job_id)
+      .bind_blob(2, series_blob)
+      .run();
+  // Jobs queued with this identity (in this sweep or another) need not run any more.
+  Statement(db,
+            "UPDATE jobs SET status = 'succeeded', reused = 1, reused_from = ?1, progress = 1, "
+            "finished_unix_s = ?2 WHERE identity = ?3 AND status = 'queued'",
+            path)
+      .bind(1, job_id)
+      .bind(2, now)
+      .bind(3, identity)
+      .run();
+}
+
+}  // namespace internal
+
+bool Store::finish_job(std::int64_t job_id, const std::string& worker, const JobOutput& output) {
+  // Everything that can be refused is checked before the transaction starts.
+  check_output(impl_->path, job_id, output);
   const std::string series_blob = encode_series(output.series, kSeriesColumns);
 
   std::lock_guard lock(impl_->mutex);
@@ -299,33 +333,7 @@ bool Store::finish_job(std::int64_t job_id, const std::string& worker, const Job
   if (!finish.step()) return false;  // rolled back: not this worker's any more
   const std::string identity = finish.text(0);
   finish.run();
-
-  Statement(impl_->db, "INSERT INTO results (job_id, result_json, wall_time_s) VALUES (?1, ?2, ?3)",
-            impl_->path)
-      .bind(1, job_id)
-      .bind(2, output.result_json)
-      .bind(3, output.wall_time_s)
-      .run();
-  Statement scalar(impl_->db,
-                   "INSERT INTO result_scalars (job_id, name, value) VALUES (?1, ?2, ?3)",
-                   impl_->path);
-  for (const auto& [name, value] : output.scalars) {
-    scalar.reset();
-    scalar.bind(1, job_id).bind(2, name).bind(3, value).run();
-  }
-  Statement(impl_->db, "INSERT INTO series (job_id, blob) VALUES (?1, ?2)", impl_->path)
-      .bind(1, job_id)
-      .bind_blob(2, series_blob)
-      .run();
-  // Jobs queued with this identity (in this sweep or another) need not run any more.
-  Statement(impl_->db,
-            "UPDATE jobs SET status = 'succeeded', reused = 1, reused_from = ?1, progress = 1, "
-            "finished_unix_s = ?2 WHERE identity = ?3 AND status = 'queued'",
-            impl_->path)
-      .bind(1, job_id)
-      .bind(2, now)
-      .bind(3, identity)
-      .run();
+  insert_output(impl_->db, impl_->path, job_id, identity, output, series_blob, now);
   transaction.commit();
   return true;
 }

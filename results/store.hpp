@@ -76,10 +76,10 @@ struct SweepRecord {
 // A sweep's state in one read: its counts, and what an estimate of the time left needs.
 struct SweepState {
   SweepCounts counts;
-  double running_progress = 0;     // sum of the running jobs' progress (0-1 each)
-  double first_started_unix_s = 0; // earliest start of a job that ran here (0: none yet)
-  double last_finished_unix_s = 0; // latest finish of such a job (0: none yet)
-  int finished_by_running = 0;     // succeeded or failed jobs that ran (not reused)
+  double running_progress = 0;      // sum of the running jobs' progress (0-1 each)
+  double first_started_unix_s = 0;  // earliest start of a job that ran here (0: none yet)
+  double last_finished_unix_s = 0;  // latest finish of such a job (0: none yet)
+  int finished_by_running = 0;      // succeeded or failed jobs that ran (not reused)
 };
 
 // Which jobs a listing returns (Store::jobs_after).
@@ -207,6 +207,16 @@ class Store {
   // A cancelled sweep back in business: the flag cleared, its cancelled jobs queued again
   // (attempts kept). For an evaluation's sweep that an earlier cancel stopped.
   void reopen_sweep(std::int64_t sweep_id);
+
+  // ---- Moving results between stores (store_transfer.cpp; docs/results.md) ------------
+  // The swept parameters a job was queued with, in the order of the sweep's axes.
+  std::vector<std::pair<std::string, double>> job_parameters(std::int64_t job_id);
+  // A succeeded job's output (a reused job answers with its source's); nullopt if none.
+  std::optional<JobOutput> job_output(std::int64_t job_id);
+  // A queued job becomes succeeded with `output`, computed elsewhere, exactly as
+  // finish_job would leave it (queued jobs with its identity become reused from it).
+  // False, and nothing written, if the job is not queued.
+  bool import_result(std::int64_t job_id, const JobOutput& output);
 
  private:
   struct Impl;

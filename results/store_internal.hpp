@@ -172,7 +172,8 @@ inline JobRecord job_record(const Statement& row, const std::string& where) {
   return job;
 }
 
-inline void exec(sqlite3* db, std::string_view sql, const std::string& where, const std::string& doing) {
+inline void exec(sqlite3* db, std::string_view sql, const std::string& where,
+                 const std::string& doing) {
   char* message = nullptr;
   if (sqlite3_exec(db, std::string(sql).c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
     const std::string text = message ? message : sqlite3_errmsg(db);
@@ -224,6 +225,16 @@ class Transaction {
 
 namespace granudamp::results {
 
+// A job's output checked before a write (no NaN scalar: StoreError), and written into
+// results, result_scalars and series inside the caller's transaction; queued jobs with
+// `identity` become reused from `job_id` (finish_job and import_result).
+namespace internal {
+void check_output(const std::string& path, std::int64_t job_id, const JobOutput& output);
+void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
+                   const std::string& identity, const JobOutput& output,
+                   const std::string& series_blob, double now);
+}  // namespace internal
+
 struct Store::Impl {
   std::string path;
   sqlite3* db = nullptr;
@@ -232,7 +243,9 @@ struct Store::Impl {
   explicit Impl(const std::string& file);
   ~Impl() { sqlite3_close_v2(db); }
 
-  void exec(std::string_view sql, const std::string& doing) { internal::exec(db, sql, path, doing); }
+  void exec(std::string_view sql, const std::string& doing) {
+    internal::exec(db, sql, path, doing);
+  }
   std::int64_t pragma_integer(const char* pragma) {
     internal::Statement statement(db, std::string("PRAGMA ") + pragma, path);
     return statement.step() ? statement.integer(0) : 0;

@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev libnlopt-cxx-dev
           libsqlite3-dev sqlite3 nlohmann-json3-dev libcpp-httplib-dev libgtest-dev libgmock-dev
-          libcli11-dev json-schema-test-suite)
+          libcli11-dev json-schema-test-suite zlib1g-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

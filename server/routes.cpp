@@ -15,6 +15,7 @@
 #include "results/digest.hpp"
 #include "server/http_support.hpp"
 #include "server/route_tables.hpp"
+#include "sweeper/plan_estimate.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/sweep.hpp"
 
@@ -237,6 +238,10 @@ std::pair<std::int64_t, bool> queue(Store& store, const CheckedSweep& checked) {
 
 void post_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   const CheckedSweep checked = check_sweep(parse_body(req), "sweep");
+  if (req.get_param_value("dry_run") == "true") {  // the estimate only; nothing is stored
+    send_json(res, 200, sweeper::estimate_json(sweeper::estimate_sweep(checked.sweep)));
+    return;
+  }
   StorePool::Lease store = ctx.stores.get();
   const auto [id, created] = queue(*store, checked);
   res.set_header("Location", "/v1/sweeps/" + std::to_string(id));

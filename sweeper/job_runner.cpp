@@ -6,6 +6,7 @@
 #include "engine/io/result_json.hpp"
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
+#include "sweeper/plan_estimate.hpp"
 
 namespace granudamp::sweeper {
 namespace {
@@ -65,6 +66,7 @@ results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
       r = run_damper(*damper, options);
     }
     result = io::result_to_json(r);
+    add_accuracy_plan(result, scene);
     series = std::move(r.series);
   } else {
     result = io::result_to_json(run_particles(std::get<ParticleScene>(scene), options));

@@ -262,6 +262,28 @@ TEST_F(Api, TheSameDescriptionAgainIsTheSameSweepAndQueuesNothingNew) {
   EXPECT_EQ(get("/v1/jobs").doc()["jobs"].size(), 2u);
 }
 
+// POST /v1/sweeps?dry_run=true: the planner's estimate (sweeper/plan_estimate.hpp) for
+// the description, checked as a real submission is, and nothing stored.
+TEST_F(Api, ADryRunAnswersWithTheEstimateAndStoresNothing) {
+  const Answer a = post("/v1/sweeps?dry_run=true", dem_sweep("dry", 0.01, {1.0, 2.0}));
+  ASSERT_EQ(a.status, 200) << a.body;
+  const json e = a.doc();
+  EXPECT_EQ(e["kind"], "sweep");
+  EXPECT_EQ(e["job_count"], 2);
+  ASSERT_EQ(e["jobs"].size(), 2u);
+  EXPECT_EQ(e["jobs"][0]["granules"], 4);
+  EXPECT_GT(e["predicted_cpu_s"].get<double>(), 0);
+  EXPECT_DOUBLE_EQ(e["predicted_cpu_s"].get<double>(),
+                   e["jobs"][0]["predicted_cpu_s"].get<double>() +
+                       e["jobs"][1]["predicted_cpu_s"].get<double>());
+  EXPECT_EQ(get("/v1/sweeps").doc()["sweeps"].size(), 0u) << "a dry run stores nothing";
+  EXPECT_EQ(get("/v1/jobs").doc()["jobs"].size(), 0u);
+  // A description a real submission would refuse is refused the same way.
+  json bad = dem_sweep("dry", 0.01, {1.0});
+  bad["axes"][0]["path"] = "granules.mas_kg";
+  expect_problem(post("/v1/sweeps?dry_run=true", bad), 422, "/axes/0/path");
+}
+
 TEST_F(Api, AnIdempotencyKeyReplaysTheFirstAnswerAndRefusesAnotherBody) {
   const httplib::Headers key = {{"Idempotency-Key", "k-1"}};
   const Answer first = post("/v1/sweeps", bare_sweep("idem", {100}), key);

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "engine/accuracy_plan.hpp"
 #include "engine/error.hpp"
 #include "engine/io/files.hpp"
 #include "engine/io/json_fields.hpp"
@@ -596,6 +597,7 @@ void visit_fields(S& s, V& v) {
   v("max_overlap_fraction", s.max_overlap_fraction);
   v("skin_fraction", s.skin_fraction);
   v.number_or_auto("expected_max_speed_m_s", s.expected_max_speed_m_s);
+  v("accuracy_dB", s.accuracy_dB);
 }
 
 template <Is<ContactOptions> S, class V>
@@ -942,10 +944,16 @@ Scene parse_with_base(std::string_view text, const std::vector<Override>& overri
       scene.granules.material = kTable1Lead;
       FieldReader::object_into(doc, scene);
       if (base_dir != nullptr) resolve_packing_file(scene.granules.packing_file, *base_dir);
+      apply_accuracy_plan(scene);
       return scene;
     }
     ParticleScene scene;
     FieldReader::object_into(doc, scene);
+    if (scene.numerics.accuracy_dB) {
+      throw Error("/numerics/accuracy_dB",
+                  "the accuracy planner is for damper scenes (accepted: leave it out of a "
+                  "particle scene and give numerics.time_step_s and duration_s)");
+    }
     check_references(scene);
     return scene;
   });

@@ -1,0 +1,89 @@
+// granudamp export --db FILE [--sweep ID] [--out FILE]
+// granudamp import --db FILE EXPORT
+//
+// Moves sweeps between stores as a portable file of JSON lines (gzip for a name ending in
+// .gz; docs/results.md "Export and import"). Imported jobs keep their identity, so a later
+// sweep in the receiving store reuses them as if they had been computed there.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "results/store.hpp"
+#include "sweeper/transfer.hpp"
+
+namespace granudamp::cli {
+namespace {
+
+struct TransferArguments {
+  std::string db;
+  std::int64_t sweep_id = 0;
+  std::string file;  // export: --out ("-": standard output); import: the file to read
+};
+
+int run_export(const TransferArguments& args) {
+  require_existing_database(args.db);
+  results::Store store(args.db);
+  sweeper::ExportSummary summary;
+  try {
+    summary = sweeper::export_sweeps(store, args.sweep_id, args.file);
+  } catch (const std::runtime_error& e) {
+    throw BadInput(e.what());
+  }
+  std::cerr << "exported " << summary.sweeps << " sweep(s), " << summary.jobs << " job(s), "
+            << summary.results << " result(s)" << (args.file == "-" ? "" : " to " + args.file)
+            << "\n";
+  return kExitOk;
+}
+
+int run_import(const TransferArguments& args) {
+  if (!std::filesystem::is_regular_file(args.file)) {
+    throw BadInput(args.file + ": no such file (accepted: a file `granudamp export` wrote)");
+  }
+  try {
+    // Checked in full before the store is opened: a refused file leaves no new database.
+    const sweeper::ExportContents contents = sweeper::read_export(args.file);
+    results::Store store(args.db);
+    const sweeper::ImportSummary summary = sweeper::import_sweeps(store, contents);
+    std::cout << "imported " << summary.sweeps << " sweep(s), " << summary.jobs
+              << " job(s): " << summary.results_written << " result(s) stored, "
+              << summary.already_there << " already in the store, " << summary.left_queued
+              << " left queued\n";
+  } catch (const sweeper::ImportRefused& e) {
+    throw BadInput(std::string("import refused: ") + e.what());
+  }
+  return std::cout.flush() ? kExitOk : kExitFailed;
+}
+
+}  // namespace
+
+void add_transfer_commands(CLI::App& app, Action& action) {
+  auto out = std::make_shared<TransferArguments>();
+  out->file = "-";
+  CLI::App* export_app =
+      app.add_subcommand("export", "Write sweeps of a database to a portable file (JSON lines)");
+  export_app->add_option("--db", out->db,
+                         "Results database (default: $GRANUDAMP_DB, else granudamp.sqlite)");
+  export_app->add_option("--sweep", out->sweep_id, "Only this sweep (default: all)")
+      ->check(CLI::PositiveNumber);
+  export_app->add_option("--out", out->file,
+                         "The file to write; gzip if it ends in .gz (default: standard output)");
+  export_app->callback([out, &action] {
+    if (out->db.empty()) out->db = default_database();
+    action = [out] { return run_export(*out); };
+  });
+
+  auto in = std::make_shared<TransferArguments>();
+  CLI::App* import_app =
+      app.add_subcommand("import", "Load sweeps from a file `granudamp export` wrote");
+  import_app->add_option("--db", in->db,
+                         "Results database (default: $GRANUDAMP_DB, else granudamp.sqlite)");
+  import_app->add_option("file", in->file, "The export file (plain or .gz)")->required();
+  import_app->callback([in, &action] {
+    if (in->db.empty()) in->db = default_database();
+    action = [in] { return run_import(*in); };
+  });
+}
+
+}  // namespace granudamp::cli

@@ -1,0 +1,98 @@
+#include "accuracy_plan.hpp"
+
+#include <algorithm>
+
+#include "error.hpp"
+#include "packing.hpp"
+#include "run_setup.hpp"
+#include "simulate.hpp"
+
+namespace granudamp {
+namespace {
+
+// How many granules the run will move: the packing generator's own count.
+double granules_of(const DamperScene& s) {
+  if (!s.granules.packing_file.empty()) {
+    return static_cast<double>(read_packing_file(s.granules.packing_file, s.link).size());
+  }
+  const auto sites =
+      packing_sites(s.link, s.granules.diameter_m, s.granules.packing, s.numerics.seed);
+  return requested_granule_count(s.granules, static_cast<int>(sites.size()));
+}
+
+// Settle (at most settle_max_s) and excitation, both at the plan's step.
+void add_cost(const DamperScene& scene, AccuracyPlan& p) {
+  p.steps = p.granules > 0 ? (scene.numerics.settle_max_s + p.duration_s) / p.time_step_s : 0;
+  p.predicted_cpu_s = p.granules * p.steps / cost_model_particle_steps_per_s();
+}
+
+}  // namespace
+
+AccuracyPlan cost_as_given(const DamperScene& scene) {
+  AccuracyPlan p;
+  p.setting = "as given";
+  p.planned = false;
+  p.time_step_s = scene.numerics.time_step_s.value_or(time_step_bounds(scene).auto_time_step_s);
+  p.duration_s = scene.numerics.duration_s;
+  p.youngs_modulus_Pa = scene.granules.material.youngs_modulus_Pa;
+  p.granules = granules_of(scene);
+  add_cost(scene, p);
+  return p;
+}
+
+std::vector<AccuracyPlan> plan_candidates(const DamperScene& scene, double target_dB,
+                                          bool allow_bed_changes) {
+  std::vector<AccuracyPlan> plans;
+  const double granules = granules_of(scene);
+  for (const MeasuredSetting& m : measured_settings()) {
+    const bool changes_bed = m.youngs_modulus_factor != 1.0;
+    if (changes_bed && !allow_bed_changes) continue;
+    DamperScene s = scene;
+    s.granules.material.youngs_modulus_Pa *= m.youngs_modulus_factor;
+    s.numerics.time_step_s.reset();
+    AccuracyPlan p;
+    p.setting = std::string(m.name) + " (measured on " + m.measured_on + ")";
+    p.target_dB = target_dB;
+    p.promised_error_dB = m.error_dB;
+    p.time_step_s = m.time_step_fraction_of_auto * time_step_bounds(s).auto_time_step_s;
+    p.duration_s = m.duration_s;
+    p.youngs_modulus_Pa = s.granules.material.youngs_modulus_Pa;
+    p.changes_bed = changes_bed;
+    p.granules = granules;
+    add_cost(scene, p);
+    plans.push_back(p);
+  }
+  return plans;
+}
+
+std::optional<AccuracyPlan> choose_plan(const DamperScene& scene, double target_dB,
+                                        bool allow_bed_changes) {
+  std::optional<AccuracyPlan> best;
+  for (const AccuracyPlan& p : plan_candidates(scene, target_dB, allow_bed_changes)) {
+    if (p.promised_error_dB > target_dB) continue;
+    if (!best || p.predicted_cpu_s < best->predicted_cpu_s) best = p;
+  }
+  return best;
+}
+
+std::optional<AccuracyPlan> apply_accuracy_plan(DamperScene& scene) {
+  if (!scene.numerics.accuracy_dB) return std::nullopt;
+  const double target = *scene.numerics.accuracy_dB;
+  const std::optional<AccuracyPlan> plan = choose_plan(scene, target);
+  if (!plan) {
+    double finest = 0;
+    for (const AccuracyPlan& p : plan_candidates(scene, target)) {
+      finest = finest == 0 ? p.promised_error_dB : std::min(finest, p.promised_error_dB);
+    }
+    throw Error("/numerics/accuracy_dB",
+                number_text(target) +
+                    " dB is finer than any setting the accuracy study measured "
+                    "(docs/accuracy.md; accepted: a target of at least " +
+                    number_text(finest) + " dB)");
+  }
+  scene.numerics.time_step_s = plan->time_step_s;
+  scene.numerics.duration_s = plan->duration_s;
+  return plan;
+}
+
+}  // namespace granudamp

@@ -1,0 +1,70 @@
+#pragma once
+// The accuracy planner (docs/accuracy.md "The planner"): a damper scene that sets
+// numerics.accuracy_dB, a target error on its damping effect, gets the cheapest settings
+// the accuracy study measured to meet it. The study's figures are the table in
+// accuracy_plan.cpp; the cost model is a fit to the study's own timings.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scene.hpp"
+
+namespace granudamp {
+
+// One setting the study measured: the time step as a fraction of the automatic one, the
+// excitation duration, and the granules' Young's modulus as a fraction of the scene's (a
+// bed shortcut: it changes the bed, so a run never applies it; `granudamp plan
+// --allow-bed-changes` lists what it would save).
+struct MeasuredSetting {
+  const char* name;
+  double time_step_fraction_of_auto;
+  double duration_s;
+  double youngs_modulus_factor;  // 1: the bed as given
+  // Largest |error| of damping_effect_dB against the study's reference over the scenes
+  // and frequencies it was measured on (docs/accuracy.md), dB.
+  double error_dB;
+  const char* measured_on;  // which study scenes give error_dB
+};
+
+// The settings the planner chooses from, cheapest last is not assumed: it costs each.
+const std::vector<MeasuredSetting>& measured_settings();
+
+// Particle-steps per second of one core on the study's machine: the median of the study
+// jobs' particle_steps_per_s (docs/accuracy.md "Cost model").
+double cost_model_particle_steps_per_s();
+
+struct AccuracyPlan {
+  std::string setting;   // MeasuredSetting::name, or "as given" (cost_as_given)
+  bool planned = true;   // false: the scene's own settings, no promise
+  double target_dB = 0;  // numerics.accuracy_dB
+  double promised_error_dB = 0;
+  double time_step_s = 0;
+  double duration_s = 0;
+  double youngs_modulus_Pa = 0;
+  bool changes_bed = false;  // a bed shortcut was chosen
+  double granules = 0;       // expected count (the cost model's)
+  double steps = 0;          // settle_max_s / dt + duration / dt: an upper bound
+  double predicted_cpu_s = 0;
+};
+
+// What `scene` costs and promises under each measured setting, in the table's order,
+// bed shortcuts included only if `allow_bed_changes`.
+std::vector<AccuracyPlan> plan_candidates(const DamperScene& scene, double target_dB,
+                                          bool allow_bed_changes = false);
+
+// The cheapest candidate whose promised error is within the target; nullopt if none is.
+std::optional<AccuracyPlan> choose_plan(const DamperScene& scene, double target_dB,
+                                        bool allow_bed_changes = false);
+
+// The cost of `scene` with its own time step (or the automatic one) and duration:
+// planned = false, no promise.
+AccuracyPlan cost_as_given(const DamperScene& scene);
+
+// For a scene with numerics.accuracy_dB: the chosen plan's time step and duration written
+// into the scene, and the plan returned (never a bed shortcut). Throws Error at
+// /numerics/accuracy_dB when no measured setting meets the target. A scene without a
+// target is left alone (nullopt). Applying twice changes nothing more: the choice depends
+// on no field it sets.
+std::optional<AccuracyPlan> apply_accuracy_plan(DamperScene& scene);
+
+}  // namespace granudamp

@@ -1,0 +1,223 @@
+#include "sweeper/plan_estimate.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "engine/io/scene_json.hpp"
+#include "engine/simulate.hpp"
+#include "sweeper/optimisation.hpp"
+#include "sweeper/sweep.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using json = nlohmann::json;
+
+JobEstimate estimate_job(int index, const Scene& scene, bool allow_bed_changes) {
+  JobEstimate e;
+  e.index = index;
+  const auto* damper = std::get_if<DamperScene>(&scene);
+  if (damper == nullptr) {
+    e.plan.setting = "particle scene (not estimated)";
+    e.plan.planned = false;
+    return e;
+  }
+  // The loader has already applied a target's plan; choosing again gives the same plan
+  // (apply_accuracy_plan sets nothing the choice reads).
+  if (damper->numerics.accuracy_dB) {
+    e.plan = *choose_plan(*damper, *damper->numerics.accuracy_dB);
+    if (allow_bed_changes) {
+      const auto any = choose_plan(*damper, *damper->numerics.accuracy_dB, true);
+      if (any && any->changes_bed) e.bed_shortcut = any;
+    }
+  } else {
+    e.plan = cost_as_given(*damper);
+  }
+  e.closed_form = e.plan.granules == 0;
+  return e;
+}
+
+void add(Estimate& estimate, JobEstimate job) {
+  if (job.plan.planned) {
+    estimate.largest_promised_error_dB =
+        std::max(estimate.largest_promised_error_dB.value_or(0.0), job.plan.promised_error_dB);
+  } else if (!job.closed_form) {
+    ++estimate.unplanned_jobs;
+  }
+  estimate.total_cpu_s += job.plan.predicted_cpu_s;
+  ++estimate.job_count;
+  estimate.jobs.push_back(std::move(job));
+}
+
+Estimate sweep_estimate(const Sweep& sweep, bool allow_bed_changes) {
+  Estimate estimate;
+  estimate.kind = "sweep";
+  estimate.name = sweep.name;
+  estimate.particle_steps_per_s = cost_model_particle_steps_per_s();
+  const std::vector<Job> jobs = expand(sweep);
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    add(estimate, estimate_job(static_cast<int>(i), jobs[i].scene, allow_bed_changes));
+  }
+  estimate.note =
+      "jobs already in a store are reused and cost nothing; jobs that share a settled bed "
+      "settle once, so the total is an upper bound";
+  return estimate;
+}
+
+std::string text_of(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in)
+    throw Error("",
+                file.string() + ": cannot read (accepted: a scene, sweep or optimisation file)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string seconds_text(double s) {
+  std::ostringstream out;
+  if (s < 120) {
+    out << std::fixed << std::setprecision(s < 10 ? 1 : 0) << s << " s";
+  } else if (s < 7200) {
+    out << std::fixed << std::setprecision(1) << s / 60 << " min";
+  } else {
+    out << std::fixed << std::setprecision(1) << s / 3600 << " h";
+  }
+  return out.str();
+}
+
+std::string short_text(double v) {
+  std::ostringstream out;
+  out << std::setprecision(4) << v;
+  return out.str();
+}
+
+json plan_json(const AccuracyPlan& p) {
+  json out = {{"setting", p.setting},
+              {"planned", p.planned},
+              {"time_step_s", p.time_step_s},
+              {"duration_s", p.duration_s},
+              {"youngs_modulus_Pa", p.youngs_modulus_Pa},
+              {"changes_bed", p.changes_bed},
+              {"granules", p.granules},
+              {"steps", p.steps},
+              {"predicted_cpu_s", p.predicted_cpu_s}};
+  if (p.planned) {
+    out["target_dB"] = p.target_dB;
+    out["promised_error_dB"] = p.promised_error_dB;
+  }
+  return out;
+}
+
+}  // namespace
+
+Estimate estimate_sweep(const Sweep& sweep, bool allow_bed_changes) {
+  return sweep_estimate(sweep, allow_bed_changes);
+}
+
+Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes) {
+  const std::string text = text_of(file);
+  const json doc = json::parse(text, nullptr, false);
+  if (doc.is_object() && doc.contains("kind")) {
+    Estimate estimate;
+    estimate.kind = "scene";
+    estimate.name = file.filename().string();
+    estimate.particle_steps_per_s = cost_model_particle_steps_per_s();
+    add(estimate, estimate_job(0, io::load_scene(file), allow_bed_changes));
+    return estimate;
+  }
+  if (doc.is_object() && doc.contains("objective")) {
+    const Optimisation o = load_optimisation(file);
+    Estimate estimate;
+    estimate.kind = "optimisation";
+    estimate.name = o.name;
+    estimate.particle_steps_per_s = cost_model_particle_steps_per_s();
+    add(estimate, estimate_job(0, io::parse_scene(o.base_scene_json), allow_bed_changes));
+    const int per_evaluation = o.repeats * (o.objective.band ? o.objective.band->num : 1);
+    estimate.job_count = o.max_evaluations * per_evaluation;
+    estimate.total_cpu_s = estimate.job_count * estimate.jobs.front().plan.predicted_cpu_s;
+    estimate.note = "at most " + std::to_string(o.max_evaluations) + " evaluations of " +
+                    std::to_string(per_evaluation) +
+                    " job(s), each costed as the base scene (design values change it)";
+    return estimate;
+  }
+  return sweep_estimate(load_sweep(file), allow_bed_changes);
+}
+
+json estimate_json(const Estimate& e) {
+  json jobs = json::array();
+  for (const JobEstimate& j : e.jobs) {
+    json job = plan_json(j.plan);
+    job["index"] = j.index;
+    job["closed_form"] = j.closed_form;
+    if (j.bed_shortcut) job["bed_shortcut"] = plan_json(*j.bed_shortcut);
+    jobs.push_back(std::move(job));
+  }
+  json out = {{"kind", e.kind},
+              {"name", e.name},
+              {"job_count", e.job_count},
+              {"predicted_cpu_s", e.total_cpu_s},
+              {"unplanned_jobs", e.unplanned_jobs},
+              {"cost_model_particle_steps_per_s", e.particle_steps_per_s},
+              {"jobs", jobs}};
+  out["largest_promised_error_dB"] =
+      e.largest_promised_error_dB ? json(*e.largest_promised_error_dB) : json(nullptr);
+  if (!e.note.empty()) out["note"] = e.note;
+  return out;
+}
+
+void add_accuracy_plan(json& result, const Scene& scene) {
+  const auto* damper = std::get_if<DamperScene>(&scene);
+  if (damper == nullptr || !damper->numerics.accuracy_dB) return;
+  if (const auto plan = choose_plan(*damper, *damper->numerics.accuracy_dB)) {
+    result["accuracy_plan"] = plan_json(*plan);
+  }
+}
+
+std::string estimate_text(const Estimate& e) {
+  std::ostringstream out;
+  out << e.kind << " " << e.name << ": " << e.job_count << " job(s), predicted CPU time "
+      << seconds_text(e.total_cpu_s) << " in all (one core at "
+      << short_text(e.particle_steps_per_s) << " particle-steps/s)\n";
+  const std::size_t shown = std::min<std::size_t>(e.jobs.size(), 20);
+  for (std::size_t i = 0; i < shown; ++i) {
+    const JobEstimate& j = e.jobs[i];
+    out << "  job " << j.index << ": ";
+    if (j.closed_form) {
+      out << "no granules: closed form, no DEM\n";
+      continue;
+    }
+    const AccuracyPlan& p = j.plan;
+    out << p.setting << ", time step " << short_text(p.time_step_s) << " s, duration "
+        << short_text(p.duration_s) << " s, " << short_text(p.granules) << " granules, "
+        << seconds_text(p.predicted_cpu_s) << " CPU";
+    if (p.planned) {
+      out << "; promised error " << short_text(p.promised_error_dB) << " dB (target "
+          << short_text(p.target_dB) << " dB)";
+    } else {
+      out << "; no numerics.accuracy_dB, no promise";
+    }
+    out << "\n";
+    if (j.bed_shortcut) {
+      out << "    with a bed change (" << j.bed_shortcut->setting << ", Young's modulus "
+          << short_text(j.bed_shortcut->youngs_modulus_Pa)
+          << " Pa): " << seconds_text(j.bed_shortcut->predicted_cpu_s) << " CPU, promised error "
+          << short_text(j.bed_shortcut->promised_error_dB)
+          << " dB; not applied by a run: set it in the scene yourself\n";
+    }
+  }
+  if (e.jobs.size() > shown) out << "  ... and " << e.jobs.size() - shown << " more job(s)\n";
+  if (e.largest_promised_error_dB) {
+    out << "largest promised error: " << short_text(*e.largest_promised_error_dB) << " dB\n";
+  }
+  if (e.unplanned_jobs > 0) {
+    out << e.unplanned_jobs << " job(s) without numerics.accuracy_dB: costed as given\n";
+  }
+  if (!e.note.empty()) out << "note: " << e.note << "\n";
+  return out.str();
+}
+
+}  // namespace granudamp::sweeper

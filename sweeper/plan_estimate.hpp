@@ -1,0 +1,51 @@
+#pragma once
+// What a scene, sweep or optimisation will cost before anything runs (`granudamp plan`,
+// POST /v1/sweeps?dry_run=true; docs/accuracy.md "The planner"): per job the settings
+// (the accuracy planner's choice where the scene sets numerics.accuracy_dB), the promised
+// error and the predicted CPU time from the cost model; and the total.
+#include <filesystem>
+#include <nlohmann/json_fwd.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/accuracy_plan.hpp"
+#include "sweeper/sweep.hpp"
+
+namespace granudamp::sweeper {
+
+struct JobEstimate {
+  int index = 0;
+  bool closed_form = false;  // no granules: answered without DEM, costs nothing
+  AccuracyPlan plan;         // planned = false: the scene's own settings
+  // With allow_bed_changes: the cheapest bed shortcut meeting the target, if cheaper.
+  std::optional<AccuracyPlan> bed_shortcut;
+};
+
+struct Estimate {
+  std::string kind;  // "scene", "sweep" or "optimisation"
+  std::string name;
+  std::vector<JobEstimate> jobs;  // a sweep's jobs; an optimisation's base job
+  int job_count = 0;              // jobs that will run (an optimisation: at most)
+  double total_cpu_s = 0;
+  std::optional<double> largest_promised_error_dB;  // over planned jobs
+  int unplanned_jobs = 0;                           // damper jobs without numerics.accuracy_dB
+  double particle_steps_per_s = 0;                  // the cost model's
+  std::string note;
+};
+
+// Reads a scene, sweep or optimisation file (told apart by its fields: "kind" is a scene,
+// "objective" an optimisation, else a sweep) and estimates it. Errors as their loaders.
+Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes = false);
+// The same for a checked sweep (the HTTP API's dry run).
+Estimate estimate_sweep(const Sweep& sweep, bool allow_bed_changes = false);
+
+nlohmann::json estimate_json(const Estimate& estimate);
+// For a damper scene with numerics.accuracy_dB (already planned by the loader): the plan
+// as result["accuracy_plan"] (setting, target_dB, promised_error_dB, time_step_s, ...), so
+// that result.json and the store's result scalars carry the promise. Else nothing.
+void add_accuracy_plan(nlohmann::json& result, const Scene& scene);
+std::string estimate_text(const Estimate& estimate);
+
+}  // namespace granudamp::sweeper

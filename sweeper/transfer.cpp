@@ -1,0 +1,337 @@
+#include "sweeper/transfer.hpp"
+
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <vector>
+
+#include "engine/scene.hpp"
+#include "results/digest.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using json = nlohmann::json;
+
+constexpr const char* kFormatName = "granudamp-export";
+
+bool ends_with(const std::string& text, const std::string& suffix) {
+  return text.size() >= suffix.size() &&
+         text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// A gzip stream, or a plain one written through zlib's transparent mode ("T"), so that one
+// code path writes both; reading detects either by itself.
+class GzFile {
+ public:
+  GzFile(const std::string& file, const char* mode)
+      : name_(file == "-" ? "standard output" : file) {
+    file_ = file == "-" ? gzdopen(dup(STDOUT_FILENO), mode) : gzopen(file.c_str(), mode);
+    if (file_ == nullptr) throw std::runtime_error(name_ + ": cannot open");
+  }
+  ~GzFile() {
+    if (file_ != nullptr) gzclose(file_);
+  }
+  GzFile(const GzFile&) = delete;
+  GzFile& operator=(const GzFile&) = delete;
+
+  void write_line(const json& record) {
+    const std::string line = record.dump() + "\n";
+    if (gzwrite(file_, line.data(), static_cast<unsigned>(line.size())) !=
+        static_cast<int>(line.size())) {
+      throw std::runtime_error(name_ + ": write failed: " + error());
+    }
+  }
+  void close() {
+    const int rc = gzclose(file_);
+    file_ = nullptr;
+    if (rc != Z_OK)
+      throw std::runtime_error(name_ + ": closing failed (zlib error " + std::to_string(rc) + ")");
+  }
+  std::string read_all() {
+    std::string text;
+    char buffer[1 << 16];
+    int n = 0;
+    while ((n = gzread(file_, buffer, sizeof buffer)) > 0)
+      text.append(buffer, static_cast<std::size_t>(n));
+    if (n < 0) throw std::runtime_error(name_ + ": read failed: " + error());
+    return text;
+  }
+
+ private:
+  std::string error() {
+    int code = 0;
+    const char* message = gzerror(file_, &code);
+    return message ? message : "unknown";
+  }
+  std::string name_;
+  gzFile file_ = nullptr;
+};
+
+json pairs_json(const std::vector<std::pair<std::string, double>>& pairs) {
+  json out = json::array();
+  for (const auto& [name, value] : pairs) out.push_back({name, value});
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> pairs_from(const json& array) {
+  std::vector<std::pair<std::string, double>> pairs;
+  for (const json& pair : array)
+    pairs.emplace_back(pair.at(0).get<std::string>(), pair.at(1).get<double>());
+  return pairs;
+}
+
+// The engine version that computed a result (its result.json says).
+std::string result_engine_version(const std::string& result_json) {
+  const json result = json::parse(result_json);
+  return result.value("engine_version", std::string());
+}
+
+// "granudamp-engine 0.1.0" -> {0, 1, 0}; nullopt for anything else.
+std::optional<std::vector<int>> version_numbers(const std::string& version) {
+  const std::string prefix = "granudamp-engine ";
+  if (version.rfind(prefix, 0) != 0) return std::nullopt;
+  std::vector<int> numbers;
+  std::istringstream in(version.substr(prefix.size()));
+  std::string part;
+  while (std::getline(in, part, '.')) {
+    if (part.empty() || part.find_first_not_of("0123456789") != std::string::npos)
+      return std::nullopt;
+    numbers.push_back(std::stoi(part));
+  }
+  if (numbers.empty()) return std::nullopt;
+  return numbers;
+}
+
+[[noreturn]] void refuse(const std::string& file, std::size_t line, const std::string& why) {
+  throw ImportRefused(file + ":" + std::to_string(line) + ": " + why);
+}
+
+void check_header(const std::string& file, const json& header) {
+  if (!header.is_object() || header.value("format", std::string()) != kFormatName) {
+    refuse(file, 1,
+           "not a granudamp export (accepted: a file `granudamp export` wrote; its first line is "
+           "{\"format\": \"granudamp-export\", ...})");
+  }
+  const int format_version = header.at("format_version").get<int>();
+  if (format_version > kExportFormatVersion) {
+    refuse(file, 1,
+           "written in export format version " + std::to_string(format_version) +
+               ", newer than this build reads (" + std::to_string(kExportFormatVersion) +
+               "); import it with that granudamp or a later one");
+  }
+  const int schema_version = header.at("schema_version").get<int>();
+  if (schema_version > results::Store::schema_version()) {
+    refuse(file, 1,
+           "written from a store at schema version " + std::to_string(schema_version) +
+               ", newer than this build's " + std::to_string(results::Store::schema_version()) +
+               "; import it with that granudamp or a later one");
+  }
+  const std::string engine = header.at("engine_version").get<std::string>();
+  if (engine_is_newer(engine)) {
+    refuse(file, 1,
+           "written by " + engine + ", newer than this build's " + kEngineVersion +
+               "; import it with that engine or a later one");
+  }
+}
+
+ExportContents parse_file(const std::string& file, const std::string& text) {
+  ExportContents parsed;
+  std::istringstream lines(text);
+  std::string line;
+  std::size_t number = 0;
+  while (std::getline(lines, line)) {
+    ++number;
+    if (line.empty()) continue;
+    try {
+      const json record = json::parse(line);
+      if (number == 1) {
+        check_header(file, record);
+        continue;
+      }
+      if (record.contains("sweep")) {
+        const json& s = record.at("sweep");
+        ExportContents::Sweep& sweep = parsed.sweeps[s.at("id").get<std::int64_t>()];
+        sweep.name = s.at("name").get<std::string>();
+        sweep.description_json = s.at("description_json").get<std::string>();
+      } else if (record.contains("job")) {
+        const json& j = record.at("job");
+        ExportContents::Job job;
+        const std::int64_t sweep_id = j.at("sweep").get<std::int64_t>();
+        job.index = j.at("index").get<int>();
+        job.record.repeat = j.at("repeat").get<int>();
+        job.record.identity = j.at("identity").get<std::string>();
+        job.record.scene_json = j.at("scene_json").get<std::string>();
+        job.record.settle_key = j.at("settle_key").get<std::string>();
+        job.record.parameters = pairs_from(j.at("parameters"));
+        if (!json::accept(job.record.scene_json)) refuse(file, number, "/job/scene_json: not JSON");
+        const auto sweep = parsed.sweeps.find(sweep_id);
+        if (sweep == parsed.sweeps.end())
+          refuse(file, number, "/job/sweep: a job before its sweep");
+        if (job.index != static_cast<int>(sweep->second.jobs.size())) {
+          refuse(file, number,
+                 "/job/index: " + std::to_string(job.index) + " out of order (expected " +
+                     std::to_string(sweep->second.jobs.size()) + ")");
+        }
+        sweep->second.jobs.push_back(std::move(job));
+        ++parsed.jobs;
+      } else if (record.contains("result")) {
+        const json& r = record.at("result");
+        results::JobOutput output;
+        output.result_json = r.at("result_json").get<std::string>();
+        output.scalars = pairs_from(r.at("scalars"));
+        output.series = r.at("series").get<std::vector<double>>();
+        output.wall_time_s = r.at("wall_time_s").get<double>();
+        const std::string identity = r.at("identity").get<std::string>();
+        const std::string engine = result_engine_version(output.result_json);
+        if (engine_is_newer(engine)) {
+          refuse(file, number,
+                 "the result of job " + identity + " was computed by " + engine +
+                     ", newer than this build's " + kEngineVersion);
+        }
+        if (output.series.size() % 6 != 0) {
+          refuse(file, number,
+                 "/result/series: " + std::to_string(output.series.size()) +
+                     " numbers, not whole samples of 6 (t, z1, z2, floor, ceiling, wall)");
+        }
+        parsed.results[identity] = std::move(output);
+      } else {
+        refuse(file, number, "a line that is none of sweep, job, result");
+      }
+    } catch (const json::exception& e) {
+      refuse(file, number, std::string("malformed: ") + e.what());
+    }
+  }
+  if (number == 0) refuse(file, 1, "empty (accepted: a file `granudamp export` wrote)");
+  // Identity is the job's scene and the engine version that ran it (docs/sweeps.md): a
+  // result filed under another scene's identity would be reused for the wrong job.
+  for (const auto& [id, sweep] : parsed.sweeps) {
+    for (const ExportContents::Job& job : sweep.jobs) {
+      const auto result = parsed.results.find(job.record.identity);
+      if (result == parsed.results.end()) continue;
+      const std::string engine = result_engine_version(result->second.result_json);
+      if (results::sha256_hex(job.record.scene_json + "\n" + engine) != job.record.identity) {
+        throw ImportRefused(file + ": job " + std::to_string(job.index) + " of sweep \"" +
+                            sweep.name +
+                            "\": its identity is not the hash of its scene and engine version (" +
+                            engine + "); the file was edited or damaged, nothing was imported");
+      }
+    }
+  }
+  return parsed;
+}
+
+}  // namespace
+
+bool engine_is_newer(const std::string& version) {
+  const auto theirs = version_numbers(version);
+  const auto ours = version_numbers(kEngineVersion);
+  if (!theirs || !ours) {
+    throw ImportRefused(
+        "engine version \"" + version +
+        "\" is not one this build can compare (accepted: \"granudamp-engine X.Y.Z\")");
+  }
+  return *theirs > *ours;
+}
+
+ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const std::string& file) {
+  std::vector<results::SweepRecord> sweeps;
+  if (sweep_id != 0) {
+    const auto sweep = store.sweep(sweep_id);
+    if (!sweep)
+      throw std::runtime_error("--sweep " + std::to_string(sweep_id) +
+                               ": no such sweep in the store");
+    sweeps.push_back(*sweep);
+  } else {
+    for (std::int64_t after = 0;;) {
+      const auto page = store.sweeps_after(after, 500);
+      if (page.empty()) break;
+      sweeps.insert(sweeps.end(), page.begin(), page.end());
+      after = page.back().sweep_id;
+    }
+  }
+  GzFile out(file, ends_with(file, ".gz") ? "wb6" : "wbT");
+  out.write_line({{"format", kFormatName},
+                  {"format_version", kExportFormatVersion},
+                  {"engine_version", kEngineVersion},
+                  {"schema_version", results::Store::schema_version()}});
+  ExportSummary summary;
+  std::map<std::string, bool> written;  // identities whose result is in the file
+  for (const results::SweepRecord& sweep : sweeps) {
+    out.write_line({{"sweep",
+                     {{"id", sweep.sweep_id},
+                      {"name", sweep.name},
+                      {"description_json", sweep.description_json}}}});
+    ++summary.sweeps;
+    for (const results::JobRecord& job : store.jobs(sweep.sweep_id)) {
+      out.write_line({{"job",
+                       {{"sweep", sweep.sweep_id},
+                        {"index", job.index},
+                        {"repeat", job.repeat},
+                        {"identity", job.identity},
+                        {"scene_json", job.scene_json},
+                        {"settle_key", job.settle_key},
+                        {"parameters", pairs_json(store.job_parameters(job.job_id))},
+                        {"status", results::to_string(job.status)}}}});
+      ++summary.jobs;
+      if (job.status != results::JobStatus::succeeded || written[job.identity]) continue;
+      const auto output = store.job_output(job.job_id);
+      if (!output) continue;
+      out.write_line({{"result",
+                       {{"identity", job.identity},
+                        {"result_json", output->result_json},
+                        {"scalars", pairs_json(output->scalars)},
+                        {"wall_time_s", output->wall_time_s},
+                        {"series", output->series}}}});
+      written[job.identity] = true;
+      ++summary.results;
+    }
+  }
+  out.close();
+  return summary;
+}
+
+ExportContents read_export(const std::string& file) {
+  std::string text;
+  try {
+    GzFile in(file, "rb");
+    text = in.read_all();
+  } catch (const std::runtime_error& e) {
+    throw ImportRefused(e.what());
+  }
+  return parse_file(file, text);
+}
+
+ImportSummary import_sweeps(results::Store& store, const ExportContents& parsed) {
+  ImportSummary summary;
+  summary.jobs = parsed.jobs;
+  for (const auto& [id, sweep] : parsed.sweeps) {
+    std::vector<results::NewJob> jobs;
+    for (const ExportContents::Job& job : sweep.jobs) jobs.push_back(job.record);
+    const std::int64_t sweep_id = store.create_sweep(sweep.name, sweep.description_json, jobs);
+    ++summary.sweeps;
+    for (const results::JobRecord& listed : store.jobs(sweep_id)) {
+      // Read again: importing an earlier job may have made this one reused.
+      const results::JobRecord job = store.job(listed.job_id).value_or(listed);
+      if (job.status == results::JobStatus::succeeded) {
+        ++summary.already_there;
+        continue;
+      }
+      const auto result = parsed.results.find(job.identity);
+      if (result == parsed.results.end() || job.status != results::JobStatus::queued ||
+          !store.import_result(job.job_id, result->second)) {
+        ++summary.left_queued;
+        continue;
+      }
+      ++summary.results_written;
+    }
+  }
+  return summary;
+}
+
+}  // namespace granudamp::sweeper

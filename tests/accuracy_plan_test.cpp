@@ -1,0 +1,177 @@
+// The accuracy planner (engine/accuracy_plan.hpp) and its estimates
+// (sweeper/plan_estimate.hpp): the choice is the cheapest measured setting meeting the
+// target, the loader applies it and only it, the cost model counts what the engine runs.
+#include "engine/accuracy_plan.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.hpp"
+#include "engine/io/scene_json.hpp"
+#include "sweeper/plan_estimate.hpp"
+#include "sweeper/sweep.hpp"
+#include "test_scenes.hpp"
+
+namespace granudamp {
+namespace {
+
+using nlohmann::json;
+
+// 20 coarse granules on the lattice in a short link: every figure below is cheap.
+DamperScene small_scene() {
+  DamperScene s = testing::small_damper(20);
+  s.numerics.settle_max_s = 0.02;
+  return s;
+}
+
+json small_scene_json(double accuracy_dB) {
+  json scene = io::scene_to_json(Scene(small_scene()));
+  scene["numerics"]["accuracy_dB"] = accuracy_dB;
+  return scene;
+}
+
+TEST(AccuracyPlan, TheChoiceIsTheCheapestSettingWhosePromiseMeetsTheTarget) {
+  const DamperScene s = small_scene();
+  const auto candidates = plan_candidates(s, 1.0, true);
+  ASSERT_FALSE(candidates.empty());
+  for (const AccuracyPlan& target : candidates) {
+    for (bool allow : {false, true}) {
+      const auto chosen = choose_plan(s, target.promised_error_dB, allow);
+      if (!allow && target.changes_bed) continue;
+      ASSERT_TRUE(chosen) << target.setting;
+      EXPECT_LE(chosen->promised_error_dB, target.promised_error_dB);
+      EXPECT_TRUE(allow || !chosen->changes_bed) << "a bed change only when allowed";
+      for (const AccuracyPlan& other : plan_candidates(s, 1.0, allow)) {
+        if (other.promised_error_dB <= target.promised_error_dB) {
+          EXPECT_LE(chosen->predicted_cpu_s, other.predicted_cpu_s) << other.setting;
+        }
+      }
+    }
+  }
+}
+
+// The cost model by hand: granules x (settle_max_s + duration) / dt particle-steps at the
+// fitted rate, dt the setting's fraction of the scene's automatic step.
+TEST(AccuracyPlan, ThePredictionIsGranuleStepsOverTheFittedRate) {
+  const DamperScene s = small_scene();
+  const double auto_dt = time_step_bounds(s).auto_time_step_s;
+  const auto candidates = plan_candidates(s, 1.0, false);
+  ASSERT_EQ(candidates.size(), [] {
+    std::size_t n = 0;
+    for (const MeasuredSetting& m : measured_settings()) n += m.youngs_modulus_factor == 1.0;
+    return n;
+  }());
+  std::size_t i = 0;
+  for (const MeasuredSetting& m : measured_settings()) {
+    if (m.youngs_modulus_factor != 1.0) continue;
+    const AccuracyPlan& p = candidates[i++];
+    EXPECT_EQ(p.setting, std::string(m.name) + " (measured on " + m.measured_on + ")");
+    EXPECT_DOUBLE_EQ(p.time_step_s, m.time_step_fraction_of_auto * auto_dt);
+    EXPECT_DOUBLE_EQ(p.duration_s, m.duration_s);
+    EXPECT_EQ(p.granules, 20);
+    const double steps = (0.02 + m.duration_s) / p.time_step_s;
+    EXPECT_NEAR(p.predicted_cpu_s, 20 * steps / cost_model_particle_steps_per_s(),
+                1e-12 * p.predicted_cpu_s);
+  }
+}
+
+// The engine runs no more steps than the model counts (the settle phase may stop early),
+// on as many granules.
+TEST(AccuracyPlan, TheModelCountsTheGranulesAndAtMostTheStepsTheEngineRuns) {
+  DamperScene s = small_scene();
+  s.numerics.duration_s = 0.02;
+  s.numerics.steady_state_cycles = 2;
+  const AccuracyPlan as_given = cost_as_given(s);
+  EXPECT_FALSE(as_given.planned);
+  RunOptions options;
+  options.threads = 1;
+  const DamperResult r = run_damper(s, options);
+  EXPECT_EQ(as_given.granules, r.granule_count);
+  const double ran = static_cast<double>(r.stats.steps);  // settle and excitation
+  EXPECT_LE(ran, as_given.steps * (1 + 1e-9) + 2);
+  EXPECT_GE(ran, 0.02 / as_given.time_step_s);  // the excitation always runs in full
+}
+
+TEST(AccuracyPlan, TheLoaderAppliesTheChoiceAndLoadingItsCanonicalFormAgainChangesNothing) {
+  const double target = 1e3;  // every setting meets it: the cheapest wins
+  const Scene loaded = io::parse_scene(small_scene_json(target).dump());
+  const DamperScene& d = std::get<DamperScene>(loaded);
+  const auto chosen = choose_plan(small_scene(), target);
+  ASSERT_TRUE(chosen);
+  EXPECT_FALSE(chosen->changes_bed);
+  ASSERT_TRUE(d.numerics.time_step_s);
+  EXPECT_DOUBLE_EQ(*d.numerics.time_step_s, chosen->time_step_s);
+  EXPECT_DOUBLE_EQ(d.numerics.duration_s, chosen->duration_s);
+  EXPECT_EQ(d.granules.material.youngs_modulus_Pa,
+            small_scene().granules.material.youngs_modulus_Pa)
+      << "a run never changes the bed";
+  const std::string canonical = io::canonical_scene_json(loaded);
+  EXPECT_EQ(io::canonical_scene_json(io::parse_scene(canonical)), canonical);
+  EXPECT_NE(canonical.find("\"accuracy_dB\":1000"), std::string::npos) << "the target is kept";
+  // What result.json carries (job_runner and `granudamp run`): the plan and its promise.
+  json result = json::object();
+  sweeper::add_accuracy_plan(result, loaded);
+  EXPECT_EQ(result["accuracy_plan"]["setting"], chosen->setting);
+  EXPECT_EQ(result["accuracy_plan"]["promised_error_dB"], chosen->promised_error_dB);
+  EXPECT_EQ(result["accuracy_plan"]["target_dB"], target);
+}
+
+TEST(AccuracyPlan, ATargetFinerThanEveryMeasuredSettingIsRefusedWithTheFinest) {
+  double finest = 1e9;
+  for (const MeasuredSetting& m : measured_settings()) {
+    if (m.youngs_modulus_factor == 1.0) finest = std::min(finest, m.error_dB);
+  }
+  try {
+    io::parse_scene(small_scene_json(finest / 2).dump());
+    FAIL() << "accepted a target below every promise";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.pointer(), "/numerics/accuracy_dB");
+    EXPECT_NE(std::string(e.what()).find(number_text(finest)), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(io::parse_scene(small_scene_json(finest).dump()));
+}
+
+TEST(AccuracyPlan, AParticleSceneWithATargetIsRefused) {
+  json scene = io::scene_to_json(Scene(testing::head_on_pair(0.1, 0.5, NormalTension::clip)));
+  scene["numerics"]["accuracy_dB"] = 0.5;
+  try {
+    io::parse_scene(scene.dump());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.pointer(), "/numerics/accuracy_dB");
+  }
+}
+
+// A sweep's estimate: one entry per job, closed-form jobs free, the total their sum, the
+// largest promise over the planned jobs.
+TEST(PlanEstimate, ASweepIsCostedJobByJobAndInAll) {
+  json description = {{"name", "plan"},
+                      {"scene", small_scene_json(1e3)},
+                      {"axes", {{{"path", "granules.count"}, {"values", {0, 10, 20}}}}}};
+  const sweeper::Estimate e =
+      sweeper::estimate_sweep(sweeper::parse_sweep(description.dump(), std::filesystem::path()));
+  ASSERT_EQ(e.jobs.size(), 3u);
+  EXPECT_EQ(e.job_count, 3);
+  EXPECT_TRUE(e.jobs[0].closed_form);
+  EXPECT_EQ(e.jobs[0].plan.predicted_cpu_s, 0);
+  EXPECT_EQ(e.jobs[1].plan.granules, 10);
+  EXPECT_EQ(e.jobs[2].plan.granules, 20);
+  for (const sweeper::JobEstimate& job : e.jobs) {
+    EXPECT_NEAR(job.plan.predicted_cpu_s,
+                job.plan.granules * job.plan.steps / cost_model_particle_steps_per_s(),
+                1e-12 * job.plan.predicted_cpu_s);
+  }
+  EXPECT_DOUBLE_EQ(e.total_cpu_s, e.jobs[1].plan.predicted_cpu_s + e.jobs[2].plan.predicted_cpu_s);
+  ASSERT_TRUE(e.largest_promised_error_dB);
+  EXPECT_EQ(*e.largest_promised_error_dB, choose_plan(small_scene(), 1e3)->promised_error_dB);
+  EXPECT_EQ(e.unplanned_jobs, 0);
+  const json j = sweeper::estimate_json(e);
+  EXPECT_EQ(j["jobs"].size(), 3u);
+  EXPECT_DOUBLE_EQ(j["predicted_cpu_s"].get<double>(), e.total_cpu_s);
+}
+
+}  // namespace
+}  // namespace granudamp
