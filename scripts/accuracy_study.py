@@ -23,7 +23,9 @@ import sys
 
 
 def read_export(path):
-    opener = gzip.open if path.endswith(".gz") else open
+    with open(path, "rb") as f:
+        gzipped = f.read(2) == b"\x1f\x8b"
+    opener = gzip.open if gzipped else open
     sweeps, jobs, results = {}, [], {}
     with opener(path, "rt", encoding="utf-8") as f:
         for number, line in enumerate(f, 1):
@@ -36,7 +38,8 @@ def read_export(path):
                 continue
             if "sweep" in record:
                 s = record["sweep"]
-                sweeps[(path, s["id"])] = s["name"]
+                axes = json.loads(s["description_json"]).get("axes", [])
+                sweeps[(path, s["id"])] = (s["name"], [a["path"] for a in axes])
             elif "job" in record:
                 jobs.append((path, record["job"]))
             elif "result" in record:
@@ -46,8 +49,9 @@ def read_export(path):
 
 
 class Job:
-    def __init__(self, sweep, job, result):
+    def __init__(self, sweep, axes, job, result):
         self.sweep = sweep
+        self.axes = axes
         self.scene = json.loads(job["scene_json"])
         self.parameters = job["parameters"]
         self.result = json.loads(result["result_json"]) if result else None
@@ -57,11 +61,18 @@ class Job:
     @property
     def knob(self):
         """The swept value(s) of the job, as text (seed left out)."""
-        values = [f"{p}={v:g}" for p, v in self.parameters if p != "numerics.seed"]
+        values = [f"{p.split('.')[-1]} = {v:g}" for p, v in self.parameters
+                  if p in self.axes and p != "numerics.seed"]
         return ", ".join(values) if values else "(reference settings)"
 
     def value(self, name):
         return self.result[name] if self.result else None
+
+    @property
+    def particle_steps(self):
+        """Granules x steps of settling and excitation: the job's cost on any machine (a
+        job whose settled bed another job made still counts that bed's steps)."""
+        return self.result["granule_count"] * self.result["steps"] if self.result else None
 
 
 def load(paths):
@@ -73,8 +84,8 @@ def load(paths):
         results.update(r)
     by_sweep = {}
     for path, job in jobs:
-        name = sweeps[(path, job["sweep"])]
-        by_sweep.setdefault(name, []).append(Job(name, job, results.get(job["identity"])))
+        name, axes = sweeps[(path, job["sweep"])]
+        by_sweep.setdefault(name, []).append(Job(name, axes, job, results.get(job["identity"])))
     return by_sweep
 
 
@@ -86,7 +97,15 @@ def fmt(v, digits=3):
     return f"{v:.{digits}f}"
 
 
+def median_rate(by_sweep):
+    """The median particle_steps_per_s of the DEM jobs: one core of the study's machine."""
+    pps = sorted(j.result["particle_steps_per_s"] for jobs in by_sweep.values() for j in jobs
+                 if j.result and j.result.get("granule_count", 0) > 0)
+    return pps[len(pps) // 2] if pps else 0, len(pps)
+
+
 def study_tables(by_sweep, scene):
+    rate = median_rate(by_sweep)[0]
     prefix = f"study-{scene}-"
     reference = [j for j in by_sweep.get(prefix + "reference", []) if j.result]
     if not reference:
@@ -97,13 +116,14 @@ def study_tables(by_sweep, scene):
     scatter = statistics.stdev(effects) if len(effects) > 1 else None
     lines = [f"### Scene `{scene}`: reference ({len(reference)} seeds)", ""]
     lines.append("| seed | transmissibility_dB | damping_effect_dB | dissipative_damping_effect_dB "
-                 "| steady state | wall_time_s |")
-    lines.append("|---|---|---|---|---|---|")
+                 "| steady state | particle-steps | wall_time_s |")
+    lines.append("|---|---|---|---|---|---|---|")
     for j in sorted(reference, key=lambda j: j.seed):
         lines.append(f"| {j.seed} | {fmt(j.value('transmissibility_dB'))} | "
                      f"{fmt(j.value('damping_effect_dB'))} | "
                      f"{fmt(j.value('dissipative_damping_effect_dB'))} | "
-                     f"{fmt(j.result['steady_state']['reached'])} | {fmt(j.wall_time_s, 1)} |")
+                     f"{fmt(j.result['steady_state']['reached'])} | {j.particle_steps:.3g} | "
+                     f"{fmt(j.wall_time_s, 1)} |")
     lines.append("")
     lines.append(f"Mean damping effect {statistics.mean(effects):.3f} dB, seed-to-seed scatter "
                  f"(sample standard deviation) {fmt(scatter)} dB; mean transmissibility "
@@ -118,28 +138,78 @@ def study_tables(by_sweep, scene):
         lines.append(f"#### Knob `{knob}`")
         lines.append("")
         lines.append("| setting | seed | damping_effect_dB | error dB (effect) | error dB "
-                     "(transmissibility) | steady state | wall_time_s | time / reference |")
-        lines.append("|---|---|---|---|---|---|---|---|")
+                     "(transmissibility) | steady state | particle-steps | cost / reference "
+                     "| wall_time_s |")
+        lines.append("|---|---|---|---|---|---|---|---|---|")
         for j in by_sweep[name]:
             if not j.result:
-                lines.append(f"| {j.knob} | {j.seed} | not run | | | | | |")
+                lines.append(f"| {j.knob} | {j.seed} | not run | | | | | | |")
                 continue
             ref = ref_by_seed.get(j.seed)
             err = abs(j.value("damping_effect_dB") - ref.value("damping_effect_dB")) if ref else None
             err_t = (abs(j.value("transmissibility_dB") - ref.value("transmissibility_dB"))
                      if ref else None)
-            ratio = j.wall_time_s / ref.wall_time_s if ref and ref.wall_time_s else None
-            lines.append(f"| {j.knob} | {j.seed} | {fmt(j.value('damping_effect_dB'))} | "
+            ratio = j.particle_steps / ref.particle_steps if ref else None
+            lines.append(f"| {j.knob or knob} | {j.seed} | {fmt(j.value('damping_effect_dB'))} | "
                          f"{fmt(err)} | {fmt(err_t)} | "
-                         f"{fmt(j.result['steady_state']['reached'])} | {fmt(j.wall_time_s, 1)} | "
-                         f"{fmt(ratio, 2)} |")
+                         f"{fmt(j.result['steady_state']['reached'])} | {j.particle_steps:.3g} | "
+                         f"{fmt(ratio, 2)} | {fmt(j.wall_time_s, 1)} |")
             if err is not None:
-                points.append((j.wall_time_s, err, f"{knob}: {j.knob}"))
+                points.append((j.particle_steps / rate, err, f"{knob}: {j.knob}"))
         lines.append("")
     ref1 = ref_by_seed.get(1)
     if ref1:
-        points.append((ref1.wall_time_s, 0.0, "reference (seed 1)"))
+        points.append((ref1.particle_steps / rate, 0.0, "reference (seed 1)"))
     return {"scatter": scatter, "lines": lines}, points
+
+
+# Sweeps whose jobs vary only what the planner sets (time step, duration) or may suggest
+# (Young's modulus); packing, granule size and settle time change the bed or its making.
+PLANNER_KNOBS = ("reference", "duration", "time-step", "time-step-fine", "combined",
+                 "youngs-modulus")
+REFERENCE_MODULUS_PA = 1.4e10
+
+
+def plan_table(by_sweep):
+    """The planner's settings (engine/accuracy_table.cpp) from the measured jobs.
+
+    A setting is (time step / automatic step, duration, Young's modulus factor); its error
+    is the largest paired error over the scenes (frequencies) it was measured on, plus the
+    230 Hz reference's seed-to-seed scatter: the promise is against the mean over packings,
+    not against one packing. The automatic step is 0.5 x stability_bound_s for these scenes
+    (the stability bound is what limits it: docs/numerics.md)."""
+    reference = [j for j in by_sweep.get("study-quick-reference", []) if j.result]
+    effects = [j.value("damping_effect_dB") for j in reference]
+    scatter = statistics.stdev(effects) if len(effects) > 1 else 0.0
+    settings = {}
+    for name, jobs in by_sweep.items():
+        if not name.startswith("study-"):
+            continue
+        scene, _, knob = name[len("study-"):].partition("-")
+        if knob not in PLANNER_KNOBS or (knob == "reference" and scene != "quick"):
+            continue  # other frequencies' references compare with themselves
+        refs = {j.seed: j for j in by_sweep.get(f"study-{scene}-reference", []) if j.result}
+        for j in jobs:
+            ref = refs.get(j.seed)
+            if not j.result or not ref:
+                continue
+            auto = 0.5 * j.result["stability_bound_s"]
+            # To the nearest 0.05: the automatic step moves by about 1 % with frequency (the
+            # expected impact speed), so 4.4e-7 s is 0.49-0.50 of it; the setting is "half".
+            key = (round(j.result["time_step_s"] / auto * 20) / 20, j.scene["numerics"]["duration_s"],
+                   round(j.scene["granules"]["youngs_modulus_Pa"] / REFERENCE_MODULUS_PA, 4))
+            err = abs(j.value("damping_effect_dB") - ref.value("damping_effect_dB"))
+            entry = settings.setdefault(key, {"errors": [], "scenes": set(), "pps": []})
+            entry["errors"].append(err)
+            entry["scenes"].add(scene)
+    lines = []
+    for (fraction, duration, factor), entry in sorted(settings.items(), key=lambda kv: (kv[0][2], -kv[0][0], kv[0][1])):
+        label = f"dt {fraction:g} x auto, {duration:g} s" + ("" if factor == 1 else f", E x {factor:g}")
+        promise = max(entry["errors"]) + scatter
+        lines.append(f'      {{"{label}", {fraction:g}, {duration:g}, {factor:g}, {promise:.3f}, '
+                     f'"{", ".join(sorted(entry["scenes"]))}"}},')
+    median, n = median_rate(by_sweep)
+    return lines, scatter, median, n
 
 
 def pareto(points):
@@ -181,7 +251,7 @@ def svg_plot(points, scatter, title):
         s.append(f'<line x1="{L - 4}" y1="{Y(v):.1f}" x2="{L}" y2="{Y(v):.1f}" stroke="#444"/>')
         s.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">{v:g}</text>')
         v += step
-    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">wall time of the job (s, log scale)</text>')
+    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">cost: particle-steps / the median rate = s on one core of the study machine (log)</text>')
     s.append(f'<text x="16" y="{(T + H - B) / 2}" text-anchor="middle" '
              f'transform="rotate(-90 16 {(T + H - B) / 2})">|error| of damping_effect_dB vs reference (dB)</text>')
     if scatter:
@@ -208,8 +278,16 @@ def main():
     parser.add_argument("--scene", action="append", help="scene name(s) of the study (default: all)")
     parser.add_argument("--markdown", help="write the tables here (default: standard output)")
     parser.add_argument("--svg", help="write the error-vs-wall-time plot of the first scene here")
+    parser.add_argument("--plan-table", action="store_true",
+                        help="print the planner's table (engine/accuracy_table.cpp) instead")
     args = parser.parse_args()
     by_sweep = load(args.exports)
+    if args.plan_table:
+        lines, scatter, median, n = plan_table(by_sweep)
+        print(f"// seed-to-seed scatter of the reference: {scatter:.3f} dB (added to every error)")
+        print("\n".join(lines))
+        print(f"// cost model: median particle_steps_per_s of {n} DEM jobs = {median:.4g}")
+        return
     scenes = args.scene or sorted({n.split("-")[1] for n in by_sweep if n.startswith("study-")})
     out, plotted = [], False
     for scene in scenes:
@@ -220,7 +298,7 @@ def main():
         out.extend(tables["lines"])
         if args.svg and not plotted and len(points) > 1:
             with open(args.svg, "w", encoding="utf-8") as f:
-                f.write(svg_plot(points, tables["scatter"], f"Accuracy vs wall time, scene {scene}"))
+                f.write(svg_plot(points, tables["scatter"], f"Error of the damping effect vs cost, scene {scene}"))
             plotted = True
     text = "\n".join(out) + "\n"
     if args.markdown:

@@ -17,6 +17,6 @@ for sweep in "${sweeps[@]}"; do
   echo "== $(date -u +%H:%M:%S) $sweep" >&2
   nice -n 19 "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job 1 >/dev/null || \
     echo "   (some jobs failed; see granudamp results --db $db)" >&2
-  "$bin" export --db "$db" --out "$out.tmp" && mv "$out.tmp" "$out"
+  "$bin" export --db "$db" --out "${out%.jsonl.gz}.part.jsonl.gz" && mv "${out%.jsonl.gz}.part.jsonl.gz" "$out"
 done
 echo "== $(date -u +%H:%M:%S) done" >&2
