@@ -31,7 +31,8 @@ const std::vector<MeasuredSetting>& measured_settings() {
 }
 
 double cost_model_particle_steps_per_s() {
-  // cost model: median particle_steps_per_s of 27 DEM jobs = 1.567e+06, each on one thread of the study's shared 2-core machine at nice 19
+  // cost model: median particle_steps_per_s of 27 DEM jobs = 1.567e+06, each on one thread of the
+  // study's shared 2-core machine at nice 19
   return 1.567e+06;
 }
 

@@ -37,3 +37,4 @@ double cost_model_particle_steps_per_s() {
 
 }  // namespace granudamp
 CPP
+clang-format -i engine/accuracy_table.cpp
