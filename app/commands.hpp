@@ -38,6 +38,14 @@ void add_results_command(CLI::App& app, Action& action);
 void add_serve_command(CLI::App& app, Action& action);
 // `worker TASK_FILE | --manifest FILE --task N`: one Slurm array task (worker_command.cpp).
 void add_worker_command(CLI::App& app, Action& action);
+// `export [--db FILE] [--sweep ID] [--out FILE]` and `import [--db FILE] EXPORT`
+// (transfer_command.cpp).
+void add_transfer_commands(CLI::App& app, Action& action);
+// `plan SCENE|SWEEP|OPTIMISATION [--format text|json] [--allow-bed-changes]` (plan_command.cpp).
+void add_plan_command(CLI::App& app, Action& action);
+// Throws BadInput naming --db unless `db` is an existing file (results_command.cpp): the
+// commands that read a store must not create an empty one.
+void require_existing_database(const std::string& db);
 // The database of `sweep` and `results` without --db: $GRANUDAMP_DB, else granudamp.sqlite.
 std::string default_database();
 

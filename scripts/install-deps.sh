@@ -5,7 +5,7 @@
 set -euo pipefail
 packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev libnlopt-cxx-dev
           libsqlite3-dev sqlite3 nlohmann-json3-dev libcpp-httplib-dev libgtest-dev libgmock-dev
-          libcli11-dev json-schema-test-suite)
+          libcli11-dev json-schema-test-suite zlib1g-dev)
 # The suite alone needs these (the browser and Slurm tests), not the image's build stage.
 suite_only=(chromium slurm-wlm munge)
 # scripts/container-test.sh builds and runs the image with these (scripts/test.sh --containers).
