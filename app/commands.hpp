@@ -13,6 +13,9 @@ namespace granudamp::cli {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailed = 1;    // the simulation (or writing its results) failed
 inline constexpr int kExitBadInput = 2;  // the scene, an override or an argument is wrong
+// The results store failed: it cannot be opened or written (a full disk, a read-only
+// file, a corrupted or newer store). Nothing stored before the failure is lost.
+inline constexpr int kExitStore = 3;
 
 // Thrown by an action for input that is wrong even where the underlying error carries
 // no scene pointer (malformed JSON, an unreadable file, an output directory).

@@ -10,6 +10,7 @@
 #include "engine/error.hpp"
 #include "engine/scene.hpp"
 #include "engine/simulate.hpp"
+#include "results/error.hpp"
 
 namespace {
 
@@ -33,6 +34,8 @@ int run_action(const cli::Action& action) {
                  : signal == SIGTERM ? " (SIGTERM)"
                                      : "");
     return signal != 0 ? 128 + signal : cli::kExitFailed;
+  } catch (const results::StoreError& e) {
+    return report(e.what(), cli::kExitStore);
   } catch (const Error& e) {
     // Input errors carry the pointer of the scene field; simulation errors do not.
     return report(e.what(), e.pointer().empty() ? cli::kExitFailed : cli::kExitBadInput);

@@ -29,7 +29,9 @@ int run(const ResultsArguments& args) {
                    ": no such database (accepted: a file `granudamp sweep` wrote; "
                    "GRANUDAMP_DB or --db names it)");
   }
-  results::Store store(args.db);
+  // Read-only: printing results writes nothing, so it works on a store someone else
+  // owns or on a read-only disk.
+  results::Store store(args.db, results::Store::Access::read_only);
   const sweeper::Table table = store.results_table(args.sweep_id);
   if (args.format == "csv") {
     std::cout << sweeper::to_csv(table);

@@ -65,6 +65,24 @@ void add_serve_command(CLI::App& app, Action& action) {
   serve_app->add_option("--token", settings->token,
                         "Bearer token every request but GET /v1/health must carry (default: "
                         "$GRANUDAMP_TOKEN); required off loopback");
+  serve_app->add_option("--http-threads", settings->http_threads, "Connections served at once")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4096));
+  serve_app
+      ->add_option("--max-connections", settings->max_connections,
+                   "Connections served and waiting; more are answered 503")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 20));
+  serve_app
+      ->add_option("--request-timeout", settings->request_timeout_s,
+                   "Seconds for a request's head and body to arrive")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 3600.0));
+  serve_app
+      ->add_option("--max-jobs-per-request", settings->max_jobs_per_request,
+                   "Most jobs one POST may queue; larger sweeps are answered 413")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
   serve_app->callback([settings, &action] {
     if (settings->db.empty()) settings->db = default_database();
     if (settings->workers == 0) {

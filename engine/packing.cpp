@@ -1,9 +1,13 @@
 #include "packing.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -104,23 +108,35 @@ std::vector<Sphere> packing_sites(const LinkSpec& link, double d, PackingMethod 
 int requested_granule_count(const GranulesSpec& g, int most) {
   const double r = 0.5 * g.diameter_m;
   const double granule_mass = g.material.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
-  long count = 0;
+  // A density or diameter so small that a granule's mass is not a normal double would
+  // make any mass_kg an overflowing count.
+  if (!(granule_mass >= std::numeric_limits<double>::min()) || !std::isfinite(granule_mass)) {
+    throw Error("/granules/density_kg_m3",
+                "gives granules of " + number_text(granule_mass) + " kg each (density_kg_m3 " +
+                    number_text(g.material.density_kg_m3) + ", diameter_m " +
+                    number_text(g.diameter_m) +
+                    "), not a usable mass (accepted: a density and diameter whose granule mass "
+                    "is between 2.2e-308 and 1.8e308 kg; lead is 11400 kg/m^3)");
+  }
+  // Counted in double and compared with `most` before rounding: 1e300 kg is a count no
+  // integer holds, refused here rather than wrapped to 0 (the bare link).
+  double count = 0;
   std::string pointer, asked;
   if (g.count) {
     count = *g.count;
     pointer = "/granules/count";
-    asked = std::to_string(count) + " granules";
+    asked = std::to_string(*g.count) + " granules";
   } else if (g.mass_kg) {
-    count = std::lround(*g.mass_kg / granule_mass);
+    count = std::round(*g.mass_kg / granule_mass);
     pointer = "/granules/mass_kg";
-    asked = number_text(*g.mass_kg) + " kg (" + std::to_string(count) + " granules of " +
+    asked = number_text(*g.mass_kg) + " kg (" + number_text(count) + " granules of " +
             number_text(granule_mass) + " kg)";
   } else if (g.fill_ratio) {
-    count = std::lround(*g.fill_ratio * most);
+    count = std::round(*g.fill_ratio * most);
     pointer = "/granules/fill_ratio";
     asked = "fill ratio " + number_text(*g.fill_ratio);
   }
-  if (count > most) {
+  if (!(count <= most)) {
     throw Error(pointer, asked + " do not fit in this link: the " +
                              std::string(g.packing == PackingMethod::lattice ? "lattice" : "random") +
                              " packing places at most " + std::to_string(most) + " granules (" +
@@ -129,22 +145,65 @@ int requested_granule_count(const GranulesSpec& g, int most) {
   return static_cast<int>(count);
 }
 
+namespace {
+
+// The numbers of a data line ("x y z r", "id x y z r"; commas or blanks between), or
+// nullopt if some field is not a finite number.
+std::optional<std::vector<double>> line_numbers(std::string line) {
+  std::replace(line.begin(), line.end(), ',', ' ');
+  std::istringstream fields(line);
+  std::vector<double> v;
+  for (std::string field; fields >> field;) {
+    double x = 0;
+    const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), x);
+    if (ec != std::errc() || end != field.data() + field.size() || !std::isfinite(x)) {
+      return std::nullopt;
+    }
+    v.push_back(x);
+  }
+  return v;
+}
+
+}  // namespace
+
+// A LAMMPS dump (ITEM: lines; its data follows ITEM: ATOMS) or CSV/blank-separated lines
+// with an optional header: the lines before the data, blank lines and #-comments are
+// skipped. Every data line must be 4 or 5 finite numbers: a line that is not is refused
+// with its number, never dropped (the run would go on with fewer granules).
 std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& link) {
   std::ifstream in(path);
   if (!in) throw Error("/granules/packing_file", "cannot open '" + path + "'");
   std::vector<Sphere> out;
   std::string line;
   int line_no = 0;
+  bool in_lammps_header = false;  // inside ITEM: sections before ITEM: ATOMS
+  bool header_allowed = true;     // a first line of words (x,y,z,radius) is a header
   while (std::getline(in, line)) {
     ++line_no;
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    std::vector<double> v;
-    double x;
-    while (fields >> x) v.push_back(x);
-    if (!fields.eof() || (v.size() != 4 && v.size() != 5)) continue;  // header or comment
-    const std::size_t o = v.size() - 4;
-    const Sphere s{Vec3(v[o], v[o + 1], v[o + 2]), v[o + 3]};
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    if (line.compare(first, 5, "ITEM:") == 0) {
+      in_lammps_header = line.compare(first, 11, "ITEM: ATOMS") != 0;
+      header_allowed = false;
+      continue;
+    }
+    if (in_lammps_header) continue;
+    const std::optional<std::vector<double>> v = line_numbers(line);
+    const bool is_words = !std::isdigit(static_cast<unsigned char>(line[first])) &&
+                          line[first] != '-' && line[first] != '+' && line[first] != '.';
+    if (!v && is_words && header_allowed && out.empty()) {
+      header_allowed = false;
+      continue;
+    }
+    if (!v || (v->size() != 4 && v->size() != 5)) {
+      throw Error("/granules/packing_file",
+                  path + ":" + std::to_string(line_no) +
+                      ": not a sphere (accepted: x y z radius, or id x y z radius, as finite "
+                      "numbers in m separated by blanks or commas; # starts a comment)");
+    }
+    header_allowed = false;
+    const std::size_t o = v->size() - 4;
+    const Sphere s{Vec3((*v)[o], (*v)[o + 1], (*v)[o + 2]), (*v)[o + 3]};
     if (!(s.radius_m > 0) || !inside_bore(s.centre_m, s.radius_m, link, -1e-3 * s.radius_m)) {
       throw Error("/granules/packing_file",
                   path + ":" + std::to_string(line_no) +
@@ -153,6 +212,7 @@ std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& l
     }
     out.push_back(s);
   }
+  if (in.bad()) throw Error("/granules/packing_file", "cannot read '" + path + "'");
   if (out.empty()) throw Error("/granules/packing_file", "no spheres found in '" + path + "'");
   return out;
 }

@@ -39,11 +39,13 @@ const char* to_string(JobStatus status) {
   return kStatusNames[static_cast<int>(status)];
 }
 
-
-Store::Impl::Impl(const std::string& file) : path(file) {
-  const int rc =
-      sqlite3_open_v2(file.c_str(), &db,
-                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_EXRESCODE, nullptr);
+Store::Impl::Impl(const std::string& file, Store::Access access) : path(file) {
+  const bool read_only = access == Store::Access::read_only;
+  const int rc = sqlite3_open_v2(
+      file.c_str(), &db,
+      (read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE) |
+          SQLITE_OPEN_EXRESCODE,
+      nullptr);
   if (rc != SQLITE_OK) {
     const std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
     sqlite3_close_v2(db);
@@ -70,8 +72,15 @@ Store::Impl::Impl(const std::string& file) : path(file) {
                          ": an SQLite database that is not a granudamp store (it has tables but "
                          "no schema version); choose another --db file. The file was not changed");
       }
+      if (read_only && version < current) {
+        throw StoreError(file + ": schema version " + std::to_string(version) +
+                         " is older than this granudamp's (" + std::to_string(current) +
+                         ") and a read-only open cannot migrate it; open it once where it can "
+                         "be written (granudamp sweep or serve). The file was not changed");
+      }
       snapshot.commit();
     }
+    if (read_only) return;  // a WAL store is read as it is, without its -shm if need be
     enter_wal_mode();
     // FULL: a commit is on disk before the call returns, so a finished result survives a
     // power cut as well as a kill -9. One fsync per call, small beside a job's run time.
@@ -165,7 +174,7 @@ std::int64_t Store::Impl::reuse_source(const std::string& identity) {
   return source.step() ? source.integer(0) : 0;
 }
 
-Store::Store(const std::string& path) : impl_(new Impl(path)) {}
+Store::Store(const std::string& path, Access access) : impl_(new Impl(path, access)) {}
 Store::~Store() {
   delete impl_;
 }

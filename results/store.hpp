@@ -98,8 +98,15 @@ struct StoredAnswer {
 
 class Store {
  public:
+  enum class Access {
+    read_write,  // create if needed, migrate, write
+    // Reads only: nothing in the file or its directory is written (a store on a read-only
+    // disk or in a directory this user cannot write); a store that needs migrating is
+    // refused. Writing methods fail with StoreError.
+    read_only,
+  };
   // Opens (creating if needed) and migrates to the current schema version.
-  explicit Store(const std::string& path);
+  explicit Store(const std::string& path, Access access = Access::read_write);
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;

@@ -229,7 +229,7 @@ struct Store::Impl {
   sqlite3* db = nullptr;
   std::mutex mutex;  // one call at a time on this connection
 
-  explicit Impl(const std::string& file);
+  Impl(const std::string& file, Store::Access access);
   ~Impl() { sqlite3_close_v2(db); }
 
   void exec(std::string_view sql, const std::string& doing) { internal::exec(db, sql, path, doing); }

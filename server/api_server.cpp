@@ -15,16 +15,18 @@
 
 // Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
 // Eigen (a parameter of that name), which the engine headers include.
-#include "sweeper/optimisation.hpp"
 #include "engine/error.hpp"
 #include "results/digest.hpp"
+#include "server/guarded_server.hpp"
 #include "server/http_support.hpp"
+#include "sweeper/optimisation.hpp"
 #include "sweeper/scheduler.hpp"
 
 namespace granudamp::server {
 namespace {
 
 constexpr std::size_t kMaxIdempotencyKeyLength = 255;
+constexpr int kPoolRestartDelay_s = 1;
 
 // "{id}" -> "([^/]+)", the rest literal: the regex cpp-httplib matches a route with.
 std::string route_regex(const std::string& path) {
@@ -70,6 +72,18 @@ bool same_secret(const std::string& a, const std::string& b) {
 
 std::string instance_of(const httplib::Request& req) {
   return req.path;
+}
+
+// A 500 for what a handler did not expect: the cause goes to the server's log only (its
+// text may name files or echo the request), the client learns that it was logged.
+void send_internal_error(const httplib::Request& req, httplib::Response& res, const char* cause) {
+  std::fprintf(stderr, "granudamp serve: %s %s failed: %s\n", req.method.c_str(), req.path.c_str(),
+               cause);
+  res.headers.clear();
+  send_problem(res,
+               Problem(500, "internal", "Internal error",
+                       "the server failed to answer this request; the cause is in its log"),
+               instance_of(req));
 }
 
 // Runs the stored optimisations that are queued (or were running when a server died),
@@ -128,11 +142,24 @@ bool is_loopback(const std::string& host) {
          (ntohl(address.s_addr) >> 24) == 127;
 }
 
+namespace {
+
+ConnectionLimits limits_of(const ServeSettings& settings) {
+  ConnectionLimits limits;
+  limits.threads = settings.http_threads;
+  limits.max_connections = settings.max_connections;
+  limits.request_timeout_s = settings.request_timeout_s;
+  limits.max_body_bytes = settings.max_body_bytes;
+  return limits;
+}
+
+}  // namespace
+
 struct ApiServer::Impl {
   ServeSettings settings;
   StorePool stores;
   Context context{settings, stores};
-  httplib::Server http;
+  GuardedServer http{limits_of(settings)};
   int port = 0;
   int listening_socket = -1;  // the bound socket (set_socket_options)
 
@@ -154,9 +181,7 @@ struct ApiServer::Impl {
     } catch (const Problem& p) {
       send_problem(res, p, instance_of(req));
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "granudamp serve: %s %s failed: %s\n", req.method.c_str(),
-                   req.path.c_str(), e.what());
-      send_problem(res, Problem(500, "internal", "Internal error", e.what()), instance_of(req));
+      send_internal_error(req, res, e.what());
     }
   }
 
@@ -193,8 +218,7 @@ struct ApiServer::Impl {
       StorePool::Lease store = stores.get();
       if (const auto stored = store->stored_answer(scope, key)) return replay(*stored);
     } catch (const std::exception& e) {
-      return send_problem(res, Problem(500, "internal", "Internal error", e.what()),
-                          instance_of(req));
+      return send_internal_error(req, res, e.what());
     }
     run(handler, req, res);
     if (res.status >= 500) return;  // not an answer worth keeping: the repeat may succeed
@@ -238,7 +262,20 @@ struct ApiServer::Impl {
                           "nothing is served at " + req.path +
                               " (the routes are listed in GET /v1/openapi.json)");
       }
-    } else if (res.status == 413) {
+    } else if (GuardedServer::read_refusal() == ReadRefusal::head_too_large) {
+      res.status = 431;
+      problem =
+          Problem(431, "header-too-large", "Request header fields too large",
+                  "the request line and headers are over the limit (accepted: at most " +
+                      std::to_string(ConnectionLimits{}.max_header_count) + " headers, " +
+                      std::to_string(ConnectionLimits{}.max_header_bytes) + " bytes together)");
+    } else if (GuardedServer::read_refusal() == ReadRefusal::too_slow) {
+      res.status = 408;
+      problem = Problem(
+          408, "request-timeout", "Request timeout",
+          "the request did not arrive within " + number_text(settings.request_timeout_s) + " s");
+    } else if (res.status == 413 || GuardedServer::read_refusal() == ReadRefusal::body_too_large) {
+      res.status = 413;
       problem = Problem(413, "body-too-large", "Request body too large",
                         "the body is over the limit of " + std::to_string(settings.max_body_bytes) +
                             " bytes (accepted: smaller documents; a sweep's jobs are expanded "
@@ -261,8 +298,6 @@ struct ApiServer::Impl {
       setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
       listening_socket = sock;
     });
-    const int threads = settings.http_threads;
-    http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
       if (!authorised(req)) {
         res.set_header("WWW-Authenticate", "Bearer");
@@ -285,6 +320,19 @@ struct ApiServer::Impl {
       }
       return httplib::Server::HandlerResponse::Unhandled;
     });
+    // Without this, cpp-httplib answers an exception that escapes a handler with its text
+    // in a header (EXCEPTION_WHAT).
+    http.set_exception_handler(
+        [](const httplib::Request& req, httplib::Response& res, std::exception_ptr error) {
+          std::string cause = "an exception that is not a std::exception";
+          try {
+            if (error) std::rethrow_exception(error);
+          } catch (const std::exception& e) {
+            cause = e.what();
+          } catch (...) {
+          }
+          send_internal_error(req, res, cause.c_str());
+        });
     http.set_error_handler(httplib::Server::HandlerWithResponse(
         [this](const httplib::Request& req, httplib::Response& res) { return on_error(req, res); }));
     for (const RouteHandler& route : route_handlers()) {
@@ -341,15 +389,31 @@ void ApiServer::serve(const std::atomic<bool>& stop) {
   std::exception_ptr pool_error;
   std::atomic<bool> pool_over{false};
   std::thread pool([&] {
-    try {
-      sweeper::RunSettings run;
-      run.workers = impl_->settings.workers;
-      run.threads_per_job = impl_->settings.threads_per_job;
-      run.stop = &pool_stop;
-      run.wait_for_work = true;
-      sweeper::LocalScheduler().run(impl_->settings.db, 0, run, nullptr);
-    } catch (...) {
-      pool_error = std::current_exception();
+    sweeper::RunSettings run;
+    run.workers = impl_->settings.workers;
+    run.threads_per_job = impl_->settings.threads_per_job;
+    run.stop = &pool_stop;
+    run.wait_for_work = true;
+    for (;;) {
+      try {
+        sweeper::LocalScheduler().run(impl_->settings.db, 0, run, nullptr);
+        break;
+      } catch (const results::StoreError& e) {
+        // A full disk or a store that cannot be written for a while: the reads go on, the
+        // job whose result could not be stored keeps its lease until it expires and is
+        // run again once the pool starts over; nothing stored is lost.
+        std::fprintf(stderr,
+                     "granudamp serve: the worker pool stopped on a store error, "
+                     "starting over in %d s: %s\n",
+                     kPoolRestartDelay_s, e.what());
+        for (int i = 0; i < 20 * kPoolRestartDelay_s && !pool_stop.load(); ++i) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+        if (pool_stop.load()) break;
+      } catch (...) {
+        pool_error = std::current_exception();
+        break;
+      }
     }
     pool_over = true;
   });

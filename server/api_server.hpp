@@ -19,8 +19,13 @@ struct ServeSettings {
   // Required for any host but loopback; when set, every request but GET /v1/health
   // needs "Authorization: Bearer <token>".
   std::string token;
-  std::size_t max_body_bytes = 4 << 20;
+  std::size_t max_body_bytes = 4 << 20;  // Content-Length and chunked bodies alike
   int http_threads = 64;  // connections served at once (each keep-alive client holds one)
+  int max_connections = 512;      // served and waiting; more are answered 503
+  double request_timeout_s = 10;  // for a request's head and body to arrive
+  // The most jobs one POST may queue (a sweep's expansion, counted before it is made);
+  // a description's own max_jobs above it is refused with 413.
+  int max_jobs_per_request = 10000;
 };
 
 // A route as served and as the OpenAPI document names it ("/v1/sweeps/{id}").

@@ -3,6 +3,9 @@
 #include <charconv>
 #include <cstdio>
 
+#include "engine/error.hpp"
+#include "engine/io/json_text.hpp"
+
 namespace granudamp::server {
 namespace {
 
@@ -44,14 +47,20 @@ json problem_json(const Problem& problem, const std::string& instance) {
   return body;
 }
 
+std::string json_text(const json& body) {
+  // A request's path, headers and values are echoed into answers and need not be UTF-8:
+  // an invalid byte is written as U+FFFD instead of ending the answer with an exception.
+  return body.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+}
+
 void send_problem(httplib::Response& res, const Problem& problem, const std::string& instance) {
   res.status = problem.status;
-  res.set_content(problem_json(problem, instance).dump(2) + "\n", "application/problem+json");
+  res.set_content(json_text(problem_json(problem, instance)), "application/problem+json");
 }
 
 void send_json(httplib::Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(2) + "\n", "application/json");
+  res.set_content(json_text(body), "application/json");
 }
 
 StorePool::Lease StorePool::get() {
@@ -74,12 +83,14 @@ void StorePool::give_back(std::unique_ptr<results::Store> store) {
 
 json parse_body(const httplib::Request& req) {
   try {
-    return json::parse(req.body);
-  } catch (const json::parse_error& e) {
+    return io::read_json(req.body, "the request body");
+  } catch (const Error& e) {
     throw Problem(400, "malformed-json", "The request body is not JSON",
-                  std::string("the body is not a JSON document: ") + e.what() +
-                      " (accepted: one JSON document, RFC 8259, in UTF-8)",
-                  {{"", "", e.what()}});
+                  std::string("the body is not a JSON document the server reads: ") + e.what() +
+                      " (accepted: one JSON document, RFC 8259, in UTF-8, each key once, at "
+                      "most " +
+                      std::to_string(io::kMaxJsonDepth) + " levels deep)",
+                  {{e.pointer(), "", e.message()}});
   }
 }
 

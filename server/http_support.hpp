@@ -51,6 +51,8 @@ double now_unix_s();
 
 // The problem document for `problem`, answering the request at `instance`.
 json problem_json(const Problem& problem, const std::string& instance);
+// `body` as the answers write it: indented, invalid UTF-8 replaced by U+FFFD.
+std::string json_text(const json& body);
 void send_problem(httplib::Response& res, const Problem& problem, const std::string& instance);
 void send_json(httplib::Response& res, int status, const json& body);
 

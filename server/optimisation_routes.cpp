@@ -28,6 +28,38 @@ json optimisation_document(results::Store& store, std::int64_t id, bool with_his
   return doc;
 }
 
+// Each evaluation is a sweep of band x repeats jobs, held in memory while it runs, and
+// the budget is max_evaluations of them: both are bounded before anything is queued.
+void refuse_over_budget(const sweeper::Optimisation& optimisation, int most_jobs) {
+  const long long band = optimisation.objective.band ? optimisation.objective.band->num : 1;
+  const long long per_evaluation = band * optimisation.repeats;
+  if (per_evaluation > most_jobs) {
+    throw Problem(
+        413, "too-many-jobs", "Too many jobs",
+        "/repeats: each evaluation is " + std::to_string(band) + " frequencies x " +
+            std::to_string(optimisation.repeats) + " repeats = " + std::to_string(per_evaluation) +
+            " jobs, more than this server queues for "
+            "one request, " +
+            std::to_string(most_jobs) + " (accepted: fewer repeats or band frequencies)",
+        {{"/repeats", "", "accepted: band num x repeats up to " + std::to_string(most_jobs)}});
+  }
+  const long long total = per_evaluation * optimisation.max_evaluations;
+  const long long most_total = 100LL * most_jobs;
+  if (total > most_total) {
+    throw Problem(413, "too-many-jobs", "Too many jobs",
+                  "/max_evaluations: " + std::to_string(optimisation.max_evaluations) +
+                      " evaluations of " + std::to_string(per_evaluation) + " jobs are " +
+                      std::to_string(total) +
+                      " jobs, more than this server runs for one "
+                      "optimisation, " +
+                      std::to_string(most_total) + " (accepted: a smaller max_evaluations)",
+                  {{"/max_evaluations", "",
+                    "accepted: max_evaluations x jobs per evaluation up "
+                    "to " +
+                        std::to_string(most_total)}});
+  }
+}
+
 void post_optimisation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   const json doc = parse_body(req);
   check_inline_scene(doc, "optimisation");
@@ -39,6 +71,7 @@ void post_optimisation(const httplib::Request& req, httplib::Response& res, Cont
   } catch (const Error& e) {
     refuse_description(e, "optimisation");
   }
+  refuse_over_budget(optimisation, ctx.settings.max_jobs_per_request);
   StorePool::Lease store = ctx.stores.get();
   const double asked_unix_s = now_unix_s();
   const std::int64_t id = sweeper::queue_optimisation(*store, optimisation);

@@ -204,12 +204,13 @@ struct CheckedSweep {
   std::vector<results::NewJob> records;
 };
 
-CheckedSweep check_sweep(const json& doc, const std::string& what) {
+CheckedSweep check_sweep(const json& doc, const std::string& what, int most_jobs) {
   check_inline_scene(doc, what);
   CheckedSweep checked;
   std::vector<sweeper::Job> jobs;
   try {
-    checked.sweep = sweeper::parse_sweep(doc.dump(), std::filesystem::path(), "request body");
+    checked.sweep =
+        sweeper::parse_sweep(doc.dump(), std::filesystem::path(), "request body", most_jobs);
     jobs = sweeper::expand(checked.sweep);
     for (const sweeper::Job& job : jobs) {
       if (const auto* damper = std::get_if<DamperScene>(&job.scene)) {
@@ -236,7 +237,8 @@ std::pair<std::int64_t, bool> queue(Store& store, const CheckedSweep& checked) {
 }
 
 void post_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
-  const CheckedSweep checked = check_sweep(parse_body(req), "sweep");
+  const CheckedSweep checked =
+      check_sweep(parse_body(req), "sweep", ctx.settings.max_jobs_per_request);
   StorePool::Lease store = ctx.stores.get();
   const auto [id, created] = queue(*store, checked);
   res.set_header("Location", "/v1/sweeps/" + std::to_string(id));
@@ -287,7 +289,7 @@ void post_run(const httplib::Request& req, httplib::Response& res, Context& ctx)
                             {"scene", scene}};
   CheckedSweep checked;
   try {
-    checked = check_sweep(description, "scene");
+    checked = check_sweep(description, "scene", ctx.settings.max_jobs_per_request);
   } catch (Problem& p) {
     for (FieldError& e : p.errors) {
       if (e.pointer.rfind("/scene", 0) == 0) e.pointer.erase(0, 6);  // into the body

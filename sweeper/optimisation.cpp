@@ -12,6 +12,7 @@
 #include <variant>
 
 #include "engine/io/files.hpp"
+#include "engine/io/json_text.hpp"
 #include "engine/io/result_json.hpp"
 #include "engine/simulate.hpp"
 #include "jsonschema/validator.hpp"
@@ -242,7 +243,9 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
         opt.objective.quantity + " is not a result quantity (accepted: " + quantity_list + ")");
   }
   if (objective.contains("band")) {
-    Band band{objective["band"]["start"], objective["band"]["stop"], objective["band"]["num"]};
+    Band band{objective["band"]["start"], objective["band"]["stop"],
+              static_cast<int>(
+                  io::checked_integer(objective["band"]["num"], "/objective/band/num", 1, 1000))};
     if (band.num > 1 && !(band.start_Hz < band.stop_Hz)) {
       throw Error("/objective/band", "start " + number_text(band.start_Hz) +
                                          " Hz is not below stop " + number_text(band.stop_Hz) +
@@ -340,9 +343,13 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
                                   "\" is not an accepted algorithm (accepted: \"default\", " +
                                   join(algorithms, ", ") + ")");
   }
-  opt.max_evaluations = doc["max_evaluations"];
-  opt.repeats = doc.value("repeats", 1);
-  opt.seed = doc.value("seed", 1ul);
+  // The schema's bounds, kept again by the conversion: its "integer" admits 1e300.
+  opt.max_evaluations =
+      static_cast<int>(io::checked_integer(doc["max_evaluations"], "/max_evaluations", 1, 100000));
+  opt.repeats = doc.contains("repeats")
+                    ? static_cast<int>(io::checked_integer(doc["repeats"], "/repeats", 1, 1000))
+                    : 1;
+  opt.seed = doc.contains("seed") ? io::checked_unsigned(doc["seed"], "/seed", io::kMaxSeed) : 1;
   opt.xtol_rel = doc.value("xtol_rel", 1e-3);
   opt.ftol_abs = doc.value("ftol_abs", 0.0);
   opt.ftol_rel = doc.value("ftol_rel", 0.0);

@@ -14,6 +14,7 @@
 
 #include "engine/error.hpp"
 #include "engine/io/files.hpp"
+#include "engine/io/json_text.hpp"
 #include "engine/simulate.hpp"
 #include "jsonschema/validator.hpp"
 #include "results/digest.hpp"
@@ -59,7 +60,15 @@ bool is_within(std::string_view pointer, std::string_view prefix) {
 // step of 1e-12 is refused by count, not by running out of memory.
 std::size_t range_count(const json& axis, const std::string& at, std::size_t limit) {
   if (axis.contains("values")) return axis["values"].size();
-  if (axis.contains("num")) return axis["num"].get<std::size_t>();
+  if (axis.contains("num")) {
+    const std::int64_t num = io::checked_integer(axis["num"], at + "/num", 1, kMaxJobsLimit);
+    if (static_cast<std::size_t>(num) > limit) {
+      throw TooManyJobs(at + "/num", "lays out " + std::to_string(num) +
+                                         " values, more than the job limit of " +
+                                         std::to_string(limit) + " (accepted: a smaller num)");
+    }
+    return static_cast<std::size_t>(num);
+  }
   const double start = axis["start"].get<double>(), stop = axis["stop"].get<double>();
   const double step = axis["step"].get<double>();
   const bool log = axis.value("scale", "linear") == "log";
@@ -231,11 +240,10 @@ std::string settle_key(const Scene& scene) {
 DescriptionJson parse_description_json(std::string_view json_text, std::string_view origin) {
   DescriptionJson parsed;
   try {
-    parsed.ordered = nlohmann::ordered_json::parse(json_text);
-    parsed.doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    throw InvalidDescription("", "malformed JSON in " + std::string(origin) + ": " + e.what() +
-                                     " (accepted: a JSON document, RFC 8259)");
+    parsed.ordered = io::read_ordered_json(json_text, origin);
+    parsed.doc = io::read_json(json_text, origin);
+  } catch (const Error& e) {
+    throw InvalidDescription(e.pointer(), e.message());
   }
   return parsed;
 }
@@ -247,7 +255,7 @@ void check_against_schema(const json& doc, const std::string& schema) {
 }
 
 Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
-                  std::string_view origin) {
+                  std::string_view origin, int most_jobs) {
   const DescriptionJson parsed = parse_description_json(json_text, origin);
   const json& doc = parsed.doc;
   const nlohmann::ordered_json& ordered = parsed.ordered;
@@ -261,11 +269,26 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
   Sweep sweep;
   sweep.name = doc["name"];
   sweep.combine = doc.value("combine", "grid") == "zip" ? Combine::zip : Combine::grid;
-  sweep.repeats = doc.value("repeats", 1);
-  sweep.max_jobs = doc.value("max_jobs", kDefaultMaxJobs);
+  sweep.max_jobs =
+      doc.contains("max_jobs")
+          ? static_cast<int>(io::checked_integer(doc["max_jobs"], "/max_jobs", 1, kMaxJobsLimit))
+          : std::min(kDefaultMaxJobs, most_jobs);
+  if (sweep.max_jobs > most_jobs) {
+    throw TooManyJobs("/max_jobs", "asks for up to " + std::to_string(sweep.max_jobs) +
+                                       " jobs, more than this server queues for one request, " +
+                                       std::to_string(most_jobs) + " (accepted: max_jobs up to " +
+                                       std::to_string(most_jobs) + ", or the command line)");
+  }
+  sweep.repeats =
+      doc.contains("repeats")
+          ? static_cast<int>(io::checked_integer(doc["repeats"], "/repeats", 1, kMaxJobsLimit))
+          : 1;
   const std::size_t limit = static_cast<std::size_t>(sweep.max_jobs);
-  const std::string limit_words = "the job limit of " + std::to_string(limit) +
-                                  (doc.contains("max_jobs") ? " (max_jobs)" : " (the default)");
+  const std::string limit_words =
+      "the job limit of " + std::to_string(limit) +
+      (doc.contains("max_jobs")
+           ? " (max_jobs)"
+           : (limit < kDefaultMaxJobs ? " (this server's)" : " (the default)"));
 
   // The base scene: a file or inline, then `set`.
   if (doc["scene"].is_string()) {
@@ -454,6 +477,12 @@ std::vector<Job> expand(const Sweep& sweep) {
                                std::to_string(jobs.size()) + ") is not a valid scene: " + e.what());
     }
     const std::uint64_t base_seed = seed_of(point);
+    if (base_seed > io::kMaxSeed - static_cast<std::uint64_t>(sweep.repeats - 1)) {
+      throw Error("/repeats", std::to_string(sweep.repeats) + " repeats from numerics.seed " +
+                                  std::to_string(base_seed) + " pass the largest seed, " +
+                                  std::to_string(io::kMaxSeed) +
+                                  " (accepted: a smaller seed or fewer repeats)");
+    }
     for (int r = 0; r < sweep.repeats; ++r) {
       Job job{point, {}};
       seed_of(job.scene) = base_seed + static_cast<std::uint64_t>(r);

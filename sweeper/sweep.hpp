@@ -19,6 +19,9 @@
 namespace granudamp::sweeper {
 
 inline constexpr int kDefaultMaxJobs = 10000;
+// The largest max_jobs a description may ask for (schemas/sweep.schema.json says the same);
+// also the bound on repeats and on an axis's num.
+inline constexpr int kMaxJobsLimit = 1000000;
 
 // The kinds of fault in a description, for callers that answer each differently (the
 // HTTP API: 400, 413 and 422). Every other Error from parse_sweep is a well-formed
@@ -64,9 +67,10 @@ struct Sweep {
 // Reads and checks a sweep file; a relative "scene" path is relative to its directory.
 Sweep load_sweep(const std::filesystem::path& file);
 // The same from JSON text; a relative "scene" path is relative to `base_dir`; `origin`
-// names the text in messages.
+// names the text in messages. `most_jobs` is the caller's own cap (a server's): a
+// max_jobs above it, or a sweep over it, is TooManyJobs, counted before any job is made.
 Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
-                  std::string_view origin = "sweep");
+                  std::string_view origin = "sweep", int most_jobs = kMaxJobsLimit);
 
 // One job: a complete scene and what the store keeps of it.
 struct Job {

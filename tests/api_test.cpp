@@ -27,10 +27,11 @@
 #include <thread>
 #include <vector>
 
+#include "description_fixtures.hpp"
 #include "process.hpp"
 #include "results/store.hpp"
+#include "serve_process.hpp"
 #include "server/api_server.hpp"
-#include "description_fixtures.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace {
@@ -39,7 +40,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
+using granudamp::testing::Answer;
+using granudamp::testing::answer_of;
 using granudamp::testing::Process;
+using granudamp::testing::Server;
 
 const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
 
@@ -68,70 +72,6 @@ json dem_sweep(const std::string& name, double duration_s, const std::vector<dou
           {"scene", quick_scene()},
           {"set", granudamp::testing::tiny_dem_set(duration_s)},
           {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", accelerations}}}}};
-}
-
-// A running `granudamp serve --port 0`; the port is read from its first line of output.
-class Server {
- public:
-  Server(const fs::path& dir, const std::string& db, std::vector<std::string> extra = {},
-         int workers = 1) {
-    std::vector<std::string> args = {"serve", "--db", db, "--port", "0", "--workers",
-                                     std::to_string(workers)};
-    args.insert(args.end(), extra.begin(), extra.end());
-    out_ = dir / "serve.out";
-    err_ = dir / "serve.err";
-    process_ = std::make_unique<Process>(args, out_, err_);
-    const auto deadline = Clock::now() + 20s;
-    while (Clock::now() < deadline && port_ == 0) {
-      std::ifstream in(out_);
-      std::string line;
-      if (std::getline(in, line)) {
-        const std::size_t colon = line.rfind(':', line.find(" ("));
-        if (line.find("serving http://127.0.0.1:") != std::string::npos && colon != std::string::npos) {
-          port_ = std::atoi(line.c_str() + colon + 1);
-        }
-      }
-      if (port_ == 0) std::this_thread::sleep_for(20ms);
-    }
-  }
-  int port() const { return port_; }
-  Process& process() { return *process_; }
-  std::string errors() const {
-    std::ifstream in(err_);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
-  std::unique_ptr<httplib::Client> client() const {
-    auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
-    c->set_read_timeout(60, 0);
-    c->set_connection_timeout(5, 0);
-    c->set_tcp_nodelay(true);
-    return c;
-  }
-
- private:
-  fs::path out_, err_;
-  std::unique_ptr<Process> process_;
-  int port_ = 0;
-};
-
-struct Answer {
-  int status = 0;  // 0: no answer (transport error)
-  std::string body, content_type, location;
-  httplib::Headers headers;
-  json doc() const { return json::parse(body); }
-};
-
-Answer answer_of(const httplib::Result& r) {
-  Answer a;
-  if (!r) return a;
-  a.status = r->status;
-  a.body = r->body;
-  a.content_type = r->get_header_value("Content-Type");
-  a.location = r->get_header_value("Location");
-  a.headers = r->headers;
-  return a;
 }
 
 class Api : public granudamp::testing::TempDirTest {

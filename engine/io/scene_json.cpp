@@ -19,6 +19,7 @@
 #include "engine/error.hpp"
 #include "engine/io/files.hpp"
 #include "engine/io/json_fields.hpp"
+#include "engine/io/json_text.hpp"
 #include "jsonschema/validator.hpp"
 
 namespace granudamp::io {
@@ -263,83 +264,10 @@ const SceneSchema& scene_schema() {
 // ---------------------------------------------------------------------------------------
 // JSON text
 
-// nlohmann keeps the last of two equal keys without a word; in a scene file that is
-// almost always an editing mistake, so a repeated key is refused with its pointer.
-class DuplicateKeyCheck {
- public:
-  void operator()(json::parse_event_t event, const json& parsed) {
-    using Event = json::parse_event_t;
-    switch (event) {
-      case Event::object_start:
-      case Event::array_start:
-        begin_element();
-        frames_.push_back({event == Event::array_start, {}, {}, 0});
-        break;
-      case Event::object_end:
-      case Event::array_end:
-        frames_.pop_back();
-        break;
-      case Event::key: {
-        Frame& frame = frames_.back();
-        const std::string key = parsed.get<std::string>();
-        frame.token = key;
-        if (!frame.keys.insert(key).second) {
-          throw Error(pointer_to_current(),
-                      "repeats a key of its object (accepted: each key once)");
-        }
-        break;
-      }
-      case Event::value:
-        begin_element();
-        break;
-    }
-  }
-
- private:
-  struct Frame {
-    bool is_array;
-    std::set<std::string> keys;
-    std::string token;  // of the element being read, unescaped
-    std::size_t next_index;
-  };
-  void begin_element() {
-    if (!frames_.empty() && frames_.back().is_array) {
-      frames_.back().token = std::to_string(frames_.back().next_index++);
-    }
-  }
-  std::string pointer_to_current() const {
-    std::string pointer;
-    for (const Frame& frame : frames_) pointer = child(pointer, frame.token);
-    return pointer;
-  }
-  std::vector<Frame> frames_;
-};
-
+// The one reader (json_text.hpp): a repeated key, too deep a nesting and a number beyond
+// a double are refused with their pointer, malformed text with its line and column.
 json parse_json(std::string_view text, std::string_view origin) {
-  DuplicateKeyCheck duplicates;
-  try {
-    return json::parse(text, [&duplicates](int, json::parse_event_t event, json& parsed) {
-      duplicates(event, parsed);
-      return true;
-    });
-  } catch (const json::parse_error& e) {
-    // e.byte counts the characters read, the offending one included.
-    const std::size_t at = std::min(e.byte == 0 ? 0 : e.byte - 1, text.size());
-    const std::string_view before = text.substr(0, at);
-    const std::size_t line =
-        1 + static_cast<std::size_t>(std::count(before.begin(), before.end(), '\n'));
-    const std::size_t line_start =
-        before.rfind('\n') == std::string_view::npos ? 0 : before.rfind('\n') + 1;
-    std::string detail = e.what();
-    if (const auto column = detail.find("column"); column != std::string::npos) {
-      if (const auto colon = detail.find(": ", column); colon != std::string::npos) {
-        detail = detail.substr(colon + 2);
-      }
-    }
-    throw Error("", "malformed JSON in " + std::string(origin) + " at line " +
-                        std::to_string(line) + ", column " + std::to_string(at - line_start + 1) +
-                        ": " + detail + " (accepted: a JSON document, RFC 8259)");
-  }
+  return read_json(text, origin);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -421,9 +349,20 @@ void remove_alternatives(json& object, const std::string& pointer, std::string_v
 // ---------------------------------------------------------------------------------------
 // Overrides
 
-json parse_value(const std::string& text) {
-  json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  return value.is_discarded() ? json(text) : value;
+// A value that is not JSON is a bare word (auto, clip); what begins as an array, an
+// object or a number must be JSON (1e400 and [[[...]]] are refused, not taken as words).
+json parse_value(const Override& o) {
+  const std::string& text = o.value_text;
+  try {
+    return read_json(text, "the value");
+  } catch (const Error& e) {
+    const std::size_t first = text.find_first_not_of(" \t\r\n");
+    if (first != std::string::npos &&
+        std::string_view("[{-0123456789").find(text[first]) != std::string_view::npos) {
+      throw Error(o.pointer + e.pointer(), e.message() + " (from --set " + o.source + ")");
+    }
+    return json(text);
+  }
 }
 
 // Sets `o` in `doc`, creating missing objects on the way and dropping the alternatives of
@@ -475,7 +414,7 @@ Override apply_override(json& doc, const Override& o, const SceneSchema& schema,
     }
     pointer = next;
   }
-  *at = parse_value(o.value_text);
+  *at = parse_value(o);
   return written;
 }
 
@@ -671,14 +610,16 @@ void visit_fields(S& s, V& v) {
   v("output", s.output);
 }
 
-// Reads the fields of one object of a validated scene; absent fields keep their value.
+// Reads the fields of one object (at `pointer`) of a validated scene; absent fields keep
+// their value. Integers go through checked_integer: the schema's "integer" admits 1e300.
 class FieldReader {
  public:
-  explicit FieldReader(const json& object) : object_(object) {}
+  FieldReader(const json& object, std::string pointer)
+      : object_(object), pointer_(std::move(pointer)) {}
 
   template <class T>
   void operator()(const char* name, T& out) const {
-    if (const json* value = find(name)) read(*value, out);
+    if (const json* value = find(name)) read(*value, child(pointer_, name), out);
   }
   template <class E, std::size_t N>
   void operator()(const char* name, E& out, const Named<E> (&names)[N]) const {
@@ -697,8 +638,8 @@ class FieldReader {
   void constant(const char*, const char*) const {}
 
   template <class S>
-  static void object_into(const json& object, S& s) {
-    FieldReader reader(object);
+  static void object_into(const json& object, S& s, const std::string& pointer = "") {
+    FieldReader reader(object, pointer);
     visit_fields(s, reader);
   }
 
@@ -707,34 +648,43 @@ class FieldReader {
     const auto it = object_.find(name);
     return it == object_.end() ? nullptr : &*it;
   }
-  static void read(const json& value, Vec3& out) {
+  static void read(const json& value, const std::string&, Vec3& out) {
     out = Vec3(value.at(0).get<double>(), value.at(1).get<double>(), value.at(2).get<double>());
   }
   template <class T>
-  static void read(const json& value, std::optional<T>& out) {
+  static void read(const json& value, const std::string& at, std::optional<T>& out) {
     T inner{};
-    read(value, inner);
+    read(value, at, inner);
     out = inner;
   }
   template <class T>
-  static void read(const json& value, std::vector<T>& out) {
+  static void read(const json& value, const std::string& at, std::vector<T>& out) {
     out.clear();
-    for (const json& element : value) read(element, out.emplace_back());
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      read(value[i], child(at, std::to_string(i)), out.emplace_back());
+    }
   }
   template <class T>
-  static void read(const json& value, std::map<std::string, T>& out) {
+  static void read(const json& value, const std::string& at, std::map<std::string, T>& out) {
     out.clear();
-    for (const auto& [name, element] : value.items()) read(element, out[name]);
+    for (const auto& [name, element] : value.items()) read(element, child(at, name), out[name]);
   }
   template <class T>
-  static void read(const json& value, T& out) {
-    if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
+  static void read(const json& value, const std::string& at, T& out) {
+    if constexpr (std::is_same_v<T, bool> || std::is_floating_point_v<T> ||
+                  std::is_same_v<T, std::string>) {
       out = value.get<T>();
+    } else if constexpr (std::is_integral_v<T> && std::is_unsigned_v<T>) {
+      out = static_cast<T>(checked_unsigned(value, at, std::numeric_limits<T>::max()));
+    } else if constexpr (std::is_integral_v<T>) {
+      out = static_cast<T>(
+          checked_integer(value, at, std::numeric_limits<T>::min(), std::numeric_limits<T>::max()));
     } else {
-      object_into(value, out);
+      object_into(value, out, at);
     }
   }
   const json& object_;
+  std::string pointer_;
 };
 
 // Writes every field of a struct; optionals only when set.

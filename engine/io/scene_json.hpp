@@ -4,6 +4,7 @@
 // directory GRANUDAMP_SCHEMA_DIR (compile definition; the environment variable of the same
 // name overrides it). Every problem is a granudamp::Error whose pointer names the scene
 // field and whose message says what would be accepted.
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
@@ -13,6 +14,10 @@
 #include "engine/scene.hpp"
 
 namespace granudamp::io {
+
+// The largest numerics.seed (and optimisation seed), 2^53 - 1: seeds are stored and
+// compared as JSON numbers, which SQLite and most clients hold as doubles, exact to 2^53.
+inline constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53) - 1;
 
 // One `--set PATH=VALUE`. PATH is dotted (granules.mass_kg, particles.0.diameter_m) or a
 // JSON pointer (/materials/steel.1/friction). VALUE is JSON; a bare word that is not JSON

@@ -1,0 +1,336 @@
+#include "server/guarded_server.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace granudamp::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Waits sleep in slices this long so that stop() and a queue that fills are noticed.
+constexpr auto kSlice = std::chrono::milliseconds(50);
+// A first request may be on its way from a client that just connected: the grace before
+// a connection without bytes yields its thread to waiting ones.
+constexpr auto kFirstRequestGrace = std::chrono::milliseconds(200);
+// Chunk sizes and their line ends around a chunked body of max_body_bytes.
+constexpr std::size_t kChunkFramingSlack = 64 << 10;
+
+Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+thread_local bool refusing_connection = false;  // set by Queue::enqueue when over the cap
+thread_local ReadRefusal current_refusal = ReadRefusal::none;
+
+// The answer to a connection over max_connections: written at once, without reading
+// the request, without blocking the accepting thread.
+void refuse_busy(socket_t sock) {
+  static const std::string body =
+      R"({"type": "urn:granudamp:problem:too-many-connections", "title": "Too many connections", )"
+      R"("status": 503, "detail": "the server holds as many connections as it accepts; retry )"
+      R"(after a second"})";
+  static const std::string answer =
+      "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/problem+json\r\n"
+      "Retry-After: 1\r\nConnection: close\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\n\r\n" + body;
+  [[maybe_unused]] const ssize_t sent =
+      ::send(sock, answer.data(), answer.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+  ::shutdown(sock, SHUT_WR);
+}
+
+// After a refusal the client may still be sending what was not read: closing now would
+// reset the connection, and a reset can destroy the answer before the client reads it.
+// So stop writing, read and drop what comes for a moment, then close (a lingering close).
+void linger(socket_t sock) {
+  ::shutdown(sock, SHUT_WR);
+  const Clock::time_point until = Clock::now() + std::chrono::seconds(1);
+  char sink[16384];
+  for (std::size_t dropped = 0; Clock::now() < until && dropped < (8u << 20);) {
+    pollfd p{sock, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(kSlice.count())) <= 0) continue;
+    const ssize_t n = ::recv(sock, sink, sizeof sink, 0);
+    if (n <= 0) return;
+    dropped += static_cast<std::size_t>(n);
+  }
+}
+
+}  // namespace
+
+// The task queue cpp-httplib hands each accepted connection to (as a closure that serves
+// it): `threads` workers, first come first served, and a cap on what is queued or served.
+class GuardedServer::Queue : public httplib::TaskQueue {
+ public:
+  Queue(int threads, int max_connections, std::atomic<int>& waiting)
+      : max_connections_(max_connections), waiting_(waiting) {
+    for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { work(); });
+  }
+  ~Queue() override { shutdown(); }
+
+  void enqueue(std::function<void()> serve) override {
+    {
+      std::unique_lock lock(mutex_);
+      if (static_cast<int>(tasks_.size()) + busy_ < max_connections_ && !shut_) {
+        tasks_.push_back(std::move(serve));
+        ++waiting_;
+        ready_.notify_one();
+        return;
+      }
+    }
+    refusing_connection = true;  // serve() answers 503 and closes, without blocking
+    serve();
+    refusing_connection = false;
+  }
+
+  void shutdown() override {
+    {
+      const std::lock_guard lock(mutex_);
+      if (shut_) return;
+      shut_ = true;
+    }
+    ready_.notify_all();
+    for (std::thread& t : workers_) t.join();
+  }
+
+ private:
+  void work() {
+    for (;;) {
+      std::function<void()> serve;
+      {
+        std::unique_lock lock(mutex_);
+        ready_.wait(lock, [&] { return shut_ || !tasks_.empty(); });
+        if (tasks_.empty()) return;  // shut and drained
+        serve = std::move(tasks_.front());
+        tasks_.pop_front();
+        --waiting_;
+        ++busy_;
+      }
+      serve();  // after stop() it closes the connection at once
+      const std::lock_guard lock(mutex_);
+      --busy_;
+    }
+  }
+  const int max_connections_;
+  std::atomic<int>& waiting_;
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<std::function<void()>> tasks_;
+  int busy_ = 0;
+  bool shut_ = false;
+  std::vector<std::thread> workers_;
+};
+
+// A socket stream whose reads end at the request's deadline, at stop(), at the header
+// limits and at the body limit; reads are buffered (cpp-httplib reads a head byte by byte).
+class GuardedServer::GuardedStream : public httplib::Stream {
+ public:
+  GuardedStream(socket_t sock, const GuardedServer& server) : sock_(sock), server_(server) {}
+
+  // Waits for the next request's first byte until `until`; false (close the connection)
+  // on timeout, on stop, on a closed socket, or when connections wait for a thread and
+  // this one has had its grace.
+  bool wait_for_request(Clock::time_point until, Clock::duration grace) {
+    if (buffered() > 0) return true;
+    const Clock::time_point start = Clock::now();
+    for (;;) {
+      const Clock::time_point now = Clock::now();
+      if (now >= until || server_.stopping()) return false;
+      if (server_.waiting_ > 0 && now - start >= grace) return false;
+      const int ready = poll_for(POLLIN, std::min(until, now + kSlice));
+      if (ready < 0) return false;
+      if (ready > 0) return true;
+    }
+  }
+
+  void begin_request() {
+    request_start_ = Clock::now();
+    deadline_ = request_start_ + seconds(server_.limits_.request_timeout_s);
+    in_head_ = true;
+    head_bytes_ = body_bytes_ = head_lines_ = line_length_ = 0;
+    current_refusal = ReadRefusal::none;
+  }
+
+  bool is_readable() const override { return buffered() > 0 || wait_readable(); }
+  bool is_writable() const override {
+    const Clock::time_point until = Clock::now() + seconds(server_.limits_.write_timeout_s);
+    for (;;) {
+      const Clock::time_point now = Clock::now();
+      if (now >= until) return false;
+      const int ready = poll_for(POLLOUT, until);
+      if (ready != 0) return ready > 0;
+    }
+  }
+
+  ssize_t read(char* ptr, size_t size) override {
+    if (buffered() == 0) {
+      if (!wait_readable()) return -1;
+      const ssize_t n = ::recv(sock_, buffer_, sizeof buffer_, 0);
+      if (n <= 0) return n;
+      begin_ = 0;
+      end_ = static_cast<std::size_t>(n);
+    }
+    const std::size_t n = std::min(size, buffered());
+    if (!account(buffer_ + begin_, n)) return -1;
+    std::memcpy(ptr, buffer_ + begin_, n);
+    begin_ += n;
+    return static_cast<ssize_t>(n);
+  }
+
+  ssize_t write(const char* ptr, size_t size) override {
+    if (!is_writable()) return -1;
+    return ::send(sock_, ptr, size, MSG_NOSIGNAL);
+  }
+
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    address_of(::getpeername, ip, port);
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    address_of(::getsockname, ip, port);
+  }
+  socket_t socket() const override { return sock_; }
+
+ private:
+  std::size_t buffered() const { return end_ - begin_; }
+
+  // poll() on the socket until `until`, at most one slice: >0 ready, 0 not yet, <0 error.
+  int poll_for(short events, Clock::time_point until) const {
+    pollfd p{sock_, events, 0};
+    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
+    const int ms = static_cast<int>(std::clamp<long>(wait.count(), 0, kSlice.count()));
+    const int ready = ::poll(&p, 1, ms);
+    if (ready > 0 && (p.revents & (POLLERR | POLLNVAL)) != 0) return -1;
+    return ready;
+  }
+
+  // Readable before the request's deadline (shorter for a head while others wait),
+  // before a read timeout and before stop().
+  bool wait_readable() const {
+    const ConnectionLimits& limits = server_.limits_;
+    const Clock::time_point read_until = Clock::now() + seconds(limits.request_timeout_s);
+    for (;;) {
+      Clock::time_point until = std::min(deadline_, read_until);
+      if (in_head_ && server_.waiting_ > 0) {
+        until = std::min(until, request_start_ + seconds(limits.busy_timeout_s));
+      }
+      const Clock::time_point now = Clock::now();
+      if (server_.stopping() || now >= until) {
+        current_refusal = ReadRefusal::too_slow;
+        return false;
+      }
+      const int ready = poll_for(POLLIN, until);
+      if (ready != 0) return ready > 0;
+    }
+  }
+
+  // Counts the bytes handed to the parser: the head (until its empty line) against the
+  // header limits, what follows against the body limit. False refuses the read.
+  bool account(const char* bytes, std::size_t n) {
+    const ConnectionLimits& limits = server_.limits_;
+    std::size_t i = 0;
+    for (; i < n && in_head_; ++i) {
+      ++head_bytes_;
+      if (bytes[i] == '\n') {
+        ++head_lines_;
+        if (line_length_ == 0) in_head_ = false;  // the empty line that ends the head
+        line_length_ = 0;
+      } else if (bytes[i] != '\r') {
+        ++line_length_;
+      }
+    }
+    // The request line, the headers and the empty line.
+    if (head_bytes_ > limits.max_header_bytes ||
+        head_lines_ > static_cast<std::size_t>(limits.max_header_count) + 2) {
+      current_refusal = ReadRefusal::head_too_large;
+      return false;
+    }
+    body_bytes_ += n - i;
+    if (body_bytes_ > limits.max_body_bytes + kChunkFramingSlack) {
+      current_refusal = ReadRefusal::body_too_large;
+      return false;
+    }
+    return true;
+  }
+
+  template <class GetName>
+  void address_of(GetName get_name, std::string& ip, int& port) const {
+    sockaddr_storage address{};
+    socklen_t length = sizeof address;
+    ip.clear();
+    port = 0;
+    if (get_name(sock_, reinterpret_cast<sockaddr*>(&address), &length) != 0) return;
+    char text[INET6_ADDRSTRLEN] = {};
+    if (address.ss_family == AF_INET) {
+      const auto* v4 = reinterpret_cast<const sockaddr_in*>(&address);
+      ::inet_ntop(AF_INET, &v4->sin_addr, text, sizeof text);
+      port = ntohs(v4->sin_port);
+    } else if (address.ss_family == AF_INET6) {
+      const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&address);
+      ::inet_ntop(AF_INET6, &v6->sin6_addr, text, sizeof text);
+      port = ntohs(v6->sin6_port);
+    }
+    ip = text;
+  }
+
+  socket_t sock_;
+  const GuardedServer& server_;
+  char buffer_[4096];
+  std::size_t begin_ = 0, end_ = 0;
+  Clock::time_point request_start_ = Clock::now(), deadline_ = Clock::now();
+  bool in_head_ = true;
+  std::size_t head_bytes_ = 0, body_bytes_ = 0, head_lines_ = 0, line_length_ = 0;
+};
+
+GuardedServer::GuardedServer(const ConnectionLimits& limits) : limits_(limits) {
+  set_payload_max_length(limits_.max_body_bytes);
+  new_task_queue = [this] { return new Queue(limits_.threads, limits_.max_connections, waiting_); };
+}
+
+ReadRefusal GuardedServer::read_refusal() {
+  return current_refusal;
+}
+
+// The keep-alive loop of cpp-httplib's process_server_socket, with the waits above.
+bool GuardedServer::process_and_close_socket(socket_t sock) {
+  if (refusing_connection) {
+    refuse_busy(sock);
+    ::close(sock);
+    return false;
+  }
+  GuardedStream stream(sock, *this);
+  for (std::size_t served = 0; served < keep_alive_max_count_; ++served) {
+    const bool first = served == 0;
+    const Clock::time_point until =
+        Clock::now() + seconds(first ? limits_.request_timeout_s : limits_.idle_timeout_s);
+    if (!stream.wait_for_request(
+            until, first ? Clock::duration(kFirstRequestGrace) : Clock::duration::zero())) {
+      break;
+    }
+    stream.begin_request();
+    const bool last = served + 1 == keep_alive_max_count_ || stopping();
+    bool closed = false;
+    if (!process_request(stream, last, closed, nullptr) || closed || last) break;
+    // What follows a request that could not be read is not a request.
+    if (current_refusal != ReadRefusal::none) break;
+  }
+  if (current_refusal != ReadRefusal::none && !stopping()) linger(sock);
+  current_refusal = ReadRefusal::none;
+  ::shutdown(sock, SHUT_RDWR);
+  ::close(sock);
+  return true;
+}
+
+}  // namespace granudamp::server
