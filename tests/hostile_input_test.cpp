@@ -295,6 +295,20 @@ TEST_F(HostileHttp, HugeCountsAndNumbersBeyondADoubleAreBadRequestsNamingTheFiel
   expect_still_serving();
 }
 
+// 337 bytes asking for 1,000,000 jobs once grew the server by hundreds of MB before
+// anything was stored: the server's own cap (10,000) is checked before expanding.
+TEST_F(HostileHttp, ASweepOverTheServersJobCapIs413BeforeItIsExpanded) {
+  json sweep = bare_sweep();
+  sweep["max_jobs"] = 1000000;
+  sweep["axes"] = {
+      {{"path", "excitation.frequency_Hz"}, {"start", 80}, {"stop", 315}, {"num", 1000}},
+      {{"path", "excitation.acceleration_m_s2"}, {"start", 0.5}, {"stop", 2}, {"num", 1000}}};
+  expect_problem(post("/v1/sweeps", sweep.dump()), 413, "/max_jobs");
+  sweep.erase("max_jobs");
+  expect_problem(post("/v1/sweeps", sweep.dump()), 413, "/axes");
+  expect_still_serving();
+}
+
 TEST_F(HostileHttp, RepeatedKeysAreRefusedAsTheCommandLineRefusesThem) {
   const std::string text = R"({"name": "a", "name": "b", "scene": {"kind": "damper"}})";
   expect_problem(post("/v1/sweeps", text), 400, "/name");

@@ -1,0 +1,83 @@
+// The results store on a disk that cannot be written: `granudamp results` still reads it,
+// and a command that must write says so with its own exit code (3), not the failed-jobs
+// code (1). The disk is a real tmpfs, remounted read-only; the test needs root (CI runs
+// as root) and is skipped, saying why, where mounting is not allowed.
+#include <gtest/gtest.h>
+#include <sys/mount.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "process.hpp"
+#include "temp_dir_fixture.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using granudamp::testing::Process;
+using namespace std::chrono_literals;
+
+class StoreOnReadOnlyDisk : public granudamp::testing::TempDirTest {
+ protected:
+  StoreOnReadOnlyDisk() : TempDirTest("granudamp_rodisk_", "unused.sqlite") {}
+  void SetUp() override {
+    TempDirTest::SetUp();
+    disk_ = dir_ / "disk";
+    fs::create_directories(disk_);
+    if (::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=8m") != 0) {
+      GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
+    }
+    mounted_ = true;
+    db_ = (disk_ / "store.sqlite").string();
+    const nlohmann::json sweep = {
+        {"name", "ro"},
+        {"scene",
+         {{"kind", "damper"},
+          {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", 230}}},
+          {"granules", {{"count", 0}, {"restitution", 0.04}}}}},
+        {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {100, 200, 300}}}}}};
+    std::ofstream(dir_ / "sweep.json") << sweep.dump();
+    ASSERT_EQ(run({"sweep", (dir_ / "sweep.json").string(), "--db", db_}), 0) << output();
+    ASSERT_EQ(::mount("tmpfs", disk_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, "size=8m"), 0)
+        << std::strerror(errno);
+  }
+  void TearDown() override {
+    if (mounted_) ::umount2(disk_.c_str(), MNT_DETACH);
+    TempDirTest::TearDown();
+  }
+  int run(const std::vector<std::string>& args) {
+    Process p(args, dir_ / "out.txt", dir_ / "err.txt");
+    return p.wait(120s);
+  }
+  std::string output() const {
+    std::ifstream out(dir_ / "out.txt"), err(dir_ / "err.txt");
+    std::ostringstream text;
+    text << out.rdbuf() << err.rdbuf();
+    return text.str();
+  }
+  fs::path disk_;
+  bool mounted_ = false;
+};
+
+// It once failed: opening wrote `PRAGMA journal_mode = WAL` into the file.
+TEST_F(StoreOnReadOnlyDisk, ResultsAreReadFromIt) {
+  ASSERT_EQ(run({"results", "--db", db_, "--format", "csv"}), 0) << output();
+  const std::string csv = output();
+  // A header and the sweep's three jobs.
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;
+  EXPECT_NE(csv.find("300"), std::string::npos) << csv;
+}
+
+// It once exited 1, the code of a sweep whose jobs failed.
+TEST_F(StoreOnReadOnlyDisk, ASweepThatCannotWriteItExitsWithTheStoreCode) {
+  EXPECT_EQ(run({"sweep", (dir_ / "sweep.json").string(), "--db", db_}), 3) << output();
+  EXPECT_NE(output().find("store.sqlite"), std::string::npos) << output();
+}
+
+}  // namespace
