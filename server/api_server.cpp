@@ -15,11 +15,12 @@
 
 // Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
 // Eigen (a parameter of that name), which the engine headers include.
+#include "sweeper/optimisation.hpp"
+
 #include "engine/error.hpp"
 #include "results/digest.hpp"
 #include "server/guarded_server.hpp"
 #include "server/http_support.hpp"
-#include "sweeper/optimisation.hpp"
 #include "sweeper/scheduler.hpp"
 
 namespace granudamp::server {
