@@ -2,7 +2,11 @@
 
 #include <sqlite3.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdio>
+#include <filesystem>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -41,10 +45,30 @@ const char* to_string(JobStatus status) {
 
 Store::Impl::Impl(const std::string& file, Store::Access access) : path(file) {
   const bool read_only = access == Store::Access::read_only;
+  // A WAL store is read through its -shm file, which SQLite must create when it is
+  // missing. Where it cannot (a read-only disk or directory) and none exists, no process
+  // can be writing the store, so it is opened immutable: read as the file stands.
+  const std::string shm = file + "-shm";
+  const std::string directory = std::filesystem::path(file).parent_path().empty()
+                                    ? std::string(".")
+                                    : std::filesystem::path(file).parent_path().string();
+  const bool immutable = read_only && ::access(shm.c_str(), F_OK) != 0 &&
+                         ::access(directory.c_str(), W_OK) != 0;
+  std::string uri = "file:";
+  for (const char c : file) {
+    if (c == '%' || c == '?' || c == '#') {
+      char escaped[4];
+      std::snprintf(escaped, sizeof escaped, "%%%02X", static_cast<unsigned char>(c));
+      uri += escaped;
+    } else {
+      uri += c;
+    }
+  }
+  uri += "?immutable=1";
   const int rc = sqlite3_open_v2(
-      file.c_str(), &db,
+      immutable ? uri.c_str() : file.c_str(), &db,
       (read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE) |
-          SQLITE_OPEN_EXRESCODE,
+          SQLITE_OPEN_EXRESCODE | (immutable ? SQLITE_OPEN_URI : 0),
       nullptr);
   if (rc != SQLITE_OK) {
     const std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -55,11 +56,14 @@ class StoreOnReadOnlyDisk : public granudamp::testing::TempDirTest {
     Process p(args, dir_ / "out.txt", dir_ / "err.txt");
     return p.wait(120s);
   }
+  // stdout then stderr of the last run.
   std::string output() const {
-    std::ifstream out(dir_ / "out.txt"), err(dir_ / "err.txt");
-    std::ostringstream text;
-    text << out.rdbuf() << err.rdbuf();
-    return text.str();
+    std::string text;
+    for (const char* name : {"out.txt", "err.txt"}) {
+      std::ifstream in(dir_ / name);
+      text.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    return text;
   }
   fs::path disk_;
   bool mounted_ = false;
