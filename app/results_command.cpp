@@ -25,7 +25,9 @@ struct ResultsArguments {
 
 int run(const ResultsArguments& args) {
   require_existing_database(args.db);
-  results::Store store(args.db);
+  // Read-only: printing results writes nothing, so it works on a store someone else
+  // owns or on a read-only disk.
+  results::Store store(args.db, results::Store::Access::read_only);
   const sweeper::Table table = store.results_table(args.sweep_id);
   if (args.format == "csv") {
     std::cout << sweeper::to_csv(table);
