@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs LAMMPS (shared/bench/lammps/run.sh) and granudamp side by side on the same
+# Runs LAMMPS (bench/lammps/run.sh) and granudamp side by side on the same
 # reference scene, on the same cores, and prints one line per code and their ratio:
 #   granudamp threads=2 particles=N steps=N particle_steps_per_s=X
 #   lammps ranks=2 atoms=N steps=N loop_s=T particle_steps_per_s=X
@@ -12,7 +12,7 @@
 set -euo pipefail
 cores=${1:-2}; steps=${2:-10000}; repeats=${3:-3}; work=${4:-${TMPDIR:-/tmp}/lammps-bench}
 here=$(cd "$(dirname "$0")" && pwd); top=$(cd "$here/.." && pwd)
-lammps_dir=${GRANUDAMP_LAMMPS_BENCH:-$top/../shared/bench/lammps}
+lammps_dir=${GRANUDAMP_LAMMPS_BENCH:-$top/bench/lammps}
 bench=${GRANUDAMP_BENCH_BINARY:-$top/build/bench/reference_bench}
 [ -x "$bench" ] || { echo "build first: cmake --build build --target reference_bench" >&2; exit 2; }
 

@@ -1,4 +1,4 @@
-// Speed on the reference scene of shared/bench/lammps/ (bench.in): the LAMMPS-settled
+// Speed on the reference scene of bench/lammps/ (bench.in): the LAMMPS-settled
 // bed of 14,919 lead spheres in the 40 mm x 300 mm tube, the tube driven axially at
 // 230 Hz, 4.69 um, dt = 1e-6 s, Hertz + Mindlin + Tsuji (e = 0.04, tension allowed as in
 // LAMMPS), mu = 0.3, skin 0.3 mm. Prints one line per configuration:

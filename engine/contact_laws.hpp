@@ -1,7 +1,7 @@
 #pragma once
-// The contact laws, one small type each (MODEL.md "Contacts"; docs/contact-laws.md).
+// The contact laws, one small type each (docs/model.md "Contacts"; docs/contact-laws.md).
 // A ContactModel composes one law of each family; the force loops are templates over the
-// model, so a law a scene disables is not in the loop at all (STYLE.md, HOOMD evaluators).
+// model, so a law a scene disables is not in the loop at all (the HOOMD-blue evaluator pattern).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -15,7 +15,7 @@ using Vec3 = Eigen::Vector3d;
 struct PairConstants {
   double E_star_Pa = 0;    // 1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2
   double G_star_Pa = 0;    // 1/G* = 2(2-nu1)(1+nu1)/E1 + 2(2-nu2)(1+nu2)/E2
-  double alpha = 0;        // Tsuji damping constant, MODEL.md eq. (9)
+  double alpha = 0;        // Tsuji damping constant, docs/model.md eq. (9)
   double friction = 0;     // Coulomb mu
   double rolling_friction = 0;
   // Derived, so the contact loop needs no square roots of constants:
@@ -42,7 +42,7 @@ struct ContactForce {
   double dissipated_rolling_J;
 };
 
-// Hertz elastic normal force, MODEL.md eq. (8),(10): F = k_n delta^(3/2),
+// Hertz elastic normal force, docs/model.md eq. (8),(10): F = k_n delta^(3/2),
 // k_n = (4/3) E* sqrt(R*). Potential energy (2/5) k_n delta^(5/2).
 struct HertzNormal {
   static double stiffness(const PairConstants& p, double R_star_m) {
@@ -53,7 +53,7 @@ struct HertzNormal {
   }
 };
 
-// Tsuji damping, MODEL.md eq. (9): c_n = alpha sqrt(m* k_n) delta^(1/4); finite (zero)
+// Tsuji damping, docs/model.md eq. (9): c_n = alpha sqrt(m* k_n) delta^(1/4); finite (zero)
 // as delta -> 0. kClip: the total normal force may not turn attractive.
 template <bool kClip>
 struct TsujiDamping {
@@ -66,7 +66,7 @@ struct TsujiDamping {
   }
 };
 
-// Mindlin no-slip stiffness k_t = 8 G* sqrt(R* delta) with Coulomb slip, MODEL.md
+// Mindlin no-slip stiffness k_t = 8 G* sqrt(R* delta) with Coulomb slip, docs/model.md
 // eqs. (12)-(16). The stored displacement is rotated into the current tangent plane
 // (keeping its length) and, when k_t changes with the overlap, rescaled by
 // sqrt(k_t,old / k_t,new) so the stored energy (1/2) k_t |xi|^2 is unchanged: the plain
@@ -138,7 +138,7 @@ struct ContactScale {
 };
 
 // One contact evaluation: forces, torques, and the energy each dissipative part took
-// this step (MODEL.md eqs. (8)-(18)). Updates the history.
+// this step (docs/model.md eqs. (8)-(18)). Updates the history.
 template <class Model>
 [[gnu::always_inline]] inline ContactForce evaluate_contact(const PairConstants& p, const ContactKinematics& c,
                                      ContactHistory& h, double dt_s) {

@@ -1,5 +1,5 @@
 #pragma once
-// Initial granule positions inside the link (MODEL.md "Granules"): a lattice, random
+// Initial granule positions inside the link (docs/model.md "Granules"): a lattice, random
 // sequential insertion, or a packing file written by another code.
 #include <string>
 #include <vector>

@@ -8,7 +8,7 @@
 
 namespace granudamp {
 
-// Energy bookkeeping over the whole run (MODEL.md "Contacts"): every term is measured on
+// Energy bookkeeping over the whole run (docs/model.md "Contacts"): every term is measured on
 // its own, so the balance error is a real check of the integration, not an identity.
 struct EnergyBudget {
   double work_by_link_J = 0;          // work the moving walls did on the granules

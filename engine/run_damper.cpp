@@ -1,4 +1,4 @@
-// Damper scenes: the granule-filled link of the paper (MODEL.md).
+// Damper scenes: the granule-filled link of the paper (docs/model.md).
 #include <omp.h>
 
 #include <algorithm>
@@ -19,7 +19,7 @@ double ExcitationSpec::angular_frequency_rad_s() const {
 }
 
 double ExcitationSpec::displacement_amplitude_m() const {
-  // MODEL.md "Excitation": z2 = a sin(wt), a = A / w^2.
+  // docs/model.md "Excitation": z2 = a sin(wt), a = A / w^2.
   if (amplitude_m) return *amplitude_m;
   const double w = angular_frequency_rad_s();
   return acceleration_m_s2.value_or(0.0) / (w * w);
@@ -423,7 +423,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   check_state(w, s.link, bounds);
   if (!std::isfinite(link.z_m)) throw Error("", "the link displacement is not finite");
 
-  // Measure over the last whole cycles (MODEL.md "What is measured").
+  // Measure over the last whole cycles (docs/model.md "What is measured").
   const std::size_t per_window =
       static_cast<std::size_t>(std::lround(s.numerics.steady_state_cycles * period / (stride * dt)));
   const std::size_t n = samples.t.size();

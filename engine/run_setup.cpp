@@ -12,7 +12,7 @@ double material_alpha(const Material& m, NormalTension tension) {
 
 std::complex<double> fit_sinusoid(const std::vector<double>& t_s, const std::vector<double>& y,
                                   double omega) {
-  // MODEL.md "What is measured": y ~ a cos(wt) + b sin(wt) + c by least squares;
+  // docs/model.md "What is measured": y ~ a cos(wt) + b sin(wt) + c by least squares;
   // Y = a - i b so that y = c + Re(Y e^{iwt}).
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Vector3d rhs = Eigen::Vector3d::Zero();

@@ -19,7 +19,7 @@ inline constexpr const char* kEngineVersion = "granudamp-engine 0.1.0";
 enum class LinkModel { base_excited, two_isolator, prescribed };
 enum class IntegratorKind { symplectic_euler, velocity_verlet };
 // Whether the damped Hertz normal force may become attractive (tensile) before the
-// overlap closes (MODEL.md "Contacts"). The e -> alpha map depends on it.
+// overlap closes (docs/model.md "Contacts"). The e -> alpha map depends on it.
 enum class NormalTension { allow, clip };
 enum class PackingMethod { lattice, random };
 
@@ -36,7 +36,7 @@ struct Material {
   double poisson_ratio = 0;
   double density_kg_m3 = 0;
   // Exactly one of restitution (e, reproduced in a two-body impact) or damping_alpha
-  // (the Tsuji constant of MODEL.md eq. (9)) is set.
+  // (the Tsuji constant of docs/model.md eq. (9)) is set.
   std::optional<double> restitution;
   std::optional<double> damping_alpha;
   double friction = 0;          // Coulomb coefficient
@@ -89,7 +89,7 @@ struct LinkSpec {
 
 struct ExcitationSpec {
   double frequency_Hz = 230.0;
-  // Exactly one is set; amplitude = acceleration / omega^2 (MODEL.md "Excitation").
+  // Exactly one is set; amplitude = acceleration / omega^2 (docs/model.md "Excitation").
   std::optional<double> acceleration_m_s2;
   std::optional<double> amplitude_m;
   double displacement_amplitude_m() const;
@@ -109,7 +109,7 @@ struct GranulesSpec {
 };
 
 struct WallSpec {
-  double youngs_modulus_Pa = 2.06e11;  // steel (MODEL.md "Granules")
+  double youngs_modulus_Pa = 2.06e11;  // steel (docs/model.md "Granules")
   double poisson_ratio = 0.30;
   // Granule-wall restitution; empty: the granules' restitution / damping_alpha.
   std::optional<double> restitution;

@@ -70,7 +70,7 @@ DamperResult run_damper_from(const DamperScene& scene, const SettledBed& bed,
 DamperScene settle_inputs(const DamperScene& scene);
 ParticleResult run_particles(const ParticleScene& scene, const RunOptions& options = {});
 
-// Closed-form transmissibility of the link without granules (MODEL.md "Link dynamics"):
+// Closed-form transmissibility of the link without granules (docs/model.md "Link dynamics"):
 // T = |k + i c w| / |k - m0 w^2 + i c w| for base-excited; the two-isolator form of
 // paper eq. (1) for two_isolator; 0 dB for prescribed (z1 = z2).
 double bare_transmissibility_dB(const LinkSpec& link, double frequency_Hz);

@@ -18,7 +18,7 @@ double LinkOscillator::z2_acceleration(double t) const {
 }
 
 double LinkOscillator::acceleration(double t, double granule_force) const {
-  // MODEL.md "Link dynamics": base-excited m0 z1'' = k(z2 - z1) + c(z2' - z1') + F;
+  // docs/model.md "Link dynamics": base-excited m0 z1'' = k(z2 - z1) + c(z2' - z1') + F;
   // two-isolator (paper eq. (1) as printed): k(z2 - 2 z1) + c(z2' - 2 z1') + F.
   const double n = model == LinkModel::two_isolator ? 2.0 : 1.0;
   return (stiffness_N_per_m * (z2(t) - n * z_m) +

@@ -1,6 +1,6 @@
 #pragma once
 // Time integration of a World and (optionally) the link oscillator, with the energy
-// bookkeeping of EnergyBudget. Integrators (MODEL.md "Integration"):
+// bookkeeping of EnergyBudget. Integrators (docs/model.md "Integration"):
 //  - symplectic-euler, paper eqs. (5)-(7): v += a dt; x += v dt;
 //  - velocity-verlet: half kick, drift, force, half kick.
 // Both evaluate the damping forces with a velocity predicted to the force instant
@@ -12,7 +12,7 @@
 
 namespace granudamp {
 
-// The link's axial degree of freedom (MODEL.md "Link dynamics").
+// The link's axial degree of freedom (docs/model.md "Link dynamics").
 struct LinkOscillator {
   bool enabled = false;       // false: walls fixed
   LinkModel model = LinkModel::base_excited;

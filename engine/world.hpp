@@ -113,11 +113,11 @@ struct World {
   long partition_builds_ = -1;
 };
 
-// Pair constants from two materials (MODEL.md "Contacts": combined elastic constants).
+// Pair constants from two materials (docs/model.md "Contacts": combined elastic constants).
 PairConstants make_pair_constants(double E1_Pa, double nu1, double E2_Pa, double nu2,
                                   double alpha, double friction, double rolling_friction);
 
-// Tsuji alpha giving restitution e in a two-body impact (MODEL.md "Contacts"):
+// Tsuji alpha giving restitution e in a two-body impact (docs/model.md "Contacts"):
 // closed form when tension is allowed, solved numerically when the force is clipped.
 double alpha_for_restitution(double restitution, NormalTension tension);
 // Restitution of a two-body impact with Tsuji constant alpha, from the dimensionless

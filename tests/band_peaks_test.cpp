@@ -54,7 +54,7 @@ TEST_F(BandPeaks, EachGroupOfFrequenciesGetsItsPeaksWithAndWithoutGranulesAndAsR
     EXPECT_EQ(peak.band_stop_Hz, 260);
     ASSERT_EQ(peak.parameters.size(), 1u) << "named by the other axis only";
     EXPECT_EQ(peak.parameters[0].first, "granules.count");
-    // The bare link's closed form peaks at its 230 Hz resonance (19.8 dB, MODEL.md).
+    // The bare link's closed form peaks at its 230 Hz resonance (19.8 dB, docs/model.md).
     EXPECT_EQ(peak.bare_transmissibility_dB.frequency_Hz, 230);
     EXPECT_NEAR(peak.bare_transmissibility_dB.value_dB, 19.8, 0.005);
   }

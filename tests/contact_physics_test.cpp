@@ -1,4 +1,4 @@
-// Two-body impacts against closed forms (MODEL.md "Contacts"; Johnson, Contact Mechanics).
+// Two-body impacts against closed forms (docs/model.md "Contacts"; Johnson, Contact Mechanics).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -60,7 +60,7 @@ TEST(HertzImpact, SphereWallMatchesClosedForm) {
 }
 
 // The requested restitution is what a head-on impact produces, at any speed, for both
-// conventions of the normal force (MODEL.md: e must be honoured to within 1 %). The
+// conventions of the normal force (docs/model.md: e must be honoured to within 1 %). The
 // step resolves the (elastic) contact time with 200 steps: at e = 0.04 with the force
 // clipped, 50 steps leave errors up to 3 % that depend on where the contact starts
 // within a step (docs/numerics.md gives the measured table).
@@ -118,7 +118,7 @@ TEST(Restitution, ExtremesStayStableAtAutomaticStep) {
   }
 }
 
-// MODEL.md: with tension allowed, alpha = sqrt(5) ln(1/e) / sqrt(ln^2 e + pi^2) is
+// docs/model.md: with tension allowed, alpha = sqrt(5) ln(1/e) / sqrt(ln^2 e + pi^2) is
 // exact; clipped, e = 0.04 needs alpha of about 4.98, and the allow-alpha gives 0.205.
 TEST(RestitutionMap, MatchesModelFigures) {
   for (double e : {0.04, 0.3, 0.7}) {

@@ -70,7 +70,7 @@ TEST(Energy, DamperBalanceClosesToOnePercent) {
 }
 
 // Issue: the bare link by the DEM path matches the closed form within 0.05 dB from 170
-// to 290 Hz (MODEL.md "Link dynamics").
+// to 290 Hz (docs/model.md "Link dynamics").
 TEST(Link, BareLinkByDemMatchesClosedForm) {
   for (double f = 170; f <= 290; f += 20) {
     DamperScene s = small_damper(0);
@@ -85,7 +85,7 @@ TEST(Link, BareLinkByDemMatchesClosedForm) {
     EXPECT_FALSE(r.closed_form);
     EXPECT_NEAR(r.transmissibility_dB, bare_transmissibility_dB(s.link, f), 0.05) << f << " Hz";
   }
-  // And the closed form itself: 19.8 dB at 230 Hz for the calibrated link (MODEL.md).
+  // And the closed form itself: 19.8 dB at 230 Hz for the calibrated link (docs/model.md).
   DamperScene s = small_damper(0);
   EXPECT_NEAR(bare_transmissibility_dB(s.link, 230), 19.8, 0.01);
   s.link.damping_Ns_per_m = 4.8e3;
@@ -93,7 +93,7 @@ TEST(Link, BareLinkByDemMatchesClosedForm) {
 }
 
 // The printed two-isolator form of paper eq. (1): its own closed form
-// |k + i c w| / |2k - m0 w^2 + 2 i c w|, resonance at sqrt(2k/m0) = 325 Hz (MODEL.md).
+// |k + i c w| / |2k - m0 w^2 + 2 i c w|, resonance at sqrt(2k/m0) = 325 Hz (docs/model.md).
 TEST(Link, TwoIsolatorModelMatchesItsClosedForm) {
   for (double f : {230.0, 325.0}) {
     DamperScene s = small_damper(0);
@@ -264,7 +264,7 @@ TEST(Packing, CountThatDoesNotFitIsRefusedWithTheMostThatFits) {
 }
 
 // The paper's table: filling ratio 100 % = 2.9 kg of 3 mm lead = 17,994 granules, which
-// MODEL.md says cannot fit; the refusal must say so.
+// docs/model.md says cannot fit; the refusal must say so.
 TEST(Packing, PaperMassOfThreeMillimetreGranulesDoesNotFit) {
   DamperScene s;
   s.granules.mass_kg = 2.9;

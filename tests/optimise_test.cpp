@@ -45,7 +45,7 @@ namespace sweeper = granudamp::sweeper;
 
 const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
 
-// The default link (MODEL.md, Table 1): k = 3.76e7 N/m. Its transmissibility at 230 Hz,
+// The default link (docs/model.md, Table 1): k = 3.76e7 N/m. Its transmissibility at 230 Hz,
 // |k + i c w| / |k - m w^2 + i c w|, is largest where k - m w^2 = 0: m = k / w^2.
 constexpr double kLinkStiffness_N_per_m = 3.76e7;
 const double kOmega_rad_s = 2 * std::numbers::pi * 230.0;

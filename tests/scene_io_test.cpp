@@ -150,7 +150,7 @@ TEST(ExampleScenes, TheWholeSchemaAcceptsEveryExample) {
 }
 
 TEST(ExampleScenes, PaperPresetsHoldTable1) {
-  // Table 1 of the paper; MODEL.md "Link dynamics" for the calibrated c.
+  // Table 1 of the paper; docs/model.md "Link dynamics" for the calibrated c.
   const auto table1 = std::get<DamperScene>(load_scene(kExamples / "paper-table1.json"));
   EXPECT_EQ(table1.link.mass_kg, 18.0);
   EXPECT_EQ(table1.link.stiffness_N_per_m, 3.76e7);

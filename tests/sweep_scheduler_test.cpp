@@ -89,7 +89,7 @@ TEST_F(SchedulerTest, EveryJobRunsOnceAndItsResultIsStored) {
     EXPECT_EQ(jobs[i].attempts, 1) << "job " << i;
     const std::optional<std::string> result = store.result_json(jobs[i].job_id);
     ASSERT_TRUE(result);
-    // The closed form (MODEL.md "Link dynamics"), computed by the engine directly.
+    // The closed form (docs/model.md "Link dynamics"), computed by the engine directly.
     EXPECT_EQ(scalar(*result, "transmissibility_dB"),
               bare_transmissibility_dB(LinkSpec{}, frequencies[i]));
     EXPECT_EQ(scalar(*result, "damping_effect_dB"), 0.0);

@@ -8,7 +8,7 @@
 
 namespace granudamp::testing {
 
-// Lead (MODEL.md Table 1) and steel (MODEL.md "Granules": E = 206 GPa, nu = 0.3).
+// Lead (docs/model.md Table 1) and steel (docs/model.md "Granules": E = 206 GPa, nu = 0.3).
 inline Material lead(double restitution = 0.04, double friction = 0.3) {
   Material m;
   m.youngs_modulus_Pa = 14.0e9;
@@ -69,7 +69,7 @@ inline void run_through_one_contact(ParticleScene& s, double approach_speed_m_s,
   s.numerics.duration_s = 2 * gap / approach_speed_m_s + 2.0 * contact_time_s;
 }
 
-// The paper's link (MODEL.md, paper-calibrated damping) with a small bed of coarse
+// The paper's link (docs/model.md, paper-calibrated damping) with a small bed of coarse
 // granules, for fast damper tests.
 inline DamperScene small_damper(int granules, double acceleration_m_s2 = 1.0) {
   DamperScene s;

@@ -70,7 +70,7 @@ bool is_index(std::string_view token) {
 // ---------------------------------------------------------------------------------------
 // What a location accepts, in words, for error messages.
 
-// Units by the field-name suffix that names them (STYLE.md: names carry units). Where one
+// Units by the field-name suffix that names them (names carry units). Where one
 // suffix ends another, the longer comes first.
 struct SuffixUnit {
   std::string_view suffix, unit;
@@ -803,7 +803,7 @@ void check_references(ParticleScene& s) {
 // The pipeline
 
 // Table 1 of the paper: lead granules. The restitution / damping_alpha choice is the
-// scene's to make (MODEL.md "Contacts"), so neither has a default.
+// scene's to make (docs/model.md "Contacts"), so neither has a default.
 constexpr Material kTable1Lead{.youngs_modulus_Pa = 14.0e9,
                                .poisson_ratio = 0.39,
                                .density_kg_m3 = 11.4e3,
