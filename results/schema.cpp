@@ -239,13 +239,14 @@ std::string results_view_with_mass_split() {
 }  // namespace
 
 std::span<const Migration> migrations() {
-  static const std::string view_v5 = results_view_with_mass_split();
-  static const std::array<Migration, 5> all = {{
+  static const std::string view_v6 = results_view_with_mass_split();
+  static const std::array<Migration, 6> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
       {4, "create the optimisation tables", kOptimisations},
-      {5, "results_view: the damping effect split into mass and dissipation", view_v5},
+      {5, "create slurm_tasks", kSlurmTasks},
+      {6, "results_view: the damping effect split into mass and dissipation", view_v6},
   }};
   return all;
 }
