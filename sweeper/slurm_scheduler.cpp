@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
-#include <regex>
+#include <regex.h>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -660,8 +660,17 @@ class Owner {
   Clock::time_point last_submit_{};
 };
 
+// Whole-text match against a POSIX extended regular expression. libc's regex rather than
+// std::regex: GCC 12's <regex> trips -Wmaybe-uninitialized in the sanitizer build.
 bool matches(const std::string& text, const char* pattern) {
-  return std::regex_match(text, std::regex(pattern));
+  regex_t compiled;
+  const std::string anchored = std::string("^(") + pattern + ")$";
+  if (regcomp(&compiled, anchored.c_str(), REG_EXTENDED | REG_NOSUB) != 0) {
+    throw std::logic_error(std::string("bad pattern ") + pattern);
+  }
+  const bool matched = regexec(&compiled, text.c_str(), 0, nullptr, 0) == 0;
+  regfree(&compiled);
+  return matched;
 }
 
 }  // namespace
@@ -674,12 +683,12 @@ void check_slurm_settings(const SlurmSettings& s) {
   }
   if (!s.time_limit.empty() &&
       !matches(s.time_limit,
-               R"(UNLIMITED|INFINITE|\d+(:\d{1,2}){0,2}|\d+-\d{1,2}(:\d{1,2}){0,2})")) {
+               "UNLIMITED|INFINITE|[0-9]+(:[0-9]{1,2}){0,2}|[0-9]+-[0-9]{1,2}(:[0-9]{1,2}){0,2}")) {
     throw std::invalid_argument("--time-limit \"" + s.time_limit +
                                 "\": accepted: MINUTES, MM:SS, HH:MM:SS, DAYS-HH, DAYS-HH:MM or "
                                 "DAYS-HH:MM:SS (sbatch --time)");
   }
-  if (!s.memory.empty() && !matches(s.memory, R"(\d+[KMGT]?)")) {
+  if (!s.memory.empty() && !matches(s.memory, "[0-9]+[KMGT]?")) {
     throw std::invalid_argument("--mem \"" + s.memory +
                                 "\": accepted: a number of megabytes, or one with a unit K, M, G "
                                 "or T (sbatch --mem), e.g. 2G");
