@@ -49,3 +49,9 @@ gtest_discover_tests(granudamp_slurm_tests DISCOVERY_TIMEOUT 60
 # not asked for (GRANUDAMP_CONTAINER_TEST=1, set by scripts/test.sh --containers).
 add_test(NAME ContainerImage COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/container-test.sh)
 set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
+
+# The redraw of docs/paper.md from exports (scripts/paper_figures.py): its fits against
+# closed forms, and a real sweep exported and drawn.
+add_test(NAME PaperFigures
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_figures_test.py $<TARGET_FILE:granudamp>)
+set_tests_properties(PaperFigures PROPERTIES TIMEOUT 300)

@@ -1,0 +1,415 @@
+#!/usr/bin/env python3
+"""The tables and plots of docs/paper.md, drawn from committed exports only.
+
+    scripts/paper_figures.py examples/studies/paper/results/*.jsonl.gz \
+        --doc docs/paper.md --svg-dir docs/paper
+
+Reads `granudamp export` files (JSON lines, plain or gzip) holding the sweeps of
+examples/studies/paper/ (named `paper-<figure>`), and rewrites the part of docs/paper.md
+between the markers `<!-- figures: begin -->` and `<!-- figures: end -->` with one section
+per figure: the paper's numbers and ours in one table, the rigid-mass part of the damping
+effect, the seed-to-seed scatter, and an SVG plot (docs/paper/<figure>.svg) of our curve
+beside the paper's values. A figure whose jobs have not run yet says so, with the number of
+jobs still missing; nothing is estimated.
+
+Time-resolved figures (8, 9, 10) come from the stored series (t, z1, z2, floor, ceiling and
+wall force, sampled every output.sample_interval_s): over a window of whole drive cycles
+ending at each time t, z1, z2 and the forces are fitted by least squares to
+a cos(wt) + b sin(wt) + c, the method of the engine's own measurement (docs/model.md "What
+is measured"), so the value at the end of the run matches the result's own.
+
+Plain Python 3 standard library, no plotting package.
+"""
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+
+from accuracy_study import read_export
+
+# The paper's reported values (docs/model.md "The paper's figures"). Keys are the swept
+# value; "T" is the transmissibility (dB), "D" the damping effect (dB).
+PAPER = {
+    "fig11-frequency": {"axis": "excitation.frequency_Hz", "unit": "Hz",
+                        "points": {230: {"T": 15.2, "D": 4.6}},
+                        "bare": {230: 19.8},
+                        "text": "3 to 5 dB of damping effect in the 210-230 Hz band; the effect "
+                                "falls off from 220 Hz; with granules the transmissibility is "
+                                "slightly higher than without at 170-210 Hz."},
+    "fig12-mass": {"axis": "granules.mass_kg", "unit": "kg",
+                   "points": {1.45: {"D": 1.8}, 2.9: {"T": 15.2, "D": 4.6}},
+                   "text": "the damping effect grows in proportion to the granule mass."},
+    "fig13-excitation": {"axis": "excitation.acceleration_m_s2", "unit": "m/s^2",
+                         "points": {0.5: {"D": 6.9}, 1.0: {"D": 4.6}, 2.0: {"D": 3.1}},
+                         "text": "the damping effect improves as the excitation decreases."},
+    "fig14-length": {"axis": "link.length_m", "unit": "m",
+                     "points": {0.2: {"T": 15.7}, 0.3: {"T": 15.2}, 0.4: {"T": 15.5}},
+                     "text": "the transmissibility is almost independent of the length."},
+    "fig15-mu2": {"axis": "granules.friction_granule", "unit": "-",
+                  "points": {0.3: {"T": 15.2, "D": 4.6}, 0.6: {"T": 14.0, "D": 5.8},
+                             0.9: {"T": 14.0, "D": 5.8}},
+                  "text": "saturated at 14.0 dB and 5.8 dB from mu2 = 0.6; lower below it "
+                          "(the 0.9 point is the paper's 'constant at 0.6 or over')."},
+    "fig16-mu1": {"axis": "granules.friction_wall", "unit": "-",
+                  "points": {0.15: {"T": 15.7, "D": 4.1}, 0.3: {"T": 15.2, "D": 4.6},
+                             0.6: {"T": 15.2, "D": 4.6}, 0.9: {"T": 15.2, "D": 4.6}},
+                  "text": "saturated at 15.2 dB and 4.6 dB from mu1 = 0.3 (the 0.6 and 0.9 "
+                          "points are the paper's 'constant at 0.3 or over')."},
+}
+FIG8_TOTAL_FORCE_N = {0.1: 8.6, 0.2: 10.2, 0.3: 11.5, 0.4: 11.8, 0.5: 12.0}
+FIG9_LINK_AMPLITUDE_UM = {0.3: 2.78, 0.4: 2.71, 0.5: 2.69}
+FIG10_FINAL_D_DB = {0.75: None, 1.45: 1.8, 2.9: 4.6}
+CENTRAL = "paper-00-central"
+# The central job's value of each swept axis (examples/scenes/paper-calibrated.json).
+PAPER_CENTRAL = {"excitation.frequency_Hz": 230, "granules.mass_kg": 2.9,
+                 "excitation.acceleration_m_s2": 1.0, "link.length_m": 0.3,
+                 "granules.friction_granule": 0.3, "granules.friction_wall": 0.3}
+# The paper's 2.9 kg is the central job's fill ratio 1.0 (docs/model.md "Mass and count").
+PAPER_FULL_MASS_KG = 2.9
+
+
+class Job:
+    def __init__(self, job, result):
+        self.identity = job["identity"]
+        self.scene = json.loads(job["scene_json"])
+        self.parameters = dict((p, v) for p, v in job["parameters"])
+        self.result = json.loads(result["result_json"]) if result else None
+        self.series = result.get("series") if result else None
+        self.wall_time_s = result["wall_time_s"] if result else None
+
+    def value(self, name):
+        return self.result.get(name) if self.result else None
+
+    def scene_value(self, path):
+        node = self.scene
+        for key in path.split("."):
+            node = node.get(key) if isinstance(node, dict) else None
+        return node
+
+    def columns(self):
+        """The stored series as columns t, z1, z2, floor, ceiling, wall."""
+        flat = self.series or []
+        return [flat[i::6] for i in range(6)]
+
+
+def load(paths):
+    by_sweep = {}
+    for path in paths:
+        sweeps, jobs, results = read_export(path)
+        for p, job in jobs:
+            name = sweeps[(p, job["sweep"])][0]
+            by_sweep.setdefault(name, {})[job["identity"]] = Job(job, results.get(job["identity"]))
+    return {name: list(jobs.values()) for name, jobs in by_sweep.items()}
+
+
+def fit_sinusoid(t, y, omega):
+    """Least-squares a cos(wt) + b sin(wt) + c; returns the amplitude sqrt(a^2 + b^2)."""
+    n = len(t)
+    c = [math.cos(omega * x) for x in t]
+    s = [math.sin(omega * x) for x in t]
+    rows = [c, s, [1.0] * n]
+    A = [[sum(p * q for p, q in zip(rows[i], rows[j])) for j in range(3)] for i in range(3)]
+    b = [sum(p * q for p, q in zip(rows[i], y)) for i in range(3)]
+    # Gaussian elimination on the 3x3 normal equations (well conditioned over whole cycles).
+    for k in range(3):
+        pivot = max(range(k, 3), key=lambda i: abs(A[i][k]))
+        A[k], A[pivot], b[k], b[pivot] = A[pivot], A[k], b[pivot], b[k]
+        for i in range(k + 1, 3):
+            f = A[i][k] / A[k][k]
+            A[i] = [x - f * y_ for x, y_ in zip(A[i], A[k])]
+            b[i] -= f * b[k]
+    x = [0.0] * 3
+    for i in (2, 1, 0):
+        x[i] = (b[i] - sum(A[i][j] * x[j] for j in range(i + 1, 3))) / A[i][i]
+    return math.hypot(x[0], x[1])
+
+
+def windowed(job, cycles, times):
+    """At each time t: |Z1|, |Z2| and the force amplitudes (floor, ceiling, wall, total) over
+    the `cycles` whole drive cycles ending at t. Returns {t: dict}; times whose window starts
+    before the excitation or has fewer than 8 samples are left out."""
+    t, z1, z2, floor, ceiling, wall = job.columns()
+    f = job.scene["excitation"]["frequency_Hz"]
+    omega = 2 * math.pi * f
+    span = cycles / f
+    out = {}
+    for end in times:
+        idx = [i for i, x in enumerate(t) if end - span < x <= end + 1e-12]
+        if len(idx) < 8 or t[idx[0]] < end - span * 1.02 or end - span < 0:
+            continue
+        tw = [t[i] for i in idx]
+        pick = lambda col: [col[i] for i in idx]
+        total = [floor[i] + ceiling[i] + wall[i] for i in idx]
+        out[end] = {"Z1": fit_sinusoid(tw, pick(z1), omega), "Z2": fit_sinusoid(tw, pick(z2), omega),
+                    "floor": fit_sinusoid(tw, pick(floor), omega),
+                    "ceiling": fit_sinusoid(tw, pick(ceiling), omega),
+                    "wall": fit_sinusoid(tw, pick(wall), omega),
+                    "total": fit_sinusoid(tw, total, omega)}
+    return out
+
+
+def fmt(v, digits=2):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return f"{v:.{digits}f}"
+
+
+# ----------------------------------------------------------------------------- plots
+
+def svg_plot(title, xlabel, ylabel, lines, points, path):
+    """Lines: [(label, [(x, y)], colour, dashed)]; points: [(label, [(x, y)], colour)]."""
+    W, H, L, R, T, B = 720, 420, 70, 170, 40, 50
+    xs = [x for _, pts, *_ in lines + points for x, _ in pts]
+    ys = [y for _, pts, *_ in lines + points for _, y in pts]
+    if not xs:
+        return
+    xlo, xhi = min(xs), max(xs)
+    ylo, yhi = min(ys + [0.0]), max(ys)
+    pad_x = (xhi - xlo) * 0.05 or 1.0
+    pad_y = (yhi - ylo) * 0.08 or 1.0
+    xlo, xhi, ylo, yhi = xlo - pad_x, xhi + pad_x, ylo - pad_y, yhi + pad_y
+    X = lambda v: L + (v - xlo) / (xhi - xlo) * (W - L - R)
+    Y = lambda v: T + (1 - (v - ylo) / (yhi - ylo)) * (H - T - B)
+    s = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" '
+         f'font-family="sans-serif" font-size="11">',
+         f'<text x="{(L + W - R) / 2}" y="20" text-anchor="middle" font-size="13">{title}</text>',
+         f'<rect x="{L}" y="{T}" width="{W - L - R}" height="{H - T - B}" fill="none" stroke="#444"/>']
+    for lo, hi, horizontal in ((xlo, xhi, True), (ylo, yhi, False)):
+        step = 10 ** math.floor(math.log10((hi - lo) / 4))
+        for m in (1, 2, 5, 10):
+            if (hi - lo) / (m * step) <= 7:
+                step *= m
+                break
+        v = math.ceil(lo / step) * step
+        while v <= hi:
+            if horizontal:
+                s.append(f'<line x1="{X(v):.1f}" y1="{H - B}" x2="{X(v):.1f}" y2="{H - B + 4}" stroke="#444"/>')
+                s.append(f'<text x="{X(v):.1f}" y="{H - B + 16}" text-anchor="middle">{v:g}</text>')
+            else:
+                s.append(f'<line x1="{L - 4}" y1="{Y(v):.1f}" x2="{L}" y2="{Y(v):.1f}" stroke="#444"/>')
+                s.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">{v:g}</text>')
+            v += step
+    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">{xlabel}</text>')
+    s.append(f'<text x="16" y="{(T + H - B) / 2}" text-anchor="middle" '
+             f'transform="rotate(-90 16 {(T + H - B) / 2})">{ylabel}</text>')
+    legend_y = T + 10
+    for label, pts, colour, dashed in lines:
+        pts = sorted(pts)
+        dash = ' stroke-dasharray="6,4"' if dashed else ""
+        s.append(f'<polyline fill="none" stroke="{colour}" stroke-width="1.8"{dash} points="' +
+                 " ".join(f"{X(x):.1f},{Y(y):.1f}" for x, y in pts) + '"/>')
+        s.append(f'<line x1="{W - R + 10}" y1="{legend_y}" x2="{W - R + 30}" y2="{legend_y}" '
+                 f'stroke="{colour}" stroke-width="1.8"{dash}/>')
+        s.append(f'<text x="{W - R + 34}" y="{legend_y + 4}">{label}</text>')
+        legend_y += 16
+    for label, pts, colour in points:
+        # Squares, so that the paper's values differ from our lines by shape, not only colour.
+        for x, y in pts:
+            s.append(f'<rect x="{X(x) - 4:.1f}" y="{Y(y) - 4:.1f}" width="8" height="8" '
+                     f'fill="none" stroke="{colour}" stroke-width="1.8"/>')
+        s.append(f'<rect x="{W - R + 16}" y="{legend_y - 4}" width="8" height="8" fill="none" '
+                 f'stroke="{colour}" stroke-width="1.8"/>')
+        s.append(f'<text x="{W - R + 34}" y="{legend_y + 4}">{label}</text>')
+        legend_y += 16
+    s.append("</svg>")
+    with open(path, "w", encoding="utf-8") as f:
+        f.write("\n".join(s) + "\n")
+
+
+# ----------------------------------------------------------------------------- tables
+
+def scatter_of(by_sweep):
+    effects = [j.value("damping_effect_dB") for j in by_sweep.get("paper-scatter", []) if j.result]
+    return (statistics.stdev(effects), len(effects)) if len(effects) > 1 else (None, len(effects))
+
+
+def planned_values(studies_dir, name, axis):
+    """The values of `axis` that the figure's sweep file asks for (examples/studies/paper/)."""
+    path = os.path.join(studies_dir, name + ".json")
+    if not os.path.exists(path):
+        return []
+    with open(path, encoding="utf-8") as f:
+        doc = json.load(f)
+    return [v for a in doc.get("axes", []) if a["path"] == axis for v in a["values"]]
+
+
+def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
+    spec = PAPER[name]
+    axis = spec["axis"]
+    jobs = list(by_sweep.get("paper-" + name, []))
+    central = [j for j in by_sweep.get(CENTRAL, []) if j.result]
+    lines = []
+    rows = {}
+    for j in jobs + central:
+        key = j.parameters.get(axis, j.scene_value(axis))
+        if key is None and axis == "granules.mass_kg":
+            key = PAPER_FULL_MASS_KG  # the central job: fill ratio 1.0 read as 2.9 kg
+        if key is not None and (key not in rows or (j.result and not rows[key].result)):
+            rows[key] = j
+    planned = set(planned_values(studies_dir, name, axis)) | {PAPER_CENTRAL[axis]}
+    for key in planned - set(rows):
+        rows[key] = None
+    missing = sum(1 for j in rows.values() if not (j and j.result))
+    lines.append(f"| {axis} ({spec['unit']}) | T ours (dB) | T paper (dB) | D ours (dB) | D paper (dB) "
+                 "| D rigid mass (dB) | D dissipative (dB) | granules (kg) | steady state |")
+    lines.append("|---|---|---|---|---|---|---|---|---|")
+    ours_T, ours_D, rigid_D, paper_T, paper_D, bare = [], [], [], [], [], []
+    for key in sorted(rows):
+        j = rows[key]
+        p = spec["points"].get(key, {})
+        if p.get("T") is not None:
+            paper_T.append((key, p["T"]))
+        if p.get("D") is not None:
+            paper_D.append((key, p["D"]))
+        if not (j and j.result):
+            lines.append(f"| {key:g} | not run | {fmt(p.get('T'), 1)} | not run | {fmt(p.get('D'), 1)} | | | | |")
+            continue
+        T, D = j.value("transmissibility_dB"), j.value("damping_effect_dB")
+        ours_T.append((key, T))
+        ours_D.append((key, D))
+        rigid_D.append((key, j.value("rigid_mass_damping_effect_dB")))
+        bare.append((key, j.value("bare_transmissibility_dB")))
+        lines.append(f"| {key:g} | {fmt(T)} | {fmt(p.get('T'), 1)} | {fmt(D)} | {fmt(p.get('D'), 1)} | "
+                     f"{fmt(j.value('rigid_mass_damping_effect_dB'))} | "
+                     f"{fmt(j.value('dissipative_damping_effect_dB'))} | {fmt(j.value('granule_mass_kg'))} | "
+                     f"{fmt(j.result['steady_state']['reached'])} |")
+    lines.append("")
+    lines.append(f"The paper: {spec['text']}")
+    if scatter[0] is not None:
+        lines.append(f"Seed-to-seed scatter of the damping effect (sweep paper-scatter, {scatter[1]} "
+                     f"packings): {scatter[0]:.2f} dB.")
+    if missing:
+        lines.append(f"**{missing} of {len(rows)} jobs not run yet** (`scripts/paper_study.sh {name}`).")
+    if ours_D or ours_T:
+        path = f"{svg_dir}/{name}.svg"
+        plot_lines = []
+        if name == "fig11-frequency" or name == "fig14-length":
+            plot_lines = [("T with granules", ours_T, "#36c", False),
+                          ("T bare (closed form)", bare, "#444", True)]
+            plot_points = [("paper T", paper_T, "#c33")]
+            ylabel = "transmissibility T (dB)"
+        else:
+            plot_lines = [("D (DEM)", ours_D, "#36c", False), ("D rigid mass", rigid_D, "#888", True)]
+            plot_points = [("paper D", paper_D, "#c33")]
+            ylabel = "damping effect D (dB)"
+        svg_plot(f"Paper {name.split('-')[0].replace('fig', 'Fig. ')}: ours and the paper's",
+                 f"{axis} ({spec['unit']})", ylabel, plot_lines, plot_points, path)
+        lines.append(f"![{name}](paper/{name}.svg)")
+    return lines
+
+
+def time_figures(by_sweep, svg_dir):
+    """Figs. 8, 9 and 10 from the series of the central job and the Fig. 10 sweep."""
+    lines = []
+    central = [j for j in by_sweep.get(CENTRAL, []) if j.result and j.series]
+    times = [round(0.05 * k, 2) for k in range(1, 11)]
+    if not central:
+        lines.append("### Figs. 8 and 9: not run yet (`scripts/paper_study.sh 00-central`)")
+        lines.append("")
+    else:
+        j = central[0]
+        w = windowed(j, 10, times)
+        lines.append("### Fig. 8: contact force amplitude over time (central job)")
+        lines.append("")
+        lines.append("| t (s) | total ours (N) | total paper (N) | floor (N) | ceiling (N) | wall (N) | floor share of the sum |")
+        lines.append("|---|---|---|---|---|---|---|")
+        for t in sorted(w):
+            v = w[t]
+            share = v["floor"] / (v["floor"] + v["ceiling"] + v["wall"]) if v["floor"] else None
+            lines.append(f"| {t:g} | {fmt(v['total'])} | {fmt(FIG8_TOTAL_FORCE_N.get(t), 1)} | {fmt(v['floor'])} | "
+                         f"{fmt(v['ceiling'])} | {fmt(v['wall'])} | {fmt(share)} |")
+        lines.append("")
+        lines.append("Amplitudes at the drive frequency, fitted over the 10 cycles ending at t.")
+        svg_plot("Paper Fig. 8: contact force amplitude", "time t (s)", "force amplitude (N)",
+                 [("total (DEM)", [(t, w[t]["total"]) for t in w], "#36c", False),
+                  ("floor (DEM)", [(t, w[t]["floor"]) for t in w], "#393", True),
+                  ("wall (DEM)", [(t, w[t]["wall"]) for t in w], "#999", True)],
+                 [("paper total", list(FIG8_TOTAL_FORCE_N.items()), "#c33")], f"{svg_dir}/fig08-force.svg")
+        lines.append("![fig08](paper/fig08-force.svg)")
+        lines.append("")
+        lines.append("### Fig. 9: link amplitude over time (central job)")
+        lines.append("")
+        lines.append("| t (s) | \\|Z1\\| ours (um) | \\|Z1\\| paper (um) | \\|Z2\\| (um) |")
+        lines.append("|---|---|---|---|")
+        for t in sorted(w):
+            lines.append(f"| {t:g} | {w[t]['Z1'] * 1e6:.3f} | {fmt(FIG9_LINK_AMPLITUDE_UM.get(t))} | "
+                         f"{w[t]['Z2'] * 1e6:.3f} |")
+        lines.append("")
+    lines.append("### Fig. 10: damping effect over time")
+    lines.append("")
+    curves = []
+    jobs = [(PAPER_FULL_MASS_KG, j) for j in central]
+    jobs += [(j.parameters.get("granules.mass_kg"), j) for j in by_sweep.get("paper-fig10-time", [])]
+    header = "| t (s) | " + " | ".join(f"D at {m:g} kg (dB)" for m, _ in jobs) + " |"
+    if not any(j.result for _, j in jobs):
+        lines.append("Not run yet (`scripts/paper_study.sh 00-central` and `fig10-time`).")
+        return lines
+    table = {}
+    for mass, j in jobs:
+        if not (j.result and j.series):
+            continue
+        w = windowed(j, 10, times)
+        bare = j.value("bare_transmissibility_dB")
+        pts = [(t, bare - 20 * math.log10(v["Z1"] / v["Z2"])) for t, v in sorted(w.items())]
+        curves.append((f"{mass:g} kg (DEM)", pts))
+        for t, d in pts:
+            table.setdefault(t, {})[mass] = d
+    lines.append(header)
+    lines.append("|---|" + "---|" * len(jobs))
+    for t in sorted(table):
+        lines.append(f"| {t:g} | " + " | ".join(fmt(table[t].get(m)) for m, _ in jobs) + " |")
+    lines.append("")
+    lines.append("The paper: the effect depends on time and saturates at about 0.5 s; at 0.5 s it is "
+                 "4.6 dB at 2.9 kg and 1.8 dB at 1.45 kg (Fig. 12's values).")
+    colours = ["#36c", "#393", "#c93"]
+    svg_plot("Paper Fig. 10: damping effect over time", "time t (s)", "damping effect D (dB)",
+             [(label, pts, colours[i % 3], False) for i, (label, pts) in enumerate(curves)],
+             [("paper at 0.5 s", [(0.5, d) for d in FIG10_FINAL_D_DB.values() if d is not None], "#c33")],
+             f"{svg_dir}/fig10-time.svg")
+    lines.append("![fig10](paper/fig10-time.svg)")
+    return lines
+
+
+def render(by_sweep, svg_dir, studies_dir):
+    scatter = scatter_of(by_sweep)
+    out = time_figures(by_sweep, svg_dir)
+    out.append("")
+    for name in PAPER:
+        out.append(f"### {name.split('-')[0].replace('fig', 'Fig. ')}: {PAPER[name]['axis']}")
+        out.append("")
+        out.extend(swept_figure(name, by_sweep, svg_dir, scatter, studies_dir))
+        out.append("")
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("exports", nargs="*")
+    parser.add_argument("--doc", help="rewrite the generated part of this markdown file")
+    parser.add_argument("--svg-dir", default="docs/paper")
+    parser.add_argument("--studies", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                          "..", "examples", "studies", "paper"),
+                        help="the folder of the paper's sweep files (what each figure asks for)")
+    args = parser.parse_args()
+    by_sweep = load(args.exports)
+    text = "\n".join(render(by_sweep, args.svg_dir, args.studies)) + "\n"
+    if not args.doc:
+        sys.stdout.write(text)
+        return
+    begin, end = "<!-- figures: begin -->", "<!-- figures: end -->"
+    with open(args.doc, encoding="utf-8") as f:
+        doc = f.read()
+    if begin not in doc or end not in doc:
+        sys.exit(f"{args.doc}: no '{begin}' ... '{end}' markers")
+    head, rest = doc.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    with open(args.doc, "w", encoding="utf-8") as f:
+        f.write(head + begin + "\n" + text + end + tail)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Runs the paper-reproduction sweeps (examples/studies/paper/, docs/paper.md), printing each
+# one's predicted cost (`granudamp plan`) before it runs, and after each sweep exports the
+# study store to examples/studies/paper/results/paper.jsonl.gz, so finished jobs can be
+# committed and a later session resumes instead of starting over.
+#   usage: scripts/paper_study.sh [--fresh] [--plan-only] FIGURE|all [STORE]
+#     FIGURE   a file name of examples/studies/paper/ without .json (00-central,
+#              fig11-frequency, ...), or all (cheapest first, docs/paper.md)
+#     STORE    the study store (default build/paper.sqlite); jobs already in it, or imported
+#              from the committed export, are reused and cost nothing
+#     --fresh  recompute from scratch: a new empty store (build/paper-fresh-<FIGURE>.sqlite),
+#              nothing imported, nothing reused; the export is left untouched
+#     --plan-only  print the predicted cost and stop
+# THREADS (default: all cores) sets the threads of the one job that runs at a time.
+set -euo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+bin=${GRANUDAMP:-$top/build/app/granudamp}
+fresh=0 plan_only=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --fresh) fresh=1; shift ;;
+    --plan-only) plan_only=1; shift ;;
+    *) break ;;
+  esac
+done
+figure=${1:?usage: scripts/paper_study.sh [--fresh] [--plan-only] FIGURE|all [STORE]}
+dir=$top/examples/studies/paper
+out=$dir/results/paper.jsonl.gz
+if [ "$figure" = all ]; then
+  # Cheapest first (docs/paper.md "What it costs"): what finishes early is committed early.
+  sweeps=()
+  for name in 00-central fig10-time fig12-mass fig13-excitation fig14-length fig16-mu1 \
+              fig15-mu2 fig11-frequency scatter; do
+    sweeps+=("$dir/$name.json")
+  done
+else
+  [ -f "$dir/$figure.json" ] || { echo "paper_study.sh: no $dir/$figure.json" >&2; exit 2; }
+  sweeps=("$dir/$figure.json")
+fi
+if [ $fresh = 1 ]; then
+  db=${2:-$top/build/paper-fresh-$figure.sqlite}
+  rm -f "$db" "$db-wal" "$db-shm"
+else
+  db=${2:-$top/build/paper.sqlite}
+  # The committed results go into the store first, so that what is done is reused.
+  [ -f "$out" ] && [ ! -f "$db" ] && "$bin" import --db "$db" "$out" >&2
+fi
+threads=${THREADS:-$(nproc)}
+for sweep in "${sweeps[@]}"; do
+  echo "== $(date -u +%H:%M:%S) $(basename "$sweep")" >&2
+  "$bin" plan "$sweep" >&2
+  [ $plan_only = 1 ] && continue
+  "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" >/dev/null ||
+    echo "   (some jobs failed; see granudamp results --db $db)" >&2
+  if [ $fresh = 0 ]; then
+    "$bin" export --db "$db" --out "${out%.jsonl.gz}.part.jsonl.gz" >&2
+    mv "${out%.jsonl.gz}.part.jsonl.gz" "$out"
+  fi
+done
+[ $plan_only = 1 ] || echo "== $(date -u +%H:%M:%S) done; redraw with: scripts/paper_figures.py $out --doc docs/paper.md --svg-dir docs/paper" >&2

@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""Tests of scripts/paper_figures.py, the redraw of docs/paper.md from exports.
+
+    tests/paper_figures_test.py GRANUDAMP_BINARY
+
+The fit and the time windows against closed forms; then a real sweep named like the
+paper's central job (a small, short version of it) run by the real binary, exported,
+and drawn: the drawn values must be the stored ones.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
+import paper_figures  # noqa: E402
+
+BINARY = None
+
+
+class FitTest(unittest.TestCase):
+    def test_the_fit_recovers_a_sinusoid_with_an_offset(self):
+        # Closed form: y = a cos(wt) + b sin(wt) + c sampled over 3 whole cycles; the
+        # least-squares amplitude is sqrt(a^2 + b^2) to rounding (1e-9 relative).
+        omega = 2 * math.pi * 230
+        t = [k * 1e-4 for k in range(131)]
+        y = [3e-6 * math.cos(omega * x) - 4e-6 * math.sin(omega * x) + 7e-6 for x in t]
+        self.assertAlmostEqual(paper_figures.fit_sinusoid(t, y, omega) / 5e-6, 1.0, delta=1e-9)
+
+    def test_windows_follow_a_growing_amplitude(self):
+        # z1 with amplitude A(t) = 1 um + 10 um/s * t; a 10-cycle window ending at t fits the
+        # mean amplitude over the window, A(t - 5 cycles), to within 1 % (the linear growth
+        # leaks little into the fundamental over whole cycles).
+        f = 230.0
+        omega = 2 * math.pi * f
+        t = [k * 1e-4 for k in range(3001)]
+        flat = []
+        for x in t:
+            flat += [x, (1e-6 + 1e-5 * x) * math.sin(omega * x), 0.5e-6 * math.sin(omega * x),
+                     2.0 * math.cos(omega * x), 0.0, 1.0 * math.cos(omega * x)]
+        job = paper_figures.Job({"identity": "x", "scene_json": json.dumps({"excitation": {"frequency_Hz": f}}),
+                                 "parameters": []},
+                                {"result_json": "{}", "series": flat, "wall_time_s": 0})
+        w = paper_figures.windowed(job, 10, [0.1, 0.2, 0.3])
+        self.assertEqual(sorted(w), [0.1, 0.2, 0.3])
+        for end, v in w.items():
+            expected = 1e-6 + 1e-5 * (end - 5 / f)
+            self.assertAlmostEqual(v["Z1"] / expected, 1.0, delta=0.01)
+            self.assertAlmostEqual(v["Z2"] / 0.5e-6, 1.0, delta=1e-6)
+            # Floor and wall in phase: the total's amplitude is their sum, 3 N.
+            self.assertAlmostEqual(v["total"], 3.0, delta=1e-6)
+        # A window reaching back before the excitation began is left out.
+        self.assertNotIn(0.02, paper_figures.windowed(job, 10, [0.02]))
+
+
+@unittest.skipIf(BINARY is None and len(sys.argv) < 2, "needs the granudamp binary")
+class ExportTest(unittest.TestCase):
+    def test_a_real_export_is_drawn_with_its_stored_values(self):
+        quick = os.path.join(HERE, "..", "examples", "scenes", "quick.json")
+        with tempfile.TemporaryDirectory() as tmp:
+            sweep = {"name": "paper-00-central", "scene": quick,
+                     "set": {"granules.mass_kg": 0.1, "numerics.duration_s": 0.06,
+                             "numerics.settle_max_s": 0.02, "numerics.steady_state_cycles": 5,
+                             "output.sample_interval_s": 1e-4}}
+            path = os.path.join(tmp, "central.json")
+            with open(path, "w") as f:
+                json.dump(sweep, f)
+            db = os.path.join(tmp, "paper.sqlite")
+            export = os.path.join(tmp, "paper.jsonl.gz")
+            subprocess.run([BINARY, "sweep", path, "--db", db, "--workers", "1", "--threads-per-job", "1"],
+                           check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            subprocess.run([BINARY, "export", "--db", db, "--out", export], check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            by_sweep = paper_figures.load([export])
+            [job] = by_sweep["paper-00-central"]
+            result = job.result
+            # The series window ending at the run's end against the engine's own fit over its
+            # last 5 cycles: the engine fits every step, the series holds every 1e-4 s, so
+            # the two fits see the same sinusoid sampled differently: 1 %.
+            end = max(job.columns()[0])
+            w = paper_figures.windowed(job, 5, [end])[end]
+            self.assertAlmostEqual(w["Z1"] / result["link_amplitude_m"], 1.0, delta=0.01)
+            svg_dir = os.path.join(tmp, "svg")
+            os.mkdir(svg_dir)
+            studies = os.path.join(HERE, "..", "examples", "studies", "paper")
+            text = "\n".join(paper_figures.render(by_sweep, svg_dir, studies))
+            # The central job is the 2.9 kg row of Fig. 12 and the 230 Hz row of Fig. 11,
+            # printed with the stored values to two decimals.
+            row = (f"| 230 | {result['transmissibility_dB']:.2f} | 15.2 | {result['damping_effect_dB']:.2f} | 4.6 |")
+            self.assertIn(row, text)
+            self.assertTrue(os.path.exists(os.path.join(svg_dir, "fig08-force.svg")))
+            # Every other point of the figures' sweep files is still missing, and said so:
+            # Fig. 11 asks for 8 frequencies (examples/studies/paper/fig11-frequency.json).
+            self.assertIn("| 170 | not run |", text)
+            self.assertIn("**7 of 8 jobs not run yet**", text)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1:
+        BINARY = sys.argv.pop(1)
+    unittest.main()
