@@ -27,6 +27,7 @@ import os
 import statistics
 import sys
 
+import accuracy_study
 from accuracy_study import read_export
 
 # The paper's reported values (docs/model.md "The paper's figures"). Keys are the swept
@@ -151,11 +152,8 @@ def windowed(job, cycles, times):
 
 
 def fmt(v, digits=2):
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    return f"{v:.{digits}f}"
+    """accuracy_study's cell format, two decimals here (dB to 0.01 is the paper's precision)."""
+    return accuracy_study.fmt(v, digits)
 
 
 # ----------------------------------------------------------------------------- plots
