@@ -17,7 +17,7 @@ using namespace granudamp;
 
 namespace {
 
-DamperScene reference_scene(const std::string& packing, long steps) {
+DamperScene reference_scene(const std::string& packing, long steps, int granules, double settle_s) {
   DamperScene s;
   s.link.model = LinkModel::prescribed;
   s.excitation.frequency_Hz = 230;
@@ -37,6 +37,16 @@ DamperScene reference_scene(const std::string& packing, long steps) {
   s.numerics.duration_s = static_cast<double>(steps) * 1e-6;
   s.numerics.steady_state_cycles = 1;
   s.numerics.skin_fraction = 0.1;
+  s.numerics.settle_max_s = settle_s;
+  if (packing.empty()) {
+    // A lattice bed of the asked count at a solid fraction of about 0.4 in the 40 mm bore.
+    const double r = 0.5 * s.granules.diameter_m;
+    const double granule_m3 = 4.0 / 3.0 * 3.141592653589793 * r * r * r;
+    const double bore_m2 =
+        3.141592653589793 * 0.25 * s.link.inner_diameter_m * s.link.inner_diameter_m;
+    s.granules.count = granules;
+    s.link.length_m = granules * granule_m3 / (0.4 * bore_m2);
+  }
   return s;
 }
 
@@ -45,18 +55,12 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-double measure(const DamperScene& s, int threads, int repeats, int& particles) {
-  std::vector<double> rates;
-  for (int k = 0; k < repeats; ++k) {
-    RunOptions o;
-    o.threads = threads;
-    const DamperResult r = run_damper(s, o);
-    rates.push_back(r.stats.particle_steps_per_s);
-    std::fprintf(stderr, "# granudamp run %d: particle_steps_per_s=%.4g\n", k + 1,
-                 r.stats.particle_steps_per_s);
-    particles = r.granule_count;
-  }
-  return median(rates);
+double run_once(const DamperScene& s, int threads, int& particles) {
+  RunOptions o;
+  o.threads = threads;
+  const DamperResult r = run_damper(s, o);
+  particles = r.granule_count;
+  return r.stats.particle_steps_per_s;
 }
 
 }  // namespace
@@ -65,31 +69,57 @@ int main(int argc, char** argv) {
   CLI::App app{"granudamp speed on the LAMMPS reference scene"};
   std::string packing;
   long steps = 10000;
-  int threads = 2, repeats = 3;
+  int threads = 2, repeats = 3, granules = 0;
+  double settle_s = 0.3;
   bool effects = false;
-  app.add_option("--packing", packing, "settled bed: LAMMPS dump 'id x y z radius'")->required();
+  auto* from_file =
+      app.add_option("--packing", packing, "settled bed: LAMMPS dump 'id x y z radius'");
+  app.add_option("--granules", granules,
+                 "instead of --packing: a lattice bed of this many granules")
+      ->excludes(from_file)
+      ->check(CLI::Range(1, 10000000));
+  app.add_option("--settle-s", settle_s,
+                 "with --granules: settling time before the timed steps (s)");
   app.add_option("--steps", steps, "time steps per run");
   app.add_option("--threads", threads, "OpenMP threads");
   app.add_option("--repeats", repeats, "runs per configuration (the median is printed)");
-  app.add_flag("--effects", effects, "also time friction off and rotation off");
+  app.add_flag("--effects", effects, "also time friction off, rotation off and no damping");
   CLI11_PARSE(app, argc, argv);
+  if (packing.empty() && granules == 0) {
+    std::fprintf(stderr, "--packing FILE or --granules N is required\n");
+    return 2;
+  }
 
-  DamperScene s = reference_scene(packing, steps);
-  int n = 0;
-  const double full = measure(s, threads, repeats, n);
-  std::printf("granudamp threads=%d particles=%d steps=%ld particle_steps_per_s=%.4g\n", threads,
-              n, steps, full);
+  struct Config {
+    const char* name;
+    DamperScene scene;
+    std::vector<double> rates;
+  };
+  const DamperScene full = reference_scene(packing, steps, granules, settle_s);
+  std::vector<Config> configs{{"granudamp", full, {}}};
   if (effects) {
-    DamperScene no_friction = s;
-    no_friction.effects.friction = false;
-    const double nf = measure(no_friction, threads, repeats, n);
-    std::printf("granudamp-friction-off threads=%d particles=%d steps=%ld particle_steps_per_s=%.4g "
-                "speedup=%.3f\n", threads, n, steps, nf, nf / full);
-    DamperScene no_rotation = s;
-    no_rotation.effects.rotation = false;
-    const double nr = measure(no_rotation, threads, repeats, n);
-    std::printf("granudamp-rotation-off threads=%d particles=%d steps=%ld particle_steps_per_s=%.4g "
-                "speedup=%.3f\n", threads, n, steps, nr, nr / full);
+    configs.push_back({"granudamp-friction-off", full, {}});
+    configs.back().scene.effects.friction = false;
+    configs.push_back({"granudamp-rotation-off", full, {}});
+    configs.back().scene.effects.rotation = false;
+    configs.push_back({"granudamp-damping-off", full, {}});
+    configs.back().scene.granules.material.restitution = 1.0;  // alpha = 0
+  }
+  int n = 0;
+  for (int k = 0; k < repeats; ++k) {
+    for (Config& c : configs) {
+      c.rates.push_back(run_once(c.scene, threads, n));
+      std::fprintf(stderr, "# %s run %d: particle_steps_per_s=%.4g\n", c.name, k + 1,
+                   c.rates.back());
+    }
+  }
+  const double base = median(configs[0].rates);
+  for (const Config& c : configs) {
+    const double rate = median(c.rates);
+    std::printf("%s threads=%d particles=%d steps=%ld particle_steps_per_s=%.4g", c.name, threads,
+                n, steps, rate);
+    if (&c != &configs[0]) std::printf(" speedup=%.3f", rate / base);
+    std::printf("\n");
   }
   return 0;
 }

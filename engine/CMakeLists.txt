@@ -1,5 +1,6 @@
 # The DEM core: Eigen and OpenMP only.
-file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/contact/*.cpp)
 add_library(granudamp_engine STATIC ${ENGINE_SOURCES})
 target_include_directories(granudamp_engine PUBLIC ${GRANUDAMP_SOURCE_DIR})
 target_link_libraries(granudamp_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)

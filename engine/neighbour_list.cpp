@@ -5,8 +5,8 @@
 
 namespace granudamp {
 
-bool NeighbourList::update(const std::vector<Vec3>& position_m,
-                           const std::vector<double>& radius_m, double skin_m) {
+bool NeighbourList::update(const std::vector<Vec3>& position_m, const std::vector<double>& radius_m,
+                           double skin_m) {
   const std::size_t n = position_m.size();
   if (valid_ && reference_position_m_.size() == n) {
     const double limit2 = 0.25 * skin_m * skin_m;
@@ -20,13 +20,14 @@ bool NeighbourList::update(const std::vector<Vec3>& position_m,
   return true;
 }
 
-void NeighbourList::build(const std::vector<Vec3>& position_m,
-                          const std::vector<double>& radius_m, double skin_m) {
+void NeighbourList::build(const std::vector<Vec3>& position_m, const std::vector<double>& radius_m,
+                          double skin_m) {
   const int n = static_cast<int>(position_m.size());
   std::swap(old_start_, start_);
   std::swap(old_neighbour_, neighbour_);
   std::swap(old_history_, history_);
-  const bool have_old = static_cast<int>(old_start_.size()) == n + 1;
+  const bool have_old = keep_history_ && static_cast<int>(old_start_.size()) == n + 1 &&
+                        old_history_.size() == old_neighbour_.size();
   start_.assign(n + 1, 0);
   neighbour_.clear();
   history_.clear();
@@ -88,13 +89,15 @@ void NeighbourList::build(const std::vector<Vec3>& position_m,
     }
     std::sort(found.begin(), found.end());
     // Carry histories over: both old and new neighbour rows are ascending, so merge.
-    int o = have_old ? old_start_[i] : 0;
-    const int o_end = have_old ? old_start_[i + 1] : 0;
-    for (int j : found) {
-      while (o < o_end && old_neighbour_[o] < j) ++o;
-      neighbour_.push_back(j);
-      history_.push_back(o < o_end && old_neighbour_[o] == j ? old_history_[o]
-                                                              : ContactHistory{});
+    neighbour_.insert(neighbour_.end(), found.begin(), found.end());
+    if (keep_history_) {
+      int o = have_old ? old_start_[i] : 0;
+      const int o_end = have_old ? old_start_[i + 1] : 0;
+      for (int j : found) {
+        while (o < o_end && old_neighbour_[o] < j) ++o;
+        history_.push_back(o < o_end && old_neighbour_[o] == j ? old_history_[o]
+                                                               : ContactHistory{});
+      }
     }
     start_[i + 1] = static_cast<int>(neighbour_.size());
   }

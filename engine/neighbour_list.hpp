@@ -5,7 +5,7 @@
 // build is linear in the particle count; contact histories are carried across builds.
 #include <vector>
 
-#include "contact_laws.hpp"
+#include "contact/friction.hpp"
 
 namespace granudamp {
 
@@ -16,6 +16,13 @@ class NeighbourList {
               double skin_m);
   // Forces a rebuild at the next update (after particles were moved by hand).
   void invalidate() { valid_ = false; }
+  // Whether a history is kept per pair (the tangential spring, contact events); without
+  // one history() stays empty. Changing it forces a rebuild.
+  void keep_history(bool keep) {
+    if (keep != keep_history_) valid_ = false;
+    keep_history_ = keep;
+  }
+  bool keeps_history() const { return keep_history_; }
 
   // CSR layout: the neighbours of i are neighbour[start[i] .. start[i+1]), ascending.
   const std::vector<int>& start() const { return start_; }
@@ -29,6 +36,7 @@ class NeighbourList {
              double skin_m);
 
   bool valid_ = false;
+  bool keep_history_ = true;
   long builds_ = 0;
   std::vector<Vec3> reference_position_m_;
   std::vector<int> start_, neighbour_;

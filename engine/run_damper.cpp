@@ -155,7 +155,7 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   w.time_s = bed.end_time_s;
   w.step = bed.steps;
   w.finalise();
-  if (bed.contacts.empty()) return;
+  if (bed.contacts.empty() || !w.keeps_history()) return;
   // The bed's contact histories, onto the neighbour list built here from the same
   // positions (the first evaluation finds it valid and keeps it).
   w.neighbours.update(w.position_m, w.radius_m, w.skin_m);
@@ -183,7 +183,7 @@ std::vector<SettledContact> active_contacts(const World& w) {
   const auto& start = w.neighbours.start();
   const auto& nb = w.neighbours.neighbour();
   const auto& hist = w.neighbours.history();
-  for (int i = 0; i + 1 < static_cast<int>(start.size()); ++i) {
+  for (int i = 0; i + 1 < static_cast<int>(start.size()) && !hist.empty(); ++i) {
     for (int k = start[i]; k < start[i + 1]; ++k) {
       if (hist[k].active)
         out.push_back({i, nb[k], hist[k].tangential_displacement_m, hist[k].overlap_m});

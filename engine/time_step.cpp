@@ -43,9 +43,10 @@ struct ContactCase {
 void bound_contact(const ContactCase& c, double speed, const Effects& effects, TimeStepBounds& b) {
   const bool rotation = effects.rotation;
   const HertzImpact impact = hertz_impact(c.E_star, c.R_star, c.m_star, speed);
-  const double k_n = 4.0 / 3.0 * c.E_star * std::sqrt(c.R_star);
+  const double k_n = Hertz::stiffness(c.E_star, std::sqrt(c.R_star));
   const double k_lin = 1.5 * k_n * std::sqrt(impact.peak_overlap_m);
-  const double k_t = 8.0 * c.G_star * std::sqrt(c.R_star * impact.peak_overlap_m);
+  const double k_t =
+      Friction::stiffness(c.G_star, std::sqrt(c.R_star), std::sqrt(impact.peak_overlap_m));
   // A sphere's contact point moves 7/2 times as far tangentially per unit impulse as its
   // centre when it can roll (1 + m r^2 / I = 7/2).
   const double inertia_factor = rotation ? 3.5 : 1.0;
@@ -56,7 +57,7 @@ void bound_contact(const ContactCase& c, double speed, const Effects& effects, T
   // the effective mass m* / inertia_factor.
   const double zeta_n = c.alpha / (2 * std::sqrt(1.5));
   const double zeta_t = c.alpha * std::sqrt(inertia_factor) / 2;
-  // Without friction there is no tangential spring (NoTangential): no tangential mode.
+  // Without friction there is no tangential spring (NoFriction): no tangential mode.
   const double bound = effects.friction ? std::min(normal_mode_step_limit_s(omega_n, zeta_n),
                                                    tangential_mode_step_limit_s(omega_t, zeta_t))
                                         : normal_mode_step_limit_s(omega_n, zeta_n);
@@ -132,7 +133,7 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
     // every granule pressing on it at the peak overlap of the expected impact (a light
     // link on a heavy bed is limited by this, not by the granules).
     const HertzImpact impact = hertz_impact(gw.E_star_Pa, r, mass, b.expected_max_speed_m_s);
-    const double k_n = 4.0 / 3.0 * gw.E_star_Pa * std::sqrt(r);
+    const double k_n = Hertz::stiffness(gw.E_star_Pa, std::sqrt(r));
     const double k_contact = 1.5 * k_n * std::sqrt(impact.peak_overlap_m);
     const double c_contact = alpha * std::sqrt(mass * k_n) * std::sqrt(std::sqrt(impact.peak_overlap_m));
     const double granules = expected_granule_count(s);

@@ -2,9 +2,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
-#include <map>
-#include <mutex>
 #include <numbers>
 #include <sstream>
 
@@ -12,8 +11,8 @@
 
 namespace granudamp {
 
-void World::add_particle(const Vec3& x, const Vec3& v, const Vec3& w, double radius,
-                         double density, int material_index) {
+void World::add_particle(const Vec3& x, const Vec3& v, const Vec3& w, double radius, double density,
+                         int material_index) {
   const double mass = density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
   position_m.push_back(x);
   velocity_m_s.push_back(v);
@@ -29,8 +28,25 @@ void World::add_particle(const Vec3& x, const Vec3& v, const Vec3& w, double rad
   material.push_back(material_index);
 }
 
+bool World::keeps_history() const {
+  return effects.friction || track_events;
+}
+
+bool World::damped() const {
+  auto any = [](const std::vector<PairConstants>& v) {
+    return std::any_of(v.begin(), v.end(), [](const PairConstants& p) { return p.alpha != 0; });
+  };
+  return any(pair) || any(wall_pair);
+}
+
+void World::allocate_history() {
+  const bool keep = keeps_history();
+  neighbours.keep_history(keep);
+  wall_history.assign(keep ? walls.size() : 0, std::vector<ContactHistory>(position_m.size()));
+}
+
 void World::finalise() {
-  wall_history.assign(walls.size(), std::vector<ContactHistory>(position_m.size()));
+  allocate_history();
   threads = std::max(1, threads);
   thread_force_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
   thread_torque_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
@@ -52,11 +68,7 @@ void World::finalise() {
 }
 
 double wall_contact_radius_m(const Wall& wall, double r_m) {
-  if (wall.shape == WallShape::plane) return r_m;
-  const double axial = r_m;                                       // 1/R' = 1/r + 0
-  const double around = 1.0 / (1.0 / r_m - 1.0 / wall.radius_m);  // 1/R'' = 1/r - 1/R
-  const double f2 = 1.0 - std::pow(std::pow(around / axial, 0.0684) - 1.0, 1.531);
-  return std::sqrt(axial * around) / (f2 * f2 * f2);
+  return wall.shape == WallShape::plane ? r_m : hertz_radius_inside_cylinder_m(r_m, wall.radius_m);
 }
 
 namespace {
@@ -109,21 +121,25 @@ void separated(World& w, ContactHistory& h, int a, int b, int wall, double overl
   h.tangential_displacement_m.setZero();
 }
 
+// The force loop, written once for every contact model. Each thread owns a contiguous
+// block of particles [begin, end) and writes their forces directly; a pair (i, j > i)
+// whose j lies past the block goes to the thread's overflow buffer, which covers
+// [end, reach). Granules are sorted along the tube axis, so the overflow is a thin slice;
+// it is added in a fixed order afterwards (bit-identical for a given thread count).
 template <class Model, bool kEvents>
 void compute_forces_impl(World& w, double dt, StepTally& tally) {
+  // A contact history is kept for the tangential spring and for timing contact events.
+  constexpr bool kHistory = Model::needs_history || kEvents;
+  constexpr bool kRotation = Model::rotation;
   const int n = w.size();
   const int threads = w.threads;
   const auto& start = w.neighbours.start();
   const auto& nb = w.neighbours.neighbour();
-  auto& hist = w.neighbours.history();
+  ContactHistory* hist = kHistory ? w.neighbours.history().data() : nullptr;
   const int nwalls = static_cast<int>(w.walls.size());
   std::vector<ThreadTally> partial(threads);
   const int M = w.material_count;
 
-  // Each thread owns a contiguous block of particles [begin, end) and writes their
-  // forces directly; a pair (i, j > i) whose j lies past the block goes to the thread's
-  // overflow buffer, which covers [end, reach). Granules are sorted along the tube axis,
-  // so the overflow is a thin slice; it is added in a fixed order afterwards.
   w.update_partition();
   const std::vector<int>& begin = w.block_begin_;
   const std::vector<int>& reach = w.block_reach_;
@@ -137,11 +153,11 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
     Vec3* t_over = w.thread_torque_[tid].data();
     for (int i = i_begin; i < i_end; ++i) {
       f[i].setZero();
-      t[i].setZero();
+      if constexpr (kRotation) t[i].setZero();
     }
     for (int i = i_end; i < i_reach; ++i) {
       f_over[i].setZero();
-      t_over[i].setZero();
+      if constexpr (kRotation) t_over[i].setZero();
     }
     ThreadTally& my = partial[tid];
     my.wall_force.assign(nwalls, Vec3::Zero());
@@ -156,6 +172,52 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
 #pragma omp for schedule(static)
       for (int i = 0; i < n; ++i) count[i] = 0;
     }
+    ContactHistory no_history;  // what the laws get where none is kept
+
+    // One touching contact, pair or wall (partner: particle index, or -1 - wall): the
+    // laws, the history, the tallies. Returns what the loop applies to the bodies.
+    auto touch = [&](int i, int partner, const PairConstants& p, ContactKinematics& c,
+                     ContactHistory& h) {
+      const ContactForce cf = evaluate_contact<Model>(p, c, h, dt);
+      if constexpr (kEvents) {
+        track_event(w, h, i, partner >= 0 ? partner : -1, partner >= 0 ? -1 : -1 - partner,
+                    c.overlap_m, cf.normal_force_N, dt);
+      }
+      if constexpr (kHistory) {
+        h.overlap_m = c.overlap_m;
+        h.active = true;
+      }
+      my.normal += cf.dissipated_normal_J;
+      my.friction += cf.dissipated_friction_J;
+      my.rolling += cf.dissipated_rolling_J;
+      const double ratio = c.overlap_m / std::min(c.arm_a_m, partner >= 0 ? c.arm_b_m : c.arm_a_m);
+      if (ratio > my.worst_ratio) {
+        my.worst_ratio = ratio;
+        my.worst_particle = i;
+        my.worst_partner = partner;
+        my.worst_speed = c.relative_velocity_m_s.norm();
+      }
+      f[i] += cf.force_on_a_N;
+      if constexpr (kRotation) t[i] += cf.torque_on_a_Nm;
+      if (count) {
+#pragma omp atomic
+        ++count[i];
+        if (partner >= 0) {
+#pragma omp atomic
+          ++count[partner];
+        }
+      }
+      return cf;
+    };
+    // A contact that does not touch this step.
+    auto apart = [&](int i, int partner, double overlap, ContactHistory& h) {
+      if constexpr (kEvents) {
+        separated(w, h, i, partner >= 0 ? partner : -1, partner >= 0 ? -1 : -1 - partner, overlap,
+                  dt);
+      } else if constexpr (kHistory) {
+        if (h.active) h = ContactHistory{};
+      }
+    };
 
 #pragma omp barrier
     for (int i = i_begin; i < i_end; ++i) {
@@ -163,16 +225,12 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       const double ri = r[i];
       for (int k = start[i]; k < start[i + 1]; ++k) {
         const int j = nb[k];
-        ContactHistory& h = hist[k];
+        ContactHistory& h = kHistory ? hist[k] : no_history;
         const Vec3 d = x[j] - xi;
         const double dist2 = d.squaredNorm();
         const double rsum = ri + r[j];
         if (dist2 >= rsum * rsum) {
-          if constexpr (kEvents) {
-            separated(w, h, i, j, -1, rsum - std::sqrt(dist2), dt);
-          } else if (h.active) {
-            h = ContactHistory{};
-          }
+          apart(i, j, kEvents ? rsum - std::sqrt(dist2) : 0.0, h);
           continue;
         }
         const double dist = std::sqrt(dist2);
@@ -182,115 +240,56 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         c.arm_a_m = ri;
         c.arm_b_m = r[j];
         c.relative_velocity_m_s = v[i] - v[j];
-        if constexpr (Model::needs_rotation) {
+        if constexpr (kRotation) {
           c.relative_velocity_m_s += (ri * om[i] + r[j] * om[j]).cross(c.normal);
           c.relative_angular_velocity_rad_s = om[i] - om[j];
         }
         if constexpr (Model::rolling::enabled)
           c.inv_inertia_sum = w.inv_inertia[i] + w.inv_inertia[j];
+        ContactScale own;
         if (w.uniform_particles) {
-          w.uniform_pair_scale.apply(c);
+          c.scale = &w.uniform_pair_scale;
         } else {
-          ContactScale::of(ri * r[j] / rsum, m[i] * m[j] / (m[i] + m[j])).apply(c);
+          own = ContactScale::of(ri * r[j] / rsum, m[i] * m[j] / (m[i] + m[j]));
+          c.scale = &own;
         }
-        const ContactForce cf =
-            evaluate_contact<Model>(w.pair[mat[i] * M + mat[j]], c, h, dt);
-        if constexpr (kEvents) track_event(w, h, i, j, -1, c.overlap_m, cf.normal_force_N, dt);
-        h.overlap_m = c.overlap_m;
-        h.active = true;
-        f[i] += cf.force_on_a_N;
-        t[i] += cf.torque_on_a_Nm;
-        if (j < i_end) {
-          f[j] -= cf.force_on_a_N;
-          t[j] += cf.torque_on_b_Nm;
-        } else {
-          f_over[j] -= cf.force_on_a_N;
-          t_over[j] += cf.torque_on_b_Nm;
-        }
-        my.normal += cf.dissipated_normal_J;
-        my.friction += cf.dissipated_friction_J;
-        my.rolling += cf.dissipated_rolling_J;
-        const double ratio = c.overlap_m / std::min(ri, r[j]);
-        if (ratio > my.worst_ratio) {
-          my.worst_ratio = ratio;
-          my.worst_particle = i;
-          my.worst_partner = j;
-          my.worst_speed = c.relative_velocity_m_s.norm();
-        }
-        if (count) {
-#pragma omp atomic
-          ++count[i];
-#pragma omp atomic
-          ++count[j];
-        }
+        const ContactForce cf = touch(i, j, w.pair[mat[i] * M + mat[j]], c, h);
+        Vec3* fj = j < i_end ? f : f_over;
+        fj[j] -= cf.force_on_a_N;
+        if constexpr (kRotation) (j < i_end ? t : t_over)[j] += cf.torque_on_b_Nm;
       }
       for (int wi = 0; wi < nwalls; ++wi) {
         const Wall& wall = w.walls[wi];
-        ContactHistory& h = w.wall_history[wi][i];
-        ContactKinematics c;
-        double overlap;
-        if (wall.shape == WallShape::plane) {
-          Vec3 p = wall.point_m;
-          if (wall.moves_with_link) p.z() += w.link_z_m;
-          const double gap = (xi - p).dot(wall.normal);
-          overlap = ri - gap;
-          c.normal = -wall.normal;
-        } else {
-          const Vec3 rel = xi - wall.point_m;
-          const Vec3 radial = rel - rel.dot(wall.normal) * wall.normal;
-          const double rho2 = radial.squaredNorm();
-          const double free_radius = wall.radius_m - ri;
-          if (rho2 <= free_radius * free_radius && !h.active && !kEvents) continue;
-          const double rho = std::sqrt(rho2);
-          overlap = rho + ri - wall.radius_m;
-          c.normal = rho > 0 ? Vec3(radial / rho) : Vec3::UnitX();
-        }
-        if (overlap <= 0) {
-          if constexpr (kEvents) {
-            separated(w, h, i, -1, wi, overlap, dt);
-          } else if (h.active) {
-            h = ContactHistory{};
-          }
+        ContactHistory& h = kHistory ? w.wall_history[wi][i] : no_history;
+        const bool exact_gap = kEvents || (kHistory && h.active);
+        const WallGap gap = wall_gap(wall, xi, ri, w.link_z_m, exact_gap);
+        if (gap.overlap_m <= 0) {
+          apart(i, -1 - wi, gap.overlap_m, h);
           continue;
         }
-        c.overlap_m = overlap;
+        ContactKinematics c;
+        c.normal = gap.normal;
+        c.overlap_m = gap.overlap_m;
         c.arm_a_m = ri;
         c.arm_b_m = 0;
-        c.relative_velocity_m_s = v[i] - w.wall_velocity(wall);
-        if constexpr (Model::needs_rotation) {
+        const Vec3 wall_velocity = w.wall_velocity(wall);
+        c.relative_velocity_m_s = v[i] - wall_velocity;
+        if constexpr (kRotation) {
           c.relative_velocity_m_s += (ri * om[i]).cross(c.normal);
           c.relative_angular_velocity_rad_s = om[i];
         }
         if constexpr (Model::rolling::enabled) c.inv_inertia_sum = w.inv_inertia[i];
         // The bore: Hertz's non-conformal contact with both principal curvatures.
+        ContactScale own;
         if (w.uniform_particles) {
-          w.uniform_wall_scale[wi].apply(c);
+          c.scale = &w.uniform_wall_scale[wi];
         } else {
-          ContactScale::of(wall_contact_radius_m(wall, ri), m[i]).apply(c);
+          own = ContactScale::of(wall_contact_radius_m(wall, ri), m[i]);
+          c.scale = &own;
         }
-        const ContactForce cf =
-            evaluate_contact<Model>(w.wall_pair[wi * M + mat[i]], c, h, dt);
-        if constexpr (kEvents) track_event(w, h, i, -1, wi, overlap, cf.normal_force_N, dt);
-        h.overlap_m = overlap;
-        h.active = true;
-        f[i] += cf.force_on_a_N;
-        t[i] += cf.torque_on_a_Nm;
+        const ContactForce cf = touch(i, -1 - wi, w.wall_pair[wi * M + mat[i]], c, h);
         my.wall_force[wi] -= cf.force_on_a_N;
-        my.link_work += cf.force_on_a_N.dot(w.wall_velocity(wall)) * dt;
-        my.normal += cf.dissipated_normal_J;
-        my.friction += cf.dissipated_friction_J;
-        my.rolling += cf.dissipated_rolling_J;
-        const double ratio = overlap / ri;
-        if (ratio > my.worst_ratio) {
-          my.worst_ratio = ratio;
-          my.worst_particle = i;
-          my.worst_partner = -1 - wi;
-          my.worst_speed = c.relative_velocity_m_s.norm();
-        }
-        if (count) {
-#pragma omp atomic
-          ++count[i];
-        }
+        my.link_work += cf.force_on_a_N.dot(wall_velocity) * dt;
       }
     }
 
@@ -300,7 +299,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       const int lo = std::max(i_begin, begin[k + 1]), hi = std::min(i_end, reach[k]);
       for (int i = lo; i < hi; ++i) {
         f[i] += w.thread_force_[k][i];
-        t[i] += w.thread_torque_[k][i];
+        if constexpr (kRotation) t[i] += w.thread_torque_[k][i];
       }
     }
   }
@@ -323,24 +322,31 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
 
 using ForceFunction = void (*)(World&, double, StepTally&);
 
-template <class Damping, bool kEvents>
-ForceFunction pick_tangential(const Effects& e) {
-  if (e.friction && e.rolling_resistance)
-    return compute_forces_impl<ContactModel<Damping, MindlinTangential, ConstantTorqueRolling>,
+// The short list of instantiations a runtime scene chooses from: one per set of laws it
+// enables. Rolling resistance needs spins; spins matter only to a law with a torque.
+template <class DampingLaw, bool kEvents>
+ForceFunction pick_laws(const Effects& e) {
+  if (e.friction && e.rotation && e.rolling_resistance)
+    return compute_forces_impl<ContactModel<DampingLaw, Friction, RollingResistance, true>,
+                               kEvents>;
+  if (e.friction && e.rotation)
+    return compute_forces_impl<ContactModel<DampingLaw, Friction, NoRollingResistance, true>,
                                kEvents>;
   if (e.friction)
-    return compute_forces_impl<ContactModel<Damping, MindlinTangential, NoRolling>, kEvents>;
-  if (e.rolling_resistance)
-    return compute_forces_impl<ContactModel<Damping, NoTangential, ConstantTorqueRolling>,
+    return compute_forces_impl<ContactModel<DampingLaw, Friction, NoRollingResistance, false>,
                                kEvents>;
-  return compute_forces_impl<ContactModel<Damping, NoTangential, NoRolling>, kEvents>;
+  if (e.rotation && e.rolling_resistance)
+    return compute_forces_impl<ContactModel<DampingLaw, NoFriction, RollingResistance, true>,
+                               kEvents>;
+  return compute_forces_impl<ContactModel<DampingLaw, NoFriction, NoRollingResistance, false>,
+                             kEvents>;
 }
 
-// The short list of instantiations a runtime scene chooses from.
 template <bool kEvents>
 ForceFunction pick_model(const World& w) {
-  return w.normal_tension == NormalTension::clip ? pick_tangential<TsujiDamping<true>, kEvents>(w.effects)
-                                                 : pick_tangential<TsujiDamping<false>, kEvents>(w.effects);
+  if (!w.damped()) return pick_laws<NoDamping, kEvents>(w.effects);
+  return w.normal_tension == NormalTension::clip ? pick_laws<Damping<true>, kEvents>(w.effects)
+                                                 : pick_laws<Damping<false>, kEvents>(w.effects);
 }
 
 std::string describe_partner(const World& w, int partner) {
@@ -375,6 +381,11 @@ void World::update_partition() {
 
 void World::compute_forces(double dt_s, StepTally& tally) {
   if (track_events) threads = 1;  // the event log is written in order
+  if (keeps_history() != neighbours.keeps_history()) {
+    // effects or event tracking changed after finalise(): histories start afresh.
+    allocate_history();
+    neighbours.update(position_m, radius_m, skin_m);
+  }
   const ForceFunction fn = track_events ? pick_model<true>(*this) : pick_model<false>(*this);
   fn(*this, dt_s, tally);
   if (tally.worst_overlap_ratio > max_overlap_fraction || !std::isfinite(tally.link_work_J)) {
@@ -417,131 +428,33 @@ double World::elastic_energy_J() const {
   double e = 0;
   const auto& start = neighbours.start();
   const auto& nb = neighbours.neighbour();
-  const auto& hist = neighbours.history();
+  const bool history = effects.friction && neighbours.keeps_history();
+  const ContactHistory* hist = history ? neighbours.history().data() : nullptr;
   const int M = material_count;
-  auto add = [&](const PairConstants& p, double R_star, double overlap, const ContactHistory& h) {
-    const double k_n = HertzNormal::stiffness(p, R_star);
-    e += HertzNormal::energy_J(k_n, overlap);
-    if (effects.friction) {
-      const double k_t = 8.0 * p.G_star_Pa * std::sqrt(R_star * overlap);
-      e += 0.5 * k_t * h.tangential_displacement_m.squaredNorm();
-    }
-  };
   for (int i = 0; i < size() && !start.empty(); ++i) {
     for (int k = start[i]; k < start[i + 1]; ++k) {
       const int j = nb[k];
-      if (!hist[k].active) continue;
+      if (history && !hist[k].active) continue;
       const double overlap = radius_m[i] + radius_m[j] - (position_m[j] - position_m[i]).norm();
       if (overlap <= 0) continue;
-      add(pair[material[i] * M + material[j]], radius_m[i] * radius_m[j] / (radius_m[i] + radius_m[j]),
-          overlap, hist[k]);
+      const double R_star = radius_m[i] * radius_m[j] / (radius_m[i] + radius_m[j]);
+      e += contact_energy_J(pair[material[i] * M + material[j]], std::sqrt(R_star), overlap,
+                            history ? &hist[k] : nullptr);
     }
   }
+  const bool wall_history_kept = effects.friction && wall_history.size() == walls.size();
   for (std::size_t wi = 0; wi < walls.size(); ++wi) {
     for (int i = 0; i < size(); ++i) {
-      const ContactHistory& h = wall_history[wi][i];
-      if (!h.active) continue;
-      add(wall_pair[wi * M + material[i]], wall_contact_radius_m(walls[wi], radius_m[i]),
-          h.overlap_m, h);
+      const ContactHistory* h = wall_history_kept ? &wall_history[wi][i] : nullptr;
+      if (h && !h->active) continue;
+      const double overlap =
+          wall_gap(walls[wi], position_m[i], radius_m[i], link_z_m, false).overlap_m;
+      if (overlap <= 0) continue;
+      e += contact_energy_J(wall_pair[wi * M + material[i]],
+                            std::sqrt(wall_contact_radius_m(walls[wi], radius_m[i])), overlap, h);
     }
   }
   return e;
-}
-
-PairConstants make_pair_constants(double E1, double nu1, double E2, double nu2, double alpha,
-                                  double friction, double rolling_friction) {
-  PairConstants p;
-  p.E_star_Pa = 1.0 / ((1 - nu1 * nu1) / E1 + (1 - nu2 * nu2) / E2);
-  p.G_star_Pa = 1.0 / (2 * (2 - nu1) * (1 + nu1) / E1 + 2 * (2 - nu2) * (1 + nu2) / E2);
-  p.alpha = alpha;
-  p.friction = friction;
-  p.rolling_friction = rolling_friction;
-  p.sqrt_normal_coefficient = std::sqrt(4.0 / 3.0 * p.E_star_Pa);
-  p.tangential_damping_ratio = std::sqrt(8.0 * p.G_star_Pa / (4.0 / 3.0 * p.E_star_Pa));
-  return p;
-}
-
-double restitution_for_alpha(double alpha, NormalTension tension) {
-  // Dimensionless impact (overlap x in units of (m* v^2/k_n)^(2/5), time in units of
-  // that over v): x'' = -x^1.5 - alpha x^0.25 x', x(0) = 0, x'(0) = 1. RK4 with steps
-  // graded towards tau = 0, where x^0.25 is singular in its derivative; the run ends
-  // when the overlap closes (allow) or when the clipped force vanishes (clip: once zero
-  // it cannot recover, so the separation speed is then final).
-  const bool clip = tension == NormalTension::clip;
-  auto accel = [&](double x, double u) {
-    if (x <= 0) return 0.0;
-    const double f = x * std::sqrt(x) + alpha * std::sqrt(std::sqrt(x)) * u;
-    return clip ? -std::max(f, 0.0) : -f;
-  };
-  // Series start: x ~ tau, u ~ 1 - (4/5) alpha tau^(5/4) for tau << 1.
-  double tau = 1e-10;
-  double x = tau - alpha * (16.0 / 45.0) * std::pow(tau, 2.25);
-  double u = 1 - 0.8 * alpha * std::pow(tau, 1.25);
-  const double h_max = 1e-4;
-  while (tau < 1e4) {
-    const double h = std::min(h_max, 0.02 * tau);
-    const double k1x = u, k1u = accel(x, u);
-    const double k2x = u + 0.5 * h * k1u, k2u = accel(x + 0.5 * h * k1x, u + 0.5 * h * k1u);
-    const double k3x = u + 0.5 * h * k2u, k3u = accel(x + 0.5 * h * k2x, u + 0.5 * h * k2u);
-    const double k4x = u + h * k3u, k4u = accel(x + h * k3x, u + h * k3u);
-    const double xn = x + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
-    const double un = u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u);
-    tau += h;
-    if (xn <= 0) {
-      // Interpolate the speed at the instant the overlap closed.
-      const double frac = x / (x - xn);
-      return std::max(0.0, -(u + frac * (un - u)));
-    }
-    if (clip && un < 0) {
-      const double f = xn * std::sqrt(xn) + alpha * std::sqrt(std::sqrt(xn)) * un;
-      if (f <= 0) {
-        const double f0 = x * std::sqrt(x) + alpha * std::sqrt(std::sqrt(x)) * u;
-        const double frac = f0 > 0 ? f0 / (f0 - f) : 1.0;
-        return -(u + frac * (un - u));
-      }
-    }
-    x = xn;
-    u = un;
-  }
-  return 0.0;  // the overlap never closes: fully plastic
-}
-
-double alpha_for_restitution(double restitution, NormalTension tension) {
-  if (restitution >= 1.0) return 0.0;
-  // Each answer costs some 60 impact integrations, and a run asks for the same few
-  // several times (time-step bounds, each phase's world): remember them.
-  static std::mutex mutex;
-  static std::map<std::pair<double, NormalTension>, double> known;
-  {
-    const std::lock_guard lock(mutex);
-    if (const auto it = known.find({restitution, tension}); it != known.end()) return it->second;
-  }
-  // restitution_for_alpha decreases monotonically in alpha: bisect.
-  double lo = 0, hi = 1;
-  while (restitution_for_alpha(hi, tension) > restitution && hi < 1e3) hi *= 2;
-  for (int it = 0; it < 60; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (restitution_for_alpha(mid, tension) > restitution ? lo : hi) = mid;
-  }
-  const double alpha = 0.5 * (lo + hi);
-  const std::lock_guard lock(mutex);
-  known.emplace(std::make_pair(restitution, tension), alpha);
-  return alpha;
-}
-
-HertzImpact hertz_impact(double E_star_Pa, double R_star_m, double m_star_kg, double speed_m_s) {
-  // Johnson, Contact Mechanics, sec. 11.4: delta_max = (15 m* v^2 / (16 E* sqrt R*))^(2/5),
-  // duration = 2 (delta_max / v) * integral_0^1 (1 - x^(5/2))^(-1/2) dx.
-  const double delta =
-      std::pow(15.0 * m_star_kg * speed_m_s * speed_m_s / (16.0 * E_star_Pa * std::sqrt(R_star_m)),
-               0.4);
-  const double integral =
-      0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);  // B(2/5, 1/2) / (5/2)
-  HertzImpact out;
-  out.peak_overlap_m = delta;
-  out.peak_force_N = 4.0 / 3.0 * E_star_Pa * std::sqrt(R_star_m) * delta * std::sqrt(delta);
-  out.duration_s = 2.0 * delta / speed_m_s * integral;
-  return out;
 }
 
 }  // namespace granudamp

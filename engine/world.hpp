@@ -1,11 +1,13 @@
 #pragma once
 // The DEM state and its time stepper, shared by damper and particle scenes (internal to
 // the engine). Walls may move axially with the link; everything else is the same.
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "contact_laws.hpp"
+#include "contact/contact.hpp"
+#include "contact/restitution.hpp"
 #include "neighbour_list.hpp"
 #include "result.hpp"
 #include "scene.hpp"
@@ -25,11 +27,32 @@ struct Wall {
 };
 
 // Effective radius R* of a granule of radius r touching a wall (docs/contact-laws.md
-// "Bore"): r for a plane; inside a cylinder of radius R the relative curvatures are 1/r
-// along the axis and 1/r - 1/R around it, and Hertz's non-conformal contact gives
-// R* = sqrt(R' R'') / F2^3 with Johnson's (Greenwood's) approximation of the ellipticity
-// factor of the approach, F2 = 1 - ((R''/R')^0.0684 - 1)^1.531.
+// "The bore"): r for a plane, hertz_radius_inside_cylinder_m inside the bore.
 double wall_contact_radius_m(const Wall& wall, double r_m);
+
+// Overlap of a granule of radius r at x with a wall, moving walls displaced by link_z
+// (positive: touching), and the contact normal from the granule towards the wall. The
+// force loop and the energy bookkeeping both measure a wall contact with this. A granule
+// clear of the bore costs no root unless exact_gap asks for the gap's size (event timing).
+struct WallGap {
+  double overlap_m;
+  Vec3 normal;
+};
+[[gnu::always_inline]] inline WallGap wall_gap(const Wall& wall, const Vec3& x_m, double r_m,
+                                               double link_z_m, bool exact_gap) {
+  if (wall.shape == WallShape::plane) {
+    Vec3 p = wall.point_m;
+    if (wall.moves_with_link) p.z() += link_z_m;
+    return {r_m - (x_m - p).dot(wall.normal), -wall.normal};
+  }
+  const Vec3 rel = x_m - wall.point_m;
+  const Vec3 radial = rel - rel.dot(wall.normal) * wall.normal;
+  const double rho2 = radial.squaredNorm();
+  const double free_radius = wall.radius_m - r_m;
+  if (rho2 <= free_radius * free_radius && !exact_gap) return {-1.0, Vec3::UnitX()};
+  const double rho = std::sqrt(rho2);
+  return {rho + r_m - wall.radius_m, rho > 0 ? Vec3(radial / rho) : Vec3::UnitX()};
+}
 
 // Elastic constants of a wall material; pair constants come from World::wall_pair.
 struct WallMaterial {
@@ -43,7 +66,7 @@ struct StepTally {
   std::vector<Vec3> wall_force_N;  // force the particles exert on each wall
   double worst_overlap_ratio = 0;  // overlap / radius
   int worst_particle = -1;
-  int worst_partner = -1;   // particle index, or -1 - wall for a wall
+  int worst_partner = -1;  // particle index, or -1 - wall for a wall
   double worst_speed_m_s = 0;
 };
 
@@ -59,7 +82,7 @@ struct World {
 
   std::vector<Wall> walls;
   std::vector<WallMaterial> wall_materials;
-  std::vector<PairConstants> wall_pair;  // [wall * material_count + m]
+  std::vector<PairConstants> wall_pair;                   // [wall * material_count + m]
   std::vector<std::vector<ContactHistory>> wall_history;  // [wall][particle]
 
   // Link (moving walls): axial displacement and velocity at force time.
@@ -84,10 +107,15 @@ struct World {
   std::vector<int> contact_count;
 
   int size() const { return static_cast<int>(position_m.size()); }
-  void add_particle(const Vec3& x, const Vec3& v, const Vec3& w, double radius,
-                    double density, int material_index);
+  void add_particle(const Vec3& x, const Vec3& v, const Vec3& w, double radius, double density,
+                    int material_index);
   // Prepares per-wall histories and thread buffers; call after adding walls/particles.
   void finalise();
+  // Contact histories are stored for the tangential spring and for contact events only.
+  bool keeps_history() const;
+  // Some pair has a damping constant: otherwise no damping term is computed.
+  bool damped() const;
+  void allocate_history();
   Vec3 wall_velocity(const Wall& w) const {
     return w.moves_with_link ? Vec3(0, 0, link_v_m_s) : Vec3::Zero();
   }
@@ -112,23 +140,5 @@ struct World {
   std::vector<int> block_begin_, block_reach_;
   long partition_builds_ = -1;
 };
-
-// Pair constants from two materials (docs/model.md "Contacts": combined elastic constants).
-PairConstants make_pair_constants(double E1_Pa, double nu1, double E2_Pa, double nu2,
-                                  double alpha, double friction, double rolling_friction);
-
-// Tsuji alpha giving restitution e in a two-body impact (docs/model.md "Contacts"):
-// closed form when tension is allowed, solved numerically when the force is clipped.
-double alpha_for_restitution(double restitution, NormalTension tension);
-// Restitution of a two-body impact with Tsuji constant alpha, from the dimensionless
-// impact equation x'' = -x^1.5 - alpha x^0.25 x' (independent of speed and material).
-double restitution_for_alpha(double alpha, NormalTension tension);
-
-// Hertz impact of two bodies (closed form): contact duration, peak overlap and force.
-struct HertzImpact {
-  double duration_s, peak_overlap_m, peak_force_N;
-};
-HertzImpact hertz_impact(double E_star_Pa, double R_star_m, double m_star_kg,
-                         double speed_m_s);
 
 }  // namespace granudamp
