@@ -177,7 +177,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
     // One touching contact, pair or wall (partner: particle index, or -1 - wall): the
     // laws, the history, the tallies. Returns what the loop applies to the bodies.
     auto touch = [&](int i, int partner, const PairConstants& p, ContactKinematics& c,
-                     ContactHistory& h) {
+                     ContactHistory& h) __attribute__((always_inline)) {
       const ContactForce cf = evaluate_contact<Model>(p, c, h, dt);
       if constexpr (kEvents) {
         track_event(w, h, i, partner >= 0 ? partner : -1, partner >= 0 ? -1 : -1 - partner,
@@ -210,7 +210,8 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       return cf;
     };
     // A contact that does not touch this step.
-    auto apart = [&](int i, int partner, double overlap, ContactHistory& h) {
+    auto apart = [&](int i, int partner, double overlap, ContactHistory& h)
+        __attribute__((always_inline)) {
       if constexpr (kEvents) {
         separated(w, h, i, partner >= 0 ? partner : -1, partner >= 0 ? -1 : -1 - partner, overlap,
                   dt);

@@ -131,7 +131,7 @@ struct World {
   // Monodisperse beds (all granules alike) share one contact scale per wall and for
   // pairs; set by finalise().
   bool uniform_particles = false;
-  ContactScale uniform_pair_scale;
+  ContactScale uniform_pair_scale{};
   std::vector<ContactScale> uniform_wall_scale;
 
   // Thread blocks of the force loop (see compute_forces_impl).

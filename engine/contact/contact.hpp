@@ -51,8 +51,9 @@ struct ContactForce {
 
 // Effective radius and mass of a contact with their roots (computed once per radius pair
 // where the bed is monodisperse).
+// No default values: the force loop makes one per contact only in polydisperse beds.
 struct ContactScale {
-  double R_star_m = 0, m_star_kg = 0, sqrt_R_star = 0, quarter_R_star = 0, sqrt_m_star = 0;
+  double R_star_m, m_star_kg, sqrt_R_star, quarter_R_star, sqrt_m_star;
   static ContactScale of(double R_star_m, double m_star_kg) {
     ContactScale s;
     s.R_star_m = R_star_m;
