@@ -9,3 +9,8 @@ if(TARGET api_bench)
   target_link_libraries(api_bench PRIVATE granudamp_server PkgConfig::HTTPLIB
                         nlohmann_json::nlohmann_json)
 endif()
+# The cost model bench reads examples/scenes/quick.json by default.
+if(TARGET cost_model_bench)
+  target_compile_definitions(cost_model_bench PRIVATE
+                             GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}")
+endif()

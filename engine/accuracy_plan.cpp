@@ -23,10 +23,16 @@ double granules_of(const DamperScene& s) {
 // Settle (at most settle_max_s) and excitation, both at the plan's step.
 void add_cost(const DamperScene& scene, AccuracyPlan& p) {
   p.steps = p.granules > 0 ? (scene.numerics.settle_max_s + p.duration_s) / p.time_step_s : 0;
-  p.predicted_cpu_s = p.granules * p.steps / cost_model_particle_steps_per_s();
+  p.predicted_cpu_s = predicted_cpu_s(p.granules, p.steps);
 }
 
 }  // namespace
+
+double predicted_cpu_s(double granules, double steps) {
+  if (!(granules > 0)) return 0;  // no granules: the closed form, no DEM
+  const CostModel& m = cost_model();
+  return steps * (m.seconds_per_step + granules / m.particle_steps_per_s);
+}
 
 AccuracyPlan cost_as_given(const DamperScene& scene) {
   AccuracyPlan p;

@@ -29,9 +29,17 @@ struct MeasuredSetting {
 // The settings the planner chooses from, cheapest last is not assumed: it costs each.
 const std::vector<MeasuredSetting>& measured_settings();
 
-// Particle-steps per second of one core on the study's machine: the median of the study
-// jobs' particle_steps_per_s (docs/accuracy.md "Cost model").
-double cost_model_particle_steps_per_s();
+// CPU seconds of one core for a run: steps x (seconds_per_step + granules /
+// particle_steps_per_s), fitted to CPU times measured by bench/cost_model_bench
+// (docs/accuracy.md "Cost model"; engine/cost_model.cpp, written by
+// scripts/make_cost_model.sh).
+struct CostModel {
+  double particle_steps_per_s;
+  double seconds_per_step;
+  const char* origin;  // the bench, the date and the machine that measured it
+};
+const CostModel& cost_model();
+double predicted_cpu_s(double granules, double steps);
 
 struct AccuracyPlan {
   std::string setting;   // MeasuredSetting::name, or "as given" (cost_as_given)

@@ -95,14 +95,198 @@ std::vector<Sphere> random_sites(const LinkSpec& link, double d, std::uint64_t s
   return out;
 }
 
+// A uniform grid of cells one contact distance wide over the bore, rebuilt on demand, so
+// that each sphere is compared with those of its own and the 26 neighbouring cells only.
+class CellGrid {
+ public:
+  CellGrid(const LinkSpec& link, double cell_m)
+      : R_(0.5 * link.inner_diameter_m),
+        cell_(cell_m),
+        nx_(static_cast<int>(std::ceil(2 * R_ / cell_m)) + 1),
+        nz_(static_cast<int>(std::ceil(link.length_m / cell_m)) + 1),
+        cells_(static_cast<std::size_t>(nx_) * nx_ * nz_) {}
+
+  void rebuild(const std::vector<Vec3>& centres) {
+    for (std::vector<int>& c : cells_) c.clear();
+    for (std::size_t i = 0; i < centres.size(); ++i) cells_[index(centres[i])].push_back(int(i));
+  }
+  void add(const std::vector<Vec3>& centres) {
+    cells_[index(centres.back())].push_back(int(centres.size() - 1));
+  }
+
+  // Calls f(j) for every sphere j in the cells around c.
+  template <class F>
+  void near(const Vec3& c, F&& f) const {
+    int ix, iy, iz;
+    cell_of(c, ix, iy, iz);
+    for (int z = std::max(0, iz - 1); z <= std::min(nz_ - 1, iz + 1); ++z)
+      for (int y = std::max(0, iy - 1); y <= std::min(nx_ - 1, iy + 1); ++y)
+        for (int x = std::max(0, ix - 1); x <= std::min(nx_ - 1, ix + 1); ++x)
+          for (int j : cells_[(static_cast<std::size_t>(z) * nx_ + y) * nx_ + x]) f(j);
+  }
+
+ private:
+  void cell_of(const Vec3& c, int& ix, int& iy, int& iz) const {
+    ix = std::clamp(static_cast<int>((c.x() + R_) / cell_), 0, nx_ - 1);
+    iy = std::clamp(static_cast<int>((c.y() + R_) / cell_), 0, nx_ - 1);
+    iz = std::clamp(static_cast<int>(c.z() / cell_), 0, nz_ - 1);
+  }
+  std::size_t index(const Vec3& c) const {
+    int ix, iy, iz;
+    cell_of(c, ix, iy, iz);
+    return (static_cast<std::size_t>(iz) * nx_ + iy) * nx_ + ix;
+  }
+  double R_, cell_;
+  int nx_, nz_;
+  std::vector<std::vector<int>> cells_;
+};
+
+// The nearest point to c where a sphere of radius r keeps `clearance` from the bore's wall
+// and end faces.
+Vec3 into_bore(Vec3 c, double r, const LinkSpec& link, double clearance) {
+  const double room = 0.5 * link.inner_diameter_m - r - clearance;
+  const double radial = std::hypot(c.x(), c.y());
+  if (radial > room) {
+    c.x() *= room / radial;
+    c.y() *= room / radial;
+  }
+  c.z() = std::clamp(c.z(), r + clearance, link.length_m - r - clearance);
+  return c;
+}
+
+// One Gauss-Seidel sweep that pushes every pair closer than `distance` apart along their
+// line of centres, each by half the shortfall, and back into the bore. Returns the
+// largest shortfall it found.
+double separate(std::vector<Vec3>& c, const CellGrid& grid, double distance, double r,
+                const LinkSpec& link, double clearance) {
+  double worst = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    grid.near(c[i], [&](int j) {
+      if (static_cast<std::size_t>(j) <= i) return;
+      const Vec3 d = c[static_cast<std::size_t>(j)] - c[i];
+      const double gap = d.norm();
+      if (gap >= distance) return;
+      worst = std::max(worst, distance - gap);
+      const Vec3 n = gap > 0 ? Vec3(d / gap) : Vec3(0, 1, 0);
+      const Vec3 shift = 0.5 * (distance - gap) * n;
+      c[i] = into_bore(c[i] - shift, r, link, clearance);
+      c[static_cast<std::size_t>(j)] =
+          into_bore(c[static_cast<std::size_t>(j)] + shift, r, link, clearance);
+    });
+  }
+  return worst;
+}
+
+// A poured bed (docs/model.md "Granules"): granules are inserted at random in a layer two
+// diameters deep above the bed, then the whole bed is settled geometrically -- every
+// granule moves down a tenth of a diameter and overlaps are pushed apart, repeated until
+// the layer has come to rest -- and the next layer goes on top, until the bed holds
+// `wanted` granules or a layer finds no room. Frictionless settling packs more densely
+// than random insertion, which jams at about a third of the volume, so a poured bed
+// reaches the lattice's count in the same link. The granules end at least
+// d (1 + kLatticeGap / 2) apart: untouched, as the other generators leave them.
+std::vector<Sphere> poured_sites(const LinkSpec& link, double d, std::uint64_t seed,
+                                 std::size_t wanted) {
+  constexpr int kInsertTries = 4000;     // random tries per layer after the last success
+  constexpr int kSettleIterations = 60;  // gravity + separation rounds per layer
+  constexpr int kSeparationSweeps = 4;   // separation sweeps per round
+  constexpr int kFinalSweeps = 400;      // at most, to clear the last overlaps
+  constexpr double kDrop = 0.1;          // the fall per round, a fraction of d
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double r = 0.5 * d, R = 0.5 * link.inner_diameter_m, clearance = kWallClearance * d;
+  const double distance = d * (1 + kLatticeGap);
+  CellGrid grid(link, distance);
+  std::vector<Vec3> c;
+  while (c.size() < wanted) {
+    double top = -R;
+    for (const Vec3& p : c) top = std::max(top, p.y());
+    const double layer_bottom = c.empty() ? -R : top + 0.5 * d, layer_top = layer_bottom + 2 * d;
+    if (layer_bottom > R - r - clearance) break;
+    grid.rebuild(c);
+    const std::size_t before = c.size();
+    for (int failures = 0; failures < kInsertTries && c.size() < wanted;) {
+      const Vec3 p((2 * u(rng) - 1) * R, layer_bottom + u(rng) * (layer_top - layer_bottom),
+                   u(rng) * link.length_m);
+      bool free = inside_bore(p, r, link, clearance);
+      if (free) {
+        grid.near(p, [&](int j) {
+          if ((c[static_cast<std::size_t>(j)] - p).squaredNorm() < distance * distance)
+            free = false;
+        });
+      }
+      if (!free) {
+        ++failures;
+        continue;
+      }
+      failures = 0;
+      c.push_back(p);
+      grid.add(c);
+    }
+    if (c.size() == before) break;
+    for (int round = 0; round < kSettleIterations; ++round) {
+      for (Vec3& p : c) p = into_bore(p - Vec3(0, kDrop * d, 0), r, link, clearance);
+      grid.rebuild(c);
+      for (int sweep = 0; sweep < kSeparationSweeps; ++sweep) {
+        separate(c, grid, distance, r, link, clearance);
+      }
+    }
+  }
+  grid.rebuild(c);
+  for (int sweep = 0; sweep < kFinalSweeps; ++sweep) {
+    if (separate(c, grid, distance, r, link, clearance) < 0.25 * kLatticeGap * d) break;
+    if (sweep % 10 == 9) grid.rebuild(c);
+  }
+  // What separation could not clear is dropped, never handed on overlapping.
+  grid.rebuild(c);
+  const double closest = d * (1 + 0.5 * kLatticeGap);
+  std::vector<bool> dropped(c.size(), false);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    grid.near(c[i], [&](int j) {
+      const std::size_t k = static_cast<std::size_t>(j);
+      if (k > i && !dropped[i] && !dropped[k] && (c[k] - c[i]).squaredNorm() < closest * closest) {
+        dropped[k] = true;
+      }
+    });
+  }
+  std::vector<Sphere> out;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!dropped[i]) out.push_back({c[i], r});
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<Sphere> packing_sites(const LinkSpec& link, double d, PackingMethod method,
                                   std::uint64_t seed) {
-  std::vector<Sphere> s = method == PackingMethod::lattice ? fcc_sites(link, d)
-                                                           : random_sites(link, d, seed);
+  std::vector<Sphere> s;
+  switch (method) {
+    case PackingMethod::lattice:
+      s = fcc_sites(link, d);
+      break;
+    case PackingMethod::random:
+      s = random_sites(link, d, seed);
+      break;
+    // As many as the lattice places, so that fill ratio 1.0 is the same mass either way.
+    case PackingMethod::poured:
+      s = poured_sites(link, d, seed, fcc_sites(link, d).size());
+      break;
+  }
   sort_lowest_first(s);
   return s;
+}
+
+std::string packing_name(PackingMethod method) {
+  switch (method) {
+    case PackingMethod::lattice:
+      return "lattice";
+    case PackingMethod::random:
+      return "random";
+    case PackingMethod::poured:
+      return "poured";
+  }
+  return "?";
 }
 
 int requested_granule_count(const GranulesSpec& g, int most) {
@@ -137,8 +321,7 @@ int requested_granule_count(const GranulesSpec& g, int most) {
     asked = "fill ratio " + number_text(*g.fill_ratio);
   }
   if (!(count <= most)) {
-    throw Error(pointer, asked + " do not fit in this link: the " +
-                             std::string(g.packing == PackingMethod::lattice ? "lattice" : "random") +
+    throw Error(pointer, asked + " do not fit in this link: the " + packing_name(g.packing) +
                              " packing places at most " + std::to_string(most) + " granules (" +
                              number_text(most * granule_mass) + " kg, fill_ratio 1.0)");
   }

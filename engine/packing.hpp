@@ -1,6 +1,7 @@
 #pragma once
 // Initial granule positions inside the link (docs/model.md "Granules"): a lattice, random
-// sequential insertion, or a packing file written by another code.
+// sequential insertion, a bed poured in layers and settled, or a packing file written by
+// another code.
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ struct Sphere {
 // (lowest first, so a partial fill starts as a bed on the bottom of the tube).
 std::vector<Sphere> packing_sites(const LinkSpec& link, double diameter_m, PackingMethod method,
                                   std::uint64_t seed);
+
+// The scene word for a packing method ("lattice", "random", "poured").
+std::string packing_name(PackingMethod method);
 
 // How many granules a scene asks for: its count, mass / granule mass, or fill ratio x
 // the most that fit. Throws Error (naming the most that fit) if they cannot be placed.

@@ -21,7 +21,7 @@ enum class IntegratorKind { symplectic_euler, velocity_verlet };
 // Whether the damped Hertz normal force may become attractive (tensile) before the
 // overlap closes (docs/model.md "Contacts"). The e -> alpha map depends on it.
 enum class NormalTension { allow, clip };
-enum class PackingMethod { lattice, random };
+enum class PackingMethod { lattice, random, poured };
 
 // The effects a scene switches on. The contact loop is instantiated for exactly this set.
 struct Effects {

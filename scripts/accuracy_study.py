@@ -82,11 +82,35 @@ def load(paths):
         sweeps.update(s)
         jobs.extend(j)
         results.update(r)
-    by_sweep = {}
+    # A sweep file edited later is a second sweep of the same name: its jobs join the first's,
+    # and a job both hold (the same identity) counts once, with its result if either has it.
+    by_sweep, seen = {}, {}
     for path, job in jobs:
         name, axes = sweeps[(path, job["sweep"])]
-        by_sweep.setdefault(name, []).append(Job(name, axes, job, results.get(job["identity"])))
+        j = Job(name, axes, job, results.get(job["identity"]))
+        key = (name, job["identity"])
+        if key in seen:
+            if j.result and not seen[key].result:
+                by_sweep[name][by_sweep[name].index(seen[key])] = j
+                seen[key] = j
+            continue
+        seen[key] = j
+        by_sweep.setdefault(name, []).append(j)
     return by_sweep
+
+
+def finest(jobs, key):
+    """Of the finished jobs, the finest for each key: the longest excitation, then the
+    smallest time step (the reference when a sweep was redefined to a longer run)."""
+    out = {}
+    for j in jobs:
+        if not j.result:
+            continue
+        k = key(j)
+        rank = (j.scene["numerics"]["duration_s"], -j.result["time_step_s"])
+        if k not in out or rank > out[k][0]:
+            out[k] = (rank, j)
+    return {k: v[1] for k, v in out.items()}
 
 
 def fmt(v, digits=3):
@@ -104,16 +128,29 @@ def median_rate(by_sweep):
     return pps[len(pps) // 2] if pps else 0, len(pps)
 
 
+def seed_scatter(by_sweep, scene="quick"):
+    """The seed-to-seed scatter (sample standard deviation) of the damping effect: over the
+    reference's seeds where it has several, else over the `seeds` sweep (the same scene at
+    the automatic step over several random packings); None if neither has two."""
+    for knob in ("reference", "seeds"):
+        effects = [j.value("damping_effect_dB")
+                   for j in finest(by_sweep.get(f"study-{scene}-{knob}", []), lambda j: j.seed).values()]
+        if len(effects) > 1:
+            return statistics.stdev(effects), knob, len(effects)
+    return None, None, 0
+
+
 def study_tables(by_sweep, scene):
-    rate = median_rate(by_sweep)[0]
     prefix = f"study-{scene}-"
-    reference = [j for j in by_sweep.get(prefix + "reference", []) if j.result]
+    ref_by_seed = finest(by_sweep.get(prefix + "reference", []), lambda j: j.seed)
+    reference = list(ref_by_seed.values())
     if not reference:
         return None, []
-    ref_by_seed = {j.seed: j for j in reference}
     effects = [j.value("damping_effect_dB") for j in reference]
     trans = [j.value("transmissibility_dB") for j in reference]
-    scatter = statistics.stdev(effects) if len(effects) > 1 else None
+    scatter, scatter_from, scatter_n = seed_scatter(by_sweep, scene)
+    if scatter is None:
+        scatter, scatter_from, scatter_n = seed_scatter(by_sweep)
     lines = [f"### Scene `{scene}`: reference ({len(reference)} seeds)", ""]
     lines.append("| seed | transmissibility_dB | damping_effect_dB | dissipative_damping_effect_dB "
                  "| steady state | particle-steps | wall_time_s |")
@@ -125,8 +162,9 @@ def study_tables(by_sweep, scene):
                      f"{fmt(j.result['steady_state']['reached'])} | {j.particle_steps:.3g} | "
                      f"{fmt(j.wall_time_s, 1)} |")
     lines.append("")
-    lines.append(f"Mean damping effect {statistics.mean(effects):.3f} dB, seed-to-seed scatter "
-                 f"(sample standard deviation) {fmt(scatter)} dB; mean transmissibility "
+    lines.append(f"Mean damping effect {statistics.mean(effects):.3f} dB; seed-to-seed scatter "
+                 f"(sample standard deviation over the {scatter_n} packings of the `{scatter_from}` "
+                 f"sweep) {fmt(scatter)} dB; mean transmissibility "
                  f"{statistics.mean(trans):.3f} dB; rigid-mass effect "
                  f"{reference[0].value('rigid_mass_damping_effect_dB'):.3f} dB.")
     lines.append("")
@@ -155,11 +193,11 @@ def study_tables(by_sweep, scene):
                          f"{fmt(j.result['steady_state']['reached'])} | {j.particle_steps:.3g} | "
                          f"{fmt(ratio, 2)} | {fmt(j.wall_time_s, 1)} |")
             if err is not None:
-                points.append((j.particle_steps / rate, err, f"{knob}: {j.knob}"))
+                points.append((j.particle_steps, err, f"{knob}: {j.knob}"))
         lines.append("")
     ref1 = ref_by_seed.get(1)
     if ref1:
-        points.append((ref1.particle_steps / rate, 0.0, "reference (seed 1)"))
+        points.append((ref1.particle_steps, 0.0, "reference (seed 1)"))
     return {"scatter": scatter, "lines": lines}, points
 
 
@@ -170,6 +208,16 @@ PLANNER_KNOBS = ("reference", "duration", "time-step", "time-step-fine", "combin
 REFERENCE_MODULUS_PA = 1.4e10
 
 
+def setting_of(j):
+    """(time step / automatic step, duration_s, Young's modulus factor) of a job. The step
+    fraction is rounded to the nearest 0.05: the automatic step moves by about 1 % with
+    frequency (the expected impact speed), so a step written as a number is 0.99-1.01 of it
+    at another frequency; the setting is still "1 x auto"."""
+    auto = 0.5 * j.result["stability_bound_s"]
+    return (round(j.result["time_step_s"] / auto * 20) / 20, j.scene["numerics"]["duration_s"],
+            round(j.scene["granules"]["youngs_modulus_Pa"] / REFERENCE_MODULUS_PA, 4))
+
+
 def plan_table(by_sweep):
     """The planner's settings (engine/accuracy_table.cpp) from the measured jobs.
 
@@ -178,9 +226,7 @@ def plan_table(by_sweep):
     230 Hz reference's seed-to-seed scatter: the promise is against the mean over packings,
     not against one packing. The automatic step is 0.5 x stability_bound_s for these scenes
     (the stability bound is what limits it: docs/numerics.md)."""
-    reference = [j for j in by_sweep.get("study-quick-reference", []) if j.result]
-    effects = [j.value("damping_effect_dB") for j in reference]
-    scatter = statistics.stdev(effects) if len(effects) > 1 else 0.0
+    scatter = seed_scatter(by_sweep)[0] or 0.0
     settings = {}
     for name, jobs in by_sweep.items():
         if not name.startswith("study-"):
@@ -188,28 +234,71 @@ def plan_table(by_sweep):
         scene, _, knob = name[len("study-"):].partition("-")
         if knob not in PLANNER_KNOBS or (knob == "reference" and scene != "quick"):
             continue  # other frequencies' references compare with themselves
-        refs = {j.seed: j for j in by_sweep.get(f"study-{scene}-reference", []) if j.result}
+        refs = finest(by_sweep.get(f"study-{scene}-reference", []), lambda j: j.seed)
         for j in jobs:
             ref = refs.get(j.seed)
             if not j.result or not ref:
                 continue
-            auto = 0.5 * j.result["stability_bound_s"]
-            # To the nearest 0.05: the automatic step moves by about 1 % with frequency (the
-            # expected impact speed), so 4.4e-7 s is 0.49-0.50 of it; the setting is "half".
-            key = (round(j.result["time_step_s"] / auto * 20) / 20, j.scene["numerics"]["duration_s"],
-                   round(j.scene["granules"]["youngs_modulus_Pa"] / REFERENCE_MODULUS_PA, 4))
+            key = setting_of(j)
             err = abs(j.value("damping_effect_dB") - ref.value("damping_effect_dB"))
             entry = settings.setdefault(key, {"errors": [], "scenes": set(), "pps": []})
             entry["errors"].append(err)
             entry["scenes"].add(scene)
-    lines = []
+    lines, promises = [], {}
     for (fraction, duration, factor), entry in sorted(settings.items(), key=lambda kv: (kv[0][2], -kv[0][0], kv[0][1])):
         label = f"dt {fraction:g} x auto, {duration:g} s" + ("" if factor == 1 else f", E x {factor:g}")
         promise = max(entry["errors"]) + scatter
+        promises[(fraction, duration, factor)] = (label, promise)
         lines.append(f'      {{"{label}", {fraction:g}, {duration:g}, {factor:g}, {promise:.3f}, '
                      f'"{", ".join(sorted(entry["scenes"]))}"}},')
-    median, n = median_rate(by_sweep)
-    return lines, scatter, median, n
+    return lines, scatter, promises
+
+
+def held_out_table(by_sweep):
+    """The planner's held-out check: each job of `study-heldout-planned` (numerics.accuracy_dB
+    set: the planner chose its step and duration) against the job of `study-heldout-fine`
+    with the same swept values (the study's reference settings)."""
+    promises = plan_table(by_sweep)[2]
+    planned = by_sweep.get("study-heldout-planned", [])
+    swept = lambda j: tuple((p, v) for p, v in j.parameters if p in j.axes)
+    fine = finest(by_sweep.get("study-heldout-fine", []), swept)
+    if not planned:
+        return []
+    lines = ["### The planner's held-out check", "",
+             "| scene (swept values) | setting chosen | promised dB | fine damping_effect_dB | "
+             "planned damping_effect_dB | realised error dB | within | planned cost / fine |",
+             "|---|---|---|---|---|---|---|---|"]
+    within = done = 0
+    for j in planned:
+        f = fine.get(swept(j))
+        label = j.knob
+        if not j.result or not f or not f.result:
+            lines.append(f"| {label} | | | | | not run | | |")
+            continue
+        # The promise of the setting the job ran, in the planner's table as this export
+        # regenerates it (a job run before the table was last regenerated recorded the
+        # promise of its day in result.json's accuracy_plan).
+        setting, promised = promises.get(setting_of(j), ("not in the table", None))
+        err = abs(j.value("damping_effect_dB") - f.value("damping_effect_dB"))
+        ok = promised is not None and err <= promised
+        within += ok
+        done += 1
+        lines.append(f"| {label} | {setting} | {fmt(promised)} | "
+                     f"{fmt(f.value('damping_effect_dB'))} | {fmt(j.value('damping_effect_dB'))} | "
+                     f"{fmt(err)} | {'yes' if ok else 'NO'} | "
+                     f"{j.particle_steps / f.particle_steps:.2f} |")
+    lines += ["", f"Within the promise: {within} of {done} scenes run ({len(planned)} in the check).", ""]
+    return lines
+
+
+def cost_model_rate():
+    """The cost model's particle-steps per CPU second (engine/cost_model.cpp, measured by
+    scripts/make_cost_model.sh), read from the source beside this script."""
+    import os
+    import re
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "engine", "cost_model.cpp")
+    with open(path, encoding="utf-8") as f:
+        return float(re.search(r"model\{\s*([0-9.eE+-]+)\s*,", f.read()).group(1))
 
 
 def pareto(points):
@@ -251,7 +340,7 @@ def svg_plot(points, scatter, title):
         s.append(f'<line x1="{L - 4}" y1="{Y(v):.1f}" x2="{L}" y2="{Y(v):.1f}" stroke="#444"/>')
         s.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">{v:g}</text>')
         v += step
-    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">cost: particle-steps / the median rate = s on one core of the study machine (log)</text>')
+    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">cost: particle-steps of settling and excitation (log; CPU s = particle-steps / {cost_model_rate():.3g}, engine/cost_model.cpp)</text>')
     s.append(f'<text x="16" y="{(T + H - B) / 2}" text-anchor="middle" '
              f'transform="rotate(-90 16 {(T + H - B) / 2})">|error| of damping_effect_dB vs reference (dB)</text>')
     if scatter:
@@ -283,12 +372,12 @@ def main():
     args = parser.parse_args()
     by_sweep = load(args.exports)
     if args.plan_table:
-        lines, scatter, median, n = plan_table(by_sweep)
+        lines, scatter, _ = plan_table(by_sweep)
         print(f"// seed-to-seed scatter of the reference: {scatter:.3f} dB (added to every error)")
         print("\n".join(lines))
-        print(f"// cost model: median particle_steps_per_s of {n} DEM jobs = {median:.4g}")
         return
-    scenes = args.scene or sorted({n.split("-")[1] for n in by_sweep if n.startswith("study-")})
+    scenes = args.scene or sorted({n.split("-")[1] for n in by_sweep
+                                   if n.startswith("study-") and not n.startswith("study-heldout-")})
     out, plotted = [], False
     for scene in scenes:
         tables, points = study_tables(by_sweep, scene)
@@ -300,6 +389,7 @@ def main():
             with open(args.svg, "w", encoding="utf-8") as f:
                 f.write(svg_plot(points, tables["scatter"], f"Error of the damping effect vs cost, scene {scene}"))
             plotted = True
+    out.extend(held_out_table(by_sweep))
     text = "\n".join(out) + "\n"
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as f:

@@ -1,13 +1,12 @@
 #!/usr/bin/env bash
 # Regenerates engine/accuracy_table.cpp (the accuracy planner's table) from the committed
-# study export examples/studies/results/quick.jsonl.gz (docs/accuracy.md).
+# study export examples/studies/results/quick.jsonl.gz (docs/accuracy.md). The cost model
+# is not the study's: scripts/make_cost_model.sh measures it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=$(python3 scripts/accuracy_study.py examples/studies/results/quick.jsonl.gz --plan-table)
 rows=$(echo "$out" | grep '^      {')
 scatter=$(echo "$out" | grep 'seed-to-seed' | sed 's|^// ||')
-rate=$(echo "$out" | grep 'cost model' | sed 's/.*= //')
-ratetext=$(echo "$out" | grep 'cost model' | sed 's|^// ||')
 cat > engine/accuracy_table.cpp <<CPP
 // The accuracy study's measured settings (docs/accuracy.md), the planner's table. Every
 // figure here is measured: examples/studies/ holds the sweeps, the export in
@@ -28,11 +27,6 @@ const std::vector<MeasuredSetting>& measured_settings() {
 ${rows}
   };
   return settings;
-}
-
-double cost_model_particle_steps_per_s() {
-  // ${ratetext}, each on one thread of the study's shared 2-core machine at nice 19
-  return ${rate};
 }
 
 }  // namespace granudamp

@@ -15,6 +15,7 @@
 #include "results/digest.hpp"
 #include "server/http_support.hpp"
 #include "server/route_tables.hpp"
+#include "sweeper/band_peaks.hpp"
 #include "sweeper/plan_estimate.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/sweep.hpp"
@@ -438,7 +439,13 @@ void get_results(const httplib::Request& req, httplib::Response& res, Context& c
     res.set_content(sweeper::to_csv(table), "text/csv");
     return;
   }
-  send_json(res, 200, {{"columns", table.columns}, {"rows", sweeper::to_json(table)}});
+  json answer = {{"columns", table.columns}, {"rows", sweeper::to_json(table)}};
+  // One sweep over frequency also gets its band's peaks (of all its jobs: the column
+  // filters select rows, not the band).
+  if (sweep_id != 0) {
+    answer["band_peaks"] = sweeper::band_peaks_json(sweeper::band_peaks(*store, sweep_id));
+  }
+  send_json(res, 200, answer);
 }
 
 // The database file and its write-ahead log, in bytes (0 for one not there).

@@ -74,6 +74,25 @@ std::vector<BandPeak> band_peaks(results::Store& store, std::int64_t sweep_id) {
   return peaks;
 }
 
+nlohmann::json band_peaks_json(const std::vector<BandPeak>& peaks) {
+  auto value = [](const PeakValue& v) {
+    return nlohmann::json{{"value_dB", v.value_dB}, {"frequency_Hz", v.frequency_Hz}};
+  };
+  nlohmann::json out = nlohmann::json::array();
+  for (const BandPeak& p : peaks) {
+    nlohmann::json parameters = nlohmann::json::object();
+    for (const auto& [path, v] : p.parameters) parameters[path] = v;
+    out.push_back({{"parameters", parameters},
+                   {"frequencies", p.frequencies},
+                   {"band_start_Hz", p.band_start_Hz},
+                   {"band_stop_Hz", p.band_stop_Hz},
+                   {"transmissibility_dB", value(p.transmissibility_dB)},
+                   {"bare_transmissibility_dB", value(p.bare_transmissibility_dB)},
+                   {"rigid_mass_transmissibility_dB", value(p.rigid_mass_transmissibility_dB)}});
+  }
+  return out;
+}
+
 std::string band_peaks_text(const std::vector<BandPeak>& peaks) {
   if (peaks.empty()) return "";
   std::ostringstream out;

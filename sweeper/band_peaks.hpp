@@ -4,6 +4,7 @@
 // the bed as a rigid mass (engine/rigid_mass.hpp), each the largest over the swept
 // frequencies of one group of jobs that differ in nothing but frequency.
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,6 +30,12 @@ struct BandPeak {
 // for excitation.frequency_Hz and that cover at least two frequencies; empty for a sweep
 // without a frequency axis.
 std::vector<BandPeak> band_peaks(results::Store& store, std::int64_t sweep_id);
+
+// The peaks as a JSON array for the HTTP API's results (docs/api.md "Band peaks"): one
+// object per group with `parameters` (path -> value), `frequencies`, `band_start_Hz`,
+// `band_stop_Hz`, and `transmissibility_dB`, `bare_transmissibility_dB`,
+// `rigid_mass_transmissibility_dB`, each {"value_dB", "frequency_Hz"}.
+nlohmann::json band_peaks_json(const std::vector<BandPeak>& peaks);
 
 // The peaks as text lines for `granudamp results` ("" when there are none).
 std::string band_peaks_text(const std::vector<BandPeak>& peaks);

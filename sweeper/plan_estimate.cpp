@@ -56,7 +56,6 @@ Estimate sweep_estimate(const Sweep& sweep, bool allow_bed_changes) {
   Estimate estimate;
   estimate.kind = "sweep";
   estimate.name = sweep.name;
-  estimate.particle_steps_per_s = cost_model_particle_steps_per_s();
   const std::vector<Job> jobs = expand(sweep);
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     add(estimate, estimate_job(static_cast<int>(i), jobs[i].scene, allow_bed_changes));
@@ -125,7 +124,6 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
     Estimate estimate;
     estimate.kind = "scene";
     estimate.name = file.filename().string();
-    estimate.particle_steps_per_s = cost_model_particle_steps_per_s();
     add(estimate, estimate_job(0, io::load_scene(file), allow_bed_changes));
     return estimate;
   }
@@ -134,7 +132,6 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
     Estimate estimate;
     estimate.kind = "optimisation";
     estimate.name = o.name;
-    estimate.particle_steps_per_s = cost_model_particle_steps_per_s();
     add(estimate, estimate_job(0, io::parse_scene(o.base_scene_json), allow_bed_changes));
     const int per_evaluation = o.repeats * (o.objective.band ? o.objective.band->num : 1);
     estimate.job_count = o.max_evaluations * per_evaluation;
@@ -161,7 +158,9 @@ json estimate_json(const Estimate& e) {
               {"job_count", e.job_count},
               {"predicted_cpu_s", e.total_cpu_s},
               {"unplanned_jobs", e.unplanned_jobs},
-              {"cost_model_particle_steps_per_s", e.particle_steps_per_s},
+              {"cost_model_particle_steps_per_s", cost_model().particle_steps_per_s},
+              {"cost_model_seconds_per_step", cost_model().seconds_per_step},
+              {"cost_model_origin", cost_model().origin},
               {"jobs", jobs}};
   out["largest_promised_error_dB"] =
       e.largest_promised_error_dB ? json(*e.largest_promised_error_dB) : json(nullptr);
@@ -181,7 +180,8 @@ std::string estimate_text(const Estimate& e) {
   std::ostringstream out;
   out << e.kind << " " << e.name << ": " << e.job_count << " job(s), predicted CPU time "
       << seconds_text(e.total_cpu_s) << " in all (one core at "
-      << short_text(e.particle_steps_per_s) << " particle-steps/s)\n";
+      << short_text(cost_model().particle_steps_per_s) << " particle-steps/s + "
+      << short_text(cost_model().seconds_per_step) << " s a step)\n";
   const std::size_t shown = std::min<std::size_t>(e.jobs.size(), 20);
   for (std::size_t i = 0; i < shown; ++i) {
     const JobEstimate& j = e.jobs[i];
@@ -217,6 +217,7 @@ std::string estimate_text(const Estimate& e) {
     out << e.unplanned_jobs << " job(s) without numerics.accuracy_dB: costed as given\n";
   }
   if (!e.note.empty()) out << "note: " << e.note << "\n";
+  out << "cost model: " << cost_model().origin << "\n";
   return out.str();
 }
 

@@ -31,7 +31,6 @@ struct Estimate {
   double total_cpu_s = 0;
   std::optional<double> largest_promised_error_dB;  // over planned jobs
   int unplanned_jobs = 0;                           // damper jobs without numerics.accuracy_dB
-  double particle_steps_per_s = 0;                  // the cost model's
   std::string note;
 };
 

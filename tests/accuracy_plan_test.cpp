@@ -73,7 +73,10 @@ TEST(AccuracyPlan, ThePredictionIsGranuleStepsOverTheFittedRate) {
     EXPECT_DOUBLE_EQ(p.duration_s, m.duration_s);
     EXPECT_EQ(p.granules, 20);
     const double steps = (0.02 + m.duration_s) / p.time_step_s;
-    EXPECT_NEAR(p.predicted_cpu_s, 20 * steps / cost_model_particle_steps_per_s(),
+    // The cost model's form (docs/accuracy.md "Cost model"), to rounding.
+    const CostModel& model = cost_model();
+    EXPECT_NEAR(p.predicted_cpu_s,
+                steps * (model.seconds_per_step + 20 / model.particle_steps_per_s),
                 1e-12 * p.predicted_cpu_s);
   }
 }
@@ -160,8 +163,10 @@ TEST(PlanEstimate, ASweepIsCostedJobByJobAndInAll) {
   EXPECT_EQ(e.jobs[1].plan.granules, 10);
   EXPECT_EQ(e.jobs[2].plan.granules, 20);
   for (const sweeper::JobEstimate& job : e.jobs) {
+    if (job.closed_form) continue;
     EXPECT_NEAR(job.plan.predicted_cpu_s,
-                job.plan.granules * job.plan.steps / cost_model_particle_steps_per_s(),
+                job.plan.steps * (cost_model().seconds_per_step +
+                                  job.plan.granules / cost_model().particle_steps_per_s),
                 1e-12 * job.plan.predicted_cpu_s);
   }
   EXPECT_DOUBLE_EQ(e.total_cpu_s, e.jobs[1].plan.predicted_cpu_s + e.jobs[2].plan.predicted_cpu_s);
@@ -171,6 +176,11 @@ TEST(PlanEstimate, ASweepIsCostedJobByJobAndInAll) {
   const json j = sweeper::estimate_json(e);
   EXPECT_EQ(j["jobs"].size(), 3u);
   EXPECT_DOUBLE_EQ(j["predicted_cpu_s"].get<double>(), e.total_cpu_s);
+  // The cost model says where it was measured (scripts/make_cost_model.sh).
+  EXPECT_EQ(j["cost_model_origin"], cost_model().origin);
+  EXPECT_NE(std::string(cost_model().origin).find("bench/cost_model_bench"), std::string::npos);
+  EXPECT_NE(sweeper::estimate_text(e).find(std::string("cost model: ") + cost_model().origin),
+            std::string::npos);
 }
 
 }  // namespace

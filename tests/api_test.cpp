@@ -177,6 +177,22 @@ TEST_F(Api, ASubmittedSweepRunsAndItsResultsCanBeFilteredAsJsonAndCsv) {
     EXPECT_EQ(row["damping_effect_dB"], 0.0);
     EXPECT_EQ(row["transmissibility_dB"], row["bare_transmissibility_dB"]);
   }
+  // A sweep over frequency carries its band's peaks: without granules all three are the
+  // bare link's closed form, so each is the largest row's value, at that row's frequency.
+  ASSERT_EQ(table["band_peaks"].size(), 1u) << table.dump();
+  const json& peak = table["band_peaks"][0];
+  EXPECT_EQ(peak["frequencies"], 3);
+  EXPECT_EQ(peak["band_start_Hz"], 100);
+  EXPECT_EQ(peak["band_stop_Hz"], 300);
+  const json* highest = &table["rows"][0];
+  for (const json& row : table["rows"]) {
+    if (row["bare_transmissibility_dB"] > (*highest)["bare_transmissibility_dB"]) highest = &row;
+  }
+  for (const char* name :
+       {"transmissibility_dB", "bare_transmissibility_dB", "rigid_mass_transmissibility_dB"}) {
+    EXPECT_EQ(peak[name]["value_dB"], (*highest)["bare_transmissibility_dB"]) << name;
+    EXPECT_EQ(peak[name]["frequency_Hz"], (*highest)["excitation_frequency_Hz"]) << name;
+  }
   const json one = get(results + "&excitation_frequency_Hz=200").doc();
   ASSERT_EQ(one["rows"].size(), 1u);
   EXPECT_EQ(one["rows"][0]["excitation_frequency_Hz"], 200);

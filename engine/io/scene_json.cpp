@@ -466,7 +466,8 @@ constexpr Named<IntegratorKind> kIntegrators[] = {
 constexpr Named<NormalTension> kNormalTensions[] = {{NormalTension::allow, "allow"},
                                                     {NormalTension::clip, "clip"}};
 constexpr Named<PackingMethod> kPackingMethods[] = {{PackingMethod::lattice, "lattice"},
-                                                    {PackingMethod::random, "random"}};
+                                                    {PackingMethod::random, "random"},
+                                                    {PackingMethod::poured, "poured"}};
 
 template <class S, class T>
 concept Is = std::same_as<std::remove_const_t<S>, T>;

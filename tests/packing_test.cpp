@@ -1,0 +1,91 @@
+// The packing generators (engine/packing.hpp, docs/model.md "Packing generators"): a poured
+// bed reaches the lattice's granule count in the same link, where random insertion jams
+// well short of it, and leaves every granule inside the bore and untouched.
+#include "engine/packing.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+namespace {
+
+using granudamp::LinkSpec;
+using granudamp::PackingMethod;
+using granudamp::Sphere;
+
+// quick.json's link (the default bore: D = 0.04 m, L = 0.3 m) and its 6 mm granules.
+constexpr double kDiameter_m = 0.006;
+
+// The smallest centre distance over all pairs (brute force, independent of the generator's
+// cell grid) and the largest excursion beyond the bore, in m.
+double closest_pair_m(const std::vector<Sphere>& s) {
+  double closest = INFINITY;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j)
+      closest = std::min(closest, (s[i].centre_m - s[j].centre_m).norm());
+  return closest;
+}
+
+double worst_excursion_m(const std::vector<Sphere>& s, const LinkSpec& link) {
+  double worst = -INFINITY;
+  for (const Sphere& p : s) {
+    const double radial = std::hypot(p.centre_m.x(), p.centre_m.y()) + p.radius_m;
+    worst = std::max({worst, radial - 0.5 * link.inner_diameter_m, p.radius_m - p.centre_m.z(),
+                      p.centre_m.z() + p.radius_m - link.length_m});
+  }
+  return worst;
+}
+
+TEST(PouredPacking, ReachesTheLatticesCountWhereRandomInsertionCannot) {
+  const LinkSpec link;
+  const auto lattice = granudamp::packing_sites(link, kDiameter_m, PackingMethod::lattice, 1);
+  const auto random = granudamp::packing_sites(link, kDiameter_m, PackingMethod::random, 1);
+  const auto poured = granudamp::packing_sites(link, kDiameter_m, PackingMethod::poured, 1);
+  // docs/model.md: 1,551 lattice sites and about 965 by random insertion for 6 mm granules.
+  EXPECT_EQ(lattice.size(), 1551u);
+  EXPECT_LT(static_cast<double>(random.size()), 0.7 * static_cast<double>(lattice.size()))
+      << "random insertion jams short of the lattice";
+  EXPECT_EQ(poured.size(), lattice.size()) << "the poured bed stops at the lattice's count";
+  // Untouched (at least 0.5 % of a diameter apart, the generator's promise) and inside.
+  EXPECT_GE(closest_pair_m(poured), kDiameter_m * 1.005);
+  EXPECT_LE(worst_excursion_m(poured, link), 0.0);
+}
+
+TEST(PouredPacking, IsABedOnTheFloorOfTheBoreAndChangesWithTheSeed) {
+  const LinkSpec link;
+  const auto a = granudamp::packing_sites(link, kDiameter_m, PackingMethod::poured, 1);
+  const auto again = granudamp::packing_sites(link, kDiameter_m, PackingMethod::poured, 1);
+  const auto b = granudamp::packing_sites(link, kDiameter_m, PackingMethod::poured, 2);
+  ASSERT_EQ(a.size(), again.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].centre_m, again[i].centre_m) << i;
+  ASSERT_FALSE(b.empty());
+  EXPECT_NE(a[0].centre_m, b[0].centre_m) << "another seed, another bed";
+  // Settled: the lowest third of a half-full bed sits in the lowest third of the bore's
+  // height, as sites are handed out lowest first (a partial fill is a bed, not a cloud).
+  const double R = 0.5 * link.inner_diameter_m;
+  const std::size_t third = a.size() / 6;
+  EXPECT_LT(a[third].centre_m.y(), -R + (2 * R) / 3);
+  for (std::size_t i = 1; i < a.size(); ++i) ASSERT_LE(a[i - 1].centre_m.y(), a[i].centre_m.y());
+}
+
+TEST(PouredPacking, FillRatioOneIsTheLatticesGranuleMass) {
+  // The same fill ratio asks the same count of both generators, hence the same mass.
+  granudamp::GranulesSpec g;
+  g.diameter_m = kDiameter_m;
+  g.material.density_kg_m3 = 11400;  // lead (docs/model.md)
+  g.fill_ratio = 1.0;
+  const LinkSpec link;
+  const int lattice = static_cast<int>(
+      granudamp::packing_sites(link, kDiameter_m, PackingMethod::lattice, 1).size());
+  const int poured = static_cast<int>(
+      granudamp::packing_sites(link, kDiameter_m, PackingMethod::poured, 3).size());
+  g.packing = PackingMethod::poured;
+  EXPECT_EQ(granudamp::requested_granule_count(g, poured), lattice);
+  // 0.75 kg of lead (1.289e-3 kg a granule) fits a poured bed as it fits the lattice.
+  g.fill_ratio.reset();
+  g.mass_kg = 0.75;
+  EXPECT_EQ(granudamp::requested_granule_count(g, poured), 582);
+}
+
+}  // namespace
