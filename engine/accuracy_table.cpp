@@ -14,11 +14,11 @@ const std::vector<MeasuredSetting>& measured_settings() {
   // plus the reference's seed-to-seed scatter, since a user's packing is one of many.
   // seed-to-seed scatter of the reference: 0.031 dB (added to every error)
   static const std::vector<MeasuredSetting> settings = {
-      {"dt 1 x auto, 0.15 s, E x 0.01", 1, 0.15, 0.01, 0.485, "quick, quick_f290"},
-      {"dt 1 x auto, 0.15 s, E x 0.1", 1, 0.15, 0.1, 0.273, "quick, quick_f290"},
+      {"dt 1 x auto, 0.15 s, E x 0.01", 1, 0.15, 0.01, 0.485, "quick, quick_f170, quick_f290"},
+      {"dt 1 x auto, 0.15 s, E x 0.1", 1, 0.15, 0.1, 0.273, "quick, quick_f170, quick_f290"},
       {"dt 1 x auto, 0.06 s", 1, 0.06, 1, 0.299, "quick"},
       {"dt 1 x auto, 0.1 s", 1, 0.1, 1, 0.229, "quick"},
-      {"dt 1 x auto, 0.15 s", 1, 0.15, 1, 0.206, "quick, quick_f290"},
+      {"dt 1 x auto, 0.15 s", 1, 0.15, 1, 0.206, "quick, quick_f170, quick_f290"},
       {"dt 1 x auto, 0.2 s", 1, 0.2, 1, 0.065, "quick"},
       {"dt 1 x auto, 0.3 s", 1, 0.3, 1, 0.031, "quick"},
       {"dt 0.5 x auto, 0.15 s", 0.5, 0.15, 1, 0.125, "quick"},
