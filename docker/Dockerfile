@@ -3,15 +3,51 @@
 #   buildah bud --layers --format docker -f docker/Dockerfile -t granudamp .   (or docker build)
 #   podman run --rm granudamp run /opt/granudamp/examples/scenes/quick.json
 #   podman run -p 8080:8080 -v granudamp-data:/data -e GRANUDAMP_TOKEN=... granudamp
-# Two stages: `build` has the toolchain and compiles the one binary; the runtime stage has only
-# the shared libraries that binary links (found by ldd in the build stage), the schemas and the
-# examples, and runs as the unprivileged user `granudamp` with the store on the volume /data.
+# Three stages: `runtime` has only the shared libraries the binary links
+# (docker/runtime-packages.txt, checked against the binary by ldd in the build stage), runs as
+# the unprivileged user `granudamp` with the store on the volume /data; `build` has the
+# toolchain and compiles the one binary; the last stage (the default target) is `runtime` with
+# that binary, the schemas and the examples. docker/Dockerfile.prebuilt puts a binary built
+# outside (the test suite's, on the same Debian 12) on the `runtime` stage instead.
 #
 # Caches (RUN --mount=type=cache, BuildKit and buildah alike): apt's lists and downloads, and
 # ccache. The build args CCACHE_DIR/CCACHE_BASEDIR/CCACHE_MAXSIZE and SOURCE_DIR let a build
 # use the host's own ccache instead (scripts/container-test.sh does: the image then compiles
 # from the suite's cache); by default the cache mount is used.
 ARG BASE_IMAGE=debian:12
+
+FROM ${BASE_IMAGE} AS runtime
+COPY docker/runtime-packages.txt /tmp/runtime-packages
+RUN --mount=type=cache,id=granudamp-apt-lists,target=/var/lib/apt/lists \
+    --mount=type=cache,id=granudamp-apt-archives,target=/var/cache/apt/archives \
+    rm -f /etc/apt/apt.conf.d/docker-clean \
+ && echo 'Binary::apt::APT::Keep-Downloaded-Packages "true";' >/etc/apt/apt.conf.d/90keep-downloads \
+ && apt_install() { DEBIAN_FRONTEND=noninteractive xargs apt-get install -y -qq --no-install-recommends \
+                         </tmp/runtime-packages >/dev/null; } \
+ && { apt_install 2>/dev/null || { apt-get update -qq && apt_install; }; } \
+ && rm -f /tmp/runtime-packages /etc/apt/apt.conf.d/90keep-downloads \
+ && useradd --system --uid 10001 --user-group --home-dir /data --no-create-home granudamp \
+ && mkdir -p /data && chown granudamp:granudamp /data
+# After the install, so that a new commit (REVISION) does not install the packages again.
+ARG VERSION=unknown
+ARG REVISION=unknown
+ARG SOURCE=unknown
+LABEL org.opencontainers.image.title="granudamp" \
+      org.opencontainers.image.description="DEM simulation of granular dampers for railway traction rods: HTTP server and cluster worker" \
+      org.opencontainers.image.version="${VERSION}" \
+      org.opencontainers.image.revision="${REVISION}" \
+      org.opencontainers.image.source="${SOURCE}"
+ENV GRANUDAMP_SCHEMA_DIR=/opt/granudamp/schemas \
+    GRANUDAMP_DB=/data/granudamp.sqlite \
+    PATH=/opt/granudamp/bin:/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
+USER granudamp
+WORKDIR /data
+VOLUME /data
+EXPOSE 8080
+HEALTHCHECK --interval=30s --timeout=5s --start-period=10s --retries=3 \
+  CMD ["/opt/granudamp/bin/healthcheck.sh"]
+ENTRYPOINT ["/opt/granudamp/bin/entrypoint.sh"]
+CMD ["serve", "--host", "0.0.0.0", "--port", "8080"]
 
 FROM ${BASE_IMAGE} AS build
 ARG SOURCE_DIR=/src
@@ -35,39 +71,10 @@ RUN --mount=type=cache,id=granudamp-ccache,target=/var/cache/granudamp-ccache \
  && cp build-image/app/granudamp docker/entrypoint.sh docker/healthcheck.sh /out/bin/ \
  && strip /out/bin/granudamp \
  && cp -r schemas examples /out/ \
- && docker/runtime-packages.sh /out/bin/granudamp >/runtime-packages \
+ && { docker/runtime-packages.sh /out/bin/granudamp | diff docker/runtime-packages.txt - \
+      || { echo "docker/runtime-packages.txt differs from the libraries the binary links (above)"; exit 1; }; } \
  && echo "ccache calls of this build: $(sort /tmp/ccache-calls | uniq -c | tr -s ' \n' ' ')" \
  && rm -f /tmp/ccache-calls
 
-FROM ${BASE_IMAGE}
-ARG VERSION=unknown
-ARG REVISION=unknown
-ARG SOURCE=unknown
-LABEL org.opencontainers.image.title="granudamp" \
-      org.opencontainers.image.description="DEM simulation of granular dampers for railway traction rods: HTTP server and cluster worker" \
-      org.opencontainers.image.version="${VERSION}" \
-      org.opencontainers.image.revision="${REVISION}" \
-      org.opencontainers.image.source="${SOURCE}"
-COPY --from=build /runtime-packages /tmp/runtime-packages
-RUN --mount=type=cache,id=granudamp-apt-lists,target=/var/lib/apt/lists \
-    --mount=type=cache,id=granudamp-apt-archives,target=/var/cache/apt/archives \
-    rm -f /etc/apt/apt.conf.d/docker-clean \
- && echo 'Binary::apt::APT::Keep-Downloaded-Packages "true";' >/etc/apt/apt.conf.d/90keep-downloads \
- && apt_install() { DEBIAN_FRONTEND=noninteractive xargs apt-get install -y -qq --no-install-recommends \
-                         </tmp/runtime-packages >/dev/null; } \
- && { apt_install 2>/dev/null || { apt-get update -qq && apt_install; }; } \
- && rm -f /tmp/runtime-packages /etc/apt/apt.conf.d/90keep-downloads \
- && useradd --system --uid 10001 --user-group --home-dir /data --no-create-home granudamp \
- && mkdir -p /data && chown granudamp:granudamp /data
+FROM runtime
 COPY --from=build /out/ /opt/granudamp/
-ENV GRANUDAMP_SCHEMA_DIR=/opt/granudamp/schemas \
-    GRANUDAMP_DB=/data/granudamp.sqlite \
-    PATH=/opt/granudamp/bin:/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
-USER granudamp
-WORKDIR /data
-VOLUME /data
-EXPOSE 8080
-HEALTHCHECK --interval=30s --timeout=5s --start-period=10s --retries=3 \
-  CMD ["/opt/granudamp/bin/healthcheck.sh"]
-ENTRYPOINT ["/opt/granudamp/bin/entrypoint.sh"]
-CMD ["serve", "--host", "0.0.0.0", "--port", "8080"]

@@ -43,7 +43,11 @@ cleanup() {
 trap cleanup EXIT
 
 echo "make-base-image: debootstrap bookworm from $mirror" >&2
-debootstrap --variant=minbase bookworm "$rootfs" "$mirror" >"$rootfs.log" 2>&1 || {
+# debootstrap's downloads are kept beside the image store: a new store (another storage
+# driver, a pruned cache) makes the base image again without downloading it again.
+mkdir -p "$container_cache/debootstrap"
+debootstrap --variant=minbase --cache-dir="$container_cache/debootstrap" bookworm "$rootfs" "$mirror" \
+  >"$rootfs.log" 2>&1 || {
   tail -n 20 "$rootfs.log" >&2
   exit 1
 }

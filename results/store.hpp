@@ -105,6 +105,24 @@ struct StoredAnswer {
   std::string location;  // "" if none
 };
 
+// A sweep's jobs column by column (Store::sweep_columns): element i of every column is
+// the sweep's i-th job in expansion order. A reused job shows its source's wall time and
+// scalars; a job without a result has nullopt there.
+struct SweepColumns {
+  std::vector<std::int64_t> job_id, job_index, repeat, attempts;
+  std::vector<std::string> status;
+  std::vector<std::optional<std::int64_t>> reused_from;
+  std::vector<std::optional<std::string>> error;
+  std::vector<std::optional<double>> wall_time_s;
+  // The swept parameters by dotted path (granules.mass_kg), in the order of the axes.
+  std::vector<std::pair<std::string, std::vector<std::optional<double>>>> parameters;
+  // The result scalars asked for, by dotted name, in the order asked.
+  std::vector<std::pair<std::string, std::vector<std::optional<double>>>> scalars;
+  // The scalar names of the sweep's first result, sorted (one engine version writes the
+  // same names for every job); empty while it has none.
+  std::vector<std::string> scalar_names;
+};
+
 class Store {
  public:
   enum class Access {
@@ -171,6 +189,12 @@ class Store {
     std::vector<std::vector<std::optional<std::string>>> rows;  // text form; null = NULL
   };
   Table results_table(std::int64_t sweep_id = 0);
+
+  // The jobs of `sweep_id` with their swept parameters and the result scalars named in
+  // `scalars`, column by column (store_sweep_columns.cpp): what a page that lists and
+  // plots a whole sweep needs, read from the tables by their keys in one snapshot, not
+  // through results_view (which parses every job's scene).
+  SweepColumns sweep_columns(std::int64_t sweep_id, const std::vector<std::string>& scalars);
 
   // Queries for listings and the HTTP API (store_queries.cpp).
   std::optional<SweepRecord> sweep(std::int64_t sweep_id);

@@ -1,16 +1,27 @@
 #!/usr/bin/env bash
-# The container test (ctest ContainerImage): builds docker/Dockerfile with buildah and runs the
-# image with podman, as root, with no daemon (chroot isolation, vfs storage):
+# The container test (ctest ContainerImage): builds the image with buildah and runs it with
+# podman, as root, with no daemon (chroot isolation; overlay storage where the kernel mounts
+# it, else vfs: docker/buildah-env.sh):
 #   1. the local base image debian:12 from debootstrap, made once (docker/make-base-image.sh);
-#   2. the image, built on the host's ccache, so that it compiles little after the suite's build;
+#   2. the image, one of two ways (GRANUDAMP_CONTAINER_IMAGE):
+#        prebuilt (default): the `runtime` stage of docker/Dockerfile with BINARY, the suite's
+#          own build on this same Debian 12, put in by docker/Dockerfile.prebuilt: the suite
+#          compiles once, and the runtime stage's layers are cached between runs;
+#        source (scripts/test.sh --containers): docker/Dockerfile's default target, which
+#          compiles from source in its build stage, on the host's ccache;
 #   3. the image is slim: no compiler, runs as the user granudamp, labels and HEALTHCHECK set;
 #   4. `granudamp run` of a closed-form scene inside the container, checked against the closed form;
-#   5. `serve` in the container (host network, 127.0.0.1, a port the kernel picks, the store on a
+#   5. the worker role: `granudamp worker --manifest ... --task 0` (what a Slurm array task
+#      runs, docs/cluster.md) on a task file of the bare link, its result file checked against
+#      the closed form;
+#   6. `serve` in the container (host network, 127.0.0.1, a port the kernel picks, the store on a
 #      host directory as /data): /v1/health, the HEALTHCHECK command, a small sweep of the bare
 #      link checked against its closed form, then SIGTERM: exit 0 and the store intact;
 #   0. docker/compose.yaml against the Compose specification (docker-compose config), first:
 #      it needs no container runtime.
-# Exit 0: passed; 77: skipped (not asked for with GRANUDAMP_CONTAINER_TEST=1, not root, buildah/podman missing, no mount namespaces), saying why.
+# usage: scripts/container-test.sh BINARY     (ctest passes the granudamp it built)
+# Exit 0: passed; 77: skipped (GRANUDAMP_CONTAINER_TEST=0, not root, buildah/podman missing, no
+# mount namespaces, podman cannot start a container), saying why.
 # Caches (kept between runs): $GRANUDAMP_CONTAINER_CACHE, default /var/cache/granudamp-containers
 # (docker/buildah-env.sh). Each step prints its wall time; docs/containers.md has the figures.
 set -euo pipefail
@@ -23,8 +34,16 @@ fail() {
   echo "container-test: FAILED: $*" >&2
   exit 1
 }
-[ "${GRANUDAMP_CONTAINER_TEST:-0}" = 1 ] ||
-  skip "opt-in: scripts/test.sh --containers (or GRANUDAMP_CONTAINER_TEST=1) runs it"
+[ "${GRANUDAMP_CONTAINER_TEST:-1}" != 0 ] || skip "GRANUDAMP_CONTAINER_TEST=0"
+mode=${GRANUDAMP_CONTAINER_IMAGE:-prebuilt}
+case "$mode" in
+  prebuilt)
+    binary=${1:-}
+    [ -x "$binary" ] || fail "usage: scripts/container-test.sh BINARY (the granudamp to put in the image)"
+    binary=$(realpath "$binary") ;;
+  source) ;;
+  *) fail "GRANUDAMP_CONTAINER_IMAGE=$mode (accepted: prebuilt, source)" ;;
+esac
 [ "$(id -u)" -eq 0 ] || skip "needs root (buildah and podman run here as root, without a daemon)"
 for tool in buildah podman runc debootstrap docker-compose jq curl sqlite3; do
   command -v "$tool" >/dev/null || skip "$tool is not installed (scripts/install-deps.sh installs it)"
@@ -75,38 +94,54 @@ if ! probe=$("${podman_run[@]}" --rm debian:12 /bin/true 2>&1); then
   skip "podman cannot start a container on this machine: $(echo "$probe" | tail -n 1)"
 fi
 
-step "building $image"
+step "building $image ($mode, storage driver $GRANUDAMP_CONTAINER_DRIVER)"
 version=$(sed -n 's/^project(granudamp VERSION \([0-9.]*\).*/\1/p' "$top/CMakeLists.txt")
 revision=$(git -C "$top" rev-parse HEAD 2>/dev/null || echo unknown)
 source_url=$(git -C "$top" remote get-url origin 2>/dev/null || echo unknown)
-# The build stage compiles at the checkout's own path with the host's ccache directory and
-# settings, so its compiler calls are the suite's build's and hit its cache.
-ccache_dir=$(ccache -k cache_dir)
-mkdir -p "$ccache_dir"
-build_args=(--build-arg "VERSION=$version" --build-arg "REVISION=$revision"
-            --build-arg "SOURCE=$source_url" --build-arg "SOURCE_DIR=$top"
-            --build-arg "CCACHE_DIR=$ccache_dir" --build-arg "CCACHE_BASEDIR=$(ccache -k base_dir)"
-            --build-arg "CCACHE_MAXSIZE=$(ccache -k max_size)" --volume "$ccache_dir:$ccache_dir")
+label_args=(--build-arg "VERSION=$version" --build-arg "REVISION=$revision" --build-arg "SOURCE=$source_url")
+# bud CONTEXT ARGS...: one buildah build, its output in build.log (the last lines on failure).
 bud() {
+  local context=$1
+  shift
   buildah "${buildah_storage[@]}" bud --isolation chroot --layers --format docker --pull=never \
-    --ignorefile "$top/docker/Dockerfile.dockerignore" -f "$top/docker/Dockerfile" \
-    "${build_args[@]}" "$@" "$top" >>"$work/build.log" 2>&1 || {
+    "$@" "$context" >>"$work/build.log" 2>&1 || {
     tail -n 40 "$work/build.log" >&2
-    fail "buildah bud $* (log above)"
+    fail "buildah bud $* $context (log above)"
   }
 }
+from_source=(--ignorefile "$top/docker/Dockerfile.dockerignore" -f "$top/docker/Dockerfile" "${label_args[@]}")
 if [ -n "${GRANUDAMP_CONTAINER_TEST_REUSE_IMAGE:-}" ] &&
   podman "${buildah_storage[@]}" image exists "$image"; then
   echo "container-test:   GRANUDAMP_CONTAINER_TEST_REUSE_IMAGE: testing the image built before"
   revision=$(podman "${buildah_storage[@]}" image inspect --format \
     '{{index .Config.Labels "org.opencontainers.image.revision"}}' "$image")
 else
-  # Working containers a killed build left behind (each a full copy of its root with vfs).
+  # Working containers a killed build left behind.
   buildah "${buildah_storage[@]}" rm --all >/dev/null
-  # The build stage is tagged too, so that pruning keeps its layers for the next build.
-  bud --target build -t localhost/granudamp-build:test
-  bud -t "$image"
-  sed -n 's/^ccache calls of this build:/container-test:   ccache:/p' "$work/build.log"
+  if [ "$mode" = prebuilt ]; then
+    # The binary must need no library the runtime stage lacks.
+    "$top/docker/runtime-packages.sh" "$binary" | diff "$top/docker/runtime-packages.txt" - ||
+      fail "$binary links libraries of other packages than docker/runtime-packages.txt (diff above)"
+    mkdir -p "$work/prebuilt/bin"
+    cp "$binary" "$top/docker/entrypoint.sh" "$top/docker/healthcheck.sh" "$work/prebuilt/bin/"
+    strip "$work/prebuilt/bin/granudamp"
+    cp -r "$top/schemas" "$top/examples" "$work/prebuilt/"
+    bud "$top" "${from_source[@]}" --target runtime -t localhost/granudamp-runtime:test
+    bud "$work/prebuilt" -f "$top/docker/Dockerfile.prebuilt" \
+      --build-arg RUNTIME_IMAGE=localhost/granudamp-runtime:test -t "$image"
+  else
+    # The build stage compiles at the checkout's own path with the host's ccache directory and
+    # settings, so its compiler calls are the suite's build's and hit its cache.
+    ccache_dir=$(ccache -k cache_dir)
+    mkdir -p "$ccache_dir"
+    from_source+=(--build-arg "SOURCE_DIR=$top" --build-arg "CCACHE_DIR=$ccache_dir"
+                  --build-arg "CCACHE_BASEDIR=$(ccache -k base_dir)"
+                  --build-arg "CCACHE_MAXSIZE=$(ccache -k max_size)" --volume "$ccache_dir:$ccache_dir")
+    # The build stage is tagged too, so that pruning keeps its layers for the next build.
+    bud "$top" "${from_source[@]}" --target build -t localhost/granudamp-build:test
+    bud "$top" "${from_source[@]}" -t "$image"
+    sed -n 's/^ccache calls of this build:/container-test:   ccache:/p' "$work/build.log"
+  fi
   podman "${buildah_storage[@]}" image prune --force >/dev/null
 fi
 
@@ -133,6 +168,30 @@ run_in_image "$image" run /opt/granudamp/examples/scenes/particles-hertz-sphere-
 # Closed form: rebound speed = restitution x impact speed = 0.25 m/s; the scene asks for 1 %.
 jq -e '.particles[0].velocity_m_s[2] as $v | ($v - 0.25 | fabs) <= 0.01 * 0.25' "$work/run.json" >/dev/null ||
   fail "rebound speed $(jq '.particles[0].velocity_m_s[2]' "$work/run.json") m/s, closed form 0.25 m/s +- 1 %"
+
+# Closed form of the base-excited bare link (m 18 kg, k 3.76e7 N/m, c 4800 Ns/m; docs/scenes.md):
+# T = sqrt((k^2 + (c w)^2) / ((k - m w^2)^2 + (c w)^2)), in dB 20 log10 T. Both sides evaluate
+# it in doubles: 1e-6 dB.
+closed_dB='def closed_dB(f): (2 * 3.141592653589793 * f) as $w | (18.0 * $w * $w) as $mw2
+  | (4800.0 * $w) as $cw
+  | ((3.76e7 * 3.76e7 + $cw * $cw) / ((3.76e7 - $mw2) * (3.76e7 - $mw2) + $cw * $cw)) | log10 * 10;'
+
+step "the worker role: granudamp worker runs a Slurm array task's file (bare link, 230 Hz)"
+mkdir -p "$work/spool/arrays"
+jq -n '{kind: "run", job_id: 1, settle_key: "", threads: 1, share_settled_beds: false,
+        scene_json: ({kind: "damper", granules: {count: 0, restitution: 0.04},
+                      link: {mass_kg: 18.0, stiffness_N_per_m: 3.76e7, damping_Ns_per_m: 4800.0},
+                      excitation: {frequency_Hz: 230, acceleration_m_s2: 1.0}} | tojson),
+        result_file: "/spool/results/job-1.json", progress_file: "/spool/progress/job-1",
+        bed_file: "/spool/beds/none.bed"}' >"$work/spool/task-1.json"
+mkdir -p "$work/spool/results" "$work/spool/progress" "$work/spool/beds"
+echo /spool/task-1.json >"$work/spool/arrays/a.tasks"
+chown -R 10001:10001 "$work/spool"
+run_in_image -v "$work/spool:/spool" "$image" worker --manifest /spool/arrays/a.tasks --task 0 \
+  2>"$work/worker.log" || { cat "$work/worker.log" >&2; fail "granudamp worker in the container"; }
+jq -e "$closed_dB"' .job_id == 1 and (.scalars.transmissibility_dB - closed_dB(230) | fabs) <= 1e-6' \
+  "$work/spool/results/job-1.json" >/dev/null ||
+  fail "the worker's result differs from the closed form: $(head -c 400 "$work/spool/results/job-1.json")"
 
 step "serve in the container, the store on a host directory as /data"
 mkdir -p "$work/data"
@@ -171,11 +230,7 @@ for _ in $(seq 300); do
 done
 [ "$status" = succeeded ] || fail "sweep $sweep is '$status' after 60 s"
 curl -sf "${auth[@]}" "$api/v1/results?sweep=$sweep&format=json" >"$work/results.json"
-# Closed form of the base-excited link (docs/scenes.md): T = sqrt((k^2 + (c w)^2) /
-# ((k - m w^2)^2 + (c w)^2)), in dB 20 log10 T. Both sides evaluate it in doubles: 1e-6 dB.
-jq -e '
-  def closed_dB(f): (2 * 3.141592653589793 * f) as $w | (18.0 * $w * $w) as $mw2 | (4800.0 * $w) as $cw
-    | ((3.76e7 * 3.76e7 + $cw * $cw) / ((3.76e7 - $mw2) * (3.76e7 - $mw2) + $cw * $cw)) | log10 * 10;
+jq -e "$closed_dB"'
   (if type == "array" then . else (.results // .rows // .items) end) as $rows
   | ($rows | length) == 3
     and all($rows[]; (.transmissibility_dB - closed_dB(.excitation_frequency_Hz) | fabs) <= 1e-6)' \

@@ -47,10 +47,10 @@ json problem_json(const Problem& problem, const std::string& instance) {
   return body;
 }
 
-std::string json_text(const json& body) {
+std::string json_text(const json& body, int indent) {
   // A request's path, headers and values are echoed into answers and need not be UTF-8:
   // an invalid byte is written as U+FFFD instead of ending the answer with an exception.
-  return body.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+  return body.dump(indent, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
 void send_problem(httplib::Response& res, const Problem& problem, const std::string& instance) {
@@ -58,9 +58,9 @@ void send_problem(httplib::Response& res, const Problem& problem, const std::str
   res.set_content(json_text(problem_json(problem, instance)), "application/problem+json");
 }
 
-void send_json(httplib::Response& res, int status, const json& body) {
+void send_json(httplib::Response& res, int status, const json& body, int indent) {
   res.status = status;
-  res.set_content(json_text(body), "application/json");
+  res.set_content(json_text(body, indent), "application/json");
 }
 
 StorePool::Lease StorePool::get() {

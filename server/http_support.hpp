@@ -51,10 +51,11 @@ double now_unix_s();
 
 // The problem document for `problem`, answering the request at `instance`.
 json problem_json(const Problem& problem, const std::string& instance);
-// `body` as the answers write it: indented, invalid UTF-8 replaced by U+FFFD.
-std::string json_text(const json& body);
+// `body` as the answers write it: indented (`indent` spaces; -1: on one line, for large
+// column arrays), invalid UTF-8 replaced by U+FFFD.
+std::string json_text(const json& body, int indent = 2);
 void send_problem(httplib::Response& res, const Problem& problem, const std::string& instance);
-void send_json(httplib::Response& res, int status, const json& body);
+void send_json(httplib::Response& res, int status, const json& body, int indent = 2);
 
 // One Store (SQLite connection) per request at a time; connections are kept for reuse.
 class StorePool {

@@ -22,6 +22,12 @@ void validate_against(const std::string& name, const json& doc, const std::strin
 void check_inline_scene(const json& doc, const std::string& what);
 void refuse_packing_file(const std::string& packing_file);
 
+// The sweep `id`, or a 404 Problem naming it.
+results::SweepRecord sweep_or_404(results::Store& store, std::int64_t id);
+// GET /v1/sweeps/{id}/columns: the sweep's jobs and results column by column
+// (sweep_columns_route.cpp).
+void get_sweep_columns(const httplib::Request& req, httplib::Response& res, Context& ctx);
+
 // The routes of sweeps, runs, jobs, results and the service (routes.cpp).
 std::vector<RouteHandler> sweep_routes();
 // The routes of design optimisations (optimisation_routes.cpp).

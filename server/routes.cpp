@@ -110,14 +110,6 @@ json job_json(Store& store, const JobRecord& job) {
   return body;
 }
 
-results::SweepRecord sweep_or_404(Store& store, std::int64_t id) {
-  std::optional<results::SweepRecord> sweep = store.sweep(id);
-  if (!sweep) {
-    throw Problem(404, "not-found", "No such sweep", "there is no sweep " + std::to_string(id));
-  }
-  return *sweep;
-}
-
 JobRecord job_or_404(Store& store, std::int64_t id) {
   std::optional<JobRecord> job = store.job(id);
   if (!job) throw Problem(404, "not-found", "No such job", "there is no job " + std::to_string(id));
@@ -519,11 +511,20 @@ void get_openapi(const httplib::Request&, httplib::Response& res, Context&) {
 
 }  // namespace
 
+results::SweepRecord sweep_or_404(Store& store, std::int64_t id) {
+  std::optional<results::SweepRecord> sweep = store.sweep(id);
+  if (!sweep) {
+    throw Problem(404, "not-found", "No such sweep", "there is no sweep " + std::to_string(id));
+  }
+  return *sweep;
+}
+
 std::vector<RouteHandler> sweep_routes() {
   return {
       {"POST", "/v1/sweeps", post_sweep},
       {"GET", "/v1/sweeps", list_sweeps},
       {"GET", "/v1/sweeps/{id}", get_sweep},
+      {"GET", "/v1/sweeps/{id}/columns", get_sweep_columns},
       {"POST", "/v1/sweeps/{id}/cancel", cancel_sweep},
       {"POST", "/v1/runs", post_run},
       {"GET", "/v1/jobs", list_jobs},

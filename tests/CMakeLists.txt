@@ -47,5 +47,5 @@ gtest_discover_tests(granudamp_slurm_tests DISCOVERY_TIMEOUT 60
 # The image (docker/Dockerfile) built with buildah and run with podman (docs/containers.md);
 # exit 77 (skipped) where that cannot run: not root, no buildah, no mount namespaces, or
 # not asked for (GRANUDAMP_CONTAINER_TEST=1, set by scripts/test.sh --containers).
-add_test(NAME ContainerImage COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/container-test.sh)
+add_test(NAME ContainerImage COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/container-test.sh $<TARGET_FILE:granudamp>)
 set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <httplib.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -180,6 +181,61 @@ TEST_F(Dashboard, HealthCountsTheWorkersTheQueueAndTheStoreBytes) {
   EXPECT_GE(reported, before);
   EXPECT_LE(reported, after);
   ASSERT_TRUE(http_->Post("/v1/sweeps/1/cancel", "", "application/json"));
+}
+
+// GET /v1/sweeps/{id}/columns: the same jobs, parameters and figures as the results table
+// (results_view), element i of each column the i-th job; the reference is /v1/results of
+// the same sweep, so the two answers must agree exactly (both print the stored doubles).
+TEST_F(Dashboard, SweepColumnsHoldTheResultsTableJobByJob) {
+  start("", 2);
+  const httplib::Result posted = http_->Post(
+      "/v1/sweeps", granudamp::testing::zero_granule_sweep("columns", {80, 230, 315, 400}).dump(),
+      "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 201) << posted->body;
+  const std::string id = std::to_string(json::parse(posted->body)["id"].get<int>());
+  for (auto deadline = std::chrono::steady_clock::now() + 20s;
+       std::chrono::steady_clock::now() < deadline &&
+       json::parse(get("/v1/sweeps/" + id)->body)["counts"]["succeeded"] != 4;
+       std::this_thread::sleep_for(20ms)) {
+  }
+  const httplib::Result r =
+      get("/v1/sweeps/" + id + "/columns?scalars=transmissibility_dB,damping_effect_dB");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(r->body.find('\n'), r->body.size() - 1) << "one line: no indentation";
+  const json c = json::parse(r->body);
+  const json table = json::parse(get("/v1/results?sweep=" + id)->body)["rows"];
+  ASSERT_EQ(c["jobs"], 4);
+  ASSERT_EQ(table.size(), 4u);
+  ASSERT_EQ(c["parameters"].size(), 1u);
+  EXPECT_EQ(c["parameters"][0]["path"], "excitation.frequency_Hz");
+  ASSERT_EQ(c["scalars"].size(), 2u);
+  EXPECT_EQ(c["scalars"][0]["name"], "transmissibility_dB");
+  EXPECT_EQ(c["scalars"][1]["name"], "damping_effect_dB");
+  for (std::size_t i = 0; i < 4; ++i) {
+    const json& row = table[i];
+    EXPECT_EQ(c["columns"]["id"][i], row["job_id"]);
+    EXPECT_EQ(c["columns"]["index"][i], i);
+    EXPECT_EQ(c["columns"]["status"][i], "succeeded");
+    EXPECT_EQ(c["columns"]["wall_time_s"][i], row["wall_time_s"]);
+    EXPECT_EQ(c["parameters"][0]["values"][i], row["excitation_frequency_Hz"]);
+    EXPECT_EQ(c["scalars"][0]["values"][i], row["transmissibility_dB"]);
+    EXPECT_EQ(c["scalars"][1]["values"][i], row["damping_effect_dB"]);
+  }
+  const json names = c["scalar_names"];
+  EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
+  EXPECT_NE(std::find(names.begin(), names.end(), "bare_transmissibility_dB"), names.end());
+
+  // A name no result has is refused, naming the parameter and what is accepted.
+  const httplib::Result typo = get("/v1/sweeps/" + id + "/columns?scalars=transmisibility_dB");
+  ASSERT_TRUE(typo);
+  EXPECT_EQ(typo->status, 400);
+  const json problem = json::parse(typo->body);
+  EXPECT_EQ(problem["errors"][0]["parameter"], "scalars");
+  EXPECT_NE(problem["detail"].get<std::string>().find("transmissibility_dB"), std::string::npos);
+  EXPECT_EQ(get("/v1/sweeps/" + id + "/columns?scalars=a,,b")->status, 400);
+  EXPECT_EQ(get("/v1/sweeps/999/columns")->status, 404);
 }
 
 }  // namespace

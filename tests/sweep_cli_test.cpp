@@ -17,9 +17,10 @@
 #include <thread>
 #include <vector>
 
-#include "results/store.hpp"
-#include "process.hpp"
 #include "description_fixtures.hpp"
+#include "granudamp_command.hpp"
+#include "process.hpp"
+#include "results/store.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace {
@@ -31,16 +32,10 @@ using namespace std::chrono_literals;
 using granudamp::results::JobRecord;
 using granudamp::results::JobStatus;
 using granudamp::results::Store;
+using granudamp::testing::Finished;
+using granudamp::testing::kQuick;
 using granudamp::testing::Process;
-
-const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using granudamp::testing::read_text;
 
 std::string shell_word(const std::string& word) {
   return "'" + word + "'";
@@ -56,18 +51,9 @@ class SweepCli : public granudamp::testing::TempDirTest {
     return file;
   }
 
-  struct Finished {
-    int exit_code = -1;
-    std::string out, err;
-  };
   // Runs `granudamp ARGS...` to its end (at most `timeout`).
   Finished granudamp(const std::vector<std::string>& args, std::chrono::seconds timeout = 120s) {
-    Process p(args, dir_ / "out", dir_ / "err");
-    Finished f;
-    f.exit_code = p.wait(timeout);
-    f.out = read_text(dir_ / "out");
-    f.err = read_text(dir_ / "err");
-    return f;
+    return granudamp::testing::run_granudamp(args, dir_, timeout);
   }
 
   // Waits (up to a minute) until `done(store counts)` holds.
@@ -83,7 +69,6 @@ class SweepCli : public granudamp::testing::TempDirTest {
     }
     FAIL() << "the sweep did not get there within a minute";
   }
-
 };
 
 json zero_granule_sweep(const std::vector<double>& frequencies_Hz) {

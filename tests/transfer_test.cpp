@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "description_fixtures.hpp"
+#include "granudamp_command.hpp"
 #include "process.hpp"
 #include "results/store.hpp"
 #include "temp_dir_fixture.hpp"
@@ -25,16 +26,10 @@ using namespace std::chrono_literals;
 using granudamp::results::JobRecord;
 using granudamp::results::JobStatus;
 using granudamp::results::Store;
+using granudamp::testing::Finished;
+using granudamp::testing::kQuick;
 using granudamp::testing::Process;
-
-const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using granudamp::testing::read_text;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
@@ -47,17 +42,9 @@ class Transfer : public granudamp::testing::TempDirTest {
  protected:
   Transfer() : TempDirTest("granudamp_transfer_", "source.sqlite") {}
 
-  struct Finished {
-    int exit_code = -1;
-    std::string out, err;
-  };
-  Finished granudamp(const std::vector<std::string>& args) {
-    Process p(args, dir_ / "out", dir_ / "err");
-    Finished f;
-    f.exit_code = p.wait(120s);
-    f.out = read_text(dir_ / "out");
-    f.err = read_text(dir_ / "err");
-    return f;
+  // Runs `granudamp ARGS...` to its end (at most `timeout`).
+  Finished granudamp(const std::vector<std::string>& args, std::chrono::seconds timeout = 120s) {
+    return granudamp::testing::run_granudamp(args, dir_, timeout);
   }
 
   // Two tiny DEM jobs and two closed-form ones (no granules) in one sweep.

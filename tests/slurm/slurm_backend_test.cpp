@@ -22,8 +22,10 @@
 #include <vector>
 
 #include "description_fixtures.hpp"
+#include "granudamp_command.hpp"
 #include "process.hpp"
 #include "results/store.hpp"
+#include "serve_process.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace {
@@ -35,17 +37,11 @@ using namespace std::chrono_literals;
 using granudamp::results::JobRecord;
 using granudamp::results::JobStatus;
 using granudamp::results::Store;
+using granudamp::testing::Finished;
+using granudamp::testing::kQuick;
 using granudamp::testing::Process;
+using granudamp::testing::read_text;
 using granudamp::testing::zero_granule_sweep;
-
-const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 // stdout of a shell command line (for squeue and scancel, as a user would type them).
 std::string shell(const std::string& command) {
@@ -124,17 +120,9 @@ class SlurmBackend : public granudamp::testing::TempDirTest {
     return args;
   }
 
-  struct Finished {
-    int exit_code = -1;
-    std::string out, err;
-  };
+  // Runs `granudamp ARGS...` to its end (at most `timeout`).
   Finished granudamp(const std::vector<std::string>& args, std::chrono::seconds timeout = 120s) {
-    Process p(args, dir_ / "out", dir_ / "err");
-    Finished f;
-    f.exit_code = p.wait(timeout);
-    f.out = read_text(dir_ / "out");
-    f.err = read_text(dir_ / "err");
-    return f;
+    return granudamp::testing::run_granudamp(args, dir_, timeout);
   }
 
   // Waits (up to `within`) until `done()` holds.
@@ -385,21 +373,11 @@ TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
 }
 
 TEST_F(SlurmBackend, ServeRunsApiSubmittedSweepsAsSlurmTasks) {
-  Process serve({"serve", "--db", db_, "--port", "0", "--scheduler", "slurm", "--spool",
-                 spool_.string(), "--poll-s", "0.2"},
-                dir_ / "serve.out", dir_ / "serve.err");
-  int port = 0;
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const std::string out = read_text(dir_ / "serve.out");
-        const std::size_t at = out.find("serving http://127.0.0.1:");
-        if (at == std::string::npos) return false;
-        port = std::atoi(out.c_str() + at + std::string("serving http://127.0.0.1:").size());
-        return port > 0;
-      },
-      20s))
-      << read_text(dir_ / "serve.err");
-  httplib::Client client("127.0.0.1", port);
+  // --workers: tasks of one array at once, as for `granudamp sweep --scheduler slurm`.
+  granudamp::testing::Server serve(
+      dir_, db_, {"--scheduler", "slurm", "--spool", spool_.string(), "--poll-s", "0.2"}, 4);
+  ASSERT_GT(serve.port(), 0) << serve.errors();
+  httplib::Client client("127.0.0.1", serve.port());
   const httplib::Result created = client.Post(
       "/v1/sweeps", zero_granule_sweep("served", {80, 230, 315}).dump(), "application/json");
   ASSERT_TRUE(created);
@@ -413,8 +391,8 @@ TEST_F(SlurmBackend, ServeRunsApiSubmittedSweepsAsSlurmTasks) {
     return state["counts"]["succeeded"] == 3;
   })) << state.dump()
       << read_text(dir_ / "serve.err");
-  serve.signal(SIGTERM);
-  EXPECT_EQ(serve.wait(30s), 0) << read_text(dir_ / "serve.err");
+  serve.process().signal(SIGTERM);
+  EXPECT_EQ(serve.process().wait(30s), 0) << serve.errors();
   EXPECT_EQ(recorded_tasks().size(), 3u) << "each job ran as a Slurm task";
   for (const JobRecord& job : Store(db_).jobs(id)) EXPECT_EQ(job.worker, "slurm");
 }

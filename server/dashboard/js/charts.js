@@ -74,6 +74,18 @@ export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, he
   return chart;
 }
 
+// Sizes `canvas` to w x height CSS pixels at the screen's pixel ratio and paints it white;
+// answers its 2-D context (in CSS pixels) and the width.
+function blankCanvas(canvas, w, height) {
+  const ratio = window.devicePixelRatio || 1;
+  canvas.width = w * ratio; canvas.height = height * ratio;
+  canvas.style.width = `${w}px`; canvas.style.height = `${height}px`;
+  const g = canvas.getContext('2d');
+  g.scale(ratio, ratio);
+  g.fillStyle = '#fff'; g.fillRect(0, 0, w, height);
+  return { g, w };
+}
+
 // Viridis at five stops, interpolated: dark to light, so order reads in grey too.
 const RAMP = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];
 function rampColour(t) {
@@ -96,13 +108,7 @@ export function heatMap(target, { xName, yName, zName, xs, ys, values, height = 
   if (!(hi > lo)) { hi = lo + 1; }
   const margin = { left: 80, right: 110, top: 12, bottom: 56 };
   const draw = () => {
-    const w = width(target);
-    const ratio = window.devicePixelRatio || 1;
-    canvas.width = w * ratio; canvas.height = height * ratio;
-    canvas.style.width = `${w}px`; canvas.style.height = `${height}px`;
-    const g = canvas.getContext('2d');
-    g.scale(ratio, ratio);
-    g.fillStyle = '#fff'; g.fillRect(0, 0, w, height);
+    const { g, w } = blankCanvas(canvas, width(target), height);
     const plotW = w - margin.left - margin.right, plotH = height - margin.top - margin.bottom;
     const cw = plotW / xs.length, ch = plotH / ys.length;
     g.font = '12px system-ui, sans-serif';
@@ -167,13 +173,7 @@ export function parallelCoordinates(target, { axes, lines, height = 320 }) {
   target.append(canvas);
   const margin = { left: 60, right: 60, top: 40, bottom: 30 };
   const draw = () => {
-    const w = width(target);
-    const ratio = window.devicePixelRatio || 1;
-    canvas.width = w * ratio; canvas.height = height * ratio;
-    canvas.style.width = `${w}px`; canvas.style.height = `${height}px`;
-    const g = canvas.getContext('2d');
-    g.scale(ratio, ratio);
-    g.fillStyle = '#fff'; g.fillRect(0, 0, w, height);
+    const { g, w } = blankCanvas(canvas, width(target), height);
     const plotH = height - margin.top - margin.bottom;
     const gap = (w - margin.left - margin.right) / Math.max(1, axes.length - 1);
     const at = (k, v) => {

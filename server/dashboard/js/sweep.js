@@ -1,67 +1,48 @@
 // One sweep: its state (live), its jobs (sortable, filterable), its results plotted
 // against a swept axis (a line per value of a second axis, or a heat map over two), and
 // the results as CSV.
-import { api, allPages } from './api.js';
+import { api, ApiError } from './api.js';
 import { h, statusBadge, progressBar, duration, when, num, axisLabel } from './format.js';
 import { DataTable } from './table.js';
 import { lineChart, heatMap } from './charts.js';
 import { cancelSweep } from './sweeps.js';
 
-// Columns of results_view that are not results: identity and the scene's parameters end
-// at numerics_seed (results/schema.cpp); what follows it is a result.
-const NOT_QUANTITIES = new Set(['job_id', 'sweep_id', 'status', 'reused', 'steps']);
-const PREFERRED = ['damping_effect_dB', 'transmissibility_dB', 'bare_transmissibility_dB'];
+// The scalars first in the choice of quantity; the first two are asked for with the jobs,
+// any other is fetched when chosen. Scalars that are counters, not results, are not offered.
+const PREFERRED = ['damping_effect_dB', 'transmissibility_dB', 'bare_transmissibility_dB',
+  'rigid_mass_damping_effect_dB', 'dissipative_damping_effect_dB'];
+const FIRST = PREFERRED.slice(0, 2);  // asked for with the jobs: each is a lookup per job
+const NOT_QUANTITIES = new Set(['steps', 'neighbour_rebuilds', 'closed_form', 'settle.steps', 'settle.performed', 'settle.criterion_met']);
 const MAX_LINES = 8;  // more values across than this: the grid is shown as a heat map
 
-// The swept axes as results columns: "granules.count" is the column granules_count.
-function axesOf(description, columns) {
-  return (description.axes || []).map((a) => ({ path: a.path, column: a.path.replace(/\./g, '_') }))
-    .map((a) => ({ ...a, plottable: columns.includes(a.column) }));
+// The swept axes, by path; plottable where every job has the parameter.
+function axesOf(description, parameters) {
+  return (description.axes || []).map((a) => ({ path: a.path, column: a.path, plottable: parameters.includes(a.path) }));
 }
 
-function quantitiesOf(columns) {
-  const seed = columns.indexOf('numerics_seed');
-  const results = columns.slice(seed + 1).filter((c) => !NOT_QUANTITIES.has(c));
-  return [...PREFERRED.filter((c) => results.includes(c)), ...results.filter((c) => !PREFERRED.includes(c))];
+function quantitiesOf(names) {
+  const results = names.filter((n) => !NOT_QUANTITIES.has(n) && !n.startsWith('effects.'));
+  return [...PREFERRED.filter((c) => results.includes(c)), ...results.filter((c) => !PREFERRED.includes(c)), 'wall_time_s'];
 }
 
-// The server's results CSV (sweeper::to_csv: a header, then a row per job; an empty
-// cell is a missing value) as {columns, rows}, numbers as numbers.
-export function parseCsv(text) {
-  const lines = text.split('\n');
-  if (lines.length && lines[lines.length - 1] === '') lines.pop();
-  const split = (line) => (line.includes('"') ? splitQuoted(line) : line.split(','));
-  const columns = lines.length ? split(lines[0].replace(/\r$/, '')) : [];
-  const rows = new Array(Math.max(0, lines.length - 1));
-  for (let i = 1; i < lines.length; i++) {
-    const cells = split(lines[i].replace(/\r$/, ''));
-    const row = {};
-    for (let k = 0; k < columns.length; k++) {
-      const v = cells[k];
-      if (v === undefined || v === '') row[columns[k]] = null;
-      else {
-        const x = Number(v);
-        row[columns[k]] = Number.isNaN(x) ? v : x;
-      }
-    }
-    rows[i - 1] = row;
+// The answer of GET /v1/sweeps/{id}/columns as a row object per job: the job's fields,
+// its parameters by path and its scalars by name.
+export function rowsOf(answer) {
+  const c = answer.columns;
+  const rows = new Array(answer.jobs);
+  for (let i = 0; i < answer.jobs; i++) {
+    rows[i] = {
+      id: c.id[i], index: c.index[i], repeat: c.repeat[i], status: c.status[i], attempts: c.attempts[i],
+      reused: c.reused_from[i] !== null, reused_from: c.reused_from[i], error: c.error[i], wall_time_s: c.wall_time_s[i],
+    };
   }
-  return { columns, rows };
+  for (const { path, values } of answer.parameters) for (let i = 0; i < answer.jobs; i++) rows[i][path] = values[i];
+  addScalars(rows, answer.scalars);
+  return rows;
 }
 
-// One CSV line with quoted cells ("a ""b"", c" is one cell).
-function splitQuoted(line) {
-  const cells = [];
-  let cell = '', quoted = false;
-  for (let i = 0; i < line.length; i++) {
-    const c = line[i];
-    if (quoted) {
-      if (c === '"' && line[i + 1] === '"') { cell += '"'; i++; } else if (c === '"') quoted = false; else cell += c;
-    } else if (c === '"') quoted = true;
-    else if (c === ',') { cells.push(cell); cell = ''; } else cell += c;
-  }
-  cells.push(cell);
-  return cells;
+function addScalars(rows, scalars) {  // rows in the answer's order
+  for (const { name, values } of scalars) for (let i = 0; i < rows.length; i++) rows[i][name] = values[i];
 }
 
 function distinct(values) {
@@ -87,7 +68,7 @@ export function groupMeans(rows, x, y, by) {
 const countsKey = (c) => `${c.succeeded}/${c.failed}/${c.cancelled}/${c.running}/${c.queued}`;
 
 export function showSweep(main, [id]) {
-  const state = { sweep: null, jobs: [], results: { columns: [], rows: [] }, details: null, fetchedCounts: '', fetchMs: 0, lastFetch: 0 };
+  const state = { sweep: null, jobs: [], parameters: [], names: [], loaded: new Set(), fetchedCounts: '', fetching: null, fetchMs: 0, lastFetch: 0 };
   const choice = { quantity: null, x: null, by: null, view: 'lines', fixed: {} };
   let chart = null;
 
@@ -148,12 +129,17 @@ export function showSweep(main, [id]) {
   }
 
   function draw() {
-    const { columns, rows } = state.results;
-    const axes = axesOf(state.sweep.description, columns).filter((a) => a.plottable);
-    const quantities = quantitiesOf(columns);
+    const rows = state.jobs;
+    const axes = axesOf(state.sweep.description, state.parameters).filter((a) => a.plottable);
+    const quantities = quantitiesOf(state.names);
     const done = rows.filter((r) => r.status === 'succeeded');
+    // A quantity first chosen is fetched, then drawn; the plot shown stays till then.
+    if (choice.quantityChosen && quantities.includes(choice.quantity) && !isLoaded(choice.quantity)) {
+      loadScalars([choice.quantity]).then(draw, showError);
+      return;
+    }
     if (chart) { chart.dispose(); chart = null; }
-    if (!axes.length || !quantities.length) {
+    if (!axes.length || !done.length) {
       controls.replaceChildren();
       figure.replaceChildren(h('p', {}, axes.length ? 'No results yet.' : 'This sweep has no axis to plot against (every job is the same point).'));
       figure.dataset.points = '0';
@@ -162,7 +148,8 @@ export function showSweep(main, [id]) {
     }
     // The first quantity that differs between the results, unless one was chosen.
     if (!choice.quantityChosen || !quantities.includes(choice.quantity)) {
-      choice.quantity = quantities.find((q) => distinct(done.map((r) => r[q])).length > 1) || quantities[0];
+      const loaded = quantities.filter(isLoaded);
+      choice.quantity = loaded.find((q) => distinct(done.map((r) => r[q])).length > 1) || loaded[0];
     }
     if (!axes.some((a) => a.column === choice.x)) choice.x = axes[0].column;
     const others = axes.filter((a) => a.column !== choice.x);
@@ -211,67 +198,71 @@ export function showSweep(main, [id]) {
       (repeats > 1 ? `; each point is the mean of its ${repeats} repeats` : '') + '.';
   }
 
-  // The results (as CSV: a fifth of the JSON's bytes, and faster to make) fill the plot
-  // and the jobs table at once; the jobs listing, ten requests for 10,000 jobs, then adds
-  // each job's attempts, point, repeat and error. Both are fetched again when the counts
-  // have moved, at most every few fetch times, so that a large sweep does not keep the
-  // server busy.
-  const fetchCsv = () => api(`/v1/results?sweep=${id}&format=csv`, { text: true, accept: 'text/csv' });
+  const isLoaded = (name) => name === 'wall_time_s' || state.loaded.has(name);
+  const showError = (e) => { figure.replaceChildren(h('p', { class: 'error-text' }, `The results could not be fetched: ${e.message}`)); };
 
-  async function fetchData(csvRequest = fetchCsv()) {
+  // The jobs, their parameters and the preferred scalars in one compact, column-wise
+  // answer (GET /v1/sweeps/{id}/columns); a sweep whose results lack those scalars (a
+  // scene that is not a damper) is asked again for its first scalar. Fetched again when
+  // the counts have moved, at most every few fetch times, so that a large sweep does not
+  // keep the server busy.
+  const columnsPath = (names) => `/v1/sweeps/${id}/columns${names.length ? `?scalars=${names.map(encodeURIComponent).join(',')}` : ''}`;
+  async function fetchColumns(names = [...new Set([...FIRST, ...state.loaded])]) {
+    try {
+      return { answer: await api(columnsPath(names)), names };
+    } catch (e) {
+      if (!(e instanceof ApiError) || e.status !== 400 || !names.length) throw e;
+      const bare = await api(columnsPath([]));
+      const first = quantitiesOf(bare.scalar_names).filter((n) => n !== 'wall_time_s').slice(0, 1);
+      return { answer: first.length ? await api(columnsPath(first)) : bare, names: first };
+    }
+  }
+
+  async function loadScalars(names) {
+    const answer = await api(columnsPath(names));
+    const row = new Map(state.jobs.map((r) => [r.id, r]));
+    for (const { name, values } of answer.scalars) {
+      answer.columns.id.forEach((jobId, i) => { const r = row.get(jobId); if (r) r[name] = values[i]; });
+      state.loaded.add(name);
+    }
+  }
+
+  async function fetchData(request = fetchColumns()) {
     const started = performance.now();
-    const csv = await csvRequest;
+    const { answer, names } = await request;
     const fetched = performance.now();
-    const results = parseCsv(csv);
+    state.jobs = rowsOf(answer);
+    state.parameters = answer.parameters.map((p) => p.path);
+    state.names = answer.scalar_names;
+    state.loaded = new Set(answer.scalars.map((c) => c.name).filter((n) => names.includes(n)));
     const parsed = performance.now();
-    state.results = results;
-    const known = new Map(state.jobs.map((j) => [j.id, j]));
-    state.jobs = results.rows.map((r) => ({
-      ...(known.get(r.job_id) || { index: null, repeat: null, attempts: null, error: null }),
-      id: r.job_id, status: r.status, reused: r.reused === 1, wall_time_s: r.wall_time_s,
-    }));
     jobsTable.setRows(state.jobs);
     const listed = performance.now();
     draw();
     // Where the first drawing's time goes (the benchmark prints it).
-    window.dashboardTimings = { results_fetch_ms: fetched - started, csv_parse_ms: parsed - fetched, table_ms: listed - parsed, plot_ms: performance.now() - listed };
-    state.details = fetchDetails(results).then(() => {
-      state.fetchMs = performance.now() - started;
-      window.dashboardDetails = { sweep: id, since_navigation_ms: performance.now() };
-    });
+    window.dashboardTimings = { columns_fetch_ms: fetched - started, rows_ms: parsed - fetched, table_ms: listed - parsed, plot_ms: performance.now() - listed };
     state.lastFetch = performance.now();
     state.fetchMs = state.lastFetch - started;
   }
 
-  async function fetchDetails(results) {
-    const jobs = await allPages(`/v1/jobs?sweep=${id}`, 'jobs');
-    if (state.results !== results) return;  // a newer fetch is under way
-    const wall = new Map(results.rows.map((r) => [r.job_id, r.wall_time_s]));
-    for (const j of jobs) j.wall_time_s = wall.get(j.id) ?? null;
-    state.jobs = jobs;
-    jobsTable.setRows(jobs);
-    if (jobs.some((j) => j.repeat > 0)) draw();  // the caption names the repeats averaged
-  }
-
   async function refresh() {
-    // The first time, the results are asked for beside the sweep's state, not after it.
+    // The first time, the columns are asked for beside the sweep's state, not after it.
     const first = state.sweep === null;
-    const csvRequest = first ? fetchCsv() : null;
-    if (csvRequest) csvRequest.catch(() => {});  // its error is met below, or with the state's
+    const request = first ? fetchColumns() : null;
+    if (request) request.catch(() => {});  // its error is met below, or with the state's
     state.sweep = await api(`/v1/sweeps/${id}`);
     if (first) {
       renderSummary();
-      // Results asked for beside a live sweep's state may predate its counts: the next
+      // Columns asked for beside a live sweep's state may predate its counts: the next
       // look fetches them again. A finished sweep's are final.
       const c = state.sweep.counts;
       state.fetchedCounts = c.queued + c.running === 0 ? countsKey(c) : '';
-      await fetchData(csvRequest);
+      await fetchData(request);
       return;
     }
     renderSummary();
     const c = state.sweep.counts;
     const counts = countsKey(c);
-    if (state.details) await state.details;  // one fetch at a time
     const due = performance.now() - state.lastFetch > Math.max(1000, 5 * state.fetchMs);
     const finished = c.queued + c.running === 0;
     if (counts !== state.fetchedCounts && (due || finished)) {
