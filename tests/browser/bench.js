@@ -25,14 +25,14 @@ try {
       axes: [axis('excitation.frequency_Hz', 100, 2), axis('link.mass_kg', 5, 0.5)],
     },
   });
-  if (created.status !== 201) throw new Error(JSON.stringify(created.body));
+  if (created.status !== 201 && created.status !== 200) throw new Error(JSON.stringify(created.body));  // 200: resumed
   const id = created.body.id;
   for (;;) {
     const s = (await apiCall(server.url, `/v1/sweeps/${id}`)).body;
     if (s.counts.queued + s.counts.running === 0) break;
     await new Promise((r) => setTimeout(r, 500));
   }
-  console.log(`a sweep of 10,000 jobs ran in ${((Date.now() - made) / 1000).toFixed(1)} s`);
+  console.log(`a sweep of 10,000 jobs ${created.status === 201 ? "ran" : "was resumed from the store"} in ${((Date.now() - made) / 1000).toFixed(1)} s`);
   const page = await openPage(browser.context, server.url);
   const loads = [];
   const measure = async (hash, check, phases = null) => {
