@@ -40,7 +40,11 @@ case "$mode" in
   prebuilt)
     binary=${1:-}
     [ -x "$binary" ] || fail "usage: scripts/container-test.sh BINARY (the granudamp to put in the image)"
-    binary=$(realpath "$binary") ;;
+    binary=$(realpath "$binary")
+    # scripts/test.sh --sanitize: its libraries (libasan, libubsan) are not the runtime's.
+    if ldd "$binary" | grep -q 'libasan\|libubsan'; then
+      skip "$binary is a sanitizer build; the image takes a release build"
+    fi ;;
   source) ;;
   *) fail "GRANUDAMP_CONTAINER_IMAGE=$mode (accepted: prebuilt, source)" ;;
 esac
@@ -98,7 +102,12 @@ step "building $image ($mode, storage driver $GRANUDAMP_CONTAINER_DRIVER)"
 version=$(sed -n 's/^project(granudamp VERSION \([0-9.]*\).*/\1/p' "$top/CMakeLists.txt")
 revision=$(git -C "$top" rev-parse HEAD 2>/dev/null || echo unknown)
 source_url=$(git -C "$top" remote get-url origin 2>/dev/null || echo unknown)
-label_args=(--build-arg "VERSION=$version" --build-arg "REVISION=$revision" --build-arg "SOURCE=$source_url")
+# The labels also as --label: buildah 1.28 takes a cached LABEL layer whose ${REVISION} had
+# another value (the image then names an older commit); --label is applied after the steps.
+label_args=(--build-arg "VERSION=$version" --build-arg "REVISION=$revision" --build-arg "SOURCE=$source_url"
+            --label "org.opencontainers.image.version=$version"
+            --label "org.opencontainers.image.revision=$revision"
+            --label "org.opencontainers.image.source=$source_url")
 # bud CONTEXT ARGS...: one buildah build, its output in build.log (the last lines on failure).
 bud() {
   local context=$1
@@ -127,7 +136,7 @@ else
     strip "$work/prebuilt/bin/granudamp"
     cp -r "$top/schemas" "$top/examples" "$work/prebuilt/"
     bud "$top" "${from_source[@]}" --target runtime -t localhost/granudamp-runtime:test
-    bud "$work/prebuilt" -f "$top/docker/Dockerfile.prebuilt" \
+    bud "$work/prebuilt" -f "$top/docker/Dockerfile.prebuilt" "${label_args[@]}" \
       --build-arg RUNTIME_IMAGE=localhost/granudamp-runtime:test -t "$image"
   else
     # The build stage compiles at the checkout's own path with the host's ccache directory and

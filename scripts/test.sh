@@ -2,17 +2,14 @@
 # The README's second command (and CI's): install what is missing, build, run every test.
 # usage: scripts/test.sh [--sanitize | --containers]
 #   --sanitize:   the same suite built with -fsanitize=address,undefined (in build-sanitize/)
-#   --containers: also build and run the container image (ctest ContainerImage,
-#                 docs/containers.md); it is opt-in because a cold image build takes longer
-#                 than the rest of the suite on two cores.
+#   --containers: the container test (ctest ContainerImage, docs/containers.md) builds the
+#                 image from source (docker/Dockerfile's default target, as a user would)
+#                 instead of putting the suite's own binary on its runtime stage; opt-in
+#                 because that compiles everything a second time.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
-if [ "${1:-}" = "--containers" ]; then
-  "$top/scripts/install-deps.sh" --containers
-  export GRANUDAMP_CONTAINER_TEST=1
-else
-  "$top/scripts/install-deps.sh"
-fi
+"$top/scripts/install-deps.sh"
+if [ "${1:-}" = "--containers" ]; then export GRANUDAMP_CONTAINER_IMAGE=source; fi
 if [ "${1:-}" = "--sanitize" ]; then
   "$top/scripts/build.sh" "$top/build-sanitize" -DGRANUDAMP_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
   dir=$top/build-sanitize
