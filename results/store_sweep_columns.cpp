@@ -16,7 +16,9 @@ SweepColumns Store::sweep_columns(std::int64_t sweep_id, const std::vector<std::
   Transaction transaction(impl_->db, impl_->path, Transaction::read);  // one snapshot
   SweepColumns columns;
 
-  // The swept paths: every job of a sweep has the same (its axes), so the first job's.
+  // The paths of job_parameters: every job of a sweep has the same ones (the swept axes
+  // first, in their order, then the scene's other reported numbers: the sweeper's
+  // kReportedPaths; SweepColumns::parameters says "swept" for short), so the first job's.
   Statement paths(impl_->db,
                   "SELECT path FROM job_parameters WHERE job_id = (SELECT id FROM jobs WHERE "
                   "sweep_id = ?1 ORDER BY job_index LIMIT 1) ORDER BY position",

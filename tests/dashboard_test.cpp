@@ -208,7 +208,8 @@ TEST_F(Dashboard, SweepColumnsHoldTheResultsTableJobByJob) {
   const json table = json::parse(get("/v1/results?sweep=" + id)->body)["rows"];
   ASSERT_EQ(c["jobs"], 4);
   ASSERT_EQ(table.size(), 4u);
-  ASSERT_EQ(c["parameters"].size(), 1u);
+  // The swept axis first, then the scene's other reported numbers.
+  ASSERT_GE(c["parameters"].size(), 2u);
   EXPECT_EQ(c["parameters"][0]["path"], "excitation.frequency_Hz");
   ASSERT_EQ(c["scalars"].size(), 2u);
   EXPECT_EQ(c["scalars"][0]["name"], "transmissibility_dB");
@@ -219,7 +220,12 @@ TEST_F(Dashboard, SweepColumnsHoldTheResultsTableJobByJob) {
     EXPECT_EQ(c["columns"]["index"][i], i);
     EXPECT_EQ(c["columns"]["status"][i], "succeeded");
     EXPECT_EQ(c["columns"]["wall_time_s"][i], row["wall_time_s"]);
-    EXPECT_EQ(c["parameters"][0]["values"][i], row["excitation_frequency_Hz"]);
+    for (const json& parameter : c["parameters"]) {  // each as results_view has it
+      std::string column = parameter["path"];
+      std::replace(column.begin(), column.end(), '.', '_');
+      ASSERT_TRUE(row.contains(column)) << column;
+      EXPECT_EQ(parameter["values"][i], row[column]) << column;
+    }
     EXPECT_EQ(c["scalars"][0]["values"][i], row["transmissibility_dB"]);
     EXPECT_EQ(c["scalars"][1]["values"][i], row["damping_effect_dB"]);
   }
