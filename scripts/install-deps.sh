@@ -8,12 +8,12 @@ packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev lib
           libcli11-dev json-schema-test-suite zlib1g-dev)
 # The suite alone needs these (the browser and Slurm tests), not the image's build stage.
 suite_only=(chromium slurm-wlm munge)
-# scripts/container-test.sh (ctest ContainerImage) builds and runs the image with these.
+# scripts/container-test.sh builds and runs the image with these (scripts/test.sh --containers).
 container_tools=(buildah podman runc debootstrap docker-compose jq curl)
 apt_options=()
 case "${1:-}" in
   --build) apt_options=(--no-install-recommends) ;;
-  *) packages+=("${suite_only[@]}" "${container_tools[@]}") ;;
+  *) packages+=("${suite_only[@]}" "${container_tools[@]}") ;;  # ctest ContainerImage: every suite
 esac
 missing=()
 for p in "${packages[@]}"; do
