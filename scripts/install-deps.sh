@@ -14,8 +14,7 @@ container_tools=(buildah podman runc debootstrap docker-compose jq curl)
 apt_options=()
 case "${1:-}" in
   --build) apt_options=(--no-install-recommends) ;;
-  --containers) packages+=("${suite_only[@]}" "${container_tools[@]}") ;;
-  *) packages+=("${suite_only[@]}") ;;
+  *) packages+=("${suite_only[@]}" "${container_tools[@]}") ;;  # ctest ContainerImage: every suite
 esac
 missing=()
 for p in "${packages[@]}"; do
