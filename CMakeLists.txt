@@ -11,6 +11,8 @@ endif()
 
 option(GRANUDAMP_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(GRANUDAMP_WERROR "Treat warnings as errors" ON)
+# The libraries and the libFuzzer targets of fuzz/ only, instrumented (clang; bench/fuzz.sh).
+option(GRANUDAMP_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -40,6 +42,16 @@ if(GRANUDAMP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(GRANUDAMP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GRANUDAMP_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # -Wno-unknown-warning-option: the pragmas that quiet GCC's false positives name GCC's
+  # warning groups. -O1 without -g: libFuzzer's advice, and quicker to build.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -Wno-unknown-warning-option -O1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 set(GRANUDAMP_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(jsonschema)
@@ -47,6 +59,10 @@ add_subdirectory(engine)
 add_subdirectory(results)
 add_subdirectory(sweeper)
 add_subdirectory(server)
+if(GRANUDAMP_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 add_subdirectory(app)
 add_subdirectory(bench)
 

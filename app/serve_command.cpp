@@ -1,5 +1,6 @@
 // granudamp serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--workers N]
-//                 [--threads-per-job N] [--token TOKEN] [--scheduler local|slurm ...]
+//                 [--threads-per-job N] [--token TOKEN | --token-file FILE]
+//                 [--tls-cert PEM --tls-key PEM] [--scheduler local|slurm ...]
 //
 // The HTTP API (docs/api.md) over the store, with a worker pool running what is queued.
 // Prints the address it serves on stdout (one line, "granudamp: serving http://HOST:PORT"),
@@ -8,6 +9,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -21,9 +23,30 @@
 namespace granudamp::cli {
 namespace {
 
-int serve(server::ServeSettings settings, const SchedulerOptions& scheduler) {
+// The token in `file`: its first line, without the line end and surrounding blanks.
+std::string read_token_file(const std::string& file) {
+  std::ifstream in(file);
+  std::string token;
+  if (!in) {
+    throw BadInput("--token-file " + file + ": cannot be read (accepted: a file whose first " +
+                   "line is the token)");
+  }
+  std::getline(in, token);
+  const std::size_t first = token.find_first_not_of(" \t\r");
+  const std::size_t last = token.find_last_not_of(" \t\r");
+  token = first == std::string::npos ? "" : token.substr(first, last - first + 1);
+  if (token.empty()) {
+    throw BadInput("--token-file " + file + ": the first line is empty (accepted: the token)");
+  }
+  return token;
+}
+
+int serve(server::ServeSettings settings, const std::string& token_file,
+          const SchedulerOptions& scheduler) {
   if (scheduler.slurm_chosen()) settings.scheduler = make_scheduler(scheduler);
-  if (settings.token.empty()) {
+  if (!token_file.empty()) {
+    settings.token = read_token_file(token_file);
+  } else if (settings.token.empty()) {
     if (const char* env = std::getenv("GRANUDAMP_TOKEN"); env != nullptr) settings.token = env;
   }
   std::unique_ptr<server::ApiServer> api;
@@ -33,7 +56,8 @@ int serve(server::ServeSettings settings, const SchedulerOptions& scheduler) {
     throw BadInput(e.what());
   }
   const CancelOnSignal signals;
-  std::printf("granudamp: serving http://%s:%d (database %s, %d workers)\n", settings.host.c_str(),
+  std::printf("granudamp: serving %s://%s:%d (database %s, %d workers)\n",
+              settings.tls_certificate_file.empty() ? "http" : "https", settings.host.c_str(),
               api->port(), settings.db.c_str(), settings.workers);
   std::fflush(stdout);
   api->serve(*signals.flag());
@@ -65,9 +89,19 @@ void add_serve_command(CLI::App& app, Action& action) {
   serve_app
       ->add_option("--threads-per-job", settings->threads_per_job, "Engine threads of each job")
       ->check(CLI::Range(1, 1 << 12));
-  serve_app->add_option("--token", settings->token,
-                        "Bearer token every request but GET /v1/health must carry (default: "
-                        "$GRANUDAMP_TOKEN); required off loopback");
+  auto token_file = std::make_shared<std::string>();
+  CLI::Option* token =
+      serve_app->add_option("--token", settings->token,
+                            "Bearer token every request but GET /v1/health must carry (default: "
+                            "$GRANUDAMP_TOKEN); required off loopback, 16 characters or more. "
+                            "Visible to other users in ps: prefer --token-file");
+  serve_app
+      ->add_option("--token-file", *token_file,
+                   "File whose first line is the token (instead of --token)")
+      ->excludes(token);
+  serve_app->add_option("--tls-cert", settings->tls_certificate_file,
+                        "PEM certificate chain: serve HTTPS (with --tls-key)");
+  serve_app->add_option("--tls-key", settings->tls_key_file, "PEM private key of --tls-cert");
   add_scheduler_options(*serve_app, *scheduler);
   serve_app->add_option("--http-threads", settings->http_threads, "Connections served at once")
       ->capture_default_str()
@@ -87,7 +121,7 @@ void add_serve_command(CLI::App& app, Action& action) {
                    "Most jobs one POST may queue; larger sweeps are answered 413")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
-  serve_app->callback([settings, scheduler, &action] {
+  serve_app->callback([settings, token_file, scheduler, &action] {
     if (settings->db.empty()) settings->db = default_database();
     if (scheduler->slurm_chosen() && settings->workers == 0) {
       settings->workers = kDefaultSlurmTasksAtOnce;
@@ -96,7 +130,9 @@ void add_serve_command(CLI::App& app, Action& action) {
       const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
       settings->workers = std::max(1, cores / settings->threads_per_job);
     }
-    action = [settings, scheduler] { return serve(*settings, *scheduler); };
+    action = [settings, token_file, scheduler] {
+      return serve(*settings, *token_file, *scheduler);
+    };
   });
 }
 

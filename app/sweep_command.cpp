@@ -43,12 +43,19 @@ using nlohmann::json;
 
 std::string read_text_file(const std::filesystem::path& file);
 
+// Each job is held in memory (its scene and canonical JSON) while the sweep is queued:
+// about 5 KB of the quick scene, so 100,000 jobs take about half a GB.
+constexpr int kDefaultCliMaxJobs = 100000;
+
 struct SweepArguments {
   std::filesystem::path sweep;
   std::string db;
   int workers = 0;  // 0: one per core, divided by threads-per-job
   int threads_per_job = 1;
   bool no_settle_sharing = false;
+  // The most jobs the sweep may have: it is counted before any job is made, so a larger
+  // one is refused before it takes memory (docs/reliability.md "Cost limits").
+  int max_jobs = kDefaultCliMaxJobs;
   std::string server;  // "http://HOST:PORT": submit to granudamp serve instead
   std::string token;
   SchedulerOptions scheduler;
@@ -124,7 +131,7 @@ int run(const SweepArguments& args) {
   sweeper::Sweep sweep;
   std::vector<sweeper::Job> jobs;
   try {
-    sweep = sweeper::load_sweep(args.sweep);
+    sweep = sweeper::load_sweep(args.sweep, args.max_jobs);
     jobs = sweeper::expand(sweep);
     sweeper::check_runnable(sweep, jobs);
   } catch (const Error& e) {
@@ -348,6 +355,12 @@ void add_sweep_command(CLI::App& app, Action& action) {
       ->check(CLI::Range(1, 1 << 12));
   sweep_app->add_option("--threads-per-job", args->threads_per_job, "Engine threads of each job")
       ->check(CLI::Range(1, 1 << 12));
+  sweep_app
+      ->add_option("--max-jobs", args->max_jobs,
+                   "Most jobs the sweep may lay out; a larger one is refused before it is "
+                   "expanded (each job takes memory until it is queued)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, sweeper::kMaxJobsLimit));
   sweep_app->add_flag("--no-settle-sharing", args->no_settle_sharing,
                       "Settle every job's bed on its own (to measure what sharing saves)");
   sweep_app->add_option("--server", args->server,

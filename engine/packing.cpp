@@ -170,9 +170,7 @@ std::optional<std::vector<double>> line_numbers(std::string line) {
 // with an optional header: the lines before the data, blank lines and #-comments are
 // skipped. Every data line must be 4 or 5 finite numbers: a line that is not is refused
 // with its number, never dropped (the run would go on with fewer granules).
-std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& link) {
-  std::ifstream in(path);
-  if (!in) throw Error("/granules/packing_file", "cannot open '" + path + "'");
+std::vector<Sphere> read_packing(std::istream& in, const std::string& path, const LinkSpec& link) {
   std::vector<Sphere> out;
   std::string line;
   int line_no = 0;
@@ -215,6 +213,12 @@ std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& l
   if (in.bad()) throw Error("/granules/packing_file", "cannot read '" + path + "'");
   if (out.empty()) throw Error("/granules/packing_file", "no spheres found in '" + path + "'");
   return out;
+}
+
+std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& link) {
+  std::ifstream in(path);
+  if (!in) throw Error("/granules/packing_file", "cannot open '" + path + "'");
+  return read_packing(in, path, link);
 }
 
 }  // namespace granudamp

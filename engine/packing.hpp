@@ -1,6 +1,7 @@
 #pragma once
 // Initial granule positions inside the link (docs/model.md "Granules"): a lattice, random
 // sequential insertion, or a packing file written by another code.
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -23,8 +24,11 @@ std::vector<Sphere> packing_sites(const LinkSpec& link, double diameter_m, Packi
 int requested_granule_count(const GranulesSpec& granules, int most_that_fit);
 
 // Reads "x y z radius" per line (CSV or whitespace; a leading id column, as in a LAMMPS
-// `write_dump custom id x y z radius`, is recognised; lines that are not numbers are
-// skipped). Throws Error with the line number on a malformed or misplaced sphere.
+// `write_dump custom id x y z radius`, is recognised; a header line, LAMMPS ITEM: sections
+// and #-comments are skipped). Throws Error with the line number on a malformed or
+// misplaced sphere.
 std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& link);
+// The same from a stream; `origin` names it in messages (the file's path).
+std::vector<Sphere> read_packing(std::istream& in, const std::string& origin, const LinkSpec& link);
 
 }  // namespace granudamp

@@ -8,9 +8,18 @@
 
 namespace granudamp::results {
 
+// The faults a caller answers differently: a full disk passes (retry when there is room,
+// a server says 507), a damaged file does not (restore it); `other` is everything else.
+enum class StoreFault { other, disk_full, damaged };
+
 class StoreError : public std::runtime_error {
  public:
-  explicit StoreError(const std::string& message) : std::runtime_error(message) {}
+  explicit StoreError(const std::string& message, StoreFault fault = StoreFault::other)
+      : std::runtime_error(message), fault_(fault) {}
+  StoreFault fault() const { return fault_; }
+
+ private:
+  StoreFault fault_;
 };
 
 }  // namespace granudamp::results

@@ -236,17 +236,28 @@ std::string results_view_with_mass_split() {
   return view;
 }
 
+// Version 7: a SHA-256 over each stored result and series (results/integrity.hpp), so that
+// a changed byte is reported when it is read instead of served. Filled here for what is
+// already stored, with the function granudamp_sha256 that every connection registers.
+constexpr std::string_view kChecksums = R"sql(
+ALTER TABLE results ADD COLUMN result_sha256 TEXT;
+UPDATE results SET result_sha256 = granudamp_sha256(result_json);
+ALTER TABLE series ADD COLUMN blob_sha256 TEXT;
+UPDATE series SET blob_sha256 = granudamp_sha256(blob);
+)sql";
+
 }  // namespace
 
 std::span<const Migration> migrations() {
   static const std::string view_v6 = results_view_with_mass_split();
-  static const std::array<Migration, 6> all = {{
+  static const std::array<Migration, 7> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
       {4, "create the optimisation tables", kOptimisations},
       {5, "create slurm_tasks", kSlurmTasks},
       {6, "results_view: the damping effect split into mass and dissipation", view_v6},
+      {7, "checksums over stored results and series", kChecksums},
   }};
   return all;
 }

@@ -76,6 +76,8 @@ Store::Impl::Impl(const std::string& file, Store::Access access) : path(file) {
   }
   try {
     sqlite3_busy_handler(db, retry_soon, nullptr);
+    internal::register_checksum_function(db);
+    internal::check_structure_once(db, path);
     // Read-only checks first, in one snapshot (another process may be migrating the file
     // this instant): a file this code must refuse is left exactly as it was
     // (journal_mode=WAL below would rewrite its header).
@@ -321,7 +323,10 @@ void check_output(const std::string& path, std::int64_t job_id, const JobOutput&
 void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
                    const std::string& identity, const JobOutput& output,
                    const std::string& series_blob, double now) {
-  Statement(db, "INSERT INTO results (job_id, result_json, wall_time_s) VALUES (?1, ?2, ?3)", path)
+  Statement(db,
+            "INSERT INTO results (job_id, result_json, wall_time_s, result_sha256) "
+            "VALUES (?1, ?2, ?3, granudamp_sha256(?2))",
+            path)
       .bind(1, job_id)
       .bind(2, output.result_json)
       .bind(3, output.wall_time_s)
@@ -332,7 +337,9 @@ void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
     scalar.reset();
     scalar.bind(1, job_id).bind(2, name).bind(3, value).run();
   }
-  Statement(db, "INSERT INTO series (job_id, blob) VALUES (?1, ?2)", path)
+  Statement(db,
+            "INSERT INTO series (job_id, blob, blob_sha256) VALUES (?1, ?2, granudamp_sha256(?2))",
+            path)
       .bind(1, job_id)
       .bind_blob(2, series_blob)
       .run();
@@ -476,24 +483,29 @@ std::vector<JobRecord> Store::jobs(std::int64_t sweep_id) {
 
 std::optional<std::string> Store::result_json(std::int64_t job_id) {
   std::lock_guard lock(impl_->mutex);
-  Statement result(impl_->db,
-                   "SELECT r.result_json FROM jobs AS j JOIN results AS r "
-                   "ON r.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
-                   impl_->path);
+  Statement result(
+      impl_->db,
+      "SELECT r.result_json, r.result_sha256, r.job_id FROM jobs AS j JOIN results AS r "
+      "ON r.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
+      impl_->path);
   result.bind(1, job_id);
   if (!result.step()) return std::nullopt;
-  return result.text(0);
+  std::string text = result.text(0);
+  internal::check_checksum(impl_->path, result.integer(2), "result", text, result.text(1));
+  return text;
 }
 
 std::vector<double> Store::series(std::int64_t job_id) {
   std::lock_guard lock(impl_->mutex);
   Statement series(impl_->db,
-                   "SELECT s.blob FROM jobs AS j JOIN series AS s "
+                   "SELECT s.blob, s.blob_sha256, s.job_id FROM jobs AS j JOIN series AS s "
                    "ON s.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
                    impl_->path);
   series.bind(1, job_id);
   if (!series.step()) return {};
-  return decode_series(series.blob(0));
+  const std::string blob = series.blob(0);
+  internal::check_checksum(impl_->path, series.integer(2), "series", blob, series.text(1));
+  return decode_series(blob);
 }
 
 Store::Table Store::results_table(std::int64_t sweep_id) {

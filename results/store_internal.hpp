@@ -14,6 +14,7 @@
 #include <string>
 #include <string_view>
 
+#include "results/integrity.hpp"
 #include "results/store.hpp"
 
 namespace granudamp::results::internal {
@@ -124,7 +125,8 @@ class Statement {
   }
   [[noreturn]] void fail(const char* doing) const {
     throw StoreError(where_ + ": " + doing + " \"" + first_line(sqlite3_sql(statement_)) +
-                     "\": " + sqlite3_errmsg(db_));
+                         "\": " + sqlite3_errmsg(db_),
+                     fault_of(sqlite3_extended_errcode(db_)));
   }
   static std::string first_line(const char* sql) {
     std::string_view text = sql ? sql : "";
@@ -175,10 +177,11 @@ inline JobRecord job_record(const Statement& row, const std::string& where) {
 inline void exec(sqlite3* db, std::string_view sql, const std::string& where,
                  const std::string& doing) {
   char* message = nullptr;
-  if (sqlite3_exec(db, std::string(sql).c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
+  if (const int rc = sqlite3_exec(db, std::string(sql).c_str(), nullptr, nullptr, &message);
+      rc != SQLITE_OK) {
     const std::string text = message ? message : sqlite3_errmsg(db);
     sqlite3_free(message);
-    throw StoreError(where + ": " + doing + ": " + text);
+    throw StoreError(where + ": " + doing + ": " + text, fault_of(rc));
   }
 }
 

@@ -27,7 +27,8 @@ std::optional<JobOutput> Store::job_output(std::int64_t job_id) {
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::read);  // one snapshot
   Statement result(impl_->db,
-                   "SELECT r.job_id, r.result_json, r.wall_time_s FROM jobs AS j JOIN results AS r "
+                   "SELECT r.job_id, r.result_json, r.wall_time_s, r.result_sha256 FROM jobs AS j "
+                   "JOIN results AS r "
                    "ON r.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
                    impl_->path);
   result.bind(1, job_id);
@@ -35,15 +36,21 @@ std::optional<JobOutput> Store::job_output(std::int64_t job_id) {
   const std::int64_t source = result.integer(0);
   JobOutput output;
   output.result_json = result.text(1);
+  internal::check_checksum(impl_->path, source, "result", output.result_json, result.text(3));
   output.wall_time_s = result.real(2);
   Statement scalars(impl_->db,
                     "SELECT name, value FROM result_scalars WHERE job_id = ?1 ORDER BY name",
                     impl_->path);
   scalars.bind(1, source);
   while (scalars.step()) output.scalars.emplace_back(scalars.text(0), scalars.real(1));
-  Statement series(impl_->db, "SELECT blob FROM series WHERE job_id = ?1", impl_->path);
+  Statement series(impl_->db, "SELECT blob, blob_sha256 FROM series WHERE job_id = ?1",
+                   impl_->path);
   series.bind(1, source);
-  if (series.step()) output.series = decode_series(series.blob(0));
+  if (series.step()) {
+    const std::string blob = series.blob(0);
+    internal::check_checksum(impl_->path, source, "series", blob, series.text(1));
+    output.series = decode_series(blob);
+  }
   return output;
 }
 

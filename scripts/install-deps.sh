@@ -5,9 +5,10 @@
 set -euo pipefail
 packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev libnlopt-cxx-dev
           libsqlite3-dev sqlite3 nlohmann-json3-dev libcpp-httplib-dev libgtest-dev libgmock-dev
-          libcli11-dev json-schema-test-suite zlib1g-dev)
-# The suite alone needs these (the browser and Slurm tests), not the image's build stage.
-suite_only=(chromium slurm-wlm munge)
+          libcli11-dev json-schema-test-suite zlib1g-dev libssl-dev)
+# The suite alone needs these (the browser and Slurm tests, the fuzz targets' clang and
+# libFuzzer, the TLS test's openssl), not the image's build stage.
+suite_only=(chromium slurm-wlm munge clang libclang-rt-14-dev openssl)
 # scripts/container-test.sh builds and runs the image with these (scripts/test.sh --containers).
 container_tools=(buildah podman runc debootstrap docker-compose jq curl)
 apt_options=()

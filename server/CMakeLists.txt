@@ -15,3 +15,6 @@ if(SERVER_SOURCES)
   target_link_libraries(granudamp_server PUBLIC granudamp_sweeper
                         PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 endif()
+# TLS for serve --tls-cert/--tls-key (server/guarded_server.cpp speaks it on its own stream).
+find_package(OpenSSL REQUIRED)
+target_link_libraries(granudamp_server PRIVATE OpenSSL::SSL)

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -85,6 +86,52 @@ void send_internal_error(const httplib::Request& req, httplib::Response& res, co
   send_problem(res,
                Problem(500, "internal", "Internal error",
                        "the server failed to answer this request; the cause is in its log"),
+               instance_of(req));
+}
+
+// Runs `work` (a loop of the server's that ends at `stop`) and starts it over a second
+// after a StoreError: a full disk or a store that cannot be written for a while stops
+// no reads and ends no server. Returns what else it threw, or null.
+std::exception_ptr restarting_on_store_error(const char* what, const std::atomic<bool>& stop,
+                                             const std::function<void()>& work) {
+  for (;;) {
+    try {
+      work();
+      return nullptr;
+    } catch (const results::StoreError& e) {
+      std::fprintf(stderr,
+                   "granudamp serve: %s stopped on a store error, starting over in %d s: %s\n",
+                   what, kPoolRestartDelay_s, e.what());
+      for (int i = 0; i < 20 * kPoolRestartDelay_s && !stop.load(); ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      if (stop.load()) return nullptr;
+    } catch (...) {
+      return std::current_exception();
+    }
+  }
+}
+
+// A store fault as the client's answer: a full disk is 507 (nothing was stored; retry
+// when there is room), a damaged store 500 saying so; the file name stays in the log.
+void send_store_error(const httplib::Request& req, httplib::Response& res,
+                      const results::StoreError& e) {
+  if (e.fault() == results::StoreFault::other) return send_internal_error(req, res, e.what());
+  std::fprintf(stderr, "granudamp serve: %s %s failed: %s\n", req.method.c_str(), req.path.c_str(),
+               e.what());
+  res.headers.clear();
+  if (e.fault() == results::StoreFault::disk_full) {
+    res.set_header("Retry-After", "60");
+    return send_problem(res,
+                        Problem(507, "insufficient-storage", "Insufficient storage",
+                                "the server's disk is full: nothing of this request was stored; "
+                                "reads go on, and the same request succeeds once there is room"),
+                        instance_of(req));
+  }
+  send_problem(res,
+               Problem(500, "store-damaged", "Store damaged",
+                       "what this request reads is damaged in the server's database and is not "
+                       "served; the server's log names it"),
                instance_of(req));
 }
 
@@ -183,6 +230,8 @@ struct ApiServer::Impl {
       handler(req, res, context);
     } catch (const Problem& p) {
       send_problem(res, p, instance_of(req));
+    } catch (const results::StoreError& e) {
+      send_store_error(req, res, e);
     } catch (const std::exception& e) {
       send_internal_error(req, res, e.what());
     }
@@ -220,6 +269,8 @@ struct ApiServer::Impl {
     try {
       StorePool::Lease store = stores.get();
       if (const auto stored = store->stored_answer(scope, key)) return replay(*stored);
+    } catch (const results::StoreError& e) {
+      return send_store_error(req, res, e);
     } catch (const std::exception& e) {
       return send_internal_error(req, res, e.what());
     }
@@ -371,6 +422,19 @@ ApiServer::ApiServer(ServeSettings settings) : impl_(std::make_unique<Impl>(std:
         " is not a loopback address, so the server needs a token (accepted: --token TOKEN or "
         "GRANUDAMP_TOKEN, or --host 127.0.0.1)");
   }
+  if (!is_loopback(s.host) && s.token.size() < kMinTokenLength) {
+    throw std::invalid_argument("--host " + s.host + " is not a loopback address, so the token " +
+                                "must have at least " + std::to_string(kMinTokenLength) +
+                                " characters (it has " + std::to_string(s.token.size()) +
+                                "; accepted: e.g. the output of openssl rand -hex 16)");
+  }
+  if (s.tls_certificate_file.empty() != s.tls_key_file.empty()) {
+    throw std::invalid_argument(
+        "TLS needs both --tls-cert and --tls-key (accepted: both PEM files, or neither)");
+  }
+  if (!s.tls_certificate_file.empty()) {
+    impl_->http.enable_tls(s.tls_certificate_file, s.tls_key_file);
+  }
   { results::Store store(s.db); }  // creates or migrates the file now, failing early
   impl_->install_routes();
   if (s.port == 0) {
@@ -390,6 +454,10 @@ ApiServer::ApiServer(ServeSettings settings) : impl_(std::make_unique<Impl>(std:
 
 ApiServer::~ApiServer() = default;
 
+std::string ApiServer::answer(std::string_view request) {
+  return impl_->http.answer(request);
+}
+
 int ApiServer::port() const {
   return impl_->port;
 }
@@ -406,37 +474,17 @@ void ApiServer::serve(const std::atomic<bool>& stop) {
     run.wait_for_work = true;
     sweeper::LocalScheduler local;
     sweeper::Scheduler& scheduler = impl_->settings.scheduler ? *impl_->settings.scheduler : local;
-    for (;;) {
-      try {
-        scheduler.run(impl_->settings.db, 0, run, nullptr);
-        break;
-      } catch (const results::StoreError& e) {
-        // A full disk or a store that cannot be written for a while: the reads go on, the
-        // job whose result could not be stored keeps its lease until it expires and is
-        // run again once the pool starts over; nothing stored is lost.
-        std::fprintf(stderr,
-                     "granudamp serve: the worker pool stopped on a store error, "
-                     "starting over in %d s: %s\n",
-                     kPoolRestartDelay_s, e.what());
-        for (int i = 0; i < 20 * kPoolRestartDelay_s && !pool_stop.load(); ++i) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        }
-        if (pool_stop.load()) break;
-      } catch (...) {
-        pool_error = std::current_exception();
-        break;
-      }
-    }
+    // The job whose result could not be stored keeps its lease until it expires and is
+    // run again once the pool starts over; nothing stored is lost.
+    pool_error = restarting_on_store_error(
+        "the worker pool", pool_stop, [&] { scheduler.run(impl_->settings.db, 0, run, nullptr); });
     pool_over = true;
   });
   std::thread listener([this] { impl_->http.listen_after_bind(); });
   std::exception_ptr optimiser_error;
   std::thread optimiser([&] {
-    try {
-      run_optimisations(impl_->settings, pool_stop);
-    } catch (...) {
-      optimiser_error = std::current_exception();
-    }
+    optimiser_error = restarting_on_store_error(
+        "the optimiser", pool_stop, [&] { run_optimisations(impl_->settings, pool_stop); });
   });
   while (!stop.load() && !pool_over.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sweeper/scheduler.hpp"
@@ -18,9 +19,12 @@ struct ServeSettings {
   int port = 8080;  // 0: any free port (ApiServer::port says which)
   int workers = 1;
   int threads_per_job = 1;
-  // Required for any host but loopback; when set, every request but GET /v1/health
-  // needs "Authorization: Bearer <token>".
+  // Required for any host but loopback, and then of kMinTokenLength characters or more;
+  // when set, every request but GET /v1/health needs "Authorization: Bearer <token>".
   std::string token;
+  // PEM files: both set, the server speaks HTTPS only (docs/api.md "TLS").
+  std::string tls_certificate_file;
+  std::string tls_key_file;
   std::size_t max_body_bytes = 4 << 20;  // Content-Length and chunked bodies alike
   int http_threads = 64;  // connections served at once (each keep-alive client holds one)
   // Runs what is queued (sweep 0, wait_for_work); null: a LocalScheduler of `workers`.
@@ -31,6 +35,10 @@ struct ServeSettings {
   // a description's own max_jobs above it is refused with 413.
   int max_jobs_per_request = 10000;
 };
+
+// The shortest token a server off loopback accepts: 16 characters of a random token
+// (openssl rand -hex 16 gives 32) are far beyond guessing over a network.
+inline constexpr std::size_t kMinTokenLength = 16;
 
 // A route as served and as the OpenAPI document names it ("/v1/sweeps/{id}").
 struct Route {
@@ -46,7 +54,8 @@ bool is_loopback(const std::string& host);
 class ApiServer {
  public:
   // Opens (and migrates) the store and binds the socket. Throws std::invalid_argument for
-  // settings that are refused (a non-loopback host without a token) and
+  // settings that are refused (a non-loopback host without a token or with a short one,
+  // a TLS certificate or key that cannot be used, one of the two without the other) and
   // std::runtime_error if the address cannot be bound.
   explicit ApiServer(ServeSettings settings);
   ~ApiServer();
@@ -59,6 +68,10 @@ class ApiServer {
   // requests, lets the requests in flight finish, cancels the running jobs back to
   // queued (the next start resumes them) and returns. Throws if the store fails.
   void serve(const std::atomic<bool>& stop);
+
+  // Answers one request given as its bytes (HTTP/1.1), without a socket and without the
+  // worker pool: what the request-path fuzz target drives (fuzz/http_request_fuzz.cpp).
+  std::string answer(std::string_view request);
 
  private:
   struct Impl;

@@ -1,7 +1,9 @@
 #include "server/guarded_server.hpp"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netinet/in.h>
+#include <openssl/err.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -13,6 +15,7 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -138,13 +141,15 @@ class GuardedServer::Queue : public httplib::TaskQueue {
 // limits and at the body limit; reads are buffered (cpp-httplib reads a head byte by byte).
 class GuardedServer::GuardedStream : public httplib::Stream {
  public:
-  GuardedStream(socket_t sock, const GuardedServer& server) : sock_(sock), server_(server) {}
+  // `tls`: the connection's TLS session (null: plain HTTP), owned by the caller.
+  GuardedStream(socket_t sock, const GuardedServer& server, SSL* tls)
+      : sock_(sock), server_(server), tls_(tls) {}
 
   // Waits for the next request's first byte until `until`; false (close the connection)
   // on timeout, on stop, on a closed socket, or when connections wait for a thread and
   // this one has had its grace.
   bool wait_for_request(Clock::time_point until, Clock::duration grace) {
-    if (buffered() > 0) return true;
+    if (buffered() > 0 || tls_pending()) return true;
     const Clock::time_point start = Clock::now();
     for (;;) {
       const Clock::time_point now = Clock::now();
@@ -164,7 +169,7 @@ class GuardedServer::GuardedStream : public httplib::Stream {
     current_refusal = ReadRefusal::none;
   }
 
-  bool is_readable() const override { return buffered() > 0 || wait_readable(); }
+  bool is_readable() const override { return buffered() > 0 || tls_pending() || wait_readable(); }
   bool is_writable() const override {
     const Clock::time_point until = Clock::now() + seconds(server_.limits_.write_timeout_s);
     for (;;) {
@@ -177,8 +182,7 @@ class GuardedServer::GuardedStream : public httplib::Stream {
 
   ssize_t read(char* ptr, size_t size) override {
     if (buffered() == 0) {
-      if (!wait_readable()) return -1;
-      const ssize_t n = ::recv(sock_, buffer_, sizeof buffer_, 0);
+      const ssize_t n = tls_ ? receive_tls() : receive_plain();
       if (n <= 0) return n;
       begin_ = 0;
       end_ = static_cast<std::size_t>(n);
@@ -191,8 +195,16 @@ class GuardedServer::GuardedStream : public httplib::Stream {
   }
 
   ssize_t write(const char* ptr, size_t size) override {
-    if (!is_writable()) return -1;
-    return ::send(sock_, ptr, size, MSG_NOSIGNAL);
+    if (!tls_) return is_writable() ? ::send(sock_, ptr, size, MSG_NOSIGNAL) : -1;
+    // The socket is non-blocking under TLS: SSL_write says what it waits for.
+    for (;;) {
+      const int n = SSL_write(tls_, ptr, static_cast<int>(std::min<size_t>(size, 1 << 30)));
+      if (n > 0) return n;
+      const int error = SSL_get_error(tls_, n);
+      if (error == SSL_ERROR_WANT_WRITE && is_writable()) continue;
+      if (error == SSL_ERROR_WANT_READ && wait_readable()) continue;
+      return -1;
+    }
   }
 
   void get_remote_ip_and_port(std::string& ip, int& port) const override {
@@ -205,6 +217,25 @@ class GuardedServer::GuardedStream : public httplib::Stream {
 
  private:
   std::size_t buffered() const { return end_ - begin_; }
+  bool tls_pending() const { return tls_ != nullptr && SSL_has_pending(tls_) == 1; }
+
+  ssize_t receive_plain() {
+    if (!wait_readable()) return -1;
+    return ::recv(sock_, buffer_, sizeof buffer_, 0);
+  }
+  // A TLS record arrives in pieces like any bytes: SSL_read on the non-blocking socket
+  // answers "want read" until the record is whole, and the waits keep their deadlines.
+  ssize_t receive_tls() {
+    for (;;) {
+      if (!tls_pending() && !wait_readable()) return -1;
+      const int n = SSL_read(tls_, buffer_, sizeof buffer_);
+      if (n > 0) return n;
+      const int error = SSL_get_error(tls_, n);
+      if (error == SSL_ERROR_WANT_READ) continue;
+      if (error == SSL_ERROR_WANT_WRITE && is_writable()) continue;
+      return error == SSL_ERROR_ZERO_RETURN ? 0 : -1;
+    }
+  }
 
   // poll() on the socket until `until`, at most one slice: >0 ready, 0 not yet, <0 error.
   int poll_for(short events, Clock::time_point until) const {
@@ -287,6 +318,7 @@ class GuardedServer::GuardedStream : public httplib::Stream {
 
   socket_t sock_;
   const GuardedServer& server_;
+  SSL* tls_;
   char buffer_[4096];
   std::size_t begin_ = 0, end_ = 0;
   Clock::time_point request_start_ = Clock::now(), deadline_ = Clock::now();
@@ -294,9 +326,109 @@ class GuardedServer::GuardedStream : public httplib::Stream {
   std::size_t head_bytes_ = 0, body_bytes_ = 0, head_lines_ = 0, line_length_ = 0;
 };
 
+// A request's bytes in, the answer's bytes out: the stream answer() serves.
+class GuardedServer::MemoryStream : public httplib::Stream {
+ public:
+  explicit MemoryStream(std::string_view request) : request_(request) {}
+  bool is_readable() const override { return read_ < request_.size(); }
+  bool is_writable() const override { return true; }
+  ssize_t read(char* ptr, size_t size) override {
+    const std::size_t n = std::min(size, request_.size() - read_);
+    std::memcpy(ptr, request_.data() + read_, n);
+    read_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    written_.append(ptr, size);
+    return static_cast<ssize_t>(size);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    ip = "127.0.0.1";
+    port = 0;
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    ip = "127.0.0.1";
+    port = 0;
+  }
+  socket_t socket() const override { return INVALID_SOCKET; }
+  const std::string& written() const { return written_; }
+
+ private:
+  std::string_view request_;
+  std::size_t read_ = 0;
+  std::string written_;
+};
+
+std::string GuardedServer::answer(std::string_view request) {
+  MemoryStream stream(request);
+  current_refusal = ReadRefusal::none;
+  bool closed = false;
+  process_request(stream, true, closed, nullptr);
+  return stream.written();
+}
+
 GuardedServer::GuardedServer(const ConnectionLimits& limits) : limits_(limits) {
   set_payload_max_length(limits_.max_body_bytes);
   new_task_queue = [this] { return new Queue(limits_.threads, limits_.max_connections, waiting_); };
+}
+
+namespace {
+
+std::string openssl_error() {
+  const unsigned long code = ERR_get_error();
+  if (code == 0) return "no detail from OpenSSL";
+  char text[256];
+  ERR_error_string_n(code, text, sizeof text);
+  ERR_clear_error();
+  return text;
+}
+
+}  // namespace
+
+void GuardedServer::enable_tls(const std::string& certificate_file, const std::string& key_file) {
+  std::unique_ptr<SSL_CTX, void (*)(SSL_CTX*)> context(SSL_CTX_new(TLS_server_method()),
+                                                       SSL_CTX_free);
+  if (!context) throw std::runtime_error("cannot set up TLS: " + openssl_error());
+  SSL_CTX_set_min_proto_version(context.get(), TLS1_2_VERSION);
+  SSL_CTX_set_mode(context.get(),
+                   SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
+  if (SSL_CTX_use_certificate_chain_file(context.get(), certificate_file.c_str()) != 1) {
+    throw std::invalid_argument("--tls-cert " + certificate_file +
+                                ": cannot be read as a PEM certificate chain (" + openssl_error() +
+                                ")");
+  }
+  if (SSL_CTX_use_PrivateKey_file(context.get(), key_file.c_str(), SSL_FILETYPE_PEM) != 1) {
+    throw std::invalid_argument("--tls-key " + key_file +
+                                ": cannot be read as a PEM private key (" + openssl_error() + ")");
+  }
+  if (SSL_CTX_check_private_key(context.get()) != 1) {
+    throw std::invalid_argument("--tls-key " + key_file + " is not the key of --tls-cert " +
+                                certificate_file + " (" + openssl_error() + ")");
+  }
+  tls_ = std::move(context);
+}
+
+SSL* GuardedServer::accept_tls(socket_t sock) const {
+  ::fcntl(sock, F_SETFL, ::fcntl(sock, F_GETFL) | O_NONBLOCK);
+  SSL* tls = SSL_new(tls_.get());
+  if (tls == nullptr || SSL_set_fd(tls, sock) != 1) {
+    SSL_free(tls);
+    return nullptr;
+  }
+  const Clock::time_point until = Clock::now() + seconds(limits_.request_timeout_s);
+  for (;;) {
+    const int done = SSL_accept(tls);
+    if (done == 1) return tls;
+    const int error = SSL_get_error(tls, done);
+    if ((error != SSL_ERROR_WANT_READ && error != SSL_ERROR_WANT_WRITE) || stopping() ||
+        Clock::now() >= until) {
+      ERR_clear_error();
+      SSL_free(tls);
+      return nullptr;
+    }
+    pollfd p{sock, static_cast<short>(error == SSL_ERROR_WANT_READ ? POLLIN : POLLOUT), 0};
+    ::poll(&p, 1, static_cast<int>(kSlice.count()));
+  }
 }
 
 ReadRefusal GuardedServer::read_refusal() {
@@ -306,11 +438,16 @@ ReadRefusal GuardedServer::read_refusal() {
 // The keep-alive loop of cpp-httplib's process_server_socket, with the waits above.
 bool GuardedServer::process_and_close_socket(socket_t sock) {
   if (refusing_connection) {
-    refuse_busy(sock);
+    if (!tls_) refuse_busy(sock);  // a TLS client would need a handshake to read it
     ::close(sock);
     return false;
   }
-  GuardedStream stream(sock, *this);
+  const std::unique_ptr<SSL, void (*)(SSL*)> tls(tls_ ? accept_tls(sock) : nullptr, SSL_free);
+  if (tls_ && !tls) {
+    ::close(sock);
+    return false;
+  }
+  GuardedStream stream(sock, *this, tls.get());
   for (std::size_t served = 0; served < keep_alive_max_count_; ++served) {
     const bool first = served == 0;
     const Clock::time_point until =
@@ -328,6 +465,7 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
   }
   if (current_refusal != ReadRefusal::none && !stopping()) linger(sock);
   current_refusal = ReadRefusal::none;
+  if (tls) SSL_shutdown(tls.get());  // close_notify, without waiting for the client's
   ::shutdown(sock, SHUT_RDWR);
   ::close(sock);
   return true;

@@ -7,9 +7,13 @@
 // GuardedServer keeps cpp-httplib's parser, router and writer (process_request) and
 // replaces only the connection loop and the socket stream under it.
 #include <httplib.h>
+#include <openssl/ssl.h>
 
 #include <atomic>
 #include <cstddef>
+#include <memory>
+#include <string>
+#include <string_view>
 
 namespace granudamp::server {
 
@@ -35,16 +39,30 @@ enum class ReadRefusal { none, head_too_large, body_too_large, too_slow };
 class GuardedServer : public httplib::Server {
  public:
   explicit GuardedServer(const ConnectionLimits& limits);
+  // From now on, connections speak TLS (1.2 or later) with this certificate chain and
+  // private key (PEM files); the limits above hold for the handshake too (its time counts
+  // against request_timeout_s). Throws std::invalid_argument naming the file and what is
+  // wrong with it (unreadable, not PEM, a key that does not match the certificate).
+  void enable_tls(const std::string& certificate_file, const std::string& key_file);
   // What stopped the current request's reading (call on the thread serving it).
   static ReadRefusal read_refusal();
+  // Serves one request given as its bytes, without a socket, and returns the bytes of
+  // the answer: the request path (parser, router, handlers, problem rendering) as the
+  // fuzz target sees it (fuzz/http_request_fuzz.cpp).
+  std::string answer(std::string_view request);
 
  private:
   class Queue;
   class GuardedStream;
+  class MemoryStream;
   bool process_and_close_socket(socket_t sock) override;
   bool stopping() const { return svr_sock_ == INVALID_SOCKET; }
 
+  // The TLS handshake on a new connection, within the request deadline: null on failure.
+  SSL* accept_tls(socket_t sock) const;
+
   ConnectionLimits limits_;
+  std::unique_ptr<SSL_CTX, void (*)(SSL_CTX*)> tls_{nullptr, SSL_CTX_free};
   std::atomic<int> waiting_{0};  // accepted connections not yet given a thread
 };
 

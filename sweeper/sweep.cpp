@@ -275,9 +275,11 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
           : std::min(kDefaultMaxJobs, most_jobs);
   if (sweep.max_jobs > most_jobs) {
     throw TooManyJobs("/max_jobs", "asks for up to " + std::to_string(sweep.max_jobs) +
-                                       " jobs, more than this server queues for one request, " +
+                                       " jobs, more than one sweep may lay out here, " +
                                        std::to_string(most_jobs) + " (accepted: max_jobs up to " +
-                                       std::to_string(most_jobs) + ", or the command line)");
+                                       std::to_string(most_jobs) +
+                                       "; the limit is serve's --max-jobs-per-request or "
+                                       "sweep's --max-jobs)");
   }
   sweep.repeats =
       doc.contains("repeats")
@@ -434,9 +436,9 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
   return sweep;
 }
 
-Sweep load_sweep(const std::filesystem::path& file) {
+Sweep load_sweep(const std::filesystem::path& file, int most_jobs) {
   const std::filesystem::path base = file.parent_path().empty() ? "." : file.parent_path();
-  return parse_sweep(read_text(file, "sweep file"), base, file.string());
+  return parse_sweep(read_text(file, "sweep file"), base, file.string(), most_jobs);
 }
 
 std::vector<Job> expand(const Sweep& sweep) {

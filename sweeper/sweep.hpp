@@ -65,7 +65,8 @@ struct Sweep {
 };
 
 // Reads and checks a sweep file; a relative "scene" path is relative to its directory.
-Sweep load_sweep(const std::filesystem::path& file);
+// `most_jobs` as for parse_sweep (the command line's --max-jobs).
+Sweep load_sweep(const std::filesystem::path& file, int most_jobs = kMaxJobsLimit);
 // The same from JSON text; a relative "scene" path is relative to `base_dir`; `origin`
 // names the text in messages. `most_jobs` is the caller's own cap (a server's): a
 // max_jobs above it, or a sweep over it, is TooManyJobs, counted before any job is made.

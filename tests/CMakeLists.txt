@@ -49,3 +49,25 @@ gtest_discover_tests(granudamp_slurm_tests DISCOVERY_TIMEOUT 60
 # not asked for (GRANUDAMP_CONTAINER_TEST=1, set by scripts/test.sh --containers).
 add_test(NAME ContainerImage COMMAND ${GRANUDAMP_SOURCE_DIR}/scripts/container-test.sh)
 set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
+
+# The libFuzzer targets (fuzz/, docs/reliability.md "Fuzzing"), where clang is installed:
+# built once by clang (FuzzBuild), then each run from its seeds for a few seconds, 1 s in
+# the normal suite and 5 s in the sanitizer build. bench/fuzz.sh runs them for longer.
+find_program(GRANUDAMP_CLANGXX clang++)
+if(GRANUDAMP_CLANGXX)
+  if(GRANUDAMP_SANITIZE)
+    set(FUZZ_SECONDS 5)
+  else()
+    set(FUZZ_SECONDS 1)
+  endif()
+  set(FUZZ_DIR ${GRANUDAMP_SOURCE_DIR}/build-fuzz)
+  add_test(NAME FuzzBuild COMMAND ${GRANUDAMP_SOURCE_DIR}/bench/fuzz.sh --build-only ${FUZZ_DIR})
+  set_tests_properties(FuzzBuild PROPERTIES FIXTURES_SETUP fuzz_targets TIMEOUT 3600)
+  foreach(target scene_reader sweep_reader optimisation_reader packing_reader override_parser
+                 http_request)
+    add_test(NAME Fuzz.${target}
+             COMMAND ${GRANUDAMP_SOURCE_DIR}/bench/fuzz.sh --no-build ${target} ${FUZZ_SECONDS}
+                     ${FUZZ_DIR})
+    set_tests_properties(Fuzz.${target} PROPERTIES FIXTURES_REQUIRED fuzz_targets TIMEOUT 300)
+  endforeach()
+endif()

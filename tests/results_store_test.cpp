@@ -298,7 +298,8 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   { Store store(scratch.file()); }
   RawDb raw(scratch.file());
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
-  EXPECT_EQ(Store::schema_version(), 6);  // 5: slurm_tasks; 6: results_view with the mass/dissipation split
+  // 5: slurm_tasks; 6: results_view with the mass/dissipation split; 7: checksums
+  EXPECT_EQ(Store::schema_version(), 7);
   EXPECT_EQ(raw.value("PRAGMA journal_mode"), "wal");
   const auto objects =
       raw.rows("SELECT name FROM sqlite_schema WHERE type IN ('table', 'view') ORDER BY name");

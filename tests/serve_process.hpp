@@ -39,8 +39,7 @@ class Server {
       std::string line;
       if (std::getline(in, line)) {
         const std::size_t colon = line.rfind(':', line.find(" ("));
-        if (line.find("serving http://127.0.0.1:") != std::string::npos &&
-            colon != std::string::npos) {
+        if (line.find("://127.0.0.1:") != std::string::npos && colon != std::string::npos) {
           port_ = std::atoi(line.c_str() + colon + 1);
         }
       }

@@ -1,0 +1,189 @@
+// A full disk under the store (docs/reliability.md "Faults"): a command that must write
+// says so and exits with the store code (3), what was stored before is unchanged, and the
+// same command succeeds once there is room; `serve` answers 507 to what it cannot store,
+// goes on serving reads, and takes the same request once there is room. The disk is a
+// real tmpfs filled by a real file; the tests need root (CI runs as root) and are
+// skipped, saying why, where mounting is not allowed.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <sys/mount.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "process.hpp"
+#include "serve_process.hpp"
+#include "temp_dir_fixture.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using granudamp::testing::answer_of;
+using granudamp::testing::Process;
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+// The bare link (no granules): closed form, no DEM, so a job takes milliseconds.
+json bare_scene(double frequency_Hz) {
+  return {{"kind", "damper"},
+          {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", frequency_Hz}}},
+          {"granules", {{"count", 0}, {"restitution", 0.04}}}};
+}
+
+json bare_sweep(const std::string& name, int jobs) {
+  std::vector<double> frequencies;
+  for (int i = 0; i < jobs; ++i) frequencies.push_back(100 + i);
+  return {{"name", name},
+          {"scene", bare_scene(230)},
+          {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies}}}}};
+}
+
+// Every row of the store's tables but the sweep `except_name`'s, as text, read with
+// SQLite alone: what "nothing stored changed" compares.
+std::string stored_rows(const std::string& file) {
+  sqlite3* db = nullptr;
+  sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  std::string rows;
+  for (const char* sql :
+       {"SELECT id, name, description_hash, cancelled FROM sweeps ORDER BY id",
+        "SELECT id, sweep_id, identity, status, reused_from FROM jobs ORDER BY id",
+        "SELECT job_id, result_json, result_sha256 FROM results ORDER BY job_id",
+        "SELECT job_id, blob_sha256 FROM series ORDER BY job_id", "PRAGMA integrity_check"}) {
+    sqlite3_stmt* statement = nullptr;
+    if (sqlite3_prepare_v2(db, sql, -1, &statement, nullptr) != SQLITE_OK) {
+      rows += std::string("error: ") + sqlite3_errmsg(db) + "\n";
+      continue;
+    }
+    while (sqlite3_step(statement) == SQLITE_ROW) {
+      for (int c = 0; c < sqlite3_column_count(statement); ++c) {
+        const auto* text = sqlite3_column_text(statement, c);
+        rows += text ? reinterpret_cast<const char*>(text) : "NULL";
+        rows += '|';
+      }
+      rows += '\n';
+    }
+    sqlite3_finalize(statement);
+  }
+  sqlite3_close(db);
+  return rows;
+}
+
+class FullDisk : public granudamp::testing::TempDirTest {
+ protected:
+  FullDisk() : TempDirTest("granudamp_fulldisk_", "unused.sqlite") {}
+  void SetUp() override {
+    TempDirTest::SetUp();
+    disk_ = dir_ / "disk";
+    fs::create_directories(disk_);
+    if (::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=4m") != 0) {
+      GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
+    }
+    mounted_ = true;
+    db_ = (disk_ / "store.sqlite").string();
+  }
+  void TearDown() override {
+    if (mounted_) ::umount2(disk_.c_str(), MNT_DETACH);
+    TempDirTest::TearDown();
+  }
+  // Writes a file on the disk until the disk refuses (ENOSPC).
+  void fill_disk() {
+    std::FILE* filler = std::fopen((disk_ / "filler").c_str(), "wb");
+    ASSERT_NE(filler, nullptr);
+    const std::vector<char> block(64 << 10, 'x');
+    while (std::fwrite(block.data(), 1, block.size(), filler) == block.size()) {
+    }
+    std::fclose(filler);
+    std::FILE* more = std::fopen((disk_ / "filler").c_str(), "ab");
+    ASSERT_NE(more, nullptr);
+    std::fputc('x', more);
+    EXPECT_NE(std::fflush(more), 0) << "the disk is full";
+    std::fclose(more);
+  }
+  void make_room() { fs::remove(disk_ / "filler"); }
+  int run(const std::vector<std::string>& args) {
+    Process p(args, dir_ / "out.txt", dir_ / "err.txt");
+    return p.wait(120s);
+  }
+  std::string output() const {
+    std::string text;
+    for (const char* name : {"out.txt", "err.txt"}) {
+      std::ifstream in(dir_ / name);
+      text.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    return text;
+  }
+  fs::path write_sweep(const json& sweep) {
+    const fs::path file = dir_ / (sweep["name"].get<std::string>() + ".json");
+    std::ofstream(file) << sweep.dump();
+    return file;
+  }
+  fs::path disk_;
+  bool mounted_ = false;
+};
+
+TEST_F(FullDisk, ASweepThatCannotBeStoredExitsWithTheStoreCodeAndChangesNothing) {
+  ASSERT_EQ(run({"sweep", write_sweep(bare_sweep("before", 3)).string(), "--db", db_}), 0)
+      << output();
+  const std::string before = stored_rows(db_);
+  ASSERT_NE(before.find("before"), std::string::npos) << before;
+  fill_disk();
+  // 200 jobs: more than the room the WAL file kept from the first sweep.
+  const fs::path full = write_sweep(bare_sweep("full", 200));
+  EXPECT_EQ(run({"sweep", full.string(), "--db", db_}), 3) << output();
+  EXPECT_NE(output().find("full"), std::string::npos) << output();
+  EXPECT_NE(output().find("store.sqlite"), std::string::npos) << output();
+  make_room();
+  EXPECT_EQ(stored_rows(db_), before) << "what was stored is unchanged";
+  // With room again the same command runs it.
+  EXPECT_EQ(run({"sweep", full.string(), "--db", db_}), 0) << output();
+  EXPECT_NE(stored_rows(db_).find("full"), std::string::npos);
+}
+
+TEST_F(FullDisk, ServeAnswers507GoesOnServingReadsAndRecoversWhenThereIsRoom) {
+  granudamp::testing::Server server(dir_, db_);
+  ASSERT_GT(server.port(), 0) << server.errors();
+  const auto http = server.client();
+  const auto first =
+      answer_of(http->Post("/v1/sweeps", bare_sweep("before", 3).dump(), "application/json"));
+  ASSERT_EQ(first.status, 201) << first.body;
+  for (int i = 0; i < 200; ++i) {  // its jobs are done in milliseconds
+    if (answer_of(http->Get("/v1/sweeps/1")).doc()["counts"]["succeeded"] == 3) break;
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_EQ(answer_of(http->Get("/v1/sweeps/1")).doc()["counts"]["succeeded"], 3);
+  const std::string before = stored_rows(db_);
+
+  fill_disk();
+  const std::string big = bare_sweep("full", 1000).dump();
+  const auto refused = answer_of(http->Post("/v1/sweeps", big, "application/json"));
+  EXPECT_EQ(refused.status, 507) << refused.body;
+  EXPECT_NE(refused.body.find("urn:granudamp:problem:insufficient-storage"), std::string::npos)
+      << refused.body;
+  EXPECT_EQ(answer_of(http->Get("/v1/health")).status, 200) << "reads go on";
+  EXPECT_EQ(answer_of(http->Get("/v1/sweeps/1")).status, 200) << "reads go on";
+  EXPECT_EQ(answer_of(http->Get("/v1/jobs/1")).status, 200) << "reads go on";
+  EXPECT_EQ(stored_rows(db_), before) << "what was stored is unchanged";
+
+  make_room();
+  const auto taken = answer_of(http->Post("/v1/sweeps", big, "application/json"));
+  EXPECT_EQ(taken.status, 201) << taken.body;
+  const auto run = answer_of(http->Post("/v1/runs", bare_scene(333).dump(), "application/json"));
+  ASSERT_EQ(run.status, 201) << run.body;
+  std::string status;
+  for (int i = 0; i < 1200 && status != "succeeded"; ++i) {  // behind the 1000 jobs
+    status = answer_of(http->Get(run.location)).doc().value("status", "");
+    if (status != "succeeded") std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_EQ(status, "succeeded") << "the worker pool runs again";
+  server.process().signal(SIGTERM);
+  EXPECT_EQ(server.process().wait(20s), 0) << server.errors();
+}
+
+}  // namespace
