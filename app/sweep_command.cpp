@@ -43,8 +43,8 @@ using nlohmann::json;
 
 std::string read_text_file(const std::filesystem::path& file);
 
-// Each job is held in memory (its scene and canonical JSON) while the sweep is queued:
-// about 5 KB of the quick scene, so 100,000 jobs take about half a GB.
+// Each job is held in memory (its scene and canonical JSON, a few KB) while the sweep is
+// queued: 100,000 jobs take hundreds of MB, the schema's 1,000,000 several GB.
 constexpr int kDefaultCliMaxJobs = 100000;
 
 struct SweepArguments {

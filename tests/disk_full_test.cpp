@@ -2,7 +2,7 @@
 // says so and exits with the store code (3), what was stored before is unchanged, and the
 // same command succeeds once there is room; `serve` answers 507 to what it cannot store,
 // goes on serving reads, and takes the same request once there is room. The disk is a
-// real tmpfs filled by a real file; the tests need root (CI runs as root) and are
+// real tmpfs (64 MiB) filled by a real file; the tests need root (CI runs as root) and are
 // skipped, saying why, where mounting is not allowed.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -82,7 +82,7 @@ class FullDisk : public granudamp::testing::TempDirTest {
     TempDirTest::SetUp();
     disk_ = dir_ / "disk";
     fs::create_directories(disk_);
-    if (::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=4m") != 0) {
+    if (::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=64m") != 0) {
       GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
     }
     mounted_ = true;
@@ -172,16 +172,16 @@ TEST_F(FullDisk, ServeAnswers507GoesOnServingReadsAndRecoversWhenThereIsRoom) {
   EXPECT_EQ(stored_rows(db_), before) << "what was stored is unchanged";
 
   make_room();
-  const auto taken = answer_of(http->Post("/v1/sweeps", big, "application/json"));
-  EXPECT_EQ(taken.status, 201) << taken.body;
   const auto run = answer_of(http->Post("/v1/runs", bare_scene(333).dump(), "application/json"));
   ASSERT_EQ(run.status, 201) << run.body;
   std::string status;
-  for (int i = 0; i < 1200 && status != "succeeded"; ++i) {  // behind the 1000 jobs
+  for (int i = 0; i < 600 && status != "succeeded"; ++i) {
     status = answer_of(http->Get(run.location)).doc().value("status", "");
     if (status != "succeeded") std::this_thread::sleep_for(100ms);
   }
   EXPECT_EQ(status, "succeeded") << "the worker pool runs again";
+  const auto taken = answer_of(http->Post("/v1/sweeps", big, "application/json"));
+  EXPECT_EQ(taken.status, 201) << "the request refused before is taken" << taken.body;
   server.process().signal(SIGTERM);
   EXPECT_EQ(server.process().wait(20s), 0) << server.errors();
 }
