@@ -539,7 +539,10 @@ void check_runnable(const Sweep& sweep, const std::vector<Job>& jobs) {
         if (is_within(e.pointer(), sweep.axes[i].pointer)) at = "/axes/" + std::to_string(i);
       }
       std::string point;  // the job's values of the axes
-      for (const auto& [path, value] : jobs[j].record.parameters) {
+      // Not a structured binding: clang 14 (the fuzz build) cannot capture one.
+      for (const auto& parameter : jobs[j].record.parameters) {
+        const std::string& path = parameter.first;
+        const double value = parameter.second;
         const bool swept = std::any_of(sweep.axes.begin(), sweep.axes.end(), [&](const Axis& a) {
           return dotted_path(a.pointer) == path;
         });
