@@ -431,7 +431,9 @@ void get_results(const httplib::Request& req, httplib::Response& res, Context& c
                     {{"", name, "not a column; accepted: " + accepted}});
     }
     const std::size_t at = static_cast<std::size_t>(column - table.columns.begin());
-    std::erase_if(table.rows, [&](const auto& row) { return !passes(row[at], wanted); });
+    // Not the binding itself: clang 14 (the fuzz build) cannot capture a structured binding.
+    std::erase_if(table.rows,
+                  [&at, &value = wanted](const auto& row) { return !passes(row[at], value); });
   }
   if (format == "csv") {
     res.status = 200;
