@@ -2,6 +2,7 @@
 // Initial granule positions inside the link (docs/model.md "Granules"): a lattice, random
 // sequential insertion, a bed poured in layers and settled, or a packing file written by
 // another code.
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -27,8 +28,11 @@ std::string packing_name(PackingMethod method);
 int requested_granule_count(const GranulesSpec& granules, int most_that_fit);
 
 // Reads "x y z radius" per line (CSV or whitespace; a leading id column, as in a LAMMPS
-// `write_dump custom id x y z radius`, is recognised; lines that are not numbers are
-// skipped). Throws Error with the line number on a malformed or misplaced sphere.
+// `write_dump custom id x y z radius`, is recognised; a header line, LAMMPS ITEM: sections
+// and #-comments are skipped). Throws Error with the line number on a malformed or
+// misplaced sphere.
 std::vector<Sphere> read_packing_file(const std::string& path, const LinkSpec& link);
+// The same from a stream; `origin` names it in messages (the file's path).
+std::vector<Sphere> read_packing(std::istream& in, const std::string& origin, const LinkSpec& link);
 
 }  // namespace granudamp
