@@ -1,25 +1,81 @@
 #pragma once
-// The engine's one error type. Input errors carry the JSON pointer of the offending
-// scene field (e.g. "/granules/mass_kg"); simulation errors leave it empty and say in
-// the message when (time, step), where (particle) and the likely cause.
+// The project's one error type, used by the engine, the sweeper, the server and the CLI.
+// An error is data: a kind (what the caller may do about it) and one or more fields, each
+// saying where (the JSON pointer of the offending input, e.g. "/granules/mass_kg", or ""
+// for the whole input or a simulation), what is wrong and what would be accepted. Layers
+// add context by making a new Error from an old one's fields, never by parsing what() back;
+// what() is the text rendering a person reads (render_fields).
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace granudamp {
+
+enum class ErrorKind {
+  refused,           // well-formed input that cannot run, or a run that failed (HTTP 422)
+  invalid_document,  // malformed JSON or a document off its schema (HTTP 400)
+  unknown_path,      // an override or swept path that names no field of the scene (HTTP 422)
+  too_many_jobs,     // a sweep over its job limit (HTTP 413)
+};
+
+struct ErrorField {
+  std::string pointer;   // "" for the whole input or a simulation fault
+  std::string message;   // what is wrong, without the pointer in front
+  std::string accepted;  // what would be; "" when the message says it or nothing would
+};
+
+// "pointer: message (accepted: ...)" per field, the first on the first line and each
+// further one on its own ("(top level)" for an empty pointer there).
+inline std::string render_fields(const std::vector<ErrorField>& fields, bool with_first_pointer) {
+  std::string text;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const ErrorField& f = fields[i];
+    if (i > 0) text += "\n" + (f.pointer.empty() ? std::string("(top level)") : f.pointer) + ": ";
+    if (i == 0 && with_first_pointer && !f.pointer.empty()) text += f.pointer + ": ";
+    text += f.message;
+    if (!f.accepted.empty()) text += " (accepted: " + f.accepted + ")";
+  }
+  return text;
+}
 
 class Error : public std::runtime_error {
  public:
   Error(std::string pointer, const std::string& message)
-      : std::runtime_error(pointer.empty() ? message : pointer + ": " + message),
-        pointer_(std::move(pointer)),
-        message_(message) {}
-  const std::string& pointer() const { return pointer_; }
-  // What is wrong, without the pointer in front.
+      : Error(ErrorKind::refused, {{std::move(pointer), message, ""}}) {}
+  Error(ErrorKind kind, std::string pointer, const std::string& message, std::string accepted = "")
+      : Error(kind, {{std::move(pointer), message, std::move(accepted)}}) {}
+  Error(ErrorKind kind, std::vector<ErrorField> fields)
+      : Error(kind, at_least_one(std::move(fields)), 0) {}
+
+  ErrorKind kind() const { return kind_; }
+  const std::vector<ErrorField>& fields() const { return fields_; }
+  // The first field's pointer.
+  const std::string& pointer() const { return fields_.front().pointer; }
+  // What is wrong, without the first pointer in front (every field rendered).
   const std::string& message() const { return message_; }
+  // The same error seen from an outer document: `prefix` before every pointer (e.g. a
+  // scene's "/granules/mass_kg" as "/scene/granules/mass_kg" in a sweep description).
+  Error within(const std::string& prefix) const {
+    std::vector<ErrorField> fields = fields_;
+    for (ErrorField& f : fields) f.pointer = prefix + f.pointer;
+    return Error(kind_, std::move(fields));
+  }
 
  private:
-  std::string pointer_;
+  Error(ErrorKind kind, std::vector<ErrorField>&& fields, int)
+      : std::runtime_error(render_fields(fields, true)),
+        kind_(kind),
+        fields_(std::move(fields)),
+        message_(render_fields(fields_, false)) {}
+  static std::vector<ErrorField> at_least_one(std::vector<ErrorField> fields) {
+    if (fields.empty()) fields.push_back({});
+    return fields;
+  }
+
+  ErrorKind kind_;
+  std::vector<ErrorField> fields_;
   std::string message_;
 };
 

@@ -38,7 +38,8 @@ void check_runnable(const DamperScene& scene) {
   if (!has_granules) has_granules = requested_granule_count(scene.granules, packing_capacity(scene)) > 0;
   if (!has_granules) return;  // the closed form: no step to check
   RunStats stats;
-  choose_time_step(scene.numerics, time_step_bounds(scene), stats);
+  const double dt = choose_time_step(scene.numerics, time_step_bounds(scene), stats);
+  excitation_sampling(scene, dt);  // the excitation holds a measurement window
 }
 
 void check_runnable(const ParticleScene& scene) {

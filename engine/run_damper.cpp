@@ -319,6 +319,25 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   return bed;
 }
 
+ExcitationSampling excitation_sampling(const DamperScene& s, double dt) {
+  const double period_s = 2 * std::numbers::pi / s.excitation.angular_frequency_rad_s();
+  ExcitationSampling sampling;
+  sampling.excite_steps = std::max(1L, std::lround(s.numerics.duration_s / dt));
+  sampling.stride = std::max(1, static_cast<int>(std::lround(period_s / kSamplesPerPeriod / dt)));
+  sampling.samples = static_cast<std::size_t>(sampling.excite_steps / sampling.stride);
+  sampling.per_window = static_cast<std::size_t>(
+      std::lround(s.numerics.steady_state_cycles * period_s / (sampling.stride * dt)));
+  if (sampling.per_window < 8 || sampling.samples < sampling.per_window) {
+    throw Error("/numerics/duration_s",
+                "the excitation lasts " + number_text(s.numerics.duration_s) +
+                    " s, shorter than the measurement window of " +
+                    std::to_string(s.numerics.steady_state_cycles) + " cycles (" +
+                    number_text(s.numerics.steady_state_cycles * period_s) +
+                    " s); accepted: a duration of at least that, ideally several windows");
+  }
+  return sampling;
+}
+
 DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
   if (s.granules.packing_file.empty()) {
     // No granules: no settling to do (and the closed form answers, below).
@@ -374,7 +393,8 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   build_damper_world(s, bed, options, w);
   LinkOscillator link = make_link(s);
   Stepper stepper(w, link, s.numerics.integrator, dt);
-  const long excite_steps = std::max(1L, std::lround(s.numerics.duration_s / dt));
+  const ExcitationSampling sampling = excitation_sampling(s, dt);
+  const long excite_steps = sampling.excite_steps;
   Snapshots snapshots(options, w, s.output.sample_interval_s, dt);
   const long settle_done = bed.steps;
 
@@ -387,8 +407,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     link.v_m_s = link.z2_velocity(t0);
   }
   stepper.initialise();
-  const double period = 2 * std::numbers::pi / omega;
-  const int stride = std::max(1, static_cast<int>(std::lround(period / kSamplesPerPeriod / dt)));
+  const int stride = sampling.stride;
   const long series_stride = std::max(1L, std::lround(s.output.sample_interval_s / dt));
   Samples samples;
   std::vector<double> drive_force;  // force on the link from the granules, per sample
@@ -424,17 +443,8 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   if (!std::isfinite(link.z_m)) throw Error("", "the link displacement is not finite");
 
   // Measure over the last whole cycles (docs/model.md "What is measured").
-  const std::size_t per_window =
-      static_cast<std::size_t>(std::lround(s.numerics.steady_state_cycles * period / (stride * dt)));
+  const std::size_t per_window = sampling.per_window;
   const std::size_t n = samples.t.size();
-  if (per_window < 8 || n < per_window) {
-    throw Error("/numerics/duration_s",
-                "the excitation lasts " + number_text(s.numerics.duration_s) +
-                    " s, shorter than the measurement window of " +
-                    std::to_string(s.numerics.steady_state_cycles) + " cycles (" +
-                    number_text(s.numerics.steady_state_cycles * period) +
-                    " s); accepted: a duration of at least that, ideally several windows");
-  }
   const std::size_t begin = n - per_window;
   const std::vector<double> tw(samples.t.begin() + begin, samples.t.end());
   auto window = [&](const std::vector<double>& y) {

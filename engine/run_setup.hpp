@@ -12,6 +12,19 @@ namespace granudamp {
 
 double choose_time_step(const Numerics& numerics, const TimeStepBounds& bounds, RunStats& stats);
 
+// How a damper run samples its excitation at step dt: the steps it runs, one link sample
+// every `stride` steps, and the measurement window (the last steady_state_cycles whole
+// cycles, docs/model.md "What is measured") in samples. Throws Error at
+// /numerics/duration_s when the excitation is shorter than that window, so the run and
+// check_runnable refuse the same scenes.
+struct ExcitationSampling {
+  long excite_steps = 0;
+  int stride = 1;
+  std::size_t samples = 0;
+  std::size_t per_window = 0;
+};
+ExcitationSampling excitation_sampling(const DamperScene& s, double dt);
+
 // Tsuji alpha for a material, from its damping_alpha or its restitution.
 double material_alpha(const Material& m, NormalTension tension);
 

@@ -87,9 +87,9 @@ TimeStepBounds time_step_bounds(const DamperScene& scene);
 TimeStepBounds time_step_bounds(const ParticleScene& scene);
 
 // Throws the Error (with its scene pointer) that a run of `scene` would throw before its
-// first step: granules that do not fit, a time step above the stability bound. Cheap
-// (no simulation), so a sweep checks every job before it queues any. A packing file is
-// not read here; a run reports its faults.
+// first step: granules that do not fit, a time step above the stability bound, an
+// excitation shorter than its measurement window. Cheap (no simulation), so a sweep checks
+// every job before it queues any. A packing file is not read here; a run reports its faults.
 void check_runnable(const DamperScene& scene);
 void check_runnable(const ParticleScene& scene);
 

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "results/fields.hpp"
+
 namespace granudamp::results::schema {
 namespace {
 
@@ -236,17 +238,31 @@ std::string results_view_with_mass_split() {
   return view;
 }
 
+// Version 7 belongs to the per-result checksum, which comes from another branch; until
+// it is merged here the step changes nothing, so that version 8 follows it.
+constexpr std::string_view kReservedForChecksum = "-- reserved: the per-result checksum";
+
 }  // namespace
+
+std::string results_view_from_field_list() {
+  return "DROP VIEW IF EXISTS results_view;\n" + fields::results_view_sql();
+}
 
 std::span<const Migration> migrations() {
   static const std::string view_v6 = results_view_with_mass_split();
-  static const std::array<Migration, 6> all = {{
+  // Version 8: results_view made from the field list (results/fields.hpp), with the
+  // columns of version 6. Later changes to the list need no step of their own: Store
+  // remakes the view from the list when it opens a file whose view differs.
+  static const std::string view_v8 = results_view_from_field_list();
+  static const std::array<Migration, 8> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
       {4, "create the optimisation tables", kOptimisations},
       {5, "create slurm_tasks", kSlurmTasks},
       {6, "results_view: the damping effect split into mass and dissipation", view_v6},
+      {7, "reserved for the per-result checksum", kReservedForChecksum},
+      {8, "results_view made from the field list", view_v8},
   }};
   return all;
 }

@@ -5,6 +5,7 @@
 // schema is a new step at the end (tests/results_store_test.cpp keeps a frozen copy of
 // version 1 to hold this).
 #include <span>
+#include <string>
 #include <string_view>
 
 namespace granudamp::results::schema {
@@ -17,5 +18,8 @@ struct Migration {
 
 // Versions 1, 2, ... in order, without gaps.
 std::span<const Migration> migrations();
+
+// SQL that drops results_view and makes it again from the field list (results/fields.hpp).
+std::string results_view_from_field_list();
 
 }  // namespace granudamp::results::schema

@@ -1,21 +1,21 @@
 #include "results/store.hpp"
 
 #include <sqlite3.h>
-
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <filesystem>
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <mutex>
 #include <string_view>
 #include <thread>
 #include <unordered_map>
 
 #include "results/digest.hpp"
+#include "results/fields.hpp"
 #include "results/schema.hpp"
 #include "results/series_codec.hpp"
 #include "results/store_internal.hpp"
@@ -108,6 +108,7 @@ Store::Impl::Impl(const std::string& file, Store::Access access) : path(file) {
     // power cut as well as a kill -9. One fsync per call, small beside a job's run time.
     exec("PRAGMA synchronous = FULL", "setting synchronous");
     migrate();
+    remake_results_view_if_stale();
     exec("PRAGMA foreign_keys = ON", "enabling foreign keys");
     if (pragma_integer("foreign_keys") != 1) {
       throw StoreError(file + ": this SQLite cannot enforce foreign keys");
@@ -147,6 +148,23 @@ void Store::Impl::enter_wal_mode() {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
+
+// results_view holds no data and is made from the field list (results/fields.hpp): a file
+// whose view was made from another list (an older build) gets this build's. Under the
+// write lock, so that two processes opening the file at once remake it once.
+void Store::Impl::remake_results_view_if_stale() {
+  const std::string wanted = fields::results_view_sql();
+  const auto stored = [&] {
+    Statement view(
+        db, "SELECT sql FROM sqlite_master WHERE type = 'view' AND name = 'results_view'", path);
+    return view.step() ? view.text(0) + ";\n" : std::string();
+  };
+  if (stored() == wanted) return;
+  Transaction transaction(db, path, Transaction::write);
+  if (stored() == wanted) return;
+  exec(schema::results_view_from_field_list(), "remaking results_view from the field list");
+  transaction.commit();
 }
 
 // Each missing step in its own transaction, re-reading the version under the write lock
@@ -541,6 +559,23 @@ Store::Table Store::results_table(std::int64_t sweep_id) {
     }
     table.rows[row_of_job.at(parameters.integer(0))][found->second] =
         number_text(parameters.real(2));
+  }
+
+  // The stored errors of the failed jobs, as a last column only where there is one (the
+  // view has none: it shows what the scene and the result say).
+  Statement errors(impl_->db,
+                   "SELECT id, error FROM jobs WHERE (?1 = 0 OR sweep_id = ?1) "
+                   "AND status = 'failed' AND error IS NOT NULL ORDER BY id",
+                   impl_->path);
+  errors.bind(1, sweep_id);
+  std::optional<std::size_t> error_column;
+  while (errors.step()) {
+    if (!error_column) {
+      error_column = table.columns.size();
+      table.columns.push_back("error");
+      for (auto& row : table.rows) row.emplace_back();
+    }
+    table.rows[row_of_job.at(errors.integer(0))][*error_column] = errors.text(1);
   }
   transaction.commit();
   return table;

@@ -164,8 +164,9 @@ class Store {
   // parameters as columns named by path with '.' -> '_', beside job_id, sweep_id, status,
   // reused, transmissibility_dB, bare_transmissibility_dB, damping_effect_dB, steps,
   // wall_time_s; after the view's columns, one per swept path the view lacks (from the
-  // job's parameters). Rows in expansion order. Numbers are their shortest round-trip
-  // text. sweep_id 0: all sweeps.
+  // job's parameters); last, where a job of the table failed, `error`: the failed job's
+  // stored error (NULL for the others). Rows in expansion order. Numbers are their shortest
+  // round-trip text. sweep_id 0: all sweeps.
   struct Table {
     std::vector<std::string> columns;
     std::vector<std::vector<std::optional<std::string>>> rows;  // text form; null = NULL

@@ -252,6 +252,7 @@ struct Store::Impl {
   }
   void enter_wal_mode();
   void migrate();
+  void remake_results_view_if_stale();
   void requeue_expired(double now);
   std::int64_t reuse_source(const std::string& identity);
 };

@@ -25,6 +25,14 @@ double now_unix_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+std::vector<FieldError> field_errors(const Error& e) {
+  std::vector<FieldError> errors;
+  for (const ErrorField& f : e.fields()) {
+    errors.push_back({f.pointer, "", render_fields({f}, false), f.accepted});
+  }
+  return errors;
+}
+
 json problem_json(const Problem& problem, const std::string& instance) {
   json body = {{"type", "urn:granudamp:problem:" + problem.slug},
                {"title", problem.title},
@@ -35,6 +43,7 @@ json problem_json(const Problem& problem, const std::string& instance) {
     json errors = json::array();
     for (const FieldError& e : problem.errors) {
       json error = {{"detail", e.detail}};
+      if (!e.accepted.empty()) error["accepted"] = e.accepted;
       if (!e.parameter.empty()) {
         error["parameter"] = e.parameter;
       } else {
@@ -90,7 +99,7 @@ json parse_body(const httplib::Request& req) {
                       " (accepted: one JSON document, RFC 8259, in UTF-8, each key once, at "
                       "most " +
                       std::to_string(io::kMaxJsonDepth) + " levels deep)",
-                  {{e.pointer(), "", e.message()}});
+                  field_errors(e));
   }
 }
 

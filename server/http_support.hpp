@@ -3,8 +3,8 @@
 // error answers), the pool of store connections and the request helpers.
 #include <httplib.h>
 
-#include <cstdint>
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/error.hpp"
 #include "results/store.hpp"
 #include "server/api_server.hpp"
 
@@ -24,10 +25,20 @@ using json = nlohmann::json;
 // One offending field of a request: where (a JSON pointer into the body, or a query
 // parameter's name) and what is wrong with it, including what would be accepted.
 struct FieldError {
+  FieldError(std::string pointer_, std::string parameter_, std::string detail_,
+             std::string accepted_ = "")
+      : pointer(std::move(pointer_)),
+        parameter(std::move(parameter_)),
+        detail(std::move(detail_)),
+        accepted(std::move(accepted_)) {}
   std::string pointer;    // "/axes/1/path"; "" when the whole body is at fault
   std::string parameter;  // "page_size" for a query parameter; "" otherwise
-  std::string detail;
+  std::string detail;     // what is wrong, and what would be accepted
+  std::string accepted;   // what would be accepted, alone; "" when detail alone says it
 };
+
+// An Error's fields as problem+json errors[], one per field, read from the Error as data.
+std::vector<FieldError> field_errors(const Error& e);
 
 // An error answer: thrown by a handler, written as application/problem+json.
 class Problem : public std::runtime_error {

@@ -124,42 +124,18 @@ JobRecord job_or_404(Store& store, std::int64_t id) {
   return *job;
 }
 
-// The field errors of a description error: its first line names e.pointer(), each further
-// line (several schema violations) its own pointer.
-std::vector<FieldError> field_errors(const Error& e) {
-  std::vector<FieldError> errors;
-  std::string text = e.what();
-  const std::string prefix = e.pointer().empty() ? "" : e.pointer() + ": ";
-  if (text.compare(0, prefix.size(), prefix) == 0) text.erase(0, prefix.size());
-  std::istringstream lines(text);
-  std::string line;
-  bool first = true;
-  while (std::getline(lines, line)) {
-    if (first) {
-      errors.push_back({e.pointer(), "", line});
-      first = false;
-      continue;
-    }
-    const std::size_t colon = line.find(": ");
-    if (colon != std::string::npos && (line[0] == '/' || line.rfind("(top level)", 0) == 0)) {
-      const std::string pointer = line[0] == '/' ? line.substr(0, colon) : "";
-      errors.push_back({pointer, "", line.substr(colon + 2)});
-    } else {
-      errors.back().detail += "\n" + line;
-    }
-  }
-  return errors;
-}
-
 }  // namespace
 
 [[noreturn]] void refuse_description(const Error& e, const std::string& what) {
   const std::vector<FieldError> errors = field_errors(e);
-  if (dynamic_cast<const sweeper::InvalidDescription*>(&e) != nullptr) {
-    throw Problem(400, "invalid-document", "Invalid " + what, e.what(), errors);
-  }
-  if (dynamic_cast<const sweeper::TooManyJobs*>(&e) != nullptr) {
-    throw Problem(413, "too-many-jobs", "Too many jobs", e.what(), errors);
+  switch (e.kind()) {
+    case ErrorKind::invalid_document:
+      throw Problem(400, "invalid-document", "Invalid " + what, e.what(), errors);
+    case ErrorKind::too_many_jobs:
+      throw Problem(413, "too-many-jobs", "Too many jobs", e.what(), errors);
+    case ErrorKind::refused:
+    case ErrorKind::unknown_path:
+      break;
   }
   throw Problem(422, "cannot-run", "The " + what + " cannot run", e.what(), errors);
 }

@@ -16,6 +16,7 @@
 #include "engine/io/result_json.hpp"
 #include "engine/simulate.hpp"
 #include "jsonschema/validator.hpp"
+#include "results/fields.hpp"
 #include "sweeper/description_json.hpp"
 #include "sweeper/optimisation_internal.hpp"
 
@@ -58,14 +59,6 @@ std::string kind_of_value(const json& value) {
 Scene scene_with(const std::string& base_scene_json, const std::vector<io::Override>& overrides) {
   return io::parse_scene(base_scene_json, overrides, "the optimisation's base scene");
 }
-
-// Scene values a scene may leave to an alternative, and the result quantity that reports
-// what the engine made of them.
-const std::map<std::string, std::string> kDerivedSceneValues = {
-    {"granules.mass_kg", "granule_mass_kg"},
-    {"granules.count", "granule_count"},
-    {"excitation.amplitude_m", "excitation_amplitude_m"},
-};
 
 std::string at_variable(std::size_t i, const char* field) {
   return "/variables/" + std::to_string(i) + "/" + field;
@@ -193,7 +186,10 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
         const Scene scene = scene_with(opt.base_scene_json, {design_override(variable, value)});
         std::visit([](const auto& s) { granudamp::check_runnable(s); }, scene);
       } catch (const Error& e) {
-        if (is_path_error(e)) throw Error(at_variable(i, "path"), variable.path + ": " + e.what());
+        if (e.kind() == ErrorKind::unknown_path) {
+          throw Error(ErrorKind::unknown_path, at_variable(i, "path"),
+                      variable.path + ": " + e.what());
+        }
         throw Error(at_variable(i, field),
                     variable.path + " = " + value_text(value) + ": " + e.what());
       }
@@ -321,9 +317,10 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       continue;  // always met
     }
     // A scene value the design changes through an alternative (the mass of a fill ratio):
-    // the result's realised value.
-    if (const auto derived = kDerivedSceneValues.find(path); derived != kDerivedSceneValues.end()) {
-      opt.constraints.push_back({derived->second, min, max});
+    // the result quantity the field list names for what the engine made of it.
+    const results::fields::SceneField* field = results::fields::scene_field(path);
+    if (field != nullptr && !field->realised_as.empty()) {
+      opt.constraints.push_back({std::string(field->realised_as), min, max});
       continue;
     }
     throw Error(at + "/path", path +

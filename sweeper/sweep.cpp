@@ -18,6 +18,7 @@
 #include "engine/simulate.hpp"
 #include "jsonschema/validator.hpp"
 #include "results/digest.hpp"
+#include "results/fields.hpp"
 #include "sweeper/description_json.hpp"
 
 namespace granudamp::sweeper {
@@ -139,14 +140,6 @@ io::Override axis_override(const Axis& axis, double value) {
   return o;
 }
 
-// Fields the results view always names (issue 3: mass, fill ratio, acceleration,
-// frequency, length, mu1, mu2, diameter, seed), where the scene has them.
-constexpr const char* kReportedPaths[] = {
-    "granules.mass_kg",    "granules.fill_ratio",          "granules.count",
-    "granules.diameter_m", "excitation.acceleration_m_s2", "excitation.frequency_Hz",
-    "link.length_m",       "granules.friction_wall",       "granules.friction_granule",
-    "numerics.seed"};
-
 std::uint64_t& seed_of(Scene& scene) {
   return std::visit([](auto& s) -> std::uint64_t& { return s.numerics.seed; }, scene);
 }
@@ -205,15 +198,6 @@ std::string value_text(double value) {
   return json(value).dump();
 }
 
-bool is_path_error(const Error& e) {
-  const std::string what = e.what();
-  for (const char* phrase : {"is not a field of", "is not an object, so it has no field",
-                             "is not an entry of", "is the whole scene"}) {
-    if (what.find(phrase) != std::string::npos) return true;
-  }
-  return false;
-}
-
 std::string dotted_path(const std::string& pointer) {
   std::string dotted;
   for (json::json_pointer rest(pointer); !rest.empty(); rest.pop_back()) {
@@ -243,15 +227,17 @@ DescriptionJson parse_description_json(std::string_view json_text, std::string_v
     parsed.ordered = io::read_ordered_json(json_text, origin);
     parsed.doc = io::read_json(json_text, origin);
   } catch (const Error& e) {
-    throw InvalidDescription(e.pointer(), e.message());
+    throw InvalidDescription(e.fields());
   }
   return parsed;
 }
 
 void check_against_schema(const json& doc, const std::string& schema) {
-  if (const auto violations = io::schema_validator(schema).validate(doc); !violations.empty()) {
-    throw InvalidDescription(violations.front().pointer, io::violations_text(violations));
-  }
+  const std::vector<jsonschema::Violation> violations = io::schema_validator(schema).validate(doc);
+  if (violations.empty()) return;
+  std::vector<ErrorField> fields;
+  for (const jsonschema::Violation& v : violations) fields.push_back({v.pointer, v.message, ""});
+  throw InvalidDescription(std::move(fields));
 }
 
 Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
@@ -323,12 +309,13 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     // Blame the last `set` entry that wrote where the scene complains, else the scene.
     for (std::size_t i = sweep.set.size(); i-- > 0;) {
       const std::string& wrote = sweep.set[i].pointer;
-      if (is_within(e.pointer(), wrote) || (is_path_error(e) && is_within(wrote, e.pointer()))) {
-        throw Error(set_keys[i], e.what());
+      if (is_within(e.pointer(), wrote) ||
+          (e.kind() == ErrorKind::unknown_path && is_within(wrote, e.pointer()))) {
+        throw Error(e.kind(), set_keys[i], e.what());
       }
     }
-    if (sweep.scene_file.empty()) throw Error("/scene" + e.pointer(), e.message());
-    throw Error("/scene", sweep.scene_file.string() + ": " + std::string(e.what()));
+    if (sweep.scene_file.empty()) throw e.within("/scene");
+    throw Error(e.kind(), "/scene", sweep.scene_file.string() + ": " + std::string(e.what()));
   }
   const json base_json = io::scene_to_json(base);
 
@@ -387,7 +374,9 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       try {
         make_scene(sweep, overrides);
       } catch (const Error& e) {
-        if (is_path_error(e)) throw Error(at + "/path", axis.path + ": " + e.what());
+        if (e.kind() == ErrorKind::unknown_path) {
+          throw Error(ErrorKind::unknown_path, at + "/path", axis.path + ": " + e.what());
+        }
         throw Error(value_at, axis.path + " = " + value_text(axis.values[j]) +
                                   (axes[i].contains("values")
                                        ? ""
@@ -493,11 +482,13 @@ std::vector<Job> expand(const Sweep& sweep) {
       record.repeat = r;
       record.parameters = swept;
       const json scene_json = io::scene_to_json(job.scene);
-      for (const char* path : kReportedPaths) {
+      // Every field of the field list (the results view's scene columns) the scene has.
+      for (const results::fields::SceneField& field : results::fields::scene_fields()) {
+        const std::string path(field.path);
         const std::string pointer = pointer_of(path);
         const bool listed =
             std::any_of(swept.begin(), swept.end(), [&](const auto& s) { return s.first == path; });
-        if (listed && std::string_view(path) != "numerics.seed") continue;
+        if (listed && path != "numerics.seed") continue;
         if (!scene_json.contains(json::json_pointer(pointer))) continue;
         const json& value = scene_json.at(json::json_pointer(pointer));
         if (!value.is_number()) continue;

@@ -28,14 +28,20 @@ inline constexpr int kMaxJobsLimit = 1000000;
 // description that cannot run (an axis on a text field, a job the engine would refuse).
 //
 // Malformed JSON, or a document that breaks the schema.
+// Both are Errors of their kind (ErrorKind::invalid_document, too_many_jobs); a caller may
+// catch the type or read the kind.
 class InvalidDescription : public Error {
  public:
-  using Error::Error;
+  InvalidDescription(std::string pointer, const std::string& message)
+      : Error(ErrorKind::invalid_document, std::move(pointer), message) {}
+  explicit InvalidDescription(std::vector<ErrorField> fields)
+      : Error(ErrorKind::invalid_document, std::move(fields)) {}
 };
 // More jobs than the limit (max_jobs, or kDefaultMaxJobs).
 class TooManyJobs : public Error {
  public:
-  using Error::Error;
+  TooManyJobs(std::string pointer, const std::string& message)
+      : Error(ErrorKind::too_many_jobs, std::move(pointer), message) {}
 };
 
 enum class Combine { grid, zip };
@@ -104,8 +110,5 @@ std::string dotted_path(const std::string& pointer);
 // that integer fields such as granules.count accept it), any other as the shortest text
 // that reads back to the same double.
 std::string value_text(double value);
-// Whether a scene loader Error (io::parse_scene with an override) means that the path,
-// not the value, is wrong (the words of apply_override, engine/io/scene_json.cpp).
-bool is_path_error(const Error& e);
 
 }  // namespace granudamp::sweeper

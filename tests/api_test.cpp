@@ -280,6 +280,20 @@ TEST_F(Api, RejectionsAreProblemsWithPointersAndQueueNothing) {
   EXPECT_EQ(granudamp::results::Store(db_).counts(0).total(), 0);
 }
 
+TEST_F(Api, AnExcitationShorterThanItsMeasurementWindowIsRefusedAndQueuesNothing) {
+  // Two cycles at 230 Hz are 8.7 ms (T = 1/f): 5 ms of excitation cannot hold them.
+  expect_problem(post("/v1/sweeps", dem_sweep("short", 0.005, {1.0})), 422,
+                 "/set/numerics.duration_s", "shorter than the measurement window");
+  json run = quick_scene();
+  run["granules"].erase("fill_ratio");
+  run["granules"]["count"] = 4;
+  run["numerics"]["duration_s"] = 0.005;
+  run["numerics"]["steady_state_cycles"] = 2;
+  expect_problem(post("/v1/runs", run), 422, "/numerics/duration_s",
+                 "shorter than the measurement window");
+  EXPECT_EQ(granudamp::results::Store(db_).counts(0).total(), 0) << "nothing queued";
+}
+
 TEST_F(Api, UnknownIdsRoutesAndMethodsAreProblems) {
   expect_problem(get("/v1/sweeps/999"), 404);
   expect_problem(get("/v1/sweeps/abc"), 404, "", "abc");

@@ -298,7 +298,9 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   { Store store(scratch.file()); }
   RawDb raw(scratch.file());
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
-  EXPECT_EQ(Store::schema_version(), 6);  // 5: slurm_tasks; 6: results_view with the mass/dissipation split
+  // 5: slurm_tasks; 6: results_view with the mass/dissipation split; 7: the per-result
+  // checksum; 8: results_view made from the field list
+  EXPECT_EQ(Store::schema_version(), 8);
   EXPECT_EQ(raw.value("PRAGMA journal_mode"), "wal");
   const auto objects =
       raw.rows("SELECT name FROM sqlite_schema WHERE type IN ('table', 'view') ORDER BY name");
@@ -917,6 +919,29 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0][0], std::to_string(ids[0].job_id));
   EXPECT_NEAR(std::stod(rows[0][1]), 19.8 - 12.5, 1e-12);
+}
+
+TEST(StoreTable, AFailedJobsStoredErrorIsTheLastColumn) {
+  Scratch scratch;
+  Store store(scratch.file());
+  const auto sweep = store.create_sweep("errors", "{}", mass_jobs(3));
+  const std::vector<std::string> before = store.results_table(sweep).columns;
+  EXPECT_EQ(std::count(before.begin(), before.end(), "error"), 0) << "no failed job, no column";
+  const auto first = store.claim_job("w", 60, sweep);
+  ASSERT_TRUE(store.finish_job(first->job_id, "w", output_with(12.5)));
+  const auto second = store.claim_job("w", 60, sweep);
+  const std::string error = "/numerics/duration_s: too short, \"quoted\"";
+  ASSERT_TRUE(store.fail_job(second->job_id, "w", error));
+
+  const Store::Table table = store.results_table(sweep);
+  ASSERT_EQ(table.columns.back(), "error");
+  ASSERT_EQ(table.rows.size(), 3u);
+  EXPECT_EQ(table.rows[0].back(), std::nullopt) << "succeeded";
+  EXPECT_EQ(table.rows[1].back(), error);
+  EXPECT_EQ(table.rows[2].back(), std::nullopt) << "queued";
+  const auto other = store.create_sweep("other", "{}", mass_jobs(1, 5.0));
+  EXPECT_EQ(store.results_table(other).columns.back(), "wall_time_s")
+      << "another sweep's failure is not this sweep's column";
 }
 
 TEST(StoreSettledBed, FirstBedPutUnderAKeyIsKept) {

@@ -183,15 +183,18 @@ TEST_F(SweepCli, AJobTheEngineWouldRefuseIsRefusedBeforeAnythingIsQueued) {
   EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
 }
 
-TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
-  // A packing file is read when the job runs: its granule 1.5 mm in radius at r = 10 mm
-  // fits the 40 mm bore of job 1 but not the 10 mm bore of job 2.
-  const fs::path packing = dir_ / "pack.csv";
+// A packing file is read when the job runs: its granule 1.5 mm in radius at r = 10 mm
+// fits the 40 mm bore of job 1 but not the 10 mm bore of job 2.
+json sweep_whose_second_job_fails(const fs::path& dir) {
+  const fs::path packing = dir / "pack.csv";
   std::ofstream(packing) << "0.01 0 0.05 0.0015\n";
-  const json description = {
-      {"name", "packing"},
-      {"scene", granudamp::testing::packing_file_scene(packing)},
-      {"axes", {{{"path", "link.inner_diameter_m"}, {"values", {0.04, 0.01}}}}}};
+  return {{"name", "packing"},
+          {"scene", granudamp::testing::packing_file_scene(packing)},
+          {"axes", {{{"path", "link.inner_diameter_m"}, {"values", {0.04, 0.01}}}}}};
+}
+
+TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
+  const json description = sweep_whose_second_job_fails(dir_);
   const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
   EXPECT_EQ(f.exit_code, 1) << f.err;
   EXPECT_NE(f.out.find("job 2 failed: "), std::string::npos) << f.out;
@@ -199,6 +202,38 @@ TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
   Store store(db_);
   EXPECT_EQ(store.counts(1).succeeded, 1);
   EXPECT_EQ(store.counts(1).failed, 1);
+}
+
+TEST_F(SweepCli, ResultsAsJsonGiveAFailedJobItsStoredError) {
+  // Job 2's packing does not fit its 10 mm bore, which only the run finds out.
+  const json description = sweep_whose_second_job_fails(dir_);
+  ASSERT_EQ(granudamp({"sweep", write_sweep(description).string(), "--db", db_}).exit_code, 1);
+  const std::string stored = Store(db_).jobs(1).at(1).error;
+  ASSERT_NE(stored.find("/granules/packing_file"), std::string::npos) << stored;
+
+  const Finished as_json = granudamp({"results", "--db", db_, "--sweep", "1", "--format", "json"});
+  ASSERT_EQ(as_json.exit_code, 0) << as_json.err;
+  const json rows = json::parse(as_json.out);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["status"], "succeeded");
+  EXPECT_TRUE(rows[0]["error"].is_null()) << rows[0].dump();
+  EXPECT_EQ(rows[1]["status"], "failed");
+  EXPECT_EQ(rows[1]["error"], stored) << "the error the store holds, word for word";
+}
+
+TEST_F(SweepCli, AnExcitationShorterThanItsMeasurementWindowIsRefusedBeforeAnythingIsQueued) {
+  // Two cycles at 230 Hz are 8.7 ms (T = 1/f); 5 ms of excitation cannot hold them. The
+  // job without granules is the closed form, which measures nothing, but the sweep is
+  // refused whole.
+  json description = tiny_dem_sweep(0.005, {1.0});
+  description["axes"].push_back({{"path", "granules.count"}, {"values", {0, 4}}});
+  const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("/set/numerics.duration_s"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("job 2 of 2"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("shorter than the measurement window of 2 cycles"), std::string::npos)
+      << f.err;
+  EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
 }
 
 TEST_F(SweepCli, SigintReleasesTheRunningJobsAndTheNextStartResumes) {

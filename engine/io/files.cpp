@@ -52,13 +52,4 @@ const jsonschema::Validator& schema_validator(const std::string& name) {
   return *validator;
 }
 
-std::string violations_text(const std::vector<jsonschema::Violation>& violations) {
-  std::string message = violations.empty() ? "" : violations.front().message;
-  for (std::size_t i = 1; i < violations.size(); ++i) {
-    const jsonschema::Violation& v = violations[i];
-    message += "\n" + (v.pointer.empty() ? "(top level)" : v.pointer) + ": " + v.message;
-  }
-  return message;
-}
-
 }  // namespace granudamp::io

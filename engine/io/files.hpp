@@ -4,11 +4,9 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
-#include <vector>
 
 namespace granudamp::jsonschema {
 class Validator;
-struct Violation;
 }  // namespace granudamp::jsonschema
 
 namespace granudamp::io {
@@ -23,9 +21,5 @@ std::string read_text(const std::filesystem::path& file, std::string_view what);
 // The validator of schemas/<name>.schema.json in schema_dir(), loaded once per directory
 // (thread-safe); Error("", ...) naming the file if it is missing or unusable.
 const jsonschema::Validator& schema_validator(const std::string& name);
-
-// Violations as one message: the first one's text, then a line "POINTER: text" for each
-// further one (the form an Error with the first one's pointer prints well).
-std::string violations_text(const std::vector<jsonschema::Violation>& violations);
 
 }  // namespace granudamp::io

@@ -372,9 +372,11 @@ json parse_value(const Override& o) {
 Override apply_override(json& doc, const Override& o, const SceneSchema& schema,
                         std::string_view kind) {
   const Validator& validator = schema.validator(kind);
+  // A path that names no field of the scene: ErrorKind::unknown_path, so that a sweep
+  // blames the axis's path rather than its values.
   const auto refuse = [&](const std::string& pointer, const std::string& what) {
-    throw Error(pointer, what + " (accepted: " + schema.accepted_at(kind, pointer) +
-                             "; from --set " + o.source + ")");
+    throw Error(ErrorKind::unknown_path, pointer, what,
+                schema.accepted_at(kind, pointer) + "; from --set " + o.source);
   };
   if (validator.subschema_at(o.pointer) == nullptr) {
     refuse(o.pointer, "is not a field of a " + std::string(kind) + " scene");
@@ -394,11 +396,10 @@ Override apply_override(json& doc, const Override& o, const SceneSchema& schema,
       const std::size_t size = at->is_array() ? at->size() : 0;
       const std::size_t index = is_index(token) && token.size() < 10 ? std::stoul(token) : size;
       if (index >= size) {
-        throw Error(next,
-                    "is not an entry of " + pointer + ", which has " + std::to_string(size) +
-                        (size == 0 ? " (accepted: no index"
-                                   : " (accepted: an index from 0 to " + std::to_string(size - 1)) +
-                        "; from --set " + o.source + ")");
+        throw Error(ErrorKind::unknown_path, next,
+                    "is not an entry of " + pointer + ", which has " + std::to_string(size),
+                    (size == 0 ? "no index" : "an index from 0 to " + std::to_string(size - 1)) +
+                        "; from --set " + o.source);
       }
       at = &(*at)[index];
     } else {
@@ -437,14 +438,18 @@ auto naming_overrides(const std::vector<Override>& overrides, F f) {
   } catch (const Error& e) {
     const std::string named = attribution(overrides, e.pointer());
     if (named.empty()) throw;
-    std::string message =
-        std::string(e.what()).substr(e.pointer().empty() ? 0 : e.pointer().size() + 2);
-    if (message.ends_with(")") && message.find(" (accepted: ") != std::string::npos) {
-      message.insert(message.size() - 1, named);
+    std::vector<ErrorField> fields = e.fields();
+    ErrorField& first = fields.front();
+    if (!first.accepted.empty()) {
+      first.accepted += named;
+    } else if (first.message.ends_with(")") &&
+               first.message.find(" (accepted: ") != std::string::npos) {
+      // A loader message that spells its accepted values itself (the older form).
+      first.message.insert(first.message.size() - 1, named);
     } else {
-      message += " (" + named.substr(2) + ")";
+      first.message += " (" + named.substr(2) + ")";
     }
-    throw Error(e.pointer(), message);
+    throw Error(e.kind(), std::move(fields));
   }
 }
 
@@ -847,20 +852,18 @@ std::string kind_of(const json& doc, const SceneSchema& schema) {
       same->second += "; " + v.message;
     }
   }
-  std::string message;
+  std::vector<ErrorField> fields;
   for (const auto& [pointer, complaints] : lines) {
-    if (!message.empty()) {
-      message += "\n" + (pointer.empty() ? std::string("(top level)") : pointer) + ": ";
-    }
     // Where the validator already said what is accepted, only the --set is added.
     const std::string named = attribution(overrides, pointer);
     if (complaints.find("accepted: ") != std::string::npos) {
-      message += complaints + (named.empty() ? "" : " (" + named.substr(2) + ")");
+      fields.push_back(
+          {pointer, complaints + (named.empty() ? "" : " (" + named.substr(2) + ")"), ""});
     } else {
-      message += complaints + " (accepted: " + schema.accepted_at(kind, pointer) + named + ")";
+      fields.push_back({pointer, complaints, schema.accepted_at(kind, pointer) + named});
     }
   }
-  throw Error(lines.front().first, message);
+  throw Error(ErrorKind::refused, std::move(fields));
 }
 
 // A relative packing file is relative to the scene file's directory; it must exist

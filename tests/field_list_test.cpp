@@ -1,0 +1,163 @@
+// The field list (results/fields.hpp) against what really flows: real scenes run by the
+// engine through the local worker pool into a real SQLite file, and every column of
+// results_view checked against the scene and the result of the job it shows. Nothing here
+// names a column by hand: the expected value of each column is read from the scene at the
+// field's path, or from the result under the quantity's name, so a field renamed in the
+// scene loader or the engine but not in the list (or the other way round) fails here.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "description_fixtures.hpp"
+#include "results/fields.hpp"
+#include "results/store.hpp"
+#include "sweeper/scheduler.hpp"
+#include "sweeper/sweep.hpp"
+#include "temp_dir_fixture.hpp"
+
+namespace granudamp::results::fields {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+const fs::path kQuick = fs::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "quick.json";
+
+class FieldList : public granudamp::testing::TempDirTest {
+ protected:
+  FieldList() : TempDirTest("granudamp_field_list_", "fields.sqlite") {}
+
+  void run(const json& description) {
+    const sweeper::Sweep sweep = sweeper::parse_sweep(description.dump(), dir_, "test sweep");
+    std::vector<NewJob> records;
+    for (sweeper::Job& job : sweeper::expand(sweep)) records.push_back(std::move(job.record));
+    std::int64_t id = 0;
+    {
+      Store store(db_);
+      id = store.create_sweep(sweep.name, sweep.description_json, records);
+    }
+    sweeper::LocalScheduler scheduler;
+    ASSERT_EQ(scheduler.run(db_, id, {}, {}), sweeper::RunEnd::finished);
+  }
+};
+
+std::optional<double> number_at(const json& doc, std::string_view dotted) {
+  std::string pointer = "/";
+  pointer.append(dotted);  // appended: GCC 12 warns falsely (-Wrestrict) on "/" + std::string
+  for (char& c : pointer) {
+    if (c == '.') c = '/';
+  }
+  const json::json_pointer at(pointer);
+  if (!doc.contains(at) || !doc.at(at).is_number()) return std::nullopt;
+  return doc.at(at).get<double>();
+}
+
+// What results_view should show for `field`, from the job's scene and result alone.
+std::optional<double> expected_scene_column(const SceneField& field, const json& scene,
+                                            const json& result) {
+  if (const std::optional<double> value = number_at(scene, field.path)) return value;
+  const std::optional<double> f = number_at(scene, kFrequencyPath);
+  const double w = f ? 2 * std::numbers::pi * *f : std::nan("");
+  switch (field.fallback) {
+    case Fallback::none:
+      return std::nullopt;
+    case Fallback::realised:
+      return number_at(result, field.realised_as);
+    case Fallback::from_amplitude:
+      if (const auto a = number_at(scene, field.alternative)) return *a * w * w;
+      return std::nullopt;
+    case Fallback::from_acceleration:
+      if (const auto a = number_at(scene, field.alternative)) return *a / w / w;
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+// Equal to the last bits SQLite's REAL arithmetic and shortest-text printing keep: the
+// view computes a w^2 in doubles as the expectation does, so 1e-12 relative is ample.
+void expect_column(const std::optional<std::string>& cell, const std::optional<double>& expected,
+                   const std::string& what) {
+  if (!expected) {
+    EXPECT_EQ(cell, std::nullopt) << what;
+    return;
+  }
+  ASSERT_TRUE(cell.has_value()) << what << ": NULL, expected " << *expected;
+  EXPECT_NEAR(std::stod(*cell), *expected, 1e-12 * std::max(1.0, std::abs(*expected))) << what;
+}
+
+TEST_F(FieldList, EveryViewColumnIsItsScenesFieldOrItsResultsQuantity) {
+  // The closed form by displacement amplitude and by a zero fill ratio, at two
+  // frequencies: acceleration derived from amplitude, fill ratio from the scene.
+  run({{"name", "by amplitude"},
+       {"scene",
+        {{"kind", "damper"},
+         {"excitation", {{"amplitude_m", 2e-6}}},
+         {"granules", {{"fill_ratio", 0}, {"restitution", 0.5}}}}},
+       {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {100, 230}}}}}});
+  // Four granules of the quick scene in the DEM: mass realised by the engine, the split of
+  // the damping effect into mass and dissipation, steps.
+  run({{"name", "tiny"},
+       {"scene", kQuick.string()},
+       {"set", granudamp::testing::tiny_dem_set(0.01)},
+       {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", {1.0}}}}}});
+
+  Store store(db_);
+  const Store::Table table = store.results_table(0);
+  std::vector<std::string> columns = {"job_id", "sweep_id", "status", "reused"};
+  for (const SceneField& f : scene_fields()) columns.push_back(column_of(f.path));
+  for (const ResultField& f : result_fields()) columns.push_back(std::string(f.name));
+  columns.push_back("wall_time_s");
+  ASSERT_EQ(table.columns, columns) << "the view is the field list, in its order";
+  ASSERT_EQ(table.rows.size(), 3u);
+
+  std::vector<int> seen(columns.size(), 0);  // rows with a value, per column
+  for (const auto& row : table.rows) {
+    const std::int64_t job_id = std::stoll(*row[0]);
+    const std::optional<JobRecord> job = store.job(job_id);
+    ASSERT_TRUE(job.has_value());
+    ASSERT_EQ(job->status, JobStatus::succeeded) << job->error;
+    const json scene = json::parse(job->scene_json);
+    const json result = json::parse(store.result_json(job_id).value());
+    for (std::size_t c = 0; c < columns.size(); ++c) seen[c] += row[c].has_value();
+
+    std::size_t c = 4;
+    for (const SceneField& f : scene_fields()) {
+      expect_column(row[c++], expected_scene_column(f, scene, result),
+                    "job " + std::to_string(job_id) + " " + std::string(f.path));
+    }
+    for (const ResultField& f : result_fields()) {
+      expect_column(row[c++], number_at(result, f.name),
+                    "job " + std::to_string(job_id) + " " + std::string(f.name));
+    }
+    expect_column(row[c], number_at(result, "wall_time_s"), "wall_time_s");
+  }
+  // A column that is NULL in every row would pass the comparisons above with a field
+  // renamed on one side only: each one has a value somewhere.
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    EXPECT_GT(seen[c], 0) << columns[c] << " is NULL in every row";
+  }
+}
+
+TEST_F(FieldList, FieldsWithARealisedValueNameResultQuantities) {
+  // The realised names are result quantities of a real result, and the fields they
+  // stand for are scene fields an override can set.
+  run(granudamp::testing::zero_granule_sweep("bare", {230}));
+  Store store(db_);
+  const json result = json::parse(store.result_json(store.jobs(1).at(0).job_id).value());
+  int realised = 0;
+  for (const SceneField& f : scene_fields()) {
+    if (f.realised_as.empty()) continue;
+    ++realised;
+    EXPECT_TRUE(number_at(result, f.realised_as).has_value()) << f.realised_as;
+  }
+  EXPECT_EQ(realised, 3) << "mass, count and amplitude";
+}
+
+}  // namespace
+}  // namespace granudamp::results::fields
