@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "results/fields.hpp"
+
 namespace granudamp::results::schema {
 namespace {
 
@@ -248,9 +250,17 @@ UPDATE series SET blob_sha256 = granudamp_sha256(blob);
 
 }  // namespace
 
+std::string results_view_from_field_list() {
+  return "DROP VIEW IF EXISTS results_view;\n" + fields::results_view_sql();
+}
+
 std::span<const Migration> migrations() {
   static const std::string view_v6 = results_view_with_mass_split();
-  static const std::array<Migration, 7> all = {{
+  // Version 8: results_view made from the field list (results/fields.hpp), with the
+  // columns of version 6. Later changes to the list need no step of their own: Store
+  // remakes the view from the list when it opens a file whose view differs.
+  static const std::string view_v8 = results_view_from_field_list();
+  static const std::array<Migration, 8> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
@@ -258,6 +268,7 @@ std::span<const Migration> migrations() {
       {5, "create slurm_tasks", kSlurmTasks},
       {6, "results_view: the damping effect split into mass and dissipation", view_v6},
       {7, "checksums over stored results and series", kChecksums},
+      {8, "results_view made from the field list", view_v8},
   }};
   return all;
 }
