@@ -332,7 +332,10 @@ TEST_F(SlurmBackend, FailingTaskKeepsItsErrorAndLog) {
   const fs::path sweep =
       write_sweep({{"name", "failing"},
                    {"scene", granudamp::testing::packing_file_scene(missing)},
-                   {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {80}}}}}});
+                   // 230 Hz: the scene's 0.01 s holds its 2-cycle measurement window, so
+                   // the sweep is queued and the task fails at run time, on the missing
+                   // packing file (a window that does not fit is refused before queueing).
+                   {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {230}}}}}});
   const Finished f = granudamp(sweep_args(sweep));
   EXPECT_EQ(f.exit_code, 1) << f.err;
   Store store(db_);
