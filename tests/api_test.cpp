@@ -613,7 +613,10 @@ TEST_F(Api, AfterSigkillARestartCompletesTheSweepWithEveryPointOnce) {
   }
   server_ = std::make_unique<Server>(dir_, db_);
   http_ = server_->client();
-  const json done = wait_until_finished(sweep["id"], 120s);
+  // A guard against a stall, not a speed figure: the four 0.3 s DEM jobs took 48 s on two
+  // quiet cores and 120 s on two loaded ones, at the automatic step (half the stability
+  // bound of docs/numerics.md).
+  const json done = wait_until_finished(sweep["id"], 300s);
   EXPECT_EQ(done["counts"]["succeeded"], 4) << done.dump();
   const json table = get("/v1/results?sweep=" + std::to_string(sweep["id"].get<int>())).doc();
   std::multiset<double> seen;
