@@ -28,7 +28,8 @@ using Clock = std::chrono::steady_clock;
 // Waits sleep in slices this long so that stop() and a queue that fills are noticed.
 constexpr auto kSlice = std::chrono::milliseconds(50);
 // A first request may be on its way from a client that just connected: the grace before
-// a connection without bytes yields its thread to waiting ones.
+// a connection without bytes yields its thread to waiting ones. A kept-alive connection
+// gets kSlice: a client that sends its next request at once is served, not closed on.
 constexpr auto kFirstRequestGrace = std::chrono::milliseconds(200);
 // Chunk sizes and their line ends around a chunked body of max_body_bytes.
 constexpr std::size_t kChunkFramingSlack = 64 << 10;
@@ -154,10 +155,13 @@ class GuardedServer::GuardedStream : public httplib::Stream {
     for (;;) {
       const Clock::time_point now = Clock::now();
       if (now >= until || server_.stopping()) return false;
-      if (server_.waiting_ > 0 && now - start >= grace) return false;
-      const int ready = poll_for(POLLIN, std::min(until, now + kSlice));
+      // Bytes already there are served before the connection is given up for a waiting
+      // one: closing it then would leave a request that was sent without an answer.
+      const bool yield = server_.waiting_ > 0 && now - start >= grace;
+      const int ready = poll_for(POLLIN, yield ? now : std::min(until, now + kSlice));
       if (ready < 0) return false;
       if (ready > 0) return true;
+      if (yield) return false;
     }
   }
 
@@ -453,11 +457,14 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
     const Clock::time_point until =
         Clock::now() + seconds(first ? limits_.request_timeout_s : limits_.idle_timeout_s);
     if (!stream.wait_for_request(
-            until, first ? Clock::duration(kFirstRequestGrace) : Clock::duration::zero())) {
+            until, first ? Clock::duration(kFirstRequestGrace) : Clock::duration(kSlice))) {
       break;
     }
     stream.begin_request();
-    const bool last = served + 1 == keep_alive_max_count_ || stopping();
+    // While connections wait for a thread this one is given up after its answer, and the
+    // answer says so (Connection: close): a client told nothing would send its next request
+    // on a connection closed under it and get no answer (a POST is not retried).
+    const bool last = served + 1 == keep_alive_max_count_ || stopping() || waiting_ > 0;
     bool closed = false;
     if (!process_request(stream, last, closed, nullptr) || closed || last) break;
     // What follows a request that could not be read is not a request.
