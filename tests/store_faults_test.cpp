@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 
+#include "description_fixtures.hpp"
 #include "process.hpp"
 #include "temp_dir_fixture.hpp"
 
@@ -36,13 +37,7 @@ class StoreOnReadOnlyDisk : public granudamp::testing::TempDirTest {
     }
     mounted_ = true;
     db_ = (disk_ / "store.sqlite").string();
-    const nlohmann::json sweep = {
-        {"name", "ro"},
-        {"scene",
-         {{"kind", "damper"},
-          {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", 230}}},
-          {"granules", {{"count", 0}, {"restitution", 0.04}}}}},
-        {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {100, 200, 300}}}}}};
+    const nlohmann::json sweep = granudamp::testing::zero_granule_sweep("ro", {100, 200, 300});
     std::ofstream(dir_ / "sweep.json") << sweep.dump();
     ASSERT_EQ(run({"sweep", (dir_ / "sweep.json").string(), "--db", db_}), 0) << output();
     ASSERT_EQ(::mount("tmpfs", disk_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, "size=8m"), 0)

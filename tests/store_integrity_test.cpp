@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "description_fixtures.hpp"
 #include "process.hpp"
 #include "results/store.hpp"
 #include "serve_process.hpp"
@@ -57,13 +58,7 @@ class DamagedStore : public granudamp::testing::TempDirTest {
   void SetUp() override {
     TempDirTest::SetUp();
     // Three jobs of the bare link (no granules: closed form, no DEM), as a user would.
-    const nlohmann::json sweep = {
-        {"name", "damaged"},
-        {"scene",
-         {{"kind", "damper"},
-          {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", 230}}},
-          {"granules", {{"count", 0}, {"restitution", 0.04}}}}},
-        {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {100, 200, 300}}}}}};
+    const nlohmann::json sweep = granudamp::testing::zero_granule_sweep("damaged", {100, 200, 300});
     std::ofstream(dir_ / "sweep.json") << sweep.dump();
     ASSERT_EQ(run({"sweep", (dir_ / "sweep.json").string(), "--db", db_}), 0) << output();
     // The process closed the store: the WAL is checkpointed into the file and removed.
