@@ -20,7 +20,7 @@
 
 #include "process.hpp"
 #include "serve_process.hpp"
-#include "temp_dir_fixture.hpp"
+#include "tmpfs_fixture.hpp"
 
 namespace {
 
@@ -75,23 +75,9 @@ std::string stored_rows(const std::string& file) {
   return rows;
 }
 
-class FullDisk : public granudamp::testing::TempDirTest {
+class FullDisk : public granudamp::testing::TmpfsTest {
  protected:
-  FullDisk() : TempDirTest("granudamp_fulldisk_", "unused.sqlite") {}
-  void SetUp() override {
-    TempDirTest::SetUp();
-    disk_ = dir_ / "disk";
-    fs::create_directories(disk_);
-    if (::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=64m") != 0) {
-      GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
-    }
-    mounted_ = true;
-    db_ = (disk_ / "store.sqlite").string();
-  }
-  void TearDown() override {
-    if (mounted_) ::umount2(disk_.c_str(), MNT_DETACH);
-    TempDirTest::TearDown();
-  }
+  FullDisk() : TmpfsTest("granudamp_fulldisk_", "size=64m") {}
   // Writes a file on the disk until the disk refuses (ENOSPC).
   void fill_disk() {
     std::FILE* filler = std::fopen((disk_ / "filler").c_str(), "wb");
@@ -124,8 +110,6 @@ class FullDisk : public granudamp::testing::TempDirTest {
     std::ofstream(file) << sweep.dump();
     return file;
   }
-  fs::path disk_;
-  bool mounted_ = false;
 };
 
 TEST_F(FullDisk, ASweepThatCannotBeStoredExitsWithTheStoreCodeAndChangesNothing) {

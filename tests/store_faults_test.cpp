@@ -17,7 +17,7 @@
 
 #include "description_fixtures.hpp"
 #include "process.hpp"
-#include "temp_dir_fixture.hpp"
+#include "tmpfs_fixture.hpp"
 
 namespace {
 
@@ -25,27 +25,17 @@ namespace fs = std::filesystem;
 using granudamp::testing::Process;
 using namespace std::chrono_literals;
 
-class StoreOnReadOnlyDisk : public granudamp::testing::TempDirTest {
+class StoreOnReadOnlyDisk : public granudamp::testing::TmpfsTest {
  protected:
-  StoreOnReadOnlyDisk() : TempDirTest("granudamp_rodisk_", "unused.sqlite") {}
+  StoreOnReadOnlyDisk() : TmpfsTest("granudamp_rodisk_", "size=8m") {}
   void SetUp() override {
-    TempDirTest::SetUp();
-    disk_ = dir_ / "disk";
-    fs::create_directories(disk_);
-    if (::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=8m") != 0) {
-      GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
-    }
-    mounted_ = true;
-    db_ = (disk_ / "store.sqlite").string();
+    TmpfsTest::SetUp();
+    if (IsSkipped()) return;
     const nlohmann::json sweep = granudamp::testing::zero_granule_sweep("ro", {100, 200, 300});
     std::ofstream(dir_ / "sweep.json") << sweep.dump();
     ASSERT_EQ(run({"sweep", (dir_ / "sweep.json").string(), "--db", db_}), 0) << output();
-    ASSERT_EQ(::mount("tmpfs", disk_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, "size=8m"), 0)
+    ASSERT_EQ(::mount("tmpfs", disk_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, options_.c_str()), 0)
         << std::strerror(errno);
-  }
-  void TearDown() override {
-    if (mounted_) ::umount2(disk_.c_str(), MNT_DETACH);
-    TempDirTest::TearDown();
   }
   int run(const std::vector<std::string>& args) {
     Process p(args, dir_ / "out.txt", dir_ / "err.txt");
@@ -60,8 +50,6 @@ class StoreOnReadOnlyDisk : public granudamp::testing::TempDirTest {
     }
     return text;
   }
-  fs::path disk_;
-  bool mounted_ = false;
 };
 
 // It once failed: opening wrote `PRAGMA journal_mode = WAL` into the file.
