@@ -17,7 +17,7 @@ namespace granudamp {
 namespace {
 
 // Lattice sites sit this far apart beyond contact, so the granules start untouched.
-constexpr double kLatticeGap = 0.01;   // fraction of the diameter
+constexpr double kLatticeGap = 0.01;      // fraction of the diameter
 constexpr double kWallClearance = 0.005;  // fraction of the diameter
 constexpr int kRandomFailuresToStop = 20000;
 
@@ -89,7 +89,8 @@ std::vector<Sphere> random_sites(const LinkSpec& link, double d, std::uint64_t s
       continue;
     }
     failures = 0;
-    grid[(static_cast<std::size_t>(iz) * nx + iy) * nx + ix].push_back(static_cast<int>(out.size()));
+    grid[(static_cast<std::size_t>(iz) * nx + iy) * nx + ix].push_back(
+        static_cast<int>(out.size()));
     out.push_back({c, r});
   }
   return out;
@@ -141,81 +142,63 @@ class CellGrid {
   std::vector<std::vector<int>> cells_;
 };
 
-// The nearest point to c where a sphere of radius r keeps `clearance` from the bore's wall
-// and end faces.
-Vec3 into_bore(Vec3 c, double r, const LinkSpec& link, double clearance) {
-  const double room = 0.5 * link.inner_diameter_m - r - clearance;
-  const double radial = std::hypot(c.x(), c.y());
-  if (radial > room) {
-    c.x() *= room / radial;
-    c.y() *= room / radial;
-  }
-  c.z() = std::clamp(c.z(), r + clearance, link.length_m - r - clearance);
-  return c;
-}
-
-// One Gauss-Seidel sweep that pushes every pair closer than `distance` apart along their
-// line of centres, each by half the shortfall, and back into the bore. Returns the
-// largest shortfall it found.
-double separate(std::vector<Vec3>& c, const CellGrid& grid, double distance, double r,
-                const LinkSpec& link, double clearance) {
-  double worst = 0;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    grid.near(c[i], [&](int j) {
-      if (static_cast<std::size_t>(j) <= i) return;
-      const Vec3 d = c[static_cast<std::size_t>(j)] - c[i];
-      const double gap = d.norm();
-      if (gap >= distance) return;
-      worst = std::max(worst, distance - gap);
-      const Vec3 n = gap > 0 ? Vec3(d / gap) : Vec3(0, 1, 0);
-      const Vec3 shift = 0.5 * (distance - gap) * n;
-      c[i] = into_bore(c[i] - shift, r, link, clearance);
-      c[static_cast<std::size_t>(j)] =
-          into_bore(c[static_cast<std::size_t>(j)] + shift, r, link, clearance);
-    });
-  }
-  return worst;
-}
-
 // A poured bed (docs/model.md "Granules"): granules are inserted at random in a layer two
-// diameters deep above the bed, then the whole bed is settled geometrically -- every
-// granule moves down a tenth of a diameter and overlaps are pushed apart, repeated until
-// the layer has come to rest -- and the next layer goes on top, until the bed holds
-// `wanted` granules or a layer finds no room. Frictionless settling packs more densely
-// than random insertion, which jams at about a third of the volume, so a poured bed
-// reaches the lattice's count in the same link. The granules end at least
-// d (1 + kLatticeGap / 2) apart: untouched, as the other generators leave them.
+// diameters deep on the bed's surface (the height below which 90 % of it lies), then the
+// bed is settled by hard-sphere Monte Carlo under gravity: every granule in turn tries a
+// random move of up to a tenth of a diameter each way and takes it where it stays free of
+// the others and inside the bore, always if it goes down, with probability
+// exp(-rise / T) if it rises, T falling from kTemperature diameters to 0 over the layer's
+// rounds (annealing: the small uphill moves let a jammed arch give way). The next layer
+// goes on top, until the bed holds `wanted` granules or a layer finds no room. Every move
+// keeps the granules d (1 + kLatticeGap) apart, so nothing has to be pushed apart or
+// dropped at the end. The settling packs more densely than random insertion (quick.json's
+// 6 mm lead reaches the lattice's count); in a bore only 13 diameters wide it stops short
+// of the lattice (docs/model.md: 0.82 of it for 3 mm lead in the default bore).
 std::vector<Sphere> poured_sites(const LinkSpec& link, double d, std::uint64_t seed,
                                  std::size_t wanted) {
-  constexpr int kInsertTries = 4000;     // random tries per layer after the last success
-  constexpr int kSettleIterations = 60;  // gravity + separation rounds per layer
-  constexpr int kSeparationSweeps = 4;   // separation sweeps per round
-  constexpr int kFinalSweeps = 400;      // at most, to clear the last overlaps
-  constexpr double kDrop = 0.1;          // the fall per round, a fraction of d
+  constexpr int kInsertTries = 4000;    // random tries per layer after the last success
+  constexpr int kSettleRounds = 200;    // moves tried per granule and layer
+  constexpr double kStep = 0.1;         // the largest move along each axis, a fraction of d
+  constexpr double kTemperature = 0.1;  // the first rounds' T, a fraction of d
+  constexpr double kSurface = 0.9;      // a layer starts where this fraction of the bed lies
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double r = 0.5 * d, R = 0.5 * link.inner_diameter_m, clearance = kWallClearance * d;
-  const double distance = d * (1 + kLatticeGap);
-  CellGrid grid(link, distance);
+  const double distance = d * (1 + kLatticeGap), step = kStep * d;
+  // Cells one move wider than the distance: a granule moved since the last rebuild is
+  // still found from its old cell.
+  CellGrid grid(link, distance + step);
   std::vector<Vec3> c;
+  auto free_at = [&](const Vec3& p, std::size_t self) {
+    if (!inside_bore(p, r, link, clearance)) return false;
+    bool free = true;
+    grid.near(p, [&](int j) {
+      if (static_cast<std::size_t>(j) != self &&
+          (c[static_cast<std::size_t>(j)] - p).squaredNorm() < distance * distance) {
+        free = false;
+      }
+    });
+    return free;
+  };
+  std::vector<double> heights;
   while (c.size() < wanted) {
-    double top = -R;
-    for (const Vec3& p : c) top = std::max(top, p.y());
-    const double layer_bottom = c.empty() ? -R : top + 0.5 * d, layer_top = layer_bottom + 2 * d;
+    double layer_bottom = -R;
+    if (!c.empty()) {
+      heights.clear();
+      for (const Vec3& p : c) heights.push_back(p.y());
+      const auto surface =
+          heights.begin() + static_cast<std::ptrdiff_t>(kSurface * double(heights.size() - 1));
+      std::nth_element(heights.begin(), surface, heights.end());
+      layer_bottom = *surface;
+    }
     if (layer_bottom > R - r - clearance) break;
+    const double layer_top = layer_bottom + 2 * d;
     grid.rebuild(c);
     const std::size_t before = c.size();
     for (int failures = 0; failures < kInsertTries && c.size() < wanted;) {
       const Vec3 p((2 * u(rng) - 1) * R, layer_bottom + u(rng) * (layer_top - layer_bottom),
                    u(rng) * link.length_m);
-      bool free = inside_bore(p, r, link, clearance);
-      if (free) {
-        grid.near(p, [&](int j) {
-          if ((c[static_cast<std::size_t>(j)] - p).squaredNorm() < distance * distance)
-            free = false;
-        });
-      }
-      if (!free) {
+      if (!free_at(p, c.size())) {
         ++failures;
         continue;
       }
@@ -224,35 +207,20 @@ std::vector<Sphere> poured_sites(const LinkSpec& link, double d, std::uint64_t s
       grid.add(c);
     }
     if (c.size() == before) break;
-    for (int round = 0; round < kSettleIterations; ++round) {
-      for (Vec3& p : c) p = into_bore(p - Vec3(0, kDrop * d, 0), r, link, clearance);
+    for (int round = 0; round < kSettleRounds; ++round) {
+      const double temperature_m = kTemperature * d * (1.0 - double(round) / kSettleRounds);
       grid.rebuild(c);
-      for (int sweep = 0; sweep < kSeparationSweeps; ++sweep) {
-        separate(c, grid, distance, r, link, clearance);
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const Vec3 p = c[i] + step * Vec3(2 * u(rng) - 1, 2 * u(rng) - 1, 2 * u(rng) - 1);
+        const double rise_m = p.y() - c[i].y();
+        const bool taken = rise_m <= 0 || u(rng) < std::exp(-rise_m / temperature_m);
+        if (taken && free_at(p, i)) c[i] = p;
       }
     }
   }
-  grid.rebuild(c);
-  for (int sweep = 0; sweep < kFinalSweeps; ++sweep) {
-    if (separate(c, grid, distance, r, link, clearance) < 0.25 * kLatticeGap * d) break;
-    if (sweep % 10 == 9) grid.rebuild(c);
-  }
-  // What separation could not clear is dropped, never handed on overlapping.
-  grid.rebuild(c);
-  const double closest = d * (1 + 0.5 * kLatticeGap);
-  std::vector<bool> dropped(c.size(), false);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    grid.near(c[i], [&](int j) {
-      const std::size_t k = static_cast<std::size_t>(j);
-      if (k > i && !dropped[i] && !dropped[k] && (c[k] - c[i]).squaredNorm() < closest * closest) {
-        dropped[k] = true;
-      }
-    });
-  }
   std::vector<Sphere> out;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (!dropped[i]) out.push_back({c[i], r});
-  }
+  out.reserve(c.size());
+  for (const Vec3& p : c) out.push_back({p, r});
   return out;
 }
 

@@ -52,6 +52,25 @@ TEST(PouredPacking, ReachesTheLatticesCountWhereRandomInsertionCannot) {
   EXPECT_LE(worst_excursion_m(poured, link), 0.0);
 }
 
+TEST(PouredPacking, FillsANarrowBoreToARandomPackingNotToAThirdOfIt) {
+  // The paper's 3 mm lead in the default 40 mm bore (13 diameters across), 50 mm of it:
+  // the lattice places 2,651 granules (packing fraction 0.60). A random loose packing of
+  // spheres fills about 0.55 of the space, less beside walls, so a poured bed is asked to
+  // hold at least 0.75 of the lattice (fraction >= 0.45); the generator measured 0.86.
+  // Before the Monte Carlo settling it handed on 0.40 (overlaps it could not push apart
+  // were dropped), far below what a poured bed holds.
+  LinkSpec link;
+  link.length_m = 0.05;
+  constexpr double kSmall_m = 0.003;
+  const auto lattice = granudamp::packing_sites(link, kSmall_m, PackingMethod::lattice, 1);
+  const auto poured = granudamp::packing_sites(link, kSmall_m, PackingMethod::poured, 1);
+  EXPECT_EQ(lattice.size(), 2651u);
+  EXPECT_GE(static_cast<double>(poured.size()), 0.75 * static_cast<double>(lattice.size()));
+  EXPECT_LE(poured.size(), lattice.size());
+  EXPECT_GE(closest_pair_m(poured), kSmall_m * 1.005);
+  EXPECT_LE(worst_excursion_m(poured, link), 0.0);
+}
+
 TEST(PouredPacking, IsABedOnTheFloorOfTheBoreAndChangesWithTheSeed) {
   const LinkSpec link;
   const auto a = granudamp::packing_sites(link, kDiameter_m, PackingMethod::poured, 1);
