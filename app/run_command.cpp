@@ -4,17 +4,18 @@
 // prints the result as one JSON object on stdout and, with --out, writes result.json,
 // series.csv (damper scenes) and scene.json (the canonical scene that ran) there.
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cancel_on_signal.hpp"
 #include "commands.hpp"
 #include "engine/error.hpp"
+#include "engine/io/files.hpp"
 #include "engine/io/result_json.hpp"
 #include "engine/io/scene_json.hpp"
 #include "engine/io/vtk.hpp"
@@ -40,12 +41,6 @@ void create_directory(const std::filesystem::path& dir, const char* option) {
     throw BadInput(std::string(option) + " " + dir.string() + ": cannot create the directory" +
                    (error ? ": " + error.message() : std::string()));
   }
-}
-
-void write_text(const std::filesystem::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary);
-  out << text;
-  if (!out.flush()) throw Error("", "cannot write " + file.string());
 }
 
 // Everything that can be wrong with the input is found here, before the run starts.
@@ -91,17 +86,21 @@ int run(const RunArguments& args) {
   }
   if (snapshots) snapshots->finish();
 
+  // The result goes to stdout first: a disk that cannot take the files loses nothing of
+  // what was computed. The files are written whole or not at all (io::write_text), so a
+  // previous run's files in the directory are never left truncated.
+  std::cout << result.dump(2) << '\n';
+  if (!std::cout.flush()) return kExitFailed;
   if (args.out_dir) {
-    write_text(*args.out_dir / "result.json", result.dump(2) + "\n");
-    write_text(*args.out_dir / "scene.json", io::scene_to_json(scene).dump(2) + "\n");
+    io::write_text(*args.out_dir / "result.json", result.dump(2) + "\n");
+    io::write_text(*args.out_dir / "scene.json", io::scene_to_json(scene).dump(2) + "\n");
     if (std::holds_alternative<DamperScene>(scene)) {
-      std::ofstream csv(*args.out_dir / "series.csv", std::ios::binary);
+      std::ostringstream csv;
       io::write_series_csv(csv, series);
-      if (!csv.flush()) throw Error("", "cannot write " + (*args.out_dir / "series.csv").string());
+      io::write_text(*args.out_dir / "series.csv", csv.str());
     }
   }
-  std::cout << result.dump(2) << '\n';
-  return std::cout.flush() ? kExitOk : kExitFailed;
+  return kExitOk;
 }
 
 }  // namespace

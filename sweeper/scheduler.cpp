@@ -10,6 +10,8 @@
 #include <exception>
 #include <mutex>
 #include <optional>
+#include <set>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -35,32 +37,75 @@ std::string host_name() {
   return name;
 }
 
-// Worker names are "HOST:PID:wN": what the dead-worker check below reads back.
-std::string worker_name(int index) {
-  return host_name() + ":" + std::to_string(getpid()) + ":w" + std::to_string(index);
+// The pools of this process that are running now, by number. Worker names are
+// "HOST:PID:K:wN", K the pool's number: a pool started again in the same process (serve
+// starts its pool again after a store error, e.g. a full disk while a result was being
+// stored) tells its predecessor's jobs, which nobody is running any more, from a live
+// pool's, and queues them again at once rather than after their lease.
+class LivePools {
+ public:
+  int start() {
+    const std::lock_guard lock(mutex_);
+    live_.insert(next_);
+    return next_++;
+  }
+  void end(int pool) {
+    const std::lock_guard lock(mutex_);
+    live_.erase(pool);
+  }
+  bool live(int pool) const {
+    const std::lock_guard lock(mutex_);
+    return live_.count(pool) != 0;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::set<int> live_;
+  int next_ = 1;
+};
+LivePools live_pools;
+
+std::string worker_name(int pool, int index) {
+  return host_name() + ":" + std::to_string(getpid()) + ":" + std::to_string(pool) + ":w" +
+         std::to_string(index);
 }
 
-// True if `worker` names a process on this host that no longer exists. A pid reused by
-// another process reads as alive: the lease then expires as usual.
+// A number of at most 9 digits, or nullopt.
+std::optional<long> small_number(const std::string& text) {
+  if (text.empty() || text.size() > 9 ||
+      text.find_first_not_of("0123456789") != std::string::npos) {
+    return std::nullopt;
+  }
+  return std::stol(text);
+}
+
+// True if `worker` names a process on this host that no longer exists, or a pool of this
+// process that has ended. A pid reused by another process reads as alive: the lease then
+// expires as usual.
 bool is_dead_local_worker(const std::string& worker) {
   const std::size_t first = worker.find(':');
   const std::size_t second = worker.find(':', first == std::string::npos ? first : first + 1);
   if (first == std::string::npos || second == std::string::npos) return false;
   if (worker.substr(0, first) != host_name()) return false;
-  const std::string pid_text = worker.substr(first + 1, second - first - 1);
-  if (pid_text.empty() || pid_text.size() > 9 ||
-      pid_text.find_first_not_of("0123456789") != std::string::npos) {
-    return false;  // not a pid this host could have
+  const std::optional<long> pid = small_number(worker.substr(first + 1, second - first - 1));
+  if (!pid || *pid <= 0) return false;  // not a pid this host could have
+  if (*pid == getpid()) {
+    const std::size_t third = worker.find(':', second + 1);
+    if (third == std::string::npos) return false;
+    const std::optional<long> pool = small_number(worker.substr(second + 1, third - second - 1));
+    return pool && !live_pools.live(static_cast<int>(*pool));
   }
-  const long pid = std::stol(pid_text);
-  if (pid <= 0 || pid == getpid()) return false;
-  return kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  return kill(static_cast<pid_t>(*pid), 0) != 0 && errno == ESRCH;
 }
 
 // Shared by the workers of one run.
 struct Pool {
   Pool(const std::string& path, std::int64_t sweep, const RunSettings& run_settings)
       : db_path(path), sweep_id(sweep), settings(run_settings) {}
+  ~Pool() { live_pools.end(number); }
+  Pool(const Pool&) = delete;
+  Pool& operator=(const Pool&) = delete;
+  const int number = live_pools.start();
   const std::string& db_path;
   std::int64_t sweep_id;
   const RunSettings& settings;
@@ -134,7 +179,7 @@ void heartbeat(Pool& pool, const std::string& worker, CurrentJob& current) {
 }
 
 void work(Pool& pool, int index) {
-  const std::string worker = worker_name(index);
+  const std::string worker = worker_name(pool.number, index);
   results::Store store(pool.db_path);
   CurrentJob current;
   std::thread beat;

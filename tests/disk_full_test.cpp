@@ -1,7 +1,10 @@
 // A full disk under the store (docs/reliability.md "Faults"): a command that must write
 // says so and exits with the store code (3), what was stored before is unchanged, and the
 // same command succeeds once there is room; `serve` answers 507 to what it cannot store,
-// goes on serving reads, and takes the same request once there is room. The disk is a
+// goes on serving reads, and takes the same request once there is room; a job whose
+// result cannot be stored when it ends runs again once there is room; `run --out` on a
+// full disk prints its result, says which file it could not write and why, and leaves a
+// previous run's files whole. The disk is a
 // real tmpfs (64 MiB) filled by a real file; the tests need root (CI runs as root) and are
 // skipped, saying why, where mounting is not allowed.
 #include <gtest/gtest.h>
@@ -35,6 +38,17 @@ json bare_scene(double frequency_Hz) {
   return {{"kind", "damper"},
           {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", frequency_Hz}}},
           {"granules", {{"count", 0}, {"restitution", 0.04}}}};
+}
+
+// Four 6 mm granules shaken for 0.04 s (a few seconds of DEM), sampled every 5 us: a
+// result with a series of 8,000 samples (about 400 kB), more than the WAL file keeps
+// from the requests before it.
+json dem_scene() {
+  return {{"kind", "damper"},
+          {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", 230}}},
+          {"granules", {{"count", 4}, {"diameter_m", 0.006}, {"restitution", 0.04}}},
+          {"numerics", {{"duration_s", 0.04}, {"settle_max_s", 0.005}, {"steady_state_cycles", 2}}},
+          {"output", {{"sample_interval_s", 5e-6}}}};
 }
 
 json bare_sweep(const std::string& name, int jobs) {
@@ -96,6 +110,10 @@ class FullDisk : public granudamp::testing::TmpfsTest {
   int run(const std::vector<std::string>& args) {
     Process p(args, dir_ / "out.txt", dir_ / "err.txt");
     return p.wait(120s);
+  }
+  std::string read(const fs::path& file) const {
+    std::ifstream in(file);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   }
   std::string output() const {
     std::string text;
@@ -166,6 +184,83 @@ TEST_F(FullDisk, ServeAnswers507GoesOnServingReadsAndRecoversWhenThereIsRoom) {
   EXPECT_EQ(status, "succeeded") << "the worker pool runs again";
   const auto taken = answer_of(http->Post("/v1/sweeps", big, "application/json"));
   EXPECT_EQ(taken.status, 201) << "the request refused before is taken" << taken.body;
+  server.process().signal(SIGTERM);
+  EXPECT_EQ(server.process().wait(20s), 0) << server.errors();
+}
+
+TEST_F(FullDisk, ARunThatCannotWriteItsFilesPrintsItsResultAndLeavesThePreviousFilesWhole) {
+  const fs::path out = disk_ / "out";
+  const fs::path scene = dir_ / "bare.json";
+  std::ofstream(scene) << bare_scene(230).dump();
+  ASSERT_EQ(run({"run", scene.string(), "--out", out.string()}), 0) << output();
+  const std::string previous = read(out / "result.json");
+  ASSERT_NE(previous.find("transmissibility_dB"), std::string::npos) << previous;
+
+  fill_disk();
+  EXPECT_EQ(
+      run({"run", scene.string(), "--set", "excitation.frequency_Hz=240", "--out", out.string()}),
+      1)
+      << output();
+  EXPECT_NE(
+      output().find("cannot write " + (out / "result.json").string() + ": No space left on device"),
+      std::string::npos)
+      << output();
+  EXPECT_NE(read(dir_ / "out.txt").find("transmissibility_dB"), std::string::npos)
+      << "the result is printed though its files could not be written";
+  EXPECT_EQ(read(out / "result.json"), previous) << "the previous run's file is whole";
+  for (const auto& entry : fs::directory_iterator(out)) {
+    EXPECT_NE(entry.path().extension(), ".partial") << entry.path() << " left behind";
+  }
+
+  make_room();
+  EXPECT_EQ(
+      run({"run", scene.string(), "--set", "excitation.frequency_Hz=240", "--out", out.string()}),
+      0)
+      << output();
+  EXPECT_NE(read(out / "result.json"), previous);
+  EXPECT_TRUE(fs::exists(out / "series.csv"));
+}
+
+TEST_F(FullDisk, AJobWhoseResultCannotBeStoredRunsAgainOnceThereIsRoom) {
+  granudamp::testing::Server server(dir_, db_);
+  ASSERT_GT(server.port(), 0) << server.errors();
+  const auto http = server.client();
+  const auto queued = answer_of(http->Post("/v1/runs", dem_scene().dump(), "application/json"));
+  ASSERT_EQ(queued.status, 201) << queued.body;
+  auto status = [&] { return answer_of(http->Get(queued.location)).doc().value("status", ""); };
+  for (int i = 0; i < 600 && status() != "running"; ++i) std::this_thread::sleep_for(50ms);
+  ASSERT_EQ(status(), "running");
+
+  fill_disk();  // while the job runs: its result will find no room
+  const std::string stopped = "stopped on a store error";
+  for (int i = 0; i < 1200 && server.errors().find(stopped) == std::string::npos; ++i) {
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_NE(server.errors().find(stopped), std::string::npos) << server.errors();
+  EXPECT_EQ(answer_of(http->Get("/v1/health")).status, 200) << "reads go on";
+  const std::string meanwhile = status();
+  EXPECT_TRUE(meanwhile == "running" || meanwhile == "queued")
+      << "neither failed nor succeeded while its result cannot be stored: " << meanwhile;
+
+  make_room();
+  const double room_unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  // Queued again by the pool that starts after the error, and run again: 120 s is far
+  // above the few seconds the job takes.
+  std::string now;
+  for (int i = 0; i < 1200 && now != "succeeded"; ++i) {
+    now = status();
+    if (now != "succeeded") std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_EQ(now, "succeeded") << server.errors();
+  const json job = answer_of(http->Get(queued.location)).doc();
+  EXPECT_GE(job["attempts"].get<int>(), 2) << job.dump();
+  // Not left to its lease: the lease (30 s, renewed every 5 s) would hold the job at least
+  // 25 s after the error; the pool after it takes the job back once a second.
+  EXPECT_LT(job["started_unix_s"].get<double>() - room_unix_s, 20.0) << job.dump();
+  const auto series = answer_of(http->Get(queued.location + "/series"));
+  EXPECT_EQ(series.status, 200) << series.body;
+  EXPECT_NE(stored_rows(db_).find("\nok|"), std::string::npos) << "integrity_check ok";
   server.process().signal(SIGTERM);
   EXPECT_EQ(server.process().wait(20s), 0) << server.errors();
 }

@@ -1,6 +1,9 @@
 #include "files.hpp"
 
+#include <cerrno>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -29,6 +32,27 @@ std::string read_text(const std::filesystem::path& file, std::string_view what) 
                         " (accepted: a readable file)");
   }
   return std::move(text).str();
+}
+
+void write_text(const std::filesystem::path& file, std::string_view text) {
+  const std::filesystem::path partial = file.string() + ".partial";
+  // stdio rather than a stream: its errors keep errno, which names the reason.
+  std::FILE* out = std::fopen(partial.c_str(), "wb");
+  int error = out == nullptr ? errno : 0;
+  if (out != nullptr) {
+    if (std::fwrite(text.data(), 1, text.size(), out) != text.size() || std::fflush(out) != 0) {
+      error = errno;
+    }
+    if (std::fclose(out) != 0 && error == 0) error = errno;
+  }
+  std::error_code renamed;
+  if (error == 0) std::filesystem::rename(partial, file, renamed);
+  if (error != 0 || renamed) {
+    std::error_code ignored;
+    std::filesystem::remove(partial, ignored);
+    throw Error("", "cannot write " + file.string() + ": " +
+                        (error != 0 ? std::string(std::strerror(error)) : renamed.message()));
+  }
 }
 
 const jsonschema::Validator& schema_validator(const std::string& name) {

@@ -1,6 +1,7 @@
 #pragma once
 // Reading the files users and the project provide: scene and sweep files, and the JSON
-// Schemas in schemas/ (one copy of these two rules for every loader).
+// Schemas in schemas/ (one copy of these two rules for every loader); and writing the
+// files a run leaves (one rule: never half a file).
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -17,6 +18,12 @@ std::string schema_dir();
 // The whole file as text; Error("", "cannot read <what> <file> ...") if it is not a
 // readable regular file.
 std::string read_text(const std::filesystem::path& file, std::string_view what);
+
+// Writes `text` to `file` as a whole or not at all: into FILE.partial beside it, renamed
+// over FILE once every byte is on disk, so a reader (or a previous run's FILE) never sees
+// half of it. Error("", "cannot write FILE: <the system's reason>") when the disk is full
+// or the directory is not writable; FILE is then as it was, and the .partial is removed.
+void write_text(const std::filesystem::path& file, std::string_view text);
 
 // The validator of schemas/<name>.schema.json in schema_dir(), loaded once per directory
 // (thread-safe); Error("", ...) naming the file if it is missing or unusable.

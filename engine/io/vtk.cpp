@@ -2,9 +2,9 @@
 
 #include <charconv>
 #include <cstdio>
-#include <fstream>
 
 #include "engine/error.hpp"
+#include "engine/io/files.hpp"
 
 namespace granudamp::io {
 namespace {
@@ -41,19 +41,6 @@ void put_vec3(std::string& out, const Vec3& v) {
   append(out, v.y());
   out += ' ';
   append(out, v.z());
-}
-
-void write_file(const std::filesystem::path& file, const std::string& text) {
-  // Written beside and renamed, so ParaView never opens half a file.
-  const std::filesystem::path partial = file.string() + ".partial";
-  {
-    std::ofstream out(partial, std::ios::binary);
-    out << text;
-    if (!out.flush()) throw Error("", "cannot write " + partial.string());
-  }
-  std::error_code error;
-  std::filesystem::rename(partial, file, error);
-  if (error) throw Error("", "cannot write " + file.string() + ": " + error.message());
 }
 
 }  // namespace
@@ -129,7 +116,7 @@ void SnapshotWriter::write(const Snapshot& snapshot) {
 
   char name[32];
   std::snprintf(name, sizeof name, "snapshot_%06zu.vtp", times_.size());
-  write_file(directory_ / name, text);
+  write_text(directory_ / name, text);
   times_.emplace_back(snapshot.t_s, name);
   collection_current_ = false;
 }
@@ -145,7 +132,7 @@ void SnapshotWriter::finish() {
     text += "\" group=\"\" part=\"0\" file=\"" + file + "\"/>\n";
   }
   text += "  </Collection>\n</VTKFile>\n";
-  write_file(directory_ / "snapshots.pvd", text);
+  write_text(directory_ / "snapshots.pvd", text);
   collection_current_ = true;
 }
 
