@@ -7,7 +7,15 @@ target_compile_definitions(granudamp_tests PRIVATE
   GRANUDAMP_BINARY="$<TARGET_FILE:granudamp>"
   JSON_SCHEMA_TEST_SUITE_DIR="/usr/share/json-schema-test-suite")
 add_dependencies(granudamp_tests granudamp)
-gtest_discover_tests(granudamp_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The per-test limit catches a hang, not slowness: under -fsanitize=address,undefined the
+# engine runs about ten times slower (HardCases.LinkHundredTimesHeavierAndLighterThanTheGranules,
+# 24-68 s in a Release build, passed 600 s there), so that build allows five times more.
+if(GRANUDAMP_SANITIZE)
+  set(GRANUDAMP_TEST_TIMEOUT_S 3000)
+else()
+  set(GRANUDAMP_TEST_TIMEOUT_S 600)
+endif()
+gtest_discover_tests(granudamp_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${GRANUDAMP_TEST_TIMEOUT_S})
 foreach(optional granudamp_server granudamp_sweeper granudamp_results)
   if(TARGET ${optional})
     target_link_libraries(granudamp_tests PRIVATE ${optional})
@@ -55,6 +63,11 @@ set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
 add_test(NAME PaperFigures
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_figures_test.py $<TARGET_FILE:granudamp>)
 set_tests_properties(PaperFigures PROPERTIES TIMEOUT 300)
+# Shorter runs' answers read from a long run's series (scripts/duration_from_series.py),
+# against real shorter runs in the accuracy study's export.
+add_test(NAME DurationFromSeries
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/duration_from_series_test.py)
+set_tests_properties(DurationFromSeries PROPERTIES TIMEOUT 300)
 
 # The libFuzzer targets (fuzz/, docs/reliability.md "Fuzzing"), where clang is installed:
 # built once by clang (FuzzBuild), then each run from its seeds for a few seconds, 1 s in
