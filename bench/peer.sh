@@ -6,7 +6,8 @@
 #   ratio granudamp/lammps=R
 # granudamp starts from the bed LAMMPS settled (its restart, dumped as x y z radius), so
 # both codes time exactly the same packing. Each code runs `repeats` times; the medians
-# are printed.
+# are printed. granudamp runs with no binding set (its own thread placement, what
+# `granudamp run` gives a user); LAMMPS with what its run.sh sets.
 # usage: bench/peer.sh [cores=2] [steps=10000] [repeats=3] [workdir=${TMPDIR:-/tmp}/lammps-bench]
 # Needs: apt-get install -y lammps openmpi-bin, and a Release build in build/.
 set -euo pipefail
@@ -26,7 +27,7 @@ if [ ! -f "$work/settled.dump" ] || [ "$work/settled.restart" -nt "$work/settled
   printf 'units si\natom_style sphere\natom_modify map array\nboundary f f f\nread_restart settled.restart\nwrite_dump all custom settled.dump id x y z radius modify sort id\n' > "$work/dump.in"
   (cd "$work" && lmp -in dump.in -log none >/dev/null)
 fi
-g_line=$(OMP_PROC_BIND=true "$bench" --packing "$work/settled.dump" --steps "$steps" --threads "$cores" --repeats "$repeats")
+g_line=$("$bench" --packing "$work/settled.dump" --steps "$steps" --threads "$cores" --repeats "$repeats")
 l_rate=$(printf '%s\n' "${lammps_lines[@]}" | sed -n 's/.*particle_steps_per_s=\([^ ]*\).*/\1/p' | median)
 l_line=$(printf '%s\n' "${lammps_lines[@]}" | grep -F "particle_steps_per_s=$l_rate" | head -n 1)
 g_rate=$(printf '%s\n' "$g_line" | sed -n 's/.*particle_steps_per_s=\([^ ]*\).*/\1/p')

@@ -1,7 +1,8 @@
 // Speed on the reference scene of bench/lammps/ (bench.in): the LAMMPS-settled
 // bed of 14,919 lead spheres in the 40 mm x 300 mm tube, the tube driven axially at
 // 230 Hz, 4.69 um, dt = 1e-6 s, Hertz + Mindlin + Tsuji (e = 0.04, tension allowed as in
-// LAMMPS), mu = 0.3, skin 0.3 mm. Prints one line per configuration:
+// LAMMPS), mu = 0.3, skin 0.3 mm. Each configuration's bed is settled once, untimed; the
+// timed figure is the excitation of --steps steps. Prints one line per configuration:
 //   granudamp threads=T particles=N steps=S particle_steps_per_s=X
 // and, with --effects, the same scene with friction (and rotation) switched off, as the
 // median of --repeats runs, to show what a disabled law saves.
@@ -55,10 +56,14 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-double run_once(const DamperScene& s, int threads, int& particles) {
+// The excitation alone is timed, from a bed settled once per configuration: LAMMPS's
+// figure (bench/lammps/run.sh) is its run loop from the settled restart too, and the
+// settling of a --granules lattice bed (falling, with few contacts) would otherwise weigh
+// more than the timed steps.
+double run_once(const DamperScene& s, const SettledBed& bed, int threads, int& particles) {
   RunOptions o;
   o.threads = threads;
-  const DamperResult r = run_damper(s, o);
+  const DamperResult r = run_damper_from(s, bed, o);
   particles = r.granule_count;
   return r.stats.particle_steps_per_s;
 }
@@ -94,21 +99,27 @@ int main(int argc, char** argv) {
     const char* name;
     DamperScene scene;
     std::vector<double> rates;
+    SettledBed bed;
   };
   const DamperScene full = reference_scene(packing, steps, granules, settle_s);
-  std::vector<Config> configs{{"granudamp", full, {}}};
+  std::vector<Config> configs{{"granudamp", full, {}, {}}};
   if (effects) {
-    configs.push_back({"granudamp-friction-off", full, {}});
+    configs.push_back({"granudamp-friction-off", full, {}, {}});
     configs.back().scene.effects.friction = false;
-    configs.push_back({"granudamp-rotation-off", full, {}});
+    configs.push_back({"granudamp-rotation-off", full, {}, {}});
     configs.back().scene.effects.rotation = false;
-    configs.push_back({"granudamp-damping-off", full, {}});
+    configs.push_back({"granudamp-damping-off", full, {}, {}});
     configs.back().scene.granules.material.restitution = 1.0;  // alpha = 0
+  }
+  for (Config& c : configs) {
+    RunOptions o;
+    o.threads = threads;
+    c.bed = settle_damper(c.scene, o);
   }
   int n = 0;
   for (int k = 0; k < repeats; ++k) {
     for (Config& c : configs) {
-      c.rates.push_back(run_once(c.scene, threads, n));
+      c.rates.push_back(run_once(c.scene, c.bed, threads, n));
       std::fprintf(stderr, "# %s run %d: particle_steps_per_s=%.4g\n", c.name, k + 1,
                    c.rates.back());
     }
