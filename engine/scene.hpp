@@ -14,7 +14,10 @@ namespace granudamp {
 
 using Vec3 = Eigen::Vector3d;
 
-inline constexpr const char* kEngineVersion = "granudamp-engine 0.1.0";
+// The engine's model version, part of every job's identity: raised with every change that
+// can change a result (docs/results.md "Reuse and resume"). Defined in version.cpp, so
+// raising it recompiles one file.
+extern const char* const kEngineVersion;
 
 enum class LinkModel { base_excited, two_isolator, prescribed };
 enum class IntegratorKind { symplectic_euler, velocity_verlet };
