@@ -29,9 +29,16 @@ double RunClock::elapsed_s() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
+double remaining_s(double elapsed_s, double first_fraction, double fraction) {
+  const double done = fraction - first_fraction;
+  if (!(done > 1e-9) || !(elapsed_s >= 0)) return -1;  // not known yet
+  return elapsed_s * (1 - fraction) / done;
+}
+
 void RunClock::tick(long step, std::string_view phase, double fraction, double simulated_s,
                     double overall_fraction) {
   if (step % 256 != 0) return;
+  if (first_fraction_ < 0) first_fraction_ = overall_fraction;
   if (options_.cancel && options_.cancel->load(std::memory_order_relaxed)) throw Cancelled();
   if (!options_.on_progress) return;
   const double now = elapsed_s();
@@ -41,7 +48,7 @@ void RunClock::tick(long step, std::string_view phase, double fraction, double s
   p.phase = phase;
   p.fraction = fraction;
   p.simulated_time_s = simulated_s;
-  p.eta_s = overall_fraction > 1e-6 ? now * (1 - overall_fraction) / overall_fraction : 0.0;
+  p.eta_s = remaining_s(now, first_fraction_, overall_fraction);
   options_.on_progress(p);
 }
 

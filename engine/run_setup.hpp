@@ -33,6 +33,12 @@ std::complex<double> fit_sinusoid(const std::vector<double>& t_s, const std::vec
                                   double omega_rad_s);
 
 // Wall clock, progress reporting about once a second, and the cancel flag.
+// The wall time left, from `elapsed_s` spent going from `first_fraction` to `fraction` of
+// the whole run: the rate of this clock's own steps times what is left. A clock that
+// starts after work done elsewhere (the excitation after a settled bed, its steps counted
+// as done) must not count that work as done in its own time.
+double remaining_s(double elapsed_s, double first_fraction, double fraction);
+
 class RunClock {
  public:
   explicit RunClock(const RunOptions& options) : options_(options) {}
@@ -45,6 +51,7 @@ class RunClock {
   const RunOptions& options_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   double last_report_s_ = -1;
+  double first_fraction_ = -1;  // the overall fraction at this clock's first tick
 };
 
 }  // namespace granudamp

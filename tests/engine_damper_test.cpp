@@ -7,6 +7,7 @@
 #include <random>
 
 #include "engine/error.hpp"
+#include "engine/run_setup.hpp"
 #include "engine/world.hpp"
 #include "test_scenes.hpp"
 
@@ -29,7 +30,8 @@ ParticleScene gas_box() {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       for (int k = 0; k < 3; ++k)
-        s.particles.push_back({"lead", d, Vec3(0.004 + 0.006 * i, 0.004 + 0.006 * j, 0.004 + 0.006 * k),
+        s.particles.push_back({"lead", d,
+                               Vec3(0.004 + 0.006 * i, 0.004 + 0.006 * j, 0.004 + 0.006 * k),
                                Vec3(u(rng), u(rng), u(rng)) * 0.3, Vec3::Zero()});
   for (int axis = 0; axis < 3; ++axis) {
     s.walls.push_back({Vec3::Zero(), Vec3::Unit(axis), "steel"});
@@ -106,8 +108,9 @@ TEST(Link, TwoIsolatorModelMatchesItsClosedForm) {
     options.force_dem_without_granules = true;
     const DamperResult r = run_damper(s, options);
     const double w = 2 * M_PI * f, k = s.link.stiffness_N_per_m, c = s.link.damping_Ns_per_m;
-    const double closed = 20 * std::log10(std::abs(std::complex<double>(k, c * w)) /
-                                          std::abs(std::complex<double>(2 * k - s.link.mass_kg * w * w, 2 * c * w)));
+    const double closed =
+        20 * std::log10(std::abs(std::complex<double>(k, c * w)) /
+                        std::abs(std::complex<double>(2 * k - s.link.mass_kg * w * w, 2 * c * w)));
     EXPECT_NEAR(bare_transmissibility_dB(s.link, f), closed, 1e-9);
     EXPECT_NEAR(r.transmissibility_dB, closed, 0.05) << f << " Hz";
   }
@@ -141,7 +144,8 @@ TEST(Stability, NoGranuleLeavesTheLinkAtTwentyMetresPerSecondSquared) {
     EXPECT_NO_THROW({
       const DamperResult r = run_damper(s);
       EXPECT_TRUE(std::isfinite(r.transmissibility_dB));
-    }) << a << " m/s^2";
+    }) << a
+       << " m/s^2";
   }
 }
 
@@ -372,6 +376,18 @@ namespace {
 
 // Issue: an overlap beyond the stated fraction of the radius stops the job with an error
 // naming the time, the step, the particle and the likely cause.
+// The time left that a run reports (Progress::eta_s), from the rate of the clock's own
+// work. Closed form: 10 s took the run from 0.5 to 0.75 of its steps (a settled bed's
+// steps count as done before the excitation's clock starts), so the last 0.25 takes 10 s.
+// Counting the 0.5 as done in those 10 s said 3.3 s: the excitation of the paper scene
+// after its settling showed "about 24 min left" with about an hour to go.
+TEST(RunProgress, TimeLeftComesFromTheClocksOwnWork) {
+  EXPECT_NEAR(granudamp::remaining_s(10.0, 0.5, 0.75), 10.0, 1e-12);
+  EXPECT_NEAR(granudamp::remaining_s(10.0, 0.0, 0.25), 30.0, 1e-12);  // one clock from 0
+  EXPECT_NEAR(granudamp::remaining_s(5.0, 0.2, 1.0), 0.0, 1e-12);     // done
+  EXPECT_LT(granudamp::remaining_s(1.0, 0.5, 0.5), 0.0) << "nothing done yet: not known";
+}
+
 TEST(RunChecks, OverlapBeyondTheLimitStopsWithTimeStepParticleAndCause) {
   ParticleScene s = testing::head_on_pair(0.1, 0.5, NormalTension::clip);
   s.particles[1].position_m.x() = s.particles[0].position_m.x() + 0.6 * 3e-3;  // 40 % of d
@@ -381,8 +397,8 @@ TEST(RunChecks, OverlapBeyondTheLimitStopsWithTimeStepParticleAndCause) {
     FAIL() << "expected the overlap check to stop the run";
   } catch (const Error& e) {
     const std::string what = e.what();
-    for (const char* part : {"t = ", "step ", "particle 0", "particle 1", "max_overlap_fraction",
-                             "likely cause"}) {
+    for (const char* part :
+         {"t = ", "step ", "particle 0", "particle 1", "max_overlap_fraction", "likely cause"}) {
       EXPECT_NE(what.find(part), std::string::npos) << part << " missing from: " << what;
     }
   }
