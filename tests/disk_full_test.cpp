@@ -15,13 +15,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "process.hpp"
 #include "serve_process.hpp"
 #include "tmpfs_fixture.hpp"
 
@@ -29,7 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using granudamp::testing::answer_of;
-using granudamp::testing::Process;
+using granudamp::testing::read_text;
 using nlohmann::json;
 using namespace std::chrono_literals;
 
@@ -107,22 +105,6 @@ class FullDisk : public granudamp::testing::TmpfsTest {
     std::fclose(more);
   }
   void make_room() { fs::remove(disk_ / "filler"); }
-  int run(const std::vector<std::string>& args) {
-    Process p(args, dir_ / "out.txt", dir_ / "err.txt");
-    return p.wait(120s);
-  }
-  std::string read(const fs::path& file) const {
-    std::ifstream in(file);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  }
-  std::string output() const {
-    std::string text;
-    for (const char* name : {"out.txt", "err.txt"}) {
-      std::ifstream in(dir_ / name);
-      text.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
-    return text;
-  }
   fs::path write_sweep(const json& sweep) {
     const fs::path file = dir_ / (sweep["name"].get<std::string>() + ".json");
     std::ofstream(file) << sweep.dump();
@@ -193,7 +175,7 @@ TEST_F(FullDisk, ARunThatCannotWriteItsFilesPrintsItsResultAndLeavesThePreviousF
   const fs::path scene = dir_ / "bare.json";
   std::ofstream(scene) << bare_scene(230).dump();
   ASSERT_EQ(run({"run", scene.string(), "--out", out.string()}), 0) << output();
-  const std::string previous = read(out / "result.json");
+  const std::string previous = read_text(out / "result.json");
   ASSERT_NE(previous.find("transmissibility_dB"), std::string::npos) << previous;
 
   fill_disk();
@@ -205,9 +187,9 @@ TEST_F(FullDisk, ARunThatCannotWriteItsFilesPrintsItsResultAndLeavesThePreviousF
       output().find("cannot write " + (out / "result.json").string() + ": No space left on device"),
       std::string::npos)
       << output();
-  EXPECT_NE(read(dir_ / "out.txt").find("transmissibility_dB"), std::string::npos)
+  EXPECT_NE(last_.out.find("transmissibility_dB"), std::string::npos)
       << "the result is printed though its files could not be written";
-  EXPECT_EQ(read(out / "result.json"), previous) << "the previous run's file is whole";
+  EXPECT_EQ(read_text(out / "result.json"), previous) << "the previous run's file is whole";
   for (const auto& entry : fs::directory_iterator(out)) {
     EXPECT_NE(entry.path().extension(), ".partial") << entry.path() << " left behind";
   }
@@ -217,7 +199,7 @@ TEST_F(FullDisk, ARunThatCannotWriteItsFilesPrintsItsResultAndLeavesThePreviousF
       run({"run", scene.string(), "--set", "excitation.frequency_Hz=240", "--out", out.string()}),
       0)
       << output();
-  EXPECT_NE(read(out / "result.json"), previous);
+  EXPECT_NE(read_text(out / "result.json"), previous);
   EXPECT_TRUE(fs::exists(out / "series.csv"));
 }
 

@@ -10,20 +10,16 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
 #include "description_fixtures.hpp"
-#include "process.hpp"
 #include "tmpfs_fixture.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using granudamp::testing::Process;
-using namespace std::chrono_literals;
 
 class StoreOnReadOnlyDisk : public granudamp::testing::TmpfsTest {
  protected:
@@ -36,19 +32,6 @@ class StoreOnReadOnlyDisk : public granudamp::testing::TmpfsTest {
     ASSERT_EQ(run({"sweep", (dir_ / "sweep.json").string(), "--db", db_}), 0) << output();
     ASSERT_EQ(::mount("tmpfs", disk_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, options_.c_str()), 0)
         << std::strerror(errno);
-  }
-  int run(const std::vector<std::string>& args) {
-    Process p(args, dir_ / "out.txt", dir_ / "err.txt");
-    return p.wait(120s);
-  }
-  // stdout then stderr of the last run.
-  std::string output() const {
-    std::string text;
-    for (const char* name : {"out.txt", "err.txt"}) {
-      std::ifstream in(dir_ / name);
-      text.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
-    return text;
   }
 };
 

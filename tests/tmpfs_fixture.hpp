@@ -1,7 +1,8 @@
 #pragma once
 // A TempDirTest whose store lives on a small tmpfs of its own, mounted at dir_/disk (root
 // only; skipped, saying why, where it cannot be mounted): a disk that can be filled or made
-// read-only without touching the machine's. db_ is disk_/store.sqlite.
+// read-only without touching the machine's. db_ is disk_/store.sqlite. run() runs the
+// granudamp command, its output off that disk (in dir_).
 #include <gtest/gtest.h>
 #include <sys/mount.h>
 
@@ -9,7 +10,9 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "granudamp_command.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace granudamp::testing {
@@ -34,8 +37,17 @@ class TmpfsTest : public TempDirTest {
     TempDirTest::TearDown();
   }
 
+  // `granudamp ARGS...` to its end (at most 120 s); its exit code.
+  int run(const std::vector<std::string>& args) {
+    last_ = run_granudamp(args, dir_, std::chrono::seconds(120));
+    return last_.exit_code;
+  }
+  // stdout then stderr of the last run().
+  std::string output() const { return last_.out + last_.err; }
+
   std::filesystem::path disk_;
   std::string options_;
+  Finished last_;  // the last run()
 
  private:
   bool mounted_ = false;
