@@ -236,8 +236,9 @@ TEST_F(SlurmBackend, DemJobsWithOneSettleKeyWaitForOneSettleTask) {
 }
 
 TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
-  // One job of a few seconds (0.1 s simulated), so that it is caught running.
-  const fs::path sweep = write_sweep(tiny_dem_sweep(0.1, {2.0}));
+  // One job of several seconds (0.3 s simulated), so that it is caught running: at 0.1 s
+  // it once ended, on a quiet machine, before the scancel reached it.
+  const fs::path sweep = write_sweep(tiny_dem_sweep(0.3, {2.0}));
   Process owner(sweep_args(sweep, {"--no-settle-sharing"}), dir_ / "out", dir_ / "err");
   const std::string first = running_task();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
