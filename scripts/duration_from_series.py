@@ -10,9 +10,11 @@ the engine's own 32 samples a cycle, so it can differ from a real run of T in th
 decimal; tests/duration_from_series_test.py bounds that against real shorter runs).
 
 usage: scripts/duration_from_series.py EXPORT.jsonl[.gz]... [--sweep NAME]
-                                       [--durations 0.05,0.1,...]
+                                       [--durations 0.05,0.1,...] [--stop-rules]
 Prints, per job with a series, a markdown table of T, transmissibility_dB,
-damping_effect_dB and the change from the full run's figure.
+damping_effect_dB and the change from the full run's figure. With --stop-rules, also
+where a steady-state stop rule would have ended the run and what it would have answered
+(`stop_rule`): the duration knob's other half, read from the same series.
 """
 import argparse
 import math
@@ -37,6 +39,65 @@ def duration_table(job, durations):
     return rows
 
 
+STOP_RULES = [(10, 0.01), (10, 0.005), (20, 0.01), (20, 0.005), (20, 0.002)]
+
+
+def stop_rule(job, cycles, tolerance):
+    """Where a run that stops at steady state would have stopped: it measures the link
+    amplitude over consecutive windows of `cycles` drive cycles from the start of the
+    excitation (ends at k * cycles / f, k = 1, 2, ...) and stops at the end of the first
+    window whose amplitude differs from the window before by less than `tolerance`,
+    relative: the engine's own steady-state test (docs/model.md "What is measured"). Its
+    answer is the measurement over that last window. Returns (T, transmissibility_dB) or
+    None where the series ends first."""
+    f = job.scene["excitation"]["frequency_Hz"]
+    span = cycles / f
+    full_s = job.columns()[0][-1]
+    ends = [k * span for k in range(1, int(full_s / span + 1e-9) + 1)]
+    fits = paper_figures.windowed(job, cycles, ends)
+    previous = None
+    for end in ends:
+        if end not in fits:
+            continue
+        amplitude = fits[end]["Z1"]
+        if previous is not None and abs(amplitude - previous) / amplitude < tolerance:
+            return end, 20 * math.log10(amplitude / job.result["excitation_amplitude_m"])
+        previous = amplitude
+    return None
+
+
+def stop_summary(exports, sweep, min_s):
+    """One row per stop rule over the runs of at least `min_s`: how many stopped within
+    the run, the median and largest share of the run they took, and the largest and median
+    change of the transmissibility from the full run's answer."""
+    runs = [job for name, jobs in sorted(paper_figures.load(exports).items())
+            if not sweep or name == sweep
+            for job in jobs if job.result and job.series and job.columns()[0][-1] >= min_s - 1e-3]
+    if not runs:
+        sys.exit(f"duration_from_series.py: no run of at least {min_s} s with a series")
+    print(f"{len(runs)} runs of at least {min_s:g} s; change = stop rule's answer minus the full "
+          "run's (transmissibility_dB, which is the damping effect's change with the sign "
+          "turned)\n")
+    print("| stop rule: window (cycles), tolerance | stopped within the run | median share "
+          "of the run | largest share | median abs change (dB) | largest abs change (dB) |")
+    print("|---|---|---|---|---|---|")
+    median = lambda xs: sorted(xs)[len(xs) // 2] if len(xs) % 2 else \
+        0.5 * (sorted(xs)[len(xs) // 2 - 1] + sorted(xs)[len(xs) // 2])
+    for cycles, tolerance in STOP_RULES:
+        shares, changes = [], []
+        for job in runs:
+            full = duration_table(job, [])[-1]
+            stop = stop_rule(job, cycles, tolerance)
+            if stop is not None:
+                shares.append(stop[0] / full[0])
+                changes.append(abs(stop[1] - full[1]))
+        if not shares:
+            print(f"| {cycles}, {tolerance:g} | 0 of {len(runs)} | | | | |")
+            continue
+        print(f"| {cycles}, {tolerance:g} | {len(shares)} of {len(runs)} | {median(shares):.2f} | "
+              f"{max(shares):.2f} | {median(changes):.3f} | {max(changes):.3f} |")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("exports", nargs="+", help="files `granudamp export` wrote")
@@ -44,8 +105,17 @@ def main():
     parser.add_argument("--durations", default="0.05,0.1,0.15,0.2,0.25,0.3,0.4,0.5",
                         help="comma-separated durations T in s (those the run did not reach "
                              "are left out)")
+    parser.add_argument("--stop-rules", action="store_true",
+                        help="also where each steady-state stop rule (window cycles, relative "
+                             "tolerance) would have stopped, and its answer's change")
+    parser.add_argument("--stop-summary", type=float, metavar="MIN_S",
+                        help="instead of the tables: each stop rule over every run of at "
+                             "least MIN_S s, one row per rule")
     args = parser.parse_args()
     durations = [float(d) for d in args.durations.split(",")]
+    if args.stop_summary is not None:
+        stop_summary(args.exports, args.sweep, args.stop_summary)
+        return
     found = False
     for name, jobs in sorted(paper_figures.load(args.exports).items()):
         if args.sweep and name != args.sweep:
@@ -65,6 +135,18 @@ def main():
             for end, transmissibility, effect in rows:
                 print(f"| {end:.4g} | {transmissibility:.4f} | {effect:.4f} | "
                       f"{transmissibility - rows[-1][1]:+.4f} |")
+            if args.stop_rules:
+                print("\n| stop rule: window (cycles), tolerance | stops at T (s) | "
+                      "share of the run | transmissibility_dB | change from full run (dB) |")
+                print("|---|---|---|---|---|")
+                for cycles, tolerance in STOP_RULES:
+                    stop = stop_rule(job, cycles, tolerance)
+                    if stop is None:
+                        print(f"| {cycles}, {tolerance:g} | not within the run | | | |")
+                        continue
+                    end, transmissibility = stop
+                    print(f"| {cycles}, {tolerance:g} | {end:.4g} | {end / rows[-1][0]:.2f} | "
+                          f"{transmissibility:.4f} | {transmissibility - rows[-1][1]:+.4f} |")
     if not found:
         sys.exit("duration_from_series.py: no result with a series in " + ", ".join(args.exports))
 

@@ -9,6 +9,8 @@ shorter duration must give that run's stored transmissibility within 0.005 dB: t
 is sampled every 1 ms where the engine fits 32 samples a cycle (measured: at most
 0.0017 dB apart), far below the 0.03-0.3 dB the duration itself changes.
 """
+import json
+import math
 import os
 import sys
 import unittest
@@ -41,6 +43,47 @@ class DurationFromSeriesTest(unittest.TestCase):
                                delta=TOLERANCE_DB)
         # The durations do differ by more than the tolerance (the test can tell them apart).
         self.assertGreater(max(read.values()) - min(read.values()), 10 * TOLERANCE_DB)
+
+
+def synthetic_job(frequency_Hz, envelope, duration_s, sample_s):
+    """A job whose series is z1 = envelope(t) cos(2 pi f t), everything else zero."""
+    series = []
+    n = int(round(duration_s / sample_s))
+    for i in range(1, n + 1):
+        t = i * sample_s
+        series += [t, envelope(t) * math.cos(2 * math.pi * frequency_Hz * t), 0, 0, 0, 0]
+    job = {"identity": "synthetic", "parameters": [],
+           "scene_json": json.dumps({"excitation": {"frequency_Hz": frequency_Hz},
+                                     "numerics": {"steady_state_cycles": 10}})}
+    result = {"result_json": json.dumps({"excitation_amplitude_m": 1.0}), "series": series,
+              "wall_time_s": 0}
+    return paper_figures.Job(job, result)
+
+
+class StopRuleTest(unittest.TestCase):
+    """stop_rule against a closed form: a response settling as A(t) = 1 + a exp(-t/tau).
+    Over a window of whole cycles the fitted amplitude is A's mean over the window,
+    M_k = 1 + a (tau/s) exp(-(k-1)s/tau) (1 - exp(-s/tau)) for the window ending at k s,
+    so the rule must stop at the first k with (M_(k-1) - M_k) / M_k below the tolerance
+    and answer 20 log10(M_k). The tolerance is set halfway (in log) between two windows'
+    changes, so the right window is not a matter of rounding."""
+
+    def test_stops_at_the_first_window_that_agrees_with_the_one_before(self):
+        f, a, tau, cycles = 100.0, 0.5, 0.08, 10
+        s = cycles / f
+        mean = lambda k: 1 + a * (tau / s) * math.exp(-(k - 1) * s / tau) * (1 - math.exp(-s / tau))
+        change = lambda k: (mean(k - 1) - mean(k)) / mean(k)
+        k_stop = 4
+        tolerance = math.sqrt(change(k_stop) * change(k_stop - 1))
+        job = synthetic_job(f, lambda t: 1 + a * math.exp(-t / tau), 1.0, 1e-4)
+        stop = duration_from_series.stop_rule(job, cycles, tolerance)
+        self.assertIsNotNone(stop)
+        end, transmissibility = stop
+        self.assertAlmostEqual(end, k_stop * s, delta=1e-9)
+        # The fit weights the envelope by cos^2 over each cycle: within 0.01 dB of the mean.
+        self.assertAlmostEqual(transmissibility, 20 * math.log10(mean(k_stop)), delta=0.01)
+        # A tolerance no window meets: no stop within the run.
+        self.assertIsNone(duration_from_series.stop_rule(job, cycles, 1e-12))
 
 
 if __name__ == "__main__":
