@@ -394,6 +394,7 @@ def main():
                         help="the folder of the paper's sweep files (what each figure asks for)")
     args = parser.parse_args()
     by_sweep = load(args.exports)
+    os.makedirs(args.svg_dir, exist_ok=True)
     text = "\n".join(render(by_sweep, args.svg_dir, args.studies)) + "\n"
     if not args.doc:
         sys.stdout.write(text)

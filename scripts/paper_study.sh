@@ -26,6 +26,7 @@ done
 figure=${1:?usage: scripts/paper_study.sh [--fresh] [--plan-only] FIGURE|all [STORE]}
 dir=$top/examples/studies/paper
 out=$dir/results/paper.jsonl.gz
+mkdir -p "$dir/results"
 if [ "$figure" = all ]; then
   # Cheapest first (docs/paper.md "What it costs"): what finishes early is committed early.
   sweeps=()
