@@ -16,14 +16,11 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <fstream>
-#include <nlohmann/json.hpp>
-#include <optional>
-#include <sstream>
 
 #include "api_client.hpp"
 #include "cancel_on_signal.hpp"
@@ -40,8 +37,6 @@ namespace granudamp::cli {
 namespace {
 
 using nlohmann::json;
-
-std::string read_text_file(const std::filesystem::path& file);
 
 // Each job is held in memory (its scene and canonical JSON, a few KB) while the sweep is
 // queued: 100,000 jobs take hundreds of MB, the schema's 1,000,000 several GB.
@@ -225,14 +220,6 @@ int run(const SweepArguments& args) {
   return failed > 0 ? kExitFailed : kExitOk;
 }
 
-// The sweep file as the server takes it: a scene file named by it is put inline (the
-// server reads no file a client names).
-json inline_description(const std::filesystem::path& file, const sweeper::Sweep& sweep) {
-  json doc = json::parse(read_text_file(file));
-  if (doc["scene"].is_string()) doc["scene"] = json::parse(read_text_file(sweep.scene_file));
-  return doc;
-}
-
 // A problem answer (RFC 9457) as one message: its detail, then each field error.
 std::string problem_text(const ApiClient::Answer& a) {
   try {
@@ -246,15 +233,14 @@ std::string problem_text(const ApiClient::Answer& a) {
 
 int run_on_server(const SweepArguments& args) {
   sweeper::Sweep sweep;
-  json description;
   try {
     sweep = sweeper::load_sweep(args.sweep);
-    description = inline_description(args.sweep, sweep);
   } catch (const Error& e) {
     throw BadInput(args.sweep.string() + ": " + e.what());
   }
   ApiClient api(args.server, args.token);
-  const ApiClient::Answer created = api.post("/v1/sweeps", description.dump());
+  // As the server takes it: the scene file put inline (it reads no file a client names).
+  const ApiClient::Answer created = api.post("/v1/sweeps", sweep.inline_json);
   if (created.status != 200 && created.status != 201) {
     const std::string message = args.sweep.string() + ": " + problem_text(created);
     if (created.status >= 400 && created.status < 500 && created.status != 401) {
@@ -329,12 +315,6 @@ int run_on_server(const SweepArguments& args) {
   return failed > 0 ? kExitFailed : kExitOk;
 }
 
-std::string read_text_file(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 }  // namespace
 
 std::string default_database() {

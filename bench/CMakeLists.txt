@@ -14,3 +14,9 @@ if(TARGET cost_model_bench)
   target_compile_definitions(cost_model_bench PRIVATE
                              GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}")
 endif()
+# The expansion bench sweeps over examples/scenes/quick.json with the sweeper.
+if(TARGET expansion_bench)
+  target_link_libraries(expansion_bench PRIVATE granudamp_sweeper)
+  target_compile_definitions(expansion_bench PRIVATE
+                             GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}")
+endif()

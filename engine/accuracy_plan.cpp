@@ -90,11 +90,10 @@ std::optional<AccuracyPlan> apply_accuracy_plan(DamperScene& scene) {
     for (const AccuracyPlan& p : plan_candidates(scene, target)) {
       finest = finest == 0 ? p.promised_error_dB : std::min(finest, p.promised_error_dB);
     }
-    throw Error("/numerics/accuracy_dB",
+    throw Error(ErrorKind::refused, "/numerics/accuracy_dB",
                 number_text(target) +
-                    " dB is finer than any setting the accuracy study measured "
-                    "(docs/accuracy.md; accepted: a target of at least " +
-                    number_text(finest) + " dB)");
+                    " dB is finer than any setting the accuracy study measured (docs/accuracy.md)",
+                "a target of at least " + number_text(finest) + " dB");
   }
   scene.numerics.time_step_s = plan->time_step_s;
   scene.numerics.duration_s = plan->duration_s;

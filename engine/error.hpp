@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -78,6 +79,16 @@ class Error : public std::runtime_error {
   std::vector<ErrorField> fields_;
   std::string message_;
 };
+
+// Words as a message lists them: "a, b, c" for separator ", ".
+inline std::string join_words(const std::vector<std::string>& words, std::string_view separator) {
+  std::string text;
+  for (const std::string& w : words) {
+    if (!text.empty()) text += separator;
+    text += w;
+  }
+  return text;
+}
 
 // A number as a message shows it: shortest %g form, e.g. 2e-07, 0.3, 18000.
 inline std::string number_text(double value) {

@@ -263,12 +263,12 @@ int requested_granule_count(const GranulesSpec& g, int most) {
   // A density or diameter so small that a granule's mass is not a normal double would
   // make any mass_kg an overflowing count.
   if (!(granule_mass >= std::numeric_limits<double>::min()) || !std::isfinite(granule_mass)) {
-    throw Error("/granules/density_kg_m3",
+    throw Error(ErrorKind::refused, "/granules/density_kg_m3",
                 "gives granules of " + number_text(granule_mass) + " kg each (density_kg_m3 " +
                     number_text(g.material.density_kg_m3) + ", diameter_m " +
-                    number_text(g.diameter_m) +
-                    "), not a usable mass (accepted: a density and diameter whose granule mass "
-                    "is between 2.2e-308 and 1.8e308 kg; lead is 11400 kg/m^3)");
+                    number_text(g.diameter_m) + "), not a usable mass",
+                "a density and diameter whose granule mass is between 2.2e-308 and 1.8e308 kg; "
+                "lead is 11400 kg/m^3");
   }
   // Counted in double and compared with `most` before rounding: 1e300 kg is a count no
   // integer holds, refused here rather than wrapped to 0 (the bare link).
@@ -345,19 +345,19 @@ std::vector<Sphere> read_packing(std::istream& in, const std::string& path, cons
       continue;
     }
     if (!v || (v->size() != 4 && v->size() != 5)) {
-      throw Error("/granules/packing_file",
-                  path + ":" + std::to_string(line_no) +
-                      ": not a sphere (accepted: x y z radius, or id x y z radius, as finite "
-                      "numbers in m separated by blanks or commas; # starts a comment)");
+      throw Error(ErrorKind::refused, "/granules/packing_file",
+                  path + ":" + std::to_string(line_no) + ": not a sphere",
+                  "x y z radius, or id x y z radius, as finite numbers in m separated by "
+                  "blanks or commas; # starts a comment");
     }
     header_allowed = false;
     const std::size_t o = v->size() - 4;
     const Sphere s{Vec3((*v)[o], (*v)[o + 1], (*v)[o + 2]), (*v)[o + 3]};
     if (!(s.radius_m > 0) || !inside_bore(s.centre_m, s.radius_m, link, -1e-3 * s.radius_m)) {
-      throw Error("/granules/packing_file",
-                  path + ":" + std::to_string(line_no) +
-                      ": sphere is not inside the link (accepted: radius > 0, centre within "
-                      "the bore r <= D/2 - radius and radius <= z <= L - radius)");
+      throw Error(ErrorKind::refused, "/granules/packing_file",
+                  path + ":" + std::to_string(line_no) + ": sphere is not inside the link",
+                  "radius > 0, centre within the bore r <= D/2 - radius and radius <= z <= "
+                  "L - radius");
     }
     out.push_back(s);
   }

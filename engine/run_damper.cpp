@@ -328,12 +328,12 @@ ExcitationSampling excitation_sampling(const DamperScene& s, double dt) {
   sampling.per_window = static_cast<std::size_t>(
       std::lround(s.numerics.steady_state_cycles * period_s / (sampling.stride * dt)));
   if (sampling.per_window < 8 || sampling.samples < sampling.per_window) {
-    throw Error("/numerics/duration_s",
+    throw Error(ErrorKind::refused, "/numerics/duration_s",
                 "the excitation lasts " + number_text(s.numerics.duration_s) +
                     " s, shorter than the measurement window of " +
-                    std::to_string(s.numerics.steady_state_cycles) + " cycles (" +
-                    number_text(s.numerics.steady_state_cycles * period_s) +
-                    " s); accepted: a duration of at least that, ideally several windows");
+                    std::to_string(s.numerics.steady_state_cycles) + " cycles, " +
+                    number_text(s.numerics.steady_state_cycles * period_s) + " s",
+                "a duration of at least that, ideally several windows");
   }
   return sampling;
 }

@@ -1,7 +1,10 @@
 #pragma once
 // What the engine simulates: a damper (the paper's granule-filled link) or an explicit
 // set of particles (verification scenes). These structs are the parsed, validated form
-// of a scene file (schemas/scene.schema.json); field names match the file's names.
+// of a scene file (schemas/scene.schema.json). Field names are the file's names, with one
+// exception: the granules' material sits flat in the file's "granules" object, so
+// GranulesSpec::material.friction is the file's granules.friction_granule (mu2) and
+// material.rolling_friction its granules.rolling_friction (engine/io/scene_json.cpp).
 #include <Eigen/Core>
 #include <cstdint>
 #include <map>

@@ -192,14 +192,14 @@ double choose_time_step(const Numerics& n, const TimeStepBounds& b, RunStats& st
   }
   const double dt = *n.time_step_s;
   if (dt > b.stability_bound_s) {
-    const std::string msg = "time step " + number_text(dt) + " s is above the stability bound " +
-                            number_text(b.stability_bound_s) +
-                            " s for impacts up to " + number_text(b.expected_max_speed_m_s) +
-                            " m/s (accepted: at most the bound, or \"auto\" = " +
-                            number_text(b.auto_time_step_s) +
-                            " s; numerics.allow_unstable_time_step runs it anyway)";
-    if (!n.allow_unstable_time_step) throw Error("/numerics/time_step_s", msg);
-    stats.warnings.push_back(msg);
+    const Error unstable(ErrorKind::refused, "/numerics/time_step_s",
+                         "time step " + number_text(dt) + " s is above the stability bound " +
+                             number_text(b.stability_bound_s) + " s for impacts up to " +
+                             number_text(b.expected_max_speed_m_s) + " m/s",
+                         "at most the bound, or \"auto\" = " + number_text(b.auto_time_step_s) +
+                             " s; numerics.allow_unstable_time_step runs it anyway");
+    if (!n.allow_unstable_time_step) throw unstable;
+    stats.warnings.push_back(unstable.message());
   }
   return dt;
 }

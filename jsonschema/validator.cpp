@@ -20,72 +20,15 @@
 #include <utility>
 #include <vector>
 
+#include "jsonschema/pointer.hpp"
+
 namespace granudamp::jsonschema {
 namespace {
 
 using nlohmann::json;
 
 // ---------------------------------------------------------------------------
-// JSON pointers (RFC 6901) and local references
-
-std::string escape_token(std::string_view token) {
-  std::string escaped;
-  escaped.reserve(token.size());
-  for (const char c : token) {
-    if (c == '~') {
-      escaped += "~0";
-    } else if (c == '/') {
-      escaped += "~1";
-    } else {
-      escaped += c;
-    }
-  }
-  return escaped;
-}
-
-std::string child_pointer(const std::string& parent, std::string_view token) {
-  return parent + "/" + escape_token(token);
-}
-
-std::string child_pointer(const std::string& parent, std::size_t index) {
-  return parent + "/" + std::to_string(index);
-}
-
-// The unescaped tokens of `pointer`; nullopt if it is not a well-formed pointer.
-std::optional<std::vector<std::string>> split_pointer(std::string_view pointer) {
-  std::vector<std::string> tokens;
-  if (pointer.empty()) return tokens;
-  if (pointer.front() != '/') return std::nullopt;
-  std::string token;
-  for (std::size_t i = 1; i <= pointer.size(); ++i) {
-    if (i == pointer.size() || pointer[i] == '/') {
-      tokens.push_back(token);
-      token.clear();
-    } else if (pointer[i] == '~') {
-      if (i + 1 == pointer.size() || (pointer[i + 1] != '0' && pointer[i + 1] != '1')) {
-        return std::nullopt;
-      }
-      token += pointer[i + 1] == '0' ? '~' : '/';
-      ++i;
-    } else {
-      token += pointer[i];
-    }
-  }
-  return tokens;
-}
-
-// The array index a pointer token names: decimal digits without a leading zero.
-std::optional<std::size_t> array_index(std::string_view token) {
-  if (token.empty() || token.size() > 18 || (token.size() > 1 && token.front() == '0')) {
-    return std::nullopt;
-  }
-  std::size_t index = 0;
-  for (const char c : token) {
-    if (c < '0' || c > '9') return std::nullopt;
-    index = index * 10 + static_cast<std::size_t>(c - '0');
-  }
-  return index;
-}
+// Local references (the pointer helpers are jsonschema/pointer.hpp)
 
 int hex_digit_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';

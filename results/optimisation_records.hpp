@@ -6,14 +6,16 @@
 #include <optional>
 #include <string>
 
+#include "results/status.hpp"
+
 namespace granudamp::results {
 
 struct OptimisationRecord {
   std::int64_t optimisation_id = 0;
   std::string name, description_json;
-  // The job states' words: "queued" (not started, or stopped and resumable), "running",
-  // "succeeded", "failed" (no feasible design, or the run broke) or "cancelled".
-  std::string status;
+  // A job's states (results/status.hpp): queued also when stopped and resumable, failed
+  // also when no evaluation gave a feasible design.
+  JobStatus status = JobStatus::queued;
   bool cancelled = false;
   std::string error;
   std::string base_json;  // the base scene's evaluation as JSON, "" before it ran

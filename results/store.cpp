@@ -287,7 +287,7 @@ std::optional<JobRecord> Store::claim_job(const std::string& worker, double leas
                                           std::int64_t sweep_id) {
   if (worker.empty() || !(lease_s > 0)) {
     throw StoreError(impl_->path + ": claim_job needs a worker name and a lease > 0 s (got \"" +
-                     worker + "\", " + number_text(lease_s) + " s)");
+                     worker + "\", " + round_trip_text(lease_s) + " s)");
   }
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::write);
@@ -314,7 +314,7 @@ bool Store::renew_lease(std::int64_t job_id, const std::string& worker, double l
                         double progress) {
   if (!(lease_s > 0)) {
     throw StoreError(impl_->path + ": renew_lease needs a lease > 0 s, not " +
-                     number_text(lease_s));
+                     round_trip_text(lease_s));
   }
   std::lock_guard lock(impl_->mutex);
   Statement renew(impl_->db,
@@ -570,7 +570,7 @@ Store::Table Store::results_table(std::int64_t sweep_id) {
       for (auto& row : table.rows) row.emplace_back();
     }
     table.rows[row_of_job.at(parameters.integer(0))][found->second] =
-        number_text(parameters.real(2));
+        round_trip_text(parameters.real(2));
   }
 
   // The stored errors of the failed jobs, as a last column only where there is one (the

@@ -15,13 +15,9 @@
 
 #include "results/error.hpp"
 #include "results/optimisation_records.hpp"
+#include "results/status.hpp"
 
 namespace granudamp::results {
-
-enum class JobStatus { queued, running, succeeded, failed, cancelled };
-const char* to_string(JobStatus status);
-// The status named `text` ("queued", ...), nullopt if none is.
-std::optional<JobStatus> parse_job_status(const std::string& text);
 
 // One job of a sweep as the sweeper hands it over: a complete scene, its identity.
 struct NewJob {
@@ -240,7 +236,7 @@ class Store {
   bool optimisation_cancelled(std::int64_t optimisation_id);
   // The status and, for an end state, the error ("" for none) and the finish time; running
   // sets the start time. Does not overwrite a cancelled optimisation's status.
-  void set_optimisation_status(std::int64_t optimisation_id, const std::string& status,
+  void set_optimisation_status(std::int64_t optimisation_id, JobStatus status,
                                const std::string& error = "");
   void set_optimisation_base(std::int64_t optimisation_id, const std::string& base_json);
   // Stores one evaluation (replacing a row with the same number) and, if it is marked

@@ -29,7 +29,7 @@ inline double now_unix_s() {
 }
 
 // The shortest text that reads back to the same double.
-inline std::string number_text(double value) {
+inline std::string round_trip_text(double value) {
   char buffer[32];
   const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
   return std::string(buffer, ec == std::errc() ? end : buffer);
@@ -112,7 +112,7 @@ class Statement {
       case SQLITE_INTEGER:
         return std::to_string(integer(column));
       case SQLITE_FLOAT:
-        return number_text(real(column));
+        return round_trip_text(real(column));
       default:
         return text(column);
     }
@@ -140,9 +140,10 @@ class Statement {
 
 inline const char* const kStatusNames[] = {"queued", "running", "succeeded", "failed", "cancelled"};
 
-inline JobStatus status_from(const std::string& text, const std::string& where) {
+inline JobStatus status_from(const std::string& text, const std::string& where,
+                             const char* what = "a job") {
   if (const std::optional<JobStatus> status = parse_job_status(text)) return *status;
-  throw StoreError(where + ": a job has the unknown status \"" + text + "\"");
+  throw StoreError(where + ": " + what + " has the unknown status \"" + text + "\"");
 }
 
 // The columns job_record reads, in its order.

@@ -16,12 +16,12 @@ constexpr std::string_view kOptimisationColumns =
     "id, name, description_json, status, cancelled, error, base_json, best_evaluation, "
     "created_unix_s, started_unix_s, finished_unix_s";
 
-OptimisationRecord optimisation_record(const Statement& row) {
+OptimisationRecord optimisation_record(const Statement& row, const std::string& path) {
   OptimisationRecord o;
   o.optimisation_id = row.integer(0);
   o.name = row.text(1);
   o.description_json = row.text(2);
-  o.status = row.text(3);
+  o.status = status_from(row.text(3), path, "an optimisation");
   o.cancelled = row.integer(4) != 0;
   o.error = row.text(5);
   o.base_json = row.text(6);
@@ -43,10 +43,6 @@ void bind_optional(Statement& statement, int at, const std::optional<double>& va
   } else {
     statement.bind_null(at);
   }
-}
-
-bool is_end_state(const std::string& status) {
-  return status == "succeeded" || status == "failed" || status == "cancelled";
 }
 
 }  // namespace
@@ -82,7 +78,7 @@ std::optional<OptimisationRecord> Store::optimisation(std::int64_t optimisation_
                 impl_->path);
   row.bind(1, optimisation_id);
   if (!row.step()) return std::nullopt;
-  return optimisation_record(row);
+  return optimisation_record(row, impl_->path);
 }
 
 std::vector<OptimisationRecord> Store::optimisations_after(std::int64_t after_id, int limit) {
@@ -93,7 +89,7 @@ std::vector<OptimisationRecord> Store::optimisations_after(std::int64_t after_id
                 impl_->path);
   row.bind(1, after_id).bind(2, limit);
   std::vector<OptimisationRecord> list;
-  while (row.step()) list.push_back(optimisation_record(row));
+  while (row.step()) list.push_back(optimisation_record(row, impl_->path));
   return list;
 }
 
@@ -126,7 +122,7 @@ bool Store::optimisation_cancelled(std::int64_t optimisation_id) {
   return row.step() && row.integer(0) != 0;
 }
 
-void Store::set_optimisation_status(std::int64_t optimisation_id, const std::string& status,
+void Store::set_optimisation_status(std::int64_t optimisation_id, JobStatus status,
                                     const std::string& error) {
   std::lock_guard lock(impl_->mutex);
   const double now = now_unix_s();
@@ -137,7 +133,7 @@ void Store::set_optimisation_status(std::int64_t optimisation_id, const std::str
                    "WHERE id = ?1 AND status <> 'cancelled'",
                    impl_->path);
   update.bind(1, optimisation_id)
-      .bind(2, status)
+      .bind(2, to_string(status))
       .bind_text_or_null(3, error)
       .bind(4, now)
       .bind(5, is_end_state(status) ? 1 : 0)

@@ -10,7 +10,6 @@
 #include <exception>
 #include <functional>
 #include <optional>
-#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -133,47 +132,6 @@ void send_store_error(const httplib::Request& req, httplib::Response& res,
                        "what this request reads is damaged in the server's database and is not "
                        "served; the server's log names it"),
                instance_of(req));
-}
-
-// Runs the stored optimisations that are queued (or were running when a server died),
-// one at a time, their evaluations' sweeps run by the pool; until `stop`.
-void run_optimisations(const ServeSettings& settings, const std::atomic<bool>& stop) {
-  results::Store store(settings.db);
-  // The pool already takes every sweep's jobs: an evaluation only waits for its sweep.
-  const sweeper::SweepRunner wait_for_pool = sweeper::wait_for_pool(settings.db);
-  std::set<std::int64_t> ended_here;  // each is run once per process at most
-  while (!stop.load()) {
-    std::optional<std::int64_t> next;
-    for (std::int64_t after = 0; !next;) {
-      const std::vector<results::OptimisationRecord> page = store.optimisations_after(after, 100);
-      if (page.empty()) break;
-      for (const results::OptimisationRecord& r : page) {
-        // A cancelled one still queued or running (cancelled while no process ran it) is
-        // run once too: run_optimisation sees the flag and records the end.
-        if ((r.status == "queued" || r.status == "running") &&
-            ended_here.count(r.optimisation_id) == 0) {
-          next = r.optimisation_id;
-          break;
-        }
-      }
-      after = page.back().optimisation_id;
-    }
-    if (!next) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(250));
-      continue;
-    }
-    try {
-      if (sweeper::run_optimisation(settings.db, *next, wait_for_pool, &stop) !=
-          sweeper::OptimisationEnd::stopped) {
-        ended_here.insert(*next);
-      }
-    } catch (const Error& e) {
-      std::fprintf(stderr, "granudamp serve: optimisation %lld failed: %s\n",
-                   static_cast<long long>(*next), e.what());
-      store.set_optimisation_status(*next, "failed", e.what());
-      ended_here.insert(*next);
-    }
-  }
 }
 
 }  // namespace
@@ -483,8 +441,13 @@ void ApiServer::serve(const std::atomic<bool>& stop) {
   std::thread listener([this] { impl_->http.listen_after_bind(); });
   std::exception_ptr optimiser_error;
   std::thread optimiser([&] {
-    optimiser_error = restarting_on_store_error(
-        "the optimiser", pool_stop, [&] { run_optimisations(impl_->settings, pool_stop); });
+    optimiser_error = restarting_on_store_error("the optimiser", pool_stop, [&] {
+      sweeper::run_optimisation_queue(
+          impl_->settings.db, pool_stop, [](std::int64_t id, const std::string& error) {
+            std::fprintf(stderr, "granudamp serve: optimisation %lld failed: %s\n",
+                         static_cast<long long>(id), error.c_str());
+          });
+    });
   });
   while (!stop.load() && !pool_over.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -33,6 +33,13 @@ std::vector<FieldError> field_errors(const Error& e) {
   return errors;
 }
 
+Problem invalid_parameter(const std::string& parameter, const std::string& message,
+                          const std::string& accepted) {
+  const std::string detail = render_fields({{"", message, accepted}}, false);
+  return Problem(400, "invalid-parameter", "Invalid query parameter", detail,
+                 {{"", parameter, detail, accepted}});
+}
+
 json problem_json(const Problem& problem, const std::string& instance) {
   json body = {{"type", "urn:granudamp:problem:" + problem.slug},
                {"title", problem.title},
@@ -119,9 +126,7 @@ std::optional<std::int64_t> query_id(const httplib::Request& req, const std::str
   const std::string text = req.get_param_value(name.c_str());
   const std::optional<std::int64_t> id = positive_integer(text);
   if (!id) {
-    throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                  name + "=" + text + " is not an id (accepted: a positive integer)",
-                  {{"", name, "not a positive integer: '" + text + "'"}});
+    throw invalid_parameter(name, name + "=" + text + " is not an id", "a positive integer");
   }
   return id;
 }
@@ -132,10 +137,8 @@ Page page_of(const httplib::Request& req) {
     const std::string text = req.get_param_value("page_size");
     const std::optional<std::int64_t> size = positive_integer(text);
     if (!size || *size > kMaxPageSize) {
-      throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                    "page_size=" + text + " is out of range (accepted: 1 to " +
-                        std::to_string(kMaxPageSize) + ")",
-                    {{"", "page_size", "accepted: an integer from 1 to 1000"}});
+      throw invalid_parameter("page_size", "page_size=" + text + " is out of range",
+                              "an integer from 1 to " + std::to_string(kMaxPageSize));
     }
     page.size = static_cast<int>(*size);
   }
@@ -148,11 +151,9 @@ Page page_of(const httplib::Request& req) {
     const char* end = token.data() + token.size();
     const auto [stop, ec] = std::from_chars(begin, end, after, 16);
     if (token.size() < 2 || token[0] != 'n' || ec != std::errc() || stop != end || after <= 0) {
-      throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                    "page_token '" + token +
-                        "' is not a token this server gave (accepted: the next_page_token of "
-                        "the previous page, unchanged)",
-                    {{"", "page_token", "not a token this server gave"}});
+      throw invalid_parameter("page_token",
+                              "page_token '" + token + "' is not a token this server gave",
+                              "the next_page_token of the previous page, unchanged");
     }
     page.after_id = after;
   }

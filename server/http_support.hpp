@@ -58,6 +58,11 @@ class Problem : public std::runtime_error {
   std::vector<FieldError> errors;
 };
 
+// A query parameter the server cannot use (400 invalid-parameter): the detail and the one
+// errors[] entry are rendered from one field, message and accepted, as an Error's are.
+Problem invalid_parameter(const std::string& parameter, const std::string& message,
+                          const std::string& accepted);
+
 double now_unix_s();
 
 // The problem document for `problem`, answering the request at `instance`.

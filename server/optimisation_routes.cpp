@@ -34,29 +34,28 @@ void refuse_over_budget(const sweeper::Optimisation& optimisation, int most_jobs
   const long long band = optimisation.objective.band ? optimisation.objective.band->num : 1;
   const long long per_evaluation = band * optimisation.repeats;
   if (per_evaluation > most_jobs) {
-    throw Problem(
-        413, "too-many-jobs", "Too many jobs",
-        "/repeats: each evaluation is " + std::to_string(band) + " frequencies x " +
-            std::to_string(optimisation.repeats) + " repeats = " + std::to_string(per_evaluation) +
-            " jobs, more than this server queues for "
-            "one request, " +
-            std::to_string(most_jobs) + " (accepted: fewer repeats or band frequencies)",
-        {{"/repeats", "", "accepted: band num x repeats up to " + std::to_string(most_jobs)}});
+    refuse_description(Error(ErrorKind::too_many_jobs, "/repeats",
+                             "each evaluation is " + std::to_string(band) + " frequencies x " +
+                                 std::to_string(optimisation.repeats) +
+                                 " repeats = " + std::to_string(per_evaluation) +
+                                 " jobs, more than this server queues for one request, " +
+                                 std::to_string(most_jobs),
+                             "fewer repeats or band frequencies: band num x repeats up to " +
+                                 std::to_string(most_jobs)),
+                       "optimisation");
   }
   const long long total = per_evaluation * optimisation.max_evaluations;
   const long long most_total = 100LL * most_jobs;
   if (total > most_total) {
-    throw Problem(413, "too-many-jobs", "Too many jobs",
-                  "/max_evaluations: " + std::to_string(optimisation.max_evaluations) +
-                      " evaluations of " + std::to_string(per_evaluation) + " jobs are " +
-                      std::to_string(total) +
-                      " jobs, more than this server runs for one "
-                      "optimisation, " +
-                      std::to_string(most_total) + " (accepted: a smaller max_evaluations)",
-                  {{"/max_evaluations", "",
-                    "accepted: max_evaluations x jobs per evaluation up "
-                    "to " +
-                        std::to_string(most_total)}});
+    refuse_description(
+        Error(ErrorKind::too_many_jobs, "/max_evaluations",
+              std::to_string(optimisation.max_evaluations) + " evaluations of " +
+                  std::to_string(per_evaluation) + " jobs are " + std::to_string(total) +
+                  " jobs, more than this server runs for one optimisation, " +
+                  std::to_string(most_total),
+              "a smaller max_evaluations: max_evaluations x jobs per evaluation up to " +
+                  std::to_string(most_total)),
+        "optimisation");
   }
 }
 
@@ -106,10 +105,11 @@ void cancel_optimisation(const httplib::Request& req, httplib::Response& res, Co
   StorePool::Lease store = ctx.stores.get();
   const results::OptimisationRecord record =
       optimisation_or_404(*store, path_id(req, 1, "optimisation"));
-  if (record.status == "succeeded" || record.status == "failed") {
+  if (record.status == results::JobStatus::succeeded ||
+      record.status == results::JobStatus::failed) {
     throw Problem(409, "optimisation-finished", "The optimisation has finished",
                   "optimisation " + std::to_string(record.optimisation_id) + " has " +
-                      record.status + ": there is nothing left to cancel");
+                      results::to_string(record.status) + ": there is nothing left to cancel");
   }
   if (!record.cancelled) store->cancel_optimisation(record.optimisation_id);
   send_json(res, 200, optimisation_document(*store, record.optimisation_id, false));

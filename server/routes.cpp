@@ -139,16 +139,18 @@ void check_inline_scene(const json& doc, const std::string& what) {
     throw Problem(422, "cannot-run", "The " + what + " cannot run",
                   "/scene: over HTTP the scene must be an inline object (the server does not "
                   "read files a client names); put the scene file's contents in its place",
-                  {{"/scene", "", "a file name; accepted: the scene as an inline object"}});
+                  {{"/scene", "", "a file name (accepted: the scene as an inline object)",
+                    "the scene as an inline object"}});
   }
   validate_against("scene", doc["scene"], "/scene", what);
 }
 
 void refuse_packing_file(const std::string& packing_file) {
   if (packing_file.empty()) return;
-  throw Error("/scene/granules/packing_file",
+  throw Error(ErrorKind::refused, "/scene/granules/packing_file",
               "over HTTP the granules cannot come from a packing file (the server does not "
-              "read files a client names; accepted: count, mass_kg or fill_ratio)");
+              "read files a client names)",
+              "count, mass_kg or fill_ratio");
 }
 
 void validate_against(const std::string& name, const json& doc, const std::string& at,
@@ -255,7 +257,7 @@ void post_run(const httplib::Request& req, httplib::Response& res, Context& ctx)
   if (!scene.is_object()) {
     throw Problem(400, "invalid-document", "Invalid scene",
                   "the body must be a scene object (schemas/scene.schema.json)",
-                  {{"", "", "accepted: a JSON object"}});
+                  {{"", "", "not an object (accepted: a JSON object)", "a JSON object"}});
   }
   validate_against("scene", scene, "", "scene");
   // A sweep of one point, named by the scene: the same scene posted again is the same run.
@@ -289,11 +291,8 @@ void list_jobs(const httplib::Request& req, httplib::Response& res, Context& ctx
     const std::string text = req.get_param_value("status");
     filter.status = results::parse_job_status(text);
     if (!filter.status) {
-      throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                    "status=" + text +
-                        " is not a job status (accepted: queued, running, succeeded, failed, "
-                        "cancelled)",
-                    {{"", "status", "accepted: queued, running, succeeded, failed, cancelled"}});
+      throw invalid_parameter("status", "status=" + text + " is not a job status",
+                              "queued, running, succeeded, failed, cancelled");
     }
   }
   const std::vector<JobRecord> jobs = store->jobs_after(filter, page.after_id, page.size);
@@ -383,9 +382,7 @@ void get_results(const httplib::Request& req, httplib::Response& res, Context& c
   }
   const std::string format = req.has_param("format") ? req.get_param_value("format") : "json";
   if (format != "json" && format != "csv") {
-    throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                  "format=" + format + " is not served (accepted: json, csv)",
-                  {{"", "format", "accepted: json, csv"}});
+    throw invalid_parameter("format", "format=" + format + " is not served", "json, csv");
   }
   sweeper::Table table = store->results_table(sweep_id);
   for (const auto& [name, wanted] : req.params) {
@@ -394,10 +391,8 @@ void get_results(const httplib::Request& req, httplib::Response& res, Context& c
     if (column == table.columns.end()) {
       std::string accepted;
       for (const std::string& c : table.columns) accepted += (accepted.empty() ? "" : ", ") + c;
-      throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                    name + " is not a column of these results (accepted: sweep, format, or a "
-                           "column: " + accepted + ")",
-                    {{"", name, "not a column; accepted: " + accepted}});
+      throw invalid_parameter(name, name + " is not a column of these results",
+                              "sweep, format, or a column: " + accepted);
     }
     const std::size_t at = static_cast<std::size_t>(column - table.columns.begin());
     // Not the binding itself: clang 14 (the fuzz build) cannot capture a structured binding.

@@ -21,9 +21,8 @@ std::vector<std::string> names_in(const std::string& list) {
     const std::size_t end = std::min(list.find(',', begin), list.size());
     const std::string name = list.substr(begin, end - begin);
     if (name.empty()) {
-      throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                    "scalars=" + list + " has an empty name (accepted: names separated by commas)",
-                    {{"", "scalars", "names separated by commas, e.g. transmissibility_dB"}});
+      throw invalid_parameter("scalars", "scalars=" + list + " has an empty name",
+                              "names separated by commas, e.g. transmissibility_dB");
     }
     if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
     begin = end + 1;
@@ -68,9 +67,7 @@ void get_sweep_columns(const httplib::Request& req, httplib::Response& res, Cont
     }
     std::string accepted;
     for (const std::string& n : c.scalar_names) accepted += (accepted.empty() ? "" : ", ") + n;
-    throw Problem(400, "invalid-parameter", "Invalid query parameter",
-                  name + " is not a scalar of this sweep's results (accepted: " + accepted + ")",
-                  {{"", "scalars", "accepted: " + accepted}});
+    throw invalid_parameter("scalars", name + " is not a scalar of this sweep's results", accepted);
   }
   send_json(res, 200,
             {{"sweep_id", sweep_id},

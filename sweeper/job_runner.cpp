@@ -28,9 +28,17 @@ void flatten(const json& value, const std::string& name,
   }
 }
 
-// Settling is the first part of a job that settles its own bed; here it counts as the
-// first 30 % of the job's progress.
-constexpr double kSettleShare = 0.3;
+// Settling is the first part of a job that settles its own bed. Steps cost alike in both
+// phases (the same granules, the same step), so settling's share of the job is its
+// longest time over the whole: settle_max_s / (settle_max_s + duration_s). A bed that
+// settles early jumps the progress forward rather than holding it back, so the ETA is an
+// upper bound while settling and the rate of the steps themselves after it.
+double settle_share(const Scene& scene) {
+  const auto* damper = std::get_if<DamperScene>(&scene);
+  if (damper == nullptr) return 0;
+  const double settle_s = damper->numerics.settle_max_s, excite_s = damper->numerics.duration_s;
+  return settle_s > 0 && excite_s > 0 ? settle_s / (settle_s + excite_s) : 0;
+}
 
 }  // namespace
 
@@ -56,15 +64,17 @@ results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
   const auto started = std::chrono::steady_clock::now();
   const Scene scene = io::parse_scene(job.scene_json, {}, "job " + std::to_string(job.job_id));
   RunOptions options = job_run_options(settings);
-  bool settling_here = false;
+  const double share = settle_share(scene);
+  double settled = 0;  // the progress at which settling here ended (0: none here)
+  bool settling = false;
   options.on_progress = [&](const Progress& p) {
     if (!settings.on_progress) return;
     if (p.phase == "settle") {
-      settling_here = true;
-      settings.on_progress(kSettleShare * p.fraction);
+      settling = true;
+      settled = share * p.fraction;
+      settings.on_progress(settled);
     } else {
-      settings.on_progress(settling_here ? kSettleShare + (1 - kSettleShare) * p.fraction
-                                         : p.fraction);
+      settings.on_progress(settling ? settled + (1 - settled) * p.fraction : p.fraction);
     }
   };
 

@@ -36,15 +36,6 @@ void flatten_names(const json& value, const std::string& name, std::set<std::str
   }
 }
 
-std::string join(const std::vector<std::string>& parts, std::string_view separator) {
-  std::string out;
-  for (const std::string& part : parts) {
-    if (!out.empty()) out += separator;
-    out += part;
-  }
-  return out;
-}
-
 std::string pointer_of(const std::string& dotted) {
   return io::parse_override(dotted + "=0").pointer;
 }
@@ -54,10 +45,6 @@ std::string kind_of_value(const json& value) {
   if (value.is_array()) return "an array";
   if (value.is_boolean()) return value.dump() + " (a boolean)";
   return value.dump();
-}
-
-Scene scene_with(const std::string& base_scene_json, const std::vector<io::Override>& overrides) {
-  return io::parse_scene(base_scene_json, overrides, "the optimisation's base scene");
 }
 
 std::string at_variable(std::size_t i, const char* field) {
@@ -97,11 +84,7 @@ bool supports_inequality_constraints(const std::string& algorithm) {
 }
 
 io::Override design_override(const DesignVariable& variable, double value) {
-  io::Override o;
-  o.pointer = variable.pointer;
-  o.value_text = value_text(value);
-  o.source = variable.path + "=" + o.value_text;
-  return o;
+  return number_override(variable.path, variable.pointer, value);
 }
 
 double middle(const DesignVariable& v) {
@@ -125,11 +108,13 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     if (ordered.contains("set")) base_sweep["set"] = ordered["set"];
     const Sweep sweep = parse_sweep(base_sweep.dump(), base_dir, origin);
     opt.base_scene_json = expand(sweep).front().record.scene_json;
+    opt.base_scene = io::SceneDocument::parse(opt.base_scene_json, "the optimisation's base scene");
   }
   const json base = json::parse(opt.base_scene_json);
   if (base.value("kind", "") != "damper") {
-    throw Error("/scene", "is a " + base.value("kind", std::string("?")) +
-                              " scene (accepted: a damper scene: kind \"damper\")");
+    throw Error(ErrorKind::refused, "/scene",
+                "is a " + base.value("kind", std::string("?")) + " scene",
+                "a damper scene: kind \"damper\"");
   }
 
   // Variables: the path, the bounds, and every bound applied through the scene loader.
@@ -148,42 +133,42 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       throw Error(at_variable(i, "path"), e.what());
     }
     if (!pointers.insert(variable.pointer).second) {
-      throw Error(at_variable(i, "path"),
-                  variable.path + " is already a design variable (accepted: each field once)");
+      throw Error(ErrorKind::refused, at_variable(i, "path"),
+                  variable.path + " is already a design variable", "each field once");
     }
     const json::json_pointer pointer(variable.pointer);
     if (base.contains(pointer) && !base.at(pointer).is_number()) {
-      throw Error(at_variable(i, "path"),
+      throw Error(ErrorKind::refused, at_variable(i, "path"),
                   variable.path + " is " + kind_of_value(base.at(pointer)) +
-                      " in the base scene, not a number (accepted: a numeric scene field, e.g. "
-                      "granules.mass_kg, granules.friction_wall)");
+                      " in the base scene, not a number",
+                  "a numeric scene field, e.g. granules.mass_kg, granules.friction_wall");
     }
     if (variable.lower == variable.upper) {
-      throw Error(at_variable(i, "upper"),
-                  "the bounds are empty: lower = upper = " + number_text(variable.lower) +
-                      " (accepted: upper above lower; to fix a field, put it in \"set\")");
+      throw Error(ErrorKind::refused, at_variable(i, "upper"),
+                  "the bounds are empty: lower = upper = " + number_text(variable.lower),
+                  "upper above lower; to fix a field, put it in \"set\"");
     }
     if (variable.lower > variable.upper) {
-      throw Error(at_variable(i, "lower"), number_text(variable.lower) +
-                                               " is above upper = " + number_text(variable.upper) +
-                                               " (accepted: lower below upper)");
+      throw Error(ErrorKind::refused, at_variable(i, "lower"),
+                  number_text(variable.lower) + " is above upper = " + number_text(variable.upper),
+                  "lower below upper");
     }
     if (variable.scale == Scale::log && variable.lower <= 0) {
-      throw Error(at_variable(i, "lower"),
-                  number_text(variable.lower) +
-                      " with scale \"log\" (accepted: lower > 0, or scale \"linear\")");
+      throw Error(ErrorKind::refused, at_variable(i, "lower"),
+                  number_text(variable.lower) + " with scale \"log\"",
+                  "lower > 0, or scale \"linear\"");
     }
     if (variable.start && (*variable.start < variable.lower || *variable.start > variable.upper)) {
-      throw Error(at_variable(i, "start"), number_text(*variable.start) +
-                                               " is outside the bounds (accepted: a number from " +
-                                               number_text(variable.lower) + " to " +
-                                               number_text(variable.upper) + ")");
+      throw Error(
+          ErrorKind::refused, at_variable(i, "start"),
+          number_text(*variable.start) + " is outside the bounds",
+          "a number from " + number_text(variable.lower) + " to " + number_text(variable.upper));
     }
     const std::vector<std::pair<const char*, double>> probes = {{"lower", variable.lower},
                                                                 {"upper", variable.upper}};
     for (const auto& [field, value] : probes) {
       try {
-        const Scene scene = scene_with(opt.base_scene_json, {design_override(variable, value)});
+        const Scene scene = opt.base_scene.load({design_override(variable, value)});
         std::visit([](const auto& s) { granudamp::check_runnable(s); }, scene);
       } catch (const Error& e) {
         if (e.kind() == ErrorKind::unknown_path) {
@@ -203,7 +188,7 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     std::vector<io::Override> all;
     for (const DesignVariable& v : opt.variables) all.push_back(design_override(v, middle(v)));
     try {
-      point = io::scene_to_json(scene_with(opt.base_scene_json, all));
+      point = io::scene_to_json(opt.base_scene.load(all));
     } catch (const Error& e) {
       throw Error("/variables", "the middle of the bounds together is not a valid scene: " +
                                     std::string(e.what()));
@@ -212,10 +197,9 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       const DesignVariable& v = opt.variables[i];
       const json::json_pointer pointer(v.pointer);
       if (!point.contains(pointer) || !point.at(pointer).is_number()) {
-        throw Error(at_variable(i, "path"),
-                    v.path +
-                        " is overridden by a later variable (accepted: not two "
-                        "alternatives such as granules.mass_kg and granules.fill_ratio)");
+        throw Error(ErrorKind::refused, at_variable(i, "path"),
+                    v.path + " is overridden by a later variable",
+                    "not two alternatives such as granules.mass_kg and granules.fill_ratio");
       }
     }
   }
@@ -234,30 +218,30 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       "granule_mass_kg, contact_force_amplitude_N.total, energy.dissipated_friction_J, ... "
       "(docs/results.md, result.json)";
   if (!quantities.contains(opt.objective.quantity)) {
-    throw Error(
-        "/objective/quantity",
-        opt.objective.quantity + " is not a result quantity (accepted: " + quantity_list + ")");
+    throw Error(ErrorKind::refused, "/objective/quantity",
+                opt.objective.quantity + " is not a result quantity", quantity_list);
   }
   if (objective.contains("band")) {
     Band band{objective["band"]["start"], objective["band"]["stop"],
               static_cast<int>(
                   io::checked_integer(objective["band"]["num"], "/objective/band/num", 1, 1000))};
     if (band.num > 1 && !(band.start_Hz < band.stop_Hz)) {
-      throw Error("/objective/band", "start " + number_text(band.start_Hz) +
-                                         " Hz is not below stop " + number_text(band.stop_Hz) +
-                                         " Hz (accepted: start < stop, or num 1)");
+      throw Error(ErrorKind::refused, "/objective/band",
+                  "start " + number_text(band.start_Hz) + " Hz is not below stop " +
+                      number_text(band.stop_Hz) + " Hz",
+                  "start < stop, or num 1");
     }
     for (const DesignVariable& v : opt.variables) {
       if (v.pointer == "/excitation/frequency_Hz") {
-        throw Error("/objective/band",
-                    "the band sets excitation.frequency_Hz, which is a design "
-                    "variable (accepted: one of the two)");
+        throw Error(ErrorKind::refused, "/objective/band",
+                    "the band sets excitation.frequency_Hz, which is a design variable",
+                    "one of the two");
       }
     }
     for (const double f : {band.start_Hz, band.stop_Hz}) {
       try {
-        io::Override o{"/excitation/frequency_Hz", value_text(f), "excitation.frequency_Hz"};
-        scene_with(opt.base_scene_json, {o});
+        opt.base_scene.load(
+            {number_override("excitation.frequency_Hz", "/excitation/frequency_Hz", f)});
       } catch (const Error& e) {
         throw Error("/objective/band", e.what());
       }
@@ -276,8 +260,8 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     if (constraints[i].contains("min")) min = constraints[i]["min"].get<double>();
     if (constraints[i].contains("max")) max = constraints[i]["max"].get<double>();
     if (min && max && *min > *max) {
-      throw Error(at + "/min", number_text(*min) + " is above max = " + number_text(*max) +
-                                   " (accepted: min <= max)");
+      throw Error(ErrorKind::refused, at + "/min",
+                  number_text(*min) + " is above max = " + number_text(*max), "min <= max");
     }
     if (quantities.contains(path)) {
       opt.constraints.push_back({path, min, max});
@@ -295,10 +279,11 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       const double lower = std::max(variable->lower, min.value_or(variable->lower));
       const double upper = std::min(variable->upper, max.value_or(variable->upper));
       if (!(lower < upper)) {
-        throw Error(at, "leaves " + path + " no room: its bounds " + number_text(variable->lower) +
-                            " to " + number_text(variable->upper) + " become " +
-                            number_text(lower) + " to " + number_text(upper) +
-                            " (accepted: a constraint that overlaps the variable's bounds)");
+        throw Error(ErrorKind::refused, at,
+                    "leaves " + path + " no room: its bounds " + number_text(variable->lower) +
+                        " to " + number_text(variable->upper) + " become " + number_text(lower) +
+                        " to " + number_text(upper),
+                    "a constraint that overlaps the variable's bounds");
       }
       variable->lower = lower;
       variable->upper = upper;
@@ -309,10 +294,12 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
         point.at(json::json_pointer(pointer)).is_number()) {
       const double value = point.at(json::json_pointer(pointer)).get<double>();
       if ((min && value < *min) || (max && value > *max)) {
-        throw Error(at, path + " is " + number_text(value) +
-                            " in the base scene and no design variable changes it, so no design "
-                            "meets the constraint (accepted: a design variable on " +
-                            path + ", or bounds that admit " + number_text(value) + ")");
+        throw Error(
+            ErrorKind::refused, at,
+            path + " is " + number_text(value) +
+                " in the base scene and no design variable changes it, so no design "
+                "meets the constraint",
+            "a design variable on " + path + ", or bounds that admit " + number_text(value));
       }
       continue;  // always met
     }
@@ -323,12 +310,10 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
       opt.constraints.push_back({std::string(field->realised_as), min, max});
       continue;
     }
-    throw Error(at + "/path", path +
-                                  " is neither a result quantity nor a numeric field of the base "
-                                  "scene (accepted: a result quantity: " +
-                                  quantity_list +
-                                  "; or a scene field such as a design "
-                                  "variable's path)");
+    throw Error(ErrorKind::refused, at + "/path",
+                path + " is neither a result quantity nor a numeric field of the base scene",
+                "a result quantity: " + quantity_list +
+                    "; or a scene field such as a design variable's path");
   }
 
   // The algorithm and its stopping rules.
@@ -336,9 +321,9 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
   const std::vector<std::string>& algorithms = accepted_algorithms();
   if (opt.algorithm != "default" &&
       std::find(algorithms.begin(), algorithms.end(), opt.algorithm) == algorithms.end()) {
-    throw Error("/algorithm", "\"" + opt.algorithm +
-                                  "\" is not an accepted algorithm (accepted: \"default\", " +
-                                  join(algorithms, ", ") + ")");
+    throw Error(ErrorKind::refused, "/algorithm",
+                "\"" + opt.algorithm + "\" is not an accepted algorithm",
+                "\"default\", " + join_words(algorithms, ", "));
   }
   // The schema's bounds, kept again by the conversion: its "integer" admits 1e300.
   opt.max_evaluations =
@@ -425,7 +410,7 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
   json out = {
       {"id", record->optimisation_id},
       {"name", record->name},
-      {"status", record->status},
+      {"status", results::to_string(record->status)},
       {"algorithm", description["algorithm"]},
       {"quantity", description["objective"]["quantity"]},
       {"variables", variables},

@@ -61,8 +61,10 @@ struct ResultConstraint {
 
 struct Optimisation {
   std::string name;
-  // The base scene after `set`, as canonical scene JSON (design values are applied to it).
+  // The base scene after `set`, as canonical scene JSON (design values are applied to it),
+  // and the same parsed once, for loading each design from.
   std::string base_scene_json;
+  io::SceneDocument base_scene;
   std::vector<DesignVariable> variables;
   Objective objective;
   std::vector<ResultConstraint> constraints;
@@ -131,6 +133,16 @@ enum class OptimisationEnd {
 OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimisation_id,
                                  const SweepRunner& run_sweep, const std::atomic<bool>* stop,
                                  const OptimisationProgressCallback& progress = {});
+
+// Runs the stored optimisations that are queued (or were running when a process died),
+// one at a time and each at most once per call, their evaluations' sweeps run by the pool
+// that takes the store's jobs (wait_for_pool), until `stop`. An optimisation that throws
+// granudamp::Error is marked failed with its message, which `on_failure` is also given
+// (a server logs it). StoreError is thrown on.
+using OptimisationFailure =
+    std::function<void(std::int64_t optimisation_id, const std::string& error)>;
+void run_optimisation_queue(const std::string& db_path, const std::atomic<bool>& stop,
+                            const OptimisationFailure& on_failure = {});
 
 // The stored optimisation as one JSON document: {"id", "name", "status", "algorithm",
 // "evaluations", "max_evaluations", "goal", "quantity", "variables": [{"path", "lower",

@@ -15,7 +15,8 @@ const std::set<std::string>& result_quantities();
 // NLopt algorithms that take inequality constraints themselves; the others get the
 // penalty of docs/optimise.md.
 bool supports_inequality_constraints(const std::string& algorithm);
-// The override that sets `variable` to `value` (value_text: integral values as integers).
+// The override that sets `variable` to `value` (number_override: integral values as
+// integers).
 io::Override design_override(const DesignVariable& variable, double value);
 // The middle of the bounds: arithmetic for linear scale, geometric for log.
 double middle(const DesignVariable& variable);

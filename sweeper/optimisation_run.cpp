@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "results/digest.hpp"
@@ -278,7 +279,7 @@ class OptimisationRun {
       out[p].design = designs[p];
       Sweep point;
       point.name = sweep_name;
-      point.scene_text = opt_.base_scene_json;
+      point.scene = opt_.base_scene;
       // An empty design is the base scene as it is.
       for (std::size_t i = 0; i < designs[p].size(); ++i) {
         point.set.push_back(design_override(opt_.variables[i], designs[p][i]));
@@ -708,15 +709,15 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
   results::Store store(db_path);
   const std::optional<results::OptimisationRecord> record = store.optimisation(optimisation_id);
   if (!record) throw Error("", "there is no optimisation " + std::to_string(optimisation_id));
-  if (record->status == "succeeded") return OptimisationEnd::succeeded;
-  if (record->status == "failed") return OptimisationEnd::failed;
-  if (record->status == "cancelled" || record->cancelled) {
-    store.set_optimisation_status(optimisation_id, "cancelled");
+  if (record->status == results::JobStatus::succeeded) return OptimisationEnd::succeeded;
+  if (record->status == results::JobStatus::failed) return OptimisationEnd::failed;
+  if (record->status == results::JobStatus::cancelled || record->cancelled) {
+    store.set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
     return OptimisationEnd::cancelled;
   }
   // The stored normal form is a description itself, with its scene inline.
   Optimisation opt = parse_optimisation(record->description_json, ".", "the stored optimisation");
-  store.set_optimisation_status(optimisation_id, "running");
+  store.set_optimisation_status(optimisation_id, results::JobStatus::running);
 
   Watcher watcher(db_path, optimisation_id, stop);
   OptimisationRun run(db_path, optimisation_id, std::move(opt), run_sweep, watcher.halt, progress);
@@ -735,31 +736,69 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
     if (watcher.cancelled.load()) {
       // Make sure a pool elsewhere (a server's) stops the jobs too.
       if (run.running_sweep() > 0) store.cancel_sweep(run.running_sweep());
-      store.set_optimisation_status(optimisation_id, "cancelled");
+      store.set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
       return OptimisationEnd::cancelled;
     }
-    store.set_optimisation_status(optimisation_id, "queued");
+    store.set_optimisation_status(optimisation_id, results::JobStatus::queued);
     return OptimisationEnd::stopped;
   } catch (const BudgetSpent&) {
     // the budget ran out inside the first batch: a normal end
   } catch (const std::exception& e) {
-    store.set_optimisation_status(optimisation_id, "failed", e.what());
+    store.set_optimisation_status(optimisation_id, results::JobStatus::failed, e.what());
     throw;
   }
   if (watcher.cancelled.load()) {
-    store.set_optimisation_status(optimisation_id, "cancelled");
+    store.set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
     return OptimisationEnd::cancelled;
   }
   if (!run.has_best()) {
     store.set_optimisation_status(
-        optimisation_id, "failed",
+        optimisation_id, results::JobStatus::failed,
         "no evaluation gave a feasible design" +
             (run.last_error().empty() ? std::string() : " (last error: " + run.last_error() + ")"));
     return OptimisationEnd::failed;
   }
-  store.set_optimisation_status(optimisation_id, "succeeded",
+  store.set_optimisation_status(optimisation_id, results::JobStatus::succeeded,
                                 run.nlopt_error() ? run.last_error() : std::string());
   return OptimisationEnd::succeeded;
+}
+
+void run_optimisation_queue(const std::string& db_path, const std::atomic<bool>& stop,
+                            const OptimisationFailure& on_failure) {
+  results::Store store(db_path);
+  // The pool already takes every sweep's jobs: an evaluation only waits for its sweep.
+  const SweepRunner pool = wait_for_pool(db_path);
+  std::set<std::int64_t> ended_here;  // each is run once per process at most
+  while (!stop.load()) {
+    std::optional<std::int64_t> next;
+    for (std::int64_t after = 0; !next;) {
+      const std::vector<results::OptimisationRecord> page = store.optimisations_after(after, 100);
+      if (page.empty()) break;
+      for (const results::OptimisationRecord& r : page) {
+        // A cancelled one still queued or running (cancelled while no process ran it) is
+        // run once too: run_optimisation sees the flag and records the end.
+        if ((r.status == results::JobStatus::queued || r.status == results::JobStatus::running) &&
+            ended_here.count(r.optimisation_id) == 0) {
+          next = r.optimisation_id;
+          break;
+        }
+      }
+      after = page.back().optimisation_id;
+    }
+    if (!next) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+      continue;
+    }
+    try {
+      if (run_optimisation(db_path, *next, pool, &stop) != OptimisationEnd::stopped) {
+        ended_here.insert(*next);
+      }
+    } catch (const Error& e) {
+      if (on_failure) on_failure(*next, e.what());
+      store.set_optimisation_status(*next, results::JobStatus::failed, e.what());
+      ended_here.insert(*next);
+    }
+  }
 }
 
 }  // namespace granudamp::sweeper

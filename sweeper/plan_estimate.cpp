@@ -69,8 +69,8 @@ Estimate sweep_estimate(const Sweep& sweep, bool allow_bed_changes) {
 std::string text_of(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in)
-    throw Error("",
-                file.string() + ": cannot read (accepted: a scene, sweep or optimisation file)");
+    throw Error(ErrorKind::refused, "", file.string() + ": cannot read",
+                "a scene, sweep or optimisation file");
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();

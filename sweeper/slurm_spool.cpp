@@ -90,8 +90,9 @@ TaskFile read_task_file(const fs::path& file) {
   TaskFile task;
   const std::string kind = field<std::string>(doc, "kind", file);
   if (kind != "run" && kind != "settle") {
-    throw Error("", file.string() + ": the task file's \"kind\" is \"" + kind +
-                        "\"; accepted: \"run\", \"settle\"");
+    throw Error(ErrorKind::refused, "",
+                file.string() + ": the task file's \"kind\" is \"" + kind + "\"",
+                "\"run\", \"settle\"");
   }
   task.kind = kind == "run" ? TaskFile::Kind::run : TaskFile::Kind::settle;
   task.job_id = field<std::int64_t>(doc, "job_id", file);

@@ -16,6 +16,7 @@
 #include "engine/io/files.hpp"
 #include "engine/io/json_text.hpp"
 #include "engine/simulate.hpp"
+#include "jsonschema/pointer.hpp"
 #include "jsonschema/validator.hpp"
 #include "results/digest.hpp"
 #include "results/fields.hpp"
@@ -49,13 +50,10 @@ std::string pointer_of(const std::string& dotted_or_pointer) {
 }
 
 std::string child(const std::string& pointer, const std::string& token) {
-  return (json::json_pointer(pointer) / token).to_string();
+  return jsonschema::child_pointer(pointer, token);
 }
 
-bool is_within(std::string_view pointer, std::string_view prefix) {
-  return pointer.starts_with(prefix) &&
-         (pointer.size() == prefix.size() || pointer[prefix.size()] == '/');
-}
+using jsonschema::is_within;
 
 // How many points the axis at `at` lays out, checked before any is computed so that a
 // step of 1e-12 is refused by count, not by running out of memory.
@@ -64,9 +62,10 @@ std::size_t range_count(const json& axis, const std::string& at, std::size_t lim
   if (axis.contains("num")) {
     const std::int64_t num = io::checked_integer(axis["num"], at + "/num", 1, kMaxJobsLimit);
     if (static_cast<std::size_t>(num) > limit) {
-      throw TooManyJobs(at + "/num", "lays out " + std::to_string(num) +
-                                         " values, more than the job limit of " +
-                                         std::to_string(limit) + " (accepted: a smaller num)");
+      throw TooManyJobs(at + "/num",
+                        "lays out " + std::to_string(num) + " values, more than the job limit of " +
+                            std::to_string(limit),
+                        "a smaller num");
     }
     return static_cast<std::size_t>(num);
   }
@@ -78,9 +77,10 @@ std::size_t range_count(const json& axis, const std::string& at, std::size_t lim
   // A step that lands on stop up to rounding includes it.
   const double count = std::floor(intervals * (1 + 1e-9) + 1e-9) + 1;
   if (!(count <= static_cast<double>(limit))) {
-    throw Error(at + "/step", "lays out " + (std::isfinite(count) ? number_text(count) : "too") +
-                                  " values, more than the job limit of " + std::to_string(limit) +
-                                  " (accepted: a larger step, or num)");
+    throw Error(ErrorKind::refused, at + "/step",
+                "lays out " + (std::isfinite(count) ? number_text(count) : "too") +
+                    " values, more than the job limit of " + std::to_string(limit),
+                "a larger step, or num");
   }
   return static_cast<std::size_t>(count);
 }
@@ -113,31 +113,15 @@ std::vector<double> axis_values(const json& axis, std::size_t count) {
   return values;
 }
 
-std::string join(const std::vector<std::string>& parts, std::string_view separator) {
-  std::string out;
-  for (const std::string& part : parts) {
-    if (!out.empty()) out += separator;
-    out += part;
-  }
-  return out;
-}
-
 // ---------------------------------------------------------------------------------------
 // Scenes
 
 Scene make_scene(const Sweep& sweep, const std::vector<io::Override>& overrides) {
-  if (sweep.scene_file.empty()) {
-    return io::parse_scene(sweep.scene_text, overrides, "the sweep's inline scene");
-  }
-  return io::load_scene(sweep.scene_file, overrides);
+  return sweep.scene.load(overrides);
 }
 
 io::Override axis_override(const Axis& axis, double value) {
-  io::Override o;
-  o.pointer = axis.pointer;
-  o.value_text = value_text(value);
-  o.source = axis.path + "=" + o.value_text;  // the messages' "from --set ..." words
-  return o;
+  return number_override(axis.path, axis.pointer, value);
 }
 
 std::uint64_t& seed_of(Scene& scene) {
@@ -155,9 +139,10 @@ std::string kind_of_value(const json& value) {
 void check_axis_path(const Axis& axis, const json& base, const std::string& at) {
   const json::json_pointer pointer(axis.pointer);
   if (base.contains(pointer) && !base.at(pointer).is_number()) {
-    throw Error(at + "/path", axis.path + " is " + kind_of_value(base.at(pointer)) +
-                                  " in the base scene, not a number (accepted: a numeric scene " +
-                                  "field, e.g. granules.mass_kg, excitation.acceleration_m_s2)");
+    throw Error(
+        ErrorKind::refused, at + "/path",
+        axis.path + " is " + kind_of_value(base.at(pointer)) + " in the base scene, not a number",
+        "a numeric scene field, e.g. granules.mass_kg, excitation.acceleration_m_s2");
   }
 }
 
@@ -173,29 +158,44 @@ void check_axis_form(const json& axis, const std::string& at) {
     return present;
   };
   const std::string accepted =
-      " (accepted: \"values\": [...], or \"start\", \"stop\" and one of \"num\", \"step\")";
+      "\"values\": [...], or \"start\", \"stop\" and one of \"num\", \"step\"";
   if (axis.contains("values")) {
     const std::vector<std::string> range = given({"start", "stop", "num", "step", "scale"});
     if (!range.empty()) {
-      throw InvalidDescription(at, "gives values and " + join(range, ", ") +
-                          ", but an axis is either a list or a range" + accepted);
+      throw InvalidDescription(at,
+                               "gives values and " + join_words(range, ", ") +
+                                   ", but an axis is either a list or a range",
+                               accepted);
     }
     return;
   }
   const std::vector<std::string> range = given({"start", "stop", "num", "step"});
-  if (range.empty()) throw InvalidDescription(at, "gives neither values nor a range" + accepted);
+  if (range.empty()) throw InvalidDescription(at, "gives neither values nor a range", accepted);
   if (given({"start", "stop"}).size() != 2 || given({"num", "step"}).size() != 1) {
-    throw InvalidDescription(at, "gives " + join(range, ", ") + ", which is not a range" + accepted);
+    throw InvalidDescription(at, "gives " + join_words(range, ", ") + ", which is not a range",
+                             accepted);
   }
 }
 
 }  // namespace
 
-std::string value_text(double value) {
+json value_json(double value) {
   if (value == std::trunc(value) && std::abs(value) < 9.007199254740992e15) {
-    return std::to_string(static_cast<long long>(value));
+    return static_cast<long long>(value);
   }
-  return json(value).dump();
+  return value;
+}
+
+std::string value_text(double value) {
+  return value_json(value).dump();
+}
+
+io::Override number_override(const std::string& path, const std::string& pointer, double value) {
+  io::Override o;
+  o.pointer = pointer;
+  o.value = value_json(value);
+  o.source = path + "=" + o.value.dump();  // the messages' "from --set ..." words
+  return o;
 }
 
 std::string dotted_path(const std::string& pointer) {
@@ -260,12 +260,12 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
           ? static_cast<int>(io::checked_integer(doc["max_jobs"], "/max_jobs", 1, kMaxJobsLimit))
           : std::min(kDefaultMaxJobs, most_jobs);
   if (sweep.max_jobs > most_jobs) {
-    throw TooManyJobs("/max_jobs", "asks for up to " + std::to_string(sweep.max_jobs) +
-                                       " jobs, more than one sweep may lay out here, " +
-                                       std::to_string(most_jobs) + " (accepted: max_jobs up to " +
-                                       std::to_string(most_jobs) +
-                                       "; the limit is serve's --max-jobs-per-request or "
-                                       "sweep's --max-jobs)");
+    throw TooManyJobs("/max_jobs",
+                      "asks for up to " + std::to_string(sweep.max_jobs) +
+                          " jobs, more than one sweep may lay out here, " +
+                          std::to_string(most_jobs),
+                      "max_jobs up to " + std::to_string(most_jobs) +
+                          "; the limit is serve's --max-jobs-per-request or sweep's --max-jobs");
   }
   sweep.repeats =
       doc.contains("repeats")
@@ -283,20 +283,28 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     std::filesystem::path file = doc["scene"].get<std::string>();
     if (file.is_relative()) file = (base_dir / file).lexically_normal();
     if (!std::filesystem::is_regular_file(file)) {
-      throw Error("/scene", file.string() +
-                                " is not a file (accepted: a scene file, relative to the sweep "
-                                "file's directory, or an inline scene object)");
+      throw Error(ErrorKind::refused, "/scene", file.string() + " is not a file",
+                  "a scene file, relative to the sweep file's directory, or an inline scene "
+                  "object");
     }
     sweep.scene_file = file;
+    try {
+      sweep.scene = io::SceneDocument::read(file);
+    } catch (const Error& e) {
+      throw Error(e.kind(), "/scene", file.string() + ": " + std::string(e.what()));
+    }
   } else {
-    sweep.scene_text = doc["scene"].dump();
+    sweep.scene = io::SceneDocument::parse(doc["scene"].dump(), "the sweep's inline scene");
   }
+  nlohmann::ordered_json inline_doc = ordered;
+  inline_doc["scene"] = sweep.scene.document();
+  sweep.inline_json = inline_doc.dump();
   std::vector<std::string> set_keys;
   if (ordered.contains("set")) {
     for (const auto& [path, value] : ordered["set"].items()) {
       const std::string at = child("/set", path);
       try {
-        io::Override o = io::parse_override(path + "=" + value.dump());
+        io::Override o = io::make_override(path, json(value), path + "=" + value.dump());
         sweep.set.push_back(std::move(o));
         set_keys.push_back(at);
       } catch (const Error& e) {
@@ -332,9 +340,9 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     sizes.push_back(std::to_string(count));
     if (sweep.combine == Combine::zip) {
       if (i > 0 && static_cast<double>(count) != points) {
-        throw Error(at, "has " + std::to_string(count) + " values but /axes/0 has " +
-                            sizes.front() +
-                            " (accepted: with combine \"zip\", axes of equal length)");
+        throw Error(ErrorKind::refused, at,
+                    "has " + std::to_string(count) + " values but /axes/0 has " + sizes.front(),
+                    "with combine \"zip\", axes of equal length");
       }
       points = static_cast<double>(count);
     } else {
@@ -344,15 +352,16 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
   const double total = points * sweep.repeats;
   if (total > static_cast<double>(limit)) {
     const std::string shape =
-        (axes.empty() ? "1"
-                      : join(sizes, sweep.combine == Combine::zip ? " zipped with " : " x ")) +
+        (axes.empty()
+             ? "1"
+             : join_words(sizes, sweep.combine == Combine::zip ? " zipped with " : " x ")) +
         " points" +
         (sweep.repeats > 1 ? ", " + std::to_string(sweep.repeats) + " repeats each" : "");
-    throw TooManyJobs(axes.empty() ? "/repeats" : "/axes",
-                "expands to " +
-                    (total < 1e15 ? std::to_string(std::llround(total)) : number_text(total)) +
-                    " jobs (" + shape + "), more than " + limit_words +
-                    "; nothing was queued (accepted: fewer points, or a larger max_jobs)");
+    throw TooManyJobs(
+        axes.empty() ? "/repeats" : "/axes",
+        "expands to " + (total < 1e15 ? std::to_string(std::llround(total)) : number_text(total)) +
+            " jobs (" + shape + "), more than " + limit_words + "; nothing was queued",
+        "fewer points, or a larger max_jobs");
   }
   sweep.job_count = static_cast<std::size_t>(total);
 
@@ -408,10 +417,10 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       const json::json_pointer pointer(axis.pointer);
       if (!point_json.contains(pointer) || !point_json.at(pointer).is_number() ||
           point_json.at(pointer).get<double>() != axis.values.front()) {
-        throw Error("/axes/" + std::to_string(i) + "/path",
-                    axis.path + " is overridden by a later axis (accepted: each field on one " +
-                        "axis, and not two alternatives such as granules.mass_kg and " +
-                        "granules.fill_ratio)");
+        throw Error(ErrorKind::refused, "/axes/" + std::to_string(i) + "/path",
+                    axis.path + " is overridden by a later axis",
+                    "each field on one axis, and not two alternatives such as granules.mass_kg "
+                    "and granules.fill_ratio");
       }
     }
   }
@@ -464,15 +473,16 @@ std::vector<Job> expand(const Sweep& sweep) {
       point = make_scene(sweep, overrides);
     } catch (const Error& e) {
       // Each value passed alone (parse_sweep); together they can still clash.
-      throw Error("/axes", "the point " + join(words, ", ") + " (job " +
+      throw Error("/axes", "the point " + join_words(words, ", ") + " (job " +
                                std::to_string(jobs.size()) + ") is not a valid scene: " + e.what());
     }
     const std::uint64_t base_seed = seed_of(point);
     if (base_seed > io::kMaxSeed - static_cast<std::uint64_t>(sweep.repeats - 1)) {
-      throw Error("/repeats", std::to_string(sweep.repeats) + " repeats from numerics.seed " +
-                                  std::to_string(base_seed) + " pass the largest seed, " +
-                                  std::to_string(io::kMaxSeed) +
-                                  " (accepted: a smaller seed or fewer repeats)");
+      throw Error(ErrorKind::refused, "/repeats",
+                  std::to_string(sweep.repeats) + " repeats from numerics.seed " +
+                      std::to_string(base_seed) + " pass the largest seed, " +
+                      std::to_string(io::kMaxSeed),
+                  "a smaller seed or fewer repeats");
     }
     for (int r = 0; r < sweep.repeats; ++r) {
       Job job{point, {}};

@@ -32,16 +32,16 @@ inline constexpr int kMaxJobsLimit = 1000000;
 // catch the type or read the kind.
 class InvalidDescription : public Error {
  public:
-  InvalidDescription(std::string pointer, const std::string& message)
-      : Error(ErrorKind::invalid_document, std::move(pointer), message) {}
+  InvalidDescription(std::string pointer, const std::string& message, std::string accepted = "")
+      : Error(ErrorKind::invalid_document, std::move(pointer), message, std::move(accepted)) {}
   explicit InvalidDescription(std::vector<ErrorField> fields)
       : Error(ErrorKind::invalid_document, std::move(fields)) {}
 };
 // More jobs than the limit (max_jobs, or kDefaultMaxJobs).
 class TooManyJobs : public Error {
  public:
-  TooManyJobs(std::string pointer, const std::string& message)
-      : Error(ErrorKind::too_many_jobs, std::move(pointer), message) {}
+  TooManyJobs(std::string pointer, const std::string& message, std::string accepted = "")
+      : Error(ErrorKind::too_many_jobs, std::move(pointer), message, std::move(accepted)) {}
 };
 
 enum class Combine { grid, zip };
@@ -55,10 +55,10 @@ struct Axis {
 // A checked description, ready to expand.
 struct Sweep {
   std::string name;
-  // The base scene: a file's path (relative packing files resolve against its directory)
-  // or, when scene_file is empty, inline scene JSON text.
-  std::filesystem::path scene_file;
-  std::string scene_text;
+  // The base scene, read and parsed once (every job is loaded from it): a file's
+  // (relative packing files resolve against its directory) or the inline scene.
+  io::SceneDocument scene;
+  std::filesystem::path scene_file;  // the file it was read from; "" for an inline scene
   std::vector<io::Override> set;  // the description's "set", applied to every job first
   std::vector<Axis> axes;
   Combine combine = Combine::grid;
@@ -68,6 +68,9 @@ struct Sweep {
   // What the store compares to resume: name, the base scene after `set` in canonical
   // form, axes laid out, combine and repeats. Editing the scene file changes it.
   std::string description_json;
+  // The description as written, with a scene file's document put inline: what a server,
+  // which reads no file a client names, takes (granudamp sweep --server).
+  std::string inline_json;
 };
 
 // Reads and checks a sweep file; a relative "scene" path is relative to its directory.
@@ -107,9 +110,13 @@ std::string settle_key(const Scene& scene);
 std::string dotted_path(const std::string& pointer);
 
 // Shared with the optimisation descriptions (optimisation.cpp):
-// The text a value is handed to the scene loader as: an integral value as an integer (so
-// that integer fields such as granules.count accept it), any other as the shortest text
-// that reads back to the same double.
+// The JSON a number is handed to the scene loader as: an integral value as an integer (so
+// that integer fields such as granules.count accept it), any other as the double.
+nlohmann::json value_json(double value);
+// value_json as text, for messages: the shortest text that reads back to the same double.
 std::string value_text(double value);
+// The override that sets the field `path` (dotted or a pointer, already resolved to
+// `pointer`) to the number `value`: an axis's point, a design variable's value.
+io::Override number_override(const std::string& path, const std::string& pointer, double value);
 
 }  // namespace granudamp::sweeper

@@ -549,7 +549,7 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
     Store store(db_);
     const auto record = store.optimisation(1);
     ASSERT_TRUE(record);
-    EXPECT_EQ(record->status, "queued") << "stopped, not cancelled";
+    EXPECT_EQ(record->status, granudamp::results::JobStatus::queued) << "stopped, not cancelled";
     stored = store.iterations(1).size();
     EXPECT_GE(stored, 2u);
     EXPECT_LT(stored, 4u);
@@ -601,7 +601,8 @@ TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
   std::size_t stored = 0;
   {
     Store store(db_);
-    EXPECT_EQ(store.optimisation(1)->status, "running") << "nobody could say otherwise";
+    EXPECT_EQ(store.optimisation(1)->status, granudamp::results::JobStatus::running)
+        << "nobody could say otherwise";
     stored = store.iterations(1).size();
   }
   const Finished resumed = granudamp({"optimise", file.string(), "--db", db_, "--format", "json"});
@@ -694,7 +695,7 @@ TEST_F(OptimiseTest, CancellingInTheStoreStopsARunningOptimisationWithinASecond)
   // Watched every 0.25 s and the engine's flag every few hundred steps: within a second.
   EXPECT_LT(Clock::now() - cancelled_at, 1s);
   EXPECT_EQ(end.get(), sweeper::OptimisationEnd::cancelled);
-  EXPECT_EQ(store.optimisation(id)->status, "cancelled");
+  EXPECT_EQ(store.optimisation(id)->status, granudamp::results::JobStatus::cancelled);
   EXPECT_TRUE(store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty())
       << "no job is left running";
   // Cancelled stays cancelled: running it again does nothing.

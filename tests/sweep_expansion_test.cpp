@@ -2,6 +2,7 @@
 // the order, the values ranges lay out, repeats, the limit, refusals with their pointer,
 // and job identities.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -284,6 +285,45 @@ TEST(SweepExpansion, SceneMayBeInline) {
   EXPECT_EQ(column(jobs, "excitation.frequency_Hz"), (std::vector<double>{100, 200}));
 }
 
+// Parse once: the scene file is read when the description is, and its jobs are made from
+// that one document. With the file gone after parsing, the jobs are still made, and are
+// the jobs of the same sweep over the file itself.
+TEST(SweepExpansion, ReadsTheSceneFileOnceAndExpandsWithoutIt) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("granudamp_parse_once_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  fs::copy_file(kScenes / "quick.json", dir / "quick.json", fs::copy_options::overwrite_existing);
+  const json axes = {{{"path", "granules.mass_kg"}, {"values", {0.5, 1.0}}},
+                     {{"path", "excitation.frequency_Hz"}, {"values", {200, 230}}}};
+  const std::vector<Job> reference = expand(parse(quick_sweep({{"axes", axes}})));
+  const Sweep sweep =
+      parse_sweep(json({{"name", "test"}, {"scene", "quick.json"}, {"axes", axes}}).dump(), dir);
+  fs::remove_all(dir);
+  ASSERT_FALSE(fs::exists(dir / "quick.json"));
+  const std::vector<Job> jobs = expand(sweep);
+  ASSERT_EQ(jobs.size(), reference.size());
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    EXPECT_EQ(jobs[j].record.identity, reference[j].record.identity) << "job " << j;
+  }
+  EXPECT_NO_THROW(check_runnable(sweep, jobs));
+}
+
+// What `granudamp sweep --server` posts: the description with its scene file inline. Read
+// back by a server (no file, another directory) it is the same description and jobs.
+TEST(SweepExpansion, InlineFormIsTheSameSweep) {
+  const Sweep from_file =
+      parse(quick_sweep({{"set", {{"granules.friction_wall", 0.25}}},
+                         {"axes", {{{"path", "granules.mass_kg"}, {"values", {0.5, 1.0}}}}}}));
+  const json posted = json::parse(from_file.inline_json);
+  ASSERT_TRUE(posted["scene"].is_object()) << from_file.inline_json;
+  const Sweep on_server = parse_sweep(from_file.inline_json, fs::temp_directory_path(), "body");
+  EXPECT_EQ(on_server.description_json, from_file.description_json);
+  const std::vector<Job> a = expand(from_file), b = expand(on_server);
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(a[1].record.identity, b[1].record.identity);
+}
+
 TEST(SweepIdentity, IsTheHashOfTheCanonicalSceneAndTheEngineVersion) {
   const std::vector<Job> jobs = expand(parse(quick_sweep({})));
   ASSERT_EQ(jobs.size(), 1u) << "no axes: the base scene once";
@@ -314,7 +354,7 @@ TEST(SweepIdentity, ChangesWithAnySceneFieldAndNotWithKeyOrderOrDefaults) {
         "output.sample_interval_s=0.0002", "effects.rotation=false"}) {
     const io::Override o = io::parse_override(change);
     const std::string key = std::string(change).substr(0, std::string(change).find('='));
-    const json set = {{key, json::parse(o.value_text)}};
+    const json set = {{key, o.value}};
     EXPECT_NE(base, expand(parse(quick_sweep({{"set", set}}))).at(0).record.identity) << change;
   }
 }

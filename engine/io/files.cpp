@@ -28,8 +28,8 @@ std::string read_text(const std::filesystem::path& file, std::string_view what) 
   std::ostringstream text;
   if (in && std::filesystem::is_regular_file(file)) text << in.rdbuf();
   if (!in || in.bad() || !std::filesystem::is_regular_file(file)) {
-    throw Error("", "cannot read " + std::string(what) + " " + file.string() +
-                        " (accepted: a readable file)");
+    throw Error(ErrorKind::refused, "", "cannot read " + std::string(what) + " " + file.string(),
+                "a readable file");
   }
   return std::move(text).str();
 }

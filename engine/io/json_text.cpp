@@ -25,9 +25,9 @@ class ReadingPosition {
         begin_element();
         frames_.push_back({event == Event::array_start, {}, {}, 0});
         if (depth >= kMaxJsonDepth) {
-          throw Error(pointer(), "nests deeper than " + std::to_string(kMaxJsonDepth) +
-                                     " arrays and objects (accepted: at most " +
-                                     std::to_string(kMaxJsonDepth) + " levels)");
+          throw Error(ErrorKind::refused, pointer(),
+                      "nests deeper than " + std::to_string(kMaxJsonDepth) + " arrays and objects",
+                      "at most " + std::to_string(kMaxJsonDepth) + " levels");
         }
         break;
       case Event::object_end:
@@ -38,7 +38,8 @@ class ReadingPosition {
         Frame& frame = frames_.back();
         frame.token = parsed.template get<std::string>();
         if (!frame.keys.insert(frame.token).second) {
-          throw Error(pointer(), "repeats a key of its object (accepted: each key once)");
+          throw Error(ErrorKind::refused, pointer(), "repeats a key of its object",
+                      "each key once");
         }
         break;
       }
@@ -111,20 +112,22 @@ BasicJson read(std::string_view text, std::string_view origin) {
         detail = detail.substr(colon + 2);
       }
     }
-    throw Error("", "malformed JSON in " + std::string(origin) + " " +
-                        position_words(text, e.byte) + ": " + detail +
-                        " (accepted: a JSON document, RFC 8259)");
+    throw Error(ErrorKind::refused, "",
+                "malformed JSON in " + std::string(origin) + " " + position_words(text, e.byte) +
+                    ": " + detail,
+                "a JSON document, RFC 8259");
   } catch (const nlohmann::json::out_of_range&) {
     // The parser's one range error: a number whose magnitude a double cannot hold.
-    throw Error(position.pointer_of_next(),
-                "is a number beyond the range of a double (accepted: a magnitude below 1.8e308)");
+    throw Error(ErrorKind::refused, position.pointer_of_next(),
+                "is a number beyond the range of a double", "a magnitude below 1.8e308");
   }
 }
 
-std::string range_words(const nlohmann::json& value, const std::string& lowest,
-                        const std::string& highest) {
-  return "is " + value.dump() + ", which is not an integer from " + lowest + " to " + highest +
-         " (accepted: an integer from " + lowest + " to " + highest + ")";
+[[noreturn]] void refuse_range(const nlohmann::json& value, const std::string& pointer,
+                               const std::string& lowest, const std::string& highest) {
+  throw Error(ErrorKind::refused, pointer,
+              "is " + value.dump() + ", which is not an integer from " + lowest + " to " + highest,
+              "an integer from " + lowest + " to " + highest);
 }
 
 }  // namespace
@@ -140,7 +143,7 @@ nlohmann::ordered_json read_ordered_json(std::string_view text, std::string_view
 std::int64_t checked_integer(const nlohmann::json& value, const std::string& pointer,
                              std::int64_t lowest, std::int64_t highest) {
   const auto refuse = [&]() -> std::int64_t {
-    throw Error(pointer, range_words(value, std::to_string(lowest), std::to_string(highest)));
+    refuse_range(value, pointer, std::to_string(lowest), std::to_string(highest));
   };
   if (value.is_number_unsigned()) {
     const std::uint64_t u = value.get<std::uint64_t>();
@@ -166,7 +169,7 @@ std::int64_t checked_integer(const nlohmann::json& value, const std::string& poi
 std::uint64_t checked_unsigned(const nlohmann::json& value, const std::string& pointer,
                                std::uint64_t highest) {
   const auto refuse = [&]() -> std::uint64_t {
-    throw Error(pointer, range_words(value, "0", std::to_string(highest)));
+    refuse_range(value, pointer, "0", std::to_string(highest));
   };
   if (value.is_number_unsigned()) {
     const std::uint64_t u = value.get<std::uint64_t>();

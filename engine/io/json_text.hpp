@@ -24,7 +24,7 @@ nlohmann::json read_json(std::string_view text, std::string_view origin);
 nlohmann::ordered_json read_ordered_json(std::string_view text, std::string_view origin);
 
 // `value` (the number at `pointer`) as an integer from `lowest` to `highest`, or
-// Error(pointer, "... (accepted: an integer from lowest to highest)"): a fraction, an
+// an Error at `pointer` that accepts "an integer from lowest to highest": a fraction, an
 // infinity or a number out of range is refused, never rounded or wrapped.
 std::int64_t checked_integer(const nlohmann::json& value, const std::string& pointer,
                              std::int64_t lowest, std::int64_t highest);

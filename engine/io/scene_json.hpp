@@ -6,7 +6,9 @@
 // field and whose message says what would be accepted.
 #include <cstdint>
 #include <filesystem>
-#include <nlohmann/json_fwd.hpp>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -23,12 +25,36 @@ inline constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53) - 1;
 // JSON pointer (/materials/steel.1/friction). VALUE is JSON; a bare word that is not JSON
 // (auto, clip) is taken as a string.
 struct Override {
-  std::string pointer;     // "/granules/mass_kg"
-  std::string value_text;  // "1.45"
-  std::string source;      // as written, for messages: "granules.mass_kg=1.45"
+  std::string pointer;   // "/granules/mass_kg"
+  nlohmann::json value;  // 1.45, parsed once when the override is made
+  std::string source;    // as written, for messages: "granules.mass_kg=1.45"
 };
-// Throws Error("", ...) if `assignment` has no '=' or an empty path.
+// Throws Error("", ...) if `assignment` has no '=' or an empty path, and an Error at the
+// path if VALUE begins as JSON (an array, an object or a number) but is not.
 Override parse_override(std::string_view assignment);
+// PATH (dotted or a JSON pointer) set to a JSON value already parsed (a sweep's "set"
+// entry, an axis value); `source` is what messages call it (PATH=VALUE).
+Override make_override(std::string_view path, nlohmann::json value, std::string source);
+
+// A scene file or text read and parsed once, to be loaded with many sets of overrides
+// (every job of a sweep) without reading or parsing it again. Copies share the document.
+class SceneDocument {
+ public:
+  SceneDocument() = default;
+  // Reads `file`; a relative granules.packing_file is made relative to its directory.
+  static SceneDocument read(const std::filesystem::path& file);
+  // JSON text; `origin` names it in messages. A granules.packing_file is kept as written
+  // and not checked.
+  static SceneDocument parse(std::string_view json_text, std::string_view origin = "scene");
+  // The document with `overrides` applied in order, checked and read: the validated scene.
+  Scene load(const std::vector<Override>& overrides = {}) const;
+  // The document as read (no overrides, no defaults filled); null when default-made.
+  const nlohmann::json& document() const;
+
+ private:
+  std::shared_ptr<const nlohmann::json> document_;
+  std::optional<std::filesystem::path> base_dir_;
+};
 
 // Reads `file`, applies `overrides` in order and returns the validated scene. A relative
 // granules.packing_file is made relative to the file's directory.
