@@ -294,7 +294,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       throw Error(e.kind(), "/scene", file.string() + ": " + std::string(e.what()));
     }
   } else {
-    sweep.scene = io::SceneDocument::parse(doc["scene"].dump(), "the sweep's inline scene");
+    sweep.scene = io::SceneDocument::of(doc["scene"]);
   }
   nlohmann::ordered_json inline_doc = ordered;
   inline_doc["scene"] = sweep.scene.document();

@@ -515,8 +515,12 @@ SceneDocument SceneDocument::read(const std::filesystem::path& file) {
 }
 
 SceneDocument SceneDocument::parse(std::string_view json_text, std::string_view origin) {
+  return of(parse_json(json_text, origin));
+}
+
+SceneDocument SceneDocument::of(json document) {
   SceneDocument d;
-  d.document_ = std::make_shared<const json>(parse_json(json_text, origin));
+  d.document_ = std::make_shared<const json>(std::move(document));
   return d;
 }
 

@@ -46,6 +46,8 @@ class SceneDocument {
   // JSON text; `origin` names it in messages. A granules.packing_file is kept as written
   // and not checked.
   static SceneDocument parse(std::string_view json_text, std::string_view origin = "scene");
+  // A document already parsed (a description's inline scene); relative files kept as written.
+  static SceneDocument of(nlohmann::json document);
   // The document with `overrides` applied in order, checked and read: the validated scene.
   Scene load(const std::vector<Override>& overrides = {}) const;
   // The document as read (no overrides, no defaults filled); null when default-made.
