@@ -4,6 +4,8 @@
 
 #include <stdexcept>
 
+#include "engine/error.hpp"
+
 namespace granudamp::cli {
 
 struct ApiClient::Impl {
@@ -29,8 +31,8 @@ struct ApiClient::Impl {
 ApiClient::ApiClient(const std::string& url, const std::string& token)
     : impl_(std::make_unique<Impl>(url, token)) {
   if (!impl_->client.is_valid()) {
-    throw std::invalid_argument("--server " + url + " is not a server address (accepted: "
-                                "http://HOST:PORT)");
+    throw granudamp::Error(ErrorKind::refused, "", "--server " + url + " is not a server address",
+                           "http://HOST:PORT");
   }
 }
 

@@ -4,8 +4,9 @@
 // an action throws into the process exit code.
 #include <CLI/CLI.hpp>
 #include <functional>
-#include <stdexcept>
 #include <string>
+
+#include "engine/error.hpp"
 
 namespace granudamp::cli {
 
@@ -18,10 +19,14 @@ inline constexpr int kExitBadInput = 2;  // the scene, an override or an argumen
 inline constexpr int kExitStore = 3;
 
 // Thrown by an action for input that is wrong even where the underlying error carries
-// no scene pointer (malformed JSON, an unreadable file, an output directory).
-class BadInput : public std::runtime_error {
+// no scene pointer (malformed JSON, an unreadable file, an output directory, an option):
+// an Error like any other, its message and what is accepted kept apart, rendered once.
+class BadInput : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit BadInput(const std::string& message, std::string accepted = "")
+      : Error(ErrorKind::refused, "", message, std::move(accepted)) {}
+  // An Error from below, refused as the command's input: its fields as they are.
+  explicit BadInput(const Error& e) : Error(e) {}
 };
 
 // What a parsed subcommand will do; returns the exit code.

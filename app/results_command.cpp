@@ -47,9 +47,8 @@ void require_existing_database(const std::string& db) {
   // Opening a Store creates the file; asking for results of a file that is not there is
   // a mistake to report, not an empty database to make.
   if (!std::filesystem::is_regular_file(db)) {
-    throw BadInput("--db " + db +
-                   ": no such database (accepted: a file `granudamp sweep` wrote; "
-                   "GRANUDAMP_DB or --db names it)");
+    throw BadInput("--db " + db + ": no such database",
+                   "a file `granudamp sweep` wrote; GRANUDAMP_DB or --db names it");
   }
 }
 

@@ -68,8 +68,8 @@ std::unique_ptr<sweeper::Scheduler> make_scheduler(SchedulerOptions options) {
   }
   try {
     return std::make_unique<sweeper::SlurmScheduler>(options.slurm);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(e.what());
+  } catch (const Error& e) {
+    throw BadInput(e);
   }
 }
 

@@ -28,15 +28,15 @@ std::string read_token_file(const std::string& file) {
   std::ifstream in(file);
   std::string token;
   if (!in) {
-    throw BadInput("--token-file " + file + ": cannot be read (accepted: a file whose first " +
-                   "line is the token)");
+    throw BadInput("--token-file " + file + ": cannot be read",
+                   "a file whose first line is the token");
   }
   std::getline(in, token);
   const std::size_t first = token.find_first_not_of(" \t\r");
   const std::size_t last = token.find_last_not_of(" \t\r");
   token = first == std::string::npos ? "" : token.substr(first, last - first + 1);
   if (token.empty()) {
-    throw BadInput("--token-file " + file + ": the first line is empty (accepted: the token)");
+    throw BadInput("--token-file " + file + ": the first line is empty", "the token");
   }
   return token;
 }
@@ -52,8 +52,8 @@ int serve(server::ServeSettings settings, const std::string& token_file,
   std::unique_ptr<server::ApiServer> api;
   try {
     api = std::make_unique<server::ApiServer>(settings);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(e.what());
+  } catch (const Error& e) {
+    throw BadInput(e);
   }
   const CancelOnSignal signals;
   std::printf("granudamp: serving %s://%s:%d (database %s, %d workers)\n",

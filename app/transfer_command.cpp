@@ -39,7 +39,7 @@ int run_export(const TransferArguments& args) {
 
 int run_import(const TransferArguments& args) {
   if (!std::filesystem::is_regular_file(args.file)) {
-    throw BadInput(args.file + ": no such file (accepted: a file `granudamp export` wrote)");
+    throw BadInput(args.file + ": no such file", "a file `granudamp export` wrote");
   }
   try {
     // Checked in full before the store is opened: a refused file leaves no new database.
@@ -51,7 +51,9 @@ int run_import(const TransferArguments& args) {
               << summary.already_there << " already in the store, " << summary.left_queued
               << " left queued\n";
   } catch (const sweeper::ImportRefused& e) {
-    throw BadInput(std::string("import refused: ") + e.what());
+    std::vector<ErrorField> fields = e.fields();
+    fields.front().message = "import refused: " + fields.front().message;
+    throw BadInput(Error(e.kind(), std::move(fields)));
   }
   return std::cout.flush() ? kExitOk : kExitFailed;
 }

@@ -612,7 +612,14 @@ struct Finding {
   // How many instance tokens below the root the problem was found. A missing
   // member counts at its parent's depth: the parent is what lacks it.
   std::size_t depth;
+  std::string accepted = "";  // Violation::accepted
 };
+
+// A finding's message with what it accepts, for a summary that quotes it in its own text.
+std::string with_accepted(const Finding& finding) {
+  return finding.accepted.empty() ? finding.message
+                                  : finding.message + " (accepted: " + finding.accepted + ")";
+}
 using Findings = std::vector<Finding>;
 
 class Evaluator {
@@ -839,7 +846,7 @@ class Evaluator {
     check(contains, instance[0], child_pointer(at, 0), depth + 1, first);
     out.push_back({at,
                    "no item is accepted by " + quote(contains, 80) +
-                       " (item 0: " + first.front().message + ")",
+                       " (item 0: " + with_accepted(first.front()) + ")",
                    depth});
   }
 
@@ -868,10 +875,11 @@ class Evaluator {
       }
       if (declared || additional == schema.end()) continue;
       if (additional->is_boolean() && !additional->get<bool>()) {
+        const std::string accepted = accepted_fields(properties, patterns, schema.end());
         out.push_back({member_at,
-                       "unknown field " + quote(json(name)) + " (" +
-                           accepted_fields(properties, patterns, schema.end()) + ")",
-                       depth + 1});
+                       "unknown field " + quote(json(name)) +
+                           (accepted.empty() ? " (this object accepts no fields)" : ""),
+                       depth + 1, accepted});
       } else {
         check(*additional, member.value(), member_at, depth + 1, out);
       }
@@ -892,7 +900,7 @@ class Evaluator {
         for (Finding& finding : findings) {
           out.push_back({member_at,
                          "field name " + quote(json(member.key())) + ": " + finding.message,
-                         depth + 1});
+                         depth + 1, finding.accepted});
         }
       }
     }
@@ -918,7 +926,7 @@ class Evaluator {
     }
   }
 
-  // What additionalProperties: false leaves accepted, e.g. "accepted: a, b, c".
+  // What additionalProperties: false leaves accepted, e.g. "a, b, c"; "" for none.
   static std::string accepted_fields(json::const_iterator properties, json::const_iterator patterns,
                                      json::const_iterator none) {
     std::vector<std::string> accepted;
@@ -932,8 +940,7 @@ class Evaluator {
         accepted.push_back("names matching " + pattern.key());
       }
     }
-    if (accepted.empty()) return "this object accepts no fields";
-    std::string listed = "accepted: ";
+    std::string listed;
     for (std::size_t i = 0; i < accepted.size(); ++i) listed += (i > 0 ? ", " : "") + accepted[i];
     return listed;
   }
@@ -1062,7 +1069,7 @@ class Evaluator {
         const Finding& finding = failures[i][k];
         if (k > 0) summary += ", and ";
         if (finding.depth > depth) summary += "at " + finding.pointer + ": ";
-        summary += finding.message;
+        summary += with_accepted(finding);
       }
     }
     out.push_back({at, summary, depth});
@@ -1130,7 +1137,8 @@ std::vector<Violation> Validator::validate(const nlohmann::json& instance) const
   std::set<std::pair<std::string, std::string>> reported;
   for (Finding& finding : findings) {
     if (reported.emplace(finding.pointer, finding.message).second) {
-      violations.push_back({std::move(finding.pointer), std::move(finding.message)});
+      violations.push_back(
+          {std::move(finding.pointer), std::move(finding.message), std::move(finding.accepted)});
     }
   }
   return violations;

@@ -10,7 +10,9 @@ namespace granudamp::jsonschema {
 
 struct Violation {
   std::string pointer;  // JSON pointer into the instance, "" for the root
-  std::string message;  // what is wrong and what would be accepted
+  std::string message;  // what is wrong
+  std::string accepted;  // what would be accepted there, where the schema lists it
+                         // (the fields of a closed object); "" otherwise
 };
 
 class Validator {

@@ -375,20 +375,21 @@ struct ApiServer::Impl {
 ApiServer::ApiServer(ServeSettings settings) : impl_(std::make_unique<Impl>(std::move(settings))) {
   const ServeSettings& s = impl_->settings;
   if (!is_loopback(s.host) && s.token.empty()) {
-    throw std::invalid_argument(
-        "--host " + s.host +
-        " is not a loopback address, so the server needs a token (accepted: --token TOKEN or "
-        "GRANUDAMP_TOKEN, or --host 127.0.0.1)");
+    throw Error(ErrorKind::refused, "",
+                "--host " + s.host + " is not a loopback address, so the server needs a token",
+                "--token TOKEN or GRANUDAMP_TOKEN, or --host 127.0.0.1");
   }
   if (!is_loopback(s.host) && s.token.size() < kMinTokenLength) {
-    throw std::invalid_argument("--host " + s.host + " is not a loopback address, so the token " +
-                                "must have at least " + std::to_string(kMinTokenLength) +
-                                " characters (it has " + std::to_string(s.token.size()) +
-                                "; accepted: e.g. the output of openssl rand -hex 16)");
+    throw Error(ErrorKind::refused, "",
+                "--host " + s.host +
+                    " is not a loopback address, so the token must have at least " +
+                    std::to_string(kMinTokenLength) + " characters (it has " +
+                    std::to_string(s.token.size()) + ")",
+                "e.g. the output of openssl rand -hex 16");
   }
   if (s.tls_certificate_file.empty() != s.tls_key_file.empty()) {
-    throw std::invalid_argument(
-        "TLS needs both --tls-cert and --tls-key (accepted: both PEM files, or neither)");
+    throw Error(ErrorKind::refused, "", "TLS needs both --tls-cert and --tls-key",
+                "both PEM files, or neither");
   }
   if (!s.tls_certificate_file.empty()) {
     impl_->http.enable_tls(s.tls_certificate_file, s.tls_key_file);

@@ -53,7 +53,7 @@ bool is_loopback(const std::string& host);
 
 class ApiServer {
  public:
-  // Opens (and migrates) the store and binds the socket. Throws std::invalid_argument for
+  // Opens (and migrates) the store and binds the socket. Throws Error (refused) for
   // settings that are refused (a non-loopback host without a token or with a short one,
   // a TLS certificate or key that cannot be used, one of the two without the other) and
   // std::runtime_error if the address cannot be bound.

@@ -20,6 +20,8 @@
 #include <thread>
 #include <vector>
 
+#include "engine/error.hpp"
+
 namespace granudamp::server {
 namespace {
 
@@ -397,17 +399,22 @@ void GuardedServer::enable_tls(const std::string& certificate_file, const std::s
   SSL_CTX_set_mode(context.get(),
                    SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
   if (SSL_CTX_use_certificate_chain_file(context.get(), certificate_file.c_str()) != 1) {
-    throw std::invalid_argument("--tls-cert " + certificate_file +
-                                ": cannot be read as a PEM certificate chain (" + openssl_error() +
-                                ")");
+    throw Error(ErrorKind::refused, "",
+                "--tls-cert " + certificate_file + ": cannot be read as a PEM certificate chain (" +
+                    openssl_error() + ")",
+                "a PEM certificate chain file");
   }
   if (SSL_CTX_use_PrivateKey_file(context.get(), key_file.c_str(), SSL_FILETYPE_PEM) != 1) {
-    throw std::invalid_argument("--tls-key " + key_file +
-                                ": cannot be read as a PEM private key (" + openssl_error() + ")");
+    throw Error(
+        ErrorKind::refused, "",
+        "--tls-key " + key_file + ": cannot be read as a PEM private key (" + openssl_error() + ")",
+        "a PEM private key file");
   }
   if (SSL_CTX_check_private_key(context.get()) != 1) {
-    throw std::invalid_argument("--tls-key " + key_file + " is not the key of --tls-cert " +
-                                certificate_file + " (" + openssl_error() + ")");
+    throw Error(ErrorKind::refused, "",
+                "--tls-key " + key_file + " is not the key of --tls-cert " + certificate_file +
+                    " (" + openssl_error() + ")",
+                "the private key the certificate was made for");
   }
   tls_ = std::move(context);
 }

@@ -41,7 +41,7 @@ class GuardedServer : public httplib::Server {
   explicit GuardedServer(const ConnectionLimits& limits);
   // From now on, connections speak TLS (1.2 or later) with this certificate chain and
   // private key (PEM files); the limits above hold for the handshake too (its time counts
-  // against request_timeout_s). Throws std::invalid_argument naming the file and what is
+  // against request_timeout_s). Throws Error (refused) naming the file and what is
   // wrong with it (unreadable, not PEM, a key that does not match the certificate).
   void enable_tls(const std::string& certificate_file, const std::string& key_file);
   // What stopped the current request's reading (call on the thread serving it).

@@ -160,8 +160,9 @@ void validate_against(const std::string& name, const json& doc, const std::strin
   std::vector<FieldError> errors;
   std::string detail;
   for (const jsonschema::Violation& v : violations) {
-    errors.push_back({at + v.pointer, "", v.message});
-    detail += (detail.empty() ? "" : "; ") + (at + v.pointer) + ": " + v.message;
+    errors.push_back({at + v.pointer, "", v.message, v.accepted});
+    detail += (detail.empty() ? "" : "; ") + (at + v.pointer) + ": " + v.message +
+              (v.accepted.empty() ? "" : " (accepted: " + v.accepted + ")");
   }
   throw Problem(400, "invalid-document", "Invalid " + what,
                 "the " + what + " does not follow schemas/" + name + ".schema.json: " + detail,

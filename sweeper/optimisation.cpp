@@ -36,10 +36,6 @@ void flatten_names(const json& value, const std::string& name, std::set<std::str
   }
 }
 
-std::string pointer_of(const std::string& dotted) {
-  return io::parse_override(dotted + "=0").pointer;
-}
-
 std::string kind_of_value(const json& value) {
   if (value.is_object()) return "an object";
   if (value.is_array()) return "an array";
@@ -128,7 +124,7 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     if (v.contains("start")) variable.start = v["start"].get<double>();
     variable.scale = v.value("scale", "linear") == "log" ? Scale::log : Scale::linear;
     try {
-      variable.pointer = pointer_of(variable.path);
+      variable.pointer = io::pointer_of_path(variable.path);
     } catch (const Error& e) {
       throw Error(at_variable(i, "path"), e.what());
     }
@@ -269,7 +265,7 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     }
     std::string pointer;
     try {
-      pointer = pointer_of(path);
+      pointer = io::pointer_of_path(path);
     } catch (const Error&) {
     }
     const auto variable =

@@ -676,31 +676,37 @@ bool matches(const std::string& text, const char* pattern) {
 }  // namespace
 
 void check_slurm_settings(const SlurmSettings& s) {
-  if (s.spool_dir.empty()) throw std::invalid_argument("--spool: give a directory the nodes share");
+  const auto refuse = [](const std::string& option, const std::string& accepted) {
+    throw Error(ErrorKind::refused, "", option, accepted);
+  };
+  if (s.spool_dir.empty()) refuse("--spool is not given", "a directory the nodes share");
   if (s.worker_command.empty() || access(s.worker_command.c_str(), X_OK) != 0) {
-    throw std::invalid_argument("--slurm-worker \"" + s.worker_command +
-                                "\" is not an executable file (the granudamp the nodes run)");
+    refuse("--slurm-worker \"" + s.worker_command + "\" is not an executable file",
+           "the granudamp the nodes run");
   }
   if (!s.time_limit.empty() &&
       !matches(s.time_limit,
                "UNLIMITED|INFINITE|[0-9]+(:[0-9]{1,2}){0,2}|[0-9]+-[0-9]{1,2}(:[0-9]{1,2}){0,2}")) {
-    throw std::invalid_argument("--time-limit \"" + s.time_limit +
-                                "\": accepted: MINUTES, MM:SS, HH:MM:SS, DAYS-HH, DAYS-HH:MM or "
-                                "DAYS-HH:MM:SS (sbatch --time)");
+    refuse("--time-limit \"" + s.time_limit + "\" is not a time limit",
+           "MINUTES, MM:SS, HH:MM:SS, DAYS-HH, DAYS-HH:MM or DAYS-HH:MM:SS (sbatch --time)");
   }
   if (!s.memory.empty() && !matches(s.memory, "[0-9]+[KMGT]?")) {
-    throw std::invalid_argument("--mem \"" + s.memory +
-                                "\": accepted: a number of megabytes, or one with a unit K, M, G "
-                                "or T (sbatch --mem), e.g. 2G");
+    refuse("--mem \"" + s.memory + "\" is not an amount of memory",
+           "a number of megabytes, or one with a unit K, M, G or T (sbatch --mem), e.g. 2G");
   }
-  if (s.cpus_per_task < 0) throw std::invalid_argument("--cpus-per-task: accepted: 1 or more");
-  if (s.max_attempts < 1) throw std::invalid_argument("--max-attempts: accepted: 1 or more");
-  if (s.max_running_tasks < 0) throw std::invalid_argument("--workers: accepted: 1 or more");
+  const auto is = [](const char* option, auto value) {
+    std::ostringstream text;
+    text << option << " is " << value;
+    return text.str();
+  };
+  if (s.cpus_per_task < 0) refuse(is("--cpus-per-task", s.cpus_per_task), "1 or more");
+  if (s.max_attempts < 1) refuse(is("--max-attempts", s.max_attempts), "1 or more");
+  if (s.max_running_tasks < 0) refuse(is("--workers", s.max_running_tasks), "1 or more");
   if (!(s.poll_interval_s > 0 && s.poll_interval_s <= 3600)) {
-    throw std::invalid_argument("--poll-s: accepted: more than 0 and at most 3600 seconds");
+    refuse(is("--poll-s", s.poll_interval_s), "more than 0 and at most 3600 seconds");
   }
   if (!(s.result_grace_s >= 0 && s.result_grace_s <= 3600)) {
-    throw std::invalid_argument("--result-grace-s: accepted: 0 to 3600 seconds");
+    refuse(is("--result-grace-s", s.result_grace_s), "0 to 3600 seconds");
   }
 }
 

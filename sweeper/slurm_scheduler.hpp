@@ -41,8 +41,8 @@ struct SlurmSettings {
   double result_grace_s = 10;
 };
 
-// Throws std::invalid_argument naming the setting (as its command-line option) and what
-// it accepts when a setting is wrong.
+// Throws Error (refused, no pointer) naming the setting (as its command-line option), with
+// what it accepts as the field's accepted, when a setting is wrong.
 void check_slurm_settings(const SlurmSettings& settings);
 
 // What a run measured, for docs/cluster.md and the end-of-sweep line.

@@ -45,13 +45,7 @@ double tidy(double value) {
   return std::strtod(text, nullptr);
 }
 
-std::string pointer_of(const std::string& dotted_or_pointer) {
-  return io::parse_override(dotted_or_pointer + "=0").pointer;
-}
-
-std::string child(const std::string& pointer, const std::string& token) {
-  return jsonschema::child_pointer(pointer, token);
-}
+using jsonschema::child_pointer;
 
 using jsonschema::is_within;
 
@@ -236,7 +230,8 @@ void check_against_schema(const json& doc, const std::string& schema) {
   const std::vector<jsonschema::Violation> violations = io::schema_validator(schema).validate(doc);
   if (violations.empty()) return;
   std::vector<ErrorField> fields;
-  for (const jsonschema::Violation& v : violations) fields.push_back({v.pointer, v.message, ""});
+  for (const jsonschema::Violation& v : violations)
+    fields.push_back({v.pointer, v.message, v.accepted});
   throw InvalidDescription(std::move(fields));
 }
 
@@ -302,7 +297,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
   std::vector<std::string> set_keys;
   if (ordered.contains("set")) {
     for (const auto& [path, value] : ordered["set"].items()) {
-      const std::string at = child("/set", path);
+      const std::string at = child_pointer("/set", path);
       try {
         io::Override o = io::make_override(path, json(value), path + "=" + value.dump());
         sweep.set.push_back(std::move(o));
@@ -371,7 +366,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     Axis axis;
     axis.path = axes[i]["path"];
     try {
-      axis.pointer = pointer_of(axis.path);
+      axis.pointer = io::pointer_of_path(axis.path);
     } catch (const Error& e) {
       throw Error(at + "/path", e.what());
     }
@@ -497,7 +492,7 @@ std::vector<Job> expand(const Sweep& sweep) {
       // Every field of the field list (the results view's scene columns) the scene has.
       for (const results::fields::SceneField& field : results::fields::scene_fields()) {
         const std::string path(field.path);
-        const std::string pointer = pointer_of(path);
+        const std::string pointer = io::pointer_of_path(path);
         const bool listed =
             std::any_of(swept.begin(), swept.end(), [&](const auto& s) { return s.first == path; });
         if (listed && path != "numerics.seed") continue;
@@ -532,7 +527,7 @@ void check_runnable(const Sweep& sweep, const std::vector<Job>& jobs) {
       std::string at = "/scene" + e.pointer();
       for (std::size_t i = sweep.set.size(); i-- > 0;) {
         if (is_within(e.pointer(), sweep.set[i].pointer)) {
-          at = child("/set", dotted_path(sweep.set[i].pointer));
+          at = child_pointer("/set", dotted_path(sweep.set[i].pointer));
           break;
         }
       }

@@ -108,15 +108,16 @@ std::optional<std::vector<int>> version_numbers(const std::string& version) {
   return numbers;
 }
 
-[[noreturn]] void refuse(const std::string& file, std::size_t line, const std::string& why) {
-  throw ImportRefused(file + ":" + std::to_string(line) + ": " + why);
+[[noreturn]] void refuse(const std::string& file, std::size_t line, const std::string& why,
+                         std::string accepted = "") {
+  throw ImportRefused(file + ":" + std::to_string(line) + ": " + why, std::move(accepted));
 }
 
 void check_header(const std::string& file, const json& header) {
   if (!header.is_object() || header.value("format", std::string()) != kFormatName) {
-    refuse(file, 1,
-           "not a granudamp export (accepted: a file `granudamp export` wrote; its first line is "
-           "{\"format\": \"granudamp-export\", ...})");
+    refuse(file, 1, "not a granudamp export",
+           "a file `granudamp export` wrote; its first line is "
+           "{\"format\": \"granudamp-export\", ...}");
   }
   const int format_version = header.at("format_version").get<int>();
   if (format_version > kExportFormatVersion) {
@@ -207,7 +208,7 @@ ExportContents parse_file(const std::string& file, const std::string& text) {
       refuse(file, number, std::string("malformed: ") + e.what());
     }
   }
-  if (number == 0) refuse(file, 1, "empty (accepted: a file `granudamp export` wrote)");
+  if (number == 0) refuse(file, 1, "empty", "a file `granudamp export` wrote");
   // Identity is the job's scene and the engine version that ran it (docs/sweeps.md): a
   // result filed under another scene's identity would be reused for the wrong job.
   for (const auto& [id, sweep] : parsed.sweeps) {
@@ -232,9 +233,8 @@ bool engine_is_newer(const std::string& version) {
   const auto theirs = version_numbers(version);
   const auto ours = version_numbers(kEngineVersion);
   if (!theirs || !ours) {
-    throw ImportRefused(
-        "engine version \"" + version +
-        "\" is not one this build can compare (accepted: \"granudamp-engine X.Y.Z\")");
+    throw ImportRefused("engine version \"" + version + "\" is not one this build can compare",
+                        "\"granudamp-engine X.Y.Z\"");
   }
   return *theirs > *ours;
 }

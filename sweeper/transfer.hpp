@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/error.hpp"
 #include "results/store.hpp"
 
 namespace granudamp::sweeper {
@@ -20,9 +21,10 @@ inline constexpr int kExportFormatVersion = 1;
 // A file that cannot be imported: unreadable, malformed (line and field named), damaged
 // (an identity that is not its scene's), or written by a newer engine, schema or format.
 // Nothing has been written to the store when this is thrown.
-class ImportRefused : public std::runtime_error {
+class ImportRefused : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ImportRefused(const std::string& message, std::string accepted = "")
+      : Error(ErrorKind::refused, "", message, std::move(accepted)) {}
 };
 
 struct ExportSummary {

@@ -260,7 +260,15 @@ TEST(Messages, UnknownFieldListsTheDeclaredFields) {
                     R"({"a": 1, "foo": 2})");
   ASSERT_EQ(violations.size(), 1u) << describe(violations);
   EXPECT_EQ(violations[0].pointer, "/foo");
-  EXPECT_EQ(violations[0].message, R"(unknown field "foo" (accepted: a, b, c))");
+  EXPECT_EQ(violations[0].message, R"(unknown field "foo")");
+  EXPECT_EQ(violations[0].accepted, "a, b, c");
+}
+
+TEST(Messages, AClosedObjectWithNoFieldsSaysSoAndAcceptsNothing) {
+  const auto violations = violations_of(R"({"additionalProperties": false})", R"({"foo": 2})");
+  ASSERT_EQ(violations.size(), 1u) << describe(violations);
+  EXPECT_EQ(violations[0].message, R"(unknown field "foo" (this object accepts no fields))");
+  EXPECT_EQ(violations[0].accepted, "");
 }
 
 TEST(Messages, MissingRequiredFieldPointsAtTheMissingMember) {

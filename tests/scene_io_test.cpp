@@ -318,6 +318,21 @@ TEST(SceneErrors, WrongTypeIsRefused) {
   EXPECT_NE(std::string(integer.what()).find("integer"), std::string::npos) << integer.what();
 }
 
+// An unknown field in the file: the validator's list of the object's fields travels as
+// the error field's `accepted`, not as words inside its message.
+TEST(SceneErrors, UnknownFieldCarriesTheFieldsOfItsObjectAsData) {
+  const Error e = load_error(R"({
+    "kind": "damper",
+    "excitation": {"acceleration_m_s2": 1.0},
+    "granules": {"fill_ratio": 1.0, "restitution": 0.04, "mas_kg": 1}
+  })");
+  ASSERT_EQ(e.fields().size(), 1u) << e.what();
+  EXPECT_EQ(e.fields()[0].pointer, "/granules/mas_kg");
+  EXPECT_EQ(e.fields()[0].message, R"(unknown field "mas_kg")");
+  EXPECT_NE(e.fields()[0].accepted.find("mass_kg"), std::string::npos) << e.fields()[0].accepted;
+  EXPECT_EQ(e.fields()[0].message.find("accepted"), std::string::npos) << e.fields()[0].message;
+}
+
 TEST(SceneErrors, UnknownSetPathListsTheFieldsOfItsParent) {
   const Error e = load_error(kMinimalDamper, {"granules.mas_kg=1"});
   EXPECT_EQ(e.pointer(), "/granules/mas_kg");

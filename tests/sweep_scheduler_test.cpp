@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "description_fixtures.hpp"
 #include "engine/error.hpp"
 #include "engine/io/result_json.hpp"
 #include "engine/io/scene_json.hpp"
@@ -23,8 +24,8 @@
 #include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
 #include "sweeper/settled_beds.hpp"
+#include "sweeper/slurm_scheduler.hpp"
 #include "sweeper/sweep.hpp"
-#include "description_fixtures.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace granudamp::sweeper {
@@ -345,6 +346,23 @@ TEST(ResultTables, JsonGivesNumbersAsNumbersAndCsvQuotes) {
             "2,failed,,\"say \"\"x\"\"\"\r\n");
   EXPECT_EQ(select_columns(table, {"note", "missing", "job_id"}).columns,
             (std::vector<std::string>{"note", "job_id"}));
+}
+
+// A wrong cluster setting is refused as data: the option and its value in the message,
+// what it accepts in the field's `accepted` (the CLI renders both).
+TEST(SlurmSettings, AWrongSettingNamesItsOptionAndWhatItAccepts) {
+  SlurmSettings settings;
+  settings.worker_command = "/bin/sh";
+  settings.cpus_per_task = -1;
+  try {
+    check_slurm_settings(settings);
+    ADD_FAILURE() << "cpus_per_task -1 was accepted";
+  } catch (const Error& e) {
+    ASSERT_EQ(e.fields().size(), 1u);
+    EXPECT_EQ(e.fields()[0].message, "--cpus-per-task is -1");
+    EXPECT_EQ(e.fields()[0].accepted, "1 or more");
+    EXPECT_EQ(std::string(e.what()), "--cpus-per-task is -1 (accepted: 1 or more)");
+  }
 }
 
 }  // namespace

@@ -95,28 +95,6 @@ json parse_value(const std::string& text, const std::string& pointer, const std:
   }
 }
 
-// PATH of `--set PATH=VALUE`, dotted or a JSON pointer, as a JSON pointer.
-std::string pointer_of_path(const std::string& path, const std::string& source) {
-  if (!path.empty() && path.front() == '/') {
-    pointer_tokens(path);  // throws on a malformed pointer
-    return path;
-  }
-  std::string pointer;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t dot = path.find('.', start);
-    const std::string name =
-        path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (name.empty()) {
-      throw Error(ErrorKind::refused, "", "--set " + source + " has an empty name in its path",
-                  "dotted field names, e.g. granules.mass_kg");
-    }
-    pointer = child_pointer(pointer, name);
-    if (dot == std::string::npos) return pointer;
-    start = dot + 1;
-  }
-}
-
 }  // namespace
 
 void check_alternatives(const json& doc) {
@@ -193,6 +171,29 @@ std::string attribution(const std::vector<Override>& overrides, const std::strin
     if (is_within(pointer, it->pointer)) return "; from --set " + it->source;
   }
   return "";
+}
+
+std::string pointer_of_path(const std::string& path, const std::string& source) {
+  if (!path.empty() && path.front() == '/') {
+    pointer_tokens(path);  // throws on a malformed pointer
+    return path;
+  }
+  std::string pointer;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = path.find('.', start);
+    const std::string name =
+        path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (name.empty()) {
+      throw Error(ErrorKind::refused, "",
+                  (source.empty() ? "the path " + path : "--set " + source) +
+                      " has an empty name in its path",
+                  "dotted field names, e.g. granules.mass_kg");
+    }
+    pointer = child_pointer(pointer, name);
+    if (dot == std::string::npos) return pointer;
+    start = dot + 1;
+  }
 }
 
 Override parse_override(std::string_view assignment) {

@@ -32,9 +32,7 @@ namespace {
 using jsonschema::describe;
 using nlohmann::json;
 
-std::string child(const std::string& pointer, const std::string& name) {
-  return jsonschema::child_pointer(pointer, name);
-}
+using jsonschema::child_pointer;
 
 // ---------------------------------------------------------------------------------------
 // JSON text
@@ -219,7 +217,7 @@ class FieldReader {
 
   template <class T>
   void operator()(const char* name, T& out) const {
-    if (const json* value = find(name)) read(*value, child(pointer_, name), out);
+    if (const json* value = find(name)) read(*value, child_pointer(pointer_, name), out);
   }
   template <class E, std::size_t N>
   void operator()(const char* name, E& out, const Named<E> (&names)[N]) const {
@@ -261,13 +259,14 @@ class FieldReader {
   static void read(const json& value, const std::string& at, std::vector<T>& out) {
     out.clear();
     for (std::size_t i = 0; i < value.size(); ++i) {
-      read(value[i], child(at, std::to_string(i)), out.emplace_back());
+      read(value[i], child_pointer(at, i), out.emplace_back());
     }
   }
   template <class T>
   static void read(const json& value, const std::string& at, std::map<std::string, T>& out) {
     out.clear();
-    for (const auto& [name, element] : value.items()) read(element, child(at, name), out[name]);
+    for (const auto& [name, element] : value.items())
+      read(element, child_pointer(at, name), out[name]);
   }
   template <class T>
   static void read(const json& value, const std::string& at, T& out) {
@@ -434,27 +433,24 @@ std::string kind_of(const json& doc, const SceneSchema& schema) {
     return std::count(a.pointer.begin(), a.pointer.end(), '/') >
            std::count(b.pointer.begin(), b.pointer.end(), '/');
   });
-  // One line per location: its complaints, then once what it accepts.
-  std::vector<std::pair<std::string, std::string>> lines;
+  // One field per location: its complaints, then once what it accepts: what the validator
+  // listed there (the fields of a closed object), else what the scene schema says of it.
+  std::vector<ErrorField> fields;
   for (const jsonschema::Violation& v : violations) {
-    const auto same = std::find_if(lines.begin(), lines.end(),
-                                   [&](const auto& line) { return line.first == v.pointer; });
-    if (same == lines.end()) {
-      lines.emplace_back(v.pointer, v.message);
+    const auto same = std::find_if(fields.begin(), fields.end(),
+                                   [&](const ErrorField& f) { return f.pointer == v.pointer; });
+    if (same == fields.end()) {
+      fields.push_back({v.pointer, v.message, v.accepted});
     } else {
-      same->second += "; " + v.message;
+      same->message += "; " + v.message;
+      if (same->accepted.empty()) same->accepted = v.accepted;
     }
   }
-  std::vector<ErrorField> fields;
-  for (const auto& [pointer, complaints] : lines) {
-    // Where the validator already said what is accepted, only the --set is added.
-    const std::string named = attribution(overrides, pointer);
-    if (complaints.find("accepted: ") != std::string::npos) {
-      fields.push_back(
-          {pointer, complaints + (named.empty() ? "" : " (" + named.substr(2) + ")"), ""});
-    } else {
-      fields.push_back({pointer, complaints, schema.accepted_at(kind, pointer) + named});
-    }
+  for (ErrorField& field : fields) {
+    if (field.accepted.empty()) field.accepted = schema.accepted_at(kind, field.pointer);
+    const std::string named = attribution(overrides, field.pointer);  // "; from --set ..."
+    if (!named.empty())
+      field.accepted = field.accepted.empty() ? named.substr(2) : field.accepted + named;
   }
   throw Error(ErrorKind::refused, std::move(fields));
 }

@@ -35,6 +35,10 @@ Override parse_override(std::string_view assignment);
 // PATH (dotted or a JSON pointer) set to a JSON value already parsed (a sweep's "set"
 // entry, an axis value); `source` is what messages call it (PATH=VALUE).
 Override make_override(std::string_view path, nlohmann::json value, std::string source);
+// PATH, dotted (granules.mass_kg) or a JSON pointer, as a JSON pointer; Error("", ...) for
+// a malformed pointer or an empty name. `source` is what messages call the path's origin
+// (the --set PATH=VALUE it came from); "" names the path itself.
+std::string pointer_of_path(const std::string& path, const std::string& source = "");
 
 // A scene file or text read and parsed once, to be loaded with many sets of overrides
 // (every job of a sweep) without reading or parsing it again. Copies share the document.
