@@ -198,7 +198,7 @@ int run(const OptimiseArguments& args) {
                  "%d evaluations, %zu already stored\n",
                  optimisation.name.c_str(), static_cast<long long>(id), args.db.c_str(),
                  optimisation.algorithm.c_str(), static_cast<int>(optimisation.variables.size()),
-                 optimisation.max_evaluations, store.iterations(id).size());
+                 optimisation.max_evaluations, store.optimisations().iterations(id).size());
   }
 
   sweeper::RunSettings settings;

@@ -28,7 +28,7 @@ int run(const ResultsArguments& args) {
   // Read-only: printing results writes nothing, so it works on a store someone else
   // owns or on a read-only disk.
   results::Store store(args.db, results::Store::Access::read_only);
-  const sweeper::Table table = store.results_table(args.sweep_id);
+  const sweeper::Table table = store.results().results_table(args.sweep_id);
   if (args.format == "csv") {
     std::cout << sweeper::to_csv(table);
   } else if (args.format == "json") {

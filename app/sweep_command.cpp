@@ -140,10 +140,10 @@ int run(const SweepArguments& args) {
   std::int64_t sweep_id = 0;
   {
     results::Store store(db);
-    sweep_id = store.create_sweep(sweep.name, sweep.description_json, records);
-    const results::SweepCounts c = store.counts(sweep_id);
+    sweep_id = store.queue().create_sweep(sweep.name, sweep.description_json, records);
+    const results::SweepCounts c = store.queue().counts(sweep_id);
     int reused = 0;
-    for (const results::JobRecord& job : store.jobs(sweep_id)) reused += job.reused ? 1 : 0;
+    for (const results::JobRecord& job : store.queue().jobs(sweep_id)) reused += job.reused ? 1 : 0;
     std::fprintf(stderr,
                  "granudamp: sweep %s (id %lld in %s): %d jobs, %d already succeeded (%d "
                  "reused), %d failed, %d to run\n",
@@ -193,10 +193,10 @@ int run(const SweepArguments& args) {
 
   results::Store store(db);
   const sweeper::Table table =
-      sweeper::select_columns(store.results_table(sweep_id), summary_columns(sweep));
+      sweeper::select_columns(store.results().results_table(sweep_id), summary_columns(sweep));
   std::cout << sweeper::to_text(table);
   int failed = 0;
-  for (const results::JobRecord& job : store.jobs(sweep_id)) {
+  for (const results::JobRecord& job : store.queue().jobs(sweep_id)) {
     if (job.status != results::JobStatus::failed) continue;
     ++failed;
     std::cout << "job " << job.job_id << " failed: " << job.error << "\n";

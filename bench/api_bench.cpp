@@ -92,8 +92,8 @@ int main(int argc, char** argv) {
         batch.push_back(std::move(job));
       }
       const std::int64_t id =
-          store.create_sweep("bench-" + std::to_string(sweeps), "{}", batch);
-      store.cancel_sweep(id);
+          store.queue().create_sweep("bench-" + std::to_string(sweeps), "{}", batch);
+      store.queue().cancel_sweep(id);
     }
   }
   std::printf("filled %s with %d jobs in %d sweeps in %.1f s\n", db.c_str(), jobs, sweeps,

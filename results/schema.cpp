@@ -148,7 +148,8 @@ LEFT JOIN results AS r ON r.job_id = j.source_id;
 
 // Version 3: answers to POST requests that carried an Idempotency-Key (the HTTP API,
 // docs/api.md). A repeat of the request with the same key gets the stored answer; the
-// same key with another request is refused (request_hash differs).
+// same key with another request is refused (request_hash differs). The server reads and
+// writes it (server/idempotency_keys.cpp); the store only made it, in this step.
 constexpr std::string_view kIdempotencyKeys = R"sql(
 CREATE TABLE idempotency_keys (
   key            TEXT NOT NULL CHECK (key <> ''),

@@ -1,23 +1,23 @@
+// The store's file (results/store.hpp): opening and migrating it (internal::Connection), and
+// the Store that hands out its parts. The parts are in store_queue.cpp, store_queries.cpp,
+// store_slurm.cpp (the job queue), store_results.cpp, store_sweep_columns.cpp,
+// store_transfer.cpp (results), store_optimisations.cpp and store_settled_beds.cpp.
 #include "results/store.hpp"
 
 #include <sqlite3.h>
 #include <unistd.h>
 
-#include <algorithm>
-#include <charconv>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <string_view>
 #include <thread>
-#include <unordered_map>
 
-#include "results/digest.hpp"
 #include "results/fields.hpp"
 #include "results/schema.hpp"
-#include "results/series_codec.hpp"
 #include "results/store_internal.hpp"
 
 namespace granudamp::results {
@@ -41,7 +41,7 @@ const char* to_string(JobStatus status) {
   return kStatusNames[static_cast<int>(status)];
 }
 
-Store::Impl::Impl(const std::string& file, Store::Access access) : path(file) {
+Connection::Connection(const std::string& file, Store::Access access) : path(file) {
   const bool read_only = access == Store::Access::read_only;
   // A WAL store is read through its -shm file, which SQLite must create when it is
   // missing. Where it cannot (a read-only disk or directory) and none exists, no process
@@ -125,7 +125,7 @@ Store::Impl::Impl(const std::string& file, Store::Access access) : path(file) {
 // Switching a file to WAL takes an exclusive lock, and SQLite answers "database is locked"
 // at once rather than waiting on busy_timeout when another connection holds the file (two
 // processes opening a new store together), so the wait is here.
-void Store::Impl::enter_wal_mode() {
+void Connection::enter_wal_mode() {
   const auto give_up =
       std::chrono::steady_clock::now() + std::chrono::milliseconds(kBusyTimeout_ms);
   for (;;) {
@@ -155,7 +155,7 @@ void Store::Impl::enter_wal_mode() {
 // results_view holds no data and is made from the field list (results/fields.hpp): a file
 // whose view was made from another list (an older build) gets this build's. Under the
 // write lock, so that two processes opening the file at once remake it once.
-void Store::Impl::remake_results_view_if_stale() {
+void Connection::remake_results_view_if_stale() {
   const std::string wanted = fields::results_view_sql();
   const auto stored = [&] {
     Statement view(
@@ -174,7 +174,7 @@ void Store::Impl::remake_results_view_if_stale() {
 // run with foreign_keys off (it cannot change inside a transaction, and SQLite's recipe
 // for rebuilding a table needs it off) and are checked with foreign_key_check before
 // they commit.
-void Store::Impl::migrate() {
+void Connection::migrate() {
   for (const schema::Migration& step : schema::migrations()) {
     if (pragma_integer("user_version") >= step.version) continue;
     Transaction transaction(db, path, Transaction::write);
@@ -196,7 +196,7 @@ void Store::Impl::migrate() {
 }
 
 // Inside a write transaction.
-void Store::Impl::requeue_expired(double now) {
+void Connection::requeue_expired(double now) {
   Statement(db,
             "UPDATE jobs SET status = 'queued', worker = NULL, lease_expires_unix_s = NULL, "
             "progress = 0 WHERE status = 'running' AND lease_expires_unix_s < ?1",
@@ -207,7 +207,7 @@ void Store::Impl::requeue_expired(double now) {
 
 // The job whose result a job with this identity can reuse, 0 if none: the first that
 // succeeded by running (never a reused one, so a chain is one link long).
-std::int64_t Store::Impl::reuse_source(const std::string& identity) {
+std::int64_t Connection::reuse_source(const std::string& identity) {
   Statement source(db,
                    "SELECT id FROM jobs WHERE identity = ?1 AND status = 'succeeded' AND "
                    "reused = 0 ORDER BY id LIMIT 1",
@@ -216,401 +216,28 @@ std::int64_t Store::Impl::reuse_source(const std::string& identity) {
   return source.step() ? source.integer(0) : 0;
 }
 
-Store::Store(const std::string& path, Access access) : impl_(new Impl(path, access)) {}
-Store::~Store() {
-  delete impl_;
+Store::Store(const std::string& path, Access access)
+    : connection_(std::make_unique<Connection>(path, access)),
+      queue_(connection_.get()),
+      results_(connection_.get()),
+      optimisations_(connection_.get()),
+      settled_beds_(connection_.get()) {}
+
+Store::~Store() = default;
+
+const std::string& Store::path() const {
+  return connection_->path;
+}
+
+void Store::in_transaction(const std::function<void(sqlite3*)>& f) {
+  std::lock_guard lock(connection_->mutex);
+  Transaction transaction(connection_->db, connection_->path, Transaction::write);
+  f(connection_->db);
+  transaction.commit();
 }
 
 int Store::schema_version() {
   return schema::migrations().back().version;
-}
-
-std::int64_t Store::create_sweep(const std::string& name, const std::string& description_json,
-                                 const std::vector<NewJob>& jobs) {
-  std::lock_guard lock(impl_->mutex);
-  const std::string hash = sha256_hex(description_json);
-  Transaction transaction(impl_->db, impl_->path, Transaction::write);
-  Statement existing(impl_->db, "SELECT id FROM sweeps WHERE name = ?1 AND description_hash = ?2",
-                     impl_->path);
-  existing.bind(1, name).bind(2, hash);
-  if (existing.step()) return existing.integer(0);  // resume; nothing to commit
-
-  const double now = now_unix_s();
-  Statement sweep(impl_->db,
-                  "INSERT INTO sweeps (name, description_json, description_hash, created_unix_s) "
-                  "VALUES (?1, ?2, ?3, ?4)",
-                  impl_->path);
-  sweep.bind(1, name).bind(2, description_json).bind(3, hash).bind(4, now).run();
-  const std::int64_t sweep_id = sqlite3_last_insert_rowid(impl_->db);
-
-  Statement job(impl_->db,
-                "INSERT INTO jobs (sweep_id, job_index, repeat, identity, scene_json, settle_key, "
-                "status, progress, reused, reused_from, queued_unix_s, finished_unix_s) "
-                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
-                impl_->path);
-  Statement parameter(impl_->db,
-                      "INSERT INTO job_parameters (job_id, path, position, value) "
-                      "VALUES (?1, ?2, ?3, ?4)",
-                      impl_->path);
-  for (std::size_t index = 0; index < jobs.size(); ++index) {
-    const NewJob& new_job = jobs[index];
-    const std::int64_t source = impl_->reuse_source(new_job.identity);
-    job.reset();
-    job.bind(1, sweep_id)
-        .bind(2, static_cast<std::int64_t>(index))
-        .bind(3, new_job.repeat)
-        .bind(4, new_job.identity)
-        .bind(5, new_job.scene_json)
-        .bind_text_or_null(6, new_job.settle_key)
-        .bind(7, source ? "succeeded" : "queued")
-        .bind(8, source ? 1.0 : 0.0)
-        .bind(9, source ? 1 : 0)
-        .bind(11, now);
-    if (source) job.bind(10, source).bind(12, now);
-    job.run();
-    const std::int64_t job_id = sqlite3_last_insert_rowid(impl_->db);
-    for (std::size_t position = 0; position < new_job.parameters.size(); ++position) {
-      const auto& [path, value] = new_job.parameters[position];
-      parameter.reset();
-      parameter.bind(1, job_id)
-          .bind(2, path)
-          .bind(3, static_cast<std::int64_t>(position))
-          .bind(4, value)
-          .run();
-    }
-  }
-  transaction.commit();
-  return sweep_id;
-}
-
-std::optional<JobRecord> Store::claim_job(const std::string& worker, double lease_s,
-                                          std::int64_t sweep_id) {
-  if (worker.empty() || !(lease_s > 0)) {
-    throw StoreError(impl_->path + ": claim_job needs a worker name and a lease > 0 s (got \"" +
-                     worker + "\", " + round_trip_text(lease_s) + " s)");
-  }
-  std::lock_guard lock(impl_->mutex);
-  Transaction transaction(impl_->db, impl_->path, Transaction::write);
-  const double now = now_unix_s();
-  impl_->requeue_expired(now);
-  Statement claim(impl_->db,
-                  "UPDATE jobs SET status = 'running', worker = ?1, lease_expires_unix_s = ?2, "
-                  "attempts = attempts + 1, progress = 0, error = NULL, started_unix_s = ?3, "
-                  "finished_unix_s = NULL "
-                  "WHERE id = (SELECT id FROM jobs WHERE status = 'queued' "
-                  "AND (?4 = 0 OR sweep_id = ?4) ORDER BY sweep_id, job_index LIMIT 1) "
-                  "RETURNING " +
-                      std::string(kJobColumns),
-                  impl_->path);
-  claim.bind(1, worker).bind(2, now + lease_s).bind(3, now).bind(4, sweep_id);
-  std::optional<JobRecord> job;
-  if (claim.step()) job = job_record(claim, impl_->path);
-  claim.run();
-  transaction.commit();
-  return job;
-}
-
-bool Store::renew_lease(std::int64_t job_id, const std::string& worker, double lease_s,
-                        double progress) {
-  if (!(lease_s > 0)) {
-    throw StoreError(impl_->path + ": renew_lease needs a lease > 0 s, not " +
-                     round_trip_text(lease_s));
-  }
-  std::lock_guard lock(impl_->mutex);
-  Statement renew(impl_->db,
-                  "UPDATE jobs SET lease_expires_unix_s = ?1, progress = COALESCE(?2, progress) "
-                  "WHERE id = ?3 AND status = 'running' AND worker = ?4",
-                  impl_->path);
-  renew.bind(1, now_unix_s() + lease_s).bind(3, job_id).bind(4, worker);
-  if (!std::isnan(progress)) renew.bind(2, std::clamp(progress, 0.0, 1.0));
-  renew.run();
-  return sqlite3_changes(impl_->db) == 1;
-}
-
-namespace internal {
-
-void check_output(const std::string& path, std::int64_t job_id, const JobOutput& output) {
-  for (const auto& [name, value] : output.scalars) {
-    if (std::isnan(value)) {
-      throw StoreError(path + ": job " + std::to_string(job_id) + "'s result scalar " + name +
-                       " is NaN; a result holds numbers only");
-    }
-  }
-}
-
-void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
-                   const std::string& identity, const JobOutput& output,
-                   const std::string& series_blob, double now) {
-  Statement(db,
-            "INSERT INTO results (job_id, result_json, wall_time_s, result_sha256) "
-            "VALUES (?1, ?2, ?3, granudamp_sha256(?2))",
-            path)
-      .bind(1, job_id)
-      .bind(2, output.result_json)
-      .bind(3, output.wall_time_s)
-      .run();
-  Statement scalar(db, "INSERT INTO result_scalars (job_id, name, value) VALUES (?1, ?2, ?3)",
-                   path);
-  for (const auto& [name, value] : output.scalars) {
-    scalar.reset();
-    scalar.bind(1, job_id).bind(2, name).bind(3, value).run();
-  }
-  Statement(db,
-            "INSERT INTO series (job_id, blob, blob_sha256) VALUES (?1, ?2, granudamp_sha256(?2))",
-            path)
-      .bind(1, job_id)
-      .bind_blob(2, series_blob)
-      .run();
-  // Jobs queued with this identity (in this sweep or another) need not run any more.
-  Statement(db,
-            "UPDATE jobs SET status = 'succeeded', reused = 1, reused_from = ?1, progress = 1, "
-            "finished_unix_s = ?2 WHERE identity = ?3 AND status = 'queued'",
-            path)
-      .bind(1, job_id)
-      .bind(2, now)
-      .bind(3, identity)
-      .run();
-}
-
-}  // namespace internal
-
-bool Store::finish_job(std::int64_t job_id, const std::string& worker, const JobOutput& output) {
-  // Everything that can be refused is checked before the transaction starts.
-  check_output(impl_->path, job_id, output);
-  const std::string series_blob = encode_series(output.series, kSeriesColumns);
-
-  std::lock_guard lock(impl_->mutex);
-  Transaction transaction(impl_->db, impl_->path, Transaction::write);
-  const double now = now_unix_s();
-  Statement finish(
-      impl_->db,
-      "UPDATE jobs SET status = 'succeeded', progress = 1, lease_expires_unix_s = NULL, "
-      "finished_unix_s = ?1 WHERE id = ?2 AND status = 'running' AND worker = ?3 "
-      "RETURNING identity",
-      impl_->path);
-  finish.bind(1, now).bind(2, job_id).bind(3, worker);
-  if (!finish.step()) return false;  // rolled back: not this worker's any more
-  const std::string identity = finish.text(0);
-  finish.run();
-  insert_output(impl_->db, impl_->path, job_id, identity, output, series_blob, now);
-  transaction.commit();
-  return true;
-}
-
-bool Store::fail_job(std::int64_t job_id, const std::string& worker, const std::string& error) {
-  std::lock_guard lock(impl_->mutex);
-  Statement fail(impl_->db,
-                 "UPDATE jobs SET status = 'failed', error = ?1, lease_expires_unix_s = NULL, "
-                 "finished_unix_s = ?2 WHERE id = ?3 AND status = 'running' AND worker = ?4",
-                 impl_->path);
-  fail.bind(1, error).bind(2, now_unix_s()).bind(3, job_id).bind(4, worker).run();
-  return sqlite3_changes(impl_->db) == 1;
-}
-
-void Store::cancel_sweep(std::int64_t sweep_id) {
-  std::lock_guard lock(impl_->mutex);
-  Transaction transaction(impl_->db, impl_->path, Transaction::write);
-  Statement(impl_->db, "UPDATE sweeps SET cancelled = 1 WHERE id = ?1", impl_->path)
-      .bind(1, sweep_id)
-      .run();
-  if (sqlite3_changes(impl_->db) != 1) {
-    throw StoreError(impl_->path + ": there is no sweep " + std::to_string(sweep_id) +
-                     " to cancel");
-  }
-  Statement(impl_->db,
-            "UPDATE jobs SET status = 'cancelled', lease_expires_unix_s = NULL, "
-            "finished_unix_s = ?1 WHERE sweep_id = ?2 AND status IN ('queued', 'running')",
-            impl_->path)
-      .bind(1, now_unix_s())
-      .bind(2, sweep_id)
-      .run();
-  transaction.commit();
-}
-
-bool Store::sweep_cancelled(std::int64_t sweep_id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement sweep(impl_->db, "SELECT cancelled FROM sweeps WHERE id = ?1", impl_->path);
-  sweep.bind(1, sweep_id);
-  if (!sweep.step()) {
-    throw StoreError(impl_->path + ": there is no sweep " + std::to_string(sweep_id));
-  }
-  return sweep.integer(0) != 0;
-}
-
-bool Store::release_job(std::int64_t job_id, const std::string& worker) {
-  std::lock_guard lock(impl_->mutex);
-  Statement release(
-      impl_->db,
-      "UPDATE jobs SET status = 'queued', worker = NULL, lease_expires_unix_s = NULL, "
-      "progress = 0 WHERE id = ?1 AND status = 'running' AND worker = ?2",
-      impl_->path);
-  release.bind(1, job_id).bind(2, worker).run();
-  return sqlite3_changes(impl_->db) == 1;
-}
-
-SweepCounts Store::counts(std::int64_t sweep_id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement count(impl_->db,
-                  "SELECT status, count(*) FROM jobs WHERE ?1 = 0 OR sweep_id = ?1 GROUP BY status",
-                  impl_->path);
-  count.bind(1, sweep_id);
-  SweepCounts counts;
-  while (count.step()) {
-    const int n = static_cast<int>(count.integer(1));
-    switch (status_from(count.text(0), impl_->path)) {
-      case JobStatus::queued:
-        counts.queued = n;
-        break;
-      case JobStatus::running:
-        counts.running = n;
-        break;
-      case JobStatus::succeeded:
-        counts.succeeded = n;
-        break;
-      case JobStatus::failed:
-        counts.failed = n;
-        break;
-      case JobStatus::cancelled:
-        counts.cancelled = n;
-        break;
-    }
-  }
-  return counts;
-}
-
-std::optional<JobRecord> Store::job(std::int64_t job_id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement job(impl_->db, "SELECT " + std::string(kJobColumns) + " FROM jobs WHERE id = ?1",
-                impl_->path);
-  job.bind(1, job_id);
-  if (!job.step()) return std::nullopt;
-  return job_record(job, impl_->path);
-}
-
-std::vector<JobRecord> Store::jobs(std::int64_t sweep_id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement job(impl_->db,
-                "SELECT " + std::string(kJobColumns) +
-                    " FROM jobs WHERE ?1 = 0 OR sweep_id = ?1 ORDER BY sweep_id, job_index",
-                impl_->path);
-  job.bind(1, sweep_id);
-  std::vector<JobRecord> jobs;
-  while (job.step()) jobs.push_back(job_record(job, impl_->path));
-  return jobs;
-}
-
-std::optional<std::string> Store::result_json(std::int64_t job_id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement result(
-      impl_->db,
-      "SELECT r.result_json, r.result_sha256, r.job_id FROM jobs AS j JOIN results AS r "
-      "ON r.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
-      impl_->path);
-  result.bind(1, job_id);
-  if (!result.step()) return std::nullopt;
-  std::string text = result.text(0);
-  internal::check_checksum(impl_->path, result.integer(2), "result", text, result.text(1));
-  return text;
-}
-
-std::vector<double> Store::series(std::int64_t job_id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement series(impl_->db,
-                   "SELECT s.blob, s.blob_sha256, s.job_id FROM jobs AS j JOIN series AS s "
-                   "ON s.job_id = COALESCE(j.reused_from, j.id) WHERE j.id = ?1",
-                   impl_->path);
-  series.bind(1, job_id);
-  if (!series.step()) return {};
-  const std::string blob = series.blob(0);
-  internal::check_checksum(impl_->path, series.integer(2), "series", blob, series.text(1));
-  return decode_series(blob);
-}
-
-Store::Table Store::results_table(std::int64_t sweep_id) {
-  std::lock_guard lock(impl_->mutex);
-  Transaction transaction(impl_->db, impl_->path,
-                          Transaction::read);  // one snapshot for both queries
-  Table table;
-  std::unordered_map<std::int64_t, std::size_t> row_of_job;
-  Statement view(impl_->db,
-                 "SELECT * FROM results_view WHERE ?1 = 0 OR sweep_id = ?1 ORDER BY job_id",
-                 impl_->path);
-  view.bind(1, sweep_id);
-  for (int column = 0; column < view.columns(); ++column)
-    table.columns.push_back(view.name(column));
-  while (view.step()) {
-    row_of_job[view.integer(0)] = table.rows.size();
-    auto& row = table.rows.emplace_back();
-    for (int column = 0; column < view.columns(); ++column) row.push_back(view.display(column));
-  }
-
-  // Swept paths the view has no column for, in the order of the axes.
-  Statement parameters(impl_->db,
-                       "SELECT p.job_id, p.path, p.value FROM job_parameters AS p "
-                       "JOIN jobs AS j ON j.id = p.job_id WHERE ?1 = 0 OR j.sweep_id = ?1 "
-                       "ORDER BY j.sweep_id, p.position, p.job_id",
-                       impl_->path);
-  parameters.bind(1, sweep_id);
-  std::unordered_map<std::string, std::size_t> column_of_path;
-  const std::size_t view_columns = table.columns.size();
-  while (parameters.step()) {
-    const std::string path = parameters.text(1);
-    auto found = column_of_path.find(path);
-    if (found == column_of_path.end()) {
-      std::string name = path;
-      std::replace(name.begin(), name.end(), '.', '_');
-      const auto begin = table.columns.begin(), end = table.columns.end();
-      if (std::find(begin, begin + static_cast<std::ptrdiff_t>(view_columns), name) !=
-          begin + static_cast<std::ptrdiff_t>(view_columns)) {
-        continue;  // the view has it, from the scene
-      }
-      if (std::find(begin, end, name) != end) name = path;  // a.b_c and a_b.c: keep both
-      found = column_of_path.emplace(path, table.columns.size()).first;
-      table.columns.push_back(name);
-      for (auto& row : table.rows) row.emplace_back();
-    }
-    table.rows[row_of_job.at(parameters.integer(0))][found->second] =
-        round_trip_text(parameters.real(2));
-  }
-
-  // The stored errors of the failed jobs, as a last column only where there is one (the
-  // view has none: it shows what the scene and the result say).
-  Statement errors(impl_->db,
-                   "SELECT id, error FROM jobs WHERE (?1 = 0 OR sweep_id = ?1) "
-                   "AND status = 'failed' AND error IS NOT NULL ORDER BY id",
-                   impl_->path);
-  errors.bind(1, sweep_id);
-  std::optional<std::size_t> error_column;
-  while (errors.step()) {
-    if (!error_column) {
-      error_column = table.columns.size();
-      table.columns.push_back("error");
-      for (auto& row : table.rows) row.emplace_back();
-    }
-    table.rows[row_of_job.at(errors.integer(0))][*error_column] = errors.text(1);
-  }
-  transaction.commit();
-  return table;
-}
-
-void Store::put_settled_bed(const std::string& settle_key, const std::string& blob) {
-  std::lock_guard lock(impl_->mutex);
-  Statement(impl_->db,
-            "INSERT INTO settled_beds (settle_key, blob, created_unix_s) VALUES (?1, ?2, ?3) "
-            "ON CONFLICT (settle_key) DO NOTHING",
-            impl_->path)
-      .bind(1, settle_key)
-      .bind_blob(2, blob)
-      .bind(3, now_unix_s())
-      .run();
-}
-
-std::optional<std::string> Store::settled_bed(const std::string& settle_key) {
-  std::lock_guard lock(impl_->mutex);
-  Statement bed(impl_->db, "SELECT blob FROM settled_beds WHERE settle_key = ?1", impl_->path);
-  bed.bind(1, settle_key);
-  if (!bed.step()) return std::nullopt;
-  return bed.blob(0);
 }
 
 }  // namespace granudamp::results

@@ -1,6 +1,6 @@
 #pragma once
 // The pieces of the store that its implementation files share (store.cpp and the files
-// that add query groups to Store: store_queries.cpp, ...): the prepared-statement and
+// of its parts: store_queue.cpp, store_results.cpp, ...): the prepared-statement and
 // transaction wrappers and the connection. Not for use outside results/.
 #include <sqlite3.h>
 
@@ -239,13 +239,16 @@ void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
                    const std::string& series_blob, double now);
 }  // namespace internal
 
-struct Store::Impl {
+namespace internal {
+
+// The open file: what every part of a Store works through (impl_ in each part).
+struct Connection {
   std::string path;
   sqlite3* db = nullptr;
   std::mutex mutex;  // one call at a time on this connection
 
-  Impl(const std::string& file, Store::Access access);
-  ~Impl() { sqlite3_close_v2(db); }
+  Connection(const std::string& file, Store::Access access);
+  ~Connection() { sqlite3_close_v2(db); }
 
   void exec(std::string_view sql, const std::string& doing) {
     internal::exec(db, sql, path, doing);
@@ -260,5 +263,7 @@ struct Store::Impl {
   void requeue_expired(double now);
   std::int64_t reuse_source(const std::string& identity);
 };
+
+}  // namespace internal
 
 }  // namespace granudamp::results

@@ -47,8 +47,8 @@ void bind_optional(Statement& statement, int at, const std::optional<double>& va
 
 }  // namespace
 
-std::int64_t Store::create_optimisation(const std::string& name,
-                                        const std::string& description_json) {
+std::int64_t Optimisations::create_optimisation(const std::string& name,
+                                                const std::string& description_json) {
   std::lock_guard lock(impl_->mutex);
   const std::string hash = sha256_hex(description_json);
   Transaction transaction(impl_->db, impl_->path, Transaction::write);
@@ -71,7 +71,7 @@ std::int64_t Store::create_optimisation(const std::string& name,
   return id;
 }
 
-std::optional<OptimisationRecord> Store::optimisation(std::int64_t optimisation_id) {
+std::optional<OptimisationRecord> Optimisations::optimisation(std::int64_t optimisation_id) {
   std::lock_guard lock(impl_->mutex);
   Statement row(impl_->db,
                 "SELECT " + std::string(kOptimisationColumns) + " FROM optimisations WHERE id = ?1",
@@ -81,7 +81,8 @@ std::optional<OptimisationRecord> Store::optimisation(std::int64_t optimisation_
   return optimisation_record(row, impl_->path);
 }
 
-std::vector<OptimisationRecord> Store::optimisations_after(std::int64_t after_id, int limit) {
+std::vector<OptimisationRecord> Optimisations::optimisations_after(std::int64_t after_id,
+                                                                   int limit) {
   std::lock_guard lock(impl_->mutex);
   Statement row(impl_->db,
                 "SELECT " + std::string(kOptimisationColumns) +
@@ -93,7 +94,7 @@ std::vector<OptimisationRecord> Store::optimisations_after(std::int64_t after_id
   return list;
 }
 
-bool Store::cancel_optimisation(std::int64_t optimisation_id) {
+bool Optimisations::cancel_optimisation(std::int64_t optimisation_id) {
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::write);
   Statement status(impl_->db, "SELECT status FROM optimisations WHERE id = ?1", impl_->path);
@@ -115,15 +116,15 @@ bool Store::cancel_optimisation(std::int64_t optimisation_id) {
   return true;
 }
 
-bool Store::optimisation_cancelled(std::int64_t optimisation_id) {
+bool Optimisations::optimisation_cancelled(std::int64_t optimisation_id) {
   std::lock_guard lock(impl_->mutex);
   Statement row(impl_->db, "SELECT cancelled FROM optimisations WHERE id = ?1", impl_->path);
   row.bind(1, optimisation_id);
   return row.step() && row.integer(0) != 0;
 }
 
-void Store::set_optimisation_status(std::int64_t optimisation_id, JobStatus status,
-                                    const std::string& error) {
+void Optimisations::set_optimisation_status(std::int64_t optimisation_id, JobStatus status,
+                                            const std::string& error) {
   std::lock_guard lock(impl_->mutex);
   const double now = now_unix_s();
   Statement update(impl_->db,
@@ -140,7 +141,8 @@ void Store::set_optimisation_status(std::int64_t optimisation_id, JobStatus stat
       .run();
 }
 
-void Store::set_optimisation_base(std::int64_t optimisation_id, const std::string& base_json) {
+void Optimisations::set_optimisation_base(std::int64_t optimisation_id,
+                                          const std::string& base_json) {
   std::lock_guard lock(impl_->mutex);
   Statement(impl_->db, "UPDATE optimisations SET base_json = ?2 WHERE id = ?1", impl_->path)
       .bind(1, optimisation_id)
@@ -148,7 +150,7 @@ void Store::set_optimisation_base(std::int64_t optimisation_id, const std::strin
       .run();
 }
 
-void Store::put_iteration(const IterationRecord& it) {
+void Optimisations::put_iteration(const IterationRecord& it) {
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::write);
   Statement insert(impl_->db,
@@ -182,7 +184,7 @@ void Store::put_iteration(const IterationRecord& it) {
   transaction.commit();
 }
 
-void Store::delete_iterations_from(std::int64_t optimisation_id, int from_evaluation) {
+void Optimisations::delete_iterations_from(std::int64_t optimisation_id, int from_evaluation) {
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::write);
   Statement(impl_->db,
@@ -201,7 +203,7 @@ void Store::delete_iterations_from(std::int64_t optimisation_id, int from_evalua
   transaction.commit();
 }
 
-std::vector<IterationRecord> Store::iterations(std::int64_t optimisation_id) {
+std::vector<IterationRecord> Optimisations::iterations(std::int64_t optimisation_id) {
   std::lock_guard lock(impl_->mutex);
   Statement row(impl_->db,
                 "SELECT optimisation_id, evaluation, design_json, objective, scatter, "
@@ -226,34 +228,6 @@ std::vector<IterationRecord> Store::iterations(std::int64_t optimisation_id) {
     list.push_back(std::move(it));
   }
   return list;
-}
-
-std::optional<double> Store::result_scalar(std::int64_t job_id, const std::string& name) {
-  std::lock_guard lock(impl_->mutex);
-  Statement row(impl_->db,
-                "SELECT s.value FROM jobs AS j JOIN result_scalars AS s "
-                "ON s.job_id = COALESCE(j.reused_from, j.id) AND s.name = ?2 WHERE j.id = ?1",
-                impl_->path);
-  row.bind(1, job_id).bind(2, name);
-  if (!row.step()) return std::nullopt;
-  return row.real(0);
-}
-
-void Store::reopen_sweep(std::int64_t sweep_id) {
-  std::lock_guard lock(impl_->mutex);
-  Transaction transaction(impl_->db, impl_->path, Transaction::write);
-  Statement(impl_->db, "UPDATE sweeps SET cancelled = 0 WHERE id = ?1 AND cancelled = 1",
-            impl_->path)
-      .bind(1, sweep_id)
-      .run();
-  Statement(impl_->db,
-            "UPDATE jobs SET status = 'queued', progress = 0, worker = NULL, "
-            "lease_expires_unix_s = NULL, finished_unix_s = NULL "
-            "WHERE sweep_id = ?1 AND status = 'cancelled'",
-            impl_->path)
-      .bind(1, sweep_id)
-      .run();
-  transaction.commit();
 }
 
 }  // namespace granudamp::results

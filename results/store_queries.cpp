@@ -1,4 +1,4 @@
-// The store's read queries for listings and the HTTP API, and the idempotency answers.
+// The job queue's read queries for listings and the HTTP API.
 #include <string>
 #include <vector>
 
@@ -26,7 +26,7 @@ constexpr std::string_view kSweepColumns = "id, name, description_json, created_
 
 }  // namespace
 
-std::optional<SweepRecord> Store::sweep(std::int64_t sweep_id) {
+std::optional<SweepRecord> JobQueue::sweep(std::int64_t sweep_id) {
   std::lock_guard lock(impl_->mutex);
   Statement sweep(impl_->db, "SELECT " + std::string(kSweepColumns) + " FROM sweeps WHERE id = ?1",
                   impl_->path);
@@ -35,8 +35,8 @@ std::optional<SweepRecord> Store::sweep(std::int64_t sweep_id) {
   return sweep_record(sweep);
 }
 
-std::optional<std::int64_t> Store::find_sweep(const std::string& name,
-                                              const std::string& description_json) {
+std::optional<std::int64_t> JobQueue::find_sweep(const std::string& name,
+                                                 const std::string& description_json) {
   std::lock_guard lock(impl_->mutex);
   Statement sweep(impl_->db, "SELECT id FROM sweeps WHERE name = ?1 AND description_hash = ?2",
                   impl_->path);
@@ -45,7 +45,7 @@ std::optional<std::int64_t> Store::find_sweep(const std::string& name,
   return sweep.integer(0);
 }
 
-std::vector<SweepRecord> Store::sweeps_after(std::int64_t after_id, int limit) {
+std::vector<SweepRecord> JobQueue::sweeps_after(std::int64_t after_id, int limit) {
   std::lock_guard lock(impl_->mutex);
   Statement sweep(impl_->db,
                   "SELECT " + std::string(kSweepColumns) +
@@ -57,7 +57,7 @@ std::vector<SweepRecord> Store::sweeps_after(std::int64_t after_id, int limit) {
   return sweeps;
 }
 
-SweepState Store::sweep_state(std::int64_t sweep_id) {
+SweepState JobQueue::sweep_state(std::int64_t sweep_id) {
   SweepState state;
   state.counts = counts(sweep_id);
   std::lock_guard lock(impl_->mutex);
@@ -79,8 +79,8 @@ SweepState Store::sweep_state(std::int64_t sweep_id) {
   return state;
 }
 
-std::vector<JobRecord> Store::jobs_after(const JobFilter& filter, std::int64_t after_job_id,
-                                         int limit) {
+std::vector<JobRecord> JobQueue::jobs_after(const JobFilter& filter, std::int64_t after_job_id,
+                                            int limit) {
   std::lock_guard lock(impl_->mutex);
   Statement job(impl_->db,
                 "SELECT " + std::string(kJobColumns) +
@@ -104,38 +104,6 @@ std::optional<JobStatus> parse_job_status(const std::string& text) {
     if (text == kStatusNames[i]) return static_cast<JobStatus>(i);
   }
   return std::nullopt;
-}
-
-std::optional<StoredAnswer> Store::stored_answer(const std::string& scope, const std::string& key) {
-  std::lock_guard lock(impl_->mutex);
-  Statement answer(impl_->db,
-                   "SELECT request_hash, status, body, location FROM idempotency_keys "
-                   "WHERE scope = ?1 AND key = ?2",
-                   impl_->path);
-  answer.bind(1, scope).bind(2, key);
-  if (!answer.step()) return std::nullopt;
-  return StoredAnswer{answer.text(0), static_cast<int>(answer.integer(1)), answer.text(2),
-                      answer.text(3)};
-}
-
-StoredAnswer Store::store_answer(const std::string& scope, const std::string& key,
-                                 const StoredAnswer& answer) {
-  {
-    std::lock_guard lock(impl_->mutex);
-    Statement(impl_->db,
-              "INSERT OR IGNORE INTO idempotency_keys (key, scope, request_hash, status, body, "
-              "location, created_unix_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
-              impl_->path)
-        .bind(1, key)
-        .bind(2, scope)
-        .bind(3, answer.request_hash)
-        .bind(4, answer.status)
-        .bind(5, answer.body)
-        .bind_text_or_null(6, answer.location)
-        .bind(7, now_unix_s())
-        .run();
-  }
-  return stored_answer(scope, key).value_or(answer);
 }
 
 }  // namespace granudamp::results

@@ -9,7 +9,7 @@ namespace granudamp::results {
 
 using namespace internal;
 
-void Store::put_slurm_tasks(const std::vector<SlurmTask>& tasks) {
+void JobQueue::put_slurm_tasks(const std::vector<SlurmTask>& tasks) {
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::write);
   Statement put(impl_->db,
@@ -28,7 +28,7 @@ void Store::put_slurm_tasks(const std::vector<SlurmTask>& tasks) {
   transaction.commit();
 }
 
-std::vector<SlurmTask> Store::slurm_tasks(std::int64_t sweep_id, const std::string& worker) {
+std::vector<SlurmTask> JobQueue::slurm_tasks(std::int64_t sweep_id, const std::string& worker) {
   std::lock_guard lock(impl_->mutex);
   Statement rows(impl_->db,
                  "SELECT t.job_id, t.task, t.settle_task, t.attempt, t.submitted_unix_s "

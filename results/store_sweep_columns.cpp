@@ -11,7 +11,8 @@ namespace granudamp::results {
 
 using namespace internal;
 
-SweepColumns Store::sweep_columns(std::int64_t sweep_id, const std::vector<std::string>& scalars) {
+SweepColumns JobResults::sweep_columns(std::int64_t sweep_id,
+                                       const std::vector<std::string>& scalars) {
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::read);  // one snapshot
   SweepColumns columns;

@@ -12,7 +12,7 @@ namespace granudamp::results {
 
 using namespace internal;
 
-std::vector<std::pair<std::string, double>> Store::job_parameters(std::int64_t job_id) {
+std::vector<std::pair<std::string, double>> JobQueue::job_parameters(std::int64_t job_id) {
   std::lock_guard lock(impl_->mutex);
   Statement rows(impl_->db,
                  "SELECT path, value FROM job_parameters WHERE job_id = ?1 ORDER BY position",
@@ -23,7 +23,7 @@ std::vector<std::pair<std::string, double>> Store::job_parameters(std::int64_t j
   return parameters;
 }
 
-std::optional<JobOutput> Store::job_output(std::int64_t job_id) {
+std::optional<JobOutput> JobResults::job_output(std::int64_t job_id) {
   std::lock_guard lock(impl_->mutex);
   Transaction transaction(impl_->db, impl_->path, Transaction::read);  // one snapshot
   Statement result(impl_->db,
@@ -54,7 +54,7 @@ std::optional<JobOutput> Store::job_output(std::int64_t job_id) {
   return output;
 }
 
-bool Store::import_result(std::int64_t job_id, const JobOutput& output) {
+bool JobQueue::import_result(std::int64_t job_id, const JobOutput& output) {
   check_output(impl_->path, job_id, output);
   const std::string series_blob = encode_series(output.series, kSeriesColumns);
 

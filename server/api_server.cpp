@@ -14,14 +14,18 @@
 #include <thread>
 
 // Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
-// Eigen (a parameter of that name), which the engine headers include.
+// Eigen (a parameter of that name), which the engine headers include. (clang-format off:
+// include sorting would move it after them.)
+// clang-format off
 #include "sweeper/optimisation.hpp"
+// clang-format on
 
 #include "engine/error.hpp"
 #include "results/digest.hpp"
 #include "server/dashboard.hpp"
 #include "server/guarded_server.hpp"
 #include "server/http_support.hpp"
+#include "server/idempotency_keys.hpp"
 #include "sweeper/scheduler.hpp"
 
 namespace granudamp::server {
@@ -209,7 +213,7 @@ struct ApiServer::Impl {
     }
     const std::string scope = req.method + " " + req.path;
     const std::string request_hash = results::sha256_hex(req.body);
-    const auto replay = [&](const results::StoredAnswer& answer) {
+    const auto replay = [&](const StoredAnswer& answer) {
       if (answer.request_hash != request_hash) {
         return send_problem(
             res,
@@ -226,7 +230,7 @@ struct ApiServer::Impl {
     };
     try {
       StorePool::Lease store = stores.get();
-      if (const auto stored = store->stored_answer(scope, key)) return replay(*stored);
+      if (const auto stored = stored_answer(*store, scope, key)) return replay(*stored);
     } catch (const results::StoreError& e) {
       return send_store_error(req, res, e);
     } catch (const std::exception& e) {
@@ -236,9 +240,8 @@ struct ApiServer::Impl {
     if (res.status >= 500) return;  // not an answer worth keeping: the repeat may succeed
     try {
       StorePool::Lease store = stores.get();
-      const results::StoredAnswer mine{request_hash, res.status, res.body,
-                                       res.get_header_value("Location")};
-      const results::StoredAnswer first = store->store_answer(scope, key, mine);
+      const StoredAnswer mine{request_hash, res.status, res.body, res.get_header_value("Location")};
+      const StoredAnswer first = store_answer(*store, scope, key, mine);
       if (first.body != mine.body || first.status != mine.status) {
         res.headers.clear();
         res.body.clear();

@@ -13,7 +13,7 @@ namespace granudamp::server {
 namespace {
 
 results::OptimisationRecord optimisation_or_404(results::Store& store, std::int64_t id) {
-  std::optional<results::OptimisationRecord> record = store.optimisation(id);
+  std::optional<results::OptimisationRecord> record = store.optimisations().optimisation(id);
   if (!record) {
     throw Problem(404, "not-found", "No such optimisation",
                   "there is no optimisation " + std::to_string(id));
@@ -83,7 +83,7 @@ void list_optimisations(const httplib::Request& req, httplib::Response& res, Con
   const Page page = page_of(req);
   StorePool::Lease store = ctx.stores.get();
   const std::vector<results::OptimisationRecord> records =
-      store->optimisations_after(page.after_id, page.size);
+      store->optimisations().optimisations_after(page.after_id, page.size);
   json items = json::array();
   for (const results::OptimisationRecord& r : records) {
     items.push_back(optimisation_document(*store, r.optimisation_id, false));
@@ -111,7 +111,7 @@ void cancel_optimisation(const httplib::Request& req, httplib::Response& res, Co
                   "optimisation " + std::to_string(record.optimisation_id) + " has " +
                       results::to_string(record.status) + ": there is nothing left to cancel");
   }
-  if (!record.cancelled) store->cancel_optimisation(record.optimisation_id);
+  if (!record.cancelled) store->optimisations().cancel_optimisation(record.optimisation_id);
   send_json(res, 200, optimisation_document(*store, record.optimisation_id, false));
 }
 

@@ -47,7 +47,7 @@ std::string sweep_status(const results::SweepRecord& sweep, const results::Sweep
 }
 
 json sweep_json(Store& store, const results::SweepRecord& sweep, bool with_description) {
-  const results::SweepState state = store.sweep_state(sweep.sweep_id);
+  const results::SweepState state = store.queue().sweep_state(sweep.sweep_id);
   const results::SweepCounts& c = state.counts;
   const int done = c.succeeded + c.failed + c.cancelled;
   const int left = c.queued + c.running;
@@ -102,7 +102,7 @@ json job_json(Store& store, const JobRecord& job) {
   json body = job_summary_json(job);
   body["identity"] = job.identity;
   body["scene"] = json::parse(job.scene_json);
-  const std::optional<std::string> result = store.result_json(job.job_id);
+  const std::optional<std::string> result = store.results().result_json(job.job_id);
   body["result"] = result ? json::parse(*result) : json(nullptr);
   body["wall_time_s"] = result ? body["result"].value("wall_time_s", json(nullptr)) : json(nullptr);
   body["running_time_s"] = job.started_unix_s > 0 && job.finished_unix_s > job.started_unix_s
@@ -112,7 +112,7 @@ json job_json(Store& store, const JobRecord& job) {
 }
 
 JobRecord job_or_404(Store& store, std::int64_t id) {
-  std::optional<JobRecord> job = store.job(id);
+  std::optional<JobRecord> job = store.queue().job(id);
   if (!job) throw Problem(404, "not-found", "No such job", "there is no job " + std::to_string(id));
   return *job;
 }
@@ -203,9 +203,9 @@ CheckedSweep check_sweep(const json& doc, const std::string& what, int most_jobs
 // its id and whether it is new.
 std::pair<std::int64_t, bool> queue(Store& store, const CheckedSweep& checked) {
   const bool existed =
-      store.find_sweep(checked.sweep.name, checked.sweep.description_json).has_value();
-  const std::int64_t id =
-      store.create_sweep(checked.sweep.name, checked.sweep.description_json, checked.records);
+      store.queue().find_sweep(checked.sweep.name, checked.sweep.description_json).has_value();
+  const std::int64_t id = store.queue().create_sweep(
+      checked.sweep.name, checked.sweep.description_json, checked.records);
   return {id, !existed};
 }
 
@@ -225,7 +225,8 @@ void post_sweep(const httplib::Request& req, httplib::Response& res, Context& ct
 void list_sweeps(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   const Page page = page_of(req);
   StorePool::Lease store = ctx.stores.get();
-  const std::vector<results::SweepRecord> sweeps = store->sweeps_after(page.after_id, page.size);
+  const std::vector<results::SweepRecord> sweeps =
+      store->queue().sweeps_after(page.after_id, page.size);
   json items = json::array();
   for (const results::SweepRecord& sweep : sweeps) items.push_back(sweep_json(*store, sweep, false));
   send_json(res, 200,
@@ -242,14 +243,14 @@ void get_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx
 void cancel_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   StorePool::Lease store = ctx.stores.get();
   const results::SweepRecord sweep = sweep_or_404(*store, path_id(req, 1, "sweep"));
-  const results::SweepCounts c = store->counts(sweep.sweep_id);
+  const results::SweepCounts c = store->queue().counts(sweep.sweep_id);
   if (!sweep.cancelled && c.queued + c.running == 0) {
     throw Problem(409, "sweep-finished", "The sweep has finished",
                   "sweep " + std::to_string(sweep.sweep_id) + " has finished (" +
                       std::to_string(c.succeeded) + " succeeded, " + std::to_string(c.failed) +
                       " failed): there is nothing left to cancel");
   }
-  if (!sweep.cancelled) store->cancel_sweep(sweep.sweep_id);
+  if (!sweep.cancelled) store->queue().cancel_sweep(sweep.sweep_id);
   send_json(res, 200, sweep_json(*store, sweep_or_404(*store, sweep.sweep_id), false));
 }
 
@@ -275,7 +276,7 @@ void post_run(const httplib::Request& req, httplib::Response& res, Context& ctx)
   }
   StorePool::Lease store = ctx.stores.get();
   const auto [sweep_id, created] = queue(*store, checked);
-  const std::vector<JobRecord> jobs = store->jobs_after({sweep_id, std::nullopt}, 0, 1);
+  const std::vector<JobRecord> jobs = store->queue().jobs_after({sweep_id, std::nullopt}, 0, 1);
   if (jobs.empty()) throw std::runtime_error("a run was queued without its job");
   res.set_header("Location", "/v1/jobs/" + std::to_string(jobs.front().job_id));
   send_json(res, created ? 201 : 200, job_json(*store, jobs.front()));
@@ -296,7 +297,7 @@ void list_jobs(const httplib::Request& req, httplib::Response& res, Context& ctx
                               "queued, running, succeeded, failed, cancelled");
     }
   }
-  const std::vector<JobRecord> jobs = store->jobs_after(filter, page.after_id, page.size);
+  const std::vector<JobRecord> jobs = store->queue().jobs_after(filter, page.after_id, page.size);
   json items = json::array();
   for (const JobRecord& job : jobs) items.push_back(job_summary_json(job));
   send_json(res, 200,
@@ -322,7 +323,7 @@ void get_series(const httplib::Request& req, httplib::Response& res, Context& ct
     throw Problem(406, "not-acceptable", "Not acceptable",
                   "the series is served as text/csv or application/json, not " + accept);
   }
-  const std::vector<double> flat = store->series(job.job_id);
+  const std::vector<double> flat = store->results().series(job.job_id);
   if (flat.empty()) {
     throw Problem(404, "no-series", "No series",
                   "job " + std::to_string(job.job_id) + " has no time series (it is " +
@@ -385,7 +386,7 @@ void get_results(const httplib::Request& req, httplib::Response& res, Context& c
   if (format != "json" && format != "csv") {
     throw invalid_parameter("format", "format=" + format + " is not served", "json, csv");
   }
-  sweeper::Table table = store->results_table(sweep_id);
+  sweeper::Table table = store->results().results_table(sweep_id);
   for (const auto& [name, wanted] : req.params) {
     if (name == "sweep" || name == "format") continue;
     const auto column = std::find(table.columns.begin(), table.columns.end(), name);
@@ -427,7 +428,7 @@ std::uintmax_t store_bytes(const std::string& db) {
 
 void get_health(const httplib::Request&, httplib::Response& res, Context& ctx) {
   StorePool::Lease store = ctx.stores.get();
-  const results::SweepCounts jobs = store->counts(0);
+  const results::SweepCounts jobs = store->queue().counts(0);
   send_json(res, 200,
             {{"status", "ok"},
              {"engine_version", kEngineVersion},
@@ -493,7 +494,7 @@ void get_openapi(const httplib::Request&, httplib::Response& res, Context&) {
 }  // namespace
 
 results::SweepRecord sweep_or_404(Store& store, std::int64_t id) {
-  std::optional<results::SweepRecord> sweep = store.sweep(id);
+  std::optional<results::SweepRecord> sweep = store.queue().sweep(id);
   if (!sweep) {
     throw Problem(404, "not-found", "No such sweep", "there is no sweep " + std::to_string(id));
   }

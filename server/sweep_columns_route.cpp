@@ -58,7 +58,7 @@ void get_sweep_columns(const httplib::Request& req, httplib::Response& res, Cont
   const std::vector<std::string> wanted = req.has_param("scalars")
                                               ? names_in(req.get_param_value("scalars"))
                                               : std::vector<std::string>{};
-  const results::SweepColumns c = store->sweep_columns(sweep_id, wanted);
+  const results::SweepColumns c = store->results().sweep_columns(sweep_id, wanted);
   // A name no result has is a typo, unless there are no results yet to tell by.
   for (const std::string& name : wanted) {
     if (c.scalar_names.empty() ||

@@ -32,29 +32,29 @@ std::vector<BandPeak> band_peaks(results::Store& store, std::int64_t sweep_id) {
   // The group is named by the sweep's other axes (a job's parameters also hold the view's
   // standard columns, which are the same for the whole group).
   std::vector<std::string> axes;
-  if (const auto sweep = store.sweep(sweep_id)) {
+  if (const auto sweep = store.queue().sweep(sweep_id)) {
     const nlohmann::json description =
         nlohmann::json::parse(sweep->description_json, nullptr, false);
     if (description.is_object() && description.contains("axes")) {
       for (const nlohmann::json& axis : description["axes"]) axes.push_back(axis.value("path", ""));
     }
   }
-  for (const results::JobRecord& job : store.jobs(sweep_id)) {
+  for (const results::JobRecord& job : store.queue().jobs(sweep_id)) {
     if (job.status != results::JobStatus::succeeded) continue;
     nlohmann::json scene = nlohmann::json::parse(job.scene_json);
     if (scene.value("kind", "") != "damper") continue;
     scene["excitation"].erase("frequency_Hz");
     const std::string key = scene.dump();
-    const auto t = store.result_scalar(job.job_id, "transmissibility_dB");
-    const auto bare = store.result_scalar(job.job_id, "bare_transmissibility_dB");
-    const auto rigid = store.result_scalar(job.job_id, "rigid_mass_transmissibility_dB");
-    const auto f = store.result_scalar(job.job_id, "frequency_Hz");
+    const auto t = store.results().result_scalar(job.job_id, "transmissibility_dB");
+    const auto bare = store.results().result_scalar(job.job_id, "bare_transmissibility_dB");
+    const auto rigid = store.results().result_scalar(job.job_id, "rigid_mass_transmissibility_dB");
+    const auto f = store.results().result_scalar(job.job_id, "frequency_Hz");
     if (!t || !bare || !rigid || !f) continue;  // a result from before the split
     auto [it, added] = groups.try_emplace(key);
     BandPeak& peak = it->second;
     if (added) {
       order.push_back(key);
-      for (const auto& parameter : store.job_parameters(job.job_id)) {
+      for (const auto& parameter : store.queue().job_parameters(job.job_id)) {
         const bool swept = std::find(axes.begin(), axes.end(), parameter.first) != axes.end();
         if (swept && parameter.first != kFrequencyPath) peak.parameters.push_back(parameter);
       }

@@ -362,12 +362,14 @@ Optimisation load_optimisation(const std::filesystem::path& file) {
 }
 
 std::int64_t queue_optimisation(results::Store& store, const Optimisation& optimisation) {
-  return store.create_optimisation(optimisation.name, optimisation.description_json);
+  return store.optimisations().create_optimisation(optimisation.name,
+                                                   optimisation.description_json);
 }
 
 std::string optimisation_json(results::Store& store, std::int64_t optimisation_id,
                               bool with_history) {
-  const std::optional<results::OptimisationRecord> record = store.optimisation(optimisation_id);
+  const std::optional<results::OptimisationRecord> record =
+      store.optimisations().optimisation(optimisation_id);
   if (!record) {
     throw Error("", "there is no optimisation " + std::to_string(optimisation_id));
   }
@@ -386,7 +388,7 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
   }
   json history = json::array();
   json best = nullptr;
-  for (const results::IterationRecord& it : store.iterations(optimisation_id)) {
+  for (const results::IterationRecord& it : store.optimisations().iterations(optimisation_id)) {
     json row = {{"evaluation", it.evaluation},
                 {"design", json::parse(it.design_json)},
                 {"objective", optional_number(it.objective)},

@@ -110,7 +110,7 @@ class OptimisationRun {
         progress_(progress),
         started_(Clock::now()),
         opt_hash_(results::sha256_hex(opt_.description_json)) {
-    for (results::IterationRecord& it : store_.iterations(id_)) {
+    for (results::IterationRecord& it : store_.optimisations().iterations(id_)) {
       stored_[it.evaluation] = std::move(it);
     }
   }
@@ -246,7 +246,7 @@ class OptimisationRun {
     }
     if (!same) {
       // The path went elsewhere (another engine version's results): forget the rest.
-      store_.delete_iterations_from(id_, number);
+      store_.optimisations().delete_iterations_from(id_, number);
       stored_.erase(found, stored_.end());
       return std::nullopt;
     }
@@ -300,16 +300,17 @@ class OptimisationRun {
     }
     if (!records.empty()) {
       const json description = {{"optimisation", opt_hash_}, {"designs", described}};
-      const std::int64_t sweep_id = store_.create_sweep(sweep_name, description.dump(), records);
-      store_.reopen_sweep(sweep_id);
-      const results::SweepCounts counts = store_.counts(sweep_id);
+      const std::int64_t sweep_id =
+          store_.queue().create_sweep(sweep_name, description.dump(), records);
+      store_.queue().reopen_sweep(sweep_id);
+      const results::SweepCounts counts = store_.queue().counts(sweep_id);
       if (counts.queued + counts.running > 0) {
         running_sweep_ = sweep_id;
         const RunEnd end = run_sweep_(sweep_id, halt_);
         if (end == RunEnd::stopped || halt_.load()) throw Halted{};
         running_sweep_ = 0;
       }
-      const std::vector<results::JobRecord> jobs = store_.jobs(sweep_id);
+      const std::vector<results::JobRecord> jobs = store_.queue().jobs(sweep_id);
       for (std::size_t p = 0; p < designs.size(); ++p) {
         if (!out[p].error.empty()) continue;
         out[p].sweep_id = sweep_id;
@@ -346,7 +347,8 @@ class OptimisationRun {
           return;
         }
         for (std::size_t q = 0; q < quantities.size(); ++q) {
-          const std::optional<double> value = store_.result_scalar(job->job_id, quantities[q]);
+          const std::optional<double> value =
+              store_.results().result_scalar(job->job_id, quantities[q]);
           if (!value) {
             e.error = "job " + std::to_string(job->job_id) + " has no " + quantities[q] +
                       " in its result";
@@ -398,7 +400,7 @@ class OptimisationRun {
       it.new_best = new_best;
       it.sweep_id = e.sweep_id;
       it.error = e.error;
-      store_.put_iteration(it);
+      store_.optimisations().put_iteration(it);
     }
     report();
   }
@@ -433,7 +435,8 @@ class OptimisationRun {
   void evaluate_base_and(std::vector<std::vector<double>> first) {
     first.resize(
         std::min<std::size_t>(first.size(), static_cast<std::size_t>(opt_.max_evaluations)));
-    const std::optional<results::OptimisationRecord> stored = store_.optimisation(id_);
+    const std::optional<results::OptimisationRecord> stored =
+        store_.optimisations().optimisation(id_);
     const bool need_base = !stored || stored->base_json.empty();
     std::vector<std::vector<double>> to_run;
     std::vector<std::optional<Evaluation>> replayed(first.size());
@@ -485,7 +488,7 @@ class OptimisationRun {
                  {"feasible", e.feasible},
                  {"sweep_id", e.sweep_id > 0 ? json(e.sweep_id) : json(nullptr)}};
     if (!e.error.empty()) base["error"] = e.error;
-    store_.set_optimisation_base(id_, base.dump());
+    store_.optimisations().set_optimisation_base(id_, base.dump());
   }
 
   // One point for NLopt: from this run's evaluations (COBYLA asks the constraints at the
@@ -656,7 +659,7 @@ class Watcher {
             bool cancelled_now = false;
             try {
               if (!store) store.emplace(db_path);
-              cancelled_now = store->optimisation_cancelled(id);
+              cancelled_now = store->optimisations().optimisation_cancelled(id);
             } catch (const std::exception&) {
               // a busy or unreadable store: look again next time (the run reports it)
             }
@@ -694,9 +697,9 @@ SweepRunner wait_for_pool(std::string db_path) {
   return [db_path = std::move(db_path)](std::int64_t sweep_id, const std::atomic<bool>& stop) {
     results::Store store(db_path);
     while (!stop.load()) {
-      const results::SweepCounts counts = store.counts(sweep_id);
+      const results::SweepCounts counts = store.queue().counts(sweep_id);
       if (counts.queued + counts.running == 0) return RunEnd::finished;
-      if (store.sweep_cancelled(sweep_id)) return RunEnd::cancelled;
+      if (store.queue().sweep_cancelled(sweep_id)) return RunEnd::cancelled;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     return RunEnd::stopped;
@@ -707,17 +710,18 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
                                  const SweepRunner& run_sweep, const std::atomic<bool>* stop,
                                  const OptimisationProgressCallback& progress) {
   results::Store store(db_path);
-  const std::optional<results::OptimisationRecord> record = store.optimisation(optimisation_id);
+  const std::optional<results::OptimisationRecord> record =
+      store.optimisations().optimisation(optimisation_id);
   if (!record) throw Error("", "there is no optimisation " + std::to_string(optimisation_id));
   if (record->status == results::JobStatus::succeeded) return OptimisationEnd::succeeded;
   if (record->status == results::JobStatus::failed) return OptimisationEnd::failed;
   if (record->status == results::JobStatus::cancelled || record->cancelled) {
-    store.set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
+    store.optimisations().set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
     return OptimisationEnd::cancelled;
   }
   // The stored normal form is a description itself, with its scene inline.
   Optimisation opt = parse_optimisation(record->description_json, ".", "the stored optimisation");
-  store.set_optimisation_status(optimisation_id, results::JobStatus::running);
+  store.optimisations().set_optimisation_status(optimisation_id, results::JobStatus::running);
 
   Watcher watcher(db_path, optimisation_id, stop);
   OptimisationRun run(db_path, optimisation_id, std::move(opt), run_sweep, watcher.halt, progress);
@@ -735,31 +739,33 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
   } catch (const Halted&) {
     if (watcher.cancelled.load()) {
       // Make sure a pool elsewhere (a server's) stops the jobs too.
-      if (run.running_sweep() > 0) store.cancel_sweep(run.running_sweep());
-      store.set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
+      if (run.running_sweep() > 0) store.queue().cancel_sweep(run.running_sweep());
+      store.optimisations().set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
       return OptimisationEnd::cancelled;
     }
-    store.set_optimisation_status(optimisation_id, results::JobStatus::queued);
+    store.optimisations().set_optimisation_status(optimisation_id, results::JobStatus::queued);
     return OptimisationEnd::stopped;
   } catch (const BudgetSpent&) {
     // the budget ran out inside the first batch: a normal end
   } catch (const std::exception& e) {
-    store.set_optimisation_status(optimisation_id, results::JobStatus::failed, e.what());
+    store.optimisations().set_optimisation_status(optimisation_id, results::JobStatus::failed,
+                                                  e.what());
     throw;
   }
   if (watcher.cancelled.load()) {
-    store.set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
+    store.optimisations().set_optimisation_status(optimisation_id, results::JobStatus::cancelled);
     return OptimisationEnd::cancelled;
   }
   if (!run.has_best()) {
-    store.set_optimisation_status(
+    store.optimisations().set_optimisation_status(
         optimisation_id, results::JobStatus::failed,
         "no evaluation gave a feasible design" +
             (run.last_error().empty() ? std::string() : " (last error: " + run.last_error() + ")"));
     return OptimisationEnd::failed;
   }
-  store.set_optimisation_status(optimisation_id, results::JobStatus::succeeded,
-                                run.nlopt_error() ? run.last_error() : std::string());
+  store.optimisations().set_optimisation_status(
+      optimisation_id, results::JobStatus::succeeded,
+      run.nlopt_error() ? run.last_error() : std::string());
   return OptimisationEnd::succeeded;
 }
 
@@ -772,7 +778,8 @@ void run_optimisation_queue(const std::string& db_path, const std::atomic<bool>&
   while (!stop.load()) {
     std::optional<std::int64_t> next;
     for (std::int64_t after = 0; !next;) {
-      const std::vector<results::OptimisationRecord> page = store.optimisations_after(after, 100);
+      const std::vector<results::OptimisationRecord> page =
+          store.optimisations().optimisations_after(after, 100);
       if (page.empty()) break;
       for (const results::OptimisationRecord& r : page) {
         // A cancelled one still queued or running (cancelled while no process ran it) is
@@ -795,7 +802,7 @@ void run_optimisation_queue(const std::string& db_path, const std::atomic<bool>&
       }
     } catch (const Error& e) {
       if (on_failure) on_failure(*next, e.what());
-      store.set_optimisation_status(*next, results::JobStatus::failed, e.what());
+      store.optimisations().set_optimisation_status(*next, results::JobStatus::failed, e.what());
       ended_here.insert(*next);
     }
   }

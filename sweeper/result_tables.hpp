@@ -9,7 +9,7 @@
 
 namespace granudamp::sweeper {
 
-using Table = results::Store::Table;
+using Table = results::JobResults::Table;
 
 // RFC 4180: a header line, then one line per row; NULL is an empty field.
 std::string to_csv(const Table& table);

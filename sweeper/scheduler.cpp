@@ -166,11 +166,11 @@ void heartbeat(Pool& pool, const std::string& worker, CurrentJob& current) {
       renewed_at = Clock::now();
     }
     bool lost = false;
-    if (pool.stop_requested() || store.sweep_cancelled(sweep_id)) {
+    if (pool.stop_requested() || store.queue().sweep_cancelled(sweep_id)) {
       lost = true;
     } else if (Clock::now() - renewed_at >=
                std::chrono::duration<double>(pool.settings.renew_every_s)) {
-      lost = !store.renew_lease(job_id, worker, pool.settings.lease_s, progress);
+      lost = !store.queue().renew_lease(job_id, worker, pool.settings.lease_s, progress);
       renewed_at = Clock::now();
     }
     lock.lock();
@@ -196,12 +196,12 @@ void work(Pool& pool, int index) {
     });
     while (!pool.stop_requested()) {
       std::optional<results::JobRecord> job =
-          store.claim_job(worker, pool.settings.lease_s, pool.sweep_id);
+          store.queue().claim_job(worker, pool.settings.lease_s, pool.sweep_id);
       if (!job) {
         if (!pool.settings.wait_for_work) {
-          const results::SweepCounts counts = store.counts(pool.sweep_id);
+          const results::SweepCounts counts = store.queue().counts(pool.sweep_id);
           if ((counts.queued == 0 && counts.running == 0) ||
-              (pool.sweep_id != 0 && store.sweep_cancelled(pool.sweep_id))) {
+              (pool.sweep_id != 0 && store.queue().sweep_cancelled(pool.sweep_id))) {
             break;
           }
         }
@@ -242,11 +242,11 @@ void work(Pool& pool, int index) {
       }
       // finish_job and fail_job write nothing if the lease is no longer this worker's.
       if (output) {
-        if (store.finish_job(job->job_id, worker, *output)) ++pool.finished_here;
+        if (store.queue().finish_job(job->job_id, worker, *output)) ++pool.finished_here;
       } else if (failure) {
-        if (store.fail_job(job->job_id, worker, *failure)) ++pool.finished_here;
+        if (store.queue().fail_job(job->job_id, worker, *failure)) ++pool.finished_here;
       } else if (cancelled && pool.stop_requested()) {
-        store.release_job(job->job_id, worker);
+        store.queue().release_job(job->job_id, worker);
       }
       // Cancelled otherwise: the sweep was cancelled (the job already is) or the lease
       // went to someone else; either way the job is no longer this worker's.
@@ -267,7 +267,7 @@ void work(Pool& pool, int index) {
 
 SweepProgress progress_of(results::Store& store, const Pool& pool, Clock::time_point started) {
   SweepProgress p;
-  p.counts = store.counts(pool.sweep_id);
+  p.counts = store.queue().counts(pool.sweep_id);
   p.finished_here = pool.finished_here.load();
   p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
   // Work done here, in jobs, counting the running ones by their progress; the rest at the
@@ -291,10 +291,10 @@ RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
   results::Store store(db_path);
   const results::JobFilter running{sweep_id, results::JobStatus::running};
   for (std::int64_t after = 0;;) {
-    const std::vector<results::JobRecord> page = store.jobs_after(running, after, 1000);
+    const std::vector<results::JobRecord> page = store.queue().jobs_after(running, after, 1000);
     if (page.empty()) break;
     for (const results::JobRecord& job : page) {
-      if (is_dead_local_worker(job.worker)) store.release_job(job.job_id, job.worker);
+      if (is_dead_local_worker(job.worker)) store.queue().release_job(job.job_id, job.worker);
     }
     after = page.back().job_id;
   }
@@ -326,7 +326,7 @@ RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
   if (pool.error) std::rethrow_exception(pool.error);
   if (progress) progress(progress_of(store, pool, started));
   if (settings.stop != nullptr && settings.stop->load()) return RunEnd::stopped;
-  if (sweep_id != 0 && store.sweep_cancelled(sweep_id)) return RunEnd::cancelled;
+  if (sweep_id != 0 && store.queue().sweep_cancelled(sweep_id)) return RunEnd::cancelled;
   return RunEnd::finished;
 }
 

@@ -180,7 +180,7 @@ std::shared_ptr<const SettledBed> SettledBedCache::get(const std::string& key,
     ++counts_.from_memory;
     return entry->bed;
   }
-  if (const std::optional<std::string> blob = store.settled_bed(key)) {
+  if (const std::optional<std::string> blob = store.settled_beds().find(key)) {
     try {
       entry->bed = std::make_shared<const SettledBed>(decode_settled_bed(*blob));
       const std::lock_guard lock(mutex_);
@@ -191,7 +191,7 @@ std::shared_ptr<const SettledBed> SettledBedCache::get(const std::string& key,
     }
   }
   auto bed = std::make_shared<const SettledBed>(settle());
-  store.put_settled_bed(key, encode_settled_bed(*bed));
+  store.settled_beds().put(key, encode_settled_bed(*bed));
   entry->bed = bed;
   const std::lock_guard lock(mutex_);
   ++counts_.settled;

@@ -137,7 +137,7 @@ class Owner {
         report(progress, started);
         return RunEnd::stopped;  // the tasks go on; the next run adopts them
       }
-      if (sweep_id_ != 0 && store_.sweep_cancelled(sweep_id_)) {
+      if (sweep_id_ != 0 && store_.queue().sweep_cancelled(sweep_id_)) {
         cancel_all();
         report(progress, started);
         return RunEnd::cancelled;
@@ -149,7 +149,7 @@ class Owner {
         report(progress, started);
       }
       if (!settings_.wait_for_work && followed_.empty()) {
-        const results::SweepCounts c = store_.counts(sweep_id_);
+        const results::SweepCounts c = store_.queue().counts(sweep_id_);
         if (c.queued == 0 && c.running == 0) break;
       }
       sleep_until_next_poll();
@@ -186,7 +186,7 @@ class Owner {
     std::map<std::int64_t, int> running;
     const results::JobFilter filter{sweep_id_, results::JobStatus::running};
     for (std::int64_t after = 0;;) {
-      const std::vector<results::JobRecord> page = store_.jobs_after(filter, after, 1000);
+      const std::vector<results::JobRecord> page = store_.queue().jobs_after(filter, after, 1000);
       if (page.empty()) break;
       for (const results::JobRecord& job : page) {
         if (job.worker == kSlurmWorker) running[job.job_id] = job.attempts;
@@ -202,9 +202,9 @@ class Owner {
   void adopt() {
     std::map<std::int64_t, int> running = running_jobs();
     std::vector<results::JobRecord> jobs;
-    for (const results::SlurmTask& row : store_.slurm_tasks(sweep_id_, kSlurmWorker)) {
-      const std::optional<results::JobRecord> job = store_.job(row.job_id);
-      if (!job || !store_.renew_lease(row.job_id, kSlurmWorker, lease_s_, NAN)) continue;
+    for (const results::SlurmTask& row : store_.queue().slurm_tasks(sweep_id_, kSlurmWorker)) {
+      const std::optional<results::JobRecord> job = store_.queue().job(row.job_id);
+      if (!job || !store_.queue().renew_lease(row.job_id, kSlurmWorker, lease_s_, NAN)) continue;
       Followed f;
       f.task = row.task;
       f.settle_task = row.settle_task;
@@ -215,7 +215,7 @@ class Owner {
       if (!row.settle_task.empty()) settling_.emplace(job->settle_key, row.settle_task);
       running.erase(row.job_id);
     }
-    for (const auto& [job_id, attempts] : running) store_.release_job(job_id, kSlurmWorker);
+    for (const auto& [job_id, attempts] : running) store_.queue().release_job(job_id, kSlurmWorker);
   }
 
   // Task -> squeue state for every task of the arrays this run follows; nullopt when
@@ -304,7 +304,7 @@ class Owner {
           continue;
         }
         if (const std::optional<std::string> blob = slurm::read_file(spool_.bed_file(it->first))) {
-          store_.put_settled_bed(it->first, *blob);
+          store_.settled_beds().put(it->first, *blob);
         }
         it = settling_.erase(it);
       }
@@ -341,12 +341,12 @@ class Owner {
     if (!outcome) return false;
     bool stored = false;
     if (outcome->output) {
-      stored = store_.finish_job(job_id, kSlurmWorker, *outcome->output);
+      stored = store_.queue().finish_job(job_id, kSlurmWorker, *outcome->output);
       remove_quietly(spool_.log_file(f.task));
     } else {
-      stored = store_.fail_job(job_id, kSlurmWorker,
-                               outcome->error + "\n(Slurm task " + f.task +
-                                   "; its log: " + spool_.log_file(f.task).string() + ")");
+      stored = store_.queue().fail_job(job_id, kSlurmWorker,
+                                       outcome->error + "\n(Slurm task " + f.task +
+                                           "; its log: " + spool_.log_file(f.task).string() + ")");
     }
     if (stored) ++finished_here_;
     forget_files(job_id);
@@ -368,10 +368,10 @@ class Owner {
         settle = slurm::TaskOutcome{std::nullopt, e.what()};
       }
       if (settle && !settle->error.empty()) {
-        if (store_.fail_job(job_id, kSlurmWorker,
-                            "settling its bed (Slurm task " + f.settle_task +
-                                ") failed: " + settle->error +
-                                "\n(its log: " + spool_.log_file(f.settle_task).string() + ")")) {
+        if (store_.queue().fail_job(
+                job_id, kSlurmWorker,
+                "settling its bed (Slurm task " + f.settle_task + ") failed: " + settle->error +
+                    "\n(its log: " + spool_.log_file(f.settle_task).string() + ")")) {
           ++finished_here_;
         }
         forget_files(job_id);
@@ -379,16 +379,16 @@ class Owner {
       }
     }
     if (f.attempt >= slurm_.max_attempts) {
-      if (store_.fail_job(job_id, kSlurmWorker,
-                          how + " after " + std::to_string(f.attempt) +
-                              " attempts (its log: " + spool_.log_file(f.task).string() + ")" +
-                              log_tail(spool_.log_file(f.task)))) {
+      if (store_.queue().fail_job(job_id, kSlurmWorker,
+                                  how + " after " + std::to_string(f.attempt) +
+                                      " attempts (its log: " + spool_.log_file(f.task).string() +
+                                      ")" + log_tail(spool_.log_file(f.task)))) {
         ++finished_here_;
       }
       forget_files(job_id);
       return;
     }
-    store_.release_job(job_id, kSlurmWorker);  // submitted again by the next claim
+    store_.queue().release_job(job_id, kSlurmWorker);  // submitted again by the next claim
   }
 
   // The job's lease, and its progress while its task runs.
@@ -403,7 +403,7 @@ class Owner {
     }
     const bool due = now - f.renewed_at >= std::chrono::duration<double>(settings_.renew_every_s);
     if (!due && f.progress == f.reported_progress) return;
-    store_.renew_lease(job_id, kSlurmWorker, lease_s_, f.progress);
+    store_.queue().renew_lease(job_id, kSlurmWorker, lease_s_, f.progress);
     f.renewed_at = now;
     f.reported_progress = f.progress;
   }
@@ -491,9 +491,9 @@ class Owner {
   void not_submitted(const results::JobRecord& job, const std::string& error) {
     forget_files(job.job_id);
     if (job.attempts >= slurm_.max_attempts) {
-      if (store_.fail_job(job.job_id, kSlurmWorker, error)) ++finished_here_;
+      if (store_.queue().fail_job(job.job_id, kSlurmWorker, error)) ++finished_here_;
     } else {
-      store_.release_job(job.job_id, kSlurmWorker);
+      store_.queue().release_job(job.job_id, kSlurmWorker);
       submit_failed_ = true;
     }
   }
@@ -527,7 +527,8 @@ class Owner {
     last_submit_ = Clock::now();
     std::vector<results::JobRecord> claimed;
     while (claimed.size() < kMaxClaimsPerRound) {
-      std::optional<results::JobRecord> job = store_.claim_job(kSlurmWorker, lease_s_, sweep_id_);
+      std::optional<results::JobRecord> job =
+          store_.queue().claim_job(kSlurmWorker, lease_s_, sweep_id_);
       if (!job) break;
       claimed.push_back(std::move(*job));
     }
@@ -540,7 +541,7 @@ class Owner {
       if (!settings_.share_settled_beds || job.settle_key.empty()) continue;
       const fs::path bed = spool_.bed_file(job.settle_key);
       if (fs::exists(bed) || settling_.count(job.settle_key) > 0) continue;
-      if (const std::optional<std::string> blob = store_.settled_bed(job.settle_key)) {
+      if (const std::optional<std::string> blob = store_.settled_beds().find(job.settle_key)) {
         slurm::write_file_atomically(bed, *blob);
         continue;
       }
@@ -611,7 +612,7 @@ class Owner {
           rows.push_back({job.job_id, f.task, dependency, job.attempts, now_unix_s});
           followed_[job.job_id] = f;
         }
-        store_.put_slurm_tasks(rows);  // at once: a restarted owner must find these tasks
+        store_.queue().put_slurm_tasks(rows);  // at once: a restarted owner must find these tasks
       }
     }
     stats_.submit_s += std::chrono::duration<double>(Clock::now() - started).count();
@@ -630,7 +631,7 @@ class Owner {
   void report(const ProgressCallback& progress, Clock::time_point started) {
     if (!progress) return;
     SweepProgress p;
-    p.counts = store_.counts(sweep_id_);
+    p.counts = store_.queue().counts(sweep_id_);
     p.finished_here = finished_here_;
     p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
     double running_done = 0;

@@ -242,14 +242,14 @@ bool engine_is_newer(const std::string& version) {
 ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const std::string& file) {
   std::vector<results::SweepRecord> sweeps;
   if (sweep_id != 0) {
-    const auto sweep = store.sweep(sweep_id);
+    const auto sweep = store.queue().sweep(sweep_id);
     if (!sweep)
       throw std::runtime_error("--sweep " + std::to_string(sweep_id) +
                                ": no such sweep in the store");
     sweeps.push_back(*sweep);
   } else {
     for (std::int64_t after = 0;;) {
-      const auto page = store.sweeps_after(after, 500);
+      const auto page = store.queue().sweeps_after(after, 500);
       if (page.empty()) break;
       sweeps.insert(sweeps.end(), page.begin(), page.end());
       after = page.back().sweep_id;
@@ -268,7 +268,7 @@ ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const 
                       {"name", sweep.name},
                       {"description_json", sweep.description_json}}}});
     ++summary.sweeps;
-    for (const results::JobRecord& job : store.jobs(sweep.sweep_id)) {
+    for (const results::JobRecord& job : store.queue().jobs(sweep.sweep_id)) {
       out.write_line({{"job",
                        {{"sweep", sweep.sweep_id},
                         {"index", job.index},
@@ -276,11 +276,11 @@ ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const 
                         {"identity", job.identity},
                         {"scene_json", job.scene_json},
                         {"settle_key", job.settle_key},
-                        {"parameters", pairs_json(store.job_parameters(job.job_id))},
+                        {"parameters", pairs_json(store.queue().job_parameters(job.job_id))},
                         {"status", results::to_string(job.status)}}}});
       ++summary.jobs;
       if (job.status != results::JobStatus::succeeded || written[job.identity]) continue;
-      const auto output = store.job_output(job.job_id);
+      const auto output = store.results().job_output(job.job_id);
       if (!output) continue;
       out.write_line({{"result",
                        {{"identity", job.identity},
@@ -313,18 +313,19 @@ ImportSummary import_sweeps(results::Store& store, const ExportContents& parsed)
   for (const auto& [id, sweep] : parsed.sweeps) {
     std::vector<results::NewJob> jobs;
     for (const ExportContents::Job& job : sweep.jobs) jobs.push_back(job.record);
-    const std::int64_t sweep_id = store.create_sweep(sweep.name, sweep.description_json, jobs);
+    const std::int64_t sweep_id =
+        store.queue().create_sweep(sweep.name, sweep.description_json, jobs);
     ++summary.sweeps;
-    for (const results::JobRecord& listed : store.jobs(sweep_id)) {
+    for (const results::JobRecord& listed : store.queue().jobs(sweep_id)) {
       // Read again: importing an earlier job may have made this one reused.
-      const results::JobRecord job = store.job(listed.job_id).value_or(listed);
+      const results::JobRecord job = store.queue().job(listed.job_id).value_or(listed);
       if (job.status == results::JobStatus::succeeded) {
         ++summary.already_there;
         continue;
       }
       const auto result = parsed.results.find(job.identity);
       if (result == parsed.results.end() || job.status != results::JobStatus::queued ||
-          !store.import_result(job.job_id, result->second)) {
+          !store.queue().import_result(job.job_id, result->second)) {
         ++summary.left_queued;
         continue;
       }

@@ -293,7 +293,7 @@ TEST_F(Api, RejectionsAreProblemsWithPointersAndQueueNothing) {
 
   EXPECT_EQ(get("/v1/sweeps").doc()["sweeps"].size(), 0u) << "nothing half-queued";
   EXPECT_EQ(get("/v1/jobs").doc()["jobs"].size(), 0u);
-  EXPECT_EQ(granudamp::results::Store(db_).counts(0).total(), 0);
+  EXPECT_EQ(granudamp::results::Store(db_).queue().counts(0).total(), 0);
 }
 
 TEST_F(Api, AnExcitationShorterThanItsMeasurementWindowIsRefusedAndQueuesNothing) {
@@ -307,7 +307,7 @@ TEST_F(Api, AnExcitationShorterThanItsMeasurementWindowIsRefusedAndQueuesNothing
   run["numerics"]["steady_state_cycles"] = 2;
   expect_problem(post("/v1/runs", run), 422, "/numerics/duration_s",
                  "shorter than the measurement window");
-  EXPECT_EQ(granudamp::results::Store(db_).counts(0).total(), 0) << "nothing queued";
+  EXPECT_EQ(granudamp::results::Store(db_).queue().counts(0).total(), 0) << "nothing queued";
 }
 
 TEST_F(Api, UnknownIdsRoutesAndMethodsAreProblems) {
@@ -558,7 +558,7 @@ TEST(ApiAuth, ATokenGuardsEverythingButHealth) {
     EXPECT_EQ(answer_of(http->Post("/v1/runs", bare_scene(100).dump(), "application/json")).status,
               401);
     EXPECT_EQ(answer_of(http->Get("/v1/sweeps", {{"Authorization", "Bearer s3cret"}})).status, 200);
-    EXPECT_EQ(granudamp::results::Store((dir / "a.sqlite").string()).counts(0).total(), 0);
+    EXPECT_EQ(granudamp::results::Store((dir / "a.sqlite").string()).queue().counts(0).total(), 0);
     server.process().signal(SIGTERM);
     EXPECT_EQ(server.process().wait(20s), 0);
   }
@@ -582,7 +582,7 @@ TEST_F(Api, SigtermPutsRunningJobsBackAndARestartFinishesThem) {
   EXPECT_EQ(server_->process().wait(20s), 0) << server_->errors();
   {
     granudamp::results::Store store(db_);
-    const granudamp::results::SweepCounts c = store.counts(sweep["id"]);
+    const granudamp::results::SweepCounts c = store.queue().counts(sweep["id"]);
     EXPECT_EQ(c.running, 0) << "released, not left running";
     EXPECT_EQ(c.queued + c.succeeded, 2);
     EXPECT_GE(c.queued, 1);
@@ -607,7 +607,7 @@ TEST_F(Api, AfterSigkillARestartCompletesTheSweepWithEveryPointOnce) {
   std::vector<double> finished_before;
   {
     granudamp::results::Store store(db_);
-    for (const auto& job : store.jobs(sweep["id"])) {
+    for (const auto& job : store.queue().jobs(sweep["id"])) {
       if (job.status == granudamp::results::JobStatus::succeeded) finished_before.push_back(job.finished_unix_s);
     }
   }
@@ -624,7 +624,7 @@ TEST_F(Api, AfterSigkillARestartCompletesTheSweepWithEveryPointOnce) {
   EXPECT_EQ(seen, std::multiset<double>(accelerations.begin(), accelerations.end()));
   granudamp::results::Store store(db_);
   int untouched = 0;
-  for (const auto& job : store.jobs(sweep["id"])) {
+  for (const auto& job : store.queue().jobs(sweep["id"])) {
     untouched += std::count(finished_before.begin(), finished_before.end(), job.finished_unix_s) > 0;
   }
   EXPECT_EQ(untouched, static_cast<int>(finished_before.size())) << "finished jobs were not rerun";
@@ -719,14 +719,15 @@ TEST(ApiLoad, ThirtyTwoClientsLoseAndDuplicateNoJob) {
   EXPECT_EQ(unique.size(), submitted.size()) << "two submissions answered with one job";
   const auto deadline = Clock::now() + 120s;
   granudamp::results::Store store(db);
-  while (Clock::now() < deadline && store.counts(0).succeeded < static_cast<int>(submitted.size())) {
+  while (Clock::now() < deadline &&
+         store.queue().counts(0).succeeded < static_cast<int>(submitted.size())) {
     std::this_thread::sleep_for(100ms);
   }
-  const granudamp::results::SweepCounts c = store.counts(0);
+  const granudamp::results::SweepCounts c = store.queue().counts(0);
   EXPECT_EQ(c.total(), static_cast<int>(submitted.size())) << "no job lost or added";
   EXPECT_EQ(c.succeeded, c.total());
   std::set<std::string> identities;
-  for (const auto& job : store.jobs(0)) {
+  for (const auto& job : store.queue().jobs(0)) {
     EXPECT_TRUE(unique.count(static_cast<int>(job.job_id))) << "a job nobody was told of";
     identities.insert(job.identity);
   }

@@ -63,7 +63,8 @@ TEST_F(BandPeaks, EachGroupOfFrequenciesGetsItsPeaksWithAndWithoutGranulesAndAsR
   EXPECT_EQ(peaks[0].transmissibility_dB.value_dB, peaks[0].bare_transmissibility_dB.value_dB);
   EXPECT_EQ(peaks[0].rigid_mass_transmissibility_dB.value_dB,
             peaks[0].bare_transmissibility_dB.value_dB);
-  const double mass_kg = *store.result_scalar(store.jobs(1)[3].job_id, "granule_mass_kg");
+  const double mass_kg =
+      *store.results().result_scalar(store.queue().jobs(1)[3].job_id, "granule_mass_kg");
   double rigid = -1e9;
   for (double f : {200.0, 230.0, 260.0}) {
     rigid = std::max(rigid, granudamp::rigid_mass_transmissibility_dB(link, f, mass_kg));

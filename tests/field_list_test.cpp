@@ -40,7 +40,7 @@ class FieldList : public granudamp::testing::TempDirTest {
     std::int64_t id = 0;
     {
       Store store(db_);
-      id = store.create_sweep(sweep.name, sweep.description_json, records);
+      id = store.queue().create_sweep(sweep.name, sweep.description_json, records);
     }
     sweeper::LocalScheduler scheduler;
     ASSERT_EQ(scheduler.run(db_, id, {}, {}), sweeper::RunEnd::finished);
@@ -108,7 +108,7 @@ TEST_F(FieldList, EveryViewColumnIsItsScenesFieldOrItsResultsQuantity) {
        {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", {1.0}}}}}});
 
   Store store(db_);
-  const Store::Table table = store.results_table(0);
+  const JobResults::Table table = store.results().results_table(0);
   std::vector<std::string> columns = {"job_id", "sweep_id", "status", "reused"};
   for (const SceneField& f : scene_fields()) columns.push_back(column_of(f.path));
   for (const ResultField& f : result_fields()) columns.push_back(std::string(f.name));
@@ -119,11 +119,11 @@ TEST_F(FieldList, EveryViewColumnIsItsScenesFieldOrItsResultsQuantity) {
   std::vector<int> seen(columns.size(), 0);  // rows with a value, per column
   for (const auto& row : table.rows) {
     const std::int64_t job_id = std::stoll(*row[0]);
-    const std::optional<JobRecord> job = store.job(job_id);
+    const std::optional<JobRecord> job = store.queue().job(job_id);
     ASSERT_TRUE(job.has_value());
     ASSERT_EQ(job->status, JobStatus::succeeded) << job->error;
     const json scene = json::parse(job->scene_json);
-    const json result = json::parse(store.result_json(job_id).value());
+    const json result = json::parse(store.results().result_json(job_id).value());
     for (std::size_t c = 0; c < columns.size(); ++c) seen[c] += row[c].has_value();
 
     std::size_t c = 4;
@@ -149,7 +149,8 @@ TEST_F(FieldList, FieldsWithARealisedValueNameResultQuantities) {
   // stand for are scene fields an override can set.
   run(granudamp::testing::zero_granule_sweep("bare", {230}));
   Store store(db_);
-  const json result = json::parse(store.result_json(store.jobs(1).at(0).job_id).value());
+  const json result =
+      json::parse(store.results().result_json(store.queue().jobs(1).at(0).job_id).value());
   int realised = 0;
   for (const SceneField& f : scene_fields()) {
     if (f.realised_as.empty()) continue;

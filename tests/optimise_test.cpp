@@ -79,12 +79,12 @@ sweeper::RunEnd run_in_this_thread(const std::string& db, std::int64_t sweep_id,
   Store store(db);
   sweeper::SettledBedCache beds;
   while (!stop.load()) {
-    const auto job = store.claim_job("test", 30, sweep_id);
+    const auto job = store.queue().claim_job("test", 30, sweep_id);
     if (!job) return sweeper::RunEnd::finished;
     try {
-      store.finish_job(job->job_id, "test", sweeper::run_job(*job, store, beds, {}));
+      store.queue().finish_job(job->job_id, "test", sweeper::run_job(*job, store, beds, {}));
     } catch (const std::exception& e) {
-      store.fail_job(job->job_id, "test", e.what());
+      store.queue().fail_job(job->job_id, "test", e.what());
     }
   }
   return sweeper::RunEnd::stopped;
@@ -359,7 +359,7 @@ TEST_F(OptimiseTest, ABandReducedByItsWorstCaseHasItsOptimumWhereTheEndsAgree) {
   EXPECT_NEAR(doc["best"]["objective"].get<double>(), 20 * std::log10(transmissibility(lo, 220)),
               0.05);
   Store store(db_);
-  const auto jobs = store.jobs(doc["best"]["sweep_id"].get<std::int64_t>());
+  const auto jobs = store.queue().jobs(doc["best"]["sweep_id"].get<std::int64_t>());
   EXPECT_EQ(jobs.size(), 3u) << "one job per band frequency";
 }
 
@@ -372,18 +372,18 @@ TEST_F(OptimiseTest, TheObjectiveIsTheMeanOverTheRepeatsAndTheScatterTheirDeviat
   ASSERT_EQ(doc["history"].size(), 1u);
   const json& row = doc["history"][0];
   Store store(db_);
-  const auto jobs = store.jobs(row["sweep_id"].get<std::int64_t>());
+  const auto jobs = store.queue().jobs(row["sweep_id"].get<std::int64_t>());
   ASSERT_EQ(jobs.size(), 2u);
   EXPECT_EQ(jobs[0].repeat, 0);
   EXPECT_EQ(jobs[1].repeat, 1);
-  const double a = store.result_scalar(jobs[0].job_id, "damping_effect_dB").value();
-  const double b = store.result_scalar(jobs[1].job_id, "damping_effect_dB").value();
+  const double a = store.results().result_scalar(jobs[0].job_id, "damping_effect_dB").value();
+  const double b = store.results().result_scalar(jobs[1].job_id, "damping_effect_dB").value();
   EXPECT_NE(a, b) << "the seeds gave different beds";
   // Mean and sample standard deviation of two values; rounding only.
   EXPECT_NEAR(row["objective"].get<double>(), 0.5 * (a + b), 1e-12);
   EXPECT_NEAR(row["scatter"].get<double>(), std::abs(a - b) / std::sqrt(2.0), 1e-12);
   // The same seeds at every design point: the base scene's jobs use seeds s and s + 1 too.
-  const auto base_jobs = store.jobs(doc["base"]["sweep_id"].get<std::int64_t>());
+  const auto base_jobs = store.queue().jobs(doc["base"]["sweep_id"].get<std::int64_t>());
   ASSERT_EQ(base_jobs.size(), 2u);
   for (std::size_t r = 0; r < 2; ++r) {
     EXPECT_EQ(json::parse(base_jobs[r].scene_json)["numerics"]["seed"],
@@ -401,7 +401,7 @@ TEST_F(OptimiseTest, EveryEvaluationIsStoredAndTheNormalFormReadsBackTheSame) {
   const sweeper::Optimisation again = sweeper::parse_optimisation(opt.description_json, "/");
   EXPECT_EQ(again.description_json, opt.description_json);
   Store store(db_);
-  const auto iterations = store.iterations(doc["id"].get<std::int64_t>());
+  const auto iterations = store.optimisations().iterations(doc["id"].get<std::int64_t>());
   ASSERT_EQ(iterations.size(), doc["history"].size());
   ASSERT_GT(iterations.size(), 3u);
   double best = -1e300;
@@ -416,7 +416,7 @@ TEST_F(OptimiseTest, EveryEvaluationIsStoredAndTheNormalFormReadsBackTheSame) {
   EXPECT_EQ(doc["best"]["objective"].get<double>(), best);
   // The base scene (link.mass_kg = 18 kg, the default) is evaluated beside the history.
   EXPECT_EQ(doc["base"]["design"]["link.mass_kg"], 18.0);
-  EXPECT_EQ(store.optimisations_after(0, 10).size(), 1u);
+  EXPECT_EQ(store.optimisations().optimisations_after(0, 10).size(), 1u);
   // A listing's row: the same figures without the history.
   const json row = json::parse(sweeper::optimisation_json(store, doc["id"], false));
   EXPECT_FALSE(row.contains("history"));
@@ -429,13 +429,13 @@ TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReuses
   std::size_t jobs_before = 0;
   {
     Store store(db_);
-    jobs_before = store.jobs_after({}, 0, 100000).size();
+    jobs_before = store.queue().jobs_after({}, 0, 100000).size();
   }
   const json again = optimise(bare_link_optimisation("LN_BOBYQA", 30));
   EXPECT_EQ(again["id"], first["id"]) << "the same name and description: the same optimisation";
   EXPECT_EQ(again["history"], first["history"]);
   Store store(db_);
-  EXPECT_EQ(store.jobs_after({}, 0, 100000).size(), jobs_before) << "nothing was queued";
+  EXPECT_EQ(store.queue().jobs_after({}, 0, 100000).size(), jobs_before) << "nothing was queued";
 
   json renamed = bare_link_optimisation("LN_BOBYQA", 30);
   renamed["name"] = "renamed";
@@ -443,7 +443,7 @@ TEST_F(OptimiseTest, RunningTheSameOptimisationAgainAddsNothingAndANewNameReuses
   EXPECT_NE(replay["id"], first["id"]);
   EXPECT_EQ(replay["best"]["design"], first["best"]["design"]) << "the same deterministic path";
   ASSERT_EQ(replay["history"].size(), first["history"].size());
-  for (const auto& job : store.jobs_after({}, 0, 100000)) {
+  for (const auto& job : store.queue().jobs_after({}, 0, 100000)) {
     if (job.job_id <= static_cast<std::int64_t>(jobs_before)) continue;
     EXPECT_TRUE(job.reused) << "job " << job.job_id << " ran the engine again";
   }
@@ -496,9 +496,9 @@ TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEng
   std::int64_t last_job = 0;
   {
     Store store(db_);
-    EXPECT_EQ(store.iterations(doc["id"].get<std::int64_t>()).size(), 4u);
+    EXPECT_EQ(store.optimisations().iterations(doc["id"].get<std::int64_t>()).size(), 4u);
     int ran = 0;
-    for (const auto& job : store.jobs_after({}, 0, 1000)) {
+    for (const auto& job : store.queue().jobs_after({}, 0, 1000)) {
       ran += job.reused ? 0 : 1;
       last_job = job.job_id;
     }
@@ -515,7 +515,7 @@ TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEng
   EXPECT_EQ(replayed["best"]["objective"], doc["best"]["objective"]);
   Store store(db_);
   int new_jobs = 0;
-  for (const auto& job : store.jobs_after({}, last_job, 1000)) {
+  for (const auto& job : store.queue().jobs_after({}, last_job, 1000)) {
     ++new_jobs;
     EXPECT_TRUE(job.reused) << "job " << job.job_id << " ran the engine";
     EXPECT_EQ(job.attempts, 0) << "no worker claimed job " << job.job_id;
@@ -532,8 +532,9 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
       granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
         if (signalled || !fs::exists(db_)) return;
         Store store(db_);
-        const auto list = store.optimisations_after(0, 1);
-        if (list.empty() || store.iterations(list[0].optimisation_id).size() < 2) return;
+        const auto list = store.optimisations().optimisations_after(0, 1);
+        if (list.empty() || store.optimisations().iterations(list[0].optimisation_id).size() < 2)
+          return;
         kill(pid, SIGINT);
         signalled = true;
         signalled_at = Clock::now();
@@ -547,10 +548,10 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
   std::size_t stored = 0;
   {
     Store store(db_);
-    const auto record = store.optimisation(1);
+    const auto record = store.optimisations().optimisation(1);
     ASSERT_TRUE(record);
     EXPECT_EQ(record->status, granudamp::results::JobStatus::queued) << "stopped, not cancelled";
-    stored = store.iterations(1).size();
+    stored = store.optimisations().iterations(1).size();
     EXPECT_GE(stored, 2u);
     EXPECT_LT(stored, 4u);
   }
@@ -566,7 +567,7 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
   std::int64_t last_job = 0;
   {
     Store store(db_);
-    for (const auto& job : store.jobs_after({}, 0, 1000)) last_job = job.job_id;
+    for (const auto& job : store.queue().jobs_after({}, 0, 1000)) last_job = job.job_id;
   }
   const fs::path renamed =
       write(tiny_dem_optimisation("resume, uninterrupted", "LN_SBPLX", 0.03, 4), "renamed.json");
@@ -579,7 +580,7 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
     EXPECT_EQ(uninterrupted["history"][i]["objective"], doc["history"][i]["objective"]) << i;
   }
   Store store(db_);
-  for (const auto& job : store.jobs_after({}, last_job, 1000)) {
+  for (const auto& job : store.queue().jobs_after({}, last_job, 1000)) {
     EXPECT_TRUE(job.reused) << "job " << job.job_id;
   }
 }
@@ -591,8 +592,9 @@ TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
       granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
         if (killed || !fs::exists(db_)) return;
         Store store(db_);
-        const auto list = store.optimisations_after(0, 1);
-        if (list.empty() || store.iterations(list[0].optimisation_id).size() < 2) return;
+        const auto list = store.optimisations().optimisations_after(0, 1);
+        if (list.empty() || store.optimisations().iterations(list[0].optimisation_id).size() < 2)
+          return;
         kill(pid, SIGKILL);
         killed = true;
       });
@@ -601,9 +603,9 @@ TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
   std::size_t stored = 0;
   {
     Store store(db_);
-    EXPECT_EQ(store.optimisation(1)->status, granudamp::results::JobStatus::running)
+    EXPECT_EQ(store.optimisations().optimisation(1)->status, granudamp::results::JobStatus::running)
         << "nobody could say otherwise";
-    stored = store.iterations(1).size();
+    stored = store.optimisations().iterations(1).size();
   }
   const Finished resumed = granudamp({"optimise", file.string(), "--db", db_, "--format", "json"});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
@@ -613,7 +615,7 @@ TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
   EXPECT_EQ(doc["history"].size(), 4u);
   EXPECT_EQ(doc["status"], "succeeded");
   Store store(db_);
-  for (const auto& job : store.jobs_after({}, 0, 1000)) {
+  for (const auto& job : store.queue().jobs_after({}, 0, 1000)) {
     EXPECT_EQ(job.status, granudamp::results::JobStatus::succeeded)
         << "job " << job.job_id << ": the killed process's job was requeued and ran";
   }
@@ -685,23 +687,24 @@ TEST_F(OptimiseTest, CancellingInTheStoreStopsARunningOptimisationWithinASecond)
   Store store(db_);
   const auto deadline = Clock::now() + 60s;
   while (Clock::now() < deadline &&
-         store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty()) {
+         store.queue().jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty()) {
     std::this_thread::sleep_for(20ms);
   }
-  ASSERT_FALSE(store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty());
-  ASSERT_TRUE(store.cancel_optimisation(id));
+  ASSERT_FALSE(store.queue().jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty());
+  ASSERT_TRUE(store.optimisations().cancel_optimisation(id));
   const auto cancelled_at = Clock::now();
   ASSERT_EQ(end.wait_for(5s), std::future_status::ready);
   // Watched every 0.25 s and the engine's flag every few hundred steps: within a second.
   EXPECT_LT(Clock::now() - cancelled_at, 1s);
   EXPECT_EQ(end.get(), sweeper::OptimisationEnd::cancelled);
-  EXPECT_EQ(store.optimisation(id)->status, granudamp::results::JobStatus::cancelled);
-  EXPECT_TRUE(store.jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty())
+  EXPECT_EQ(store.optimisations().optimisation(id)->status,
+            granudamp::results::JobStatus::cancelled);
+  EXPECT_TRUE(store.queue().jobs_after({0, granudamp::results::JobStatus::running}, 0, 1).empty())
       << "no job is left running";
   // Cancelled stays cancelled: running it again does nothing.
   EXPECT_EQ(sweeper::run_optimisation(db_, id, local_pool(db_, 1), nullptr),
             sweeper::OptimisationEnd::cancelled);
-  EXPECT_FALSE(store.cancel_optimisation(12345)) << "no such optimisation";
+  EXPECT_FALSE(store.optimisations().cancel_optimisation(12345)) << "no such optimisation";
 }
 
 // ---------------------------------------------------------------------------------------

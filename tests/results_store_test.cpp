@@ -183,13 +183,13 @@ JobOutput output_with(double transmissibility_dB, std::size_t samples = 50) {
   return output;
 }
 
-std::size_t column_of(const Store::Table& table, const std::string& name) {
+std::size_t column_of(const JobResults::Table& table, const std::string& name) {
   const auto found = std::find(table.columns.begin(), table.columns.end(), name);
   if (found == table.columns.end()) throw std::runtime_error("no column " + name);
   return static_cast<std::size_t>(found - table.columns.begin());
 }
 
-std::optional<std::string> cell(const Store::Table& table, std::size_t row,
+std::optional<std::string> cell(const JobResults::Table& table, std::size_t row,
                                 const std::string& name) {
   return table.rows.at(row).at(column_of(table, name));
 }
@@ -348,23 +348,23 @@ TEST(StoreMigration, Version1FileMadeByHandIsMigratedWithItsDataKept) {
   Store store(scratch.file());
   EXPECT_EQ(RawDb(scratch.file()).value("PRAGMA user_version"),
             std::to_string(Store::schema_version()));
-  const auto jobs = store.jobs(1);
+  const auto jobs = store.queue().jobs(1);
   ASSERT_EQ(jobs.size(), 2u);
   EXPECT_EQ(jobs[0].identity, "id-a");
   EXPECT_EQ(jobs[0].status, JobStatus::succeeded);
   EXPECT_EQ(jobs[1].status, JobStatus::queued);
-  EXPECT_EQ(store.result_json(1), "{\"transmissibility_dB\":12.5}");
-  EXPECT_EQ(bits_of(store.series(1)), bits_of(series));
-  EXPECT_EQ(store.settled_bed("bed"), std::string("\0\xff\0", 3));
+  EXPECT_EQ(store.results().result_json(1), "{\"transmissibility_dB\":12.5}");
+  EXPECT_EQ(bits_of(store.results().series(1)), bits_of(series));
+  EXPECT_EQ(store.settled_beds().find("bed"), std::string("\0\xff\0", 3));
   // The view that version 2 added sees the old rows.
-  const Store::Table table = store.results_table(1);
+  const JobResults::Table table = store.results().results_table(1);
   ASSERT_EQ(table.rows.size(), 2u);
   EXPECT_EQ(cell(table, 0, "granules_mass_kg"), "0.75");
   EXPECT_EQ(cell(table, 0, "transmissibility_dB"), "12.5");
   EXPECT_EQ(cell(table, 0, "wall_time_s"), "3.25");
   EXPECT_EQ(cell(table, 1, "transmissibility_dB"), std::nullopt);
   // And the old queued job can be run.
-  const auto claimed = store.claim_job("w2", 60);
+  const auto claimed = store.queue().claim_job("w2", 60);
   ASSERT_TRUE(claimed);
   EXPECT_EQ(claimed->job_id, 2);
 
@@ -428,7 +428,7 @@ TEST(StoreMigration, ConcurrentOpensOfAFreshFileAllSucceed) {
     threads.emplace_back([&, i] {
       try {
         Store store(scratch.file());
-        store.counts(0);
+        store.queue().counts(0);
       } catch (const std::exception& error) {
         errors[i] = error.what();
       }
@@ -449,7 +449,7 @@ TEST(StoreClaim, ConcurrentClaimsHandOutEveryJobExactlyOnce) {
   std::int64_t sweep = 0;
   {
     Store store(scratch.file());
-    sweep = store.create_sweep("race", "{}", mass_jobs(kJobs));
+    sweep = store.queue().create_sweep("race", "{}", mass_jobs(kJobs));
   }
   std::vector<std::vector<std::int64_t>> claimed(kThreads);
   std::vector<std::string> errors(kThreads);
@@ -459,9 +459,10 @@ TEST(StoreClaim, ConcurrentClaimsHandOutEveryJobExactlyOnce) {
       try {
         Store store(scratch.file());
         const std::string worker = "worker-" + std::to_string(t);
-        while (auto job = store.claim_job(worker, 60, sweep)) {
+        while (auto job = store.queue().claim_job(worker, 60, sweep)) {
           claimed[t].push_back(job->job_id);
-          if (!store.finish_job(job->job_id, worker, output_with(10))) errors[t] = "lost a lease";
+          if (!store.queue().finish_job(job->job_id, worker, output_with(10)))
+            errors[t] = "lost a lease";
         }
       } catch (const std::exception& error) {
         errors[t] = error.what();
@@ -475,24 +476,24 @@ TEST(StoreClaim, ConcurrentClaimsHandOutEveryJobExactlyOnce) {
   for (const auto& ids : claimed) all.insert(ids.begin(), ids.end());
   Store store(scratch.file());
   std::multiset<std::int64_t> expected;
-  for (const auto& job : store.jobs(sweep)) {
+  for (const auto& job : store.queue().jobs(sweep)) {
     expected.insert(job.job_id);
     EXPECT_EQ(job.attempts, 1) << "job " << job.job_id;
   }
   EXPECT_EQ(all, expected);  // each job exactly once: no duplicate, none left out
-  EXPECT_EQ(store.counts(sweep).succeeded, kJobs);
+  EXPECT_EQ(store.queue().counts(sweep).succeeded, kJobs);
 }
 
 TEST(StoreClaim, OldestQueuedJobOfTheAskedSweepComesFirst) {
   Scratch scratch;
   Store store(scratch.file());
-  const auto first = store.create_sweep("first", "{}", mass_jobs(2));
-  const auto second = store.create_sweep("second", "{}", mass_jobs(2, 2.0));
-  const auto second_jobs = store.jobs(second);
+  const auto first = store.queue().create_sweep("first", "{}", mass_jobs(2));
+  const auto second = store.queue().create_sweep("second", "{}", mass_jobs(2, 2.0));
+  const auto second_jobs = store.queue().jobs(second);
 
   const double before =
       std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  const auto from_second = store.claim_job("w", 30, second);
+  const auto from_second = store.queue().claim_job("w", 30, second);
   ASSERT_TRUE(from_second);
   EXPECT_EQ(from_second->job_id, second_jobs[0].job_id);
   EXPECT_EQ(from_second->status, JobStatus::running);
@@ -501,35 +502,35 @@ TEST(StoreClaim, OldestQueuedJobOfTheAskedSweepComesFirst) {
   EXPECT_NEAR(from_second->started_unix_s, before, 5.0);
   EXPECT_NEAR(from_second->lease_expires_unix_s, from_second->started_unix_s + 30, 1e-3);
 
-  const auto any1 = store.claim_job("w", 30);
-  const auto any2 = store.claim_job("w", 30);
+  const auto any1 = store.queue().claim_job("w", 30);
+  const auto any2 = store.queue().claim_job("w", 30);
   ASSERT_TRUE(any1 && any2);
   EXPECT_EQ(any1->sweep_id, first);
   EXPECT_EQ(any1->index, 0);
   EXPECT_EQ(any2->sweep_id, first);
   EXPECT_EQ(any2->index, 1);
-  EXPECT_EQ(store.counts(0).running, 3);
-  EXPECT_EQ(store.counts(0).queued, 1);
+  EXPECT_EQ(store.queue().counts(0).running, 3);
+  EXPECT_EQ(store.queue().counts(0).queued, 1);
 }
 
 TEST(StoreLease, ExpiredLeaseIsRequeuedAndReclaimedWithAttemptsKept) {
   Scratch scratch;
   Store a(scratch.file()), b(scratch.file());
-  const auto sweep = a.create_sweep("lease", "{}", mass_jobs(1));
-  const auto other = a.create_sweep("other", "{}", mass_jobs(1, 3.0));
-  const auto claimed = a.claim_job("a", 0.3, sweep);
+  const auto sweep = a.queue().create_sweep("lease", "{}", mass_jobs(1));
+  const auto other = a.queue().create_sweep("other", "{}", mass_jobs(1, 3.0));
+  const auto claimed = a.queue().claim_job("a", 0.3, sweep);
   ASSERT_TRUE(claimed);
-  EXPECT_FALSE(b.claim_job("b", 60, sweep)) << "a live lease was taken";
+  EXPECT_FALSE(b.queue().claim_job("b", 60, sweep)) << "a live lease was taken";
 
   sleep_s(0.4);
   // A claim anywhere requeues it: worker cleared, attempts kept.
-  ASSERT_TRUE(b.claim_job("b", 60, other));
-  const auto requeued = b.job(claimed->job_id);
+  ASSERT_TRUE(b.queue().claim_job("b", 60, other));
+  const auto requeued = b.queue().job(claimed->job_id);
   EXPECT_EQ(requeued->status, JobStatus::queued);
   EXPECT_EQ(requeued->worker, "");
   EXPECT_EQ(requeued->attempts, 1);
 
-  const auto reclaimed = b.claim_job("b", 60, sweep);
+  const auto reclaimed = b.queue().claim_job("b", 60, sweep);
   ASSERT_TRUE(reclaimed);
   EXPECT_EQ(reclaimed->job_id, claimed->job_id);
   EXPECT_EQ(reclaimed->worker, "b");
@@ -539,56 +540,57 @@ TEST(StoreLease, ExpiredLeaseIsRequeuedAndReclaimedWithAttemptsKept) {
 TEST(StoreLease, RenewingKeepsTheJobAndRecordsProgress) {
   Scratch scratch;
   Store a(scratch.file()), b(scratch.file());
-  const auto sweep = a.create_sweep("renew", "{}", mass_jobs(1));
-  const auto claimed = a.claim_job("a", 0.3, sweep);
+  const auto sweep = a.queue().create_sweep("renew", "{}", mass_jobs(1));
+  const auto claimed = a.queue().claim_job("a", 0.3, sweep);
   ASSERT_TRUE(claimed);
   for (int i = 1; i <= 12; ++i) {  // 0.6 s, twice the lease
     sleep_s(0.05);
-    EXPECT_TRUE(a.renew_lease(claimed->job_id, "a", 0.3, 0.05 * i));
-    EXPECT_FALSE(b.claim_job("b", 60, sweep)) << "taken after " << 0.05 * i << " s";
+    EXPECT_TRUE(a.queue().renew_lease(claimed->job_id, "a", 0.3, 0.05 * i));
+    EXPECT_FALSE(b.queue().claim_job("b", 60, sweep)) << "taken after " << 0.05 * i << " s";
   }
-  EXPECT_NEAR(a.job(claimed->job_id)->progress, 0.6, 1e-12);
-  EXPECT_TRUE(a.renew_lease(claimed->job_id, "a", 0.3, std::nan("")));
-  EXPECT_NEAR(a.job(claimed->job_id)->progress, 0.6, 1e-12) << "NaN progress is ignored";
-  EXPECT_TRUE(a.renew_lease(claimed->job_id, "a", 0.3, 7.0));
-  EXPECT_EQ(a.job(claimed->job_id)->progress, 1.0) << "progress is clamped to 0-1";
+  EXPECT_NEAR(a.queue().job(claimed->job_id)->progress, 0.6, 1e-12);
+  EXPECT_TRUE(a.queue().renew_lease(claimed->job_id, "a", 0.3, std::nan("")));
+  EXPECT_NEAR(a.queue().job(claimed->job_id)->progress, 0.6, 1e-12) << "NaN progress is ignored";
+  EXPECT_TRUE(a.queue().renew_lease(claimed->job_id, "a", 0.3, 7.0));
+  EXPECT_EQ(a.queue().job(claimed->job_id)->progress, 1.0) << "progress is clamped to 0-1";
   sleep_s(0.4);
-  EXPECT_TRUE(b.claim_job("b", 60, sweep)) << "not requeued once renewals stopped";
+  EXPECT_TRUE(b.queue().claim_job("b", 60, sweep)) << "not requeued once renewals stopped";
 }
 
 TEST(StoreLease, StaleWorkerCannotOverwriteTheJobItLost) {
   Scratch scratch;
   Store a(scratch.file()), b(scratch.file());
-  const auto sweep = a.create_sweep("stale", "{}", mass_jobs(1));
-  const auto job = a.claim_job("a", 0.3, sweep);
+  const auto sweep = a.queue().create_sweep("stale", "{}", mass_jobs(1));
+  const auto job = a.queue().claim_job("a", 0.3, sweep);
   ASSERT_TRUE(job);
   sleep_s(0.4);
-  ASSERT_TRUE(b.claim_job("b", 60, sweep));
+  ASSERT_TRUE(b.queue().claim_job("b", 60, sweep));
 
-  EXPECT_FALSE(a.finish_job(job->job_id, "a", output_with(1.0)));
-  EXPECT_FALSE(a.fail_job(job->job_id, "a", "too late"));
-  EXPECT_FALSE(a.renew_lease(job->job_id, "a", 60, 0.5));
-  EXPECT_FALSE(a.release_job(job->job_id, "a"));
-  auto now = b.job(job->job_id);
+  EXPECT_FALSE(a.queue().finish_job(job->job_id, "a", output_with(1.0)));
+  EXPECT_FALSE(a.queue().fail_job(job->job_id, "a", "too late"));
+  EXPECT_FALSE(a.queue().renew_lease(job->job_id, "a", 60, 0.5));
+  EXPECT_FALSE(a.queue().release_job(job->job_id, "a"));
+  auto now = b.queue().job(job->job_id);
   EXPECT_EQ(now->status, JobStatus::running);
   EXPECT_EQ(now->worker, "b");
   EXPECT_EQ(now->error, "");
   EXPECT_EQ(now->progress, 0.0);
-  EXPECT_FALSE(b.result_json(job->job_id));
+  EXPECT_FALSE(b.results().result_json(job->job_id));
 
-  EXPECT_TRUE(b.finish_job(job->job_id, "b", output_with(12.0)));
-  EXPECT_EQ(b.result_json(job->job_id), output_with(12.0).result_json);
-  EXPECT_FALSE(a.finish_job(job->job_id, "a", output_with(1.0))) << "a finished job was rewritten";
-  EXPECT_EQ(cell(b.results_table(sweep), 0, "transmissibility_dB"), "12");
+  EXPECT_TRUE(b.queue().finish_job(job->job_id, "b", output_with(12.0)));
+  EXPECT_EQ(b.results().result_json(job->job_id), output_with(12.0).result_json);
+  EXPECT_FALSE(a.queue().finish_job(job->job_id, "a", output_with(1.0)))
+      << "a finished job was rewritten";
+  EXPECT_EQ(cell(b.results().results_table(sweep), 0, "transmissibility_dB"), "12");
 }
 
 TEST(StoreLease, ReleasedJobIsQueuedAgainWithItsAttempts) {
   Scratch scratch;
   Store store(scratch.file());
-  const auto sweep = store.create_sweep("release", "{}", mass_jobs(1));
-  const auto job = store.claim_job("w", 60, sweep);
-  ASSERT_TRUE(store.release_job(job->job_id, "w"));
-  const auto again = store.claim_job("v", 60, sweep);
+  const auto sweep = store.queue().create_sweep("release", "{}", mass_jobs(1));
+  const auto job = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(store.queue().release_job(job->job_id, "w"));
+  const auto again = store.queue().claim_job("v", 60, sweep);
   ASSERT_TRUE(again);
   EXPECT_EQ(again->job_id, job->job_id);
   EXPECT_EQ(again->attempts, 2);
@@ -601,14 +603,14 @@ TEST(StoreReuse, SucceededIdentityIsReusedByALaterSweepWithoutRunning) {
   Scratch scratch;
   Store store(scratch.file());
   const auto jobs = mass_jobs(2);
-  const auto first = store.create_sweep("first", "{\"n\":1}", jobs);
-  const auto ran = store.claim_job("w", 60, first);  // jobs[0]
-  ASSERT_TRUE(store.finish_job(ran->job_id, "w", output_with(11.5, 30)));
+  const auto first = store.queue().create_sweep("first", "{\"n\":1}", jobs);
+  const auto ran = store.queue().claim_job("w", 60, first);  // jobs[0]
+  ASSERT_TRUE(store.queue().finish_job(ran->job_id, "w", output_with(11.5, 30)));
 
   // jobs[0] again beside a new point; jobs[1] never ran, so it is not reusable.
   const auto fresh = job_for(scene_json(9.0, 1.0));
-  const auto second = store.create_sweep("second", "{\"n\":2}", {jobs[0], jobs[1], fresh});
-  const auto second_jobs = store.jobs(second);
+  const auto second = store.queue().create_sweep("second", "{\"n\":2}", {jobs[0], jobs[1], fresh});
+  const auto second_jobs = store.queue().jobs(second);
   ASSERT_EQ(second_jobs.size(), 3u);
   EXPECT_EQ(second_jobs[0].status, JobStatus::succeeded);
   EXPECT_TRUE(second_jobs[0].reused);
@@ -616,12 +618,12 @@ TEST(StoreReuse, SucceededIdentityIsReusedByALaterSweepWithoutRunning) {
   EXPECT_EQ(second_jobs[0].attempts, 0);
   EXPECT_EQ(second_jobs[1].status, JobStatus::queued);
   EXPECT_FALSE(second_jobs[1].reused);
-  EXPECT_EQ(store.counts(second).succeeded, 1);
-  EXPECT_EQ(store.counts(second).queued, 2);
-  EXPECT_EQ(store.result_json(second_jobs[0].job_id), output_with(11.5).result_json);
-  EXPECT_EQ(bits_of(store.series(second_jobs[0].job_id)), bits_of(sample_series(30)));
+  EXPECT_EQ(store.queue().counts(second).succeeded, 1);
+  EXPECT_EQ(store.queue().counts(second).queued, 2);
+  EXPECT_EQ(store.results().result_json(second_jobs[0].job_id), output_with(11.5).result_json);
+  EXPECT_EQ(bits_of(store.results().series(second_jobs[0].job_id)), bits_of(sample_series(30)));
 
-  const auto table = store.results_table(second);
+  const auto table = store.results().results_table(second);
   EXPECT_EQ(cell(table, 0, "reused"), "1");
   EXPECT_EQ(cell(table, 0, "status"), "succeeded");
   EXPECT_EQ(cell(table, 0, "transmissibility_dB"), "11.5");
@@ -631,59 +633,60 @@ TEST(StoreReuse, SucceededIdentityIsReusedByALaterSweepWithoutRunning) {
   // The reused job is claimed by nobody; a third sweep reuses the job that ran, never a
   // reused one.
   std::set<std::int64_t> claimed;
-  while (auto job = store.claim_job("w", 60, second)) claimed.insert(job->job_id);
+  while (auto job = store.queue().claim_job("w", 60, second)) claimed.insert(job->job_id);
   EXPECT_EQ(claimed, (std::set{second_jobs[1].job_id, second_jobs[2].job_id}));
-  const auto third = store.create_sweep("third", "{\"n\":3}", {jobs[0]});
-  EXPECT_EQ(store.jobs(third)[0].reused_from, ran->job_id);
+  const auto third = store.queue().create_sweep("third", "{\"n\":3}", {jobs[0]});
+  EXPECT_EQ(store.queue().jobs(third)[0].reused_from, ran->job_id);
 }
 
 TEST(StoreReuse, QueuedTwinBecomesReusedWhenTheFirstFinishes) {
   Scratch scratch;
   Store store(scratch.file());
   const auto jobs = mass_jobs(1);
-  const auto a = store.create_sweep("a", "{}", jobs);
-  const auto b = store.create_sweep("b", "{}", jobs);  // created before a's job ran
-  EXPECT_EQ(store.jobs(b)[0].status, JobStatus::queued);
-  const auto job = store.claim_job("w", 60, a);
-  ASSERT_TRUE(store.finish_job(job->job_id, "w", output_with(9.0)));
-  const auto twin = store.jobs(b)[0];
+  const auto a = store.queue().create_sweep("a", "{}", jobs);
+  const auto b = store.queue().create_sweep("b", "{}", jobs);  // created before a's job ran
+  EXPECT_EQ(store.queue().jobs(b)[0].status, JobStatus::queued);
+  const auto job = store.queue().claim_job("w", 60, a);
+  ASSERT_TRUE(store.queue().finish_job(job->job_id, "w", output_with(9.0)));
+  const auto twin = store.queue().jobs(b)[0];
   EXPECT_EQ(twin.status, JobStatus::succeeded);
   EXPECT_EQ(twin.reused_from, job->job_id);
-  EXPECT_FALSE(store.claim_job("w", 60));
+  EXPECT_FALSE(store.queue().claim_job("w", 60));
 }
 
 TEST(StoreReuse, FailedJobIsKeptWithItsErrorAndNotReused) {
   Scratch scratch;
   Store store(scratch.file());
   const auto jobs = mass_jobs(2);
-  const auto sweep = store.create_sweep("fails", "{}", jobs);
-  const auto job = store.claim_job("w", 60, sweep);
-  ASSERT_TRUE(store.fail_job(job->job_id, "w", "/numerics/time_step_s: unstable at t = 0.01 s"));
-  const auto failed = store.job(job->job_id);
+  const auto sweep = store.queue().create_sweep("fails", "{}", jobs);
+  const auto job = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(
+      store.queue().fail_job(job->job_id, "w", "/numerics/time_step_s: unstable at t = 0.01 s"));
+  const auto failed = store.queue().job(job->job_id);
   EXPECT_EQ(failed->status, JobStatus::failed);
   EXPECT_EQ(failed->error, "/numerics/time_step_s: unstable at t = 0.01 s");
   EXPECT_GT(failed->finished_unix_s, 0);
-  EXPECT_TRUE(store.claim_job("w", 60, sweep)) << "a failure stopped the sweep";
-  const auto again = store.create_sweep("again", "{}", {jobs[0]});
-  EXPECT_EQ(store.jobs(again)[0].status, JobStatus::queued);
+  EXPECT_TRUE(store.queue().claim_job("w", 60, sweep)) << "a failure stopped the sweep";
+  const auto again = store.queue().create_sweep("again", "{}", {jobs[0]});
+  EXPECT_EQ(store.queue().jobs(again)[0].status, JobStatus::queued);
 }
 
 TEST(StoreSweep, SameNameAndDescriptionResumesTheSweep) {
   Scratch scratch;
   Store store(scratch.file());
-  const auto sweep = store.create_sweep("demo", "{\"axes\":[1]}", mass_jobs(3));
-  const auto job = store.claim_job("w", 60, sweep);
-  ASSERT_TRUE(store.finish_job(job->job_id, "w", output_with(10)));
+  const auto sweep = store.queue().create_sweep("demo", "{\"axes\":[1]}", mass_jobs(3));
+  const auto job = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(store.queue().finish_job(job->job_id, "w", output_with(10)));
 
-  EXPECT_EQ(store.create_sweep("demo", "{\"axes\":[1]}", mass_jobs(3)), sweep);
-  const auto jobs = store.jobs(sweep);
+  EXPECT_EQ(store.queue().create_sweep("demo", "{\"axes\":[1]}", mass_jobs(3)), sweep);
+  const auto jobs = store.queue().jobs(sweep);
   ASSERT_EQ(jobs.size(), 3u) << "jobs were added twice";
   EXPECT_EQ(jobs[0].status, JobStatus::succeeded);
-  EXPECT_EQ(store.counts(sweep).queued, 2);
-  EXPECT_EQ(store.counts(0).total(), 3);
+  EXPECT_EQ(store.queue().counts(sweep).queued, 2);
+  EXPECT_EQ(store.queue().counts(0).total(), 3);
 
-  const auto edited = store.create_sweep("demo", "{\"axes\":[2]}", mass_jobs(3));
-  const auto renamed = store.create_sweep("demo2", "{\"axes\":[1]}", mass_jobs(3));
+  const auto edited = store.queue().create_sweep("demo", "{\"axes\":[2]}", mass_jobs(3));
+  const auto renamed = store.queue().create_sweep("demo2", "{\"axes\":[1]}", mass_jobs(3));
   EXPECT_NE(edited, sweep);
   EXPECT_NE(renamed, sweep);
   EXPECT_NE(renamed, edited);
@@ -695,42 +698,43 @@ TEST(StoreSweep, ARefusedJobLeavesNoTrace) {
   auto jobs = mass_jobs(3);
   jobs[2].scene_json = "{not json";
   try {
-    store.create_sweep("broken", "{}", jobs);
+    store.queue().create_sweep("broken", "{}", jobs);
     FAIL() << "a job with invalid scene JSON was queued";
   } catch (const StoreError& error) {
     EXPECT_NE(std::string(error.what()).find("scene_json_is_json"), std::string::npos)
         << error.what();
   }
-  EXPECT_EQ(store.counts(0).total(), 0);
+  EXPECT_EQ(store.queue().counts(0).total(), 0);
   EXPECT_EQ(RawDb(scratch.file()).value("SELECT count(*) FROM sweeps"), "0");
 }
 
 TEST(StoreCancel, CancelStopsQueuedAndRunningJobsOfThatSweepOnly) {
   Scratch scratch;
   Store store(scratch.file());
-  const auto sweep = store.create_sweep("cancel", "{}", mass_jobs(3));
-  const auto other = store.create_sweep("other", "{}", mass_jobs(1, 2.0));
-  const auto done = store.claim_job("w", 60, sweep);
-  ASSERT_TRUE(store.finish_job(done->job_id, "w", output_with(10)));
-  const auto running = store.claim_job("w", 60, sweep);
-  EXPECT_FALSE(store.sweep_cancelled(sweep));
+  const auto sweep = store.queue().create_sweep("cancel", "{}", mass_jobs(3));
+  const auto other = store.queue().create_sweep("other", "{}", mass_jobs(1, 2.0));
+  const auto done = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(store.queue().finish_job(done->job_id, "w", output_with(10)));
+  const auto running = store.queue().claim_job("w", 60, sweep);
+  EXPECT_FALSE(store.queue().sweep_cancelled(sweep));
 
-  store.cancel_sweep(sweep);
-  EXPECT_TRUE(store.sweep_cancelled(sweep));
-  EXPECT_FALSE(store.sweep_cancelled(other));
-  const SweepCounts counts = store.counts(sweep);
+  store.queue().cancel_sweep(sweep);
+  EXPECT_TRUE(store.queue().sweep_cancelled(sweep));
+  EXPECT_FALSE(store.queue().sweep_cancelled(other));
+  const SweepCounts counts = store.queue().counts(sweep);
   EXPECT_EQ(counts.succeeded, 1);
   EXPECT_EQ(counts.cancelled, 2);
   EXPECT_EQ(counts.running + counts.queued, 0);
-  EXPECT_FALSE(store.renew_lease(running->job_id, "w", 60, 0.5)) << "the worker was not told";
-  EXPECT_FALSE(store.finish_job(running->job_id, "w", output_with(10)));
-  EXPECT_EQ(store.job(running->job_id)->status, JobStatus::cancelled);
+  EXPECT_FALSE(store.queue().renew_lease(running->job_id, "w", 60, 0.5))
+      << "the worker was not told";
+  EXPECT_FALSE(store.queue().finish_job(running->job_id, "w", output_with(10)));
+  EXPECT_EQ(store.queue().job(running->job_id)->status, JobStatus::cancelled);
 
-  const auto next = store.claim_job("w", 60);
+  const auto next = store.queue().claim_job("w", 60);
   ASSERT_TRUE(next);
   EXPECT_EQ(next->sweep_id, other);
-  EXPECT_FALSE(store.claim_job("w", 60));
-  EXPECT_THROW(store.cancel_sweep(999), StoreError);
+  EXPECT_FALSE(store.queue().claim_job("w", 60));
+  EXPECT_THROW(store.queue().cancel_sweep(999), StoreError);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -784,20 +788,20 @@ TEST(StoreSeries, DamagedBlobIsAnErrorNotNumbers) {
 TEST(StoreSeries, FinishedJobSeriesComesBackBitExact) {
   Scratch scratch;
   Store store(scratch.file());
-  const auto sweep = store.create_sweep("series", "{}", mass_jobs(1));
-  const auto job = store.claim_job("w", 60, sweep);
+  const auto sweep = store.queue().create_sweep("series", "{}", mass_jobs(1));
+  const auto job = store.queue().claim_job("w", 60, sweep);
   JobOutput output = output_with(10, 1500);
   output.series[7] = -0.0;
   output.series[8] = std::numeric_limits<double>::denorm_min();
 
   JobOutput ragged = output;
   ragged.series.pop_back();
-  EXPECT_THROW(store.finish_job(job->job_id, "w", ragged), StoreError);
-  EXPECT_EQ(store.job(job->job_id)->status, JobStatus::running) << "a refused finish wrote";
+  EXPECT_THROW(store.queue().finish_job(job->job_id, "w", ragged), StoreError);
+  EXPECT_EQ(store.queue().job(job->job_id)->status, JobStatus::running) << "a refused finish wrote";
 
-  ASSERT_TRUE(store.finish_job(job->job_id, "w", output));
-  EXPECT_EQ(bits_of(store.series(job->job_id)), bits_of(output.series));
-  EXPECT_TRUE(store.series(job->job_id + 100).empty());
+  ASSERT_TRUE(store.queue().finish_job(job->job_id, "w", output));
+  EXPECT_EQ(bits_of(store.results().series(job->job_id)), bits_of(output.series));
+  EXPECT_TRUE(store.results().series(job->job_id + 100).empty());
 }
 
 // ---------------------------------------------------------------------------------------
@@ -821,17 +825,17 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
                                       {"link.damping_Ns_per_m", 4800}}),
       job_for(by_fill, {{"granules.restitution", 0.2}}),
   };
-  const auto sweep = store.create_sweep("table", "{}", jobs);
-  const auto other = store.create_sweep("other", "{}", mass_jobs(1, 5.0));
-  const auto ids = store.jobs(sweep);
-  const auto j0 = store.claim_job("w", 60, sweep);
-  ASSERT_TRUE(store.finish_job(j0->job_id, "w", output_with(12.5)));
-  const auto j1 = store.claim_job("w", 60, sweep);
-  const auto j2 = store.claim_job("w", 60, sweep);
-  ASSERT_TRUE(store.finish_job(j2->job_id, "w", output_with(14.5)));
-  ASSERT_TRUE(store.release_job(j1->job_id, "w"));  // left queued: no figures yet
+  const auto sweep = store.queue().create_sweep("table", "{}", jobs);
+  const auto other = store.queue().create_sweep("other", "{}", mass_jobs(1, 5.0));
+  const auto ids = store.queue().jobs(sweep);
+  const auto j0 = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(store.queue().finish_job(j0->job_id, "w", output_with(12.5)));
+  const auto j1 = store.queue().claim_job("w", 60, sweep);
+  const auto j2 = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(store.queue().finish_job(j2->job_id, "w", output_with(14.5)));
+  ASSERT_TRUE(store.queue().release_job(j1->job_id, "w"));  // left queued: no figures yet
 
-  const Store::Table table = store.results_table(sweep);
+  const JobResults::Table table = store.results().results_table(sweep);
   const std::vector<std::string> expected_columns = {"job_id",
                                                      "sweep_id",
                                                      "status",
@@ -909,8 +913,8 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
   EXPECT_EQ(cell(table, 2, "link_damping_Ns_per_m"), std::nullopt);
 
   // Every sweep: the other sweep's row too; its sweep alone: only the view's columns.
-  EXPECT_EQ(store.results_table(0).rows.size(), 4u);
-  EXPECT_EQ(store.results_table(other).columns.size(), expected_columns.size() - 2);
+  EXPECT_EQ(store.results().results_table(0).rows.size(), 4u);
+  EXPECT_EQ(store.results().results_table(other).columns.size(), expected_columns.size() - 2);
 
   // The plain sqlite3 shell sees the same view.
   RawDb raw(scratch.file());
@@ -924,23 +928,23 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
 TEST(StoreTable, AFailedJobsStoredErrorIsTheLastColumn) {
   Scratch scratch;
   Store store(scratch.file());
-  const auto sweep = store.create_sweep("errors", "{}", mass_jobs(3));
-  const std::vector<std::string> before = store.results_table(sweep).columns;
+  const auto sweep = store.queue().create_sweep("errors", "{}", mass_jobs(3));
+  const std::vector<std::string> before = store.results().results_table(sweep).columns;
   EXPECT_EQ(std::count(before.begin(), before.end(), "error"), 0) << "no failed job, no column";
-  const auto first = store.claim_job("w", 60, sweep);
-  ASSERT_TRUE(store.finish_job(first->job_id, "w", output_with(12.5)));
-  const auto second = store.claim_job("w", 60, sweep);
+  const auto first = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(store.queue().finish_job(first->job_id, "w", output_with(12.5)));
+  const auto second = store.queue().claim_job("w", 60, sweep);
   const std::string error = "/numerics/duration_s: too short, \"quoted\"";
-  ASSERT_TRUE(store.fail_job(second->job_id, "w", error));
+  ASSERT_TRUE(store.queue().fail_job(second->job_id, "w", error));
 
-  const Store::Table table = store.results_table(sweep);
+  const JobResults::Table table = store.results().results_table(sweep);
   ASSERT_EQ(table.columns.back(), "error");
   ASSERT_EQ(table.rows.size(), 3u);
   EXPECT_EQ(table.rows[0].back(), std::nullopt) << "succeeded";
   EXPECT_EQ(table.rows[1].back(), error);
   EXPECT_EQ(table.rows[2].back(), std::nullopt) << "queued";
-  const auto other = store.create_sweep("other", "{}", mass_jobs(1, 5.0));
-  EXPECT_EQ(store.results_table(other).columns.back(), "wall_time_s")
+  const auto other = store.queue().create_sweep("other", "{}", mass_jobs(1, 5.0));
+  EXPECT_EQ(store.results().results_table(other).columns.back(), "wall_time_s")
       << "another sweep's failure is not this sweep's column";
 }
 
@@ -948,10 +952,10 @@ TEST(StoreSettledBed, FirstBedPutUnderAKeyIsKept) {
   Scratch scratch;
   Store store(scratch.file());
   const std::string bed("\0positions\xff", 11);
-  store.put_settled_bed("key", bed);
-  store.put_settled_bed("key", "another");
-  EXPECT_EQ(store.settled_bed("key"), bed);
-  EXPECT_EQ(store.settled_bed("missing"), std::nullopt);
+  store.settled_beds().put("key", bed);
+  store.settled_beds().put("key", "another");
+  EXPECT_EQ(store.settled_beds().find("key"), bed);
+  EXPECT_EQ(store.settled_beds().find("missing"), std::nullopt);
 }
 
 TEST(StoreDigest, Sha256MatchesFips180AndPythonHashlib) {
@@ -989,7 +993,7 @@ TEST(StoreCrash, KillNineLosesNoFinishedJobAndForgetsNone) {
   std::int64_t sweep = 0;
   {
     Store store(scratch.file());
-    sweep = store.create_sweep("crash", "{}", mass_jobs(kJobs));
+    sweep = store.queue().create_sweep("crash", "{}", mass_jobs(kJobs));
   }
   const JobOutput output = output_with(10, 20000);  // ~1 MB of series: a long finish_job
   int pipe_fds[2];
@@ -1003,9 +1007,9 @@ TEST(StoreCrash, KillNineLosesNoFinishedJobAndForgetsNone) {
     };
     try {
       Store store(scratch.file());
-      while (auto job = store.claim_job("doomed", 0.5, sweep)) {
+      while (auto job = store.queue().claim_job("doomed", 0.5, sweep)) {
         tell(job->job_id);
-        if (!store.finish_job(job->job_id, "doomed", output)) ::_exit(4);
+        if (!store.queue().finish_job(job->job_id, "doomed", output)) ::_exit(4);
         tell(-job->job_id);
       }
     } catch (...) {
@@ -1054,11 +1058,12 @@ TEST(StoreCrash, KillNineLosesNoFinishedJobAndForgetsNone) {
   EXPECT_EQ(RawDb(scratch.file()).value("PRAGMA integrity_check"), "ok");
   std::set<std::int64_t> finished;
   int running = 0;
-  for (const auto& job : store.jobs(sweep)) {
+  for (const auto& job : store.queue().jobs(sweep)) {
     if (job.status == JobStatus::succeeded) {
       finished.insert(job.job_id);
-      ASSERT_TRUE(store.result_json(job.job_id)) << "job " << job.job_id << " has no result";
-      EXPECT_EQ(store.series(job.job_id).size(), output.series.size());
+      ASSERT_TRUE(store.results().result_json(job.job_id))
+          << "job " << job.job_id << " has no result";
+      EXPECT_EQ(store.results().series(job.job_id).size(), output.series.size());
     } else if (job.status == JobStatus::running) {
       ++running;
     } else {
@@ -1066,18 +1071,18 @@ TEST(StoreCrash, KillNineLosesNoFinishedJobAndForgetsNone) {
     }
   }
   for (std::int64_t id : reported) EXPECT_TRUE(finished.count(id)) << "lost job " << id;
-  EXPECT_EQ(bits_of(store.series(*reported.begin())), bits_of(output.series));
+  EXPECT_EQ(bits_of(store.results().series(*reported.begin())), bits_of(output.series));
   EXPECT_LE(running, 1);
 
   sleep_s(0.6);  // the dead worker's lease runs out
   std::set<std::int64_t> rerun;
-  while (auto job = store.claim_job("survivor", 60, sweep)) {
+  while (auto job = store.queue().claim_job("survivor", 60, sweep)) {
     EXPECT_FALSE(finished.count(job->job_id)) << "job " << job->job_id << " ran twice";
     rerun.insert(job->job_id);
-    ASSERT_TRUE(store.finish_job(job->job_id, "survivor", output_with(10)));
+    ASSERT_TRUE(store.queue().finish_job(job->job_id, "survivor", output_with(10)));
   }
   EXPECT_EQ(finished.size() + rerun.size(), static_cast<std::size_t>(kJobs));
-  EXPECT_EQ(store.counts(sweep).succeeded, kJobs);
+  EXPECT_EQ(store.queue().counts(sweep).succeeded, kJobs);
 }
 
 }  // namespace

@@ -92,7 +92,7 @@ TEST_F(DamagedStore, AChangedDigitInAStoredResultIsReportedNotServed) {
 
   try {
     granudamp::results::Store store(db_);
-    store.result_json(2);
+    store.results().result_json(2);
     ADD_FAILURE() << "the changed result was served";
   } catch (const granudamp::results::StoreError& e) {
     EXPECT_EQ(e.fault(), granudamp::results::StoreFault::damaged);
@@ -102,8 +102,8 @@ TEST_F(DamagedStore, AChangedDigitInAStoredResultIsReportedNotServed) {
   }
   {  // the other jobs' results are still served
     granudamp::results::Store store(db_);
-    EXPECT_TRUE(store.result_json(1).has_value());
-    EXPECT_TRUE(store.result_json(3).has_value());
+    EXPECT_TRUE(store.results().result_json(1).has_value());
+    EXPECT_TRUE(store.results().result_json(3).has_value());
   }
 
   // Over HTTP: a 500 that says the store is damaged; the server keeps serving the rest.

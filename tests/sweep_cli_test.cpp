@@ -63,7 +63,7 @@ class SweepCli : public granudamp::testing::TempDirTest {
     while (Clock::now() < deadline) {
       if (fs::exists(db_)) {
         Store store(db_);
-        if (done(store.counts(sweep_id))) return;
+        if (done(store.queue().counts(sweep_id))) return;
       }
       std::this_thread::sleep_for(20ms);
     }
@@ -185,15 +185,15 @@ TEST_F(SweepCli, AFailedJobMakesTheExitCodeOneAndIsListedWithItsError) {
   EXPECT_NE(f.out.find("job 2 failed: "), std::string::npos) << f.out;
   EXPECT_NE(f.out.find("/granules/packing_file"), std::string::npos) << f.out;
   Store store(db_);
-  EXPECT_EQ(store.counts(1).succeeded, 1);
-  EXPECT_EQ(store.counts(1).failed, 1);
+  EXPECT_EQ(store.queue().counts(1).succeeded, 1);
+  EXPECT_EQ(store.queue().counts(1).failed, 1);
 }
 
 TEST_F(SweepCli, ResultsAsJsonGiveAFailedJobItsStoredError) {
   // Job 2's packing does not fit its 10 mm bore, which only the run finds out.
   const json description = sweep_whose_second_job_fails(dir_);
   ASSERT_EQ(granudamp({"sweep", write_sweep(description).string(), "--db", db_}).exit_code, 1);
-  const std::string stored = Store(db_).jobs(1).at(1).error;
+  const std::string stored = Store(db_).queue().jobs(1).at(1).error;
   ASSERT_NE(stored.find("/granules/packing_file"), std::string::npos) << stored;
 
   const Finished as_json = granudamp({"results", "--db", db_, "--sweep", "1", "--format", "json"});
@@ -230,8 +230,8 @@ TEST_F(SweepCli, SigintReleasesTheRunningJobsAndTheNextStartResumes) {
   EXPECT_EQ(p.wait(5s), 128 + SIGINT) << read_text(dir_ / "err");
   EXPECT_NE(read_text(dir_ / "err").find("resume"), std::string::npos) << read_text(dir_ / "err");
   Store store(db_);
-  EXPECT_EQ(store.counts(1).queued, 3);
-  EXPECT_EQ(store.counts(1).running, 0);
+  EXPECT_EQ(store.queue().counts(1).queued, 3);
+  EXPECT_EQ(store.queue().counts(1).running, 0);
 }
 
 // The fault test. The sweep's jobs take ~0.6 s each; the process is killed once
@@ -253,12 +253,12 @@ TEST_F(SweepCli, KillMinus9LosesNoFinishedResultAndRunsNoFinishedJobAgain) {
   int succeeded_before = 0, running_before = 0;
   {
     Store store(db_);
-    for (const JobRecord& job : store.jobs(1)) {
+    for (const JobRecord& job : store.queue().jobs(1)) {
       before[job.job_id] = job;
       succeeded_before += job.status == JobStatus::succeeded;
       running_before += job.status == JobStatus::running;
       if (job.status == JobStatus::succeeded) {
-        EXPECT_TRUE(store.result_json(job.job_id)) << "job " << job.job_id;
+        EXPECT_TRUE(store.results().result_json(job.job_id)) << "job " << job.job_id;
       }
     }
   }
@@ -279,18 +279,18 @@ TEST_F(SweepCli, KillMinus9LosesNoFinishedResultAndRunsNoFinishedJobAgain) {
       << second.err;
 
   Store store(db_);
-  const std::vector<JobRecord> after = store.jobs(1);
+  const std::vector<JobRecord> after = store.queue().jobs(1);
   ASSERT_EQ(after.size(), 12u) << "no job forgotten, none added";
   int ran_again = 0;
   for (const JobRecord& job : after) {
     const JobRecord& old = before.at(job.job_id);
     ASSERT_EQ(job.status, JobStatus::succeeded) << "job " << job.job_id << ": " << job.error;
-    EXPECT_TRUE(store.result_json(job.job_id)) << "job " << job.job_id;
+    EXPECT_TRUE(store.results().result_json(job.job_id)) << "job " << job.job_id;
     if (old.status == JobStatus::succeeded) {
       // Finished before the kill: untouched since.
       EXPECT_EQ(job.attempts, old.attempts) << "job " << job.job_id;
       EXPECT_EQ(job.finished_unix_s, old.finished_unix_s) << "job " << job.job_id;
-      EXPECT_EQ(store.result_json(job.job_id), store.result_json(old.job_id));
+      EXPECT_EQ(store.results().result_json(job.job_id), store.results().result_json(old.job_id));
     } else if (old.status == JobStatus::running) {
       EXPECT_EQ(job.attempts, 2) << "killed mid-run, run once more: job " << job.job_id;
       ++ran_again;
@@ -299,7 +299,7 @@ TEST_F(SweepCli, KillMinus9LosesNoFinishedResultAndRunsNoFinishedJobAgain) {
     }
   }
   EXPECT_EQ(ran_again, running_before);
-  EXPECT_EQ(store.results_table(1).rows.size(), 12u);
+  EXPECT_EQ(store.results().results_table(1).rows.size(), 12u);
 }
 
 TEST_F(SweepCli, RunningTheSameSweepAgainKeepsWhatIsDone) {
@@ -309,7 +309,7 @@ TEST_F(SweepCli, RunningTheSameSweepAgainKeepsWhatIsDone) {
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.err.find("3 jobs, 3 already succeeded"), std::string::npos) << again.err;
   Store store(db_);
-  for (const JobRecord& job : store.jobs(1)) EXPECT_EQ(job.attempts, 1);
+  for (const JobRecord& job : store.queue().jobs(1)) EXPECT_EQ(job.attempts, 1);
 }
 
 }  // namespace

@@ -49,7 +49,7 @@ class SchedulerTest : public granudamp::testing::TempDirTest {
     std::vector<results::NewJob> records;
     for (Job& job : expand(sweep)) records.push_back(std::move(job.record));
     results::Store store(db_);
-    return store.create_sweep(sweep.name, sweep.description_json, records);
+    return store.queue().create_sweep(sweep.name, sweep.description_json, records);
   }
 
   RunEnd run(std::int64_t sweep_id, RunSettings settings = {}) {
@@ -81,14 +81,14 @@ TEST_F(SchedulerTest, EveryJobRunsOnceAndItsResultIsStored) {
   settings.workers = 2;
   EXPECT_EQ(run(id, settings), RunEnd::finished);
   results::Store store(db_);
-  const results::SweepCounts counts = store.counts(id);
+  const results::SweepCounts counts = store.queue().counts(id);
   EXPECT_EQ(counts.succeeded, 4);
   EXPECT_EQ(counts.total(), 4);
-  const std::vector<results::JobRecord> jobs = store.jobs(id);
+  const std::vector<results::JobRecord> jobs = store.queue().jobs(id);
   ASSERT_EQ(jobs.size(), 4u);
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     EXPECT_EQ(jobs[i].attempts, 1) << "job " << i;
-    const std::optional<std::string> result = store.result_json(jobs[i].job_id);
+    const std::optional<std::string> result = store.results().result_json(jobs[i].job_id);
     ASSERT_TRUE(result);
     // The closed form (docs/model.md "Link dynamics"), computed by the engine directly.
     EXPECT_EQ(scalar(*result, "transmissibility_dB"),
@@ -104,7 +104,7 @@ TEST_F(SchedulerTest, AnIdentityComputedInAnEarlierSweepIsReusedAndMarkedReused)
   ASSERT_NE(first, second);
   results::Store store(db_);
   // Reused at queueing time: before anything ran, the overlapping point is done.
-  std::vector<results::JobRecord> jobs = store.jobs(second);
+  std::vector<results::JobRecord> jobs = store.queue().jobs(second);
   ASSERT_EQ(jobs.size(), 2u);
   EXPECT_TRUE(jobs[0].reused);
   EXPECT_EQ(jobs[0].status, results::JobStatus::succeeded);
@@ -112,14 +112,15 @@ TEST_F(SchedulerTest, AnIdentityComputedInAnEarlierSweepIsReusedAndMarkedReused)
   EXPECT_EQ(jobs[1].status, results::JobStatus::queued);
 
   ASSERT_EQ(run(second), RunEnd::finished);
-  jobs = store.jobs(second);
+  jobs = store.queue().jobs(second);
   EXPECT_EQ(jobs[0].attempts, 0);
   EXPECT_EQ(jobs[1].attempts, 1);
   EXPECT_FALSE(jobs[1].reused);
-  EXPECT_EQ(store.result_json(jobs[0].job_id), store.result_json(store.jobs(first)[1].job_id));
+  EXPECT_EQ(store.results().result_json(jobs[0].job_id),
+            store.results().result_json(store.queue().jobs(first)[1].job_id));
   // The results view says so too.
-  const Table table =
-      select_columns(store.results_table(second), {"excitation_frequency_Hz", "reused", "status"});
+  const Table table = select_columns(store.results().results_table(second),
+                                     {"excitation_frequency_Hz", "reused", "status"});
   ASSERT_EQ(table.rows.size(), 2u);
   EXPECT_EQ(table.rows[0][1], "1");
   EXPECT_EQ(table.rows[1][1], "0");
@@ -130,7 +131,7 @@ TEST_F(SchedulerTest, TheSameNameAndDescriptionResumeTheSameSweep) {
   ASSERT_EQ(run(id), RunEnd::finished);
   EXPECT_EQ(queue(zero_granule_sweep("resumed", {100, 200})), id);
   results::Store store(db_);
-  EXPECT_EQ(store.counts(id).total(), 2) << "no job added twice";
+  EXPECT_EQ(store.queue().counts(id).total(), 2) << "no job added twice";
   // Another description under the same name is another sweep (reusing what it can).
   EXPECT_NE(queue(zero_granule_sweep("resumed", {100, 250})), id);
 }
@@ -145,7 +146,7 @@ TEST_F(SchedulerTest, AFailedJobKeepsItsErrorAndTheOthersStillRun) {
   const std::int64_t id = queue(sweep);
   EXPECT_EQ(run(id), RunEnd::finished);
   results::Store store(db_);
-  const std::vector<results::JobRecord> jobs = store.jobs(id);
+  const std::vector<results::JobRecord> jobs = store.queue().jobs(id);
   ASSERT_EQ(jobs.size(), 4u);
   EXPECT_EQ(jobs[0].status, results::JobStatus::succeeded);
   EXPECT_EQ(jobs[1].status, results::JobStatus::succeeded);
@@ -166,8 +167,9 @@ json long_sweep(const std::string& name) {
 void wait_until_running(const std::string& db, std::int64_t id, int n) {
   results::Store store(db);
   const auto deadline = Clock::now() + 30s;
-  while (store.counts(id).running < n && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
-  ASSERT_EQ(store.counts(id).running, n);
+  while (store.queue().counts(id).running < n && Clock::now() < deadline)
+    std::this_thread::sleep_for(20ms);
+  ASSERT_EQ(store.queue().counts(id).running, n);
   std::this_thread::sleep_for(300ms);
 }
 
@@ -179,15 +181,15 @@ TEST_F(SchedulerTest, CancellingTheSweepStopsItsRunningJobsWithinASecond) {
   wait_until_running(db_, id, 2);
   results::Store store(db_);
   const Clock::time_point cancelled_at = Clock::now();
-  store.cancel_sweep(id);
+  store.queue().cancel_sweep(id);
   ASSERT_EQ(end.wait_for(5s), std::future_status::ready);
   const double took_s = std::chrono::duration<double>(Clock::now() - cancelled_at).count();
   EXPECT_EQ(end.get(), RunEnd::cancelled);
   // The bound: heartbeat poll (0.25 s) + the engine's check every few hundred steps.
   EXPECT_LT(took_s, 1.0);
-  for (const results::JobRecord& job : store.jobs(id)) {
+  for (const results::JobRecord& job : store.queue().jobs(id)) {
     EXPECT_EQ(job.status, results::JobStatus::cancelled) << "job " << job.job_id;
-    EXPECT_FALSE(store.result_json(job.job_id)) << "job " << job.job_id;
+    EXPECT_FALSE(store.results().result_json(job.job_id)) << "job " << job.job_id;
   }
 }
 
@@ -205,11 +207,11 @@ TEST_F(SchedulerTest, AStopRequestPutsTheRunningJobsBackInTheQueue) {
   EXPECT_EQ(end.get(), RunEnd::stopped);
   EXPECT_LT(std::chrono::duration<double>(Clock::now() - stopped_at).count(), 1.0);
   results::Store store(db_);
-  const results::SweepCounts counts = store.counts(id);
+  const results::SweepCounts counts = store.queue().counts(id);
   EXPECT_EQ(counts.queued, 3);
   EXPECT_EQ(counts.running, 0);
   int attempted = 0;
-  for (const results::JobRecord& job : store.jobs(id)) attempted += job.attempts;
+  for (const results::JobRecord& job : store.queue().jobs(id)) attempted += job.attempts;
   EXPECT_EQ(attempted, 2) << "the two stopped jobs keep their attempt";
 }
 
@@ -220,18 +222,18 @@ TEST_F(SchedulerTest, JobsSharingASettleKeyGiveTheResultsOfFreshRuns) {
   settings.workers = 2;
   ASSERT_EQ(run(id, settings), RunEnd::finished);
   results::Store store(db_);
-  const std::vector<results::JobRecord> jobs = store.jobs(id);
+  const std::vector<results::JobRecord> jobs = store.queue().jobs(id);
   ASSERT_EQ(jobs.size(), 2u);
   ASSERT_FALSE(jobs[0].settle_key.empty());
   EXPECT_EQ(jobs[0].settle_key, jobs[1].settle_key);
-  EXPECT_TRUE(store.settled_bed(jobs[0].settle_key)) << "kept for a later process";
+  EXPECT_TRUE(store.settled_beds().find(jobs[0].settle_key)) << "kept for a later process";
   for (const results::JobRecord& job : jobs) {
     ASSERT_EQ(job.status, results::JobStatus::succeeded) << job.error;
     const Scene scene = io::parse_scene(job.scene_json);
     RunOptions options;
     options.threads = 1;
     const json fresh = io::result_to_json(run_damper(std::get<DamperScene>(scene), options));
-    const json shared = json::parse(*store.result_json(job.job_id));
+    const json shared = json::parse(*store.results().result_json(job.job_id));
     // settle_damper / run_damper_from promise bit-identical results (engine/simulate.hpp).
     for (const char* name :
          {"transmissibility_dB", "link_amplitude_m", "damping_effect_dB", "steps"}) {

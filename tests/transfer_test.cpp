@@ -109,25 +109,26 @@ TEST_F(Transfer, RoundTripThroughGzipKeepsJobsResultsAndSeriesExactly) {
       << imported.out;
 
   Store source(db_), copy(target);
-  const auto a = source.jobs(1), b = copy.jobs(1);
+  const auto a = source.queue().jobs(1), b = copy.queue().jobs(1);
   ASSERT_EQ(a.size(), 4u);
   ASSERT_EQ(b.size(), a.size());
-  EXPECT_EQ(copy.sweep(1)->name, source.sweep(1)->name);
-  EXPECT_EQ(copy.sweep(1)->description_json, source.sweep(1)->description_json);
+  EXPECT_EQ(copy.queue().sweep(1)->name, source.queue().sweep(1)->name);
+  EXPECT_EQ(copy.queue().sweep(1)->description_json, source.queue().sweep(1)->description_json);
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(b[i].identity, a[i].identity);
     EXPECT_EQ(b[i].scene_json, a[i].scene_json);
     EXPECT_EQ(b[i].settle_key, a[i].settle_key);
     EXPECT_EQ(b[i].status, JobStatus::succeeded);
-    EXPECT_EQ(copy.job_parameters(b[i].job_id), source.job_parameters(a[i].job_id));
-    const auto out_a = source.job_output(a[i].job_id), out_b = copy.job_output(b[i].job_id);
+    EXPECT_EQ(copy.queue().job_parameters(b[i].job_id), source.queue().job_parameters(a[i].job_id));
+    const auto out_a = source.results().job_output(a[i].job_id),
+               out_b = copy.results().job_output(b[i].job_id);
     ASSERT_TRUE(out_a && out_b);
     EXPECT_EQ(out_b->result_json, out_a->result_json);
     EXPECT_EQ(out_b->scalars, out_a->scalars);  // every double bit for bit
     EXPECT_EQ(out_b->series, out_a->series);
     EXPECT_EQ(out_b->wall_time_s, out_a->wall_time_s);
   }
-  EXPECT_EQ(copy.results_table(1).rows, source.results_table(1).rows);
+  EXPECT_EQ(copy.results().results_table(1).rows, source.results().results_table(1).rows);
 }
 
 TEST_F(Transfer, ImportedJobsAreReusedByALaterSweepAndASecondImportAddsNothing) {
@@ -142,14 +143,14 @@ TEST_F(Transfer, ImportedJobsAreReusedByALaterSweepAndASecondImportAddsNothing) 
       << again.out;
   {
     Store copy(target);
-    EXPECT_EQ(copy.sweeps_after(0, 10).size(), 1u) << "the second import resumed the sweep";
+    EXPECT_EQ(copy.queue().sweeps_after(0, 10).size(), 1u) << "the second import resumed the sweep";
   }
   // The same jobs under another sweep name: every one is reused, none runs.
   const Finished sweep = granudamp({"sweep", write_sweep("again").string(), "--db", target});
   ASSERT_EQ(sweep.exit_code, 0) << sweep.err;
   EXPECT_NE(sweep.err.find("4 jobs, 4 already succeeded"), std::string::npos) << sweep.err;
   Store copy(target);
-  for (const JobRecord& job : copy.jobs(2)) {
+  for (const JobRecord& job : copy.queue().jobs(2)) {
     EXPECT_TRUE(job.reused);
     EXPECT_EQ(job.attempts, 0) << "an imported result is not computed again";
   }

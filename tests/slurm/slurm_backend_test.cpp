@@ -190,7 +190,7 @@ TEST_F(SlurmBackend, ClosedFormSweepRunsAsOneArrayAndMatchesLocalWorkers) {
   const Finished f = granudamp(sweep_args(sweep, {"--workers", "2"}));
   ASSERT_EQ(f.exit_code, 0) << f.err;
   Store store(db_);
-  const std::vector<JobRecord> jobs = store.jobs(1);
+  const std::vector<JobRecord> jobs = store.queue().jobs(1);
   ASSERT_EQ(jobs.size(), 4u);
   for (const JobRecord& job : jobs) {
     EXPECT_EQ(job.status, JobStatus::succeeded) << job.error;
@@ -245,7 +245,7 @@ TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
   shell("scancel " + first);
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
   Store store(db_);
-  const std::optional<JobRecord> job = store.job(1);
+  const std::optional<JobRecord> job = store.queue().job(1);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->status, JobStatus::succeeded) << job->error;
   EXPECT_EQ(job->attempts, 2) << "the cancelled task, then the one that succeeded";
@@ -265,12 +265,13 @@ TEST_F(SlurmBackend, OwnerKilledMidSweepAndRestartedLosesNothingAndRunsNothingTw
   {
     // One task at a time (%1): the sweep takes a few seconds of Slurm's scheduling.
     Process owner(sweep_args(sweep, {"--workers", "1"}), dir_ / "out", dir_ / "err");
-    ASSERT_TRUE(wait_until([&] { return fs::exists(db_) && Store(db_).counts(1).succeeded >= 1; }))
-        << read_text(dir_ / "err");
+    ASSERT_TRUE(wait_until([&] {
+      return fs::exists(db_) && Store(db_).queue().counts(1).succeeded >= 1;
+    })) << read_text(dir_ / "err");
     owner.signal(SIGKILL);
     ASSERT_EQ(owner.wait(10s), 128 + SIGKILL);
   }
-  const int stored_at_kill = Store(db_).counts(1).succeeded;
+  const int stored_at_kill = Store(db_).queue().counts(1).succeeded;
   ASSERT_LT(stored_at_kill, 5) << "the owner was killed after the sweep ended";
   // The tasks go on without their owner: a result waits in the spool.
   ASSERT_TRUE(wait_until([&] {
@@ -279,7 +280,7 @@ TEST_F(SlurmBackend, OwnerKilledMidSweepAndRestartedLosesNothingAndRunsNothingTw
   const Finished f = granudamp(sweep_args(sweep, {"--workers", "1"}));
   ASSERT_EQ(f.exit_code, 0) << f.err;
   Store store(db_);
-  const std::vector<JobRecord> jobs = store.jobs(1);
+  const std::vector<JobRecord> jobs = store.queue().jobs(1);
   ASSERT_EQ(jobs.size(), 5u);
   for (const JobRecord& job : jobs) {
     EXPECT_EQ(job.status, JobStatus::succeeded) << job.error;
@@ -305,12 +306,12 @@ TEST_F(SlurmBackend, CancelledSweepTakesItsTasksOutOfTheQueue) {
   })) << read_text(dir_ / "err");
   // The running task's progress reaches the store (and so GET /v1/sweeps/1).
   EXPECT_TRUE(wait_until([&] {
-    for (const JobRecord& job : Store(db_).jobs(1)) {
+    for (const JobRecord& job : Store(db_).queue().jobs(1)) {
       if (job.status == JobStatus::running && job.progress > 0 && job.progress < 1) return true;
     }
     return false;
   })) << read_text(dir_ / "err");
-  Store(db_).cancel_sweep(1);  // what DELETE /v1/sweeps/1 does
+  Store(db_).queue().cancel_sweep(1);  // what DELETE /v1/sweeps/1 does
   EXPECT_EQ(owner.wait(60s), 1) << read_text(dir_ / "err");
   const std::string array = tasks[0].substr(0, tasks[0].find('_'));
   // squeue without --states=all: what is pending, running or completing.
@@ -325,7 +326,7 @@ TEST_F(SlurmBackend, CancelledSweepTakesItsTasksOutOfTheQueue) {
     EXPECT_TRUE(state == "CANCELLED" || state.empty()) << t << ": " << state;
   }
   Store store(db_);
-  EXPECT_EQ(store.counts(1).cancelled, 4);
+  EXPECT_EQ(store.queue().counts(1).cancelled, 4);
 }
 
 TEST_F(SlurmBackend, FailingTaskKeepsItsErrorAndLog) {
@@ -340,7 +341,7 @@ TEST_F(SlurmBackend, FailingTaskKeepsItsErrorAndLog) {
   const Finished f = granudamp(sweep_args(sweep));
   EXPECT_EQ(f.exit_code, 1) << f.err;
   Store store(db_);
-  const std::optional<JobRecord> job = store.job(1);
+  const std::optional<JobRecord> job = store.queue().job(1);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->status, JobStatus::failed);
   EXPECT_EQ(job->attempts, 1) << "an engine error is not retried: it would fail the same way";
@@ -363,7 +364,7 @@ TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
   ASSERT_FALSE(task.empty()) << read_text(dir_ / "err");
   shell("scancel " + task);
   EXPECT_EQ(owner.wait(60s), 1) << read_text(dir_ / "err");
-  const std::optional<JobRecord> job = Store(db_).job(1);
+  const std::optional<JobRecord> job = Store(db_).queue().job(1);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->status, JobStatus::failed);
   EXPECT_NE(
@@ -398,7 +399,7 @@ TEST_F(SlurmBackend, ServeRunsApiSubmittedSweepsAsSlurmTasks) {
   serve.process().signal(SIGTERM);
   EXPECT_EQ(serve.process().wait(30s), 0) << serve.errors();
   EXPECT_EQ(recorded_tasks().size(), 3u) << "each job ran as a Slurm task";
-  for (const JobRecord& job : Store(db_).jobs(id)) EXPECT_EQ(job.worker, "slurm");
+  for (const JobRecord& job : Store(db_).queue().jobs(id)) EXPECT_EQ(job.worker, "slurm");
 }
 
 TEST_F(SlurmBackend, WrongSlurmSettingIsRefusedNamingTheOption) {

@@ -1,0 +1,50 @@
+#pragma once
+// The store's results (Store::results()): what finished jobs wrote, read back one job at
+// a time (its result.json, series, scalars, whole output) or a sweep at a time (the flat
+// results table, the columns of a page that plots a sweep). A reused job answers with
+// its source's. Every method is one transaction.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "results/records.hpp"
+#include "results/store_part.hpp"
+
+namespace granudamp::results {
+
+class JobResults : public internal::StorePart {
+ public:
+  // A reused job answers with its source's result and series; no result: nullopt / {}.
+  std::optional<std::string> result_json(std::int64_t job_id);
+  std::vector<double> series(std::int64_t job_id);
+  // The flat results table (the SQL view `results_view`): one row per job, the swept
+  // parameters as columns named by path with '.' -> '_', beside job_id, sweep_id, status,
+  // reused, transmissibility_dB, bare_transmissibility_dB, damping_effect_dB, steps,
+  // wall_time_s; after the view's columns, one per swept path the view lacks (from the
+  // job's parameters); last, where a job of the table failed, `error`: the failed job's
+  // stored error (NULL for the others). Rows in expansion order. Numbers are their shortest
+  // round-trip text. sweep_id 0: all sweeps.
+  struct Table {
+    std::vector<std::string> columns;
+    std::vector<std::vector<std::optional<std::string>>> rows;  // text form; null = NULL
+  };
+  Table results_table(std::int64_t sweep_id = 0);
+  // The jobs of `sweep_id` with their swept parameters and the result scalars named in
+  // `scalars`, column by column (store_sweep_columns.cpp): what a page that lists and
+  // plots a whole sweep needs, read from the tables by their keys in one snapshot, not
+  // through results_view (which parses every job's scene).
+  SweepColumns sweep_columns(std::int64_t sweep_id, const std::vector<std::string>& scalars);
+  // A scalar of a job's result by dotted name (a reused job answers with its source's);
+  // nullopt if the job has no result or the result no such scalar.
+  std::optional<double> result_scalar(std::int64_t job_id, const std::string& name);
+  // A succeeded job's output (a reused job answers with its source's); nullopt if none.
+  std::optional<JobOutput> job_output(std::int64_t job_id);
+
+ private:
+  friend class Store;
+  using StorePart::StorePart;
+};
+
+}  // namespace granudamp::results
