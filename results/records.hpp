@@ -20,6 +20,8 @@ struct NewJob {
   // Swept parameters of this job, path -> value, for the results view's columns.
   std::vector<std::pair<std::string, double>> parameters;
   int repeat = 0;  // 0 .. repeats-1
+  // The cost model's CPU time for the job (0: not predicted); weighs it in the time left.
+  double predicted_cpu_s = 0;
 };
 
 struct JobRecord {
@@ -78,6 +80,12 @@ struct SweepState {
   double first_started_unix_s = 0;  // earliest start of a job that ran here (0: none yet)
   double last_finished_unix_s = 0;  // latest finish of such a job (0: none yet)
   int finished_by_running = 0;      // succeeded or failed jobs that ran (not reused)
+  // The work in predicted CPU seconds (NewJob::predicted_cpu_s; a job without one counts
+  // as the mean of the sweep's predicted jobs, or 1 s where none is predicted):
+  double finished_cpu_s = 0;      // of the finished_by_running jobs
+  double running_done_cpu_s = 0;  // of the running jobs, times their progress
+  double left_cpu_s = 0;          // of the queued jobs, and the running ones' rest
+  double done_cpu_s() const { return finished_cpu_s + running_done_cpu_s; }
 };
 
 // Which jobs a listing returns (JobQueue::jobs_after).

@@ -249,6 +249,13 @@ ALTER TABLE series ADD COLUMN blob_sha256 TEXT;
 UPDATE series SET blob_sha256 = granudamp_sha256(blob);
 )sql";
 
+// Version 9: each job's predicted CPU time (the cost model's, docs/performance.md), so
+// that the time a sweep has left weighs a job by its size, not as one of n equal parts.
+// NULL for jobs queued before, and for jobs whose cost was not predicted.
+constexpr std::string_view kPredictedCost = R"sql(
+ALTER TABLE jobs ADD COLUMN predicted_cpu_s REAL CHECK (predicted_cpu_s > 0);
+)sql";
+
 }  // namespace
 
 std::string results_view_from_field_list() {
@@ -261,7 +268,7 @@ std::span<const Migration> migrations() {
   // columns of version 6. Later changes to the list need no step of their own: Store
   // remakes the view from the list when it opens a file whose view differs.
   static const std::string view_v8 = results_view_from_field_list();
-  static const std::array<Migration, 8> all = {{
+  static const std::array<Migration, 9> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
@@ -270,6 +277,7 @@ std::span<const Migration> migrations() {
       {6, "results_view: the damping effect split into mass and dissipation", view_v6},
       {7, "checksums over stored results and series", kChecksums},
       {8, "results_view made from the field list", view_v8},
+      {9, "each job's predicted CPU time", kPredictedCost},
   }};
   return all;
 }

@@ -61,20 +61,34 @@ SweepState JobQueue::sweep_state(std::int64_t sweep_id) {
   SweepState state;
   state.counts = counts(sweep_id);
   std::lock_guard lock(impl_->mutex);
-  Statement figures(impl_->db,
-                    "SELECT COALESCE(sum(CASE WHEN status = 'running' THEN progress END), 0), "
-                    "COALESCE(min(CASE WHEN reused = 0 THEN started_unix_s END), 0), "
-                    "COALESCE(max(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') "
-                    "THEN finished_unix_s END), 0), "
-                    "count(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN 1 END) "
-                    "FROM jobs WHERE sweep_id = ?1",
-                    impl_->path);
+  // c: a job's predicted CPU time, the mean of the predicted jobs where it has none, 1 s
+  // where no job has one (then every job weighs the same). sweep_id 0: every sweep.
+  Statement figures(
+      impl_->db,
+      "WITH mean AS (SELECT COALESCE(avg(predicted_cpu_s), 1.0) AS cpu_s FROM jobs "
+      "WHERE ?1 = 0 OR sweep_id = ?1), "
+      "j AS (SELECT jobs.*, COALESCE(jobs.predicted_cpu_s, mean.cpu_s) AS c FROM jobs, mean "
+      "WHERE ?1 = 0 OR sweep_id = ?1) "
+      "SELECT COALESCE(sum(CASE WHEN status = 'running' THEN progress END), 0), "
+      "COALESCE(min(CASE WHEN reused = 0 THEN started_unix_s END), 0), "
+      "COALESCE(max(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') "
+      "THEN finished_unix_s END), 0), "
+      "count(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN 1 END), "
+      "COALESCE(sum(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN c END), 0), "
+      "COALESCE(sum(CASE WHEN status = 'running' THEN c * progress END), 0), "
+      "COALESCE(sum(CASE WHEN status = 'queued' THEN c "
+      "WHEN status = 'running' THEN c * (1 - progress) END), 0) "
+      "FROM j",
+      impl_->path);
   figures.bind(1, sweep_id);
   if (figures.step()) {
     state.running_progress = figures.real(0);
     state.first_started_unix_s = figures.real(1);
     state.last_finished_unix_s = figures.real(2);
     state.finished_by_running = static_cast<int>(figures.integer(3));
+    state.finished_cpu_s = figures.real(4);
+    state.running_done_cpu_s = figures.real(5);
+    state.left_cpu_s = figures.real(6);
   }
   return state;
 }

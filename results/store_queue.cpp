@@ -36,8 +36,8 @@ std::int64_t JobQueue::create_sweep(const std::string& name, const std::string& 
 
   Statement job(impl_->db,
                 "INSERT INTO jobs (sweep_id, job_index, repeat, identity, scene_json, settle_key, "
-                "status, progress, reused, reused_from, queued_unix_s, finished_unix_s) "
-                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+                "status, progress, reused, reused_from, queued_unix_s, finished_unix_s, "
+                "predicted_cpu_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
                 impl_->path);
   Statement parameter(impl_->db,
                       "INSERT INTO job_parameters (job_id, path, position, value) "
@@ -58,6 +58,7 @@ std::int64_t JobQueue::create_sweep(const std::string& name, const std::string& 
         .bind(9, source ? 1 : 0)
         .bind(11, now);
     if (source) job.bind(10, source).bind(12, now);
+    if (new_job.predicted_cpu_s > 0) job.bind(13, new_job.predicted_cpu_s);
     job.run();
     const std::int64_t job_id = sqlite3_last_insert_rowid(impl_->db);
     for (std::size_t position = 0; position < new_job.parameters.size(); ++position) {

@@ -18,6 +18,7 @@
 #include "sweeper/band_peaks.hpp"
 #include "sweeper/plan_estimate.hpp"
 #include "sweeper/result_tables.hpp"
+#include "sweeper/scheduler.hpp"
 #include "sweeper/sweep.hpp"
 
 namespace granudamp::server {
@@ -52,16 +53,15 @@ json sweep_json(Store& store, const results::SweepRecord& sweep, bool with_descr
   const int done = c.succeeded + c.failed + c.cancelled;
   const int left = c.queued + c.running;
   const double progress = c.total() == 0 ? 1.0 : (done + state.running_progress) / c.total();
-  // Time left at the rate this sweep's jobs have run so far, over the whole pool.
+  // Time left at the rate this sweep's jobs have run so far, over the whole pool, each
+  // job weighed by its predicted CPU time.
   json eta_s = nullptr;
   if (left == 0) {
     eta_s = 0.0;
   } else if (state.first_started_unix_s > 0 && !sweep.cancelled) {
-    const double work_done = state.finished_by_running + state.running_progress;
-    if (work_done >= 0.05) {
-      const double elapsed_s = now_unix_s() - state.first_started_unix_s;
-      eta_s = elapsed_s / work_done * std::max(0.0, left - state.running_progress);
-    }
+    const double t = sweeper::time_left_s(now_unix_s() - state.first_started_unix_s,
+                                          state.done_cpu_s(), state.left_cpu_s);
+    if (t >= 0) eta_s = t;
   }
   const std::string id = std::to_string(sweep.sweep_id);
   json body = {{"id", sweep.sweep_id},

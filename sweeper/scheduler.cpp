@@ -111,9 +111,6 @@ struct Pool {
   const RunSettings& settings;
   SettledBedCache beds;
   std::atomic<int> finished_here{0};
-  // Each worker's running job's progress (0-1), for the estimate of what is left.
-  std::vector<std::atomic<double>> progress =
-      std::vector<std::atomic<double>>(static_cast<std::size_t>(std::max(1, settings.workers)));
   std::atomic<bool> abort{false};  // a worker's store failed: everyone stops
   // Raised when a worker puts a job down or stops: idle workers and the run's loop look
   // again at once rather than after their wait (a sweep of short jobs would otherwise
@@ -219,9 +216,7 @@ void work(Pool& pool, int index) {
       settings.threads = pool.settings.threads_per_job;
       settings.share_settled_beds = pool.settings.share_settled_beds;
       settings.cancel = &current.cancel;
-      std::atomic<double>& progress = pool.progress[static_cast<std::size_t>(index)];
-      settings.on_progress = [&current, &progress](double fraction) {
-        progress = fraction;
+      settings.on_progress = [&current](double fraction) {
         const std::lock_guard lock(current.mutex);
         current.progress = fraction;
       };
@@ -235,7 +230,6 @@ void work(Pool& pool, int index) {
       } catch (const std::exception& e) {
         failure = e.what();
       }
-      progress = 0;
       {
         const std::lock_guard lock(current.mutex);
         current.job_id.reset();
@@ -265,26 +259,27 @@ void work(Pool& pool, int index) {
   if (beat.joinable()) beat.join();
 }
 
-SweepProgress progress_of(results::Store& store, const Pool& pool, Clock::time_point started) {
+SweepProgress progress_of(results::Store& store, const Pool& pool, Clock::time_point started,
+                          const results::SweepState& at_start) {
   SweepProgress p;
-  p.counts = store.queue().counts(pool.sweep_id);
+  const results::SweepState state = store.queue().sweep_state(pool.sweep_id);
+  p.counts = state.counts;
   p.finished_here = pool.finished_here.load();
   p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
-  // Work done here, in jobs, counting the running ones by their progress; the rest at the
-  // same rate.
-  double running_done = 0;
-  for (const std::atomic<double>& fraction : pool.progress) running_done += fraction.load();
-  const double done = p.finished_here + running_done;
-  const double left = p.counts.queued + p.counts.running - running_done;
-  if (p.counts.queued + p.counts.running == 0) {
-    p.eta_s = 0;
-  } else if (done > 0.02) {
-    p.eta_s = p.elapsed_s / done * std::max(0.0, left);
-  }
+  // The work done since this run started (by every worker of the sweep), in predicted CPU
+  // seconds, at this run's rate; the running jobs' progress is the one their last lease
+  // renewal stored.
+  p.eta_s = time_left_s(p.elapsed_s, state.done_cpu_s() - at_start.done_cpu_s(), state.left_cpu_s);
   return p;
 }
 
 }  // namespace
+
+double time_left_s(double elapsed_s, double done_cpu_s, double left_cpu_s) {
+  if (!(left_cpu_s > 0)) return 0;
+  if (!(done_cpu_s >= 0.02 * (done_cpu_s + left_cpu_s)) || !(elapsed_s > 0)) return -1;
+  return elapsed_s / done_cpu_s * left_cpu_s;
+}
 
 RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
                            const RunSettings& settings, const ProgressCallback& progress) {
@@ -300,6 +295,7 @@ RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
   }
 
   Pool pool(db_path, sweep_id, settings);
+  const results::SweepState at_start = store.queue().sweep_state(sweep_id);
   const Clock::time_point started = Clock::now();
   std::vector<std::thread> workers;
   std::atomic<int> running_workers{std::max(1, settings.workers)};
@@ -316,7 +312,7 @@ RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
     if (progress && Clock::now() - last_report >= kProgressInterval) {
       last_report = Clock::now();
       try {
-        progress(progress_of(store, pool, started));
+        progress(progress_of(store, pool, started, at_start));
       } catch (...) {
         pool.abort = true;  // e.g. the store is gone; the workers will say so too
       }
@@ -324,7 +320,7 @@ RunEnd LocalScheduler::run(const std::string& db_path, std::int64_t sweep_id,
   }
   for (std::thread& t : workers) t.join();
   if (pool.error) std::rethrow_exception(pool.error);
-  if (progress) progress(progress_of(store, pool, started));
+  if (progress) progress(progress_of(store, pool, started, at_start));
   if (settings.stop != nullptr && settings.stop->load()) return RunEnd::stopped;
   if (sweep_id != 0 && store.queue().sweep_cancelled(sweep_id)) return RunEnd::cancelled;
   return RunEnd::finished;

@@ -32,6 +32,12 @@ struct SweepProgress {
   double elapsed_s = 0;
   double eta_s = -1;  // < 0: not known yet
 };
+
+// The time a sweep has left at the rate its work went in `elapsed_s`, the work counted in
+// predicted CPU seconds (results::SweepState), so that a job weighs by its size:
+// elapsed_s * left / done. 0 when nothing is left; -1 (not known yet) while done is under
+// 2 % of done + left.
+double time_left_s(double elapsed_s, double done_cpu_s, double left_cpu_s);
 using ProgressCallback = std::function<void(const SweepProgress&)>;
 
 enum class RunEnd {

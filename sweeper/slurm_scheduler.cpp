@@ -130,6 +130,7 @@ class Owner {
   RunEnd run(const ProgressCallback& progress) {
     prepare_spool();
     adopt();
+    at_start_ = store_.queue().sweep_state(sweep_id_);
     const Clock::time_point started = Clock::now();
     Clock::time_point reported{};
     for (;;) {
@@ -631,18 +632,14 @@ class Owner {
   void report(const ProgressCallback& progress, Clock::time_point started) {
     if (!progress) return;
     SweepProgress p;
-    p.counts = store_.queue().counts(sweep_id_);
+    const results::SweepState state = store_.queue().sweep_state(sweep_id_);
+    p.counts = state.counts;
     p.finished_here = finished_here_;
     p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
-    double running_done = 0;
-    for (const auto& [job_id, f] : followed_) running_done += f.progress;
-    const double done = finished_here_ + running_done;
-    const double left = p.counts.queued + p.counts.running - running_done;
-    if (p.counts.queued + p.counts.running == 0) {
-      p.eta_s = 0;
-    } else if (done > 0.02) {
-      p.eta_s = p.elapsed_s / done * std::max(0.0, left);
-    }
+    // The work done since this run started, in predicted CPU seconds (the running tasks'
+    // progress as their spooled reports stored it), at this run's rate.
+    p.eta_s =
+        time_left_s(p.elapsed_s, state.done_cpu_s() - at_start_.done_cpu_s(), state.left_cpu_s);
     progress(p);
   }
 
@@ -656,6 +653,7 @@ class Owner {
   std::map<std::int64_t, Followed> followed_;
   std::map<std::string, std::string> settling_;  // settle key -> its task, while it runs
   int finished_here_ = 0;
+  results::SweepState at_start_;  // the sweep when this run began (for the time left)
   int manifests_ = 0;
   bool submit_failed_ = false;
   Clock::time_point last_submit_{};

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "engine/accuracy_plan.hpp"
 #include "engine/error.hpp"
 #include "engine/io/files.hpp"
 #include "engine/io/json_text.hpp"
@@ -479,6 +480,17 @@ std::vector<Job> expand(const Sweep& sweep) {
                       std::to_string(io::kMaxSeed),
                   "a smaller seed or fewer repeats");
     }
+    // The cost model's CPU time, the same for every repeat: it weighs the job in the time
+    // a sweep has left. A particle scene is not predicted (0), nor a bed the estimate
+    // cannot place (the job reports that itself when it runs, as before).
+    double predicted_cpu_s = 0;
+    if (const auto* damper = std::get_if<DamperScene>(&point)) {
+      try {
+        predicted_cpu_s = cost_as_given(*damper).predicted_cpu_s;
+      } catch (const Error&) {
+        predicted_cpu_s = 0;
+      }
+    }
     for (int r = 0; r < sweep.repeats; ++r) {
       Job job{point, {}};
       seed_of(job.scene) = base_seed + static_cast<std::uint64_t>(r);
@@ -487,6 +499,7 @@ std::vector<Job> expand(const Sweep& sweep) {
       record.identity = job_identity(record.scene_json);
       record.settle_key = settle_key(job.scene);
       record.repeat = r;
+      record.predicted_cpu_s = predicted_cpu_s;
       record.parameters = swept;
       const json scene_json = io::scene_to_json(job.scene);
       // Every field of the field list (the results view's scene columns) the scene has.

@@ -299,8 +299,10 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   RawDb raw(scratch.file());
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
   // 5: slurm_tasks; 6: results_view with the mass/dissipation split; 7: the per-result
-  // checksum; 8: results_view made from the field list
-  EXPECT_EQ(Store::schema_version(), 8);
+  // checksum; 8: results_view made from the field list; 9: jobs.predicted_cpu_s
+  EXPECT_EQ(Store::schema_version(), 9);
+  EXPECT_FALSE(
+      raw.rows("SELECT 1 FROM pragma_table_info('jobs') WHERE name = 'predicted_cpu_s'").empty());
   EXPECT_EQ(raw.value("PRAGMA journal_mode"), "wal");
   const auto objects =
       raw.rows("SELECT name FROM sqlite_schema WHERE type IN ('table', 'view') ORDER BY name");
@@ -482,6 +484,48 @@ TEST(StoreClaim, ConcurrentClaimsHandOutEveryJobExactlyOnce) {
   }
   EXPECT_EQ(all, expected);  // each job exactly once: no duplicate, none left out
   EXPECT_EQ(store.queue().counts(sweep).succeeded, kJobs);
+}
+
+// The time left weighs a job by its predicted CPU time: a sweep of a 10 s, a 90 s and an
+// unpredicted job (which counts as their mean, 50 s) has 150 s of work; half of the first
+// done is 5 s done and 145 s left; the first finished is 10 s done. Hand values.
+TEST(StoreState, WorkIsCountedInPredictedCpuSeconds) {
+  Scratch scratch;
+  Store store(scratch.file());
+  std::vector<NewJob> jobs = mass_jobs(3);
+  jobs[0].predicted_cpu_s = 10;
+  jobs[1].predicted_cpu_s = 90;
+  const auto sweep = store.queue().create_sweep("weighed", "{}", jobs);
+  results::SweepState state = store.queue().sweep_state(sweep);
+  EXPECT_DOUBLE_EQ(state.done_cpu_s(), 0);
+  EXPECT_DOUBLE_EQ(state.left_cpu_s, 150);
+
+  const auto first = store.queue().claim_job("w", 30, sweep);
+  ASSERT_TRUE(first);
+  ASSERT_TRUE(store.queue().renew_lease(first->job_id, "w", 30, 0.5));
+  state = store.queue().sweep_state(sweep);
+  EXPECT_DOUBLE_EQ(state.running_done_cpu_s, 5);
+  EXPECT_DOUBLE_EQ(state.left_cpu_s, 145);
+
+  ASSERT_TRUE(store.queue().finish_job(first->job_id, "w", output_with(10)));
+  state = store.queue().sweep_state(sweep);
+  EXPECT_DOUBLE_EQ(state.finished_cpu_s, 10);
+  EXPECT_DOUBLE_EQ(state.running_done_cpu_s, 0);
+  EXPECT_DOUBLE_EQ(state.left_cpu_s, 140);
+}
+
+// Jobs without a prediction (queued before schema version 9, particle scenes) weigh the
+// same, 1 s each: the time left is then counted in jobs, as before.
+TEST(StoreState, UnpredictedJobsWeighOneEach) {
+  Scratch scratch;
+  Store store(scratch.file());
+  const auto sweep = store.queue().create_sweep("plain", "{}", mass_jobs(4));
+  const auto first = store.queue().claim_job("w", 30, sweep);
+  ASSERT_TRUE(first);
+  ASSERT_TRUE(store.queue().finish_job(first->job_id, "w", output_with(10)));
+  const results::SweepState state = store.queue().sweep_state(sweep);
+  EXPECT_DOUBLE_EQ(state.finished_cpu_s, 1);
+  EXPECT_DOUBLE_EQ(state.left_cpu_s, 3);
 }
 
 TEST(StoreClaim, OldestQueuedJobOfTheAskedSweepComesFirst) {

@@ -350,6 +350,18 @@ TEST(ResultTables, JsonGivesNumbersAsNumbersAndCsvQuotes) {
             (std::vector<std::string>{"note", "job_id"}));
 }
 
+// The time left at the rate so far, in predicted CPU seconds (closed form): 25 s of work
+// in 100 s leaves 75 s of work for 300 s; under 2 % done it is not known yet; nothing
+// left is 0 whatever was done.
+TEST(TimeLeft, IsTheRateSoFarAppliedToTheWorkLeft) {
+  EXPECT_DOUBLE_EQ(time_left_s(100, 25, 75), 300);
+  EXPECT_DOUBLE_EQ(time_left_s(100, 2, 98), 4900);
+  EXPECT_EQ(time_left_s(100, 1.9, 98.1), -1) << "1.9 % done";
+  EXPECT_EQ(time_left_s(0, 50, 50), -1) << "no time has passed";
+  EXPECT_EQ(time_left_s(100, 0, 0), 0);
+  EXPECT_EQ(time_left_s(100, -5, 0), 0);
+}
+
 // A wrong cluster setting is refused as data: the option and its value in the message,
 // what it accepts in the field's `accepted` (the CLI renders both).
 TEST(SlurmSettings, AWrongSettingNamesItsOptionAndWhatItAccepts) {
