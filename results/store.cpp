@@ -229,9 +229,10 @@ const std::string& Store::path() const {
   return connection_->path;
 }
 
-void Store::in_transaction(const std::function<void(sqlite3*)>& f) {
+void Store::in_transaction(Access access, const std::function<void(sqlite3*)>& f) {
   std::lock_guard lock(connection_->mutex);
-  Transaction transaction(connection_->db, connection_->path, Transaction::write);
+  Transaction transaction(connection_->db, connection_->path,
+                          access == Access::read_only ? Transaction::read : Transaction::write);
   f(connection_->db);
   transaction.commit();
 }

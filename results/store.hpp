@@ -53,9 +53,10 @@ class Store {
   SettledBeds& settled_beds() { return settled_beds_; }
 
   // For a layer that keeps a table of its own in this file: runs `f` on the connection
-  // under this Store's lock, inside one write transaction that commits when f returns and
-  // rolls back if it throws. f speaks the SQLite C API; the table and its SQL are its own.
-  void in_transaction(const std::function<void(sqlite3*)>& f);
+  // under this Store's lock, inside one transaction (a read for Access::read_only, else a
+  // write) that commits when f returns and rolls back if it throws. f runs its own SQL
+  // (results/statement.hpp); the table is its own.
+  void in_transaction(Access access, const std::function<void(sqlite3*)>& f);
 
  private:
   std::unique_ptr<internal::Connection> connection_;
