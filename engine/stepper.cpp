@@ -153,7 +153,8 @@ void Stepper::step() {
   // Trapezoidal rule between the previous and this force instant.
   energy_.link_work_J += 0.5 * (previous_.link_work_J + tally_.link_work_J);
   energy_.normal_J += 0.5 * (previous_.dissipated_normal_J + tally_.dissipated_normal_J);
-  energy_.friction_J += 0.5 * (previous_.dissipated_friction_J + tally_.dissipated_friction_J);
+  energy_.friction_J += 0.5 * (previous_.friction_work_J + tally_.friction_work_J) -
+                        tally_.friction_spring_change_J;  // exact: counted once, in full
   energy_.rolling_J += 0.5 * (previous_.dissipated_rolling_J + tally_.dissipated_rolling_J);
   previous_ = tally_;
 }

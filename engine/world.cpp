@@ -76,7 +76,7 @@ namespace {
 // Per-thread partial tallies, combined in thread order so results are bit-identical for
 // a given thread count.
 struct ThreadTally {
-  double normal = 0, friction = 0, rolling = 0, link_work = 0;
+  double normal = 0, friction_work = 0, friction_spring_change = 0, rolling = 0, link_work = 0;
   std::vector<Vec3> wall_force;
   double worst_ratio = 0;
   int worst_particle = -1, worst_partner = -1;
@@ -188,7 +188,8 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         h.active = true;
       }
       my.normal += cf.dissipated_normal_J;
-      my.friction += cf.dissipated_friction_J;
+      my.friction_work += cf.friction_work_J;
+      my.friction_spring_change += cf.friction_spring_change_J;
       my.rolling += cf.dissipated_rolling_J;
       const double ratio = c.overlap_m / std::min(c.arm_a_m, partner >= 0 ? c.arm_b_m : c.arm_a_m);
       if (ratio > my.worst_ratio) {
@@ -209,9 +210,14 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       }
       return cf;
     };
-    // A contact that does not touch this step.
-    auto apart = [&](int i, int partner, double overlap, ContactHistory& h)
-        __attribute__((always_inline)) {
+    // A contact that does not touch this step. One that touched last step opens: its
+    // history is cleared, and the energy its spring held is released, counted as
+    // friction's (the budget measured it as stored).
+    auto apart = [&](int i, int partner, double overlap, ContactHistory& h, const PairConstants& p,
+                     auto sqrt_R_star) __attribute__((always_inline)) {
+      if constexpr (Model::needs_history) {
+        if (h.active) my.friction_spring_change -= Friction::stored_J(p, sqrt_R_star(), h);
+      }
       if constexpr (kEvents) {
         separated(w, h, i, partner >= 0 ? partner : -1, partner >= 0 ? -1 : -1 - partner, overlap,
                   dt);
@@ -231,7 +237,10 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         const double dist2 = d.squaredNorm();
         const double rsum = ri + r[j];
         if (dist2 >= rsum * rsum) {
-          apart(i, j, kEvents ? rsum - std::sqrt(dist2) : 0.0, h);
+          apart(i, j, kEvents ? rsum - std::sqrt(dist2) : 0.0, h, w.pair[mat[i] * M + mat[j]], [&] {
+            return w.uniform_particles ? w.uniform_pair_scale.sqrt_R_star
+                                       : std::sqrt(ri * r[j] / rsum);
+          });
           continue;
         }
         const double dist = std::sqrt(dist2);
@@ -265,7 +274,10 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         const bool exact_gap = kEvents || (kHistory && h.active);
         const WallGap gap = wall_gap(wall, xi, ri, w.link_z_m, exact_gap);
         if (gap.overlap_m <= 0) {
-          apart(i, -1 - wi, gap.overlap_m, h);
+          apart(i, -1 - wi, gap.overlap_m, h, w.wall_pair[wi * M + mat[i]], [&] {
+            return w.uniform_particles ? w.uniform_wall_scale[wi].sqrt_R_star
+                                       : std::sqrt(wall_contact_radius_m(wall, ri));
+          });
           continue;
         }
         ContactKinematics c;
@@ -308,7 +320,8 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
   tally.wall_force_N.assign(nwalls, Vec3::Zero());
   for (const ThreadTally& p : partial) {
     tally.dissipated_normal_J += p.normal;
-    tally.dissipated_friction_J += p.friction;
+    tally.friction_work_J += p.friction_work;
+    tally.friction_spring_change_J += p.friction_spring_change;
     tally.dissipated_rolling_J += p.rolling;
     tally.link_work_J += p.link_work;
     for (int k = 0; k < nwalls; ++k) tally.wall_force_N[k] += p.wall_force[k];

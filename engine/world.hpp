@@ -61,7 +61,10 @@ struct WallMaterial {
 
 // Totals of one force evaluation.
 struct StepTally {
-  double dissipated_normal_J = 0, dissipated_friction_J = 0, dissipated_rolling_J = 0;
+  double dissipated_normal_J = 0, dissipated_rolling_J = 0;
+  // Friction's dissipation is friction_work_J - friction_spring_change_J, summed apart
+  // (Friction::Result); the change includes what springs of opening contacts release.
+  double friction_work_J = 0, friction_spring_change_J = 0;
   double link_work_J = 0;
   std::vector<Vec3> wall_force_N;  // force the particles exert on each wall
   double worst_overlap_ratio = 0;  // overlap / radius

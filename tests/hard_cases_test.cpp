@@ -2,7 +2,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 
 #include "engine/error.hpp"
 #include "engine/simulate.hpp"
@@ -46,9 +45,14 @@ TEST(HardCases, SteelOnSteelBed) {
 }
 
 // One granule shot at 5 m/s into a settled bed (the expected impact speed says so, so
-// the automatic step resolves it): no overlap beyond the limit (the run would stop) and
-// the impact's energy went into the bed's dissipation. The energy balance is printed,
-// not asserted: it closes only to 0.25 here (an open finding, see docs/numerics.md).
+// the automatic step resolves it): no overlap beyond the limit (the run would stop), the
+// impact's energy went into the bed's dissipation, and the energy balance closes within
+// 0.1 % (the figure for a long run). The shot granule touches its neighbours
+// when it is shot, so its first step loads their tangential springs with about 40 % of
+// its kinetic energy at once: a budget that integrated that exact change by the
+// trapezoidal rule, as it does the powers, lost half of it (0.15 of the scale, measured
+// before the fix). At a quarter of the step the error falls to about 1e-8, so what is
+// left is the integrator's, not the bookkeeping's.
 TEST(HardCases, FastImpactIntoASettledBed) {
   DamperScene s = small_damper(30, 1e-12);
   s.link.model = LinkModel::prescribed;
@@ -64,7 +68,7 @@ TEST(HardCases, FastImpactIntoASettledBed) {
   const double speed = 5.0;
   bed.velocity_m_s[top] = Vec3(0, -speed, 0);
   const DamperResult r = run_damper_from(s, bed);
-  std::printf("fast impact: relative energy balance error %.3g\n", r.energy.relative_balance_error);
+  EXPECT_LT(r.energy.relative_balance_error, 1e-3);
   const double kinetic = 0.5 * sphere_mass(6e-3, lead().density_kg_m3) * speed * speed;
   EXPECT_GT(r.energy.dissipated_normal_J + r.energy.dissipated_friction_J, 0.5 * kinetic);
 }

@@ -45,7 +45,8 @@ struct ContactForce {
   Vec3 torque_on_b_Nm;    // about b's centre (rotation only)
   double normal_force_N;  // magnitude of the applied normal force (>= 0 when clipped)
   double dissipated_normal_J;
-  double dissipated_friction_J;
+  double friction_work_J;           // Friction::Result::work_J (friction only)
+  double friction_spring_change_J;  // Friction::Result::spring_change_J (friction only)
   double dissipated_rolling_J;
 };
 
@@ -100,7 +101,8 @@ template <class Model>
   }
   out.normal_force_N = f_n;
   out.force_on_a_N = -f_n * n;
-  out.dissipated_friction_J = 0;
+  out.friction_work_J = 0;
+  out.friction_spring_change_J = 0;
   out.dissipated_rolling_J = 0;
   if constexpr (Model::rotation) {
     out.torque_on_a_Nm.setZero();
@@ -110,7 +112,8 @@ template <class Model>
     const Vec3 v_t = c.relative_velocity_m_s - v_n * n;
     const Friction::Result t = Friction::force<Model::damping::enabled>(
         p, n, v_t, s.sqrt_R_star, delta, sqrt_delta, c_n, f_n, h, dt_s);
-    out.dissipated_friction_J = t.dissipated_J;
+    out.friction_work_J = t.work_J;
+    out.friction_spring_change_J = t.spring_change_J;
     out.force_on_a_N += t.force_on_a_N;
     if constexpr (Model::rotation) {
       out.torque_on_a_Nm = c.arm_a_m * n.cross(t.force_on_a_N);

@@ -35,10 +35,23 @@ struct Friction {
     return 8.0 * G_star_Pa * sqrt_R_star * sqrt_overlap;
   }
   static double energy_J(double k_t, const Vec3& xi) { return 0.5 * k_t * xi.squaredNorm(); }
+  // What the spring of a contact that touched last step holds (its overlap then): the
+  // energy it releases when the contact opens and its history is cleared.
+  static double stored_J(const param_type& p, double sqrt_R_star, const ContactHistory& h) {
+    return energy_J(stiffness(p.G_star_Pa, sqrt_R_star, std::sqrt(h.overlap_m)),
+                    h.tangential_displacement_m);
+  }
 
+  // The energy the slider and dashpot take is work_J - spring_change_J. The two are kept
+  // apart because they are summed differently over a run: work_J is a power times dt,
+  // integrated by the trapezoidal rule between force instants, while spring_change_J is
+  // an exact difference of stored energies that telescopes to the final minus the
+  // initial spring energy only if each step's change is counted once, in full
+  // (docs/numerics.md "Energy balance").
   struct Result {
     Vec3 force_on_a_N;
-    double dissipated_J;
+    double work_J;           // work the relative tangential motion did against the force
+    double spring_change_J;  // stored energy after this step minus before
   };
   // The tangential force on a for relative tangential velocity v_t, normal n, overlap
   // delta (its root given), applied normal force f_n and normal damping coefficient c_n
@@ -71,9 +84,7 @@ struct Friction {
       f_t *= limit / std::sqrt(f_t_len2);
       xi = -f_t / k_t;
     }
-    // What the slider and dashpot took: the work the relative tangential motion did
-    // against the force, less what the spring now stores beyond before.
-    return {f_t, -f_t.dot(v_t) * dt_s - (energy_J(k_t, xi) - stored_before)};
+    return {f_t, -f_t.dot(v_t) * dt_s, energy_J(k_t, xi) - stored_before};
   }
 };
 
