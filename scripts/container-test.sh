@@ -42,7 +42,10 @@ case "$mode" in
     [ -x "$binary" ] || fail "usage: scripts/container-test.sh BINARY (the granudamp to put in the image)"
     binary=$(realpath "$binary")
     # scripts/test.sh --sanitize: its libraries (libasan, libubsan) are not the runtime's.
-    if ldd "$binary" | grep -q 'libasan\|libubsan'; then
+    # (ldd's list is read whole first: under pipefail, grep -q quitting at the first
+    # match would fail the pipeline with ldd's SIGPIPE and the test would not skip.)
+    libraries=$(ldd "$binary")
+    if grep -q 'libasan\|libubsan' <<<"$libraries"; then
       skip "$binary is a sanitizer build; the image takes a release build"
     fi ;;
   source) ;;
