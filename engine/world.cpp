@@ -50,6 +50,7 @@ void World::finalise() {
   threads = std::max(1, threads);
   thread_force_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
   thread_torque_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
+  pair_batch_.resize(threads);
   partition_builds_ = -1;
   contact_count.assign(position_m.size(), 0);
   neighbours.invalidate();
@@ -131,6 +132,11 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
   // A contact history is kept for the tangential spring and for timing contact events.
   constexpr bool kHistory = Model::needs_history || kEvents;
   constexpr bool kRotation = Model::rotation;
+  // The batched pair kernel (pair_batch.hpp) serves beds of equal granules; events and
+  // rolling resistance take the scalar path.
+  constexpr bool kBatchable = !kEvents && !Model::rolling::enabled;
+  const bool batched = kBatchable && w.uniform_particles && w.material_count == 1 &&
+                       static_cast<int>(w.pair_batch_.size()) >= w.threads;
   const int n = w.size();
   const int threads = w.threads;
   const auto& start = w.neighbours.start();
@@ -226,8 +232,8 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       }
     };
 
-#pragma omp barrier
-    for (int i = i_begin; i < i_end; ++i) {
+    // The pairs of row i, one contact at a time.
+    auto pair_row = [&](int i) __attribute__((always_inline)) {
       const Vec3 xi = x[i];
       const double ri = r[i];
       for (int k = start[i]; k < start[i + 1]; ++k) {
@@ -268,6 +274,11 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         fj[j] -= cf.force_on_a_N;
         if constexpr (kRotation) (j < i_end ? t : t_over)[j] += cf.torque_on_b_Nm;
       }
+    };
+    // The walls of row i.
+    auto wall_row = [&](int i) __attribute__((always_inline)) {
+      const Vec3 xi = x[i];
+      const double ri = r[i];
       for (int wi = 0; wi < nwalls; ++wi) {
         const Wall& wall = w.walls[wi];
         ContactHistory& h = kHistory ? w.wall_history[wi][i] : no_history;
@@ -303,6 +314,116 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         const ContactForce cf = touch(i, -1 - wi, w.wall_pair[wi * M + mat[i]], c, h);
         my.wall_force[wi] -= cf.force_on_a_N;
         my.link_work += cf.force_on_a_N.dot(wall_velocity) * dt;
+      }
+    };
+
+#pragma omp barrier
+    if (batched) {
+      // Rows [row_lo, i) have their touching pairs in the batch. Each flush evaluates
+      // them, applies the forces contact by contact in list order, then the walls of
+      // those rows: every body's force is summed in the scalar loop's order.
+      PairBatch& q = w.pair_batch_[tid];
+      q.count = 0;
+      int row_lo = i_begin;
+      const double r0 = r[i_begin < n ? i_begin : 0];
+      const double rsum = 2 * r0;
+      const PairConstants& p = w.pair[0];
+      auto flush = [&](int row_hi) {
+        if constexpr (kBatchable) {
+          evaluate_batch<Model>(q, p, w.uniform_pair_scale, r0, dt);
+          for (int c = 0; c < q.count; ++c) {
+            const int i = q.a[c], j = q.b[c];
+            if constexpr (kHistory) {
+              ContactHistory& h = hist[q.slot[c]];
+              if constexpr (Model::friction::enabled) {
+                h.tangential_displacement_m = Vec3(q.xix[c], q.xiy[c], q.xiz[c]);
+              }
+              h.overlap_m = q.overlap[c];
+              h.active = true;
+            }
+            my.normal += q.normal_J[c];
+            my.friction_work += q.work_J[c];
+            my.friction_spring_change += q.spring_change_J[c];
+            const double ratio = q.overlap[c] / r0;
+            if (ratio > my.worst_ratio) {
+              my.worst_ratio = ratio;
+              my.worst_particle = i;
+              my.worst_partner = j;
+              my.worst_speed = Vec3(q.vx[c], q.vy[c], q.vz[c]).norm();
+            }
+            const Vec3 force(q.fx[c], q.fy[c], q.fz[c]);
+            f[i] += force;
+            (j < i_end ? f : f_over)[j] -= force;
+            if constexpr (kRotation) {
+              const Vec3 torque(q.tx[c], q.ty[c], q.tz[c]);
+              t[i] += torque;
+              (j < i_end ? t : t_over)[j] += torque;
+            }
+            if (count) {
+#pragma omp atomic
+              ++count[i];
+#pragma omp atomic
+              ++count[j];
+            }
+          }
+        }
+        q.count = 0;
+        for (int i = row_lo; i < row_hi; ++i) wall_row(i);
+        row_lo = row_hi;
+      };
+      for (int i = i_begin; i < i_end; ++i) {
+        const int len = start[i + 1] - start[i];
+        if (q.count + len > PairBatch::kCapacity) flush(i);
+        if (len > PairBatch::kCapacity) {
+          // A row longer than a batch (a wide skin): one contact at a time.
+          pair_row(i);
+          wall_row(i);
+          row_lo = i + 1;
+          continue;
+        }
+        const Vec3 xi = x[i];
+        for (int k = start[i]; k < start[i + 1]; ++k) {
+          const int j = nb[k];
+          const Vec3 d = x[j] - xi;
+          const double dist2 = d.squaredNorm();
+          if (dist2 >= rsum * rsum) {
+            if constexpr (kHistory) {
+              apart(i, j, 0.0, hist[k], p, [&] { return w.uniform_pair_scale.sqrt_R_star; });
+            }
+            continue;
+          }
+          const int c = q.count++;
+          q.slot[c] = k;
+          q.a[c] = i;
+          q.b[c] = j;
+          q.dx[c] = d.x();
+          q.dy[c] = d.y();
+          q.dz[c] = d.z();
+          q.dist2[c] = dist2;
+          const Vec3 dv = v[i] - v[j];
+          q.vx[c] = dv.x();
+          q.vy[c] = dv.y();
+          q.vz[c] = dv.z();
+          if constexpr (kRotation) {
+            const Vec3 spin = r0 * om[i] + r0 * om[j];
+            q.wx[c] = spin.x();
+            q.wy[c] = spin.y();
+            q.wz[c] = spin.z();
+          }
+          if constexpr (kHistory) {
+            const ContactHistory& h = hist[k];
+            q.xix[c] = h.tangential_displacement_m.x();
+            q.xiy[c] = h.tangential_displacement_m.y();
+            q.xiz[c] = h.tangential_displacement_m.z();
+            q.prev_overlap[c] = h.overlap_m;
+          }
+        }
+      }
+      flush(i_end);
+    } else {
+      for (int i = i_begin; i < i_end; ++i) {
+        pair_row(i);
+        wall_row(i);
       }
     }
 

@@ -9,6 +9,7 @@
 #include "contact/contact.hpp"
 #include "contact/restitution.hpp"
 #include "neighbour_list.hpp"
+#include "pair_batch.hpp"
 #include "result.hpp"
 #include "scene.hpp"
 
@@ -141,6 +142,7 @@ struct World {
   void update_partition();
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
   std::vector<int> block_begin_, block_reach_;
+  std::vector<PairBatch> pair_batch_;  // one per thread (the batched pair kernel)
   long partition_builds_ = -1;
 };
 
