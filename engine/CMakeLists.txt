@@ -10,7 +10,7 @@ target_link_libraries(granudamp_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 target_compile_options(granudamp_engine PRIVATE -fno-math-errno -fno-trapping-math)
 # AVX2 + FMA where the build machine has them (the contact loop is ~15 % faster); the
 # CPU is checked, not just the compiler, so a build never emits instructions it can't run.
-option(GRANUDAMP_X86_64_V4 "Compile the engine for x86-64-v4 (AVX-512) if the CPU has it" OFF)
+option(GRANUDAMP_X86_64_V4 "Compile the engine for x86-64-v4 (AVX-512) if the CPU has it" ON)
 option(GRANUDAMP_X86_64_V3 "Compile the engine for x86-64-v3 (AVX2, FMA) if the CPU has it" ON)
 if(GRANUDAMP_X86_64_V3 AND EXISTS /proc/cpuinfo)
   file(READ /proc/cpuinfo GRANUDAMP_CPUINFO)
