@@ -50,7 +50,11 @@ void evaluate_batch(PairBatch& q, const PairConstants& p, const ContactScale& s,
     damping_constant = Model::damping::coefficient(p, s.sqrt_m_star, s.quarter_R_star, 1.0);
   }
   const int count = q.count;
+  // GCC is asked to vectorise; clang (the fuzz build, with sanitizers) would turn a
+  // refused request into a -Werror failure, so it is left to its own vectoriser.
+#ifndef __clang__
 #pragma omp simd
+#endif
   for (int c = 0; c < count; ++c) {
     const double dist = std::sqrt(q.dist2[c]);
     const double nx = q.dx[c] / dist, ny = q.dy[c] / dist, nz = q.dz[c] / dist;
