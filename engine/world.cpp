@@ -180,32 +180,30 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
     }
     ContactHistory no_history;  // what the laws get where none is kept
 
-    // One touching contact, pair or wall (partner: particle index, or -1 - wall): the
-    // laws, the history, the tallies. Returns what the loop applies to the bodies.
-    auto touch = [&](int i, int partner, const PairConstants& p, ContactKinematics& c,
-                     ContactHistory& h) __attribute__((always_inline)) {
-      const ContactForce cf = evaluate_contact<Model>(p, c, h, dt);
-      if constexpr (kEvents) {
-        track_event(w, h, i, partner >= 0 ? partner : -1, partner >= 0 ? -1 : -1 - partner,
-                    c.overlap_m, cf.normal_force_N, dt);
-      }
+    // What the loop keeps of one touching contact, pair or wall (partner: particle index,
+    // or -1 - wall), whichever path evaluated it: the history's overlap, the tallies, the
+    // worst overlap (speed_m_s asked only for a new worst), a's force and torque, the
+    // contact counts. The scalar and the batched path both come here, in contact order.
+    auto record = [&](int i, int partner, ContactHistory& h, double overlap_m, double ratio,
+                      auto speed_m_s, double normal_J, double friction_work_J,
+                      double friction_spring_change_J, double rolling_J, const Vec3& force_on_a_N,
+                      const Vec3& torque_on_a_Nm) __attribute__((always_inline)) {
       if constexpr (kHistory) {
-        h.overlap_m = c.overlap_m;
+        h.overlap_m = overlap_m;
         h.active = true;
       }
-      my.normal += cf.dissipated_normal_J;
-      my.friction_work += cf.friction_work_J;
-      my.friction_spring_change += cf.friction_spring_change_J;
-      my.rolling += cf.dissipated_rolling_J;
-      const double ratio = c.overlap_m / std::min(c.arm_a_m, partner >= 0 ? c.arm_b_m : c.arm_a_m);
+      my.normal += normal_J;
+      my.friction_work += friction_work_J;
+      my.friction_spring_change += friction_spring_change_J;
+      my.rolling += rolling_J;
       if (ratio > my.worst_ratio) {
         my.worst_ratio = ratio;
         my.worst_particle = i;
         my.worst_partner = partner;
-        my.worst_speed = c.relative_velocity_m_s.norm();
+        my.worst_speed = speed_m_s();
       }
-      f[i] += cf.force_on_a_N;
-      if constexpr (kRotation) t[i] += cf.torque_on_a_Nm;
+      f[i] += force_on_a_N;
+      if constexpr (kRotation) t[i] += torque_on_a_Nm;
       if (count) {
 #pragma omp atomic
         ++count[i];
@@ -214,6 +212,22 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           ++count[partner];
         }
       }
+    };
+    // One touching contact evaluated on its own: the laws, the event log, then record.
+    // Returns what the loop applies to the bodies.
+    auto touch = [&](int i, int partner, const PairConstants& p, ContactKinematics& c,
+                     ContactHistory& h) __attribute__((always_inline)) {
+      const ContactForce cf = evaluate_contact<Model>(p, c, h, dt);
+      if constexpr (kEvents) {
+        track_event(w, h, i, partner >= 0 ? partner : -1, partner >= 0 ? -1 : -1 - partner,
+                    c.overlap_m, cf.normal_force_N, dt);
+      }
+      record(
+          i, partner, h, c.overlap_m,
+          c.overlap_m / std::min(c.arm_a_m, partner >= 0 ? c.arm_b_m : c.arm_a_m),
+          [&] { return c.relative_velocity_m_s.norm(); }, cf.dissipated_normal_J,
+          cf.friction_work_J, cf.friction_spring_change_J, cf.dissipated_rolling_J, cf.force_on_a_N,
+          cf.torque_on_a_Nm);
       return cf;
     };
     // A contact that does not touch this step. One that touched last step opens: its
@@ -333,38 +347,18 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           evaluate_batch<Model>(q, p, w.uniform_pair_scale, r0, dt);
           for (int c = 0; c < q.count; ++c) {
             const int i = q.a[c], j = q.b[c];
-            if constexpr (kHistory) {
-              ContactHistory& h = hist[q.slot[c]];
-              if constexpr (Model::friction::enabled) {
-                h.tangential_displacement_m = Vec3(q.xix[c], q.xiy[c], q.xiz[c]);
-              }
-              h.overlap_m = q.overlap[c];
-              h.active = true;
-            }
-            my.normal += q.normal_J[c];
-            my.friction_work += q.work_J[c];
-            my.friction_spring_change += q.spring_change_J[c];
-            const double ratio = q.overlap[c] / r0;
-            if (ratio > my.worst_ratio) {
-              my.worst_ratio = ratio;
-              my.worst_particle = i;
-              my.worst_partner = j;
-              my.worst_speed = Vec3(q.vx[c], q.vy[c], q.vz[c]).norm();
+            ContactHistory& h = kHistory ? hist[q.slot[c]] : no_history;
+            if constexpr (Model::friction::enabled) {
+              h.tangential_displacement_m = Vec3(q.xix[c], q.xiy[c], q.xiz[c]);
             }
             const Vec3 force(q.fx[c], q.fy[c], q.fz[c]);
-            f[i] += force;
+            const Vec3 torque = kRotation ? Vec3(q.tx[c], q.ty[c], q.tz[c]) : Vec3::Zero();
+            record(
+                i, j, h, q.overlap[c], q.overlap[c] / r0,
+                [&] { return Vec3(q.vx[c], q.vy[c], q.vz[c]).norm(); }, q.normal_J[c], q.work_J[c],
+                q.spring_change_J[c], 0.0, force, torque);
             (j < i_end ? f : f_over)[j] -= force;
-            if constexpr (kRotation) {
-              const Vec3 torque(q.tx[c], q.ty[c], q.tz[c]);
-              t[i] += torque;
-              (j < i_end ? t : t_over)[j] += torque;
-            }
-            if (count) {
-#pragma omp atomic
-              ++count[i];
-#pragma omp atomic
-              ++count[j];
-            }
+            if constexpr (kRotation) (j < i_end ? t : t_over)[j] += torque;
           }
         }
         q.count = 0;
