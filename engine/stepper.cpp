@@ -3,7 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "parallel.hpp"
+
 namespace granudamp {
+
+namespace {
+// The integrator's loops are too short to share below this many granules.
+constexpr int kSerialUpTo = 2000;
+}  // namespace
 
 double LinkOscillator::z2(double t) const {
   return excited ? amplitude_m * std::sin(omega_rad_s * (t - time_origin_s)) : 0.0;
@@ -98,18 +105,25 @@ void Stepper::kick(double fraction) {
   const Vec3 g = w_.effects.gravity ? w_.gravity_m_s2 : Vec3::Zero();
   const bool rotation = w_.effects.rotation;
   const int n = w_.size();
-#pragma omp parallel for schedule(static) num_threads(w_.threads) if (n > 2000)
-  for (int i = 0; i < n; ++i) {
-    w_.velocity_m_s[i] += h * (w_.force_N[i] * w_.inv_mass[i] + g);
-    if (rotation) w_.angular_velocity_rad_s[i] += h * w_.inv_inertia[i] * w_.torque_Nm[i];
-  }
+  // The loops take plain pointers and values: a store through a captured reference
+  // could alias h or dt_s_, and the compiler would reload them every iteration.
+  Vec3* v = w_.velocity_m_s.data();
+  Vec3* om = w_.angular_velocity_rad_s.data();
+  const Vec3 *f = w_.force_N.data(), *t = w_.torque_Nm.data();
+  const double *inv_m = w_.inv_mass.data(), *inv_i = w_.inv_inertia.data();
+  parallel_for(n, w_.threads, kSerialUpTo, [=](int i) {
+    v[i] += h * (f[i] * inv_m[i] + g);
+    if (rotation) om[i] += h * inv_i[i] * t[i];
+  });
   if (link_.enabled && link_.model != LinkModel::prescribed) link_.v_m_s += h * link_.a_m_s2;
 }
 
 void Stepper::drift() {
   const int n = w_.size();
-#pragma omp parallel for schedule(static) num_threads(w_.threads) if (n > 2000)
-  for (int i = 0; i < n; ++i) w_.position_m[i] += dt_s_ * w_.velocity_m_s[i];
+  Vec3* x = w_.position_m.data();
+  const Vec3* v = w_.velocity_m_s.data();
+  const double dt = dt_s_;
+  parallel_for(n, w_.threads, kSerialUpTo, [=](int i) { x[i] += dt * v[i]; });
   if (link_.enabled && link_.model != LinkModel::prescribed) link_.z_m += dt_s_ * link_.v_m_s;
   w_.time_s += dt_s_;
   ++w_.step;
@@ -125,14 +139,14 @@ void Stepper::predict() {
   const Vec3 g = w_.effects.gravity ? w_.gravity_m_s2 : Vec3::Zero();
   const bool rotation = w_.effects.rotation;
   const int n = w_.size();
-#pragma omp parallel for schedule(static) num_threads(w_.threads) if (n > 2000)
-  for (int i = 0; i < n; ++i) {
-    w_.eval_velocity_m_s[i] = w_.velocity_m_s[i] + h * (w_.force_N[i] * w_.inv_mass[i] + g);
-    if (rotation) {
-      w_.eval_angular_velocity_rad_s[i] =
-          w_.angular_velocity_rad_s[i] + h * w_.inv_inertia[i] * w_.torque_Nm[i];
-    }
-  }
+  Vec3 *v_eval = w_.eval_velocity_m_s.data(), *om_eval = w_.eval_angular_velocity_rad_s.data();
+  const Vec3 *v = w_.velocity_m_s.data(), *om = w_.angular_velocity_rad_s.data();
+  const Vec3 *f = w_.force_N.data(), *t = w_.torque_Nm.data();
+  const double *inv_m = w_.inv_mass.data(), *inv_i = w_.inv_inertia.data();
+  parallel_for(n, w_.threads, kSerialUpTo, [=](int i) {
+    v_eval[i] = v[i] + h * (f[i] * inv_m[i] + g);
+    if (rotation) om_eval[i] = om[i] + h * inv_i[i] * t[i];
+  });
   link_.v_eval_m_s = link_.model == LinkModel::prescribed ? link_.v_m_s
                                                           : link_.v_m_s + h * link_.a_m_s2;
 }

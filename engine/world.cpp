@@ -1,13 +1,12 @@
 #include "world.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
 
 #include "error.hpp"
+#include "parallel.hpp"
 
 namespace granudamp {
 
@@ -149,9 +148,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
   w.update_partition();
   const std::vector<int>& begin = w.block_begin_;
   const std::vector<int>& reach = w.block_reach_;
-#pragma omp parallel num_threads(threads)
-  {
-    const int tid = omp_get_thread_num();
+  parallel_region(threads, [&](const int tid) {
     const int i_begin = begin[tid], i_end = begin[tid + 1], i_reach = reach[tid];
     Vec3* f = w.force_N.data();
     Vec3* t = w.torque_Nm.data();
@@ -430,7 +427,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         if constexpr (kRotation) t[i] += w.thread_torque_[k][i];
       }
     }
-  }
+  });
 
   tally.wall_force_N.assign(nwalls, Vec3::Zero());
   for (const ThreadTally& p : partial) {

@@ -73,5 +73,31 @@ TEST(HardCases, FastImpactIntoASettledBed) {
   EXPECT_GT(r.energy.dissipated_normal_J + r.energy.dissipated_friction_J, 0.5 * kinetic);
 }
 
+// A link 1000x lighter than its bed (HardCases.LinkHundredTimesHeavierAndLighterThanTheGranules
+// covers 100x). The link is the other body of every wall contact, so its mode (docs/numerics.md:
+// omega^2 = (k + N k_c)/m0, its damping (c + N c_c)/m0) sets the automatic step, about
+// 1.2e-9 s here against 4.4e-7 s with a link as heavy as the bed. The test runs one drive
+// cycle, the shortest measurement, at that step: an unstable link mode would grow by orders
+// of magnitude per cycle and stop the run (the run-time checks) or show in the
+// transmissibility. Measured: T 1.2e-5 dB (the bed barely couples in one cycle; its
+// rigid-mass closed form is 0.012 dB), balance 2e-10.
+TEST(HardCases, LinkThousandTimesLighterThanItsBed) {
+  DamperScene s = small_damper(20, 1.0);
+  const double bed_kg = 20 * sphere_mass(6e-3, lead().density_kg_m3);
+  s.numerics.steady_state_cycles = 1;
+  s.numerics.duration_s = 1.0 / s.excitation.frequency_Hz;
+  s.numerics.settle_max_s = 0.002;
+  s.link.mass_kg = bed_kg;
+  const double bound_heavy_s = time_step_bounds(s).stability_bound_s;
+  s.link.mass_kg = 1e-3 * bed_kg;
+  const DamperResult r = run_damper(s);
+  EXPECT_TRUE(r.stats.time_step_auto);
+  EXPECT_LE(r.stats.time_step_s, r.stats.stability_bound_s);
+  EXPECT_LT(r.stats.stability_bound_s, 0.1 * bound_heavy_s)
+      << "the light link's mode, not the granules', must set the step";
+  EXPECT_LT(std::abs(r.transmissibility_dB), 0.1);
+  EXPECT_LT(r.energy.relative_balance_error, 0.01);
+}
+
 }  // namespace
 }  // namespace granudamp
