@@ -7,9 +7,9 @@ namespace granudamp {
 
 const CostModel& cost_model() {
   static const CostModel model{
-      9.704e+06, 9.499e-06,
+      1.594e+07, 2.67e-06,
       "bench/cost_model_bench, CPU time of one thread, quick scene at 155/582/1551 granules (3 "
-      "runs), 2026-12-16 on AMD EPYC (load average 18.19)"};
+      "runs), 2026-12-16 on AMD EPYC (load average 0.53)"};
   return model;
 }
 

@@ -523,9 +523,15 @@ TEST_F(OptimiseTest, ATinyDamperIsOptimisedStoredAndReplayedWithoutRunningTheEng
   EXPECT_GE(new_jobs, 4);
 }
 
+// Simulated seconds of an evaluation that a test must catch running.
+constexpr double kSlowEnough_s = 0.3;
+
 TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
-  // One evaluation at a time (LN_SBPLX), so that the stop falls between stored ones.
-  const fs::path file = write(tiny_dem_optimisation("resume", "LN_SBPLX", 0.03, 4));
+  // One evaluation at a time (LN_SBPLX), so that the stop falls between stored ones. Each
+  // simulates 0.3 s, about 0.7 s of one core for its 4 granules; at 0.03 s (70 ms once the
+  // engine stopped opening an OpenMP region per loop, docs/performance.md "Small beds")
+  // all four ended between two of the test's polls.
+  const fs::path file = write(tiny_dem_optimisation("resume", "LN_SBPLX", kSlowEnough_s, 4));
   bool signalled = false;
   Clock::time_point signalled_at;
   const Finished stopped =
@@ -569,8 +575,8 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
     Store store(db_);
     for (const auto& job : store.queue().jobs_after({}, 0, 1000)) last_job = job.job_id;
   }
-  const fs::path renamed =
-      write(tiny_dem_optimisation("resume, uninterrupted", "LN_SBPLX", 0.03, 4), "renamed.json");
+  const fs::path renamed = write(
+      tiny_dem_optimisation("resume, uninterrupted", "LN_SBPLX", kSlowEnough_s, 4), "renamed.json");
   const Finished fresh = granudamp({"optimise", renamed.string(), "--db", db_, "--format", "json"});
   ASSERT_EQ(fresh.exit_code, 0) << fresh.err;
   const json uninterrupted = json::parse(fresh.out);
@@ -586,7 +592,8 @@ TEST_F(OptimiseTest, SigintStopsTheOptimisationAndTheSameCommandResumesIt) {
 }
 
 TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
-  const fs::path file = write(tiny_dem_optimisation("kill -9", "LN_SBPLX", 0.03, 4));
+  // Slow enough to be caught between two stored evaluations (the SIGINT test above).
+  const fs::path file = write(tiny_dem_optimisation("kill -9", "LN_SBPLX", kSlowEnough_s, 4));
   bool killed = false;
   const Finished first =
       granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {

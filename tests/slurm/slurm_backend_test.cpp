@@ -236,9 +236,11 @@ TEST_F(SlurmBackend, DemJobsWithOneSettleKeyWaitForOneSettleTask) {
 }
 
 TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
-  // One job of several seconds (0.3 s simulated), so that it is caught running: at 0.1 s
-  // it once ended, on a quiet machine, before the scancel reached it.
-  const fs::path sweep = write_sweep(tiny_dem_sweep(0.3, {2.0}));
+  // One job of several seconds (3 s simulated), so that it is caught running: at 0.1 s
+  // it once ended, on a quiet machine, before the scancel reached it, and at 0.3 s too
+  // once the engine stopped opening an OpenMP region per loop (docs/performance.md
+  // "Small beds").
+  const fs::path sweep = write_sweep(tiny_dem_sweep(3.0, {2.0}));
   Process owner(sweep_args(sweep, {"--no-settle-sharing"}), dir_ / "out", dir_ / "err");
   const std::string first = running_task();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
@@ -296,7 +298,10 @@ TEST_F(SlurmBackend, OwnerKilledMidSweepAndRestartedLosesNothingAndRunsNothingTw
 }
 
 TEST_F(SlurmBackend, CancelledSweepTakesItsTasksOutOfTheQueue) {
-  const fs::path sweep = write_sweep(tiny_dem_sweep(0.05, {1.0, 2.0, 3.0, 4.0}));
+  // Jobs of 5 s simulated (over ten seconds each; all are cancelled): at 0.05 s, once the
+  // engine stopped opening an OpenMP region per loop (docs/performance.md "Small beds"),
+  // the first two tasks completed before the cancel reached them.
+  const fs::path sweep = write_sweep(tiny_dem_sweep(5.0, {1.0, 2.0, 3.0, 4.0}));
   Process owner(sweep_args(sweep, {"--workers", "1", "--no-settle-sharing"}), dir_ / "out",
                 dir_ / "err");
   std::vector<std::string> tasks;
@@ -356,8 +361,9 @@ TEST_F(SlurmBackend, FailingTaskKeepsItsErrorAndLog) {
 }
 
 TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
-  // Long enough (0.5 s simulated) never to end before the scancel; it is not run again.
-  const fs::path sweep = write_sweep(tiny_dem_sweep(0.5, {2.0}));
+  // Long enough (5 s simulated, over ten seconds) never to end before the scancel; it is
+  // not run again.
+  const fs::path sweep = write_sweep(tiny_dem_sweep(5.0, {2.0}));
   Process owner(sweep_args(sweep, {"--no-settle-sharing", "--max-attempts", "1"}), dir_ / "out",
                 dir_ / "err");
   const std::string task = running_task();
