@@ -65,8 +65,9 @@ json bare_sweep(const std::string& name, const std::vector<double>& frequencies_
           {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
 }
 
-// Four granules of quick.json for `duration_s` of excitation: a real DEM job, about a
-// second of wall time per 0.5 s simulated.
+// Four granules of quick.json for `duration_s` of excitation: a real DEM job, about 1.2 s
+// of one core per simulated second (0.6 s for 0.5 s, measured 2026-12-16 once the engine
+// stopped opening an OpenMP region per loop; before that, ten times more).
 json dem_sweep(const std::string& name, double duration_s, const std::vector<double>& accelerations) {
   return {{"name", name},
           {"scene", quick_scene()},
@@ -575,7 +576,8 @@ TEST(ApiAuth, ATokenGuardsEverythingButHealth) {
 }
 
 TEST_F(Api, SigtermPutsRunningJobsBackAndARestartFinishesThem) {
-  const json sweep = post("/v1/sweeps", dem_sweep("term", 0.6, {0.5, 1.0})).doc();
+  // Jobs of a few seconds, so that one is caught running.
+  const json sweep = post("/v1/sweeps", dem_sweep("term", 3.0, {0.5, 1.0})).doc();
   const std::string path = "/v1/sweeps/" + std::to_string(sweep["id"].get<int>());
   wait_for(path, [](const json& s) { return s["counts"]["running"] == 1; });
   server_->process().signal(SIGTERM);
@@ -589,15 +591,16 @@ TEST_F(Api, SigtermPutsRunningJobsBackAndARestartFinishesThem) {
   }
   server_ = std::make_unique<Server>(dir_, db_);
   http_ = server_->client();
-  // A guard against a stall, not a speed figure: the two 0.6 s DEM jobs at the automatic
-  // step (half the stability bound of docs/numerics.md) take about 100 s on two loaded cores.
+  // A guard against a stall, not a speed figure: the two 3 s DEM jobs at the automatic
+  // step take a few seconds each on a quiet core.
   const json done = wait_until_finished(sweep["id"], 300s);
   EXPECT_EQ(done["counts"]["succeeded"], 2) << done.dump();
 }
 
 TEST_F(Api, AfterSigkillARestartCompletesTheSweepWithEveryPointOnce) {
   const std::vector<double> accelerations = {0.5, 0.75, 1.0, 1.5};
-  const json sweep = post("/v1/sweeps", dem_sweep("killed", 0.3, accelerations)).doc();
+  // Jobs of a few seconds, so that one is caught running after another has finished.
+  const json sweep = post("/v1/sweeps", dem_sweep("killed", 3.0, accelerations)).doc();
   const std::string path = "/v1/sweeps/" + std::to_string(sweep["id"].get<int>());
   wait_for(path, [](const json& s) {
     return s["counts"]["succeeded"].get<int>() >= 1 && s["counts"]["running"] == 1;
@@ -613,9 +616,8 @@ TEST_F(Api, AfterSigkillARestartCompletesTheSweepWithEveryPointOnce) {
   }
   server_ = std::make_unique<Server>(dir_, db_);
   http_ = server_->client();
-  // A guard against a stall, not a speed figure: the four 0.3 s DEM jobs took 48 s on two
-  // quiet cores and 120 s on two loaded ones, at the automatic step (half the stability
-  // bound of docs/numerics.md).
+  // A guard against a stall, not a speed figure: the four 3 s DEM jobs take a few seconds
+  // each on a quiet core.
   const json done = wait_until_finished(sweep["id"], 300s);
   EXPECT_EQ(done["counts"]["succeeded"], 4) << done.dump();
   const json table = get("/v1/results?sweep=" + std::to_string(sweep["id"].get<int>())).doc();

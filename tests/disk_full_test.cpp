@@ -38,15 +38,16 @@ json bare_scene(double frequency_Hz) {
           {"granules", {{"count", 0}, {"restitution", 0.04}}}};
 }
 
-// Four 6 mm granules shaken for 0.04 s (a few seconds of DEM), sampled every 5 us: a
-// result with a series of 8,000 samples (about 400 kB), more than the WAL file keeps
-// from the requests before it.
+// Four 6 mm granules shaken for 3 s (a few seconds of DEM, long enough to fill the disk
+// while it runs; 0.04 s was once enough, before the engine stopped opening an OpenMP
+// region per loop), sampled every 375 us: a result with a series of 8,000 samples (about
+// 400 kB), more than the WAL file keeps from the requests before it.
 json dem_scene() {
   return {{"kind", "damper"},
           {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", 230}}},
           {"granules", {{"count", 4}, {"diameter_m", 0.006}, {"restitution", 0.04}}},
-          {"numerics", {{"duration_s", 0.04}, {"settle_max_s", 0.005}, {"steady_state_cycles", 2}}},
-          {"output", {{"sample_interval_s", 5e-6}}}};
+          {"numerics", {{"duration_s", 3.0}, {"settle_max_s", 0.005}, {"steady_state_cycles", 2}}},
+          {"output", {{"sample_interval_s", 3.75e-4}}}};
 }
 
 json bare_sweep(const std::string& name, int jobs) {
