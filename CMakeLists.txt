@@ -41,6 +41,13 @@ endif()
 if(GRANUDAMP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12 reports its own AVX-512 intrinsics (the `__Y = __Y` idiom of avxintrin.h,
+  # inlined from Eigen's reductions) as maybe uninitialised when optimising with
+  # -fsanitize (like https://gcc.gnu.org/bugzilla/show_bug.cgi?id=105616), which -Werror
+  # turns into a failed build; the Release build keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 if(GRANUDAMP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
