@@ -336,7 +336,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
       PairBatch& q = w.pair_batch_[tid];
       q.count = 0;
       int row_lo = i_begin;
-      const double r0 = r[i_begin < n ? i_begin : 0];
+      const double r0 = r[0];  // batched beds are uniform: every granule has this radius
       const double rsum = 2 * r0;
       const PairConstants& p = w.pair[0];
       auto flush = [&](int row_hi) {
