@@ -162,9 +162,11 @@ def study_tables(by_sweep, scene):
                      f"{fmt(j.result['steady_state']['reached'])} | {j.particle_steps:.3g} | "
                      f"{fmt(j.wall_time_s, 1)} |")
     lines.append("")
-    lines.append(f"Mean damping effect {statistics.mean(effects):.3f} dB; seed-to-seed scatter "
-                 f"(sample standard deviation over the {scatter_n} packings of the `{scatter_from}` "
-                 f"sweep) {fmt(scatter)} dB; mean transmissibility "
+    spread = (f"seed-to-seed scatter (sample standard deviation over the {scatter_n} packings "
+              f"of the `{scatter_from}` sweep) {fmt(scatter)} dB" if scatter is not None else
+              "no seed-to-seed scatter in this export (one packing; a lattice bed does not "
+              "depend on the seed)")
+    lines.append(f"Mean damping effect {statistics.mean(effects):.3f} dB; {spread}; mean transmissibility "
                  f"{statistics.mean(trans):.3f} dB; rigid-mass effect "
                  f"{reference[0].value('rigid_mass_damping_effect_dB'):.3f} dB.")
     lines.append("")

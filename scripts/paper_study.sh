@@ -5,7 +5,9 @@
 # committed and a later session resumes instead of starting over.
 #   usage: scripts/paper_study.sh [--fresh] [--plan-only] FIGURE|all [STORE]
 #     FIGURE   a file name of examples/studies/paper/ without .json (00-central,
-#              fig11-frequency, ...), or all (cheapest first, docs/paper.md)
+#              fig11-frequency, ...), all (the figures, cheapest first, docs/paper.md), or
+#              accuracy (the accuracy study on the paper scene, acc-*.json,
+#              docs/accuracy.md "The paper scene")
 #     STORE    the study store (default build/paper.sqlite); jobs already in it, or imported
 #              from the committed export, are reused and cost nothing
 #     --fresh  recompute from scratch: a new empty store (build/paper-fresh-<FIGURE>.sqlite),
@@ -32,6 +34,14 @@ if [ "$figure" = all ]; then
   sweeps=()
   for name in 00-central fig10-time fig12-mass fig13-excitation fig14-length fig16-mu1 \
               fig15-mu2 fig11-frequency scatter; do
+    sweeps+=("$dir/$name.json")
+  done
+elif [ "$figure" = accuracy ]; then
+  # The references first (the figures' own jobs, reused), then the knobs, cheapest first.
+  sweeps=()
+  for name in acc-reference acc-reference-1p45kg acc-reference-2p175kg acc-granule-size-1p45kg \
+              acc-youngs-modulus acc-granule-size-2p175kg acc-youngs-modulus-1p45kg \
+              acc-packing-poured-2p175kg; do
     sweeps+=("$dir/$name.json")
   done
 else
