@@ -12,18 +12,18 @@ const std::vector<MeasuredSetting>& measured_settings() {
   // scenes}: error_dB is the largest |damping_effect_dB - the reference's| on the same
   // packing over the scenes named (quick: 230 Hz, quick_f170 / quick_f290: 170 / 290 Hz),
   // plus the reference's seed-to-seed scatter, since a user's packing is one of many.
-  // seed-to-seed scatter of the reference: 0.031 dB (added to every error)
+  // seed-to-seed scatter of the reference: 0.028 dB (added to every error)
   static const std::vector<MeasuredSetting> settings = {
-      {"dt 1 x auto, 0.15 s, E x 0.01", 1, 0.15, 0.01, 0.485, "quick, quick_f170, quick_f290"},
-      {"dt 1 x auto, 0.15 s, E x 0.1", 1, 0.15, 0.1, 0.273, "quick, quick_f170, quick_f290"},
-      {"dt 1 x auto, 0.06 s", 1, 0.06, 1, 0.299, "quick"},
-      {"dt 1 x auto, 0.1 s", 1, 0.1, 1, 0.229, "quick"},
-      {"dt 1 x auto, 0.15 s", 1, 0.15, 1, 0.206, "quick, quick_f170, quick_f290"},
-      {"dt 1 x auto, 0.2 s", 1, 0.2, 1, 0.065, "quick"},
+      {"dt 1 x auto, 0.15 s, E x 0.01", 1, 0.15, 0.01, 0.482, "quick, quick_f170, quick_f290"},
+      {"dt 1 x auto, 0.15 s, E x 0.1", 1, 0.15, 0.1, 0.269, "quick, quick_f170, quick_f290"},
+      {"dt 1 x auto, 0.06 s", 1, 0.06, 1, 0.295, "quick"},
+      {"dt 1 x auto, 0.1 s", 1, 0.1, 1, 0.226, "quick"},
+      {"dt 1 x auto, 0.15 s", 1, 0.15, 1, 0.202, "quick, quick_f170, quick_f290"},
+      {"dt 1 x auto, 0.2 s", 1, 0.2, 1, 0.061, "quick"},
       {"dt 1 x auto, 0.3 s", 1, 0.3, 1, 0.031, "quick"},
-      {"dt 0.5 x auto, 0.15 s", 0.5, 0.15, 1, 0.125, "quick"},
-      {"dt 0.45 x auto, 0.15 s", 0.45, 0.15, 1, 0.129, "quick"},
-      {"dt 0.25 x auto, 0.15 s", 0.25, 0.15, 1, 0.139, "quick"},
+      {"dt 0.5 x auto, 0.15 s", 0.5, 0.15, 1, 0.122, "quick"},
+      {"dt 0.45 x auto, 0.15 s", 0.45, 0.15, 1, 0.126, "quick"},
+      {"dt 0.25 x auto, 0.15 s", 0.25, 0.15, 1, 0.136, "quick"},
   };
   return settings;
 }
