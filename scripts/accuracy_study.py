@@ -195,11 +195,11 @@ def study_tables(by_sweep, scene):
                          f"{fmt(j.result['steady_state']['reached'])} | {j.particle_steps:.3g} | "
                          f"{fmt(ratio, 2)} | {fmt(j.wall_time_s, 1)} |")
             if err is not None:
-                points.append((j.particle_steps, err, f"{knob}: {j.knob}"))
+                points.append((j.particle_steps, err, f"{knob}: {j.knob}", j.particle_steps / ref.particle_steps))
         lines.append("")
     ref1 = ref_by_seed.get(1)
     if ref1:
-        points.append((ref1.particle_steps, 0.0, "reference (seed 1)"))
+        points.append((ref1.particle_steps, 0.0, "reference (seed 1)", 1.0))
     return {"scatter": scatter, "lines": lines}, points
 
 
@@ -312,7 +312,10 @@ def pareto(points):
     return front
 
 
-def svg_plot(points, scatter, title):
+def svg_plot(points, scatter, title, relative=False):
+    """points: (particle-steps, error, label, cost relative to the reference). relative: the
+    x axis is the cost relative to each point's own reference (several scenes in one plot)."""
+    points = [((p[3] if relative else p[0]),) + tuple(p[1:3]) for p in points]
     W, H, L, R, T, B = 760, 460, 70, 20, 40, 50
     xs = [p[0] for p in points]
     ys = [p[1] for p in points]
@@ -333,7 +336,7 @@ def svg_plot(points, scatter, title):
                 s.append(f'<text x="{X(v):.1f}" y="{H - B + 16}" text-anchor="middle">{v:g}</text>')
         decade += 1
     step = 10 ** math.floor(math.log10(yhi / 4))
-    for m in (1, 2, 5):
+    for m in (1, 2, 5, 10):
         if yhi / (m * step) <= 6:
             step *= m
             break
@@ -342,7 +345,9 @@ def svg_plot(points, scatter, title):
         s.append(f'<line x1="{L - 4}" y1="{Y(v):.1f}" x2="{L}" y2="{Y(v):.1f}" stroke="#444"/>')
         s.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">{v:g}</text>')
         v += step
-    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">cost: particle-steps of settling and excitation (log; CPU s = particle-steps / {cost_model_rate():.3g}, engine/cost_model.cpp)</text>')
+    xlabel = ("cost: particle-steps relative to the scene's reference (log)" if relative else
+              f"cost: particle-steps of settling and excitation (log; CPU s = particle-steps / {cost_model_rate():.3g}, engine/cost_model.cpp)")
+    s.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">{xlabel}</text>')
     s.append(f'<text x="16" y="{(T + H - B) / 2}" text-anchor="middle" '
              f'transform="rotate(-90 16 {(T + H - B) / 2})">|error| of damping_effect_dB vs reference (dB)</text>')
     if scatter:
@@ -357,7 +362,10 @@ def svg_plot(points, scatter, title):
         on = p in front
         s.append(f'<circle cx="{X(p[0]):.1f}" cy="{Y(p[1]):.1f}" r="4" '
                  f'fill="{"#c33" if on else "#36c"}" stroke="none"/>')
-        s.append(f'<text x="{X(p[0]) + 6:.1f}" y="{Y(p[1]) - 5:.1f}" fill="#333">{p[2]}</text>')
+        # A label near the right edge ends at its point instead of starting there.
+        right = X(p[0]) > W - R - 160
+        s.append(f'<text x="{X(p[0]) + (-6 if right else 6):.1f}" y="{Y(p[1]) - 5:.1f}" '
+                 f'text-anchor="{"end" if right else "start"}" fill="#333">{p[2]}</text>')
     s.append(f'<text x="{L + 6}" y="{T + 14}" fill="#c33">red: the Pareto front (nothing both faster and more accurate)</text>')
     s.append("</svg>")
     return "\n".join(s) + "\n"
@@ -369,6 +377,8 @@ def main():
     parser.add_argument("--scene", action="append", help="scene name(s) of the study (default: all)")
     parser.add_argument("--markdown", help="write the tables here (default: standard output)")
     parser.add_argument("--svg", help="write the error-vs-wall-time plot of the first scene here")
+    parser.add_argument("--svg-combined", help="write one plot of every scene's knobs here, the "
+                        "cost relative to each scene's own reference (the paper scene's masses)")
     parser.add_argument("--plan-table", action="store_true",
                         help="print the planner's table (engine/accuracy_table.cpp) instead")
     args = parser.parse_args()
@@ -380,7 +390,7 @@ def main():
         return
     scenes = args.scene or sorted({n.split("-")[1] for n in by_sweep
                                    if n.startswith("study-") and not n.startswith("study-heldout-")})
-    out, plotted = [], False
+    out, plotted, combined = [], False, []
     for scene in scenes:
         tables, points = study_tables(by_sweep, scene)
         if tables is None:
@@ -391,6 +401,12 @@ def main():
             with open(args.svg, "w", encoding="utf-8") as f:
                 f.write(svg_plot(points, tables["scatter"], f"Error of the damping effect vs cost, scene {scene}"))
             plotted = True
+        combined += [p[:2] + (f"{scene} {p[2]}" if p[1] else "the references", p[3]) for p in points
+                     if p[1] or not any(c[1] == 0 for c in combined)]
+    if args.svg_combined and len(combined) > 1:
+        with open(args.svg_combined, "w", encoding="utf-8") as f:
+            f.write(svg_plot(combined, None, "Error of the damping effect vs relative cost, scenes "
+                             + ", ".join(scenes), relative=True))
     out.extend(held_out_table(by_sweep))
     text = "\n".join(out) + "\n"
     if args.markdown:
