@@ -377,6 +377,10 @@ def main():
     parser.add_argument("--scene", action="append", help="scene name(s) of the study (default: all)")
     parser.add_argument("--markdown", help="write the tables here (default: standard output)")
     parser.add_argument("--svg", help="write the error-vs-wall-time plot of the first scene here")
+    parser.add_argument("--doc", help="write the tables into this markdown file, between the "
+                        "lines <!-- BLOCK --> and <!-- /BLOCK --> (--block), leaving the rest")
+    parser.add_argument("--block", default="paper-knobs", help="the block --doc replaces "
+                        "(default paper-knobs, docs/accuracy.md)")
     parser.add_argument("--svg-combined", help="write one plot of every scene's knobs here, the "
                         "cost relative to each scene's own reference (the paper scene's masses)")
     parser.add_argument("--plan-table", action="store_true",
@@ -409,6 +413,17 @@ def main():
                              + ", ".join(scenes), relative=True))
     out.extend(held_out_table(by_sweep))
     text = "\n".join(out) + "\n"
+    if args.doc:
+        with open(args.doc, encoding="utf-8") as f:
+            doc = f.read()
+        start, end = f"<!-- {args.block} -->\n", f"<!-- /{args.block} -->"
+        if start not in doc or end not in doc:
+            sys.exit(f"{args.doc}: no lines {start.strip()} and {end} to write between")
+        head, rest = doc.split(start, 1)
+        doc = head + start + "\n" + text.rstrip("\n").replace("### Scene", "#### Scene").replace(
+            "\n#### Knob", "\n##### Knob") + "\n\n" + end + rest.split(end, 1)[1]
+        with open(args.doc, "w", encoding="utf-8") as f:
+            f.write(doc)
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as f:
             f.write(text)
