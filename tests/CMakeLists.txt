@@ -63,6 +63,11 @@ set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
 add_test(NAME PaperFigures
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_figures_test.py $<TARGET_FILE:granudamp>)
 set_tests_properties(PaperFigures PROPERTIES TIMEOUT 300)
+# The accuracy study's tables and plots (scripts/accuracy_study.py) on the committed exports:
+# paired errors and the scatter against the exports' own records, the page block, the axes.
+add_test(NAME AccuracyStudyTables
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/accuracy_study_test.py)
+set_tests_properties(AccuracyStudyTables PROPERTIES TIMEOUT 300)
 # Shorter runs' answers read from a long run's series (scripts/duration_from_series.py),
 # against real shorter runs in the accuracy study's export.
 add_test(NAME DurationFromSeries
