@@ -39,9 +39,10 @@ if [ "$figure" = all ]; then
 elif [ "$figure" = accuracy ]; then
   # The references first (the figures' own jobs, reused), then the knobs, cheapest first.
   sweeps=()
-  for name in acc-reference acc-reference-1p45kg acc-reference-2p175kg acc-granule-size-1p45kg \
-              acc-youngs-modulus acc-granule-size-2p175kg acc-youngs-modulus-1p45kg \
-              acc-packing-poured-2p175kg; do
+  for name in acc-reference acc-reference-0p75kg acc-reference-1p45kg acc-reference-2p175kg \
+              acc-granule-size-1p45kg acc-youngs-modulus acc-packing-poured-2p175kg \
+              acc-granule-size-2p175kg acc-youngs-modulus-1p45kg acc-integrator-0p75kg \
+              acc-settle-0p75kg acc-time-step-0p75kg; do
     sweeps+=("$dir/$name.json")
   done
 else
