@@ -49,6 +49,11 @@ def raw_jobs(path, sweep_name):
     return out
 
 
+def sweep_names(path):
+    with gzip.open(path, "rt", encoding="utf-8") as f:
+        return {json.loads(line)["sweep"]["name"] for line in f if line.startswith('{"sweep"')}
+
+
 def raw_effects(path, sweep_name):
     """damping_effect_dB by seed of a reference sweep: of a seed's jobs, the longest run, then
     the smallest step (a sweep redefined to finer settings keeps its earlier jobs); the first
@@ -144,8 +149,11 @@ class PlotTest(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             with open(svg, encoding="utf-8") as f:
                 text = f.read()
-            knobs = len(raw_jobs(PAPER, "study-paper-youngs-modulus")) + \
-                len(raw_jobs(PAPER, "study-paper_1p45kg-granule-size"))
+            # Every knob sweep of the two scenes: study-<scene>-<knob>, <knob> not "reference".
+            knobs = sum(len(raw_jobs(PAPER, name)) for name in sweep_names(PAPER)
+                        if name.split("-")[1] in ("paper", "paper_1p45kg")
+                        and name.startswith("study-") and not name.endswith("-reference"))
+            self.assertGreaterEqual(knobs, 2)
             # One point per knob job and one for the references (drawn once).
             self.assertEqual(text.count("<circle"), knobs + 1)
             self.assertIn("the references", text)
