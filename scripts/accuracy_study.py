@@ -18,6 +18,7 @@ import argparse
 import gzip
 import json
 import math
+import os
 import statistics
 import sys
 
@@ -140,6 +141,9 @@ def seed_scatter(by_sweep, scene="quick"):
     return None, None, 0
 
 
+REFERENCE_LABEL = "reference (seed 1)"  # the plot's point of the reference itself
+
+
 def study_tables(by_sweep, scene):
     prefix = f"study-{scene}-"
     ref_by_seed = finest(by_sweep.get(prefix + "reference", []), lambda j: j.seed)
@@ -199,7 +203,7 @@ def study_tables(by_sweep, scene):
         lines.append("")
     ref1 = ref_by_seed.get(1)
     if ref1:
-        points.append((ref1.particle_steps, 0.0, "reference (seed 1)", 1.0))
+        points.append((ref1.particle_steps, 0.0, REFERENCE_LABEL, 1.0))
     return {"scatter": scatter, "lines": lines}, points
 
 
@@ -296,7 +300,6 @@ def held_out_table(by_sweep):
 def cost_model_rate():
     """The cost model's particle-steps per CPU second (engine/cost_model.cpp, measured by
     scripts/make_cost_model.sh), read from the source beside this script."""
-    import os
     import re
     path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "engine", "cost_model.cpp")
     with open(path, encoding="utf-8") as f:
@@ -371,6 +374,19 @@ def svg_plot(points, scatter, title, relative=False):
     return "\n".join(s) + "\n"
 
 
+def replace_block(path, begin, end, text):
+    """Rewrite the part of the markdown file `path` between the marker lines `begin` and
+    `end` with `text`, keeping the rest byte for byte (--doc here and in scripts/paper_figures.py)."""
+    with open(path, encoding="utf-8") as f:
+        doc = f.read()
+    if begin not in doc or end not in doc:
+        sys.exit(f"{path}: no '{begin}' ... '{end}' markers")
+    head, rest = doc.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(head + begin + "\n" + text + end + tail)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("exports", nargs="+")
@@ -405,25 +421,19 @@ def main():
             with open(args.svg, "w", encoding="utf-8") as f:
                 f.write(svg_plot(points, tables["scatter"], f"Error of the damping effect vs cost, scene {scene}"))
             plotted = True
-        combined += [p[:2] + (f"{scene} {p[2]}" if p[1] else "the references", p[3]) for p in points
-                     if p[1] or not any(c[1] == 0 for c in combined)]
-    if args.svg_combined and len(combined) > 1:
+        combined += [(p[0], p[1], f"{scene} {p[2]}", p[3]) for p in points if p[2] != REFERENCE_LABEL]
+    if args.svg_combined and combined:
+        combined.append((None, 0.0, "the references", 1.0))  # every reference, drawn once at 1
         with open(args.svg_combined, "w", encoding="utf-8") as f:
             f.write(svg_plot(combined, None, "Error of the damping effect vs relative cost, scenes "
                              + ", ".join(scenes), relative=True))
     out.extend(held_out_table(by_sweep))
     text = "\n".join(out) + "\n"
     if args.doc:
-        with open(args.doc, encoding="utf-8") as f:
-            doc = f.read()
-        start, end = f"<!-- {args.block} -->\n", f"<!-- /{args.block} -->"
-        if start not in doc or end not in doc:
-            sys.exit(f"{args.doc}: no lines {start.strip()} and {end} to write between")
-        head, rest = doc.split(start, 1)
-        doc = head + start + "\n" + text.rstrip("\n").replace("### Scene", "#### Scene").replace(
-            "\n#### Knob", "\n##### Knob") + "\n\n" + end + rest.split(end, 1)[1]
-        with open(args.doc, "w", encoding="utf-8") as f:
-            f.write(doc)
+        # The tables one heading level down, as a section of the page.
+        block = text.rstrip("\n").replace("### Scene", "#### Scene").replace("\n#### Knob", "\n##### Knob")
+        replace_block(args.doc, f"<!-- {args.block} -->", f"<!-- /{args.block} -->",
+                                    "\n" + block + "\n\n")
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as f:
             f.write(text)

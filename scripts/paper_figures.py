@@ -399,15 +399,7 @@ def main():
     if not args.doc:
         sys.stdout.write(text)
         return
-    begin, end = "<!-- figures: begin -->", "<!-- figures: end -->"
-    with open(args.doc, encoding="utf-8") as f:
-        doc = f.read()
-    if begin not in doc or end not in doc:
-        sys.exit(f"{args.doc}: no '{begin}' ... '{end}' markers")
-    head, rest = doc.split(begin, 1)
-    _, tail = rest.split(end, 1)
-    with open(args.doc, "w", encoding="utf-8") as f:
-        f.write(head + begin + "\n" + text + end + tail)
+    accuracy_study.replace_block(args.doc, "<!-- figures: begin -->", "<!-- figures: end -->", text)
 
 
 if __name__ == "__main__":
