@@ -31,24 +31,22 @@ out=$dir/results/paper.jsonl.gz
 mkdir -p "$dir/results"
 if [ "$figure" = all ]; then
   # Cheapest first (docs/paper.md "What it costs"): what finishes early is committed early.
-  sweeps=()
-  for name in 00-central fig10-time fig12-mass fig13-excitation fig14-length fig16-mu1 \
-              fig15-mu2 fig11-frequency scatter; do
-    sweeps+=("$dir/$name.json")
-  done
+  names=(00-central fig10-time fig12-mass fig13-excitation fig14-length fig16-mu1 fig15-mu2
+         fig11-frequency scatter)
 elif [ "$figure" = accuracy ]; then
   # The references first (the figures' own jobs, reused), then the knobs, cheapest first.
-  sweeps=()
-  for name in acc-reference acc-reference-0p75kg acc-reference-1p45kg acc-reference-2p175kg \
-              acc-granule-size-1p45kg acc-youngs-modulus acc-packing-poured-2p175kg \
-              acc-granule-size-2p175kg acc-youngs-modulus-1p45kg acc-integrator-0p75kg \
-              acc-settle-0p75kg acc-time-step-0p75kg; do
-    sweeps+=("$dir/$name.json")
-  done
+  names=(acc-reference acc-reference-0p75kg acc-reference-1p45kg acc-reference-2p175kg
+         acc-granule-size-1p45kg acc-youngs-modulus acc-packing-poured-2p175kg
+         acc-granule-size-2p175kg acc-youngs-modulus-1p45kg acc-integrator-0p75kg
+         acc-settle-0p75kg acc-time-step-0p75kg)
 else
   [ -f "$dir/$figure.json" ] || { echo "paper_study.sh: no $dir/$figure.json" >&2; exit 2; }
-  sweeps=("$dir/$figure.json")
+  names=("$figure")
 fi
+sweeps=()
+for name in "${names[@]}"; do
+  sweeps+=("$dir/$name.json")
+done
 if [ $fresh = 1 ]; then
   db=${2:-$top/build/paper-fresh-$figure.sqlite}
   rm -f "$db" "$db-wal" "$db-shm"
