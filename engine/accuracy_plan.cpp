@@ -10,14 +10,15 @@
 namespace granudamp {
 namespace {
 
-// How many granules the run will move: the packing generator's own count.
+// How many granules the run will move: the packing generator's own count (for a poured
+// bed filled by fill_ratio an upper bound, the lattice's; packing_capacity).
 double granules_of(const DamperScene& s) {
-  if (!s.granules.packing_file.empty()) {
-    return static_cast<double>(read_packing_file(s.granules.packing_file, s.link).size());
+  const GranulesSpec& g = s.granules;
+  if (!g.packing_file.empty()) {
+    return static_cast<double>(read_packing_file(g.packing_file, s.link).size());
   }
-  const auto sites =
-      packing_sites(s.link, s.granules.diameter_m, s.granules.packing, s.numerics.seed);
-  return requested_granule_count(s.granules, static_cast<int>(sites.size()));
+  return requested_granule_count(
+      g, packing_capacity(s.link, g.diameter_m, g.packing, s.numerics.seed));
 }
 
 // Settle (at most settle_max_s) and excitation, both at the plan's step.

@@ -6,10 +6,13 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <numbers>
 #include <optional>
 #include <random>
 #include <sstream>
+#include <tuple>
 
 #include "error.hpp"
 
@@ -243,6 +246,28 @@ std::vector<Sphere> packing_sites(const LinkSpec& link, double d, PackingMethod 
   }
   sort_lowest_first(s);
   return s;
+}
+
+int packing_capacity(const LinkSpec& link, double diameter_m, PackingMethod method,
+                     std::uint64_t seed) {
+  // The lattice does not depend on the seed, and a poured bed's bound is the lattice's.
+  if (method != PackingMethod::random) seed = 0;
+  if (method == PackingMethod::poured) method = PackingMethod::lattice;
+  // A sweep checks every job and most share a geometry: the answers are kept (a few
+  // hundred bytes each).
+  using Key = std::tuple<double, double, double, int, std::uint64_t>;
+  static std::mutex mutex;
+  static std::map<Key, int> known;
+  const Key key{link.inner_diameter_m, link.length_m, diameter_m, static_cast<int>(method), seed};
+  {
+    const std::lock_guard lock(mutex);
+    if (const auto it = known.find(key); it != known.end()) return it->second;
+  }
+  const int capacity = static_cast<int>(packing_sites(link, diameter_m, method, seed).size());
+  const std::lock_guard lock(mutex);
+  if (known.size() > 4096) known.clear();
+  known.emplace(key, capacity);
+  return capacity;
 }
 
 std::string packing_name(PackingMethod method) {

@@ -20,6 +20,15 @@ struct Sphere {
 std::vector<Sphere> packing_sites(const LinkSpec& link, double diameter_m, PackingMethod method,
                                   std::uint64_t seed);
 
+// The most granules of this diameter the generator places in the bore, without pouring:
+// exact for the lattice and random insertion (the sites, counted once per geometry and
+// seed, and remembered), and the lattice's count for a poured bed. Pouring a paper-scale
+// bed takes about half a minute, too long for a check at submission or a plan; the pour
+// stops at or below the lattice's count (poured_sites), and a request above what it
+// really holds is refused by requested_granule_count when the job pours its bed.
+int packing_capacity(const LinkSpec& link, double diameter_m, PackingMethod method,
+                     std::uint64_t seed);
+
 // The scene word for a packing method ("lattice", "random", "poured").
 std::string packing_name(PackingMethod method);
 

@@ -98,7 +98,7 @@ std::vector<Sphere> starting_spheres(const DamperScene& s, std::string& source) 
   } else {
     spheres = packing_sites(s.link, s.granules.diameter_m, s.granules.packing, s.numerics.seed);
     spheres.resize(requested_granule_count(s.granules, static_cast<int>(spheres.size())));
-    source = s.granules.packing == PackingMethod::lattice ? "lattice" : "random";
+    source = packing_name(s.granules.packing);
   }
   std::stable_sort(spheres.begin(), spheres.end(),
                    [](const Sphere& a, const Sphere& b) { return a.centre_m.z() < b.centre_m.z(); });
@@ -339,11 +339,11 @@ ExcitationSampling excitation_sampling(const DamperScene& s, double dt) {
 }
 
 DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
-  if (s.granules.packing_file.empty()) {
-    // No granules: no settling to do (and the closed form answers, below).
-    std::string source;
-    const std::size_t count = starting_spheres(s, source).size();
-    if (count == 0) return run_damper_from(s, SettledBed{}, options);
+  if (const GranulesSpec& g = s.granules; g.packing_file.empty()) {
+    // No granules: no settling to do (and the closed form answers, below). Counted
+    // without pouring a bed: the settle phase pours it.
+    const int capacity = packing_capacity(s.link, g.diameter_m, g.packing, s.numerics.seed);
+    if (requested_granule_count(g, capacity) == 0) return run_damper_from(s, SettledBed{}, options);
   }
   const SettledBed bed = settle_damper(s, options);
   DamperResult r = run_damper_from(s, bed, options);

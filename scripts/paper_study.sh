@@ -31,8 +31,8 @@ out=$dir/results/paper.jsonl.gz
 mkdir -p "$dir/results"
 if [ "$figure" = all ]; then
   # Cheapest first (docs/paper.md "What it costs"): what finishes early is committed early.
-  names=(00-central fig10-time fig12-mass fig13-excitation fig14-length fig16-mu1 fig15-mu2
-         fig11-frequency scatter)
+  names=(00-central fig10-time fig12-mass fig12-mass-poured fig13-excitation fig14-length
+         fig16-mu1 fig15-mu2 fig11-frequency scatter)
 elif [ "$figure" = accuracy ]; then
   # The references first (the figures' own jobs, reused), then the knobs, cheapest first.
   names=(acc-reference acc-reference-0p75kg acc-reference-1p45kg acc-reference-2p175kg

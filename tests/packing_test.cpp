@@ -6,7 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <numbers>
+#include <string>
+
+#include "engine/error.hpp"
+#include "engine/io/scene_json.hpp"
+#include "engine/simulate.hpp"
 
 namespace {
 
@@ -105,6 +111,58 @@ TEST(PouredPacking, FillRatioOneIsTheLatticesGranuleMass) {
   g.fill_ratio.reset();
   g.mass_kg = 0.75;
   EXPECT_EQ(granudamp::requested_granule_count(g, poured), 582);
+}
+
+// A poured bed is not poured to check or plan a job (about 30 s at the paper's scale, once
+// per job: a sweep of poured seeds stalled the submission). The check bounds it by the
+// lattice's count; a request between what the pour holds and that bound is refused, with
+// the field, when the job pours its bed.
+TEST(PouredPacking, ACheckBoundsTheBedByTheLatticeAndTheRunRefusesWhatThePourCannotHold) {
+  // The default bore, 5 cm long, 3 mm lead: a pour of a few seconds.
+  const auto scene_asking = [](int count) {
+    const nlohmann::json scene = {
+        {"kind", "damper"},
+        {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", 230}}},
+        {"link", {{"length_m", 0.05}}},
+        {"granules",
+         {{"count", count}, {"diameter_m", 0.003}, {"packing", "poured"}, {"restitution", 0.04}}}};
+    return std::get<granudamp::DamperScene>(granudamp::io::parse_scene(scene.dump()));
+  };
+  granudamp::DamperScene scene = scene_asking(1);
+  const auto& link = scene.link;
+  const int lattice =
+      static_cast<int>(granudamp::packing_sites(link, 0.003, PackingMethod::lattice, 1).size());
+  const int poured =
+      static_cast<int>(granudamp::packing_sites(link, 0.003, PackingMethod::poured, 1).size());
+  ASSERT_LT(poured, lattice) << "the pour stops short of the lattice in a 13-diameter bore";
+  EXPECT_EQ(granudamp::packing_capacity(link, 0.003, PackingMethod::poured, 1), lattice);
+  EXPECT_EQ(granudamp::packing_capacity(link, 0.003, PackingMethod::lattice, 7), lattice);
+
+  auto refused_at = [](auto f) -> std::string {
+    try {
+      f();
+    } catch (const granudamp::Error& e) {
+      return e.pointer();
+    }
+    return "<none>";
+  };
+  scene = scene_asking(lattice + 1);
+  EXPECT_EQ(refused_at([&] { granudamp::check_runnable(scene); }), "/granules/count");
+  scene = scene_asking(lattice);
+  EXPECT_EQ(refused_at([&] { granudamp::check_runnable(scene); }), "<none>");
+  std::string message;
+  EXPECT_EQ(refused_at([&] {
+              try {
+                granudamp::run_damper(scene, {});
+              } catch (const granudamp::Error& e) {
+                message = e.what();
+                throw;
+              }
+            }),
+            "/granules/count");
+  // The run's refusal names what the pour really holds.
+  EXPECT_NE(message.find("places at most " + std::to_string(poured) + " "), std::string::npos)
+      << message;
 }
 
 }  // namespace
