@@ -41,7 +41,12 @@ PAPER = {
                                 "slightly higher than without at 170-210 Hz."},
     "fig12-mass": {"axis": "granules.mass_kg", "unit": "kg",
                    "points": {1.45: {"D": 1.8}, 2.9: {"T": 15.2, "D": 4.6}},
-                   "text": "the damping effect grows in proportion to the granule mass."},
+                   "text": "the damping effect grows in proportion to the granule mass. "
+                           "(Ours: the poured columns are the same masses on a poured bed, which "
+                           "holds at most 2.23 kg of 3 mm lead, so 2.9 kg has none.)",
+                   # The same masses on a poured bed (docs/model.md "Packing generators"),
+                   # drawn beside the lattice's; the poured bed holds at most 2.23 kg.
+                   "poured": "paper-fig12-mass-poured"},
     "fig13-excitation": {"axis": "excitation.acceleration_m_s2", "unit": "m/s^2",
                          "points": {0.5: {"D": 6.9}, 1.0: {"D": 4.6}, 2.0: {"D": 3.1}},
                          "text": "the damping effect improves as the excitation decreases."},
@@ -220,6 +225,11 @@ def svg_plot(title, xlabel, ylabel, lines, points, path):
 
 # ----------------------------------------------------------------------------- tables
 
+def table_row(cells):
+    """A markdown table row; an empty cell is written "| |"."""
+    return "|" + "|".join(f" {c} " if c else " " for c in cells) + "|"
+
+
 def scatter_of(by_sweep):
     effects = [j.value("damping_effect_dB") for j in by_sweep.get("paper-scatter", []) if j.result]
     return (statistics.stdev(effects), len(effects)) if len(effects) > 1 else (None, len(effects))
@@ -251,11 +261,24 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
     planned = set(planned_values(studies_dir, name, axis)) | {PAPER_CENTRAL[axis]}
     for key in planned - set(rows):
         rows[key] = None
+    # A second bed (spec["poured"]): its jobs by the axis value, the planned ones included.
+    poured = {}
+    if spec.get("poured"):
+        for j in by_sweep.get(spec["poured"], []):
+            poured[j.parameters.get(axis)] = j
+            rows.setdefault(j.parameters.get(axis), None)
+        for key in planned_values(studies_dir, spec["poured"][len("paper-"):], axis):
+            poured.setdefault(key, None)
+            rows.setdefault(key, None)
     missing = sum(1 for j in rows.values() if not (j and j.result))
-    lines.append(f"| {axis} ({spec['unit']}) | T ours (dB) | T paper (dB) | D ours (dB) | D paper (dB) "
-                 "| D rigid mass (dB) | D dissipative (dB) | granules (kg) | steady state |")
-    lines.append("|---|---|---|---|---|---|---|---|---|")
-    ours_T, ours_D, rigid_D, paper_T, paper_D, bare = [], [], [], [], [], []
+    missing_poured = sum(1 for j in poured.values() if not (j and j.result))
+    header = [f"{axis} ({spec['unit']})", "T ours (dB)", "T paper (dB)", "D ours (dB)", "D paper (dB)",
+              "D rigid mass (dB)", "D dissipative (dB)"]
+    header += ["D poured (dB)", "D dissipative poured (dB)"] if poured else []
+    header += ["granules (kg)", "steady state"]
+    lines.append(table_row(header))
+    lines.append("|" + "---|" * len(header))
+    ours_T, ours_D, rigid_D, paper_T, paper_D, bare, poured_D = [], [], [], [], [], [], []
     for key in sorted(rows):
         j = rows[key]
         p = spec["points"].get(key, {})
@@ -263,18 +286,30 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
             paper_T.append((key, p["T"]))
         if p.get("D") is not None:
             paper_D.append((key, p["D"]))
+        poured_cells = []
+        if poured:
+            q = poured.get(key, "absent")
+            if q == "absent":
+                poured_cells = ["-", ""]  # no poured job asked for (2.9 kg does not fit)
+            elif not (q and q.result):
+                poured_cells = ["not run", ""]
+            else:
+                poured_D.append((key, q.value("damping_effect_dB")))
+                poured_cells = [fmt(q.value("damping_effect_dB")),
+                                fmt(q.value("dissipative_damping_effect_dB"))]
         if not (j and j.result):
-            lines.append(f"| {key:g} | not run | {fmt(p.get('T'), 1)} | not run | {fmt(p.get('D'), 1)} | | | | |")
+            cells = [f"{key:g}", "not run", fmt(p.get("T"), 1), "not run", fmt(p.get("D"), 1), "", ""]
+            lines.append(table_row(cells + poured_cells + ["", ""]))
             continue
         T, D = j.value("transmissibility_dB"), j.value("damping_effect_dB")
         ours_T.append((key, T))
         ours_D.append((key, D))
         rigid_D.append((key, j.value("rigid_mass_damping_effect_dB")))
         bare.append((key, j.value("bare_transmissibility_dB")))
-        lines.append(f"| {key:g} | {fmt(T)} | {fmt(p.get('T'), 1)} | {fmt(D)} | {fmt(p.get('D'), 1)} | "
-                     f"{fmt(j.value('rigid_mass_damping_effect_dB'))} | "
-                     f"{fmt(j.value('dissipative_damping_effect_dB'))} | {fmt(j.value('granule_mass_kg'))} | "
-                     f"{fmt(j.result['steady_state']['reached'])} |")
+        cells = [f"{key:g}", fmt(T), fmt(p.get("T"), 1), fmt(D), fmt(p.get("D"), 1),
+                 fmt(j.value("rigid_mass_damping_effect_dB")), fmt(j.value("dissipative_damping_effect_dB"))]
+        tail = [fmt(j.value("granule_mass_kg")), fmt(j.result["steady_state"]["reached"])]
+        lines.append(table_row(cells + poured_cells + tail))
     lines.append("")
     lines.append(f"The paper: {spec['text']}")
     if scatter[0] is not None:
@@ -282,6 +317,9 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
                      f"packings): {scatter[0]:.2f} dB.")
     if missing:
         lines.append(f"**{missing} of {len(rows)} jobs not run yet** (`scripts/paper_study.sh {name}`).")
+    if missing_poured:
+        lines.append(f"**{missing_poured} of {len(poured)} poured jobs not run yet** "
+                     f"(`scripts/paper_study.sh {spec['poured'][len('paper-'):]}`).")
     if ours_D or ours_T:
         path = f"{svg_dir}/{name}.svg"
         plot_lines = []
@@ -292,6 +330,8 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
             ylabel = "transmissibility T (dB)"
         else:
             plot_lines = [("D (DEM)", ours_D, "#36c", False), ("D rigid mass", rigid_D, "#888", True)]
+            if poured_D:
+                plot_lines.insert(1, ("D poured (DEM)", poured_D, "#393", False))
             plot_points = [("paper D", paper_D, "#c33")]
             ylabel = "damping effect D (dB)"
         svg_plot(f"Paper {name.split('-')[0].replace('fig', 'Fig. ')}: ours and the paper's",

@@ -69,10 +69,19 @@ class ExportTest(unittest.TestCase):
             path = os.path.join(tmp, "central.json")
             with open(path, "w") as f:
                 json.dump(sweep, f)
+            # Fig. 12's second bed: the same tiny job poured, at a mass no figure plans.
+            poured = dict(sweep, name="paper-fig12-mass-poured",
+                          axes=[{"path": "granules.mass_kg", "values": [0.05]}],
+                          set=dict(sweep["set"], **{"granules.packing": "poured"}))
+            del poured["set"]["granules.mass_kg"]
+            poured_path = os.path.join(tmp, "poured.json")
+            with open(poured_path, "w") as f:
+                json.dump(poured, f)
             db = os.path.join(tmp, "paper.sqlite")
             export = os.path.join(tmp, "paper.jsonl.gz")
-            subprocess.run([BINARY, "sweep", path, "--db", db, "--workers", "1", "--threads-per-job", "1"],
-                           check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for p in (path, poured_path):
+                subprocess.run([BINARY, "sweep", p, "--db", db, "--workers", "1", "--threads-per-job", "1"],
+                               check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             subprocess.run([BINARY, "export", "--db", db, "--out", export], check=True,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             by_sweep = paper_figures.load([export])
@@ -97,6 +106,16 @@ class ExportTest(unittest.TestCase):
             # Fig. 11 asks for 8 frequencies (examples/studies/paper/fig11-frequency.json).
             self.assertIn("| 170 | not run |", text)
             self.assertIn("**7 of 8 jobs not run yet**", text)
+            # The poured job is a row of Fig. 12 of its own, its values in the poured columns;
+            # the 2.9 kg row has no poured counterpart ("-"), and the poured sweep's three
+            # planned masses (examples/studies/paper/fig12-mass-poured.json) are missing, and
+            # said so.
+            [q] = by_sweep["paper-fig12-mass-poured"]
+            self.assertIn(f"| 0.05 | not run | - | not run | - | | | {q.result['damping_effect_dB']:.2f} | "
+                          f"{q.result['dissipative_damping_effect_dB']:.2f} | | |", text)
+            self.assertIn("| 2.9 | not run | 15.2 | not run | 4.6 | | | - | | | |", text)
+            self.assertIn("| 0.75 | not run | - | not run | - | | | not run | | | |", text)
+            self.assertIn("**3 of 4 poured jobs not run yet**", text)
 
 
 if __name__ == "__main__":
