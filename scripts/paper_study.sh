@@ -39,7 +39,8 @@ elif [ "$figure" = accuracy ]; then
          acc-granule-size-1p45kg acc-youngs-modulus acc-packing-poured-2p175kg
          acc-granule-size-2p175kg acc-youngs-modulus-1p45kg acc-integrator-0p75kg
          acc-settle-0p75kg acc-time-step-0p75kg acc-reference-0p75kg-170Hz
-         acc-reference-0p75kg-290Hz acc-combined-0p75kg-170Hz acc-combined-0p75kg-290Hz)
+         acc-reference-0p75kg-290Hz acc-combined-0p75kg-170Hz acc-combined-0p75kg-290Hz
+         acc-reference-0p75kg-poured)
 else
   [ -f "$dir/$figure.json" ] || { echo "paper_study.sh: no $dir/$figure.json" >&2; exit 2; }
   names=("$figure")
