@@ -84,6 +84,7 @@ class Job:
         self.result = json.loads(result["result_json"]) if result else None
         self.series = result.get("series") if result else None
         self.wall_time_s = result["wall_time_s"] if result else None
+        self.axes = []
 
     def value(self, name):
         return self.result.get(name) if self.result else None
@@ -105,13 +106,15 @@ def load(paths):
     for path in paths:
         sweeps, jobs, results = read_export(path)
         for p, job in jobs:
-            name = sweeps[(p, job["sweep"])][0]
-            by_sweep.setdefault(name, {})[job["identity"]] = Job(job, results.get(job["identity"]))
+            name, axes = sweeps[(p, job["sweep"])]
+            j = Job(job, results.get(job["identity"]))
+            j.axes = axes  # the paths this sweep varies
+            by_sweep.setdefault(name, {})[job["identity"]] = j
     return {name: list(jobs.values()) for name, jobs in by_sweep.items()}
 
 
-def fit_sinusoid(t, y, omega):
-    """Least-squares a cos(wt) + b sin(wt) + c; returns the amplitude sqrt(a^2 + b^2)."""
+def fit_phasor(t, y, omega):
+    """Least-squares a cos(wt) + b sin(wt) + c; returns the phasor a - ib (y = Re(Y e^(iwt)))."""
     n = len(t)
     c = [math.cos(omega * x) for x in t]
     s = [math.sin(omega * x) for x in t]
@@ -129,7 +132,33 @@ def fit_sinusoid(t, y, omega):
     x = [0.0] * 3
     for i in (2, 1, 0):
         x[i] = (b[i] - sum(A[i][j] * x[j] for j in range(i + 1, 3))) / A[i][i]
-    return math.hypot(x[0], x[1])
+    return complex(x[0], -x[1])
+
+
+def fit_sinusoid(t, y, omega):
+    """The amplitude sqrt(a^2 + b^2) of the fit a cos(wt) + b sin(wt) + c."""
+    return abs(fit_phasor(t, y, omega))
+
+
+def apparent_mass(job, cycles=10):
+    """How the bed acts on the link over the last `cycles` drive cycles of the series: the
+    complex apparent mass m = F / (w^2 Z1), F the force the granules exert on the link (floor +
+    ceiling + bore wall, along the axis), Z1 the link's displacement. A bed moving rigidly with
+    the link gives m = its mass, real; the part in quadrature (-Im m, positive) is what it
+    dissipates: the power the link gives the bed is -(w^3 |Z1|^2 / 2) Im m.
+    Returns {"in_phase_kg", "dissipative_kg", "power_W"}, or None without a series."""
+    if not job.series:
+        return None
+    t, z1, _, floor, ceiling, wall = job.columns()
+    f = job.scene["excitation"]["frequency_Hz"]
+    omega = 2 * math.pi * f
+    idx = [i for i, x in enumerate(t) if x > t[-1] - cycles / f]
+    tw = [t[i] for i in idx]
+    Z1 = fit_phasor(tw, [z1[i] for i in idx], omega)
+    F = fit_phasor(tw, [floor[i] + ceiling[i] + wall[i] for i in idx], omega)
+    m = F / (omega * omega * Z1)
+    return {"in_phase_kg": m.real, "dissipative_kg": -m.imag,
+            "power_W": -0.5 * omega ** 3 * abs(Z1) ** 2 * m.imag}
 
 
 def windowed(job, cycles, times):
@@ -412,6 +441,58 @@ def time_figures(by_sweep, svg_dir):
     return lines
 
 
+def bed_response(by_sweep):
+    """One row per job of the paper scene with a series (figures and the accuracy study's
+    knobs): its damping effect beside the bed's apparent mass, split into the part moving
+    with the link and the dissipative part (apparent_mass)."""
+    rows, seen = [], set()
+    for name in sorted(by_sweep):
+        if not (name.startswith("paper-") or name.startswith("study-paper")):
+            continue
+        for j in by_sweep[name]:
+            if j.identity in seen or not (j.result and j.series):
+                continue
+            seen.add(j.identity)
+            m = apparent_mass(j)
+            knobs = ", ".join(f"{k.split('.')[-1]} {j.parameters[k]:g}" for k in j.axes
+                              if k in j.parameters)
+            label = name.removeprefix("study-").removeprefix("paper-") + (f" ({knobs})" if knobs else "")
+            bed_kg = j.value("granule_mass_kg")
+            energy = j.value("energy") or {}
+            gravity_J, link_J = energy.get("work_by_gravity_J"), energy.get("work_by_link_J")
+            duration_s = j.scene["numerics"]["duration_s"]
+            omega = 2 * math.pi * j.scene["excitation"]["frequency_Hz"]
+            rows.append(((j.scene["granules"].get("packing", "lattice"), bed_kg, label), [
+                label, j.scene["granules"].get("packing", "lattice"), fmt(bed_kg),
+                fmt(omega ** 2 * j.value("link_amplitude_m")),
+                fmt(j.value("damping_effect_dB")), fmt(j.value("rigid_mass_damping_effect_dB")),
+                fmt(m["in_phase_kg"]), fmt(m["in_phase_kg"] / bed_kg), fmt(m["dissipative_kg"]),
+                fmt(m["power_W"] * 1e3), fmt(link_J / duration_s * 1e3 if link_J is not None else None),
+                fmt(gravity_J * 1e3 if gravity_J is not None else None)]))
+    if not rows:
+        return []
+    header = ["job (sweep, swept values)", "packing", "bed (kg)", "link acceleration (m/s^2)",
+              "D (dB)", "D rigid mass (dB)",
+              "apparent mass in phase (kg)", "in phase / bed", "apparent mass dissipative (kg)",
+              "power into the bed (mW)", "link's work / duration (mW)",
+              "potential energy released while shaken (mJ)"]
+    lines = ["### How each bed acts on the link", "",
+             "The bed's apparent mass m = F / (w^2 Z1) over the last 10 drive cycles of each job's "
+             "series (F the force the granules exert on the link along its axis, Z1 the link's "
+             "displacement): a bed moving rigidly with the link would give its own mass, all in "
+             "phase; the dissipative (quadrature) part is what it turns into heat, the power "
+             "(w^3 \\|Z1\\|^2 / 2) x that part, which the engine's own energy balance checks: the "
+             "work the link did on the granules over the run, per second, is the mean of a power "
+             "that grows to the last 10 cycles' value. At 230 Hz the calibrated link is at its own resonance, "
+             "where both parts lower the transmissibility, so D alone cannot tell mass from "
+             "dissipation. The last column is the bed's compaction: the work gravity did on it "
+             "during the shaking. The link's acceleration amplitude is w^2 \\|Z1\\|; a bed held "
+             "to the bore by friction alone can follow it up to mu1 g (2.9 m/s^2 at mu1 = 0.3).", "",
+             table_row(header), "|" + "---|" * len(header)]
+    lines += [table_row(cells) for _, cells in sorted(rows, key=lambda r: (r[0][0], r[0][1] or 0, r[0][2]))]
+    return lines
+
+
 def render(by_sweep, svg_dir, studies_dir):
     scatter = scatter_of(by_sweep)
     out = time_figures(by_sweep, svg_dir)
@@ -421,6 +502,9 @@ def render(by_sweep, svg_dir, studies_dir):
         out.append("")
         out.extend(swept_figure(name, by_sweep, svg_dir, scatter, studies_dir))
         out.append("")
+    response = bed_response(by_sweep)
+    if response:
+        out.extend(response + [""])
     return out
 
 

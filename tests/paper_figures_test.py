@@ -57,6 +57,28 @@ class FitTest(unittest.TestCase):
         self.assertNotIn(0.02, paper_figures.windowed(job, 10, [0.02]))
 
 
+class ApparentMassTest(unittest.TestCase):
+    def test_a_bed_of_known_mass_and_loss_is_recovered(self):
+        # Closed form: z1 = A cos(wt) and a force on the link F(t) = w^2 A (m_r cos(wt) +
+        # m_d sin(wt)), split over floor, ceiling and bore wall: the apparent mass is
+        # m_r - i m_d, and the power the link gives the bed is w^3 A^2 m_d / 2. Exact
+        # sinusoids, so the least-squares fit recovers them to rounding (1e-9 relative).
+        f, A, m_r, m_d = 230.0, 3e-6, 0.6, 0.4
+        omega = 2 * math.pi * f
+        flat = []
+        for k in range(1001):
+            x = k * 1e-4
+            force = omega ** 2 * A * (m_r * math.cos(omega * x) + m_d * math.sin(omega * x))
+            flat += [x, A * math.cos(omega * x), 0.0, 0.5 * force, 0.2 * force, 0.3 * force]
+        job = paper_figures.Job({"identity": "x", "scene_json": json.dumps({"excitation": {"frequency_Hz": f}}),
+                                 "parameters": []},
+                                {"result_json": "{}", "series": flat, "wall_time_s": 0})
+        m = paper_figures.apparent_mass(job)
+        self.assertAlmostEqual(m["in_phase_kg"] / m_r, 1.0, delta=1e-9)
+        self.assertAlmostEqual(m["dissipative_kg"] / m_d, 1.0, delta=1e-9)
+        self.assertAlmostEqual(m["power_W"] / (0.5 * omega ** 3 * A ** 2 * m_d), 1.0, delta=1e-9)
+
+
 @unittest.skipIf(BINARY is None and len(sys.argv) < 2, "needs the granudamp binary")
 class ExportTest(unittest.TestCase):
     def test_a_real_export_is_drawn_with_its_stored_values(self):
@@ -116,6 +138,11 @@ class ExportTest(unittest.TestCase):
             self.assertIn("| 2.9 | not run | 15.2 | not run | 4.6 | | | - | | | |", text)
             self.assertIn("| 0.75 | not run | - | not run | - | | | not run | | | |", text)
             self.assertIn("**3 of 4 poured jobs not run yet**", text)
+            # Both jobs have a series, so both are rows of the apparent-mass table, with
+            # their stored damping effect.
+            accel = (2 * math.pi * 230) ** 2 * result["link_amplitude_m"]
+            self.assertIn(f"| 00-central | lattice | 0.10 | {accel:.2f} | {result['damping_effect_dB']:.2f} |", text)
+            self.assertIn(f"| fig12-mass-poured (mass_kg 0.05) | poured | ", text)
 
 
 if __name__ == "__main__":
