@@ -409,32 +409,41 @@ def time_figures(by_sweep, svg_dir):
     lines.append("### Fig. 10: damping effect over time")
     lines.append("")
     curves = []
-    jobs = [(PAPER_FULL_MASS_KG, j) for j in central]
-    jobs += [(j.parameters.get("granules.mass_kg"), j) for j in by_sweep.get("paper-fig10-time", [])]
-    header = "| t (s) | " + " | ".join(f"D at {m:g} kg (dB)" for m, _ in jobs) + " |"
-    if not any(j.result for _, j in jobs):
+    # (label, job, poured): the lattice's masses, then Fig. 12's poured beds, dashed.
+    jobs = [(f"{PAPER_FULL_MASS_KG:g} kg", j, False) for j in central]
+    jobs += [(f"{j.parameters.get('granules.mass_kg'):g} kg", j, False)
+             for j in by_sweep.get("paper-fig10-time", [])]
+    jobs += sorted(((f"{j.parameters.get('granules.mass_kg'):g} kg poured", j, True)
+                    for j in by_sweep.get(PAPER["fig12-mass"]["poured"], []) if j.result and j.series),
+                   key=lambda x: x[1].parameters.get("granules.mass_kg"))
+    header = table_row(["t (s)"] + [f"D at {label} (dB)" for label, _, _ in jobs])
+    if not any(j.result for _, j, _ in jobs):
         lines.append("Not run yet (`scripts/paper_study.sh 00-central` and `fig10-time`).")
         return lines
     table = {}
-    for mass, j in jobs:
+    for label, j, poured in jobs:
         if not (j.result and j.series):
             continue
         w = windowed(j, 10, times)
         bare = j.value("bare_transmissibility_dB")
         pts = [(t, bare - 20 * math.log10(v["Z1"] / v["Z2"])) for t, v in sorted(w.items())]
-        curves.append((f"{mass:g} kg (DEM)", pts))
+        curves.append((f"{label} (DEM)", pts, poured))
         for t, d in pts:
-            table.setdefault(t, {})[mass] = d
+            table.setdefault(t, {})[label] = d
     lines.append(header)
     lines.append("|---|" + "---|" * len(jobs))
     for t in sorted(table):
-        lines.append(f"| {t:g} | " + " | ".join(fmt(table[t].get(m)) for m, _ in jobs) + " |")
+        lines.append(table_row([f"{t:g}"] + [fmt(table[t].get(label)) for label, _, _ in jobs]))
     lines.append("")
     lines.append("The paper: the effect depends on time and saturates at about 0.5 s; at 0.5 s it is "
-                 "4.6 dB at 2.9 kg and 1.8 dB at 1.45 kg (Fig. 12's values).")
-    colours = ["#36c", "#393", "#c93"]
+                 "4.6 dB at 2.9 kg and 1.8 dB at 1.45 kg (Fig. 12's values). Ours: the lattice's "
+                 "beds and, dashed, Fig. 12's poured ones.")
+    # One colour per mass, whichever bed: a poured curve is dashed in its mass's colour.
+    colours = ["#36c", "#393", "#c93", "#639", "#999"]
+    masses = list(dict.fromkeys(label.split(" kg")[0] for label, _, _ in curves))
     svg_plot("Paper Fig. 10: damping effect over time", "time t (s)", "damping effect D (dB)",
-             [(label, pts, colours[i % 3], False) for i, (label, pts) in enumerate(curves)],
+             [(label, pts, colours[masses.index(label.split(" kg")[0]) % 5], poured)
+              for label, pts, poured in curves],
              [("paper at 0.5 s", [(0.5, d) for d in FIG10_FINAL_D_DB.values() if d is not None], "#c33")],
              f"{svg_dir}/fig10-time.svg")
     lines.append("![fig10](paper/fig10-time.svg)")
