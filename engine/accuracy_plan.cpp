@@ -13,12 +13,10 @@ namespace {
 // How many granules the run will move: the packing generator's own count (for a poured
 // bed filled by fill_ratio an upper bound, the lattice's; packing_capacity).
 double granules_of(const DamperScene& s) {
-  const GranulesSpec& g = s.granules;
-  if (!g.packing_file.empty()) {
-    return static_cast<double>(read_packing_file(g.packing_file, s.link).size());
+  if (!s.granules.packing_file.empty()) {
+    return static_cast<double>(read_packing_file(s.granules.packing_file, s.link).size());
   }
-  return requested_granule_count(
-      g, packing_capacity(s.link, g.diameter_m, g.packing, s.numerics.seed));
+  return requested_granule_count(s);
 }
 
 // Settle (at most settle_max_s) and excitation, both at the plan's step.

@@ -282,7 +282,9 @@ std::string packing_name(PackingMethod method) {
   return "?";
 }
 
-int requested_granule_count(const GranulesSpec& g, int most) {
+namespace {
+
+int requested_count(const GranulesSpec& g, int most, bool most_is_bound) {
   const double r = 0.5 * g.diameter_m;
   const double granule_mass = g.material.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
   // A density or diameter so small that a granule's mass is not a normal double would
@@ -314,11 +316,28 @@ int requested_granule_count(const GranulesSpec& g, int most) {
     asked = "fill ratio " + number_text(*g.fill_ratio);
   }
   if (!(count <= most)) {
+    const std::string bound =
+        most_is_bound ? "; that is the lattice's count, which a poured bed may not reach (3 mm "
+                        "lead in a 40 mm bore: about 0.82 of it); what it holds is counted when "
+                        "the job pours it"
+                      : "";
     throw Error(pointer, asked + " do not fit in this link: the " + packing_name(g.packing) +
                              " packing places at most " + std::to_string(most) + " granules (" +
-                             number_text(most * granule_mass) + " kg, fill_ratio 1.0)");
+                             number_text(most * granule_mass) + " kg, fill_ratio 1.0)" + bound);
   }
   return static_cast<int>(count);
+}
+
+}  // namespace
+
+int requested_granule_count(const GranulesSpec& g, int most) {
+  return requested_count(g, most, false);
+}
+
+int requested_granule_count(const DamperScene& s) {
+  const GranulesSpec& g = s.granules;
+  const int most = packing_capacity(s.link, g.diameter_m, g.packing, s.numerics.seed);
+  return requested_count(g, most, g.packing == PackingMethod::poured);
 }
 
 namespace {

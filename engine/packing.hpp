@@ -36,6 +36,10 @@ std::string packing_name(PackingMethod method);
 // the most that fit. Throws Error (naming the most that fit) if they cannot be placed.
 int requested_granule_count(const GranulesSpec& granules, int most_that_fit);
 
+// The same against packing_capacity, without building the bed: what a check or a plan can
+// know. For a poured bed the bound is the lattice's count, and a refusal says so.
+int requested_granule_count(const DamperScene& scene);
+
 // Reads "x y z radius" per line (CSV or whitespace; a leading id column, as in a LAMMPS
 // `write_dump custom id x y z radius`, is recognised; a header line, LAMMPS ITEM: sections
 // and #-comments are skipped). Throws Error with the line number on a malformed or

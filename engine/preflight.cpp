@@ -8,11 +8,7 @@ namespace granudamp {
 
 void check_runnable(const DamperScene& scene) {
   bool has_granules = !scene.granules.packing_file.empty();
-  if (!has_granules) {
-    const GranulesSpec& g = scene.granules;
-    has_granules = requested_granule_count(g, packing_capacity(scene.link, g.diameter_m, g.packing,
-                                                               scene.numerics.seed)) > 0;
-  }
+  if (!has_granules) has_granules = requested_granule_count(scene) > 0;
   if (!has_granules) return;  // the closed form: no step to check
   RunStats stats;
   const double dt = choose_time_step(scene.numerics, time_step_bounds(scene), stats);

@@ -339,11 +339,10 @@ ExcitationSampling excitation_sampling(const DamperScene& s, double dt) {
 }
 
 DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
-  if (const GranulesSpec& g = s.granules; g.packing_file.empty()) {
-    // No granules: no settling to do (and the closed form answers, below). Counted
-    // without pouring a bed: the settle phase pours it.
-    const int capacity = packing_capacity(s.link, g.diameter_m, g.packing, s.numerics.seed);
-    if (requested_granule_count(g, capacity) == 0) return run_damper_from(s, SettledBed{}, options);
+  // No granules: no settling to do (and the closed form answers, below). Counted without
+  // pouring a bed: the settle phase pours it.
+  if (s.granules.packing_file.empty() && requested_granule_count(s) == 0) {
+    return run_damper_from(s, SettledBed{}, options);
   }
   const SettledBed bed = settle_damper(s, options);
   DamperResult r = run_damper_from(s, bed, options);

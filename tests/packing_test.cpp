@@ -147,7 +147,18 @@ TEST(PouredPacking, ACheckBoundsTheBedByTheLatticeAndTheRunRefusesWhatThePourCan
     return "<none>";
   };
   scene = scene_asking(lattice + 1);
-  EXPECT_EQ(refused_at([&] { granudamp::check_runnable(scene); }), "/granules/count");
+  std::string bound_message;
+  EXPECT_EQ(refused_at([&] {
+              try {
+                granudamp::check_runnable(scene);
+              } catch (const granudamp::Error& e) {
+                bound_message = e.what();
+                throw;
+              }
+            }),
+            "/granules/count");
+  // The check's refusal says its bound is the lattice's, not what a pour holds.
+  EXPECT_NE(bound_message.find("that is the lattice's count"), std::string::npos) << bound_message;
   scene = scene_asking(lattice);
   EXPECT_EQ(refused_at([&] { granudamp::check_runnable(scene); }), "<none>");
   std::string message;
