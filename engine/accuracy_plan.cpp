@@ -19,6 +19,13 @@ double granules_of(const DamperScene& s) {
   return requested_granule_count(s);
 }
 
+// Whether granules_of is a bound, not the count: a fill ratio of a bed that is not poured
+// before it runs.
+bool granules_bounded(const DamperScene& s) {
+  return s.granules.packing_file.empty() && s.granules.packing == PackingMethod::poured &&
+         s.granules.fill_ratio.has_value();
+}
+
 // Settle (at most settle_max_s) and excitation, both at the plan's step.
 void add_cost(const DamperScene& scene, AccuracyPlan& p) {
   p.steps = p.granules > 0 ? (scene.numerics.settle_max_s + p.duration_s) / p.time_step_s : 0;
@@ -41,6 +48,7 @@ AccuracyPlan cost_as_given(const DamperScene& scene) {
   p.duration_s = scene.numerics.duration_s;
   p.youngs_modulus_Pa = scene.granules.material.youngs_modulus_Pa;
   p.granules = granules_of(scene);
+  p.granules_upper_bound = granules_bounded(scene);
   add_cost(scene, p);
   return p;
 }
@@ -64,6 +72,7 @@ std::vector<AccuracyPlan> plan_candidates(const DamperScene& scene, double targe
     p.youngs_modulus_Pa = s.granules.material.youngs_modulus_Pa;
     p.changes_bed = changes_bed;
     p.granules = granules;
+    p.granules_upper_bound = granules_bounded(scene);
     add_cost(scene, p);
     plans.push_back(p);
   }

@@ -51,6 +51,8 @@ struct AccuracyPlan {
   double youngs_modulus_Pa = 0;
   bool changes_bed = false;  // a bed shortcut was chosen
   double granules = 0;       // expected count (the cost model's)
+  bool granules_upper_bound = false;  // a poured bed filled by fill_ratio: the lattice's
+                                      // count, which the pour may not reach (packing_capacity)
   double steps = 0;          // settle_max_s / dt + duration / dt: an upper bound
   double predicted_cpu_s = 0;
 };

@@ -102,6 +102,7 @@ json plan_json(const AccuracyPlan& p) {
               {"youngs_modulus_Pa", p.youngs_modulus_Pa},
               {"changes_bed", p.changes_bed},
               {"granules", p.granules},
+              {"granules_upper_bound", p.granules_upper_bound},
               {"steps", p.steps},
               {"predicted_cpu_s", p.predicted_cpu_s}};
   if (p.planned) {
@@ -192,8 +193,8 @@ std::string estimate_text(const Estimate& e) {
     }
     const AccuracyPlan& p = j.plan;
     out << p.setting << ", time step " << short_text(p.time_step_s) << " s, duration "
-        << short_text(p.duration_s) << " s, " << short_text(p.granules) << " granules, "
-        << seconds_text(p.predicted_cpu_s) << " CPU";
+        << short_text(p.duration_s) << " s, " << (p.granules_upper_bound ? "at most " : "")
+        << short_text(p.granules) << " granules, " << seconds_text(p.predicted_cpu_s) << " CPU";
     if (p.planned) {
       out << "; promised error " << short_text(p.promised_error_dB) << " dB (target "
           << short_text(p.target_dB) << " dB)";

@@ -183,5 +183,38 @@ TEST(PlanEstimate, ASweepIsCostedJobByJobAndInAll) {
             std::string::npos);
 }
 
+// A poured bed is not poured to be costed (docs/model.md "Packing generators"): by fill
+// ratio its count is the lattice's, an upper bound, and the estimate says so; by mass or
+// count it is the count asked for.
+TEST(PlanEstimate, APouredBedByFillRatioIsCostedAtMostAtTheLatticesCount) {
+  DamperScene s = small_scene();
+  s.granules.count.reset();
+  s.granules.fill_ratio = 0.5;
+  s.granules.packing = PackingMethod::poured;
+  const AccuracyPlan poured = cost_as_given(s);
+  s.granules.packing = PackingMethod::lattice;
+  const AccuracyPlan lattice = cost_as_given(s);
+  EXPECT_TRUE(poured.granules_upper_bound);
+  EXPECT_FALSE(lattice.granules_upper_bound);
+  EXPECT_EQ(poured.granules, lattice.granules);
+  s.granules.packing = PackingMethod::poured;
+  s.granules.fill_ratio.reset();
+  s.granules.count = 20;
+  EXPECT_FALSE(cost_as_given(s).granules_upper_bound);
+
+  json description = {{"name", "poured"}, {"scene", io::scene_to_json(Scene(small_scene()))}};
+  description["scene"]["granules"].erase("count");
+  description["scene"]["granules"]["fill_ratio"] = 0.5;
+  description["scene"]["granules"]["packing"] = "poured";
+  const sweeper::Estimate e =
+      sweeper::estimate_sweep(sweeper::parse_sweep(description.dump(), std::filesystem::path()));
+  ASSERT_EQ(e.jobs.size(), 1u);
+  EXPECT_NE(sweeper::estimate_text(e).find(
+                "at most " + std::to_string(static_cast<int>(lattice.granules)) + " granules"),
+            std::string::npos)
+      << sweeper::estimate_text(e);
+  EXPECT_EQ(sweeper::estimate_json(e)["jobs"][0]["granules_upper_bound"], true);
+}
+
 }  // namespace
 }  // namespace granudamp
