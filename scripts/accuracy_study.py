@@ -66,6 +66,24 @@ class Job:
                   if p in self.axes and p != "numerics.seed"]
         return ", ".join(values) if values else "(reference settings)"
 
+    def knob_against(self, reference):
+        """The knob as text; for a sweep that sets its knob instead of sweeping it, the scene
+        fields that differ from `reference`'s (seed left out), e.g. "integrator =
+        symplectic-euler"."""
+        if self.knob != "(reference settings)" or reference is None:
+            return self.knob
+        def leaves(node, path=""):
+            if isinstance(node, dict):
+                for k, v in node.items():
+                    yield from leaves(v, f"{path}.{k}" if path else k)
+            else:
+                yield path, node
+        ours, theirs = dict(leaves(self.scene)), dict(leaves(reference.scene))
+        differ = [f"{p.split('.')[-1]} = {v:g}" if isinstance(v, float) else f"{p.split('.')[-1]} = {v}"
+                  for p, v in sorted(ours.items())
+                  if p != "numerics.seed" and theirs.get(p, None) != v]
+        return ", ".join(differ) if differ else self.knob
+
     def value(self, name):
         return self.result[name] if self.result else None
 
@@ -186,20 +204,21 @@ def study_tables(by_sweep, scene):
                      "| wall_time_s |")
         lines.append("|---|---|---|---|---|---|---|---|---|")
         for j in by_sweep[name]:
-            if not j.result:
-                lines.append(f"| {j.knob} | {j.seed} | not run | | | | | | |")
-                continue
             ref = ref_by_seed.get(j.seed)
+            label = j.knob_against(ref)
+            if not j.result:
+                lines.append(f"| {label} | {j.seed} | not run | | | | | | |")
+                continue
             err = abs(j.value("damping_effect_dB") - ref.value("damping_effect_dB")) if ref else None
             err_t = (abs(j.value("transmissibility_dB") - ref.value("transmissibility_dB"))
                      if ref else None)
             ratio = j.particle_steps / ref.particle_steps if ref else None
-            lines.append(f"| {j.knob or knob} | {j.seed} | {fmt(j.value('damping_effect_dB'))} | "
+            lines.append(f"| {label} | {j.seed} | {fmt(j.value('damping_effect_dB'))} | "
                          f"{fmt(err)} | {fmt(err_t)} | "
                          f"{fmt(j.result['steady_state']['reached'])} | {j.particle_steps:.3g} | "
                          f"{fmt(ratio, 2)} | {fmt(j.wall_time_s, 1)} |")
             if err is not None:
-                points.append((j.particle_steps, err, f"{knob}: {j.knob}", j.particle_steps / ref.particle_steps))
+                points.append((j.particle_steps, err, f"{knob}: {label}", j.particle_steps / ref.particle_steps))
         lines.append("")
     ref1 = ref_by_seed.get(1)
     if ref1:
