@@ -22,7 +22,7 @@ double granules_of(const DamperScene& s) {
 // Whether granules_of is a bound, not the count: a fill ratio of a bed that is not poured
 // before it runs.
 bool granules_bounded(const DamperScene& s) {
-  return s.granules.packing_file.empty() && s.granules.packing == PackingMethod::poured &&
+  return s.granules.packing_file.empty() && packing_capacity_is_bound(s.granules.packing) &&
          s.granules.fill_ratio.has_value();
 }
 

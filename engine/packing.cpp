@@ -252,7 +252,7 @@ int packing_capacity(const LinkSpec& link, double diameter_m, PackingMethod meth
                      std::uint64_t seed) {
   // The lattice does not depend on the seed, and a poured bed's bound is the lattice's.
   if (method != PackingMethod::random) seed = 0;
-  if (method == PackingMethod::poured) method = PackingMethod::lattice;
+  if (packing_capacity_is_bound(method)) method = PackingMethod::lattice;
   // A sweep checks every job and most share a geometry: the answers are kept (a few
   // hundred bytes each).
   using Key = std::tuple<double, double, double, int, std::uint64_t>;
@@ -268,6 +268,10 @@ int packing_capacity(const LinkSpec& link, double diameter_m, PackingMethod meth
   if (known.size() > 4096) known.clear();
   known.emplace(key, capacity);
   return capacity;
+}
+
+bool packing_capacity_is_bound(PackingMethod method) {
+  return method == PackingMethod::poured;
 }
 
 std::string packing_name(PackingMethod method) {
@@ -337,7 +341,7 @@ int requested_granule_count(const GranulesSpec& g, int most) {
 int requested_granule_count(const DamperScene& s) {
   const GranulesSpec& g = s.granules;
   const int most = packing_capacity(s.link, g.diameter_m, g.packing, s.numerics.seed);
-  return requested_count(g, most, g.packing == PackingMethod::poured);
+  return requested_count(g, most, packing_capacity_is_bound(g.packing));
 }
 
 namespace {

@@ -29,6 +29,10 @@ std::vector<Sphere> packing_sites(const LinkSpec& link, double diameter_m, Packi
 int packing_capacity(const LinkSpec& link, double diameter_m, PackingMethod method,
                      std::uint64_t seed);
 
+// Whether packing_capacity is only a bound on what this method places (a poured bed: the
+// lattice's count), not the count itself. The check, the planner and the run ask this.
+bool packing_capacity_is_bound(PackingMethod method);
+
 // The scene word for a packing method ("lattice", "random", "poured").
 std::string packing_name(PackingMethod method);
 
