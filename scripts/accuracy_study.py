@@ -67,10 +67,11 @@ class Job:
         return ", ".join(values) if values else "(reference settings)"
 
     def knob_against(self, reference):
-        """The knob as text; for a sweep that sets its knob instead of sweeping it, the scene
-        fields that differ from `reference`'s (seed left out), e.g. "integrator =
-        symplectic-euler"."""
-        if self.knob != "(reference settings)" or reference is None:
+        """The knob as text: the swept value(s), then the scene fields the sweep sets (not
+        sweeps) that differ from `reference`'s, seed left out. A sweep that sets its knob
+        reads e.g. "integrator = symplectic-euler"; one that sweeps E at the automatic step
+        "youngs_modulus_Pa = 1.4e+09, time_step_s = auto", not as if E alone had changed."""
+        if reference is None:
             return self.knob
         def leaves(node, path=""):
             if isinstance(node, dict):
@@ -81,8 +82,9 @@ class Job:
         ours, theirs = dict(leaves(self.scene)), dict(leaves(reference.scene))
         differ = [f"{p.split('.')[-1]} = {v:g}" if isinstance(v, float) else f"{p.split('.')[-1]} = {v}"
                   for p, v in sorted(ours.items())
-                  if p != "numerics.seed" and theirs.get(p, None) != v]
-        return ", ".join(differ) if differ else self.knob
+                  if p != "numerics.seed" and p not in self.axes and theirs.get(p, None) != v]
+        swept = [] if self.knob == "(reference settings)" else [self.knob]
+        return ", ".join(swept + differ) or self.knob
 
     def value(self, name):
         return self.result[name] if self.result else None

@@ -85,7 +85,9 @@ class TablesTest(unittest.TestCase):
         knob = raw_jobs(PAPER, "study-paper_1p45kg-granule-size")
         self.assertTrue(knob, "the paper scene's granule-size knob has results in the export")
         text = run(PAPER, "--scene", "paper_1p45kg").stdout
-        rows = re.findall(r"^\| diameter_m = [0-9.]+ \| 1 \| ([-0-9.]+) \| ([0-9.]+) \|", text, re.M)
+        # The label is the swept diameter, then what the sweep sets differently (its step).
+        rows = re.findall(r"^\| diameter_m = [0-9.]+(?:, [^|]+)? \| 1 \| ([-0-9.]+) \| ([0-9.]+) \|",
+                          text, re.M)
         self.assertEqual(len(rows), len(knob))
         for effect, error in rows:  # the knob's jobs are all seed 1
             self.assertAlmostEqual(float(error), abs(float(effect) - ref), delta=1.5e-3)
@@ -93,6 +95,32 @@ class TablesTest(unittest.TestCase):
     def test_a_lattice_reference_says_it_has_no_scatter(self):
         text = run(PAPER, "--scene", "paper").stdout
         self.assertIn("no seed-to-seed scatter in this export", text)
+
+
+class LabelTest(unittest.TestCase):
+    """A knob's label names every scene field that differs from its reference (seed aside):
+    the swept value, then what the sweep sets besides it, so that a knob measured at the
+    automatic step does not read as if only its axis had changed."""
+
+    @staticmethod
+    def job(numerics, granules, axes=(), parameters=()):
+        job = {"scene_json": json.dumps({"numerics": numerics, "granules": granules}),
+               "parameters": [list(p) for p in parameters]}
+        return accuracy_study.Job("study-x-knob", set(axes), job, None)
+
+    def test_the_swept_value_comes_first_then_what_the_sweep_sets(self):
+        ref = self.job({"seed": 1, "time_step_s": 2e-7}, {"youngs_modulus_Pa": 1.4e10})
+        knob = self.job({"seed": 3, "time_step_s": "auto"}, {"youngs_modulus_Pa": 1.4e9},
+                        axes=["granules.youngs_modulus_Pa"],
+                        parameters=[("granules.youngs_modulus_Pa", 1.4e9)])
+        self.assertEqual(knob.knob_against(ref), "youngs_modulus_Pa = 1.4e+09, time_step_s = auto")
+
+    def test_a_set_knob_is_named_by_its_field_and_the_reference_by_none(self):
+        ref = self.job({"seed": 1, "integrator": "velocity-verlet"}, {"diameter_m": 0.003})
+        knob = self.job({"seed": 1, "integrator": "symplectic-euler"}, {"diameter_m": 0.003})
+        self.assertEqual(knob.knob_against(ref), "integrator = symplectic-euler")
+        self.assertEqual(ref.knob_against(ref), "(reference settings)")
+        self.assertEqual(knob.knob_against(None), "(reference settings)")
 
 
 class DocBlockTest(unittest.TestCase):
