@@ -260,8 +260,13 @@ def table_row(cells):
 
 
 def scatter_of(by_sweep):
-    effects = [j.value("damping_effect_dB") for j in by_sweep.get("paper-scatter", []) if j.result]
-    return (statistics.stdev(effects), len(effects)) if len(effects) > 1 else (None, len(effects))
+    """(sample standard deviation of the damping effect, packings, the bed in words) over the
+    paper-scatter sweep's finished jobs; (None, n, bed) below two."""
+    done = [j for j in by_sweep.get("paper-scatter", []) if j.result]
+    effects = [j.value("damping_effect_dB") for j in done]
+    bed = (f"{done[0].scene['granules'].get('mass_kg', 'fill ratio')} kg "
+           f"{done[0].scene['granules'].get('packing', 'lattice')}" if done else "")
+    return (statistics.stdev(effects) if len(effects) > 1 else None, len(effects), bed)
 
 
 def planned_values(studies_dir, name, axis):
@@ -342,8 +347,9 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
     lines.append("")
     lines.append(f"The paper: {spec['text']}")
     if scatter[0] is not None:
-        lines.append(f"Seed-to-seed scatter of the damping effect (sweep paper-scatter, {scatter[1]} "
-                     f"packings): {scatter[0]:.2f} dB.")
+        lines.append(f"Seed-to-seed scatter of the damping effect (sweep paper-scatter: {scatter[2]}, "
+                     f"{scatter[1]} packings): {scatter[0]:.3f} dB; a lattice bed does not depend "
+                     f"on the seed.")
     if missing:
         lines.append(f"**{missing} of {len(rows)} jobs not run yet** (`scripts/paper_study.sh {name}`).")
     if missing_poured:
