@@ -464,13 +464,16 @@ def bed_response(by_sweep):
     for name in sorted(by_sweep):
         if not (name.startswith("paper-") or name.startswith("study-paper")):
             continue
+        # A sweep of repeats (the scatter) tells its jobs apart by the seed.
+        repeats = len({jj.scene["numerics"]["seed"] for jj in by_sweep[name]}) > 1
         for j in by_sweep[name]:
             if j.identity in seen or not (j.result and j.series):
                 continue
             seen.add(j.identity)
             m = apparent_mass(j)
-            knobs = ", ".join(f"{k.split('.')[-1]} {j.parameters[k]:g}" for k in j.axes
-                              if k in j.parameters)
+            knobs = ", ".join([f"{k.split('.')[-1]} {j.parameters[k]:g}" for k in j.axes
+                               if k in j.parameters and k != "numerics.seed"] +
+                              ([f"seed {j.scene['numerics']['seed']}"] if repeats else []))
             label = name.removeprefix("study-").removeprefix("paper-") + (f" ({knobs})" if knobs else "")
             bed_kg = j.value("granule_mass_kg")
             energy = j.value("energy") or {}
