@@ -264,7 +264,7 @@ def scatter_of(by_sweep):
     paper-scatter sweep's finished jobs; (None, n, bed) below two."""
     done = [j for j in by_sweep.get("paper-scatter", []) if j.result]
     effects = [j.value("damping_effect_dB") for j in done]
-    bed = (f"{done[0].scene['granules'].get('mass_kg', 'fill ratio')} kg "
+    bed = (f"{fmt(done[0].value('granule_mass_kg'))} kg "
            f"{done[0].scene['granules'].get('packing', 'lattice')}" if done else "")
     return (statistics.stdev(effects) if len(effects) > 1 else None, len(effects), bed)
 
