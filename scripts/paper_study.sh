@@ -14,6 +14,10 @@
 #              nothing imported, nothing reused; the export is left untouched
 #     --plan-only  print the predicted cost and stop
 # THREADS (default: all cores) sets the threads of the one job that runs at a time.
+# Without --fresh the export is rewritten each time a job finishes, not only at the end of a
+# sweep: a sweep longer than a session (fig11-frequency is about ten hours) loses at most the
+# job that was running when the session ended, once the export is committed.
+# PAPER_STUDY_DIR (default examples/studies/paper) is where the sweep files and results/ are.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GRANUDAMP:-$top/build/app/granudamp}
@@ -26,7 +30,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 figure=${1:?usage: scripts/paper_study.sh [--fresh] [--plan-only] FIGURE|all [STORE]}
-dir=$top/examples/studies/paper
+dir=${PAPER_STUDY_DIR:-$top/examples/studies/paper}
 out=$dir/results/paper.jsonl.gz
 mkdir -p "$dir/results"
 if [ "$figure" = all ]; then
@@ -58,15 +62,41 @@ else
   [ -f "$out" ] && [ ! -f "$db" ] && "$bin" import --db "$db" "$out" >&2
 fi
 threads=${THREADS:-$(nproc)}
+# The whole store, written beside the export and renamed over it: a reader (or a commit)
+# never sees half a file.
+export_store() {
+  "$bin" export --db "$db" --out "${out%.jsonl.gz}.part.jsonl.gz" >&2
+  mv "${out%.jsonl.gz}.part.jsonl.gz" "$out"
+}
+# Passes the sweep's progress lines ("granudamp: sweep NAME: K/N done, ...") on to stderr
+# and exports the store whenever K grows: each finished job is in the export at once. K
+# starts at 0, so a resumed sweep's reused jobs cost one export more at its first line (a
+# job can also finish before the first line). The store is SQLite in WAL mode, so the
+# export reads it while the sweep writes.
+export_as_jobs_finish() {
+  local line done_jobs last=0
+  while IFS= read -r line; do
+    printf '%s\n' "$line" >&2
+    [[ $line =~ ^granudamp:\ sweep\ .*:\ ([0-9]+)/[0-9]+\ done, ]] || continue
+    done_jobs=${BASH_REMATCH[1]}
+    if [ "$done_jobs" -gt "$last" ]; then
+      export_store
+      last=$done_jobs
+    fi
+  done
+}
 for sweep in "${sweeps[@]}"; do
   echo "== $(date -u +%H:%M:%S) $(basename "$sweep")" >&2
   "$bin" plan "$sweep" >&2
   [ $plan_only = 1 ] && continue
-  "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" >/dev/null ||
-    echo "   (some jobs failed; see granudamp results --db $db)" >&2
-  if [ $fresh = 0 ]; then
-    "$bin" export --db "$db" --out "${out%.jsonl.gz}.part.jsonl.gz" >&2
-    mv "${out%.jsonl.gz}.part.jsonl.gz" "$out"
+  if [ $fresh = 1 ]; then
+    "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" >/dev/null ||
+      echo "   (some jobs failed; see granudamp results --db $db)" >&2
+  else
+    # stderr (the progress) into the pipe, stdout (the results table) dropped.
+    { "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" 2>&1 >/dev/null ||
+        echo "   (some jobs failed; see granudamp results --db $db)"; } | export_as_jobs_finish
+    export_store
   fi
 done
 [ $plan_only = 1 ] || echo "== $(date -u +%H:%M:%S) done; redraw with: scripts/paper_figures.py $out --doc docs/paper.md --svg-dir docs/paper" >&2

@@ -63,6 +63,11 @@ set_tests_properties(ContainerImage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
 add_test(NAME PaperFigures
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_figures_test.py $<TARGET_FILE:granudamp>)
 set_tests_properties(PaperFigures PROPERTIES TIMEOUT 300)
+# The paper study's driver (scripts/paper_study.sh): a real sweep killed with SIGKILL keeps
+# its finished job in the export, and a run on no store resumes from it.
+add_test(NAME PaperStudyResume
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_study_test.py $<TARGET_FILE:granudamp>)
+set_tests_properties(PaperStudyResume PROPERTIES TIMEOUT 600)
 # The accuracy study's tables and plots (scripts/accuracy_study.py) on the committed exports:
 # paired errors and the scatter against the exports' own records, the page block, the axes.
 add_test(NAME AccuracyStudyTables
