@@ -65,8 +65,8 @@ threads=${THREADS:-$(nproc)}
 # The whole store, written beside the export and renamed over it: a reader (or a commit)
 # never sees half a file.
 export_store() {
-  "$bin" export --db "$db" --out "${out%.jsonl.gz}.part.jsonl.gz" >&2
-  mv "${out%.jsonl.gz}.part.jsonl.gz" "$out"
+  "$bin" export --db "$db" --out "${out%.jsonl.gz}.part.jsonl.gz" >&2 &&
+    mv "${out%.jsonl.gz}.part.jsonl.gz" "$out"
 }
 # Passes the sweep's progress lines ("granudamp: sweep NAME: K/N done, ...") on to stderr
 # and exports the store whenever K grows: each finished job is in the export at once. K
@@ -80,7 +80,9 @@ export_as_jobs_finish() {
     [[ $line =~ ^granudamp:\ sweep\ .*:\ ([0-9]+)/[0-9]+\ done, ]] || continue
     done_jobs=${BASH_REMATCH[1]}
     if [ "$done_jobs" -gt "$last" ]; then
-      export_store
+      # A failed export (a full disk) must not end this loop: the sweep writing into the
+      # pipe would die of SIGPIPE mid-job. It is said, and the next job's export retries.
+      export_store || echo "   (the export failed; the store still holds every result)" >&2
       last=$done_jobs
     fi
   done
