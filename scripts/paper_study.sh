@@ -91,14 +91,11 @@ for sweep in "${sweeps[@]}"; do
   echo "== $(date -u +%H:%M:%S) $(basename "$sweep")" >&2
   "$bin" plan "$sweep" >&2
   [ $plan_only = 1 ] && continue
-  if [ $fresh = 1 ]; then
-    "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" >/dev/null ||
-      echo "   (some jobs failed; see granudamp results --db $db)" >&2
-  else
-    # stderr (the progress) into the pipe, stdout (the results table) dropped.
-    { "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" 2>&1 >/dev/null ||
-        echo "   (some jobs failed; see granudamp results --db $db)"; } | export_as_jobs_finish
-    export_store
-  fi
+  # stderr (the progress) into the pipe, stdout (the results table) dropped; --fresh leaves
+  # the export alone, so its progress only passes through.
+  { "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" 2>&1 >/dev/null ||
+      echo "   (some jobs failed; see granudamp results --db $db)"; } |
+    if [ $fresh = 1 ]; then cat >&2; else export_as_jobs_finish; fi
+  [ $fresh = 1 ] || export_store
 done
 [ $plan_only = 1 ] || echo "== $(date -u +%H:%M:%S) done; redraw with: scripts/paper_figures.py $out --doc docs/paper.md --svg-dir docs/paper" >&2
