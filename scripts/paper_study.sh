@@ -18,6 +18,8 @@
 # sweep: a sweep longer than a session (fig11-frequency is about ten hours) loses at most the
 # job that was running when the session ended, once the export is committed.
 # PAPER_STUDY_DIR (default examples/studies/paper) is where the sweep files and results/ are.
+# Stop a study with Ctrl-C or `kill` (SIGINT, SIGTERM): the running job goes back to the
+# queue, and the next start resumes it from the beginning (a job is not checkpointed).
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GRANUDAMP:-$top/build/app/granudamp}
@@ -87,15 +89,46 @@ export_as_jobs_finish() {
     fi
   done
 }
+# SIGINT/SIGTERM to this script stop the sweep cleanly: the sweep is sent SIGINT, its running
+# job goes back to the queue (the next start resumes it), and the export keeps every job
+# finished before. The sweep and the reader of its progress are two background processes
+# joined by a FIFO, not a pipeline, so that the script knows the sweep's pid, and so that
+# this script dying (SIGKILL) does not end the sweep by SIGPIPE mid-job.
+work=$(mktemp -d)
+sweep_pid="" reader_pid=""
+cleanup() { rm -rf "$work"; }
+trap cleanup EXIT
+stop_study() {
+  trap - INT TERM
+  echo "== $(date -u +%H:%M:%S) paper_study.sh: SIG$1; stopping the sweep (its running job goes back to the queue)" >&2
+  if [ -n "$sweep_pid" ]; then
+    kill -INT "$sweep_pid" 2>/dev/null || true
+    wait "$sweep_pid" 2>/dev/null || true
+  fi
+  [ -z "$reader_pid" ] || wait "$reader_pid" 2>/dev/null || true
+  exit $((128 + $(kill -l "$1")))
+}
+trap 'stop_study INT' INT
+trap 'stop_study TERM' TERM
 for sweep in "${sweeps[@]}"; do
   echo "== $(date -u +%H:%M:%S) $(basename "$sweep")" >&2
   "$bin" plan "$sweep" >&2
   [ $plan_only = 1 ] && continue
-  # stderr (the progress) into the pipe, stdout (the results table) dropped; --fresh leaves
+  # stderr (the progress) into the FIFO, stdout (the results table) dropped; --fresh leaves
   # the export alone, so its progress only passes through.
-  { "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" 2>&1 >/dev/null ||
-      echo "   (some jobs failed; see granudamp results --db $db)"; } |
-    if [ $fresh = 1 ]; then cat >&2; else export_as_jobs_finish; fi
+  fifo=$work/progress
+  rm -f "$fifo" && mkfifo "$fifo"
+  if [ $fresh = 1 ]; then cat <"$fifo" >&2 & else export_as_jobs_finish <"$fifo" & fi
+  reader_pid=$!
+  "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" 2>"$fifo" >/dev/null &
+  sweep_pid=$!
+  # wait returns early when a trapped signal arrives; stop_study then ends the script.
+  status=0
+  wait "$sweep_pid" || status=$?
+  sweep_pid=""
+  wait "$reader_pid" || true
+  reader_pid=""
+  [ $status = 0 ] || echo "   (some jobs failed; see granudamp results --db $db)" >&2
   [ $fresh = 1 ] || export_store
 done
 [ $plan_only = 1 ] || echo "== $(date -u +%H:%M:%S) done; redraw with: scripts/paper_figures.py $out --doc docs/paper.md --svg-dir docs/paper" >&2

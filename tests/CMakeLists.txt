@@ -64,7 +64,8 @@ add_test(NAME PaperFigures
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_figures_test.py $<TARGET_FILE:granudamp>)
 set_tests_properties(PaperFigures PROPERTIES TIMEOUT 300)
 # The paper study's driver (scripts/paper_study.sh): a real sweep killed with SIGKILL keeps
-# its finished job in the export, and a run on no store resumes from it.
+# its finished job in the export, and a run on no store resumes from it; SIGTERM or SIGINT
+# to the script alone stops the sweep and puts its running job back in the queue.
 add_test(NAME PaperStudyResume
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_study_test.py $<TARGET_FILE:granudamp>)
 set_tests_properties(PaperStudyResume PROPERTIES TIMEOUT 600)

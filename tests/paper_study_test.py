@@ -10,6 +10,10 @@ short job's result, the whole process group is killed with SIGKILL, as a session
 kills it. The export must then hold the short job's stored result; run again on no store
 (a new machine), the script must import it and resume the sweep with only the long job
 left.
+
+A study stopped on purpose (SIGTERM or SIGINT to the script alone, as `kill` or Ctrl-C
+gives) must stop its sweep cleanly: the script passes the signal on, the sweep puts its
+running job back in the queue, and nothing of the script's process group is left running.
 """
 import json
 import os
@@ -38,6 +42,40 @@ def stored_results(export):
             duration = json.loads(job["scene_json"])["numerics"]["duration_s"]
             out[duration] = results[job["identity"]]
     return out
+
+
+def write_two_job_study(tmp):
+    """A two-job sweep on the quick scene in tmp/study; returns (study dir, export path)."""
+    study = os.path.join(tmp, "study")
+    os.makedirs(study)
+    quick = os.path.abspath(os.path.join(TOP, "examples", "scenes", "quick.json"))
+    # Job 0 (0.05 s of excitation, a 0.05 kg bed) takes seconds; job 1 (20 s of
+    # excitation) hours: it is still running when job 0's export appears, so an
+    # export written only at the end of the sweep could not hold job 0 by then.
+    # Jobs run in the order of the axis (the queue claims by job index).
+    sweep = {"name": "two-jobs", "scene": quick,
+             "set": {"granules.mass_kg": 0.05, "numerics.settle_max_s": 0.02},
+             "axes": [{"path": "numerics.duration_s", "values": [0.05, 20.0]}],
+             "combine": "grid"}
+    with open(os.path.join(study, "two-jobs.json"), "w") as f:
+        json.dump(sweep, f)
+    return study, os.path.join(study, "results", "paper.jsonl.gz")
+
+
+def group_alive(pgid):
+    """Whether any process of the process group pgid is still alive (not a zombie)."""
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        # fields[0] is the state, fields[2] the process group (proc(5)).
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            return True
+    return False
 
 
 class ExportAsJobsFinishTest(unittest.TestCase):
@@ -72,21 +110,8 @@ class ExportAsJobsFinishTest(unittest.TestCase):
 
     def test_a_killed_study_keeps_its_finished_job_and_resumes_from_the_export(self):
         with tempfile.TemporaryDirectory() as tmp:
-            study = os.path.join(tmp, "study")
-            os.makedirs(study)
-            quick = os.path.abspath(os.path.join(TOP, "examples", "scenes", "quick.json"))
-            # Job 0 (0.05 s of excitation, a 0.05 kg bed) takes seconds; job 1 (20 s of
-            # excitation) hours: it is still running when job 0's export appears, so an
-            # export written only at the end of the sweep could not hold job 0 by then.
-            # Jobs run in the order of the axis (the queue claims by job index).
-            sweep = {"name": "two-jobs", "scene": quick,
-                     "set": {"granules.mass_kg": 0.05, "numerics.settle_max_s": 0.02},
-                     "axes": [{"path": "numerics.duration_s", "values": [0.05, 20.0]}],
-                     "combine": "grid"}
-            with open(os.path.join(study, "two-jobs.json"), "w") as f:
-                json.dump(sweep, f)
+            study, export = write_two_job_study(tmp)
             db = os.path.join(tmp, "study.sqlite")
-            export = os.path.join(study, "results", "paper.jsonl.gz")
             env = dict(os.environ, GRANUDAMP=BINARY, THREADS="1", PAPER_STUDY_DIR=study)
 
             def finished_in_export():
@@ -112,6 +137,71 @@ class ExportAsJobsFinishTest(unittest.TestCase):
 
             _, output = self.run_script_until(["two-jobs", fresh], env, log2, resumed)
             self.assertIn("imported 1 sweep(s), 2 job(s): 1 result(s) stored", output)
+
+
+class StopOnSignalTest(unittest.TestCase):
+    def stop_with(self, sig):
+        with tempfile.TemporaryDirectory() as tmp:
+            study, export = write_two_job_study(tmp)
+            db = os.path.join(tmp, "study.sqlite")
+            env = dict(os.environ, GRANUDAMP=BINARY, THREADS="1", PAPER_STUDY_DIR=study)
+            log_path = os.path.join(tmp, "log")
+            with open(log_path, "w+") as log:
+                script = subprocess.Popen(["bash", os.path.join(TOP, "scripts", "paper_study.sh"),
+                                           "two-jobs", db], env=env, stdout=log,
+                                          stderr=subprocess.STDOUT, start_new_session=True)
+                try:
+                    self.signal_while_job_1_runs(script, sig, db, export, log)
+                finally:
+                    # Whatever failed, nothing of the group outlives the test.
+                    try:
+                        os.killpg(script.pid, signal.SIGKILL)
+                    except ProcessLookupError:
+                        pass
+                    script.wait()
+
+    def signal_while_job_1_runs(self, script, sig, db, export, log):
+        # Until job 0 is in the export and job 1 has started (300 s, as above).
+        deadline = time.monotonic() + 300
+        running = False
+        while time.monotonic() < deadline and script.poll() is None and not running:
+            time.sleep(0.5)
+            if os.path.exists(export) and stored_results(export):
+                with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as con:
+                    running = con.execute("SELECT count(*) FROM jobs "
+                                          "WHERE status = 'running'").fetchone()[0] == 1
+        log.seek(0)
+        self.assertTrue(running, "job 1 never ran; the script said:\n" + log.read())
+        # The signal to the script alone, not to its group.
+        script.send_signal(sig)
+        # 60 s: the sweep stops its engine within a progress interval (5 s) and releases
+        # the job; on a loaded machine a few times that.
+        try:
+            script.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            pass
+        log.seek(0)
+        output = log.read()
+        self.assertIsNotNone(script.poll(), "the script did not stop; it said:\n" + output)
+        # The script's status is the signal's (128 + its number), and it said why it stopped.
+        self.assertEqual(script.returncode, 128 + sig, output)
+        self.assertIn(f"paper_study.sh: {signal.Signals(sig).name}; stopping the sweep", output)
+        # The sweep went with it: nothing of the group runs on (it would hold the store).
+        deadline = time.monotonic() + 10
+        while group_alive(script.pid) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        self.assertFalse(group_alive(script.pid), output)
+        # Job 1 is back in the queue, not left 'running' with a lease; job 0 is done.
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as con:
+            statuses = sorted(s for (s,) in con.execute("SELECT status FROM jobs"))
+        self.assertEqual(statuses, ["queued", "succeeded"], output)
+        self.assertEqual(sorted(stored_results(export)), [0.05])
+
+    def test_sigterm_to_the_script_stops_the_sweep_and_requeues_its_job(self):
+        self.stop_with(signal.SIGTERM)
+
+    def test_sigint_to_the_script_stops_the_sweep_and_requeues_its_job(self):
+        self.stop_with(signal.SIGINT)
 
 
 if __name__ == "__main__":
