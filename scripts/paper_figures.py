@@ -74,6 +74,8 @@ PAPER_CENTRAL = {"excitation.frequency_Hz": 230, "granules.mass_kg": 2.9,
                  "granules.friction_granule": 0.3, "granules.friction_wall": 0.3}
 # The paper's 2.9 kg is the central job's fill ratio 1.0 (docs/model.md "Mass and count").
 PAPER_FULL_MASS_KG = 2.9
+# g as the engine applies it (engine/world.hpp), for the friction limit mu1 g.
+STANDARD_GRAVITY_M_S2 = 9.81
 
 
 class Job:
@@ -279,12 +281,13 @@ def planned_values(studies_dir, name, axis):
     return [v for a in doc.get("axes", []) if a["path"] == axis for v in a["values"]]
 
 
-def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
-    spec = PAPER[name]
-    axis = spec["axis"]
+def figure_rows(name, by_sweep, studies_dir):
+    """The jobs of a swept figure by the swept value: its sweep's jobs and the central job
+    (the centre of every figure), the values its sweep file asks for that have no result
+    yet as None; a value with a finished job keeps that one."""
+    axis = PAPER[name]["axis"]
     jobs = list(by_sweep.get("paper-" + name, []))
     central = [j for j in by_sweep.get(CENTRAL, []) if j.result]
-    lines = []
     rows = {}
     for j in jobs + central:
         key = j.parameters.get(axis, j.scene_value(axis))
@@ -295,6 +298,14 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
     planned = set(planned_values(studies_dir, name, axis)) | {PAPER_CENTRAL[axis]}
     for key in planned - set(rows):
         rows[key] = None
+    return rows
+
+
+def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
+    spec = PAPER[name]
+    axis = spec["axis"]
+    lines = []
+    rows = figure_rows(name, by_sweep, studies_dir)
     # A second bed (spec["poured"]): its jobs by the axis value, the planned ones included.
     poured = {}
     if spec.get("poured"):
@@ -372,6 +383,54 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
         svg_plot(f"Paper {name.split('-')[0].replace('fig', 'Fig. ')}: ours and the paper's",
                  f"{axis} ({spec['unit']})", ylabel, plot_lines, plot_points, path)
         lines.append(f"![{name}](paper/{name}.svg)")
+    return lines
+
+
+def mechanism_table(name, by_sweep, studies_dir):
+    """The table of a figure's prose section in docs/paper.md ("what agrees, what does not"):
+    for each swept value, the paper's numbers and ours beside what says how the bed acts on
+    the link: the link's acceleration against the friction limit mu1 g, the bed's apparent
+    mass (in phase, dissipative) and the power into it, the axial force amplitudes from the
+    bore wall and the end caps (floor + ceiling), the energy the run's contacts dissipated,
+    and the job's wall time. Drawn from the export like every other table, so that the
+    numbers the prose reads cannot go stale. Values without a finished job say "not run"."""
+    spec = PAPER[name]
+    header = [f"{spec['axis'].split('.')[-1]} ({spec['unit']})", "bed (kg)", "T ours (dB)",
+              "T paper (dB)", "D ours (dB)", "D paper (dB)", "D rigid mass (dB)",
+              "link acceleration (m/s^2)", "link acceleration / mu1 g", "in phase / bed",
+              "dissipative (kg)", "power into the bed (mW)",
+              "axial force, bore wall / end caps (N)",
+              "energy into friction / normal damping (mJ)", "wall time (s)"]
+    lines = [table_row(header), "|" + "---|" * len(header)]
+    for key, j in sorted(figure_rows(name, by_sweep, studies_dir).items()):
+        p = spec["points"].get(key, {})
+        if not (j and j.result):
+            lines.append(table_row([f"{key:g}", "not run", "", fmt(p.get("T"), 1), "", fmt(p.get("D"), 1)] +
+                                   [""] * (len(header) - 6)))
+            continue
+        bed_kg = j.value("granule_mass_kg")
+        omega = 2 * math.pi * j.scene["excitation"]["frequency_Hz"]
+        accel = omega ** 2 * j.value("link_amplitude_m")
+        mu1_g = j.scene["granules"]["friction_wall"] * STANDARD_GRAVITY_M_S2
+        m = apparent_mass(j)
+        force = j.value("contact_force_amplitude_N") or {}
+        energy = j.value("energy") or {}
+        joules = [energy.get("dissipated_friction_J"), energy.get("dissipated_normal_J")]
+        lines.append(table_row([
+            f"{key:g}", fmt(bed_kg), fmt(j.value("transmissibility_dB")), fmt(p.get("T"), 1),
+            fmt(j.value("damping_effect_dB")), fmt(p.get("D"), 1),
+            fmt(j.value("rigid_mass_damping_effect_dB")), fmt(accel),
+            fmt(accel / mu1_g, 1) if mu1_g > 0 else "-",
+            fmt(m["in_phase_kg"] / bed_kg) if m else "-", fmt(m["dissipative_kg"]) if m else "-",
+            fmt(m["power_W"] * 1e3, 1) if m else "-",
+            f"{fmt(force.get('wall'))} / {fmt(force.get('floor'))} + {fmt(force.get('ceiling'))}",
+            " / ".join(fmt(x * 1e3 if x is not None else None) for x in joules),
+            f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-"]))
+    lines += ["", "(Drawn by `scripts/paper_figures.py` from the export. Force amplitudes at the drive "
+              "frequency over the last 10 cycles, floor + ceiling for the end caps; energies over "
+              "the shaking: sliding friction with tangential damping, and normal damping, which "
+              "is where impacts lose their energy; mu1 g with g = 9.81 m/s^2; wall time on two "
+              "threads, settling included.)"]
     return lines
 
 
@@ -542,6 +601,19 @@ def main():
         sys.stdout.write(text)
         return
     accuracy_study.replace_block(args.doc, "<!-- figures: begin -->", "<!-- figures: end -->", text)
+    # The prose sections' tables, where the page has a block for them.
+    with open(args.doc, encoding="utf-8") as f:
+        doc = f.read()
+    for name in PAPER:
+        begin, end = mechanism_markers(name)
+        if begin in doc:
+            table = "\n".join(mechanism_table(name, by_sweep, args.studies)) + "\n"
+            accuracy_study.replace_block(args.doc, begin, end, table)
+
+
+def mechanism_markers(name):
+    """The marker lines of a figure's prose table in docs/paper.md (mechanism_table)."""
+    return f"<!-- table {name}: begin -->", f"<!-- table {name}: end -->"
 
 
 if __name__ == "__main__":

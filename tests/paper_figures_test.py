@@ -5,7 +5,8 @@
 
 The fit and the time windows against closed forms; then a real sweep named like the
 paper's central job (a small, short version of it) run by the real binary, exported,
-and drawn: the drawn values must be the stored ones.
+and drawn: the drawn values must be the stored ones, in the figure tables and in the
+prose sections' tables alike.
 """
 import json
 import math
@@ -143,6 +144,38 @@ class ExportTest(unittest.TestCase):
             accel = (2 * math.pi * 230) ** 2 * result["link_amplitude_m"]
             self.assertIn(f"| 00-central | lattice | 0.10 | {accel:.2f} | {result['damping_effect_dB']:.2f} |", text)
             self.assertIn(f"| fig12-mass-poured (mass_kg 0.05) | poured | ", text)
+
+            # The prose table of Fig. 16 (mechanism_table): the central job is its mu1 row,
+            # each cell the stored value to its printed digits, the friction limit from
+            # the scene's own mu1; the 0.15 point has no job and says so.
+            mu1 = job.scene["granules"]["friction_wall"]
+            force, energy = result["contact_force_amplitude_N"], result["energy"]
+            m = paper_figures.apparent_mass(job)
+            table = "\n".join(paper_figures.mechanism_table("fig16-mu1", by_sweep, studies))
+            self.assertIn(
+                f"| {mu1:g} | {result['granule_mass_kg']:.2f} | {result['transmissibility_dB']:.2f} | 15.2 | "
+                f"{result['damping_effect_dB']:.2f} | 4.6 | {result['rigid_mass_damping_effect_dB']:.2f} | "
+                f"{accel:.2f} | {accel / (mu1 * 9.81):.1f} | {m['in_phase_kg'] / result['granule_mass_kg']:.2f} | "
+                f"{m['dissipative_kg']:.2f} | {m['power_W'] * 1e3:.1f} | "
+                f"{force['wall']:.2f} / {force['floor']:.2f} + {force['ceiling']:.2f} | "
+                f"{energy['dissipated_friction_J'] * 1e3:.2f} / {energy['dissipated_normal_J'] * 1e3:.2f} | "
+                f"{job.wall_time_s:,.0f} |", table)
+            self.assertIn("| 0.15 | not run | | 15.7 | | 4.1 |", table)
+
+            # --doc rewrites a stale prose table between its markers and keeps the rest of
+            # the page byte for byte.
+            doc = os.path.join(tmp, "paper.md")
+            head = "# page\n\nprose before\n\n<!-- table fig16-mu1: begin -->\n"
+            middle = "<!-- table fig16-mu1: end -->\n\nprose between\n\n<!-- figures: begin -->\n"
+            with open(doc, "w") as f:
+                f.write(head + "| stale | table |\n" + middle + "old figures\n<!-- figures: end -->\ntail\n")
+            subprocess.run([sys.executable, os.path.join(HERE, "..", "scripts", "paper_figures.py"), export,
+                            "--doc", doc, "--svg-dir", svg_dir, "--studies", studies], check=True)
+            with open(doc) as f:
+                drawn = f.read()
+            self.assertTrue(drawn.startswith(head + table + "\n" + middle), drawn[:2000])
+            self.assertNotIn("stale", drawn)
+            self.assertTrue(drawn.endswith("<!-- figures: end -->\ntail\n"))
 
 
 if __name__ == "__main__":
