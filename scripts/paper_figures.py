@@ -570,9 +570,35 @@ def bed_response(by_sweep):
     return lines
 
 
+def progress(by_sweep, studies_dir):
+    """What of the swept figures has run, from the export: one line, the figures' points
+    (their sweep files' values and the central job, Fig. 12's poured beds with them) with a
+    finished job against all of them, and the values still missing, figure by figure. The
+    page states the study's progress here only, so that it cannot go stale."""
+    done, total, missing = 0, 0, []
+    for name in PAPER:
+        rows = figure_rows(name, by_sweep, studies_dir)
+        sets = [(name, rows)]
+        poured = PAPER[name].get("poured")
+        if poured:
+            axis = PAPER[name]["axis"]
+            jobs = {j.parameters.get(axis): j for j in by_sweep.get(poured, [])}
+            planned = planned_values(studies_dir, poured[len("paper-"):], axis)
+            sets.append((poured[len("paper-"):], {k: jobs.get(k) for k in set(planned) | set(jobs)}))
+        for label, points in sets:
+            left = sorted(k for k, j in points.items() if not (j and j.result))
+            done += len(points) - len(left)
+            total += len(points)
+            if left:
+                missing.append(f"{label} ({', '.join(f'{k:g}' for k in left)})")
+    line = f"**Progress: {done} of the swept figures' {total} points have run** (the central job counted once per figure)"
+    return [line + (f"; not run yet: {'; '.join(missing)}." if missing else "; every point has run.")]
+
+
 def render(by_sweep, svg_dir, studies_dir):
     scatter = scatter_of(by_sweep)
-    out = time_figures(by_sweep, svg_dir)
+    out = progress(by_sweep, studies_dir) + [""]
+    out += time_figures(by_sweep, svg_dir)
     out.append("")
     for name in PAPER:
         out.append(f"### {name.split('-')[0].replace('fig', 'Fig. ')}: {PAPER[name]['axis']}")

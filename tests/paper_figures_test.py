@@ -145,6 +145,16 @@ class ExportTest(unittest.TestCase):
             self.assertIn(f"| 00-central | lattice | 0.10 | {accel:.2f} | {result['damping_effect_dB']:.2f} |", text)
             self.assertIn(f"| fig12-mass-poured (mass_kg 0.05) | poured | ", text)
 
+            # The progress line counts the figures' points from their sweep files
+            # (examples/studies/paper/): Figs. 11-16 plan 8, 4, 3, 3, 6 and 5 points with the
+            # central one, Fig. 12's poured sweep 3 masses. Here the central job (one point
+            # of each figure, and in Fig. 12 a fifth mass: it holds 0.1 kg, not 2.9) and the
+            # poured 0.05 kg job (a fourth poured point) have run: 7 of 34, and each
+            # figure's missing values are named.
+            self.assertIn("**Progress: 7 of the swept figures' 34 points have run**", text)
+            self.assertIn("fig16-mu1 (0, 0.15, 0.6, 0.9)", text)
+            self.assertIn("fig12-mass-poured (0.75, 1.45, 2.175)", text)
+
             # The prose table of Fig. 16 (mechanism_table): the central job is its mu1 row,
             # each cell the stored value to its printed digits, the friction limit from
             # the scene's own mu1; the 0.15 point has no job and says so.
