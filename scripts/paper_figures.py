@@ -394,19 +394,26 @@ def mechanism_table(name, by_sweep, studies_dir):
     bore wall and the end caps (floor + ceiling), the energy the run's contacts dissipated,
     and the job's wall time. Drawn from the export like every other table, so that the
     numbers the prose reads cannot go stale. Values without a finished job say "not run"."""
-    spec = PAPER[name]
-    header = [f"{spec['axis'].split('.')[-1]} ({spec['unit']})", "bed (kg)", "T ours (dB)",
+    # A second bed's sweep (PAPER[...]["poured"]) has a table of its own, its figure's spec.
+    figure = next((f for f in PAPER if PAPER[f].get("poured") == "paper-" + name), name)
+    spec = PAPER[figure]
+    if figure == name:
+        rows = figure_rows(name, by_sweep, studies_dir)
+    else:
+        rows = {k: None for k in planned_values(studies_dir, name, spec["axis"])}
+        rows.update((j.parameters.get(spec["axis"]), j) for j in by_sweep.get("paper-" + name, []))
+    header = [f"{spec['axis'].split('.')[-1]} ({spec['unit']})", "granules", "bed (kg)", "T ours (dB)",
               "T paper (dB)", "D ours (dB)", "D paper (dB)", "D rigid mass (dB)",
               "link acceleration (m/s^2)", "link acceleration / mu1 g", "in phase / bed",
               "dissipative (kg)", "power into the bed (mW)",
               "axial force, bore wall / end caps (N)",
               "energy into friction / normal damping (mJ)", "wall time (s)"]
     lines = [table_row(header), "|" + "---|" * len(header)]
-    for key, j in sorted(figure_rows(name, by_sweep, studies_dir).items()):
+    for key, j in sorted(rows.items()):
         p = spec["points"].get(key, {})
         if not (j and j.result):
-            lines.append(table_row([f"{key:g}", "not run", "", fmt(p.get("T"), 1), "", fmt(p.get("D"), 1)] +
-                                   [""] * (len(header) - 6)))
+            lines.append(table_row([f"{key:g}", "not run", "", "", fmt(p.get("T"), 1), "", fmt(p.get("D"), 1)] +
+                                   [""] * (len(header) - 7)))
             continue
         bed_kg = j.value("granule_mass_kg")
         omega = 2 * math.pi * j.scene["excitation"]["frequency_Hz"]
@@ -417,7 +424,8 @@ def mechanism_table(name, by_sweep, studies_dir):
         energy = j.value("energy") or {}
         joules = [energy.get("dissipated_friction_J"), energy.get("dissipated_normal_J")]
         lines.append(table_row([
-            f"{key:g}", fmt(bed_kg), fmt(j.value("transmissibility_dB")), fmt(p.get("T"), 1),
+            f"{key:g}", f"{j.value('granule_count'):,}", fmt(bed_kg),
+            fmt(j.value("transmissibility_dB")), fmt(p.get("T"), 1),
             fmt(j.value("damping_effect_dB")), fmt(p.get("D"), 1),
             fmt(j.value("rigid_mass_damping_effect_dB")), fmt(accel),
             fmt(accel / mu1_g, 1) if mu1_g > 0 else "-",
@@ -630,7 +638,7 @@ def main():
     # The prose sections' tables, where the page has a block for them.
     with open(args.doc, encoding="utf-8") as f:
         doc = f.read()
-    for name in PAPER:
+    for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]:
         begin, end = mechanism_markers(name)
         if begin in doc:
             table = "\n".join(mechanism_table(name, by_sweep, args.studies)) + "\n"

@@ -163,14 +163,21 @@ class ExportTest(unittest.TestCase):
             m = paper_figures.apparent_mass(job)
             table = "\n".join(paper_figures.mechanism_table("fig16-mu1", by_sweep, studies))
             self.assertIn(
-                f"| {mu1:g} | {result['granule_mass_kg']:.2f} | {result['transmissibility_dB']:.2f} | 15.2 | "
+                f"| {mu1:g} | {result['granule_count']:,} | {result['granule_mass_kg']:.2f} | {result['transmissibility_dB']:.2f} | 15.2 | "
                 f"{result['damping_effect_dB']:.2f} | 4.6 | {result['rigid_mass_damping_effect_dB']:.2f} | "
                 f"{accel:.2f} | {accel / (mu1 * 9.81):.1f} | {m['in_phase_kg'] / result['granule_mass_kg']:.2f} | "
                 f"{m['dissipative_kg']:.2f} | {m['power_W'] * 1e3:.1f} | "
                 f"{force['wall']:.2f} / {force['floor']:.2f} + {force['ceiling']:.2f} | "
                 f"{energy['dissipated_friction_J'] * 1e3:.2f} / {energy['dissipated_normal_J'] * 1e3:.2f} | "
                 f"{job.wall_time_s:,.0f} |", table)
-            self.assertIn("| 0.15 | not run | | 15.7 | | 4.1 |", table)
+            self.assertIn("| 0.15 | not run | | | 15.7 | | 4.1 |", table)
+            # Fig. 12's poured sweep has a table of its own: the 0.05 kg job with its stored
+            # damping effect, the three planned masses not run.
+            poured_table = "\n".join(paper_figures.mechanism_table("fig12-mass-poured", by_sweep, studies))
+            self.assertIn(f"| 0.05 | {q.result['granule_count']:,} | {q.result['granule_mass_kg']:.2f} | "
+                          f"{q.result['transmissibility_dB']:.2f} | - | {q.result['damping_effect_dB']:.2f} |",
+                          poured_table)
+            self.assertIn("| 0.75 | not run |", poured_table)
 
             # --doc rewrites a stale prose table between its markers and keeps the rest of
             # the page byte for byte.
