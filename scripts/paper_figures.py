@@ -442,6 +442,68 @@ def mechanism_table(name, by_sweep, studies_dir):
     return lines
 
 
+def d_over_time(job, times):
+    """The damping effect at each time of `times` from the series: the bare
+    transmissibility minus 20 log10(|Z1| / |Z2|) over the 10 drive cycles ending there (as
+    Fig. 10 draws it); None where the window does not fit."""
+    w = windowed(job, 10, times)
+    bare = job.value("bare_transmissibility_dB")
+    return [bare - 20 * math.log10(w[t]["Z1"] / w[t]["Z2"]) if t in w else None for t in times]
+
+
+def central_table(by_sweep):
+    """The central job beside the paper's values (docs/paper.md "The central job")."""
+    central = [j for j in by_sweep.get(CENTRAL, []) if j.result]
+    if not central:
+        return ["The central job has not run yet (`scripts/paper_study.sh 00-central`)."]
+    j = central[0]
+    force = j.value("contact_force_amplitude_N")
+    d = d_over_time(j, [0.1, 0.3, 0.5]) if j.series else [None] * 3
+    floor_share = force["floor"] / (force["floor"] + force["ceiling"] + force["wall"])
+    paper = PAPER["fig11-frequency"]["points"][230]  # the paper's central point
+    rows = [
+        ("damping effect D (dB)", f"**{fmt(j.value('damping_effect_dB'))}**", fmt(paper["D"], 1)),
+        ("transmissibility T (dB)", fmt(j.value("transmissibility_dB")), fmt(paper["T"], 1)),
+        ("D of the same mass moving rigidly with the link (closed form, dB)",
+         fmt(j.value("rigid_mass_damping_effect_dB")), "-"),
+        ("D beyond dead mass (\"dissipative\", dB)", f"**{fmt(j.value('dissipative_damping_effect_dB'))}**", "-"),
+        ("total contact force amplitude (N)", fmt(force["total"], 1), fmt(FIG8_TOTAL_FORCE_N[0.5], 1)),
+        ("share of the force on the bottom of the link",
+         f"{fmt(floor_share)} (the floor end cap; the bore wall carries {fmt(force['wall'], 1)} N "
+         f"of {fmt(force['total'], 1)})", "more than half"),
+        ("link amplitude \\|Z1\\| (um)", fmt(j.value("link_amplitude_m") * 1e6),
+         fmt(FIG9_LINK_AMPLITUDE_UM[0.5])),
+        ("D at 0.1 / 0.3 / 0.5 s (dB)", " / ".join(fmt(x) for x in d),
+         "grows, saturating near 0.5 s"),
+    ]
+    lines = [table_row([f"quantity at {j.scene['excitation']['frequency_Hz']:g} Hz, "
+                        f"{j.scene['excitation']['acceleration_m_s2']:g} m/s^2, "
+                        f"t = {j.scene['numerics']['duration_s']:g} s", "ours", "the paper"]),
+             "|---|---|---|"]
+    return lines + [table_row(r) for r in rows]
+
+
+def packing_table(by_sweep, mass_kg=2.175):
+    """Fig. 12's lattice and poured jobs of one mass side by side (docs/paper.md "a poured
+    3 mm bed damps more")."""
+    header = [f"{mass_kg:g} kg, 0.5 s", "D (dB)", "D rigid mass (dB)", "in phase (kg)", "dissipative (kg)",
+              "potential energy released (mJ)", "D at 0.1 / 0.3 / 0.5 s (dB)"]
+    lines = [table_row(header), "|" + "---|" * len(header)]
+    for label, sweep in (("lattice (Fig. 12's job)", "paper-fig12-mass"), ("poured", PAPER["fig12-mass"]["poured"])):
+        j = next((j for j in by_sweep.get(sweep, []) if j.parameters.get("granules.mass_kg") == mass_kg), None)
+        if not (j and j.result and j.series):
+            lines.append(table_row([label, "not run"] + [""] * (len(header) - 2)))
+            continue
+        m = apparent_mass(j)
+        gravity_J = (j.value("energy") or {}).get("work_by_gravity_J")
+        d = f"**{fmt(j.value('damping_effect_dB'))}**" if label == "poured" else fmt(j.value("damping_effect_dB"))
+        lines.append(table_row([label, d, fmt(j.value("rigid_mass_damping_effect_dB")),
+                                fmt(m["in_phase_kg"]), fmt(m["dissipative_kg"]),
+                                fmt(gravity_J * 1e3 if gravity_J is not None else None),
+                                " / ".join(fmt(x) for x in d_over_time(j, [0.1, 0.3, 0.5]))]))
+    return lines
+
+
 def time_figures(by_sweep, svg_dir):
     """Figs. 8, 9 and 10 from the series of the central job and the Fig. 10 sweep."""
     lines = []
@@ -638,11 +700,18 @@ def main():
     # The prose sections' tables, where the page has a block for them.
     with open(args.doc, encoding="utf-8") as f:
         doc = f.read()
-    for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]:
+    tables = {name: (lambda name=name: mechanism_table(name, by_sweep, args.studies))
+              for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]}
+    tables["central"] = lambda: central_table(by_sweep)
+    tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
+    for name, draw in tables.items():
         begin, end = mechanism_markers(name)
         if begin in doc:
-            table = "\n".join(mechanism_table(name, by_sweep, args.studies)) + "\n"
-            accuracy_study.replace_block(args.doc, begin, end, table)
+            # A block inside a list item keeps its marker's indentation on every line.
+            line_start = doc.rfind("\n", 0, doc.index(begin)) + 1
+            indent = doc[line_start:doc.index(begin)]
+            accuracy_study.replace_block(args.doc, begin, end,
+                                         "".join(f"{indent}{line}\n" if line else "\n" for line in draw()) + indent)
 
 
 def mechanism_markers(name):

@@ -179,20 +179,36 @@ class ExportTest(unittest.TestCase):
                           poured_table)
             self.assertIn("| 0.75 | not run |", poured_table)
 
+            # The central job's table: its stored values beside the paper's central point,
+            # the floor's share of the summed force amplitudes.
+            central_table = "\n".join(paper_figures.central_table(by_sweep))
+            self.assertIn(f"| damping effect D (dB) | **{result['damping_effect_dB']:.2f}** | 4.6 |", central_table)
+            self.assertIn(f"| transmissibility T (dB) | {result['transmissibility_dB']:.2f} | 15.2 |", central_table)
+            share = force["floor"] / (force["floor"] + force["ceiling"] + force["wall"])
+            self.assertIn(f"| share of the force on the bottom of the link | {share:.2f} (the floor end cap; "
+                          f"the bore wall carries {force['wall']:.1f} N of {force['total']:.1f})", central_table)
+
             # --doc rewrites a stale prose table between its markers and keeps the rest of
-            # the page byte for byte.
+            # the page byte for byte; a block indented in a list item stays indented.
             doc = os.path.join(tmp, "paper.md")
             head = "# page\n\nprose before\n\n<!-- table fig16-mu1: begin -->\n"
             middle = "<!-- table fig16-mu1: end -->\n\nprose between\n\n<!-- figures: begin -->\n"
+            packing = ("- a bullet:\n\n  <!-- table packing-2.175kg: begin -->\n  | stale |\n"
+                       "  <!-- table packing-2.175kg: end -->\n")
             with open(doc, "w") as f:
-                f.write(head + "| stale | table |\n" + middle + "old figures\n<!-- figures: end -->\ntail\n")
+                f.write(head + "| stale | table |\n" + middle + "old figures\n<!-- figures: end -->\n" +
+                        packing + "tail\n")
             subprocess.run([sys.executable, os.path.join(HERE, "..", "scripts", "paper_figures.py"), export,
                             "--doc", doc, "--svg-dir", svg_dir, "--studies", studies], check=True)
             with open(doc) as f:
                 drawn = f.read()
             self.assertTrue(drawn.startswith(head + table + "\n" + middle), drawn[:2000])
             self.assertNotIn("stale", drawn)
-            self.assertTrue(drawn.endswith("<!-- figures: end -->\ntail\n"))
+            packing_lines = "".join(f"  {line}\n" for line in paper_figures.packing_table(by_sweep))
+            self.assertTrue(drawn.endswith("<!-- figures: end -->\n- a bullet:\n\n"
+                                           "  <!-- table packing-2.175kg: begin -->\n" + packing_lines +
+                                           "  <!-- table packing-2.175kg: end -->\ntail\n"), drawn[-1500:])
+            self.assertIn("  | poured | not run |", packing_lines)
 
 
 if __name__ == "__main__":
