@@ -559,9 +559,7 @@ def time_figures(by_sweep, svg_dir):
     for label, j, poured in jobs:
         if not (j.result and j.series):
             continue
-        w = windowed(j, 10, times)
-        bare = j.value("bare_transmissibility_dB")
-        pts = [(t, bare - 20 * math.log10(v["Z1"] / v["Z2"])) for t, v in sorted(w.items())]
+        pts = [(t, d) for t, d in zip(times, d_over_time(j, times)) if d is not None]
         curves.append((f"{label} (DEM)", pts, poured))
         for t, d in pts:
             table.setdefault(t, {})[label] = d
