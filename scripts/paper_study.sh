@@ -20,6 +20,8 @@
 # PAPER_STUDY_DIR (default examples/studies/paper) is where the sweep files and results/ are.
 # Stop a study with Ctrl-C or `kill` (SIGINT, SIGTERM): the running job goes back to the
 # queue, and the next start resumes it from the beginning (a job is not checkpointed).
+# Started in the background of a script (`nohup ... &`), it ignores SIGINT, as bash makes
+# every background job of a non-interactive shell do: stop it with SIGTERM there.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GRANUDAMP:-$top/build/app/granudamp}

@@ -147,9 +147,13 @@ class StopOnSignalTest(unittest.TestCase):
             env = dict(os.environ, GRANUDAMP=BINARY, THREADS="1", PAPER_STUDY_DIR=study)
             log_path = os.path.join(tmp, "log")
             with open(log_path, "w+") as log:
+                # The script starts with SIGINT at its default: a test runner started in
+                # the background of a non-interactive shell (as CI may be) passes SIGINT on
+                # ignored, and bash cannot trap a signal ignored on entry.
                 script = subprocess.Popen(["bash", os.path.join(TOP, "scripts", "paper_study.sh"),
                                            "two-jobs", db], env=env, stdout=log,
-                                          stderr=subprocess.STDOUT, start_new_session=True)
+                                          stderr=subprocess.STDOUT, start_new_session=True,
+                                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
                 try:
                     self.signal_while_job_1_runs(script, sig, db, export, log)
                 finally:
