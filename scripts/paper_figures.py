@@ -409,6 +409,8 @@ def mechanism_table(name, by_sweep, studies_dir):
               "axial force, bore wall / end caps (N)",
               "energy into friction / normal damping (mJ)", "wall time (s)"]
     lines = [table_row(header), "|" + "---|" * len(header)]
+    # The threads each job ran on: said once in the note when all share them, else per cell.
+    threads = {j.value("threads") for j in rows.values() if j and j.result}
     for key, j in sorted(rows.items()):
         p = spec["points"].get(key, {})
         if not (j and j.result):
@@ -433,12 +435,14 @@ def mechanism_table(name, by_sweep, studies_dir):
             fmt(m["power_W"] * 1e3, 1) if m else "-",
             f"{fmt(force.get('wall'))} / {fmt(force.get('floor'))} + {fmt(force.get('ceiling'))}",
             " / ".join(fmt(x * 1e3 if x is not None else None) for x in joules),
-            f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-"]))
+            (f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-") +
+            (f" ({j.value('threads')} threads)" if len(threads) > 1 else "")]))
+    on = f" on {threads.pop()} thread(s)" if len(threads) == 1 else ""
     lines += ["", "(Drawn by `scripts/paper_figures.py` from the export. Force amplitudes at the drive "
               "frequency over the last 10 cycles, floor + ceiling for the end caps; energies over "
               "the shaking: sliding friction with tangential damping, and normal damping, which "
-              "is where impacts lose their energy; mu1 g with g = 9.81 m/s^2; wall time on two "
-              "threads, settling included.)"]
+              f"is where impacts lose their energy; mu1 g with g = 9.81 m/s^2; wall time{on}, "
+              "settling included.)"]
     return lines
 
 
