@@ -437,7 +437,8 @@ def mechanism_table(name, by_sweep, studies_dir):
             " / ".join(fmt(x * 1e3 if x is not None else None) for x in joules),
             (f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-") +
             (f" ({j.value('threads')} threads)" if len(threads) > 1 else "")]))
-    on = f" on {threads.pop()} thread(s)" if len(threads) == 1 else ""
+    n = threads.pop() if len(threads) == 1 else None
+    on = f" on {n} thread{'' if n == 1 else 's'}" if n is not None else ""
     lines += ["", "(Drawn by `scripts/paper_figures.py` from the export. Force amplitudes at the drive "
               "frequency over the last 10 cycles, floor + ceiling for the end caps; energies over "
               "the shaking: sliding friction with tangential damping, and normal damping, which "
