@@ -397,15 +397,21 @@ def svg_plot(points, scatter, title, relative=False):
 
 def replace_block(path, begin, end, text):
     """Rewrite the part of the markdown file `path` between the marker lines `begin` and
-    `end` with `text`, keeping the rest byte for byte (--doc here and in scripts/paper_figures.py)."""
+    `end` with `text`, keeping the rest byte for byte (--doc here and in scripts/paper_figures.py).
+    A block whose begin marker is indented (a table inside a list item) gets that
+    indentation on every non-empty line of `text` and before its end marker."""
     with open(path, encoding="utf-8") as f:
         doc = f.read()
     if begin not in doc or end not in doc:
         sys.exit(f"{path}: no '{begin}' ... '{end}' markers")
     head, rest = doc.split(begin, 1)
     _, tail = rest.split(end, 1)
+    indent = head[head.rfind("\n") + 1:]
+    if indent.strip():
+        indent = ""  # the marker follows other text on its line: nothing to carry over
+    text = "".join(f"{indent}{line}" if line.strip() else line for line in text.splitlines(keepends=True))
     with open(path, "w", encoding="utf-8") as f:
-        f.write(head + begin + "\n" + text + end + tail)
+        f.write(head + begin + "\n" + text + indent + end + tail)
 
 
 def main():

@@ -301,20 +301,27 @@ def figure_rows(name, by_sweep, studies_dir):
     return rows
 
 
+def second_bed_rows(name, by_sweep, studies_dir):
+    """The jobs of a figure's second bed (PAPER[name]["poured"]) by the swept value, the
+    values its sweep file asks for without a job as None; {} for a figure without one."""
+    sweep = PAPER[name].get("poured")
+    if not sweep:
+        return {}
+    axis = PAPER[name]["axis"]
+    rows = {k: None for k in planned_values(studies_dir, sweep[len("paper-"):], axis)}
+    rows.update((j.parameters.get(axis), j) for j in by_sweep.get(sweep, []))
+    return rows
+
+
 def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
     spec = PAPER[name]
     axis = spec["axis"]
     lines = []
     rows = figure_rows(name, by_sweep, studies_dir)
-    # A second bed (spec["poured"]): its jobs by the axis value, the planned ones included.
-    poured = {}
-    if spec.get("poured"):
-        for j in by_sweep.get(spec["poured"], []):
-            poured[j.parameters.get(axis)] = j
-            rows.setdefault(j.parameters.get(axis), None)
-        for key in planned_values(studies_dir, spec["poured"][len("paper-"):], axis):
-            poured.setdefault(key, None)
-            rows.setdefault(key, None)
+    # A second bed (spec["poured"]): a row for each of its values too.
+    poured = second_bed_rows(name, by_sweep, studies_dir)
+    for key in poured:
+        rows.setdefault(key, None)
     missing = sum(1 for j in rows.values() if not (j and j.result))
     missing_poured = sum(1 for j in poured.values() if not (j and j.result))
     header = [f"{axis} ({spec['unit']})", "T ours (dB)", "T paper (dB)", "D ours (dB)", "D paper (dB)",
@@ -397,11 +404,8 @@ def mechanism_table(name, by_sweep, studies_dir):
     # A second bed's sweep (PAPER[...]["poured"]) has a table of its own, its figure's spec.
     figure = next((f for f in PAPER if PAPER[f].get("poured") == "paper-" + name), name)
     spec = PAPER[figure]
-    if figure == name:
-        rows = figure_rows(name, by_sweep, studies_dir)
-    else:
-        rows = {k: None for k in planned_values(studies_dir, name, spec["axis"])}
-        rows.update((j.parameters.get(spec["axis"]), j) for j in by_sweep.get("paper-" + name, []))
+    rows = (figure_rows(name, by_sweep, studies_dir) if figure == name
+            else second_bed_rows(figure, by_sweep, studies_dir))
     header = [f"{spec['axis'].split('.')[-1]} ({spec['unit']})", "granules", "bed (kg)", "T ours (dB)",
               "T paper (dB)", "D ours (dB)", "D paper (dB)", "D rigid mass (dB)",
               "link acceleration (m/s^2)", "link acceleration / mu1 g", "in phase / bed",
@@ -442,7 +446,7 @@ def mechanism_table(name, by_sweep, studies_dir):
     lines += ["", "(Drawn by `scripts/paper_figures.py` from the export. Force amplitudes at the drive "
               "frequency over the last 10 cycles, floor + ceiling for the end caps; energies over "
               "the shaking: sliding friction with tangential damping, and normal damping, which "
-              f"is where impacts lose their energy; mu1 g with g = 9.81 m/s^2; wall time{on}, "
+              f"is where impacts lose their energy; mu1 g with g = {STANDARD_GRAVITY_M_S2:g} m/s^2; wall time{on}, "
               "settling included.)"]
     return lines
 
@@ -650,14 +654,9 @@ def progress(by_sweep, studies_dir):
     page states the study's progress here only, so that it cannot go stale."""
     done, total, missing = 0, 0, []
     for name in PAPER:
-        rows = figure_rows(name, by_sweep, studies_dir)
-        sets = [(name, rows)]
-        poured = PAPER[name].get("poured")
-        if poured:
-            axis = PAPER[name]["axis"]
-            jobs = {j.parameters.get(axis): j for j in by_sweep.get(poured, [])}
-            planned = planned_values(studies_dir, poured[len("paper-"):], axis)
-            sets.append((poured[len("paper-"):], {k: jobs.get(k) for k in set(planned) | set(jobs)}))
+        sets = [(name, figure_rows(name, by_sweep, studies_dir))]
+        if PAPER[name].get("poured"):
+            sets.append((PAPER[name]["poured"][len("paper-"):], second_bed_rows(name, by_sweep, studies_dir)))
         for label, points in sets:
             left = sorted(k for k, j in points.items() if not (j and j.result))
             done += len(points) - len(left)
@@ -702,7 +701,7 @@ def main():
     accuracy_study.replace_block(args.doc, "<!-- figures: begin -->", "<!-- figures: end -->", text)
     # The prose sections' tables, where the page has a block for them.
     with open(args.doc, encoding="utf-8") as f:
-        doc = f.read()
+        doc = f.read()  # only to see which blocks the page has; replace_block rereads it
     tables = {name: (lambda name=name: mechanism_table(name, by_sweep, args.studies))
               for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]}
     tables["central"] = lambda: central_table(by_sweep)
@@ -710,11 +709,7 @@ def main():
     for name, draw in tables.items():
         begin, end = mechanism_markers(name)
         if begin in doc:
-            # A block inside a list item keeps its marker's indentation on every line.
-            line_start = doc.rfind("\n", 0, doc.index(begin)) + 1
-            indent = doc[line_start:doc.index(begin)]
-            accuracy_study.replace_block(args.doc, begin, end,
-                                         "".join(f"{indent}{line}\n" if line else "\n" for line in draw()) + indent)
+            accuracy_study.replace_block(args.doc, begin, end, "\n".join(draw()) + "\n")
 
 
 def mechanism_markers(name):
