@@ -451,6 +451,44 @@ def mechanism_table(name, by_sweep, studies_dir):
     return lines
 
 
+def cost_table(by_sweep):
+    """What the study's finished jobs cost, measured (docs/paper.md "What it costs"): for each
+    paper sweep in the export's order (the order they were first run), its jobs, those
+    finished, those first run in it (a job shared by sweeps, the central job above all, is
+    counted in the first that holds it), their particle-steps (granules x steps, settling
+    included), wall time and rate. Beside the plan's upper bounds, which the page gives by
+    hand from `granudamp plan`; nothing here is predicted."""
+    header = ["sweep", "jobs", "finished", "of them first run here", "particle-steps",
+              "wall time (h)", "particle-steps/s (median)"]
+    lines = [table_row(header), "|" + "---|" * len(header)]
+    seen, every, threads = set(), {}, set()
+    for name, jobs in by_sweep.items():
+        if not name.startswith("paper-") or name.startswith("paper-acc-"):
+            continue
+        done = [j for j in jobs if j.result]
+        new = [j for j in done if j.identity not in seen]
+        seen |= {j.identity for j in done}
+        every.update((j.identity, j) for j in jobs if j.result or j.identity not in every)
+        threads |= {j.value("threads") for j in new}
+        lines.append(table_row(cost_cells(name[len("paper-"):], jobs, done, new)))
+    done = [j for j in every.values() if j.result]
+    lines.append(table_row(cost_cells("all", list(every.values()), done, done)))
+    n = threads.pop() if len(threads) == 1 else None
+    on = f" on {n} thread{'' if n == 1 else 's'}" if n is not None else ""
+    lines += ["", f"(Drawn by `scripts/paper_figures.py` from the export: the finished jobs' own step "
+              f"counts and wall times{on}; \"all\" counts each job once.)"]
+    return lines
+
+
+def cost_cells(label, jobs, done, new):
+    """One row of cost_table: the jobs' counts, and what those first run here took."""
+    steps = sum(j.value("granule_count") * j.value("steps") for j in new)
+    rates = [j.value("particle_steps_per_s") for j in new]
+    return [label, f"{len(jobs)}", f"{len(done)}", f"{len(new)}", f"{steps:.2e}" if new else "-",
+            fmt(sum(j.wall_time_s for j in new) / 3600) if new else "-",
+            f"{statistics.median(rates):.2e}" if rates else "-"]
+
+
 def d_over_time(job, times):
     """The damping effect at each time of `times` from the series: the bare
     transmissibility minus 20 log10(|Z1| / |Z2|) over the 10 drive cycles ending there (as
@@ -706,6 +744,7 @@ def main():
               for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]}
     tables["central"] = lambda: central_table(by_sweep)
     tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
+    tables["cost-measured"] = lambda: cost_table(by_sweep)
     for name, draw in tables.items():
         begin, end = mechanism_markers(name)
         if begin in doc:

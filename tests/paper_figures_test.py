@@ -188,6 +188,20 @@ class ExportTest(unittest.TestCase):
             self.assertIn(f"| share of the force on the bottom of the link | {share:.2f} (the floor end cap; "
                           f"the bore wall carries {force['wall']:.1f} N of {force['total']:.1f})", central_table)
 
+            # The measured cost table: each sweep's finished jobs with their own step counts
+            # and wall times; a job that a later sweep shares (here the central job, given
+            # to a third sweep as a reused job would be) is counted in the first sweep that
+            # holds it only, and once in "all".
+            shared = dict(by_sweep, **{"paper-fig14-length": by_sweep["paper-00-central"]})
+            cost = "\n".join(paper_figures.cost_table(shared))
+            steps = [r["granule_count"] * r["steps"] for r in (result, q.result)]
+            self.assertIn(f"| 00-central | 1 | 1 | 1 | {steps[0]:.2e} | {job.wall_time_s / 3600:.2f} | "
+                          f"{result['particle_steps_per_s']:.2e} |", cost)
+            self.assertIn(f"| fig12-mass-poured | 1 | 1 | 1 | {steps[1]:.2e} |", cost)
+            self.assertIn("| fig14-length | 1 | 1 | 0 | - | - | - |", cost)
+            self.assertIn(f"| all | 2 | 2 | 2 | {sum(steps):.2e} | "
+                          f"{(job.wall_time_s + q.wall_time_s) / 3600:.2f} |", cost)
+
             # --doc rewrites a stale prose table between its markers and keeps the rest of
             # the page byte for byte; a block indented in a list item stays indented.
             doc = os.path.join(tmp, "paper.md")
