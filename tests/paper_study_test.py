@@ -15,6 +15,7 @@ A study stopped on purpose (SIGTERM or SIGINT to the script alone, as `kill` or 
 gives) must stop its sweep cleanly: the script passes the signal on, the sweep puts its
 running job back in the queue, and nothing of the script's process group is left running.
 """
+import contextlib
 import json
 import os
 import signal
@@ -78,35 +79,50 @@ def group_alive(pgid):
     return False
 
 
+@contextlib.contextmanager
+def paper_study(args, env, log_path):
+    """Runs paper_study.sh with `args` in a process group of its own, its output in
+    log_path; yields the process and the open log, and kills the group with SIGKILL on the
+    way out if the script still runs, so that whatever fails, nothing of it outlives the
+    test. The script starts with SIGINT at its default: a test runner started in the
+    background of a non-interactive shell (as CI may be) passes SIGINT on ignored, and bash
+    cannot trap a signal ignored on entry."""
+    with open(log_path, "w+") as log:
+        script = subprocess.Popen(["bash", os.path.join(TOP, "scripts", "paper_study.sh")] + args,
+                                  env=env, stdout=log, stderr=subprocess.STDOUT,
+                                  start_new_session=True,
+                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        try:
+            yield script, log
+        finally:
+            try:
+                os.killpg(script.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            script.wait()
+
+
 class ExportAsJobsFinishTest(unittest.TestCase):
     def run_script_until(self, args, env, log_path, seen):
         """Runs paper_study.sh in its own process group until seen() is true, then kills
         the group with SIGKILL; returns seen()'s last value and the script's output."""
-        with open(log_path, "w+") as log:
-            script = subprocess.Popen(["bash", os.path.join(TOP, "scripts", "paper_study.sh")] + args,
-                                      env=env, stdout=log, stderr=subprocess.STDOUT,
-                                      start_new_session=True)
-            try:
-                # 300 s: the short job takes seconds even on a loaded machine, and the
-                # progress line that triggers the export comes at most 5 s after it ends.
-                deadline = time.monotonic() + 300
-                value = None
-                while time.monotonic() < deadline and script.poll() is None:
-                    value = seen()
-                    if value:
-                        break
-                    time.sleep(0.5)
-                log.seek(0)
-                output = log.read()
-                self.assertTrue(value, "not seen in time; the script said:\n" + output)
-                self.assertIsNone(script.poll(), "the sweep ended: the long job was meant to be running")
-            finally:
-                if script.poll() is None:
-                    os.killpg(script.pid, signal.SIGKILL)
-                script.wait()
-            # SIGKILL reached the script; the group (the sweep with it) is gone.
-            self.assertEqual(script.returncode, -signal.SIGKILL)
-            return value, output
+        with paper_study(args, env, log_path) as (script, log):
+            # 300 s: the short job takes seconds even on a loaded machine, and the
+            # progress line that triggers the export comes at most 5 s after it ends.
+            deadline = time.monotonic() + 300
+            value = None
+            while time.monotonic() < deadline and script.poll() is None:
+                value = seen()
+                if value:
+                    break
+                time.sleep(0.5)
+            log.seek(0)
+            output = log.read()
+            self.assertTrue(value, "not seen in time; the script said:\n" + output)
+            self.assertIsNone(script.poll(), "the sweep ended: the long job was meant to be running")
+        # SIGKILL reached the script; the group (the sweep with it) is gone.
+        self.assertEqual(script.returncode, -signal.SIGKILL)
+        return value, output
 
     def test_a_killed_study_keeps_its_finished_job_and_resumes_from_the_export(self):
         with tempfile.TemporaryDirectory() as tmp:
@@ -145,24 +161,8 @@ class StopOnSignalTest(unittest.TestCase):
             study, export = write_two_job_study(tmp)
             db = os.path.join(tmp, "study.sqlite")
             env = dict(os.environ, GRANUDAMP=BINARY, THREADS="1", PAPER_STUDY_DIR=study)
-            log_path = os.path.join(tmp, "log")
-            with open(log_path, "w+") as log:
-                # The script starts with SIGINT at its default: a test runner started in
-                # the background of a non-interactive shell (as CI may be) passes SIGINT on
-                # ignored, and bash cannot trap a signal ignored on entry.
-                script = subprocess.Popen(["bash", os.path.join(TOP, "scripts", "paper_study.sh"),
-                                           "two-jobs", db], env=env, stdout=log,
-                                          stderr=subprocess.STDOUT, start_new_session=True,
-                                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-                try:
-                    self.signal_while_job_1_runs(script, sig, db, export, log)
-                finally:
-                    # Whatever failed, nothing of the group outlives the test.
-                    try:
-                        os.killpg(script.pid, signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
-                    script.wait()
+            with paper_study(["two-jobs", db], env, os.path.join(tmp, "log")) as (script, log):
+                self.signal_while_job_1_runs(script, sig, db, export, log)
 
     def signal_while_job_1_runs(self, script, sig, db, export, log):
         # Until job 0 is in the export and job 1 has started (300 s, as above).
