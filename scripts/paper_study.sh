@@ -13,7 +13,9 @@
 #     --fresh  recompute from scratch: a new empty store (build/paper-fresh-<FIGURE>.sqlite),
 #              nothing imported, nothing reused; the export is left untouched
 #     --plan-only  print the predicted cost and stop
-# THREADS (default: all cores) sets the threads of the one job that runs at a time.
+# THREADS (default: all cores) sets the threads of each job; WORKERS (default 1) how many
+# jobs run at a time. WORKERS=2 THREADS=1 on two cores runs two jobs side by side
+# (bench/jobs_in_parallel.sh measures which way finishes more on a machine).
 # Without --fresh the export is rewritten each time a job finishes, not only at the end of a
 # sweep: a sweep longer than a session (fig11-frequency is about ten hours) loses at most the
 # job that was running when the session ended, once the export is committed.
@@ -65,7 +67,7 @@ else
   # The committed results go into the store first, so that what is done is reused.
   [ -f "$out" ] && [ ! -f "$db" ] && "$bin" import --db "$db" "$out" >&2
 fi
-threads=${THREADS:-$(nproc)}
+threads=${THREADS:-$(nproc)} workers=${WORKERS:-1}
 # The whole store, written beside the export and renamed over it: a reader (or a commit)
 # never sees half a file.
 export_store() {
@@ -122,7 +124,7 @@ for sweep in "${sweeps[@]}"; do
   rm -f "$fifo" && mkfifo "$fifo"
   if [ $fresh = 1 ]; then cat <"$fifo" >&2 & else export_as_jobs_finish <"$fifo" & fi
   reader_pid=$!
-  "$bin" sweep "$sweep" --db "$db" --workers 1 --threads-per-job "$threads" 2>"$fifo" >/dev/null &
+  "$bin" sweep "$sweep" --db "$db" --workers "$workers" --threads-per-job "$threads" 2>"$fifo" >/dev/null &
   sweep_pid=$!
   # wait returns early when a trapped signal arrives; stop_study then ends the script.
   status=0
