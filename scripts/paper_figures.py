@@ -441,14 +441,22 @@ def mechanism_table(name, by_sweep, studies_dir):
             " / ".join(fmt(x * 1e3 if x is not None else None) for x in joules),
             (f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-") +
             (f" ({j.value('threads')} threads)" if len(threads) > 1 else "")]))
-    n = threads.pop() if len(threads) == 1 else None
-    on = f" on {n} thread{'' if n == 1 else 's'}" if n is not None else ""
+    on = on_threads(threads)
     lines += ["", "(Drawn by `scripts/paper_figures.py` from the export. Force amplitudes at the drive "
               "frequency over the last 10 cycles, floor + ceiling for the end caps; energies over "
               "the shaking: sliding friction with tangential damping, and normal damping, which "
               f"is where impacts lose their energy; mu1 g with g = {STANDARD_GRAVITY_M_S2:g} m/s^2; wall time{on}, "
               "settling included.)"]
     return lines
+
+
+def on_threads(threads):
+    """' on N threads' for a table's note when every job in it ran on the same N threads
+    (the set `threads`), '' when they differ (mechanism_table then says it per cell)."""
+    if len(threads) != 1:
+        return ""
+    [n] = threads
+    return f" on {n} thread{'' if n == 1 else 's'}"
 
 
 def cost_table(by_sweep):
@@ -473,8 +481,7 @@ def cost_table(by_sweep):
         lines.append(table_row(cost_cells(name[len("paper-"):], jobs, done, new)))
     done = [j for j in every.values() if j.result]
     lines.append(table_row(cost_cells("all", list(every.values()), done, done)))
-    n = threads.pop() if len(threads) == 1 else None
-    on = f" on {n} thread{'' if n == 1 else 's'}" if n is not None else ""
+    on = on_threads(threads)
     lines += ["", f"(Drawn by `scripts/paper_figures.py` from the export: the finished jobs' own step "
               f"counts and wall times{on}; \"all\" counts each job once.)"]
     return lines
