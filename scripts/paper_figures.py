@@ -412,14 +412,20 @@ def mechanism_table(name, by_sweep, studies_dir):
               "dissipative (kg)", "power into the bed (mW)",
               "axial force, bore wall / end caps (N)",
               "energy into friction / normal damping (mJ)", "wall time (s)"]
+    # The bare link's transmissibility (closed form) gets a column where it differs from
+    # row to row (the frequency of Fig. 11); elsewhere it is one number, said in the note.
+    bares = {round(j.value("bare_transmissibility_dB"), 2) for j in rows.values() if j and j.result}
+    with_bare = len(bares) > 1
+    if with_bare:
+        header.insert(header.index("T paper (dB)") + 1, "T bare (dB)")
     lines = [table_row(header), "|" + "---|" * len(header)]
     # The threads each job ran on: said once in the note when all share them, else per cell.
     threads = {j.value("threads") for j in rows.values() if j and j.result}
     for key, j in sorted(rows.items()):
         p = spec["points"].get(key, {})
         if not (j and j.result):
-            lines.append(table_row([f"{key:g}", "not run", "", "", fmt(p.get("T"), 1), "", fmt(p.get("D"), 1)] +
-                                   [""] * (len(header) - 7)))
+            lines.append(table_row([f"{key:g}", "not run", "", "", fmt(p.get("T"), 1)] + [""] * with_bare +
+                                   ["", fmt(p.get("D"), 1)] + [""] * (len(header) - 7 - with_bare)))
             continue
         bed_kg = j.value("granule_mass_kg")
         omega = 2 * math.pi * j.scene["excitation"]["frequency_Hz"]
@@ -431,7 +437,8 @@ def mechanism_table(name, by_sweep, studies_dir):
         joules = [energy.get("dissipated_friction_J"), energy.get("dissipated_normal_J")]
         lines.append(table_row([
             f"{key:g}", f"{j.value('granule_count'):,}", fmt(bed_kg),
-            fmt(j.value("transmissibility_dB")), fmt(p.get("T"), 1),
+            fmt(j.value("transmissibility_dB")), fmt(p.get("T"), 1)] +
+            [fmt(j.value("bare_transmissibility_dB"))] * with_bare + [
             fmt(j.value("damping_effect_dB")), fmt(p.get("D"), 1),
             fmt(j.value("rigid_mass_damping_effect_dB")), fmt(accel),
             fmt(accel / mu1_g, 1) if mu1_g > 0 else "-",

@@ -8,6 +8,7 @@ paper's central job (a small, short version of it) run by the real binary, expor
 and drawn: the drawn values must be the stored ones, in the figure tables and in the
 prose sections' tables alike.
 """
+import copy
 import json
 import math
 import os
@@ -171,6 +172,26 @@ class ExportTest(unittest.TestCase):
                 f"{energy['dissipated_friction_J'] * 1e3:.2f} / {energy['dissipated_normal_J'] * 1e3:.2f} | "
                 f"{job.wall_time_s:,.0f} |", table)
             self.assertIn("| 0.15 | not run | | | 15.7 | | 4.1 |", table)
+            # Where the bare link's transmissibility differs from row to row (Fig. 11's
+            # frequencies) it gets a column after the paper's T: here the central job and a
+            # copy of it given to Fig. 11 at 170 Hz with another bare value; a row not run
+            # keeps the columns in place. Fig. 16's rows share one bare value: no column.
+            at_170 = copy.copy(job)
+            at_170.parameters = {"excitation.frequency_Hz": 170}
+            at_170.result = dict(result, bare_transmissibility_dB=result["bare_transmissibility_dB"] - 10)
+            fig11 = "\n".join(paper_figures.mechanism_table(
+                "fig11-frequency", dict(by_sweep, **{"paper-fig11-frequency": [at_170]}), studies))
+            self.assertIn("| T ours (dB) | T paper (dB) | T bare (dB) | D ours (dB) |", fig11)
+            self.assertIn(f"| 170 | {result['granule_count']:,} | {result['granule_mass_kg']:.2f} | "
+                          f"{result['transmissibility_dB']:.2f} | - | {result['bare_transmissibility_dB'] - 10:.2f} | "
+                          f"{result['damping_effect_dB']:.2f} | - |", fig11)
+            self.assertIn(f"| 230 | {result['granule_count']:,} | {result['granule_mass_kg']:.2f} | "
+                          f"{result['transmissibility_dB']:.2f} | 15.2 | {result['bare_transmissibility_dB']:.2f} | "
+                          f"{result['damping_effect_dB']:.2f} | 4.6 |", fig11)
+            header_cells = fig11.splitlines()[0].count("|")
+            [not_run] = [r for r in fig11.splitlines() if r.startswith("| 190 |")]
+            self.assertEqual(not_run.count("|"), header_cells)
+            self.assertNotIn("T bare", table)
             # Fig. 12's poured sweep has a table of its own: the 0.05 kg job with its stored
             # damping effect, the three planned masses not run.
             poured_table = "\n".join(paper_figures.mechanism_table("fig12-mass-poured", by_sweep, studies))
