@@ -447,7 +447,7 @@ def mechanism_table(name, by_sweep, studies_dir):
             f"{fmt(force.get('wall'))} / {fmt(force.get('floor'))} + {fmt(force.get('ceiling'))}",
             " / ".join(fmt(x * 1e3 if x is not None else None) for x in joules),
             (f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-") +
-            (f" ({j.value('threads')} threads)" if len(threads) > 1 else "")]))
+            (f" ({threads_phrase(j.value('threads'))})" if len(threads) > 1 else "")]))
     on = on_threads(threads)
     lines += ["", "(Drawn by `scripts/paper_figures.py` from the export. Force amplitudes at the drive "
               "frequency over the last 10 cycles, floor + ceiling for the end caps; energies over "
@@ -463,7 +463,12 @@ def on_threads(threads):
     if len(threads) != 1:
         return ""
     [n] = threads
-    return f" on {n} thread{'' if n == 1 else 's'}"
+    return f" on {threads_phrase(n)}"
+
+
+def threads_phrase(n):
+    """'1 thread', '2 threads'."""
+    return f"{n} thread{'' if n == 1 else 's'}"
 
 
 def cost_table(by_sweep):
@@ -474,7 +479,7 @@ def cost_table(by_sweep):
     included), wall time and rate. Beside the plan's upper bounds, which the page gives by
     hand from `granudamp plan`; nothing here is predicted."""
     header = ["sweep", "jobs", "finished", "of them first run here", "particle-steps",
-              "wall time (h)", "particle-steps/s (median)"]
+              "wall time (h)", "core-hours", "particle-steps/s (median)"]
     lines = [table_row(header), "|" + "---|" * len(header)]
     seen, every, threads = set(), {}, set()
     for name, jobs in by_sweep.items():
@@ -490,7 +495,9 @@ def cost_table(by_sweep):
     lines.append(table_row(cost_cells("all", list(every.values()), done, done)))
     on = on_threads(threads)
     lines += ["", f"(Drawn by `scripts/paper_figures.py` from the export: the finished jobs' own step "
-              f"counts and wall times{on}; \"all\" counts each job once.)"]
+              f"counts and wall times{on}, summed over the jobs (jobs that ran side by side "
+              f"overlap in time); core-hours are each job's wall time times its threads; "
+              f"\"all\" counts each job once.)"]
     return lines
 
 
@@ -500,6 +507,7 @@ def cost_cells(label, jobs, done, new):
     rates = [j.value("particle_steps_per_s") for j in new]
     return [label, f"{len(jobs)}", f"{len(done)}", f"{len(new)}", f"{steps:.2e}" if new else "-",
             fmt(sum(j.wall_time_s for j in new) / 3600) if new else "-",
+            fmt(sum(j.wall_time_s * j.value("threads") for j in new) / 3600) if new else "-",
             f"{statistics.median(rates):.2e}" if rates else "-"]
 
 

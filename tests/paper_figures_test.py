@@ -216,12 +216,22 @@ class ExportTest(unittest.TestCase):
             shared = dict(by_sweep, **{"paper-fig14-length": by_sweep["paper-00-central"]})
             cost = "\n".join(paper_figures.cost_table(shared))
             steps = [r["granule_count"] * r["steps"] for r in (result, q.result)]
+            # Both ran on one thread: their core-hours are their wall time.
             self.assertIn(f"| 00-central | 1 | 1 | 1 | {steps[0]:.2e} | {job.wall_time_s / 3600:.2f} | "
-                          f"{result['particle_steps_per_s']:.2e} |", cost)
+                          f"{job.wall_time_s / 3600:.2f} | {result['particle_steps_per_s']:.2e} |", cost)
             self.assertIn(f"| fig12-mass-poured | 1 | 1 | 1 | {steps[1]:.2e} |", cost)
-            self.assertIn("| fig14-length | 1 | 1 | 0 | - | - | - |", cost)
+            self.assertIn("| fig14-length | 1 | 1 | 0 | - | - | - | - |", cost)
             self.assertIn(f"| all | 2 | 2 | 2 | {sum(steps):.2e} | "
                           f"{(job.wall_time_s + q.wall_time_s) / 3600:.2f} |", cost)
+            # A job on two threads costs twice its wall time in core-hours: a copy of the
+            # central job's result marked so, with a wall time of 1.25 h (the tiny job's own
+            # would print 0.00 h either way).
+            on_two = copy.copy(job)
+            on_two.result = dict(result, threads=2)
+            on_two.wall_time_s = 1.25 * 3600
+            cost = "\n".join(paper_figures.cost_table({"paper-00-central": [on_two]}))
+            self.assertIn(f"| 00-central | 1 | 1 | 1 | {steps[0]:.2e} | 1.25 | 2.50 |", cost)
+            self.assertIn("wall times on 2 threads, summed", cost)
 
             # --doc rewrites a stale prose table between its markers and keeps the rest of
             # the page byte for byte; a block indented in a list item stays indented.
