@@ -10,7 +10,10 @@
 # usage: bench/jobs_in_parallel.sh [rounds=3] [cores=$(nproc)] [scene=examples/scenes/paper-calibrated.json]
 #        [duration_s=0.02] [settle_max_s=0.005]
 # Needs a Release build (build/app/granudamp, or GRANUDAMP=...). Run it on an idle machine:
-# anything else running takes cores from one way more than the other.
+# anything else running takes cores from one way more than the other. It times a job's
+# start, a bed settled for settle_max_s only (still falling, fewer contacts): on whole
+# paper-scale jobs the gain measured 1.26x where this bench gave 1.65x (docs/performance.md
+# "One job on both cores, or two jobs on one core each").
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GRANUDAMP:-$top/build/app/granudamp}
