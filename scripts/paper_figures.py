@@ -424,8 +424,8 @@ def mechanism_table(name, by_sweep, studies_dir):
     for key, j in sorted(rows.items()):
         p = spec["points"].get(key, {})
         if not (j and j.result):
-            lines.append(table_row([f"{key:g}", "not run", "", "", fmt(p.get("T"), 1)] + [""] * with_bare +
-                                   ["", fmt(p.get("D"), 1)] + [""] * (len(header) - 7 - with_bare)))
+            paper = {"T paper (dB)": fmt(p.get("T"), 1), "D paper (dB)": fmt(p.get("D"), 1)}
+            lines.append(table_row([f"{key:g}", "not run"] + [paper.get(h, "") for h in header[2:]]))
             continue
         bed_kg = j.value("granule_mass_kg")
         omega = 2 * math.pi * j.scene["excitation"]["frequency_Hz"]
