@@ -152,12 +152,20 @@ class SlurmBackend : public granudamp::testing::TempDirTest {
     return out.find("Invalid") != std::string::npos ? "" : out;
   }
 
-  // The first job's task once squeue shows it running ("" if not within a minute).
+  // The first job's task once squeue shows it running and its worker has begun the run
+  // ("" if not within a minute). squeue says RUNNING from the allocation on, before the
+  // node has launched the batch script; a scancel then can cross the launch and the task
+  // run to its end (CI once saw it: one attempt, the task COMPLETING). The worker writes
+  // its progress file as its run begins (engine/run_setup.cpp reports step 0), so from
+  // then on a scancel finds the worker's process.
   std::string running_task() {
     const auto deadline = Clock::now() + 60s;
+    const fs::path progress = spool_ / "progress" / "job-1";
     while (Clock::now() < deadline) {
       const std::vector<std::string> tasks = recorded_tasks();
-      if (!tasks.empty() && state_of(tasks.front()) == "RUNNING") return tasks.front();
+      if (!tasks.empty() && state_of(tasks.front()) == "RUNNING" && fs::exists(progress)) {
+        return tasks.front();
+      }
       std::this_thread::sleep_for(50ms);
     }
     return "";
@@ -244,7 +252,8 @@ TEST_F(SlurmBackend, TaskKilledWithScancelIsSubmittedAgainAndStoredOnce) {
   Process owner(sweep_args(sweep, {"--no-settle-sharing"}), dir_ / "out", dir_ / "err");
   const std::string first = running_task();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
-  shell("scancel " + first);
+  // scancel prints nothing when it has sent the cancel (an error names the task).
+  ASSERT_EQ(shell("scancel " + first), "");
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
   Store store(db_);
   const std::optional<JobRecord> job = store.queue().job(1);
