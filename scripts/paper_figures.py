@@ -163,6 +163,36 @@ def apparent_mass(job, cycles=10):
             "power_W": -0.5 * omega ** 3 * abs(Z1) ** 2 * m.imag}
 
 
+def link_transmissibility_dB(job, mass_kg):
+    """The base-excited link's closed form (docs/model.md "Bare link, closed form") carrying a
+    complex mass that moves with it, m0 z1'' = k (z2 - z1) + c (z2' - z1') + mass w^2 z1:
+    T = |k + i c w| / |k + i c w - (m0 + mass) w^2|, in dB. mass = 0 gives the bare link
+    (the result's bare_transmissibility_dB), the bed's mass the rigid-mass value
+    (rigid_mass_transmissibility_dB); the apparent mass, in phase - i dissipative, the bed as
+    it acts (the in-phase part adds to m0, the dissipative part w x it to c). Written here
+    again, not called from the engine, because the engine only takes real masses; the test
+    checks both against the engine's numbers. None for the other link models."""
+    link = job.scene.get("link", {})
+    if link.get("model", "base-excited") != "base-excited":
+        return None
+    omega = 2 * math.pi * job.scene["excitation"]["frequency_Hz"]
+    elastic = complex(link["stiffness_N_per_m"], link["damping_Ns_per_m"] * omega)
+    return 20 * math.log10(abs(elastic) / abs(elastic - (link["mass_kg"] + mass_kg) * omega ** 2))
+
+
+def mass_and_dissipation_dB(job, m):
+    """The damping effect the bed's apparent mass m (apparent_mass) gives through the link's
+    closed form: its in-phase part alone (as added mass), its dissipative part alone (as a
+    damper), and both ("rebuilt", which should give back the measured D). None without a
+    series or for another link model."""
+    bare = link_transmissibility_dB(job, 0.0)
+    if m is None or bare is None:
+        return None
+    return {"mass": bare - link_transmissibility_dB(job, m["in_phase_kg"]),
+            "dissipation": bare - link_transmissibility_dB(job, complex(0, -m["dissipative_kg"])),
+            "rebuilt": bare - link_transmissibility_dB(job, complex(m["in_phase_kg"], -m["dissipative_kg"]))}
+
+
 def windowed(job, cycles, times):
     """At each time t: |Z1|, |Z2| and the force amplitudes (floor, ceiling, wall, total) over
     the `cycles` whole drive cycles ending at t. Returns {t: dict}; times whose window starts
@@ -409,7 +439,7 @@ def mechanism_table(name, by_sweep, studies_dir):
     header = [f"{spec['axis'].split('.')[-1]} ({spec['unit']})", "granules", "bed (kg)", "T ours (dB)",
               "T paper (dB)", "D ours (dB)", "D paper (dB)", "D rigid mass (dB)",
               "link acceleration (m/s^2)", "link acceleration / mu1 g", "in phase / bed",
-              "dissipative (kg)", "power into the bed (mW)",
+              "dissipative (kg)", "power into the bed (mW)", "D from in-phase mass / dissipation (dB)",
               "axial force, bore wall / end caps (N)",
               "energy into friction / normal damping (mJ)", "wall time (s)"]
     # The bare link's transmissibility (closed form) gets a column where it differs from
@@ -432,6 +462,7 @@ def mechanism_table(name, by_sweep, studies_dir):
         accel = omega ** 2 * j.value("link_amplitude_m")
         mu1_g = j.scene["granules"]["friction_wall"] * STANDARD_GRAVITY_M_S2
         m = apparent_mass(j)
+        split = mass_and_dissipation_dB(j, m)
         force = j.value("contact_force_amplitude_N") or {}
         energy = j.value("energy") or {}
         joules = [energy.get("dissipated_friction_J"), energy.get("dissipated_normal_J")]
@@ -444,6 +475,7 @@ def mechanism_table(name, by_sweep, studies_dir):
             fmt(accel / mu1_g, 1) if mu1_g > 0 else "-",
             fmt(m["in_phase_kg"] / bed_kg) if m else "-", fmt(m["dissipative_kg"]) if m else "-",
             fmt(m["power_W"] * 1e3, 1) if m else "-",
+            f"{fmt(split['mass'])} / {fmt(split['dissipation'])}" if split else "-",
             f"{fmt(force.get('wall'))} / {fmt(force.get('floor'))} + {fmt(force.get('ceiling'))}",
             " / ".join(fmt(x * 1e3 if x is not None else None) for x in joules),
             (f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-") +
@@ -452,7 +484,10 @@ def mechanism_table(name, by_sweep, studies_dir):
     lines += ["", "(Drawn by `scripts/paper_figures.py` from the export. Force amplitudes at the drive "
               "frequency over the last 10 cycles, floor + ceiling for the end caps; energies over "
               "the shaking: sliding friction with tangential damping, and normal damping, which "
-              f"is where impacts lose their energy; mu1 g with g = {STANDARD_GRAVITY_M_S2:g} m/s^2; wall time{on}, "
+              "is where impacts lose their energy; D from in-phase mass / dissipation: the bare link's "
+              "closed form less the same link carrying the in-phase part of the bed's apparent "
+              "mass alone, or its dissipative part alone as a damper; "
+              f"mu1 g with g = {STANDARD_GRAVITY_M_S2:g} m/s^2; wall time{on}, "
               "settling included.)"]
     return lines
 
@@ -667,6 +702,7 @@ def bed_response(by_sweep):
                 continue
             seen.add(j.identity)
             m = apparent_mass(j)
+            split = mass_and_dissipation_dB(j, m)
             knobs = ", ".join([f"{k.split('.')[-1]} {j.parameters[k]:g}" for k in j.axes
                                if k in j.parameters and k != "numerics.seed"] +
                               ([f"seed {j.scene['numerics']['seed']}"] if repeats else []))
@@ -681,6 +717,8 @@ def bed_response(by_sweep):
                 fmt(omega ** 2 * j.value("link_amplitude_m")),
                 fmt(j.value("damping_effect_dB")), fmt(j.value("rigid_mass_damping_effect_dB")),
                 fmt(m["in_phase_kg"]), fmt(m["in_phase_kg"] / bed_kg), fmt(m["dissipative_kg"]),
+                fmt(split["rebuilt"]) if split else "-",
+                f"{fmt(split['mass'])} / {fmt(split['dissipation'])}" if split else "-",
                 fmt(m["power_W"] * 1e3), fmt(link_J / duration_s * 1e3 if link_J is not None else None),
                 fmt(gravity_J * 1e3 if gravity_J is not None else None)]))
     if not rows:
@@ -688,6 +726,7 @@ def bed_response(by_sweep):
     header = ["job (sweep, swept values)", "packing", "bed (kg)", "link acceleration (m/s^2)",
               "D (dB)", "D rigid mass (dB)",
               "apparent mass in phase (kg)", "in phase / bed", "apparent mass dissipative (kg)",
+              "D rebuilt from the apparent mass (dB)", "D from in-phase mass / dissipation (dB)",
               "power into the bed (mW)", "link's work / duration (mW)",
               "potential energy released while shaken (mJ)"]
     lines = ["### How each bed acts on the link", "",
@@ -697,7 +736,11 @@ def bed_response(by_sweep):
              "phase; the dissipative (quadrature) part is what it turns into heat, the power "
              "(w^3 \\|Z1\\|^2 / 2) x that part, which the engine's own energy balance checks: the "
              "work the link did on the granules over the run, per second, is the mean of a power "
-             "that grows to the last 10 cycles' value. At 230 Hz the calibrated link is at its own resonance, "
+             "that grows to the last 10 cycles' value. Put into the link's closed form (the in-phase "
+             "part added to the link's mass, the dissipative part w x it added to its damping) the "
+             "apparent mass gives D back (\"rebuilt\"), and each part alone tells what it does: "
+             "\"D from in-phase mass / dissipation\" (the two need not add up to D: the closed form "
+             "is not linear in them). At 230 Hz the calibrated link is at its own resonance, "
              "where both parts lower the transmissibility, so D alone cannot tell mass from "
              "dissipation. The last column is the bed's compaction: the work gravity did on it "
              "during the shaking. The link's acceleration amplitude is w^2 \\|Z1\\|; a bed held "

@@ -81,6 +81,67 @@ class ApparentMassTest(unittest.TestCase):
         self.assertAlmostEqual(m["power_W"] / (0.5 * omega ** 3 * A ** 2 * m_d), 1.0, delta=1e-9)
 
 
+class LinkClosedFormTest(unittest.TestCase):
+    def test_a_bed_acting_through_the_link_is_rebuilt_and_split(self):
+        # Closed form: a calibrated link (examples/scenes/paper-calibrated.json) carrying a
+        # bed of apparent mass m = 0.6 - 0.4i kg responds with Z1 / Z2 = (k + icw) /
+        # (k + icw - (m0 + m) w^2), and the bed pushes on it with F = m w^2 Z1. A series of
+        # exact sinusoids of that response gives back m, so the D rebuilt from it is the
+        # series' own |Z1| / |Z2| against the bare closed form, to rounding (1e-9 dB). The
+        # dissipative part alone damps the link (a positive D at its resonance, 230 Hz),
+        # the in-phase part alone detunes it (positive too there: heavier is lower).
+        link = {"model": "base-excited", "mass_kg": 18.0, "stiffness_N_per_m": 3.76e7,
+                "damping_Ns_per_m": 2676.485}
+        f, m = 230.0, complex(0.6, -0.4)
+        omega = 2 * math.pi * f
+        elastic = complex(link["stiffness_N_per_m"], link["damping_Ns_per_m"] * omega)
+        Z2 = 5e-7
+        Z1 = elastic * Z2 / (elastic - (link["mass_kg"] + m) * omega ** 2)
+        F = m * omega ** 2 * Z1
+        flat = []
+        for k in range(1001):
+            x = k * 1e-4
+            wave = complex(math.cos(omega * x), math.sin(omega * x))
+            flat += [x, (Z1 * wave).real, Z2 * math.cos(omega * x), 0.0, 0.0, (F * wave).real]
+        scene = {"excitation": {"frequency_Hz": f}, "link": link}
+        job = paper_figures.Job({"identity": "x", "scene_json": json.dumps(scene), "parameters": []},
+                                {"result_json": "{}", "series": flat, "wall_time_s": 0})
+        bare_dB = paper_figures.link_transmissibility_dB(job, 0.0)
+        self.assertAlmostEqual(bare_dB, 19.8, delta=1e-4)  # the calibration (docs/model.md)
+        split = paper_figures.mass_and_dissipation_dB(job, paper_figures.apparent_mass(job))
+        measured_dB = bare_dB - 20 * math.log10(abs(Z1) / Z2)
+        self.assertAlmostEqual(split["rebuilt"], measured_dB, delta=1e-9)
+        self.assertGreater(split["dissipation"], 0.5)
+        self.assertGreater(split["mass"], 0.0)
+        # Another link model has no closed form here.
+        job.scene["link"] = dict(link, model="prescribed")
+        self.assertIsNone(paper_figures.link_transmissibility_dB(job, 0.0))
+
+    def test_the_committed_export_is_rebuilt_from_its_series(self):
+        # Every job of the committed paper export with a series: the D its bed's apparent
+        # mass gives through the link's closed form is the D the engine measured, within
+        # 0.05 dB. Both fit the last 10 drive cycles (numerics.steady_state_cycles), the
+        # engine every step, the series every output.sample_interval_s; the 43 jobs of
+        # 2026-12-23 differ by at most 0.013 dB. A force series out of step with the link's
+        # motion, or of the wrong sign, would miss by the dissipative part (0.5-3.5 dB).
+        # The link's closed form here is the engine's, to rounding (1e-9 dB).
+        export = os.path.join(HERE, "..", "examples", "studies", "paper", "results", "paper.jsonl.gz")
+        checked = 0
+        for jobs in paper_figures.load([export]).values():
+            for j in jobs:
+                if not (j.result and j.series):
+                    continue
+                self.assertAlmostEqual(paper_figures.link_transmissibility_dB(j, 0.0),
+                                       j.value("bare_transmissibility_dB"), delta=1e-9)
+                self.assertAlmostEqual(paper_figures.link_transmissibility_dB(j, j.value("granule_mass_kg")),
+                                       j.value("rigid_mass_transmissibility_dB"), delta=1e-9)
+                split = paper_figures.mass_and_dissipation_dB(j, paper_figures.apparent_mass(j))
+                self.assertAlmostEqual(split["rebuilt"], j.value("damping_effect_dB"), delta=0.05,
+                                       msg=j.identity)
+                checked += 1
+        self.assertGreaterEqual(checked, 43)
+
+
 @unittest.skipIf(BINARY is None and len(sys.argv) < 2, "needs the granudamp binary")
 class ExportTest(unittest.TestCase):
     def test_a_real_export_is_drawn_with_its_stored_values(self):
@@ -162,12 +223,14 @@ class ExportTest(unittest.TestCase):
             mu1 = job.scene["granules"]["friction_wall"]
             force, energy = result["contact_force_amplitude_N"], result["energy"]
             m = paper_figures.apparent_mass(job)
+            split = paper_figures.mass_and_dissipation_dB(job, m)
             table = "\n".join(paper_figures.mechanism_table("fig16-mu1", by_sweep, studies))
             self.assertIn(
                 f"| {mu1:g} | {result['granule_count']:,} | {result['granule_mass_kg']:.2f} | {result['transmissibility_dB']:.2f} | 15.2 | "
                 f"{result['damping_effect_dB']:.2f} | 4.6 | {result['rigid_mass_damping_effect_dB']:.2f} | "
                 f"{accel:.2f} | {accel / (mu1 * 9.81):.1f} | {m['in_phase_kg'] / result['granule_mass_kg']:.2f} | "
                 f"{m['dissipative_kg']:.2f} | {m['power_W'] * 1e3:.1f} | "
+                f"{split['mass']:.2f} / {split['dissipation']:.2f} | "
                 f"{force['wall']:.2f} / {force['floor']:.2f} + {force['ceiling']:.2f} | "
                 f"{energy['dissipated_friction_J'] * 1e3:.2f} / {energy['dissipated_normal_J'] * 1e3:.2f} | "
                 f"{job.wall_time_s:,.0f} |", table)
