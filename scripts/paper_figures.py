@@ -488,7 +488,7 @@ def mechanism_table(name, by_sweep, studies_dir):
               "closed form less the same link carrying the in-phase part of the bed's apparent "
               "mass alone, or its dissipative part alone as a damper; "
               f"mu1 g with g = {STANDARD_GRAVITY_M_S2:g} m/s^2; wall time{on}, "
-              "settling included.)"]
+              "settling (or the wait for a shared settle) included; a bed taken from the store costs none.)"]
     return lines
 
 
