@@ -16,9 +16,10 @@
 # "One job on both cores, or two jobs on one core each").
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
+. "$top/bench/common.sh"
 bin=${GRANUDAMP:-$top/build/app/granudamp}
 rounds=${1:-3} cores=${2:-$(nproc)} scene=${3:-$top/examples/scenes/paper-calibrated.json}
-duration_s=${4:-0.02} settle_max_s=${5:-0.005}
+short_job_sets "${4:-0.02}" "${5:-0.005}"
 [ -x "$bin" ] || { echo "build first: cmake --build build --target granudamp" >&2; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -34,9 +35,8 @@ run_copies() {
   local count=$1 threads=$2 start end total=0 k pids=()
   start=$(now_s)
   for ((k = 0; k < count; ++k)); do
-    "$bin" run "$scene" --threads "$threads" --out "$work/run$k" \
-      --set numerics.duration_s="$duration_s" --set numerics.settle_max_s="$settle_max_s" \
-      --set numerics.steady_state_cycles=2 >/dev/null 2>"$work/run$k.log" &
+    "$bin" run "$scene" --threads "$threads" --out "$work/run$k" "${short_job[@]}" \
+      >/dev/null 2>"$work/run$k.log" &
     pids+=($!)
   done
   for ((k = 0; k < count; ++k)); do
@@ -46,7 +46,6 @@ run_copies() {
   for ((k = 0; k < count; ++k)); do total=$((total + $(particle_steps "$work/run$k"))); done
   awk -v n="$total" -v a="$start" -v b="$end" 'BEGIN {printf "%.3e\n", n / (b - a)}'
 }
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 
 one=() many=()
 for ((r = 1; r <= rounds; ++r)); do

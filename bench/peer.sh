@@ -13,11 +13,11 @@
 set -euo pipefail
 cores=${1:-2}; steps=${2:-10000}; repeats=${3:-3}; work=${4:-${TMPDIR:-/tmp}/lammps-bench}
 here=$(cd "$(dirname "$0")" && pwd); top=$(cd "$here/.." && pwd)
+. "$here/common.sh"
 lammps_dir=${GRANUDAMP_LAMMPS_BENCH:-$top/bench/lammps}
 bench=${GRANUDAMP_BENCH_BINARY:-$top/build/bench/reference_bench}
 [ -x "$bench" ] || { echo "build first: cmake --build build --target reference_bench" >&2; exit 2; }
 
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 lammps_lines=()
 for ((k = 0; k < repeats; ++k)); do
   lammps_lines+=("$(bash "$lammps_dir/run.sh" "$cores" 150000 "$steps" "$work")")

@@ -15,10 +15,11 @@
 # settled for settle_max_s only); a change whose effect grows with the contacts shows less.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
+. "$top/bench/common.sh"
 [ $# -ge 2 ] || { sed -n '2,15p' "$0" >&2; exit 2; }
 a=$1 b=$2 rounds=${3:-3} threads=${4:-$(nproc)} scene=${5:-$top/examples/scenes/paper-calibrated.json}
 threads_a=${THREADS_A:-$threads} threads_b=${THREADS_B:-$threads}
-duration_s=${6:-0.02} settle_max_s=${7:-0.005}
+short_job_sets "${6:-0.02}" "${7:-0.005}"
 for bin in "$a" "$b"; do
   [ -x "$bin" ] || { echo "two_binaries: $bin is not an executable" >&2; exit 2; }
 done
@@ -27,14 +28,11 @@ trap 'rm -rf "$work"' EXIT
 
 # Runs the job with binary $1 on $2 threads; prints its particle-steps per second.
 rate() {
-  "$1" run "$scene" --threads "$2" --out "$work/run" \
-    --set numerics.duration_s="$duration_s" --set numerics.settle_max_s="$settle_max_s" \
-    --set numerics.steady_state_cycles=2 >/dev/null 2>"$work/run.log" ||
+  "$1" run "$scene" --threads "$2" --out "$work/run" "${short_job[@]}" >/dev/null 2>"$work/run.log" ||
     { cat "$work/run.log" >&2; exit 1; }
   python3 -c 'import json,sys; print("%.4e" % json.load(open(sys.argv[1]))["particle_steps_per_s"])' \
     "$work/run/result.json"
 }
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 
 ra=() rb=() ratios=()
 for ((r = 1; r <= rounds; ++r)); do
