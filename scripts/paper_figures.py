@@ -193,6 +193,11 @@ def mass_and_dissipation_dB(job, m):
             "rebuilt": bare - link_transmissibility_dB(job, complex(m["in_phase_kg"], -m["dissipative_kg"]))}
 
 
+def split_cell(split):
+    """The "D from in-phase mass / dissipation" cell of a mass_and_dissipation_dB split."""
+    return f"{fmt(split['mass'])} / {fmt(split['dissipation'])}" if split else "-"
+
+
 def windowed(job, cycles, times):
     """At each time t: |Z1|, |Z2| and the force amplitudes (floor, ceiling, wall, total) over
     the `cycles` whole drive cycles ending at t. Returns {t: dict}; times whose window starts
@@ -475,7 +480,7 @@ def mechanism_table(name, by_sweep, studies_dir):
             fmt(accel / mu1_g, 1) if mu1_g > 0 else "-",
             fmt(m["in_phase_kg"] / bed_kg) if m else "-", fmt(m["dissipative_kg"]) if m else "-",
             fmt(m["power_W"] * 1e3, 1) if m else "-",
-            f"{fmt(split['mass'])} / {fmt(split['dissipation'])}" if split else "-",
+            split_cell(split),
             f"{fmt(force.get('wall'))} / {fmt(force.get('floor'))} + {fmt(force.get('ceiling'))}",
             " / ".join(fmt(x * 1e3 if x is not None else None) for x in joules),
             (f"{j.wall_time_s:,.0f}" if j.wall_time_s is not None else "-") +
@@ -718,7 +723,7 @@ def bed_response(by_sweep):
                 fmt(j.value("damping_effect_dB")), fmt(j.value("rigid_mass_damping_effect_dB")),
                 fmt(m["in_phase_kg"]), fmt(m["in_phase_kg"] / bed_kg), fmt(m["dissipative_kg"]),
                 fmt(split["rebuilt"]) if split else "-",
-                f"{fmt(split['mass'])} / {fmt(split['dissipation'])}" if split else "-",
+                split_cell(split),
                 fmt(m["power_W"] * 1e3), fmt(link_J / duration_s * 1e3 if link_J is not None else None),
                 fmt(gravity_J * 1e3 if gravity_J is not None else None)]))
     if not rows:
