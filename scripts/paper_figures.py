@@ -222,6 +222,19 @@ def windowed(job, cycles, times):
     return out
 
 
+def end_cap_contact(job, cycles=10):
+    """Over the `cycles` drive cycles that end the series: for each end cap (floor,
+    ceiling), the share of the samples at which it carries any force, and its mean force
+    (N). The paper says the granules touch floor and ceiling only now and then (Fig. 8);
+    a bed squeezed between them touches both at every sample."""
+    t, _, _, floor, ceiling, _ = job.columns()
+    span = cycles / job.scene["excitation"]["frequency_Hz"]
+    idx = [i for i, x in enumerate(t) if x > t[-1] - span]
+    return {name: {"in_contact": sum(1 for i in idx if col[i] != 0.0) / len(idx),
+                   "mean_N": sum(col[i] for i in idx) / len(idx)}
+            for name, col in (("floor", floor), ("ceiling", ceiling))}
+
+
 def fmt(v, digits=2):
     """accuracy_study's cell format, two decimals here (dB to 0.01 is the paper's precision)."""
     return accuracy_study.fmt(v, digits)
@@ -568,7 +581,10 @@ def central_table(by_sweep):
     j = central[0]
     force = j.value("contact_force_amplitude_N")
     d = d_over_time(j, [0.1, 0.3, 0.5]) if j.series else [None] * 3
-    floor_share = force["floor"] / (force["floor"] + force["ceiling"] + force["wall"])
+    # The paper's "bottom of the link" is the bore wall the bed lies on: its floor and
+    # ceiling are the end faces, which it says carry force only now and then (docs/model.md
+    # "The paper's figures").
+    summed = force["floor"] + force["ceiling"] + force["wall"]
     paper = PAPER["fig11-frequency"]["points"][230]  # the paper's central point
     rows = [
         ("damping effect D (dB)", f"**{fmt(j.value('damping_effect_dB'))}**", fmt(paper["D"], 1)),
@@ -577,9 +593,10 @@ def central_table(by_sweep):
          fmt(j.value("rigid_mass_damping_effect_dB")), "-"),
         ("D beyond dead mass (\"dissipative\", dB)", f"**{fmt(j.value('dissipative_damping_effect_dB'))}**", "-"),
         ("total contact force amplitude (N)", fmt(force["total"], 1), fmt(FIG8_TOTAL_FORCE_N[0.5], 1)),
-        ("share of the force on the bottom of the link",
-         f"{fmt(floor_share)} (the floor end cap; the bore wall carries {fmt(force['wall'], 1)} N "
-         f"of {fmt(force['total'], 1)})", "more than half"),
+        ("share of the force on the bottom of the link (the bore wall)",
+         f"{fmt(force['wall'] / summed)} ({fmt(force['wall'], 1)} N of the summed {fmt(summed, 1)} N; "
+         f"the end caps {fmt(force['floor'] / summed)} and {fmt(force['ceiling'] / summed)})",
+         "more than half"),
         ("link amplitude \\|Z1\\| (um)", fmt(j.value("link_amplitude_m") * 1e6),
          fmt(FIG9_LINK_AMPLITUDE_UM[0.5])),
         ("D at 0.1 / 0.3 / 0.5 s (dB)", " / ".join(fmt(x) for x in d),
@@ -626,15 +643,24 @@ def time_figures(by_sweep, svg_dir):
         w = windowed(j, 10, times)
         lines.append("### Fig. 8: contact force amplitude over time (central job)")
         lines.append("")
-        lines.append("| t (s) | total ours (N) | total paper (N) | floor (N) | ceiling (N) | wall (N) | floor share of the sum |")
+        lines.append("| t (s) | total ours (N) | total paper (N) | floor (N) | ceiling (N) | wall (N) | wall share of the sum |")
         lines.append("|---|---|---|---|---|---|---|")
         for t in sorted(w):
             v = w[t]
-            share = v["floor"] / (v["floor"] + v["ceiling"] + v["wall"]) if v["floor"] else None
+            summed = v["floor"] + v["ceiling"] + v["wall"]
+            share = v["wall"] / summed if summed else None
             lines.append(f"| {t:g} | {fmt(v['total'])} | {fmt(FIG8_TOTAL_FORCE_N.get(t), 1)} | {fmt(v['floor'])} | "
                          f"{fmt(v['ceiling'])} | {fmt(v['wall'])} | {fmt(share)} |")
         lines.append("")
         lines.append("Amplitudes at the drive frequency, fitted over the 10 cycles ending at t.")
+        caps = end_cap_contact(j)
+        lines.append("")
+        lines.append(f"The end caps over the last 10 cycles: the floor carries force at "
+                     f"{fmt(caps['floor']['in_contact'])} of the samples and the ceiling at "
+                     f"{fmt(caps['ceiling']['in_contact'])}, a mean of {fmt(caps['floor']['mean_N'])} and "
+                     f"{fmt(caps['ceiling']['mean_N'])} N (the paper: \"instantaneous contact force acts "
+                     f"occasionally between the granules and the floor or ceiling\"; the rest of its total is "
+                     f"on \"the bottom of the link\", the bore wall here).")
         svg_plot("Paper Fig. 8: contact force amplitude", "time t (s)", "force amplitude (N)",
                  [("total (DEM)", [(t, w[t]["total"]) for t in w], "#36c", False),
                   ("floor (DEM)", [(t, w[t]["floor"]) for t in w], "#393", True),
@@ -708,6 +734,7 @@ def bed_response(by_sweep):
             seen.add(j.identity)
             m = apparent_mass(j)
             split = mass_and_dissipation_dB(j, m)
+            caps = end_cap_contact(j)
             knobs = ", ".join([f"{k.split('.')[-1]} {j.parameters[k]:g}" for k in j.axes
                                if k in j.parameters and k != "numerics.seed"] +
                               ([f"seed {j.scene['numerics']['seed']}"] if repeats else []))
@@ -725,7 +752,8 @@ def bed_response(by_sweep):
                 fmt(split["rebuilt"]) if split else "-",
                 split_cell(split),
                 fmt(m["power_W"] * 1e3), fmt(link_J / duration_s * 1e3 if link_J is not None else None),
-                fmt(gravity_J * 1e3 if gravity_J is not None else None)]))
+                fmt(gravity_J * 1e3 if gravity_J is not None else None),
+                f"{fmt(caps['floor']['in_contact'])} / {fmt(caps['ceiling']['in_contact'])}"]))
     if not rows:
         return []
     header = ["job (sweep, swept values)", "packing", "bed (kg)", "link acceleration (m/s^2)",
@@ -733,7 +761,7 @@ def bed_response(by_sweep):
               "apparent mass in phase (kg)", "in phase / bed", "apparent mass dissipative (kg)",
               "D rebuilt from the apparent mass (dB)", "D from in-phase mass / dissipation (dB)",
               "power into the bed (mW)", "link's work / duration (mW)",
-              "potential energy released while shaken (mJ)"]
+              "potential energy released while shaken (mJ)", "end caps in contact, floor / ceiling"]
     lines = ["### How each bed acts on the link", "",
              "The bed's apparent mass m = F / (w^2 Z1) over the last 10 drive cycles of each job's "
              "series (F the force the granules exert on the link along its axis, Z1 the link's "
@@ -747,8 +775,10 @@ def bed_response(by_sweep):
              "\"D from in-phase mass / dissipation\" (the two need not add up to D: the closed form "
              "is not linear in them). At 230 Hz the calibrated link is at its own resonance, "
              "where both parts lower the transmissibility, so D alone cannot tell mass from "
-             "dissipation. The last column is the bed's compaction: the work gravity did on it "
-             "during the shaking. The link's acceleration amplitude is w^2 \\|Z1\\|; a bed held "
+             "dissipation. \"Potential energy released\" is the bed's compaction: the work gravity "
+             "did on it during the shaking. The last column is the share of the series' samples "
+             "over the last 10 cycles at which each end cap carries any force. The link's "
+             "acceleration amplitude is w^2 \\|Z1\\|; a bed held "
              "to the bore by friction alone can follow it up to mu1 g (2.9 m/s^2 at mu1 = 0.3).", "",
              table_row(header), "|" + "---|" * len(header)]
     lines += [table_row(cells) for _, cells in sorted(rows, key=lambda r: (r[0][0], r[0][1] or 0, r[0][2]))]

@@ -59,6 +59,30 @@ class FitTest(unittest.TestCase):
         self.assertNotIn(0.02, paper_figures.windowed(job, 10, [0.02]))
 
 
+class EndCapContactTest(unittest.TestCase):
+    def test_a_cap_that_touches_on_the_push_only_is_in_contact_half_the_time(self):
+        # Closed form: a floor that pushes on the link only in the half cycle where
+        # cos(wt) > 0 (a granule striking it and leaving) carries force at half the samples
+        # of the last 10 cycles, with a mean of 2 N x 1/pi; a ceiling squeezed by a steady
+        # 1 N with a ripple never lets go. 10 cycles at 230 Hz hold 435 samples of 1e-5 s,
+        # so the shares and means are the continuous ones to within a sample: 0.01.
+        f = 230.0
+        omega = 2 * math.pi * f
+        flat = []
+        for k in range(20001):
+            x = k * 1e-5
+            c = math.cos(omega * x)
+            flat += [x, 0.0, 0.0, 2.0 * c if c > 0 else 0.0, 1.0 + 0.5 * c, 0.0]
+        job = paper_figures.Job({"identity": "x", "scene_json": json.dumps({"excitation": {"frequency_Hz": f}}),
+                                 "parameters": []},
+                                {"result_json": "{}", "series": flat, "wall_time_s": 0})
+        caps = paper_figures.end_cap_contact(job)
+        self.assertAlmostEqual(caps["floor"]["in_contact"], 0.5, delta=0.01)
+        self.assertAlmostEqual(caps["floor"]["mean_N"], 2.0 / math.pi, delta=0.01)
+        self.assertEqual(caps["ceiling"]["in_contact"], 1.0)
+        self.assertAlmostEqual(caps["ceiling"]["mean_N"], 1.0, delta=0.01)
+
+
 class ApparentMassTest(unittest.TestCase):
     def test_a_bed_of_known_mass_and_loss_is_recovered(self):
         # Closed form: z1 = A cos(wt) and a force on the link F(t) = w^2 A (m_r cos(wt) +
@@ -187,6 +211,11 @@ class ExportTest(unittest.TestCase):
             row = (f"| 230 | {result['transmissibility_dB']:.2f} | 15.2 | {result['damping_effect_dB']:.2f} | 4.6 |")
             self.assertIn(row, text)
             self.assertTrue(os.path.exists(os.path.join(svg_dir, "fig08-force.svg")))
+            # Fig. 8's row at 0.05 s: the bore wall's share of the summed amplitudes of the
+            # 10 cycles ending there (the paper's "bottom of the link"), not an end cap's.
+            v = paper_figures.windowed(job, 10, [0.05])[0.05]
+            self.assertIn(f"| 0.05 | {v['total']:.2f} | - | {v['floor']:.2f} | {v['ceiling']:.2f} | {v['wall']:.2f} | "
+                          f"{v['wall'] / (v['floor'] + v['ceiling'] + v['wall']):.2f} |", text)
             # Every other point of the figures' sweep files is still missing, and said so:
             # Fig. 11 asks for 8 frequencies (examples/studies/paper/fig11-frequency.json).
             self.assertIn("| 170 | not run |", text)
@@ -264,13 +293,16 @@ class ExportTest(unittest.TestCase):
             self.assertIn("| 0.75 | not run |", poured_table)
 
             # The central job's table: its stored values beside the paper's central point,
-            # the floor's share of the summed force amplitudes.
+            # the bore wall's share of the summed force amplitudes (the paper's "bottom of
+            # the link"), and the end caps'.
             central_table = "\n".join(paper_figures.central_table(by_sweep))
             self.assertIn(f"| damping effect D (dB) | **{result['damping_effect_dB']:.2f}** | 4.6 |", central_table)
             self.assertIn(f"| transmissibility T (dB) | {result['transmissibility_dB']:.2f} | 15.2 |", central_table)
-            share = force["floor"] / (force["floor"] + force["ceiling"] + force["wall"])
-            self.assertIn(f"| share of the force on the bottom of the link | {share:.2f} (the floor end cap; "
-                          f"the bore wall carries {force['wall']:.1f} N of {force['total']:.1f})", central_table)
+            summed = force["floor"] + force["ceiling"] + force["wall"]
+            self.assertIn(f"| share of the force on the bottom of the link (the bore wall) | "
+                          f"{force['wall'] / summed:.2f} ({force['wall']:.1f} N of the summed {summed:.1f} N; "
+                          f"the end caps {force['floor'] / summed:.2f} and {force['ceiling'] / summed:.2f}) | "
+                          f"more than half |", central_table)
 
             # The measured cost table: each sweep's finished jobs with their own step counts
             # and wall times; a job that a later sweep shares (here the central job, given
