@@ -142,6 +142,13 @@ def fit_sinusoid(t, y, omega):
     return abs(fit_phasor(t, y, omega))
 
 
+def last_cycles(job, cycles):
+    """The indices of the series samples in the `cycles` drive cycles that end it (the
+    window apparent_mass and end_cap_contact read)."""
+    t = job.columns()[0]
+    return [i for i, x in enumerate(t) if x > t[-1] - cycles / job.scene["excitation"]["frequency_Hz"]]
+
+
 def apparent_mass(job, cycles=10):
     """How the bed acts on the link over the last `cycles` drive cycles of the series: the
     complex apparent mass m = F / (w^2 Z1), F the force the granules exert on the link (floor +
@@ -154,7 +161,7 @@ def apparent_mass(job, cycles=10):
     t, z1, _, floor, ceiling, wall = job.columns()
     f = job.scene["excitation"]["frequency_Hz"]
     omega = 2 * math.pi * f
-    idx = [i for i, x in enumerate(t) if x > t[-1] - cycles / f]
+    idx = last_cycles(job, cycles)
     tw = [t[i] for i in idx]
     Z1 = fit_phasor(tw, [z1[i] for i in idx], omega)
     F = fit_phasor(tw, [floor[i] + ceiling[i] + wall[i] for i in idx], omega)
@@ -227,9 +234,8 @@ def end_cap_contact(job, cycles=10):
     ceiling), the share of the samples at which it carries any force, and its mean force
     (N). The paper says the granules touch floor and ceiling only now and then (Fig. 8);
     a bed squeezed between them touches both at every sample."""
-    t, _, _, floor, ceiling, _ = job.columns()
-    span = cycles / job.scene["excitation"]["frequency_Hz"]
-    idx = [i for i, x in enumerate(t) if x > t[-1] - span]
+    _, _, _, floor, ceiling, _ = job.columns()
+    idx = last_cycles(job, cycles)
     return {name: {"in_contact": sum(1 for i in idx if col[i] != 0.0) / len(idx),
                    "mean_N": sum(col[i] for i in idx) / len(idx)}
             for name, col in (("floor", floor), ("ceiling", ceiling))}
