@@ -241,6 +241,17 @@ def end_cap_contact(job, cycles=10):
             for name, col in (("floor", floor), ("ceiling", ceiling))}
 
 
+def surface_shares(force):
+    """Each surface's share of the summed force amplitudes (floor, ceiling, wall) and the sum
+    ("summed", N), or None if nothing pushes. The paper's "bottom of the link" is the bore
+    wall the bed lies on: its floor and ceiling are the end faces, which it says carry force
+    only now and then (docs/model.md "The paper's figures")."""
+    summed = force["floor"] + force["ceiling"] + force["wall"]
+    if not summed:
+        return None
+    return dict({k: force[k] / summed for k in ("floor", "ceiling", "wall")}, summed=summed)
+
+
 def fmt(v, digits=2):
     """accuracy_study's cell format, two decimals here (dB to 0.01 is the paper's precision)."""
     return accuracy_study.fmt(v, digits)
@@ -587,10 +598,7 @@ def central_table(by_sweep):
     j = central[0]
     force = j.value("contact_force_amplitude_N")
     d = d_over_time(j, [0.1, 0.3, 0.5]) if j.series else [None] * 3
-    # The paper's "bottom of the link" is the bore wall the bed lies on: its floor and
-    # ceiling are the end faces, which it says carry force only now and then (docs/model.md
-    # "The paper's figures").
-    summed = force["floor"] + force["ceiling"] + force["wall"]
+    shares = surface_shares(force)
     paper = PAPER["fig11-frequency"]["points"][230]  # the paper's central point
     rows = [
         ("damping effect D (dB)", f"**{fmt(j.value('damping_effect_dB'))}**", fmt(paper["D"], 1)),
@@ -600,8 +608,8 @@ def central_table(by_sweep):
         ("D beyond dead mass (\"dissipative\", dB)", f"**{fmt(j.value('dissipative_damping_effect_dB'))}**", "-"),
         ("total contact force amplitude (N)", fmt(force["total"], 1), fmt(FIG8_TOTAL_FORCE_N[0.5], 1)),
         ("share of the force on the bottom of the link (the bore wall)",
-         f"{fmt(force['wall'] / summed)} ({fmt(force['wall'], 1)} N of the summed {fmt(summed, 1)} N; "
-         f"the end caps {fmt(force['floor'] / summed)} and {fmt(force['ceiling'] / summed)})",
+         f"{fmt(shares['wall'])} ({fmt(force['wall'], 1)} N of the summed {fmt(shares['summed'], 1)} N; "
+         f"the end caps {fmt(shares['floor'])} and {fmt(shares['ceiling'])})",
          "more than half"),
         ("link amplitude \\|Z1\\| (um)", fmt(j.value("link_amplitude_m") * 1e6),
          fmt(FIG9_LINK_AMPLITUDE_UM[0.5])),
@@ -653,8 +661,8 @@ def time_figures(by_sweep, svg_dir):
         lines.append("|---|---|---|---|---|---|---|")
         for t in sorted(w):
             v = w[t]
-            summed = v["floor"] + v["ceiling"] + v["wall"]
-            share = v["wall"] / summed if summed else None
+            shares = surface_shares(v)
+            share = shares["wall"] if shares else None
             lines.append(f"| {t:g} | {fmt(v['total'])} | {fmt(FIG8_TOTAL_FORCE_N.get(t), 1)} | {fmt(v['floor'])} | "
                          f"{fmt(v['ceiling'])} | {fmt(v['wall'])} | {fmt(share)} |")
         lines.append("")
