@@ -78,6 +78,14 @@ struct ForceAmplitudes {
   double floor_N = 0, ceiling_N = 0, wall_N = 0, total_N = 0;
 };
 
+// Why and when the excitation ended (numerics.stop): "steady" (the stop rule met at
+// time_s), "duration" (numerics.duration_s ran out) or "closed-form" (no granules, no
+// DEM run: time_s 0).
+struct StopReport {
+  std::string reason = "duration";
+  double time_s = 0;
+};
+
 struct DamperResult {
   std::string model;  // link model name
   double frequency_Hz = 0;
@@ -96,6 +104,7 @@ struct DamperResult {
   bool steady_state_reached = false;
   std::optional<double> steady_state_time_s;
   double measurement_window_s = 0;
+  StopReport stop;
   ForceAmplitudes contact_force_amplitude_N;
   // prescribed model: what a shaker rig measures
   std::optional<double> apparent_mass_kg;

@@ -10,6 +10,7 @@
 #include "packing.hpp"
 #include "rigid_mass.hpp"
 #include "run_setup.hpp"
+#include "steady_stop.hpp"
 #include "thread_binding.hpp"
 
 namespace granudamp {
@@ -85,6 +86,22 @@ double window_amplitude(const Samples& s, std::size_t begin, std::size_t end, do
   const std::vector<double> t(s.t.begin() + begin, s.t.begin() + end);
   const std::vector<double> z(s.z1.begin() + begin, s.z1.begin() + end);
   return std::abs(fit_sinusoid(t, z, omega));
+}
+
+// The stop rule's level of the last `count` samples (SteadyStop::add_window): 20 log10 of
+// the link amplitude in m, or on the prescribed rig of the granules' total force in N.
+double stop_window_level_dB(const Samples& s, std::size_t count, double omega, LinkModel model) {
+  const std::size_t end = s.t.size();
+  if (model != LinkModel::prescribed) {
+    return 20 * std::log10(window_amplitude(s, end - count, end, omega));
+  }
+  const std::vector<double> t(s.t.end() - count, s.t.end());
+  std::vector<double> force(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t j = end - count + i;
+    force[i] = s.floor[j] + s.ceiling[j] + s.wall[j];
+  }
+  return 20 * std::log10(std::abs(fit_sinusoid(t, force, omega)));
 }
 
 // The granules' starting spheres: a packing file as it is, or the lattice / random
@@ -335,6 +352,19 @@ ExcitationSampling excitation_sampling(const DamperScene& s, double dt) {
                     number_text(s.numerics.steady_state_cycles * period_s) + " s",
                 "a duration of at least that, ideally several windows");
   }
+  if (const auto& stop = s.numerics.stop) {
+    sampling.per_stop_window = static_cast<std::size_t>(
+        std::lround(stop->window_cycles * period_s / (sampling.stride * dt)));
+    // The same floor as the measurement window: fewer samples than 8 do not fit a
+    // sinusoid with its offset reliably.
+    if (sampling.per_stop_window < 8) {
+      throw Error(ErrorKind::refused, "/numerics/stop/window_cycles",
+                  "a window of " + std::to_string(stop->window_cycles) + " cycle(s) holds only " +
+                      std::to_string(sampling.per_stop_window) +
+                      " samples of the link at this time step",
+                  "more cycles per window (at least 8 samples), or a smaller time step");
+    }
+  }
   return sampling;
 }
 
@@ -381,6 +411,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     r.link_amplitude_m = r.excitation_amplitude_m * std::pow(10.0, r.transmissibility_dB / 20);
     r.steady_state_reached = true;
     r.steady_state_time_s = 0.0;
+    r.stop = {"closed-form", 0.0};
     r.stats.effects = Effects{false, false, false, false};
     add_rigid_mass_split(s.link, r);
     return r;
@@ -409,7 +440,9 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   const int stride = sampling.stride;
   const long series_stride = std::max(1L, std::lround(s.output.sample_interval_s / dt));
   Samples samples;
-  std::vector<double> drive_force;  // force on the link from the granules, per sample
+  std::optional<SteadyStop> steady_stop;
+  if (s.numerics.stop) steady_stop.emplace(*s.numerics.stop, s.numerics.duration_s);
+  r.stop = {"duration", s.numerics.duration_s};
   for (long k = 1; k <= excite_steps; ++k) {
     stepper.step();
     const StepTally& tally = stepper.tally();
@@ -428,6 +461,13 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
       samples.wall.push_back(samples.acc_wall / samples.acc_n);
       samples.acc_floor = samples.acc_ceiling = samples.acc_wall = samples.acc_z2 = 0;
       samples.acc_n = 0;
+      if (steady_stop && samples.t.size() % sampling.per_stop_window == 0 &&
+          samples.t.size() >= sampling.per_window &&
+          steady_stop->add_window(t, stop_window_level_dB(samples, sampling.per_stop_window,
+                                                          omega, link.model))) {
+        r.stop = {"steady", t};
+        break;
+      }
     }
     if (k % series_stride == 0) {
       r.series.push_back({t, link.z_m, link.z2(w.time_s), tally.wall_force_N[0].z(),

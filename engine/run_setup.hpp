@@ -22,6 +22,8 @@ struct ExcitationSampling {
   int stride = 1;
   std::size_t samples = 0;
   std::size_t per_window = 0;
+  // numerics.stop's window (window_cycles whole cycles) in samples; 0 without a rule.
+  std::size_t per_stop_window = 0;
 };
 ExcitationSampling excitation_sampling(const DamperScene& s, double dt);
 

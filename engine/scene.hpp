@@ -53,6 +53,17 @@ struct ContactOptions {
   NormalTension normal_tension = NormalTension::clip;
 };
 
+// numerics.stop (docs/numerics.md "Stopping at a steady state"): the excitation ends once
+// the damping effect has stopped moving, measured over consecutive windows of
+// window_cycles drive cycles: the last three windows agree within tolerance_dB, and their
+// trend, carried on to duration_s, moves the answer by less than tolerance_dB. Never
+// before min_duration_s, never after duration_s. Only one rule, "steady", so far.
+struct StopRule {
+  double tolerance_dB = 0.05;
+  int window_cycles = 10;
+  double min_duration_s = 0.1;
+};
+
 struct Numerics {
   std::optional<double> time_step_s;  // empty: "auto"
   bool allow_unstable_time_step = false;
@@ -78,6 +89,8 @@ struct Numerics {
   // time_step_s and duration_s by the cheapest measured setting that meets it
   // (engine/accuracy_plan.hpp).
   std::optional<double> accuracy_dB;
+  // Damper only: end the excitation early at a steady state; empty: run duration_s.
+  std::optional<StopRule> stop;
 };
 
 struct Output {

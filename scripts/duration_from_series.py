@@ -66,6 +66,85 @@ def stop_rule(job, cycles, tolerance):
     return None
 
 
+STEADY_RULES = [(0.05, 10, 0.1), (0.1, 10, 0.1), (0.05, 20, 0.1), (0.02, 10, 0.1)]
+
+
+def steady_stop(job, tolerance_dB, window_cycles, min_duration_s):
+    """Where the engine's `numerics.stop` rule "steady" (engine/steady_stop.cpp, docs/numerics.md
+    "Stopping at a steady state") would have ended the run, and what it would have
+    answered: windows of `window_cycles` cycles from the start of the excitation, level
+    20 log10 |Z1| each; stop at the first window end t >= min_duration_s where the last three
+    levels span less than tolerance_dB and the least-squares slope over the windows of the
+    second half of the time so far, times the time left to the run's end, is below
+    tolerance_dB. The answer is the engine's measurement, the last
+    `steady_state_cycles` cycles before t. Returns (t, transmissibility_dB), or None where
+    the rule is not met before the series ends (the engine then runs the full duration)."""
+    f = job.scene["excitation"]["frequency_Hz"]
+    span = window_cycles / f
+    full_s = job.columns()[0][-1]
+    ends = [k * span for k in range(1, int(full_s / span + 1e-9) + 1)]
+    fits = paper_figures.windowed(job, window_cycles, ends)
+    times, levels = [], []
+    for end in ends:
+        if end not in fits:
+            continue
+        times.append(end)
+        levels.append(20 * math.log10(fits[end]["Z1"]))
+        if len(levels) < 3 or end < min_duration_s - 1e-12:
+            continue
+        last = levels[-3:]
+        first = len(times) - 3
+        while first > 0 and times[first - 1] >= 0.5 * end - 1e-12:
+            first -= 1
+        t, y = times[first:], levels[first:]
+        mean_t, mean_y = sum(t) / len(t), sum(y) / len(y)
+        slope = (sum((a - mean_t) * (b - mean_y) for a, b in zip(t, y)) /
+                 sum((a - mean_t) ** 2 for a in t))
+        if max(last) - min(last) < tolerance_dB and abs(slope) * max(0.0, full_s - end) < tolerance_dB:
+            answer = duration_table(job, [end])[0]
+            return end, answer[1]
+    return None
+
+
+def steady_summary(exports, sweep, min_s):
+    """One row per `numerics.stop` setting over the coupled runs of at least `min_s`: how
+    many would have stopped early, the median share of the run they took, and the median,
+    largest and share-within-tolerance of |answer - full run's answer|."""
+    runs = [job for name, jobs in sorted(paper_figures.load(exports).items())
+            if not sweep or name == sweep
+            for job in jobs if job.result and job.series and job.result.get("model") != "prescribed"
+            and job.columns()[0][-1] >= min_s - 1e-3]
+    seen, unique = set(), []
+    for job in runs:
+        if job.identity not in seen:
+            seen.add(job.identity)
+            unique.append(job)
+    if not unique:
+        sys.exit(f"duration_from_series.py: no coupled run of at least {min_s} s with a series")
+    print(f"{len(unique)} coupled runs of at least {min_s:g} s (each job once); change = the "
+          "stopped run's damping effect minus the full run's\n")
+    print("| tolerance_dB, window_cycles, min_duration_s | stopped early | median share of the run "
+          "(all runs) | median abs change (dB) | largest abs change (dB) | within tolerance |")
+    print("|---|---|---|---|---|---|")
+    for tolerance, cycles, min_duration in STEADY_RULES:
+        shares, changes = [], []
+        for job in unique:
+            full = duration_table(job, [])[-1]
+            stop = steady_stop(job, tolerance, cycles, min_duration)
+            shares.append(stop[0] / full[0] if stop else 1.0)
+            changes.append(abs(stop[1] - full[1]) if stop else 0.0)
+        early = sum(1 for x in shares if x < 1.0)
+        within = sum(1 for c in changes if c <= tolerance)
+        print(f"| {tolerance:g}, {cycles}, {min_duration:g} | {early} of {len(unique)} | "
+              f"{median(shares):.2f} | {median(changes):.3f} | {max(changes):.3f} | "
+              f"{within} of {len(unique)} |")
+
+
+def median(xs):
+    xs = sorted(xs)
+    return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
+
+
 def stop_summary(exports, sweep, min_s):
     """One row per stop rule over the runs of at least `min_s`: how many stopped within
     the run, the median and largest share of the run they took, and the largest and median
@@ -111,7 +190,13 @@ def main():
     parser.add_argument("--stop-summary", type=float, metavar="MIN_S",
                         help="instead of the tables: each stop rule over every run of at "
                              "least MIN_S s, one row per rule")
+    parser.add_argument("--steady-summary", type=float, metavar="MIN_S",
+                        help="instead of the tables: the engine's numerics.stop rule at several "
+                             "settings over every coupled run of at least MIN_S s")
     args = parser.parse_args()
+    if args.steady_summary is not None:
+        steady_summary(args.exports, args.sweep, args.steady_summary)
+        return
     durations = [float(d) for d in args.durations.split(",")]
     if args.stop_summary is not None:
         stop_summary(args.exports, args.sweep, args.stop_summary)

@@ -181,10 +181,16 @@ TEST(ExampleScenes, PaperPresetsHoldTable1) {
 TEST(SceneDefaults, SchemaDefaultsAreWhatLoadingFillsIn) {
   for (const auto& [kind, text] :
        {std::pair{"damper", kMinimalDamper}, {"particles", kMinimalParticles}}) {
-    const json filled = canonical(text);
+    // numerics.stop is an optional object (absent: no rule), so its fields' defaults are
+    // what loading fills in once the object is given with its one required field; a
+    // particle scene refuses it (its own test below).
+    const bool damper = std::string(kind) == "damper";
+    const json filled = damper ? canonical(text, {"numerics.stop={\"rule\": \"steady\"}"})
+                               : canonical(text);
     int defaults = 0;
     walk_kind(kind, [&](const std::string& pointer, const json& schema) {
       if (!schema.contains("default")) return;
+      if (!damper && pointer.starts_with("/numerics/stop/")) return;
       ++defaults;
       SCOPED_TRACE(std::string(kind) + " " + pointer);
       ASSERT_TRUE(filled.contains(json::json_pointer(pointer)));

@@ -84,6 +84,7 @@ nlohmann::json result_to_json(const DamperResult& r) {
       {"dissipative_damping_effect_dB", r.dissipative_damping_effect_dB},
       {"granule_count", r.granule_count},
       {"granule_mass_kg", r.granule_mass_kg},
+      {"stop", {{"reason", r.stop.reason}, {"time_s", r.stop.time_s}}},
       {"steady_state",
        {{"reached", r.steady_state_reached},
         {"time_s", r.steady_state_time_s ? json(*r.steady_state_time_s) : json(nullptr)}}},

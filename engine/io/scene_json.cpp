@@ -118,6 +118,14 @@ void visit_fields(S& s, V& v) {
   v("rolling_resistance", s.rolling_resistance);
 }
 
+template <Is<StopRule> S, class V>
+void visit_fields(S& s, V& v) {
+  v.constant("rule", "steady");
+  v("tolerance_dB", s.tolerance_dB);
+  v("window_cycles", s.window_cycles);
+  v("min_duration_s", s.min_duration_s);
+}
+
 template <Is<Numerics> S, class V>
 void visit_fields(S& s, V& v) {
   v.number_or_auto("time_step_s", s.time_step_s);
@@ -133,6 +141,7 @@ void visit_fields(S& s, V& v) {
   v("skin_fraction", s.skin_fraction);
   v.number_or_auto("expected_max_speed_m_s", s.expected_max_speed_m_s);
   v("accuracy_dB", s.accuracy_dB);
+  v("stop", s.stop);
 }
 
 template <Is<ContactOptions> S, class V>
@@ -496,6 +505,11 @@ Scene load_document(json doc, const std::vector<Override>& overrides,
                   "the accuracy planner is for damper scenes",
                   "leave it out of a particle scene and give numerics.time_step_s and "
                   "duration_s");
+    }
+    if (scene.numerics.stop) {
+      throw Error(ErrorKind::refused, "/numerics/stop",
+                  "the steady-state stop is for damper scenes",
+                  "leave it out of a particle scene, which runs numerics.duration_s");
     }
     check_references(scene);
     return scene;
