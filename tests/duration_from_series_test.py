@@ -55,7 +55,8 @@ def synthetic_job(frequency_Hz, envelope, duration_s, sample_s):
     job = {"identity": "synthetic", "parameters": [],
            "scene_json": json.dumps({"excitation": {"frequency_Hz": frequency_Hz},
                                      "numerics": {"steady_state_cycles": 10}})}
-    result = {"result_json": json.dumps({"excitation_amplitude_m": 1.0}), "series": series,
+    result = {"result_json": json.dumps({"excitation_amplitude_m": 1.0,
+                                         "bare_transmissibility_dB": 0.0}), "series": series,
               "wall_time_s": 0}
     return paper_figures.Job(job, result)
 
@@ -84,6 +85,33 @@ class StopRuleTest(unittest.TestCase):
         self.assertAlmostEqual(transmissibility, 20 * math.log10(mean(k_stop)), delta=0.01)
         # A tolerance no window meets: no stop within the run.
         self.assertIsNone(duration_from_series.stop_rule(job, cycles, 1e-12))
+
+
+
+class SteadyStopReplayTest(unittest.TestCase):
+    """steady_stop, the replay of the engine's numerics.stop rule (engine/steady_stop.cpp),
+    on responses whose window levels are known: the same cases as the engine's own
+    tests/steady_stop_test.cpp."""
+
+    def test_a_constant_response_stops_at_the_minimum_duration(self):
+        # 100 Hz, 10-cycle windows of 0.1 s: three windows at 0.3 s, the minimum 0.45 s,
+        # so the window ending at 0.5 s.
+        job = synthetic_job(100.0, lambda t: 1.0, 1.0, 1e-4)
+        stop = duration_from_series.steady_stop(job, 0.05, 10, 0.45)
+        self.assertIsNotNone(stop)
+        self.assertAlmostEqual(stop[0], 0.5, delta=1e-9)
+        self.assertAlmostEqual(stop[1], 0.0, delta=0.01)
+
+    def test_a_creep_stops_only_where_its_projection_fits(self):
+        # Level 0.2 dB/s: 0.02 dB a window, so three windows agree at 0.05 dB, but
+        # 0.2 dB/s x (1.0 s - t) < 0.05 dB only for t > 0.75 s: the window ending at 0.8 s.
+        job = synthetic_job(100.0, lambda t: 10 ** (0.2 * t / 20), 1.0, 1e-4)
+        stop = duration_from_series.steady_stop(job, 0.05, 10, 0.0)
+        self.assertIsNotNone(stop)
+        self.assertAlmostEqual(stop[0], 0.8, delta=1e-9)
+        # Without the projection (a tolerance the spread meets, horizon ignored) it would
+        # have stopped at 0.3 s: the projection is what holds it.
+        self.assertIsNone(duration_from_series.steady_stop(job, 0.015, 10, 0.0))
 
 
 if __name__ == "__main__":
