@@ -34,11 +34,16 @@ from accuracy_study import read_export
 # value; "T" is the transmissibility (dB), "D" the damping effect (dB).
 PAPER = {
     "fig11-frequency": {"axis": "excitation.frequency_Hz", "unit": "Hz",
-                        "points": {230: {"T": 15.2, "D": 4.6}},
+                        # 170-210 Hz: no value, only the sign the text gives (bare T higher).
+                        "points": {170: {"D_text": "> 0"}, 190: {"D_text": "> 0"},
+                                   210: {"D_text": "> 0"}, 230: {"T": 15.2, "D": 4.6}},
                         "bare": {230: 19.8},
                         "text": "3 to 5 dB of damping effect in the 210-230 Hz band; the effect "
-                                "falls off from 220 Hz; with granules the transmissibility is "
-                                "slightly higher than without at 170-210 Hz."},
+                                "falls off from 220 Hz; without granules the transmissibility is "
+                                "slightly higher than with them at 170-210 Hz (D slightly above 0 "
+                                "there: \"The calculated vibration transmittal ratio is slightly "
+                                "higher at 170 to 210Hz without granules than that with "
+                                "granules\")."},
     "fig12-mass": {"axis": "granules.mass_kg", "unit": "kg",
                    "points": {1.45: {"D": 1.8}, 2.9: {"T": 15.2, "D": 4.6}},
                    "text": "the damping effect grows in proportion to the granule mass. "
@@ -252,6 +257,13 @@ def surface_shares(force):
     return dict({k: force[k] / summed for k in ("floor", "ceiling", "wall")}, summed=summed)
 
 
+def paper_D_cell(point):
+    """The paper's D cell: its value, else the sign its text gives ("> 0"), else "-"."""
+    if point.get("D") is None and point.get("D_text"):
+        return point["D_text"] + " (text)"
+    return fmt(point.get("D"), 1)
+
+
 def fmt(v, digits=2):
     """accuracy_study's cell format, two decimals here (dB to 0.01 is the paper's precision)."""
     return accuracy_study.fmt(v, digits)
@@ -415,7 +427,7 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
                 poured_cells = [fmt(q.value("damping_effect_dB")),
                                 fmt(q.value("dissipative_damping_effect_dB"))]
         if not (j and j.result):
-            cells = [f"{key:g}", "not run", fmt(p.get("T"), 1), "not run", fmt(p.get("D"), 1), "", ""]
+            cells = [f"{key:g}", "not run", fmt(p.get("T"), 1), "not run", paper_D_cell(p), "", ""]
             lines.append(table_row(cells + poured_cells + ["", ""]))
             continue
         T, D = j.value("transmissibility_dB"), j.value("damping_effect_dB")
@@ -423,7 +435,7 @@ def swept_figure(name, by_sweep, svg_dir, scatter, studies_dir):
         ours_D.append((key, D))
         rigid_D.append((key, j.value("rigid_mass_damping_effect_dB")))
         bare.append((key, j.value("bare_transmissibility_dB")))
-        cells = [f"{key:g}", fmt(T), fmt(p.get("T"), 1), fmt(D), fmt(p.get("D"), 1),
+        cells = [f"{key:g}", fmt(T), fmt(p.get("T"), 1), fmt(D), paper_D_cell(p),
                  fmt(j.value("rigid_mass_damping_effect_dB")), fmt(j.value("dissipative_damping_effect_dB"))]
         tail = [fmt(j.value("granule_mass_kg")), fmt(j.result["steady_state"]["reached"])]
         lines.append(table_row(cells + poured_cells + tail))
@@ -489,7 +501,7 @@ def mechanism_table(name, by_sweep, studies_dir):
     for key, j in sorted(rows.items()):
         p = spec["points"].get(key, {})
         if not (j and j.result):
-            paper = {"T paper (dB)": fmt(p.get("T"), 1), "D paper (dB)": fmt(p.get("D"), 1)}
+            paper = {"T paper (dB)": fmt(p.get("T"), 1), "D paper (dB)": paper_D_cell(p)}
             lines.append(table_row([f"{key:g}", "not run"] + [paper.get(h, "") for h in header[2:]]))
             continue
         bed_kg = j.value("granule_mass_kg")
@@ -505,7 +517,7 @@ def mechanism_table(name, by_sweep, studies_dir):
             f"{key:g}", f"{j.value('granule_count'):,}", fmt(bed_kg),
             fmt(j.value("transmissibility_dB")), fmt(p.get("T"), 1)] +
             [fmt(j.value("bare_transmissibility_dB"))] * with_bare + [
-            fmt(j.value("damping_effect_dB")), fmt(p.get("D"), 1),
+            fmt(j.value("damping_effect_dB")), paper_D_cell(p),
             fmt(j.value("rigid_mass_damping_effect_dB")), fmt(accel),
             fmt(accel / mu1_g, 1) if mu1_g > 0 else "-",
             fmt(m["in_phase_kg"] / bed_kg) if m else "-", fmt(m["dissipative_kg"]) if m else "-",
