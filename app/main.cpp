@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   cli::add_worker_command(app, action);
   cli::add_transfer_commands(app, action);
   cli::add_plan_command(app, action);
+  cli::add_design_curve_commands(app, action);
 
   try {
     app.parse(argc, argv);

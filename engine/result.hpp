@@ -110,6 +110,9 @@ struct DamperResult {
   std::optional<double> apparent_mass_kg;
   std::optional<double> apparent_mass_phase_deg;
   std::optional<double> dissipated_power_W;
+  // |M over the measurement window - M over the window before it| (kg): the apparent
+  // mass's window-to-window spread; empty where the run holds only one window.
+  std::optional<double> apparent_mass_spread_kg;
   bool closed_form = false;  // no granules: answered by the closed form, no DEM
   SettleReport settle;
   EnergyBudget energy;

@@ -505,6 +505,19 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     const std::complex<double> accel = -omega * omega * Z2;
     const std::complex<double> drive = -(F_floor + F_ceiling + F_wall);
     const std::complex<double> M = drive / accel;
+    if (begin >= per_window) {
+      // The same fit over the window before: M = F / (w^2 Z2), F the granules' total force.
+      const auto before = [&](const std::vector<double>& y) {
+        return std::vector<double>(y.begin() + (begin - per_window), y.begin() + begin);
+      };
+      const std::vector<double> tb = before(samples.t);
+      std::vector<double> total = before(samples.floor);
+      const std::vector<double> ceiling = before(samples.ceiling), wall = before(samples.wall);
+      for (std::size_t i = 0; i < total.size(); ++i) total[i] += ceiling[i] + wall[i];
+      const std::complex<double> M_before =
+          fit_sinusoid(tb, total, omega) / (omega * omega * fit_sinusoid(tb, before(samples.z2), omega));
+      r.apparent_mass_spread_kg = std::abs(M - M_before);
+    }
     r.apparent_mass_kg = std::abs(M);
     r.apparent_mass_phase_deg = std::arg(M) * 180 / std::numbers::pi;
     const std::complex<double> velocity = std::complex<double>(0, omega) * Z2;

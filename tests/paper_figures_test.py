@@ -268,6 +268,7 @@ class ExportTest(unittest.TestCase):
             # frequencies) it gets a column after the paper's T: here the central job and a
             # copy of it given to Fig. 11 at 170 Hz with another bare value; a row not run
             # keeps the columns in place. Fig. 16's rows share one bare value: no column.
+            # At 170 Hz the paper gives no D, only its sign in the text: "> 0 (text)".
             at_170 = copy.copy(job)
             at_170.parameters = {"excitation.frequency_Hz": 170}
             at_170.result = dict(result, bare_transmissibility_dB=result["bare_transmissibility_dB"] - 10)
@@ -276,7 +277,7 @@ class ExportTest(unittest.TestCase):
             self.assertIn("| T ours (dB) | T paper (dB) | T bare (dB) | D ours (dB) |", fig11)
             self.assertIn(f"| 170 | {result['granule_count']:,} | {result['granule_mass_kg']:.2f} | "
                           f"{result['transmissibility_dB']:.2f} | - | {result['bare_transmissibility_dB'] - 10:.2f} | "
-                          f"{result['damping_effect_dB']:.2f} | - |", fig11)
+                          f"{result['damping_effect_dB']:.2f} | > 0 (text) |", fig11)
             self.assertIn(f"| 230 | {result['granule_count']:,} | {result['granule_mass_kg']:.2f} | "
                           f"{result['transmissibility_dB']:.2f} | 15.2 | {result['bare_transmissibility_dB']:.2f} | "
                           f"{result['damping_effect_dB']:.2f} | 4.6 |", fig11)

@@ -13,6 +13,7 @@
 
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
+#include "test_scenes.hpp"
 
 namespace granudamp {
 namespace {
@@ -70,34 +71,18 @@ TEST(RigidMass, SplitAddsUpToTheDampingEffect) {
                    r.bare_transmissibility_dB - r.rigid_mass_damping_effect_dB);
 }
 
-// The DEM limit of the closed form: one 2 kg granule held between the end faces, so that
-// it cannot move axially relative to the link. (Friction off and a loose bed would not
-// do: the bore is horizontal and shaken along its axis, so a frictionless granule resting
-// on the bore's floor slides and transmits no axial force at all.) The link is 0.03 mm
-// shorter than the 30 mm granule, which the packing file may place with 0.1 % of its
-// radius in each end face; the Hertz contacts then hold it with about 1 kN of preload,
-// far above its inertial force (2 kg x a few m/s^2). Both moduli are 100 x steel's, so the
-// granule on its two contact springs resonates near 16 kHz and its apparent mass at
-// 230 Hz is m / (1 - (230 / 16000)^2), 2e-4 above m (about 1e-4 dB). Restitution 1 and
-// friction 0: nothing dissipates. Then the DEM must give the rigid-mass closed form; the
-// tolerance, 0.01 dB, is the time-integration and steady-state-window error of a 0.2 s run.
+// The DEM limit of the closed form: one 2 kg granule held between the end faces
+// (testing::held_granule_scene: friction off and a loose bed would not do, since the bore
+// is horizontal and shaken along its axis, so a frictionless granule resting on the bore's
+// floor slides and transmits no axial force at all). Its apparent mass at 230 Hz is 2e-4
+// above m (about 1e-4 dB); nothing dissipates. Then the DEM must give the rigid-mass
+// closed form; the tolerance, 0.01 dB, is the time-integration and steady-state-window
+// error of a 0.2 s run.
 TEST(RigidMass, AGranuleHeldBetweenTheEndFacesIsTheClosedFormInTheDem) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("granudamp_rigid_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
-  const double r = 0.015, length = 2 * r - 2 * 0.93e-3 * r;
-  std::ofstream(dir / "one.csv") << "0 0 " << 0.5 * length << " " << r << "\n";
-  const double density = 2.0 / (4.0 / 3.0 * std::numbers::pi * r * r * r);  // 2 kg
-  const std::string scene_json =
-      R"({"kind":"damper","link":{"damping_Ns_per_m":2676.485,"length_m":)" +
-      std::to_string(length) + R"(},"excitation":{"frequency_Hz":230,"acceleration_m_s2":1},)" +
-      R"("granules":{"packing_file":")" + (dir / "one.csv").string() +
-      R"(","diameter_m":0.03,"density_kg_m3":)" + std::to_string(density) +
-      R"(,"youngs_modulus_Pa":2.06e13,"poisson_ratio":0.3,"restitution":1,)" +
-      R"("friction_granule":0,"friction_wall":0},"wall":{"youngs_modulus_Pa":2.06e13},)" +
-      R"("effects":{"gravity":false},"numerics":{"duration_s":0.2,"settle_max_s":0.01}})";
-  const Scene scene = io::parse_scene(scene_json);
-  const DamperResult result = run_damper(std::get<DamperScene>(scene));
+  const DamperResult result = run_damper(testing::held_granule_scene(dir));
   std::filesystem::remove_all(dir);
   ASSERT_EQ(result.granule_count, 1);
   ASSERT_NEAR(result.granule_mass_kg, 2.0, 1e-9);

@@ -1,7 +1,13 @@
 #pragma once
 // Small scenes built in code for the engine's verification tests.
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
+#include <string>
+#include <variant>
+
+#include "engine/io/scene_json.hpp"
 
 #include "engine/scene.hpp"
 #include "engine/simulate.hpp"
@@ -85,6 +91,34 @@ inline DamperScene small_damper(int granules, double acceleration_m_s2 = 1.0) {
   s.numerics.settle_max_s = 0.05;
   s.numerics.steady_state_cycles = 5;
   return s;
+}
+
+// One 2 kg granule held between the end faces, so that it cannot move axially relative to
+// the link: a bed that moves rigidly with the link and dissipates nothing, so its apparent
+// mass is its mass (docs/results.md "Mass and dissipation"). The link is 0.03 mm shorter
+// than the 30 mm granule, which the packing file (written into `dir`) places with 0.1 % of
+// its radius in each end face; the Hertz contacts then hold it with about 1 kN of preload,
+// far above its inertial force (2 kg x a few m/s^2). Both moduli are 100 x steel's, so the
+// granule on its two contact springs resonates near 16 kHz and its apparent mass at
+// 230 Hz is m / (1 - (230 / 16000)^2), 2e-4 above m. Friction 0, no gravity; restitution 1
+// by default (nothing dissipates), less where the contact mode, rung by a start on the
+// prescribed rig's moving path, must die out.
+inline DamperScene held_granule_scene(const std::filesystem::path& dir, double duration_s = 0.2,
+                                      double restitution = 1.0) {
+  const double r = 0.015, length = 2 * r - 2 * 0.93e-3 * r;
+  std::ofstream(dir / "one.csv") << "0 0 " << 0.5 * length << " " << r << "\n";
+  const double density = 2.0 / (4.0 / 3.0 * std::numbers::pi * r * r * r);  // 2 kg
+  const std::string scene_json =
+      R"({"kind":"damper","link":{"damping_Ns_per_m":2676.485,"length_m":)" +
+      std::to_string(length) + R"(},"excitation":{"frequency_Hz":230,"acceleration_m_s2":1},)" +
+      R"("granules":{"packing_file":")" + (dir / "one.csv").string() +
+      R"(","diameter_m":0.03,"density_kg_m3":)" + std::to_string(density) +
+      R"(,"youngs_modulus_Pa":2.06e13,"poisson_ratio":0.3,"restitution":)" +
+      std::to_string(restitution) + "," +
+      R"("friction_granule":0,"friction_wall":0},"wall":{"youngs_modulus_Pa":2.06e13},)" +
+      R"("effects":{"gravity":false},"numerics":{"duration_s":)" + std::to_string(duration_s) +
+      R"(,"settle_max_s":0.01}})";
+  return std::get<DamperScene>(io::parse_scene(scene_json));
 }
 
 }  // namespace granudamp::testing

@@ -108,6 +108,7 @@ nlohmann::json result_to_json(const DamperResult& r) {
   // What a shaker rig measures: only the prescribed model has these.
   if (r.apparent_mass_kg) out["apparent_mass_kg"] = *r.apparent_mass_kg;
   if (r.apparent_mass_phase_deg) out["apparent_mass_phase_deg"] = *r.apparent_mass_phase_deg;
+  if (r.apparent_mass_spread_kg) out["apparent_mass_spread_kg"] = *r.apparent_mass_spread_kg;
   if (r.dissipated_power_W) out["dissipated_power_W"] = *r.dissipated_power_W;
   add_stats(out, r.stats);
   return checked(std::move(out));
