@@ -31,6 +31,26 @@ class NeighbourList {
   const std::vector<ContactHistory>& history() const { return history_; }
   long builds() const { return builds_; }
 
+  // The list's whole state, for a checkpoint (engine/checkpoint.hpp): a list restored
+  // from it rebuilds at the same steps and keeps the same histories as the one it came
+  // from (the scratch arrays below carry nothing from one build to the next).
+  struct State {
+    bool valid = false;
+    long builds = 0;
+    std::vector<Vec3> reference_position_m;
+    std::vector<int> start, neighbour;
+    std::vector<ContactHistory> history;
+  };
+  State state() const { return {valid_, builds_, reference_position_m_, start_, neighbour_, history_}; }
+  void restore(State s) {
+    valid_ = s.valid;
+    builds_ = s.builds;
+    reference_position_m_ = std::move(s.reference_position_m);
+    start_ = std::move(s.start);
+    neighbour_ = std::move(s.neighbour);
+    history_ = std::move(s.history);
+  }
+
  private:
   void build(const std::vector<Vec3>& position_m, const std::vector<double>& radius_m,
              double skin_m);

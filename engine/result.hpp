@@ -32,6 +32,9 @@ struct RunStats {
   double particle_steps_per_s = 0;
   int threads = 1;
   long neighbour_rebuilds = 0;
+  // The engine steps a checkpoint had done when this run resumed from it (0: the run
+  // went from its first step); the steps above it are the ones this process ran.
+  long resumed_at_step = 0;
   Effects effects;  // what was actually simulated
   std::vector<std::string> warnings;
   std::string engine_version = kEngineVersion;

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <optional>
 
+#include "checkpoint_state.hpp"
 #include "error.hpp"
 #include "packing.hpp"
 #include "rigid_mass.hpp"
@@ -71,15 +73,6 @@ void check_state(const World& w, const LinkSpec& link, const TimeStepBounds& bou
     }
   }
 }
-
-struct Samples {
-  std::vector<double> t, z1, z2, floor, ceiling, wall;
-  // Wall forces and the drive z2 are averaged over the same steps of each sample, so
-  // the averaging delays both alike and the apparent mass's phase carries no lag (a z2
-  // taken at the sample's end would lead the averaged forces by half a sample, pi/64 rad).
-  double acc_floor = 0, acc_ceiling = 0, acc_wall = 0, acc_z2 = 0;
-  int acc_n = 0;
-};
 
 // Amplitude of z1 over whole drive cycles [begin, end) of the samples.
 double window_amplitude(const Samples& s, std::size_t begin, std::size_t end, double omega) {
@@ -270,8 +263,10 @@ DamperScene settle_inputs(const DamperScene& s) {
   return k;
 }
 
-SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
-  RunClock clock(options);
+namespace {
+
+// The granules at rest on their starting sites, before settling.
+SettledBed unsettled_bed(const DamperScene& scene) {
   SettledBed bed;
   const std::vector<Sphere> spheres = starting_spheres(scene, bed.settle.source);
   for (const Sphere& sp : spheres) {
@@ -281,7 +276,18 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   bed.velocity_m_s.assign(spheres.size(), Vec3::Zero());
   bed.angular_velocity_rad_s.assign(spheres.size(), Vec3::Zero());
   bed.settle.threshold_J = scene.numerics.settle_kinetic_energy_J;
-  const bool settle = scene.granules.packing_file.empty() && !spheres.empty() && scene.effects.gravity;
+  return bed;
+}
+
+}  // namespace
+
+SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
+  RunClock clock(options);
+  // A checkpoint of this settling replaces the pouring and the steps before it.
+  const std::optional<ResumePoint> resumed = resume_point(options, "settle");
+  SettledBed bed = resumed ? resumed->bed : unsettled_bed(scene);
+  const bool settle =
+      scene.granules.packing_file.empty() && !bed.radius_m.empty() && scene.effects.gravity;
   if (!settle) return bed;
   {
     // A step the whole scene cannot run is refused before any work, with the scene's
@@ -300,7 +306,16 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   build_damper_world(s, bed, options, w);
   LinkOscillator link = make_link(s);
   Stepper stepper(w, link, s.numerics.integrator, dt);
-  stepper.initialise();
+  const LoopState state{w, link, stepper};
+  long k = 0;
+  if (resumed) {
+    restore(*resumed, state);
+    k = resumed->next_k;
+    bed.resumed_at_step = w.step;
+  } else {
+    stepper.initialise();
+  }
+  CheckpointWriter checkpoints(options, "settle", bed, resumed ? resumed->wall_time_before_s : 0);
   Snapshots snapshots(options, w, scene.output.sample_interval_s, dt);
 
   // Link held still, gravity on, until the mean kinetic energy per granule falls below
@@ -309,7 +324,6 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   bed.settle.performed = true;
   const long max_steps = std::lround(s.numerics.settle_max_s / dt);
   const long min_steps = std::min(max_steps, std::lround(0.005 / dt));
-  long k = 0;
   for (; k < max_steps; ++k) {
     stepper.step();
     snapshots.maybe("settle");
@@ -320,7 +334,8 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
       break;
     }
     const double done = static_cast<double>(k) / static_cast<double>(max_steps);
-    clock.tick(k, "settle", done, w.time_s, done);
+    checkpoints.around_tick(k, clock.elapsed_s(), state,
+                            [&] { clock.tick(k, "settle", done, w.time_s, done); });
   }
   check_state(w, s.link, bounds);
   bed.settle.steps = k;
@@ -332,7 +347,7 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   bed.contacts = active_contacts(w);
   bed.end_time_s = w.time_s;
   bed.steps = w.step;
-  bed.wall_time_s = clock.elapsed_s();
+  bed.wall_time_s = clock.elapsed_s() + (resumed ? resumed->wall_time_before_s : 0);
   return bed;
 }
 
@@ -368,14 +383,19 @@ ExcitationSampling excitation_sampling(const DamperScene& s, double dt) {
   return sampling;
 }
 
-DamperResult run_damper(const DamperScene& s, const RunOptions& options) {
+DamperResult run_damper(const DamperScene& s, const RunOptions& given_options) {
   // No granules: no settling to do (and the closed form answers, below). Counted without
   // pouring a bed: the settle phase pours it.
   if (s.granules.packing_file.empty() && requested_granule_count(s) == 0) {
-    return run_damper_from(s, SettledBed{}, options);
+    return run_damper_from(s, SettledBed{}, given_options);
   }
-  const SettledBed bed = settle_damper(s, options);
+  const CheckedResume checked(given_options);
+  const RunOptions& options = checked.options();
+  // A checkpoint of the excitation carries its bed's record: the settling is done.
+  const std::optional<ResumePoint> exciting = resume_point(options, "excite");
+  const SettledBed bed = exciting ? exciting->bed : settle_damper(s, options);
   DamperResult r = run_damper_from(s, bed, options);
+  if (r.stats.resumed_at_step == 0) r.stats.resumed_at_step = bed.resumed_at_step;
   // One run: its figures cover both phases.
   r.stats.steps += bed.steps;
   r.stats.wall_time_s += bed.wall_time_s;
@@ -423,27 +443,39 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   build_damper_world(s, bed, options, w);
   LinkOscillator link = make_link(s);
   Stepper stepper(w, link, s.numerics.integrator, dt);
+  // A checkpoint of this excitation: the state restored over the world built from the bed.
+  const std::optional<ResumePoint> resumed = resume_point(options, "excite");
   const ExcitationSampling sampling = excitation_sampling(s, dt);
   const long excite_steps = sampling.excite_steps;
   Snapshots snapshots(options, w, s.output.sample_interval_s, dt);
   const long settle_done = bed.steps;
 
-  // Excite, from the link at rest in its equilibrium (prescribed: on its path).
-  link.excited = true;
-  link.time_origin_s = w.time_s;
-  const double t0 = w.time_s;
-  if (link.model == LinkModel::prescribed) {
-    link.z_m = 0;
-    link.v_m_s = link.z2_velocity(t0);
-  }
-  stepper.initialise();
-  const int stride = sampling.stride;
-  const long series_stride = std::max(1L, std::lround(s.output.sample_interval_s / dt));
   Samples samples;
   std::optional<SteadyStop> steady_stop;
   if (s.numerics.stop) steady_stop.emplace(*s.numerics.stop, s.numerics.duration_s);
   r.stop = {"duration", s.numerics.duration_s};
-  for (long k = 1; k <= excite_steps; ++k) {
+  const LoopState state{w, link, stepper, &samples, &r.series, &steady_stop};
+  long first_k = 1;
+  if (resumed) {
+    restore(*resumed, state);
+    first_k = resumed->next_k;
+    r.stats.resumed_at_step = w.step;
+  } else {
+    // Excite, from the link at rest in its equilibrium (prescribed: on its path).
+    link.excited = true;
+    link.time_origin_s = w.time_s;
+    if (link.model == LinkModel::prescribed) {
+      link.z_m = 0;
+      link.v_m_s = link.z2_velocity(w.time_s);
+    }
+    stepper.initialise();
+  }
+  const double t0 = link.time_origin_s;
+  const double wall_time_before_s = resumed ? resumed->wall_time_before_s : 0;
+  CheckpointWriter checkpoints(options, "excite", bed, wall_time_before_s);
+  const int stride = sampling.stride;
+  const long series_stride = std::max(1L, std::lround(s.output.sample_interval_s / dt));
+  for (long k = first_k; k <= excite_steps; ++k) {
     stepper.step();
     const StepTally& tally = stepper.tally();
     samples.acc_floor += tally.wall_force_N[0].z();
@@ -475,8 +507,11 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     }
     snapshots.maybe("excite");
     if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
-    clock.tick(k, "excite", static_cast<double>(k) / static_cast<double>(excite_steps), w.time_s,
-               static_cast<double>(settle_done + k) / static_cast<double>(settle_done + excite_steps));
+    checkpoints.around_tick(k, clock.elapsed_s(), state, [&] {
+      clock.tick(k, "excite", static_cast<double>(k) / static_cast<double>(excite_steps), w.time_s,
+                 static_cast<double>(settle_done + k) /
+                     static_cast<double>(settle_done + excite_steps));
+    });
   }
   check_state(w, s.link, bounds);
   if (!std::isfinite(link.z_m)) throw Error("", "the link displacement is not finite");
@@ -536,7 +571,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   r.stats.time_step_s = dt;
   r.stats.steps = w.step - settle_done;
   r.stats.simulated_time_s = w.time_s;
-  r.stats.wall_time_s = clock.elapsed_s();
+  r.stats.wall_time_s = clock.elapsed_s() + wall_time_before_s;
   r.stats.particle_steps_per_s = r.stats.wall_time_s > 0 ? static_cast<double>(w.size()) *
                                                                static_cast<double>(r.stats.steps) /
                                                                r.stats.wall_time_s

@@ -4,6 +4,7 @@
 #include <functional>
 #include <string_view>
 
+#include "checkpoint.hpp"
 #include "result.hpp"
 #include "scene.hpp"
 
@@ -31,6 +32,8 @@ struct RunOptions {
   std::function<void(const Progress&)> on_progress;  // called about once a second
   std::function<void(const Snapshot&)> on_snapshot;  // called at the output sampling
   const std::atomic<bool>* cancel = nullptr;          // checked every few hundred steps
+  // Damper runs: checkpoints written and resumed from (engine/checkpoint.hpp).
+  const CheckpointOptions* checkpoint = nullptr;
   // Test-only: simulate a damper with zero granules by DEM instead of the closed form.
   bool force_dem_without_granules = false;
 };
@@ -57,6 +60,9 @@ struct SettledBed {
   double end_time_s = 0;  // simulated time the settle phase took
   long steps = 0;
   double wall_time_s = 0;
+  // The step a checkpoint of this settling had reached when it resumed from it (0: it
+  // settled from the first step). Not part of the bed: a bed read back has 0.
+  long resumed_at_step = 0;
 };
 // Places the granules and settles them with the link held still (no excitation).
 SettledBed settle_damper(const DamperScene& scene, const RunOptions& options = {});

@@ -25,6 +25,19 @@ class SteadyStop {
   // windows.
   double projected_change_dB() const { return projected_change_dB_; }
 
+  // The windows so far, for a checkpoint (engine/checkpoint.hpp): a rule restored from
+  // them answers the next windows as the one they came from.
+  struct State {
+    std::vector<double> t_s, level_dB;
+    double projected_change_dB = 0;
+  };
+  State state() const { return {t_s_, level_dB_, projected_change_dB_}; }
+  void restore(State s) {
+    t_s_ = std::move(s.t_s);
+    level_dB_ = std::move(s.level_dB);
+    projected_change_dB_ = s.projected_change_dB;
+  }
+
  private:
   StopRule rule_;
   double duration_s_;

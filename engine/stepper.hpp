@@ -43,6 +43,10 @@ class Stepper {
   void step();
   // Starts a new energy budget from the current state (e.g. after settling).
   void restart_energy();
+  // Instead of initialise(), for a state restored by hand (a checkpoint): the tally of the
+  // last evaluation, which the next step's trapezoidal energy sums start from. The energy
+  // ledger is restored through energy().
+  void resume(const StepTally& last) { tally_ = previous_ = last; }
   const StepTally& tally() const { return tally_; }
   EnergyAccumulator& energy() { return energy_; }
   double dt() const { return dt_s_; }

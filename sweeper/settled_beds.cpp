@@ -1,9 +1,8 @@
 #include "sweeper/settled_beds.hpp"
 
-#include <bit>
 #include <cstdint>
-#include <cstring>
 
+#include "engine/byte_codec.hpp"
 #include "engine/error.hpp"
 
 namespace granudamp::sweeper {
@@ -15,74 +14,10 @@ namespace {
 constexpr std::string_view kMagic = "granudamp-settled-bed 2\n";
 constexpr std::string_view kMagicWithoutContacts = "granudamp-settled-bed 1\n";
 
-class Writer {
- public:
-  void u64(std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) out += static_cast<char>((v >> (8 * i)) & 0xff);
-  }
-  void f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
-  void i64(long v) { u64(static_cast<std::uint64_t>(v)); }
-  void flag(bool v) { u64(v ? 1 : 0); }
-  void text(const std::string& s) {
-    u64(s.size());
-    out += s;
-  }
-  void vectors(const std::vector<Vec3>& vs) {
-    for (const Vec3& v : vs) {
-      f64(v.x());
-      f64(v.y());
-      f64(v.z());
-    }
-  }
-  std::string out;
-};
-
-class Reader {
- public:
-  explicit Reader(std::string_view in) : in_(in) {}
-  std::uint64_t u64() {
-    need(8);
-    std::uint64_t v = 0;
-    for (int i = 0; i < 8; ++i) {
-      v |= std::uint64_t{static_cast<unsigned char>(in_[at_ + static_cast<std::size_t>(i)])}
-           << (8 * i);
-    }
-    at_ += 8;
-    return v;
-  }
-  double f64() { return std::bit_cast<double>(u64()); }
-  long i64() { return static_cast<long>(u64()); }
-  bool flag() { return u64() != 0; }
-  std::string text() {
-    const std::uint64_t n = u64();
-    need(n);
-    std::string s(in_.substr(at_, n));
-    at_ += n;
-    return s;
-  }
-  std::vector<Vec3> vectors(std::size_t n) {
-    need(n * 24);
-    std::vector<Vec3> vs(n);
-    for (Vec3& v : vs) {
-      const double x = f64(), y = f64(), z = f64();
-      v = Vec3(x, y, z);
-    }
-    return vs;
-  }
-  bool done() const { return at_ == in_.size(); }
-
- private:
-  void need(std::uint64_t n) const {
-    if (n > in_.size() - at_) throw Error("", "a stored settled bed is truncated");
-  }
-  std::string_view in_;
-  std::size_t at_ = 0;
-};
-
 }  // namespace
 
 std::string encode_settled_bed(const SettledBed& bed) {
-  Writer w;
+  ByteWriter w;
   w.out = kMagic;
   const std::size_t n = bed.radius_m.size();
   w.u64(n);
@@ -105,7 +40,7 @@ std::string encode_settled_bed(const SettledBed& bed) {
   for (const SettledContact& c : bed.contacts) {
     w.i64(c.a);
     w.i64(c.b);
-    w.vectors({c.tangential_displacement_m});
+    w.vector(c.tangential_displacement_m);
     w.f64(c.overlap_m);
   }
   return std::move(w.out);
@@ -117,7 +52,7 @@ SettledBed decode_settled_bed(std::string_view blob) {
     throw Error("", "a stored settled bed is of another format (expected " +
                         std::string(kMagic.substr(0, kMagic.size() - 1)) + ")");
   }
-  Reader r(blob.substr(kMagic.size()));
+  ByteReader r(blob.substr(kMagic.size()), "a stored settled bed");
   SettledBed bed;
   const std::uint64_t n = r.u64();
   if (n > blob.size() / 80) throw Error("", "a stored settled bed is truncated");
@@ -144,7 +79,7 @@ SettledBed decode_settled_bed(std::string_view blob) {
     for (SettledContact& c : bed.contacts) {
       c.a = static_cast<int>(r.i64());
       c.b = static_cast<int>(r.i64());
-      c.tangential_displacement_m = r.vectors(1)[0];
+      c.tangential_displacement_m = r.vector();
       c.overlap_m = r.f64();
       if (c.a < 0 || c.a >= static_cast<long>(n) || c.b >= static_cast<long>(n) || c.b < -3 ||
           (c.b >= 0 && c.b <= c.a)) {

@@ -58,6 +58,7 @@ void add_stats(json& out, const RunStats& s) {
   out["particle_steps_per_s"] = s.particle_steps_per_s;
   out["threads"] = s.threads;
   out["neighbour_rebuilds"] = s.neighbour_rebuilds;
+  out["resumed_at_step"] = s.resumed_at_step;
   out["effects"] = effects_to_json(s.effects);
   out["warnings"] = s.warnings;
   out["engine_version"] = s.engine_version;

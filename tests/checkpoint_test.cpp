@@ -1,0 +1,194 @@
+// Checkpoints of a damper run (engine/checkpoint.hpp): a run stopped at a checkpoint and
+// resumed from it ends with the result of the run never stopped, bit for bit, without
+// running the steps before the checkpoint again; a checkpoint that fails its checks is
+// dropped and the run goes from its first step.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/error.hpp"
+#include "engine/io/result_json.hpp"
+#include "engine/simulate.hpp"
+#include "test_scenes.hpp"
+
+namespace granudamp {
+namespace {
+
+// A small bed that settles and is excited for some thousands of steps each.
+DamperScene scene() {
+  DamperScene s = testing::small_damper(40);
+  s.numerics.settle_max_s = 0.02;
+  s.numerics.duration_s = 0.03;
+  s.output.sample_interval_s = 1e-4;
+  return s;
+}
+
+// The result with what measures this process rather than the run taken out: wall time,
+// its rate, and the step a resume started from. Numbers print with 17 significant digits,
+// so equal text is equal bits.
+std::string physics(const DamperResult& r) {
+  nlohmann::json j = io::result_to_json(r);
+  for (const char* wall : {"wall_time_s", "particle_steps_per_s", "resumed_at_step"})
+    j.erase(wall);
+  nlohmann::json series = nlohmann::json::array();
+  for (const SeriesSample& x : r.series)
+    series.push_back({x.t_s, x.z1_m, x.z2_m, x.floor_force_N, x.ceiling_force_N, x.wall_force_N});
+  j["series"] = series;
+  return j.dump();
+}
+
+struct Stopped {
+  std::string blob;
+  CheckpointInfo info;
+};
+
+// Runs `s` with a checkpoint wanted at every poll and stops it (as a cancelled worker is)
+// after the `nth` checkpoint of `phase`; returns that one.
+Stopped run_until_checkpoint(const DamperScene& s, const std::string& identity,
+                             std::string_view phase, int nth) {
+  std::atomic<bool> cancel{false};
+  Stopped stopped;
+  int seen = 0;
+  CheckpointOptions c;
+  c.identity = identity;
+  c.due = [](bool) { return true; };
+  c.write = [&](const std::string& blob, const CheckpointInfo& info) {
+    if (info.phase != phase || ++seen != nth) return;
+    stopped = {blob, info};
+    cancel = true;  // RunClock::tick sees it 256 steps on
+  };
+  RunOptions options;
+  options.cancel = &cancel;
+  options.checkpoint = &c;
+  EXPECT_THROW(run_damper(s, options), Cancelled);
+  return stopped;
+}
+
+DamperResult resume(const DamperScene& s, const std::string& identity, const std::string& blob,
+                    std::vector<std::string>* dropped = nullptr) {
+  CheckpointOptions c;
+  c.identity = identity;
+  c.resume = blob;
+  c.on_dropped = [&](const std::string& why) {
+    if (dropped != nullptr) dropped->push_back(why);
+  };
+  RunOptions options;
+  options.checkpoint = &c;
+  return run_damper(s, options);
+}
+
+TEST(Checkpoint, ResumedMidExcitationGivesTheUninterruptedResultBitForBit) {
+  const DamperScene s = scene();
+  const DamperResult whole = run_damper(s);
+  const Stopped stopped = run_until_checkpoint(s, "job-a", "excite", 5);
+  ASSERT_EQ(stopped.info.phase, "excite");
+  ASSERT_GT(stopped.info.step, whole.settle.steps) << "written after settling";
+  const DamperResult resumed = resume(s, "job-a", stopped.blob);
+  EXPECT_EQ(physics(resumed), physics(whole));
+  // The resumed run began where the checkpoint was: the steps before it were not run
+  // again (the step count is the whole run's, from the state it restored).
+  EXPECT_EQ(resumed.stats.resumed_at_step, stopped.info.step);
+  EXPECT_EQ(resumed.stats.steps, whole.stats.steps);
+  EXPECT_EQ(whole.stats.resumed_at_step, 0);
+}
+
+TEST(Checkpoint, ResumedMidSettlingGivesTheUninterruptedResultBitForBit) {
+  const DamperScene s = scene();
+  const DamperResult whole = run_damper(s);
+  const Stopped stopped = run_until_checkpoint(s, "job-a", "settle", 3);
+  ASSERT_EQ(stopped.info.phase, "settle");
+  ASSERT_GT(stopped.info.step, 256);
+  ASSERT_LT(stopped.info.step, whole.settle.steps) << "written before settling ended";
+  const DamperResult resumed = resume(s, "job-a", stopped.blob);
+  EXPECT_EQ(physics(resumed), physics(whole));
+  EXPECT_EQ(resumed.stats.resumed_at_step, stopped.info.step);
+}
+
+TEST(Checkpoint, ResumedTwiceFromSuccessiveCheckpointsStillGivesTheSameResult) {
+  const DamperScene s = scene();
+  const DamperResult whole = run_damper(s);
+  const Stopped first = run_until_checkpoint(s, "job-a", "settle", 2);
+  // Stopped again after resuming: the second checkpoint is written by a resumed run.
+  std::atomic<bool> cancel{false};
+  std::optional<Stopped> second;
+  CheckpointOptions c;
+  c.identity = "job-a";
+  c.resume = first.blob;
+  c.due = [](bool) { return true; };
+  c.write = [&](const std::string& blob, const CheckpointInfo& info) {
+    if (info.phase == "excite" && !second) {
+      second = Stopped{blob, info};
+      cancel = true;
+    }
+  };
+  RunOptions options;
+  options.cancel = &cancel;
+  options.checkpoint = &c;
+  EXPECT_THROW(run_damper(s, options), Cancelled);
+  ASSERT_TRUE(second);
+  EXPECT_EQ(physics(resume(s, "job-a", second->blob)), physics(whole));
+}
+
+TEST(Checkpoint, WrittenWhenCancellingIsAskedForWithTheFlagRaised) {
+  const DamperScene s = scene();
+  std::atomic<bool> cancel{false};
+  std::vector<bool> asked;
+  int polls = 0;
+  CheckpointOptions c;
+  c.identity = "job-a";
+  c.due = [&](bool cancelling) {
+    asked.push_back(cancelling);
+    if (++polls == 4) cancel = true;  // as a SIGTERM handler would, between two ticks
+    return cancelling;
+  };
+  std::vector<CheckpointInfo> written;
+  c.write = [&](const std::string&, const CheckpointInfo& info) { written.push_back(info); };
+  RunOptions options;
+  options.cancel = &cancel;
+  options.checkpoint = &c;
+  EXPECT_THROW(run_damper(s, options), Cancelled);
+  ASSERT_EQ(asked.size(), 5u);
+  EXPECT_EQ(asked.back(), true);
+  ASSERT_EQ(written.size(), 1u) << "one checkpoint, at the stop";
+  EXPECT_EQ(written[0].step, 4 * 256 + 1) << "settling polls at k = 0, 256, ...: step k + 1";
+}
+
+// A changed byte anywhere, a cut, another identity: each is caught, said, and the run
+// goes from the start to the uninterrupted result.
+TEST(Checkpoint, DamagedOrForeignCheckpointIsDroppedAndTheRunStartsOver) {
+  const DamperScene s = scene();
+  const DamperResult whole = run_damper(s);
+  const Stopped stopped = run_until_checkpoint(s, "job-a", "excite", 1);
+  ASSERT_GT(stopped.blob.size(), 1000u);
+  struct Case {
+    std::string name, blob, identity, reason;
+  };
+  std::string flipped_payload = stopped.blob, flipped_header = stopped.blob;
+  flipped_payload[flipped_payload.size() / 2] ^= 0x01;
+  flipped_header[30] ^= 0x40;
+  const std::vector<Case> cases = {
+      {"a byte of the payload changed", flipped_payload, "job-a", "checksum"},
+      {"a byte of the header changed", flipped_header, "job-a", ""},
+      {"truncated", stopped.blob.substr(0, stopped.blob.size() - 100), "job-a", "truncated"},
+      {"cut in its magic", stopped.blob.substr(0, 10), "job-a", "another format"},
+      {"another job's", stopped.blob, "job-b", "another job"},
+  };
+  for (const Case& k : cases) {
+    std::vector<std::string> dropped;
+    const DamperResult r = resume(s, k.identity, k.blob, &dropped);
+    ASSERT_EQ(dropped.size(), 1u) << k.name;
+    EXPECT_NE(dropped[0].find(k.reason), std::string::npos) << k.name << ": " << dropped[0];
+    EXPECT_EQ(r.stats.resumed_at_step, 0) << k.name;
+    EXPECT_EQ(physics(r), physics(whole)) << k.name;
+  }
+  EXPECT_THROW(read_checkpoint_info(flipped_payload, "job-a"), Error);
+  EXPECT_EQ(read_checkpoint_info(stopped.blob, "job-a").step, stopped.info.step);
+}
+
+}  // namespace
+}  // namespace granudamp
