@@ -1,12 +1,14 @@
 // granudamp sweep SWEEP.json [--db FILE] [--workers N] [--threads-per-job N]
-//                            [--no-settle-sharing] [--scheduler local|slurm ...]
+//                            [--checkpoint-interval-s S] [--no-settle-sharing]
+//                            [--scheduler local|slurm ...]
 //
 // Checks and expands the sweep (refused before anything is queued if anything is wrong),
 // queues it in the database, or finds it there (the same name and description: resume,
 // finished jobs kept), runs the jobs on a pool of workers in this process (or, with
 // --scheduler slurm, as Slurm array tasks: docs/cluster.md) with a progress
 // line on stderr, and prints the results table and how to query the database.
-// SIGINT/SIGTERM: the running jobs stop and go back to the queue; the next start resumes.
+// SIGINT/SIGTERM: the running jobs write a checkpoint, stop and go back to the queue; the
+// next start resumes them from it (as it does a job whose worker was killed outright).
 #include <unistd.h>
 
 #include <algorithm>
@@ -47,6 +49,7 @@ struct SweepArguments {
   std::string db;
   int workers = 0;  // 0: one per core, divided by threads-per-job
   int threads_per_job = 1;
+  double checkpoint_interval_s = 300;
   bool no_settle_sharing = false;
   // The most jobs the sweep may have: it is counted before any job is made, so a larger
   // one is refused before it takes memory (docs/reliability.md "Cost limits").
@@ -158,6 +161,7 @@ int run(const SweepArguments& args) {
   if (args.scheduler.slurm_chosen() && args.workers == 0)
     settings.workers = kDefaultSlurmTasksAtOnce;
   settings.share_settled_beds = !args.no_settle_sharing;
+  settings.checkpoint_interval_s = args.checkpoint_interval_s;
   const CancelOnSignal cancel;
   settings.stop = cancel.flag();
 
@@ -341,6 +345,12 @@ void add_sweep_command(CLI::App& app, Action& action) {
                    "expanded (each job takes memory until it is queued)")
       ->capture_default_str()
       ->check(CLI::Range(1, sweeper::kMaxJobsLimit));
+  sweep_app
+      ->add_option("--checkpoint-interval-s", args->checkpoint_interval_s,
+                   "Wall time between two checkpoints of a running job (and one on SIGINT or "
+                   "SIGTERM); a job claimed again resumes from its latest (0: every 256 steps)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e9));
   sweep_app->add_flag("--no-settle-sharing", args->no_settle_sharing,
                       "Settle every job's bed on its own (to measure what sharing saves)");
   sweep_app->add_option("--server", args->server,

@@ -256,6 +256,20 @@ constexpr std::string_view kPredictedCost = R"sql(
 ALTER TABLE jobs ADD COLUMN predicted_cpu_s REAL CHECK (predicted_cpu_s > 0);
 )sql";
 
+// Version 10: each unfinished job's latest checkpoint (results/checkpoints.hpp). The blob
+// carries its own checksum (engine/checkpoint.hpp), which the engine checks before using
+// it, so the store keeps no SHA-256 of it.
+constexpr std::string_view kCheckpoints = R"sql(
+CREATE TABLE checkpoints (
+  job_id         INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+  worker         TEXT NOT NULL,  -- who wrote it, holding the job's lease
+  phase          TEXT NOT NULL CHECK (phase IN ('settle', 'excite')),
+  step           INTEGER NOT NULL CHECK (step >= 0),
+  blob           BLOB NOT NULL,
+  written_unix_s REAL NOT NULL
+);
+)sql";
+
 }  // namespace
 
 std::string results_view_from_field_list() {
@@ -268,7 +282,7 @@ std::span<const Migration> migrations() {
   // columns of version 6. Later changes to the list need no step of their own: Store
   // remakes the view from the list when it opens a file whose view differs.
   static const std::string view_v8 = results_view_from_field_list();
-  static const std::array<Migration, 9> all = {{
+  static const std::array<Migration, 10> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
@@ -278,6 +292,7 @@ std::span<const Migration> migrations() {
       {7, "checksums over stored results and series", kChecksums},
       {8, "results_view made from the field list", view_v8},
       {9, "each job's predicted CPU time", kPredictedCost},
+      {10, "create checkpoints", kCheckpoints},
   }};
   return all;
 }

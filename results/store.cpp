@@ -221,7 +221,8 @@ Store::Store(const std::string& path, Access access)
       queue_(connection_.get()),
       results_(connection_.get()),
       optimisations_(connection_.get()),
-      settled_beds_(connection_.get()) {}
+      settled_beds_(connection_.get()),
+      checkpoints_(connection_.get()) {}
 
 Store::~Store() = default;
 

@@ -4,9 +4,10 @@
 // PRAGMA user_version and migrated on open. Every method is one transaction: a process
 // killed at any instant (kill -9) leaves either the state before or after the call.
 //
-// A Store is the open file; what it keeps is in four parts, each with its own interface:
+// A Store is the open file; what it keeps is in five parts, each with its own interface:
 // the job queue (queue(): sweeps, jobs, leases, listings), the results of finished jobs
-// (results()), design optimisations (optimisations()) and settled beds (settled_beds()).
+// (results()), design optimisations (optimisations()), settled beds (settled_beds()) and
+// the checkpoints of unfinished jobs (checkpoints()).
 // A layer that keeps a table of its own in the file (the server's idempotency keys) runs
 // its SQL through in_transaction.
 //
@@ -19,6 +20,7 @@
 #include <memory>
 #include <string>
 
+#include "results/checkpoints.hpp"
 #include "results/error.hpp"
 #include "results/job_queue.hpp"
 #include "results/job_results.hpp"
@@ -51,6 +53,7 @@ class Store {
   JobResults& results() { return results_; }
   Optimisations& optimisations() { return optimisations_; }
   SettledBeds& settled_beds() { return settled_beds_; }
+  Checkpoints& checkpoints() { return checkpoints_; }
 
   // For a layer that keeps a table of its own in this file: runs `f` on the connection
   // under this Store's lock, inside one transaction (a read for Access::read_only, else a
@@ -64,6 +67,7 @@ class Store {
   JobResults results_;
   Optimisations optimisations_;
   SettledBeds settled_beds_;
+  Checkpoints checkpoints_;
 };
 
 }  // namespace granudamp::results

@@ -153,6 +153,13 @@ void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
       .bind(1, job_id)
       .bind_blob(2, series_blob)
       .run();
+  // Its checkpoint, and those of the queued jobs with its identity, are of no more use.
+  Statement(db,
+            "DELETE FROM checkpoints WHERE job_id IN "
+            "(SELECT id FROM jobs WHERE identity = ?1 AND status IN ('queued', 'succeeded'))",
+            path)
+      .bind(1, identity)
+      .run();
   // Jobs queued with this identity (in this sweep or another) need not run any more.
   Statement(db,
             "UPDATE jobs SET status = 'succeeded', reused = 1, reused_from = ?1, progress = 1, "
@@ -191,12 +198,19 @@ bool JobQueue::finish_job(std::int64_t job_id, const std::string& worker, const 
 
 bool JobQueue::fail_job(std::int64_t job_id, const std::string& worker, const std::string& error) {
   std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, impl_->path, Transaction::write);
   Statement fail(impl_->db,
                  "UPDATE jobs SET status = 'failed', error = ?1, lease_expires_unix_s = NULL, "
                  "finished_unix_s = ?2 WHERE id = ?3 AND status = 'running' AND worker = ?4",
                  impl_->path);
   fail.bind(1, error).bind(2, now_unix_s()).bind(3, job_id).bind(4, worker).run();
-  return sqlite3_changes(impl_->db) == 1;
+  if (sqlite3_changes(impl_->db) != 1) return false;
+  // A failed job runs again only by a new sweep's job, which has no use for its state.
+  Statement(impl_->db, "DELETE FROM checkpoints WHERE job_id = ?1", impl_->path)
+      .bind(1, job_id)
+      .run();
+  transaction.commit();
+  return true;
 }
 
 void JobQueue::cancel_sweep(std::int64_t sweep_id) {

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <nlohmann/json.hpp>
 
+#include "engine/error.hpp"
 #include "engine/io/result_json.hpp"
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
@@ -42,6 +43,56 @@ double settle_share(const Scene& scene) {
 
 }  // namespace
 
+// The engine's checkpoint options for a job: its checkpoint to resume from if it passes the
+// engine's checks (else said and left out), and the wall-clock interval between two.
+class JobCheckpoints {
+ public:
+  JobCheckpoints(const results::JobRecord& job, const JobSettings& settings) : settings_(settings) {
+    options_.identity = job.identity;
+    const std::string name = "job " + std::to_string(job.job_id);
+    if (!settings.resume_checkpoint.empty()) {
+      try {
+        const CheckpointInfo info = read_checkpoint_info(settings.resume_checkpoint, job.identity);
+        options_.resume = settings.resume_checkpoint;
+        resumed_phase_ = info.phase;
+        say(name + ": resuming from its checkpoint at step " + std::to_string(info.step) + " (" +
+            info.phase + ")");
+      } catch (const Error& e) {
+        say(name + ": its checkpoint is dropped and the job runs from its start: " + e.what());
+      }
+    }
+    if (!settings.save_checkpoint) return;
+    options_.due = [this](bool cancelling) {
+      if (cancelling) return settings_.stopping && settings_.stopping();
+      return std::chrono::duration<double>(Clock::now() - last_).count() >=
+             settings_.checkpoint_interval_s;
+    };
+    options_.write = [this, name](const std::string& blob, const CheckpointInfo& info) {
+      try {
+        settings_.save_checkpoint(blob, info);
+      } catch (const std::exception& e) {
+        // A checkpoint is insurance: the job goes on without it (the store will say what
+        // is wrong again when the result is stored).
+        say(name + ": a checkpoint was not kept: " + e.what());
+      }
+      last_ = Clock::now();
+    };
+  }
+  const CheckpointOptions* options() const { return &options_; }
+  // The phase of the checkpoint the job resumes from ("" if none).
+  const std::string& resumed_phase() const { return resumed_phase_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  void say(const std::string& line) const {
+    if (settings_.log) settings_.log(line);
+  }
+  const JobSettings& settings_;
+  CheckpointOptions options_;
+  std::string resumed_phase_;
+  Clock::time_point last_ = Clock::now();
+};
+
 RunOptions job_run_options(const JobSettings& settings) {
   RunOptions options;
   options.threads = settings.threads;
@@ -64,6 +115,8 @@ results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
   const auto started = std::chrono::steady_clock::now();
   const Scene scene = io::parse_scene(job.scene_json, {}, "job " + std::to_string(job.job_id));
   RunOptions options = job_run_options(settings);
+  const JobCheckpoints checkpoints(job, settings);
+  options.checkpoint = checkpoints.options();
   const double share = settle_share(scene);
   double settled = 0;  // the progress at which settling here ended (0: none here)
   bool settling = false;
@@ -83,10 +136,16 @@ results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
   if (const auto* damper = std::get_if<DamperScene>(&scene)) {
     DamperResult r;
     if (settings.share_settled_beds && !job.settle_key.empty()) {
-      const std::shared_ptr<const SettledBed> bed =
-          beds(job.settle_key, [&] { return settle_damper(*damper, options); });
+      bool settled_here = false;
+      const std::shared_ptr<const SettledBed> bed = beds(job.settle_key, [&] {
+        settled_here = true;
+        return settle_damper(*damper, options);
+      });
       r = run_damper_from(*damper, *bed, options);
       r.stats.steps += bed->steps;
+      // The bed is shared: it says it resumed only to the job whose checkpoint it was.
+      if (settled_here && checkpoints.resumed_phase() == "settle")
+        r.stats.resumed_at_step = bed->resumed_at_step;
     } else {
       r = run_damper(*damper, options);
     }

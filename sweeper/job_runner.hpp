@@ -17,6 +17,18 @@ struct JobSettings {
   bool share_settled_beds = true;  // false: every job settles its own bed
   const std::atomic<bool>* cancel = nullptr;
   std::function<void(double fraction)> on_progress;  // 0-1, about once a second
+
+  // Checkpoints of damper jobs (engine/checkpoint.hpp), written when save_checkpoint is
+  // set: one every checkpoint_interval_s of wall time (0: at every chance, 256 steps) and
+  // one as the job stops while `stopping` says it stops to run again later (a worker told
+  // to stop, SIGTERM), not for good.
+  double checkpoint_interval_s = 300;
+  std::function<bool()> stopping;
+  std::function<void(const std::string& blob, const CheckpointInfo& info)> save_checkpoint;
+  // The job's latest checkpoint ("": none). One that fails its checks is dropped, said
+  // through `log`, and the job runs from its start.
+  std::string resume_checkpoint;
+  std::function<void(const std::string& line)> log;  // what a worker tells its operator
 };
 
 // Runs the job's scene (its canonical JSON as stored). Damper scenes with a settle key

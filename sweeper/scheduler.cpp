@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <exception>
 #include <mutex>
 #include <optional>
@@ -219,6 +220,16 @@ void work(Pool& pool, int index) {
       settings.on_progress = [&current](double fraction) {
         const std::lock_guard lock(current.mutex);
         current.progress = fraction;
+      };
+      settings.checkpoint_interval_s = pool.settings.checkpoint_interval_s;
+      settings.stopping = [&pool] { return pool.stop_requested(); };
+      settings.save_checkpoint = [&](const std::string& blob, const CheckpointInfo& info) {
+        store.checkpoints().put(job->job_id, worker, {blob, info.phase, info.step, worker, 0});
+      };
+      if (std::optional<results::StoredCheckpoint> latest = store.checkpoints().find(job->job_id))
+        settings.resume_checkpoint = std::move(latest->blob);
+      settings.log = [](const std::string& line) {
+        std::fprintf(stderr, "granudamp: %s\n", line.c_str());
       };
       std::optional<results::JobOutput> output;
       std::optional<std::string> failure;

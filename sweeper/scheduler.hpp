@@ -18,6 +18,10 @@ struct RunSettings {
   bool share_settled_beds = true;
   double lease_s = 30;  // a job whose worker stops renewing is requeued after this
   double renew_every_s = 5;
+  // Wall time between two checkpoints of a running damper job, kept in the store
+  // (results/checkpoints.hpp; 0: every 256 steps). A job also writes one when `stop` is
+  // raised, and a job claimed again resumes from its latest.
+  double checkpoint_interval_s = 300;
   // Raised (e.g. by SIGINT): stop claiming, cancel the running engines, release their
   // jobs back to queued, return. Not the same as cancelling the sweep.
   const std::atomic<bool>* stop = nullptr;

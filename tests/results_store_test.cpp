@@ -299,8 +299,9 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   RawDb raw(scratch.file());
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
   // 5: slurm_tasks; 6: results_view with the mass/dissipation split; 7: the per-result
-  // checksum; 8: results_view made from the field list; 9: jobs.predicted_cpu_s
-  EXPECT_EQ(Store::schema_version(), 9);
+  // checksum; 8: results_view made from the field list; 9: jobs.predicted_cpu_s;
+  // 10: checkpoints
+  EXPECT_EQ(Store::schema_version(), 10);
   EXPECT_FALSE(
       raw.rows("SELECT 1 FROM pragma_table_info('jobs') WHERE name = 'predicted_cpu_s'").empty());
   EXPECT_EQ(raw.value("PRAGMA journal_mode"), "wal");
@@ -309,7 +310,7 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   std::set<std::string> names;
   for (const auto& row : objects) names.insert(row[0]);
   for (const char* expected : {"sweeps", "jobs", "job_parameters", "results", "result_scalars",
-                               "series", "settled_beds", "results_view"}) {
+                               "series", "settled_beds", "checkpoints", "results_view"}) {
     EXPECT_TRUE(names.count(expected)) << expected;
   }
 }
@@ -638,6 +639,81 @@ TEST(StoreLease, ReleasedJobIsQueuedAgainWithItsAttempts) {
   ASSERT_TRUE(again);
   EXPECT_EQ(again->job_id, job->job_id);
   EXPECT_EQ(again->attempts, 2);
+}
+
+// ---------------------------------------------------------------------------------------
+// Checkpoints: the latest of each unfinished job, written only by its lease holder
+
+StoredCheckpoint checkpoint_of(const std::string& bytes, long step) {
+  StoredCheckpoint c;
+  c.blob = bytes;
+  c.phase = "excite";
+  c.step = step;
+  return c;
+}
+
+TEST(StoreCheckpoints, OnlyTheLatestIsKeptAndOnlyTheLeaseHolderWrites) {
+  Scratch scratch;
+  Store a(scratch.file()), b(scratch.file());
+  const auto sweep = a.queue().create_sweep("checkpoints", "{}", mass_jobs(1));
+  const auto job = a.queue().claim_job("a", 0.3, sweep);
+  ASSERT_TRUE(job);
+  EXPECT_FALSE(a.checkpoints().find(job->job_id));
+  const std::string first(1000, '\x01'), second("\x00\xff\x00 second", 10);
+  ASSERT_TRUE(a.checkpoints().put(job->job_id, "a", checkpoint_of(first, 100)));
+  ASSERT_TRUE(a.checkpoints().put(job->job_id, "a", checkpoint_of(second, 200)));
+  EXPECT_EQ(RawDb(scratch.file()).value("SELECT count(*) FROM checkpoints"), "1");
+  const auto kept = b.checkpoints().find(job->job_id);
+  ASSERT_TRUE(kept);
+  EXPECT_EQ(kept->blob, second) << "bytes kept exactly, NULs included";
+  EXPECT_EQ(kept->step, 200);
+  EXPECT_EQ(kept->worker, "a");
+  EXPECT_FALSE(a.checkpoints().put(job->job_id, "b", checkpoint_of(first, 300)))
+      << "a worker without the lease wrote";
+
+  // The lease expires and b takes the job over: the checkpoint stays for b to resume
+  // from, and a, too late, can no longer replace it.
+  sleep_s(0.4);
+  ASSERT_TRUE(b.queue().claim_job("b", 60, sweep));
+  EXPECT_EQ(b.checkpoints().find(job->job_id)->step, 200);
+  EXPECT_FALSE(a.checkpoints().put(job->job_id, "a", checkpoint_of(first, 300)));
+  EXPECT_EQ(b.checkpoints().find(job->job_id)->step, 200);
+}
+
+TEST(StoreCheckpoints, DeletedWhenTheResultIsStoredOrTheJobFails) {
+  Scratch scratch;
+  Store store(scratch.file());
+  const auto sweep = store.queue().create_sweep("checkpoints", "{}", mass_jobs(2));
+  const auto done = store.queue().claim_job("w", 60, sweep);
+  const auto failed = store.queue().claim_job("w", 60, sweep);
+  ASSERT_TRUE(done && failed);
+  ASSERT_TRUE(store.checkpoints().put(done->job_id, "w", checkpoint_of("one", 1)));
+  ASSERT_TRUE(store.checkpoints().put(failed->job_id, "w", checkpoint_of("two", 2)));
+  ASSERT_TRUE(store.queue().finish_job(done->job_id, "w", output_with(1.0)));
+  EXPECT_FALSE(store.checkpoints().find(done->job_id));
+  EXPECT_TRUE(store.checkpoints().find(failed->job_id));
+  ASSERT_TRUE(store.queue().fail_job(failed->job_id, "w", "diverged"));
+  EXPECT_FALSE(store.checkpoints().find(failed->job_id));
+  EXPECT_EQ(RawDb(scratch.file()).value("SELECT count(*) FROM checkpoints"), "0");
+}
+
+TEST(StoreCheckpoints, AJobReusedFromAnotherResultLosesItsCheckpoint) {
+  Scratch scratch;
+  Store store(scratch.file());
+  // Two sweeps with the same job: the first sweep's copy ran part way, was put back in
+  // the queue, and the second sweep's copy finished first.
+  const auto first = store.queue().create_sweep("first", "{}", mass_jobs(1));
+  const auto stalled = store.queue().claim_job("w", 60, first);
+  ASSERT_TRUE(stalled);
+  ASSERT_TRUE(store.checkpoints().put(stalled->job_id, "w", checkpoint_of("part", 1)));
+  ASSERT_TRUE(store.queue().release_job(stalled->job_id, "w"));
+  const auto second = store.queue().create_sweep("second", "{\"x\":1}", mass_jobs(1));
+  const auto runner = store.queue().claim_job("v", 60, second);
+  ASSERT_TRUE(runner);
+  ASSERT_NE(runner->job_id, stalled->job_id);
+  ASSERT_TRUE(store.queue().finish_job(runner->job_id, "v", output_with(1.0)));
+  EXPECT_TRUE(store.queue().job(stalled->job_id)->reused);
+  EXPECT_FALSE(store.checkpoints().find(stalled->job_id));
 }
 
 // ---------------------------------------------------------------------------------------

@@ -1,0 +1,231 @@
+// Checkpoints of `granudamp sweep` jobs as real processes and real signals: a worker
+// killed with kill -9 in the middle of settling or of the excitation, or stopped with
+// SIGTERM, and then the same command again, ends with the result of a run never
+// interrupted, bit for bit (one engine thread both times), and the run after the kill
+// starts at the checkpoint's step rather than at the first; a checkpoint with a changed
+// byte is dropped, said on stderr, and the job runs from its start to the same result.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "granudamp_command.hpp"
+#include "process.hpp"
+#include "results/store.hpp"
+#include "temp_dir_fixture.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+using granudamp::results::JobStatus;
+using granudamp::results::Store;
+using granudamp::results::StoredCheckpoint;
+using granudamp::testing::Finished;
+using granudamp::testing::kQuick;
+using granudamp::testing::Process;
+using granudamp::testing::read_text;
+
+// One job of 30 granules of the quick scene: settling that runs its whole settle_max_s
+// (the threshold is out of reach) and an excitation of about as many steps, a few seconds
+// of one core in all.
+json one_job_sweep() {
+  return {{"name", "checkpointed"},
+          {"scene", kQuick.string()},
+          {"set",
+           {{"granules.count", 30},
+            {"numerics.settle_max_s", 0.06},
+            {"numerics.settle_kinetic_energy_J", 1e-300},
+            {"numerics.duration_s", 0.08},
+            {"numerics.steady_state_cycles", 4}}},
+          {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", {2.0}}}}}};
+}
+
+class CheckpointCli : public granudamp::testing::TempDirTest {
+ protected:
+  CheckpointCli() : TempDirTest("granudamp_checkpoint_cli_", "results.sqlite") {}
+
+  void SetUp() override {
+    TempDirTest::SetUp();
+    sweep_ = (dir_ / "sweep.json").string();
+    std::ofstream(sweep_) << one_job_sweep().dump(2);
+  }
+
+  std::vector<std::string> command(const std::string& db, double interval_s) const {
+    return {"sweep", sweep_, "--db", db, "--workers", "1", "--threads-per-job", "1",
+            "--checkpoint-interval-s", std::to_string(interval_s)};
+  }
+
+  Finished run_to_end(const std::vector<std::string>& args) {
+    return granudamp::testing::run_granudamp(args, dir_, 300s);
+  }
+
+  // The job's result and series from a run never interrupted, in a store of its own.
+  void run_reference() {
+    const std::string db = (dir_ / "reference.sqlite").string();
+    const Finished f = run_to_end(command(db, 1e6));
+    ASSERT_EQ(f.exit_code, 0) << f.err;
+    Store store(db);
+    reference_ = json::parse(*store.results().result_json(1));
+    reference_series_ = store.results().series(1);
+    ASSERT_FALSE(reference_series_.empty());
+  }
+
+  // Waits (at most two minutes) for the job's checkpoint of `phase` at a step past
+  // `after_step`; returns it.
+  std::optional<StoredCheckpoint> wait_for_checkpoint(const std::string& phase, long after_step) {
+    const auto deadline = Clock::now() + 120s;
+    while (Clock::now() < deadline) {
+      if (fs::exists(db_)) {
+        Store store(db_);
+        if (auto c = store.checkpoints().find(1); c && c->phase == phase && c->step > after_step)
+          return c;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    return std::nullopt;
+  }
+
+  std::optional<StoredCheckpoint> stored_checkpoint() {
+    Store store(db_);
+    return store.checkpoints().find(1);
+  }
+
+  // The stored result equals the reference in everything but what measures the process
+  // (wall times, the rate, the step it resumed at); the series bit for bit.
+  void expect_reference_result(long resumed_at_step) {
+    Store store(db_);
+    ASSERT_EQ(store.queue().job(1)->status, JobStatus::succeeded) << store.queue().job(1)->error;
+    json result = json::parse(*store.results().result_json(1));
+    EXPECT_EQ(result.value("resumed_at_step", -1L), resumed_at_step);
+    json reference = reference_;
+    for (json* r : {&result, &reference}) {
+      for (const char* wall : {"wall_time_s", "particle_steps_per_s", "resumed_at_step"})
+        r->erase(wall);
+    }
+    EXPECT_EQ(result.dump(), reference.dump()) << "numbers print to 17 digits: equal text, equal bits";
+    const std::vector<double> series = store.results().series(1);
+    ASSERT_EQ(series.size(), reference_series_.size());
+    EXPECT_EQ(std::memcmp(series.data(), reference_series_.data(), series.size() * sizeof(double)), 0);
+    EXPECT_FALSE(store.checkpoints().find(1)) << "deleted with the stored result";
+  }
+
+  // kill -9 once the job has a checkpoint of `phase`; then the same command to its end.
+  void kill_in(const std::string& phase) {
+    run_reference();
+    const long settle_steps = reference_.at("settle").at("steps").get<long>();
+    std::optional<StoredCheckpoint> seen;
+    {
+      Process p(command(db_, 0.2), dir_ / "out", dir_ / "err");
+      // Past the first checkpoint of the phase, so that work was done and kept.
+      seen = wait_for_checkpoint(phase, phase == "excite" ? settle_steps + 2000 : 2000);
+      p.signal(SIGKILL);
+      ASSERT_EQ(p.wait(10s), 128 + SIGKILL);
+    }
+    ASSERT_TRUE(seen) << "no checkpoint of " << phase << "; stderr: " << read_text(dir_ / "err");
+    const std::optional<StoredCheckpoint> latest = stored_checkpoint();
+    ASSERT_TRUE(latest);
+    ASSERT_EQ(latest->phase, phase) << "the kill came after the phase ended";
+    ASSERT_GE(latest->step, seen->step);
+    RecordProperty("checkpoint_step", static_cast<int>(latest->step));
+    RecordProperty("checkpoint_bytes", static_cast<int>(latest->blob.size()));
+
+    const Finished again = run_to_end(command(db_, 0.2));
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_NE(again.err.find("job 1: resuming from its checkpoint at step " +
+                             std::to_string(latest->step) + " (" + phase + ")"),
+              std::string::npos)
+        << again.err;
+    expect_reference_result(latest->step);
+  }
+
+  std::string sweep_;
+  json reference_;
+  std::vector<double> reference_series_;
+};
+
+TEST_F(CheckpointCli, KilledMidExcitationResumesFromItsCheckpointToTheUninterruptedResult) {
+  kill_in("excite");
+}
+
+TEST_F(CheckpointCli, KilledMidSettlingResumesFromItsCheckpointToTheUninterruptedResult) {
+  kill_in("settle");
+}
+
+// No checkpoint falls due by time (the interval is longer than the run): the one the
+// restart resumes from is the one written as SIGTERM stopped the worker, about two thirds
+// of the way through the job (by the reference run's wall time).
+TEST_F(CheckpointCli, SigtermWritesACheckpointThatTheNextStartResumesFrom) {
+  run_reference();
+  const double job_s = reference_.at("wall_time_s").get<double>();
+  {
+    Process p(command(db_, 1e6), dir_ / "out", dir_ / "err");
+    const auto deadline = Clock::now() + 120s;
+    while (Clock::now() < deadline) {
+      if (fs::exists(db_)) {
+        Store store(db_);
+        const auto job = store.queue().job(1);
+        if (job && job->status == JobStatus::running) break;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(0.66 * job_s));
+    EXPECT_FALSE(stored_checkpoint()) << "written before it was due";
+    p.signal(SIGTERM);
+    ASSERT_EQ(p.wait(20s), 128 + SIGTERM) << read_text(dir_ / "err");
+  }
+  const std::optional<StoredCheckpoint> at_stop = stored_checkpoint();
+  ASSERT_TRUE(at_stop) << "the job ended before the signal? " << read_text(dir_ / "err");
+  EXPECT_GT(at_stop->step, 0);
+  RecordProperty("checkpoint_phase", at_stop->phase);
+  const Finished again = run_to_end(command(db_, 1e6));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  expect_reference_result(at_stop->step);
+}
+
+// A changed byte (here in the middle of the stored checkpoint) is caught by the
+// checkpoint's checksum: dropped with a line on stderr, and the job runs from its start.
+TEST_F(CheckpointCli, ACheckpointWithAChangedByteIsDroppedAndTheJobRunsFromItsStart) {
+  run_reference();
+  {
+    Process p(command(db_, 0.2), dir_ / "out", dir_ / "err");
+    ASSERT_TRUE(wait_for_checkpoint("settle", 0)) << read_text(dir_ / "err");
+    p.signal(SIGKILL);
+    ASSERT_EQ(p.wait(10s), 128 + SIGKILL);
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_.c_str(), &db), SQLITE_OK);
+    std::optional<StoredCheckpoint> c = stored_checkpoint();
+    ASSERT_TRUE(c);
+    std::string blob = c->blob;
+    blob[blob.size() / 2] = static_cast<char>(blob[blob.size() / 2] ^ 0x10);
+    sqlite3_stmt* update = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE checkpoints SET blob = ?1 WHERE job_id = 1", -1,
+                                 &update, nullptr),
+              SQLITE_OK);
+    sqlite3_bind_blob(update, 1, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(update), SQLITE_DONE);
+    sqlite3_finalize(update);
+    sqlite3_close(db);
+  }
+  const Finished again = run_to_end(command(db_, 1e6));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.err.find("job 1: its checkpoint is dropped and the job runs from its start: "
+                           "the checkpoint fails its checksum"),
+            std::string::npos)
+      << again.err;
+  expect_reference_result(0);
+}
+
+}  // namespace
