@@ -9,6 +9,10 @@ if(TARGET api_bench)
   target_link_libraries(api_bench PRIVATE granudamp_server PkgConfig::HTTPLIB
                         nlohmann_json::nlohmann_json)
 endif()
+# The checkpoint bench keeps its checkpoint in a real store.
+if(TARGET checkpoint_bench)
+  target_link_libraries(checkpoint_bench PRIVATE granudamp_results)
+endif()
 # The cost model bench reads examples/scenes/quick.json by default.
 if(TARGET cost_model_bench)
   target_compile_definitions(cost_model_bench PRIVATE

@@ -127,8 +127,10 @@ class CheckpointCli : public granudamp::testing::TempDirTest {
     std::optional<StoredCheckpoint> seen;
     {
       Process p(command(db_, 0.2), dir_ / "out", dir_ / "err");
-      // Past the first checkpoint of the phase, so that work was done and kept.
-      seen = wait_for_checkpoint(phase, phase == "excite" ? settle_steps + 2000 : 2000);
+      // Well into the phase: settling's second half, when the bed has landed and rests on
+      // its contacts (the granules fall for about its first third), or the excitation past
+      // its first checkpoints.
+      seen = wait_for_checkpoint(phase, phase == "excite" ? settle_steps + 2000 : settle_steps / 2);
       p.signal(SIGKILL);
       ASSERT_EQ(p.wait(10s), 128 + SIGKILL);
     }

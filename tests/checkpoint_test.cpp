@@ -19,10 +19,11 @@
 namespace granudamp {
 namespace {
 
-// A small bed that settles and is excited for some thousands of steps each.
+// A small bed that settles and is excited for some ten thousand steps each. The lattice
+// starts with gaps: the granules fall for the first 20 ms or so before they touch.
 DamperScene scene() {
   DamperScene s = testing::small_damper(40);
-  s.numerics.settle_max_s = 0.02;
+  s.numerics.settle_max_s = 0.06;
   s.numerics.duration_s = 0.03;
   s.output.sample_interval_s = 1e-4;
   return s;
@@ -100,9 +101,13 @@ TEST(Checkpoint, ResumedMidExcitationGivesTheUninterruptedResultBitForBit) {
 TEST(Checkpoint, ResumedMidSettlingGivesTheUninterruptedResultBitForBit) {
   const DamperScene s = scene();
   const DamperResult whole = run_damper(s);
-  const Stopped stopped = run_until_checkpoint(s, "job-a", "settle", 3);
+  // Two thirds through settling: the bed has landed and rests on its contacts (a
+  // checkpoint of granules still falling would not show whether forces and histories come
+  // back).
+  const int two_thirds = static_cast<int>(whole.settle.steps * 2 / 3 / 256);
+  const Stopped stopped = run_until_checkpoint(s, "job-a", "settle", two_thirds);
   ASSERT_EQ(stopped.info.phase, "settle");
-  ASSERT_GT(stopped.info.step, 256);
+  ASSERT_GT(stopped.info.step, whole.settle.steps / 2);
   ASSERT_LT(stopped.info.step, whole.settle.steps) << "written before settling ended";
   const DamperResult resumed = resume(s, "job-a", stopped.blob);
   EXPECT_EQ(physics(resumed), physics(whole));
@@ -112,7 +117,8 @@ TEST(Checkpoint, ResumedMidSettlingGivesTheUninterruptedResultBitForBit) {
 TEST(Checkpoint, ResumedTwiceFromSuccessiveCheckpointsStillGivesTheSameResult) {
   const DamperScene s = scene();
   const DamperResult whole = run_damper(s);
-  const Stopped first = run_until_checkpoint(s, "job-a", "settle", 2);
+  const Stopped first = run_until_checkpoint(s, "job-a", "settle",
+                                             static_cast<int>(whole.settle.steps * 2 / 3 / 256));
   // Stopped again after resuming: the second checkpoint is written by a resumed run.
   std::atomic<bool> cancel{false};
   std::optional<Stopped> second;
