@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   double encode_s = 0, put_s = 0, steps_s = 0;
   std::size_t bytes = 0;
   long step = 0;
+  std::size_t granules = 0;
   CheckpointOptions c;
   c.identity = "bench";
   c.due = [&](bool) {
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
   options.threads = threads;
   options.cancel = &cancel;
   options.checkpoint = &c;
+  options.on_snapshot = [&](const Snapshot& snap) { granules = snap.radius_m->size(); };
   const Clock::time_point started = Clock::now();
   try {
     settle_damper(scene, options);
@@ -91,13 +93,13 @@ int main(int argc, char** argv) {
   const double series = scene.numerics.duration_s / scene.output.sample_interval_s;
   const double measurement_bytes = 8 * (6 * samples + 6 * series);
   const double cost_s = encode_s + put_s;
-  std::printf("checkpoint at step %ld: %zu bytes; encode %.4f s, store put %.4f s; a step %.3g s "
-              "(%d threads); run so far %.1f s\n",
-              step, bytes, encode_s, put_s, steps_s, threads, total_s);
+  std::printf("%zu granules; checkpoint at step %ld: %zu bytes; encode %.4f s, store put %.4f s; "
+              "a step %.3g s (%d threads); run so far %.1f s\n",
+              granules, step, bytes, encode_s, put_s, steps_s, threads, total_s);
   std::printf("an excitation's samples and series at its end add %.0f bytes (%.0f samples, "
               "%.0f series rows)\n",
               measurement_bytes, samples, series);
-  std::printf("share of the run at one checkpoint every %.0f s: %.4f %%\n", interval_s,
-              100 * cost_s / interval_s);
+  std::printf("share of the run at one checkpoint every %.0f s: %.4f %%; 2 %% at one every %.1f s\n",
+              interval_s, 100 * cost_s / interval_s, cost_s / 0.02);
   return 0;
 }
