@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "checkpoint.hpp"
+#include "run_setup.hpp"
 #include "simulate.hpp"
 #include "steady_stop.hpp"
 #include "stepper.hpp"
@@ -82,17 +83,17 @@ class CheckpointWriter {
   // At the step boundary after loop step k, around the loop's RunClock::tick: every 256
   // k (the steps at which tick looks at the cancel flag) a checkpoint if one is due,
   // asked with cancelling = true when tick throws Cancelled, so that a stop raised at any
-  // instant is seen by both alike. `elapsed_s`: the phase's wall time in this process.
+  // instant is seen by both alike. `clock`: the phase's, for its wall time here.
   template <class Tick>
-  void around_tick(long k, double elapsed_s, const LoopState& state, Tick&& tick) {
+  void around_tick(long k, const RunClock& clock, const LoopState& state, Tick&& tick) {
     if (options_.checkpoint == nullptr || k % 256 != 0) return tick();
     try {
       tick();
     } catch (const Cancelled&) {
-      poll(k, elapsed_s, state, true);
+      poll(k, clock.elapsed_s(), state, true);
       throw;
     }
-    poll(k, elapsed_s, state, false);
+    poll(k, clock.elapsed_s(), state, false);
   }
 
  private:

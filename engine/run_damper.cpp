@@ -334,8 +334,7 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
       break;
     }
     const double done = static_cast<double>(k) / static_cast<double>(max_steps);
-    checkpoints.around_tick(k, clock.elapsed_s(), state,
-                            [&] { clock.tick(k, "settle", done, w.time_s, done); });
+    checkpoints.around_tick(k, clock, state, [&] { clock.tick(k, "settle", done, w.time_s, done); });
   }
   check_state(w, s.link, bounds);
   bed.settle.steps = k;
@@ -507,7 +506,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     }
     snapshots.maybe("excite");
     if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
-    checkpoints.around_tick(k, clock.elapsed_s(), state, [&] {
+    checkpoints.around_tick(k, clock, state, [&] {
       clock.tick(k, "excite", static_cast<double>(k) / static_cast<double>(excite_steps), w.time_s,
                  static_cast<double>(settle_done + k) /
                      static_cast<double>(settle_done + excite_steps));

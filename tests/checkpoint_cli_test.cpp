@@ -3,7 +3,8 @@
 // SIGTERM, and then the same command again, ends with the result of a run never
 // interrupted, bit for bit (one engine thread both times), and the run after the kill
 // starts at the checkpoint's step rather than at the first; a checkpoint with a changed
-// byte is dropped, said on stderr, and the job runs from its start to the same result.
+// byte is dropped, said on stderr, and the job runs from its start to the same result;
+// SIGTERM of `granudamp serve` and a restart of it resume alike.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
@@ -20,6 +21,7 @@
 #include "granudamp_command.hpp"
 #include "process.hpp"
 #include "results/store.hpp"
+#include "serve_process.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace {
@@ -38,10 +40,10 @@ using granudamp::testing::read_text;
 
 // One job of 30 granules of the quick scene: settling that runs its whole settle_max_s
 // (the threshold is out of reach) and an excitation of about as many steps, a few seconds
-// of one core in all.
+// of one core in all. The scene inline, so that the HTTP API takes the same description.
 json one_job_sweep() {
   return {{"name", "checkpointed"},
-          {"scene", kQuick.string()},
+          {"scene", json::parse(read_text(kQuick))},
           {"set",
            {{"granules.count", 30},
             {"numerics.settle_max_s", 0.06},
@@ -228,6 +230,51 @@ TEST_F(CheckpointCli, ACheckpointWithAChangedByteIsDroppedAndTheJobRunsFromItsSt
             std::string::npos)
       << again.err;
   expect_reference_result(0);
+}
+
+// granudamp serve's pool is the sweep's LocalScheduler: SIGTERM of the server writes the
+// running job's checkpoint, and the server started again resumes the job from it.
+TEST_F(CheckpointCli, SigtermOfServeWritesACheckpointThatTheRestartedServerResumesFrom) {
+  run_reference();
+  const double job_s = reference_.at("wall_time_s").get<double>();
+  {
+    granudamp::testing::Server server(dir_, db_);
+    ASSERT_GT(server.port(), 0) << server.errors();
+    const httplib::Result posted =
+        server.client()->Post("/v1/sweeps", one_job_sweep().dump(), "application/json");
+    ASSERT_TRUE(posted);
+    ASSERT_EQ(posted->status, 201) << posted->body;
+    const auto deadline = Clock::now() + 120s;
+    while (Clock::now() < deadline) {
+      Store store(db_);
+      const auto job = store.queue().job(1);
+      if (job && job->status == JobStatus::running) break;
+      std::this_thread::sleep_for(10ms);
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(0.66 * job_s));
+    server.process().signal(SIGTERM);
+    ASSERT_EQ(server.process().wait(20s), 0) << server.errors();
+  }
+  const std::optional<StoredCheckpoint> at_stop = stored_checkpoint();
+  ASSERT_TRUE(at_stop) << "the job ended before the signal?";
+  RecordProperty("checkpoint_phase", at_stop->phase);
+  {
+    granudamp::testing::Server again(dir_, db_);
+    ASSERT_GT(again.port(), 0) << again.errors();
+    const auto deadline = Clock::now() + 120s;
+    while (Clock::now() < deadline) {
+      Store store(db_);
+      if (store.queue().job(1)->status == JobStatus::succeeded) break;
+      std::this_thread::sleep_for(20ms);
+    }
+    EXPECT_NE(again.errors().find("job 1: resuming from its checkpoint at step " +
+                                  std::to_string(at_stop->step)),
+              std::string::npos)
+        << again.errors();
+    again.process().signal(SIGTERM);
+    EXPECT_EQ(again.process().wait(20s), 0);
+  }
+  expect_reference_result(at_stop->step);
 }
 
 }  // namespace
