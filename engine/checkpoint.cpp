@@ -25,8 +25,8 @@ constexpr std::string_view kWhat = "the checkpoint";
 // FNV-1a over the bytes. Why not SHA-256 (results/digest.hpp): the engine links no store
 // code, and a checkpoint needs to catch damage, not an adversary. Each step of FNV-1a
 // (xor a byte, multiply by an odd number mod 2^64) is a bijection of the running state, so
-// any one changed byte always changes the sum; a truncated checkpoint fails the length
-// check before it.
+// any one changed byte always changes the sum; a truncated checkpoint passes only if its
+// last eight bytes happen to equal the sum of the rest (a chance of 2^-64).
 std::uint64_t fnv1a64(std::string_view bytes) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   for (const char c : bytes) {
@@ -265,9 +265,12 @@ Opened open_checkpoint(std::string_view blob, std::string_view identity) {
     throw Error("", "the checkpoint is of another format (expected " +
                         std::string(kMagic.substr(0, kMagic.size() - 1)) + ")");
   }
+  // The checksum first: nothing of a damaged checkpoint is read, not even its header.
   if (blob.size() < kMagic.size() + 8) throw Error("", "the checkpoint is truncated");
   const std::string_view body = blob.substr(0, blob.size() - 8);
-  ByteReader sum(blob.substr(body.size()), std::string(kWhat));
+  if (ByteReader(blob.substr(body.size()), std::string(kWhat)).u64() != fnv1a64(body)) {
+    throw Error("", "the checkpoint fails its checksum: it is truncated or a byte of it changed");
+  }
   ByteReader in(body.substr(kMagic.size()), std::string(kWhat));
   Opened o;
   const std::string version = in.text();
@@ -276,9 +279,6 @@ Opened open_checkpoint(std::string_view blob, std::string_view identity) {
   o.info.step = in.i64();
   const std::uint64_t payload_bytes = in.u64();
   if (payload_bytes != in.left()) in.fail("is truncated");
-  if (sum.u64() != fnv1a64(body)) {
-    throw Error("", "the checkpoint fails its checksum (a byte of it changed)");
-  }
   if (version != kEngineVersion) {
     throw Error("", "the checkpoint was written by " + version + ", not by this " +
                         std::string(kEngineVersion));

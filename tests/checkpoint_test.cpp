@@ -179,7 +179,7 @@ TEST(Checkpoint, DamagedOrForeignCheckpointIsDroppedAndTheRunStartsOver) {
   flipped_header[30] ^= 0x40;
   const std::vector<Case> cases = {
       {"a byte of the payload changed", flipped_payload, "job-a", "checksum"},
-      {"a byte of the header changed", flipped_header, "job-a", ""},
+      {"a byte of the header changed", flipped_header, "job-a", "checksum"},
       {"truncated", stopped.blob.substr(0, stopped.blob.size() - 100), "job-a", "truncated"},
       {"cut in its magic", stopped.blob.substr(0, 10), "job-a", "another format"},
       {"another job's", stopped.blob, "job-b", "another job"},
