@@ -140,6 +140,27 @@ TEST(Checkpoint, ResumedTwiceFromSuccessiveCheckpointsStillGivesTheSameResult) {
   EXPECT_EQ(physics(resume(s, "job-a", second->blob)), physics(whole));
 }
 
+// The steady-state stop rule (numerics.stop) keeps its windows in the checkpoint: resumed
+// after some of them, the run stops where the uninterrupted one stopped.
+TEST(Checkpoint, ResumedWithTheStopRuleStopsWhereTheUninterruptedRunStopped) {
+  DamperScene s = scene();
+  s.numerics.duration_s = 0.2;
+  s.numerics.stop = StopRule{0.5, 2, 0.03};  // tolerance_dB, window_cycles, min_duration_s
+  const DamperResult whole = run_damper(s);
+  ASSERT_EQ(whole.stop.reason, "steady") << "the rule must stop this run for the test to test it";
+  // Three quarters of the way to the stop: windows have been added, the stop is to come.
+  const double excite_steps_to_stop = whole.stop.time_s / whole.stats.time_step_s;
+  const int nth = static_cast<int>(0.75 * excite_steps_to_stop / 256);
+  ASSERT_GT(nth * 256 * whole.stats.time_step_s, 0.5 * whole.stop.time_s);
+  const Stopped stopped = run_until_checkpoint(s, "job-a", "excite", nth);
+  ASSERT_EQ(stopped.info.phase, "excite");
+  const DamperResult resumed = resume(s, "job-a", stopped.blob);
+  EXPECT_EQ(resumed.stop.reason, "steady");
+  EXPECT_EQ(resumed.stop.time_s, whole.stop.time_s);
+  EXPECT_EQ(physics(resumed), physics(whole));
+  EXPECT_EQ(resumed.stats.resumed_at_step, stopped.info.step);
+}
+
 TEST(Checkpoint, WrittenWhenCancellingIsAskedForWithTheFlagRaised) {
   const DamperScene s = scene();
   std::atomic<bool> cancel{false};
