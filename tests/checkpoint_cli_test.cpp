@@ -167,8 +167,9 @@ TEST_F(CheckpointCli, KilledMidSettlingResumesFromItsCheckpointToTheUninterrupte
 }
 
 // No checkpoint falls due by time (the interval is longer than the run): the one the
-// restart resumes from is the one written as SIGTERM stopped the worker, about two thirds
-// of the way through the job (by the reference run's wall time).
+// restart resumes from is the one written as SIGTERM stopped the worker, about 40 % of the
+// way through the job by the reference run's wall time (settling or exciting: either
+// phase's checkpoint serves; early enough that a faster second run is still running).
 TEST_F(CheckpointCli, SigtermWritesACheckpointThatTheNextStartResumesFrom) {
   run_reference();
   const double job_s = reference_.at("wall_time_s").get<double>();
@@ -183,7 +184,7 @@ TEST_F(CheckpointCli, SigtermWritesACheckpointThatTheNextStartResumesFrom) {
       }
       std::this_thread::sleep_for(10ms);
     }
-    std::this_thread::sleep_for(std::chrono::duration<double>(0.66 * job_s));
+    std::this_thread::sleep_for(std::chrono::duration<double>(0.4 * job_s));
     EXPECT_FALSE(stored_checkpoint()) << "written before it was due";
     p.signal(SIGTERM);
     ASSERT_EQ(p.wait(20s), 128 + SIGTERM) << read_text(dir_ / "err");
@@ -251,7 +252,7 @@ TEST_F(CheckpointCli, SigtermOfServeWritesACheckpointThatTheRestartedServerResum
       if (job && job->status == JobStatus::running) break;
       std::this_thread::sleep_for(10ms);
     }
-    std::this_thread::sleep_for(std::chrono::duration<double>(0.66 * job_s));
+    std::this_thread::sleep_for(std::chrono::duration<double>(0.4 * job_s));
     server.process().signal(SIGTERM);
     ASSERT_EQ(server.process().wait(20s), 0) << server.errors();
   }
