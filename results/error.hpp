@@ -9,8 +9,10 @@
 namespace granudamp::results {
 
 // The faults a caller answers differently: a full disk passes (retry when there is room,
-// a server says 507), a damaged file does not (restore it); `other` is everything else.
-enum class StoreFault { other, disk_full, damaged };
+// a server says 507), a damaged file does not (restore it), a file that cannot be written
+// (a read-only file, directory or mount) passes once it can be (a server says 503);
+// `other` is everything else.
+enum class StoreFault { other, disk_full, damaged, read_only };
 
 class StoreError : public std::runtime_error {
  public:

@@ -14,6 +14,9 @@ StoreFault fault_of(int sqlite_result_code) {
     case SQLITE_CORRUPT:
     case SQLITE_NOTADB:
       return StoreFault::damaged;
+    case SQLITE_READONLY:
+    case SQLITE_PERM:
+      return StoreFault::read_only;
     default:
       return StoreFault::other;
   }

@@ -5,6 +5,8 @@
 #include <arpa/inet.h>
 #include <sys/socket.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -32,6 +34,12 @@ namespace granudamp::server {
 namespace {
 
 constexpr std::size_t kMaxIdempotencyKeyLength = 255;
+// A repeat of a request that is still running waits this long for its answer, then is
+// answered 409; a claim older than kAbandonedClaim_s was left by a server that stopped
+// before answering, and is taken over.
+constexpr auto kIdempotencyWait = std::chrono::seconds(10);
+constexpr double kAbandonedClaim_s = 120;
+using Clock = std::chrono::steady_clock;
 constexpr int kPoolRestartDelay_s = 1;
 
 // "{id}" -> "([^/]+)", the rest literal: the regex cpp-httplib matches a route with.
@@ -116,7 +124,8 @@ std::exception_ptr restarting_on_store_error(const char* what, const std::atomic
 }
 
 // A store fault as the client's answer: a full disk is 507 (nothing was stored; retry
-// when there is room), a damaged store 500 saying so; the file name stays in the log.
+// when there is room), a store that cannot be written 503, a damaged store 500 saying so;
+// the file name stays in the log.
 void send_store_error(const httplib::Request& req, httplib::Response& res,
                       const results::StoreError& e) {
   if (e.fault() == results::StoreFault::other) return send_internal_error(req, res, e.what());
@@ -129,6 +138,16 @@ void send_store_error(const httplib::Request& req, httplib::Response& res,
                         Problem(507, "insufficient-storage", "Insufficient storage",
                                 "the server's disk is full: nothing of this request was stored; "
                                 "reads go on, and the same request succeeds once there is room"),
+                        instance_of(req));
+  }
+  if (e.fault() == results::StoreFault::read_only) {
+    res.set_header("Retry-After", "60");
+    return send_problem(res,
+                        Problem(503, "store-read-only", "Store cannot be written",
+                                "the server's database cannot be written (a read-only file, "
+                                "directory or mount): nothing of this request was stored; "
+                                "reads go on, and the same request succeeds once it can be "
+                                "written"),
                         instance_of(req));
   }
   send_problem(res,
@@ -186,10 +205,72 @@ struct ApiServer::Impl {
            same_secret(header.substr(prefix.size()), settings.token);
   }
 
+  // Whether `host_port` ("127.0.0.1:8080", "localhost", "[::1]:8080") names this server on
+  // loopback: a loopback name and, where a port is given, the bound port.
+  bool names_this_server(const std::string& host_port) const {
+    std::string host = host_port, port_text;
+    const std::size_t colon = host_port.rfind(':');
+    if (colon != std::string::npos && host_port.find(']', colon) == std::string::npos) {
+      host = host_port.substr(0, colon);
+      port_text = host_port.substr(colon + 1);
+    }
+    if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+      host = host.substr(1, host.size() - 2);
+    }
+    return is_loopback(host) && (port_text.empty() || port_text == std::to_string(port));
+  }
+
+  // On the token-less loopback default any web page the user's browser opens can send
+  // requests to the port. A Host that is not a loopback name is the first step of DNS
+  // rebinding (a page's own name, resolved to 127.0.0.1); an Origin that is not this
+  // server's is a page of another site. Both are refused, 403 (docs/reliability.md).
+  std::optional<Problem> foreign_page(const httplib::Request& req) const {
+    if (!settings.token.empty()) return std::nullopt;  // a page has no token to send
+    if (req.has_header("Host") && !names_this_server(req.get_header_value("Host"))) {
+      return Problem(403, "foreign-host", "Foreign Host",
+                     "Host '" + req.get_header_value("Host") +
+                         "' does not name this server (accepted: 127.0.0.1:" +
+                         std::to_string(port) + ", localhost:" + std::to_string(port) +
+                         " or [::1]:" + std::to_string(port) +
+                         "; a server reached under another name needs --token)");
+    }
+    if (req.has_header("Origin")) {
+      const std::string origin = req.get_header_value("Origin");
+      const std::string scheme = settings.tls_certificate_file.empty() ? "http://" : "https://";
+      if (origin.rfind(scheme, 0) != 0 || !names_this_server(origin.substr(scheme.size()))) {
+        return Problem(403, "foreign-origin", "Foreign Origin",
+                       "a request from the page at Origin '" + origin +
+                           "' is refused: without a token this server answers only its own "
+                           "pages (accepted: no Origin, or " + scheme + "127.0.0.1:" +
+                           std::to_string(port) + ")");
+      }
+    }
+    return std::nullopt;
+  }
+
+  // Every body the API reads is JSON; a web page can send text/plain, form data or
+  // multipart to any port without asking first (a CORS "simple request"), never JSON.
+  static std::optional<Problem> not_json(const httplib::Request& req) {
+    const bool has_body = req.has_header("Transfer-Encoding") ||
+                          req.get_header_value<std::uint64_t>("Content-Length") > 0;
+    if (req.method != "POST" || !has_body) return std::nullopt;
+    std::string type = req.get_header_value("Content-Type");
+    type = type.substr(0, type.find(';'));
+    while (!type.empty() && type.back() == ' ') type.pop_back();
+    std::transform(type.begin(), type.end(), type.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (type == "application/json") return std::nullopt;
+    return Problem(415, "unsupported-media-type", "Unsupported media type",
+                   "a POST body must be sent as Content-Type: application/json, not '" +
+                       req.get_header_value("Content-Type") +
+                       "' (curl: -H 'Content-Type: application/json')");
+  }
+
   // Runs a handler, turning what it throws into a problem answer.
-  void run(const Handler& handler, const httplib::Request& req, httplib::Response& res) {
+  void run(const RouteHandler& route, const httplib::Request& req, httplib::Response& res) {
     try {
-      handler(req, res, context);
+      if (std::optional<Problem> unknown = unknown_parameter(req, route)) throw *unknown;
+      route.handler(req, res, context);
     } catch (const Problem& p) {
       send_problem(res, p, instance_of(req));
     } catch (const results::StoreError& e) {
@@ -199,53 +280,77 @@ struct ApiServer::Impl {
     }
   }
 
-  // A POST with an Idempotency-Key: the first answer for the key is stored and given
-  // again for every repeat; the same key on another body is refused.
-  void run_idempotent(const Handler& handler, const httplib::Request& req,
+  // A POST with an Idempotency-Key: the key is claimed before the request runs, so that
+  // of requests racing with one key exactly one runs; its answer is stored and given again
+  // for every repeat, and the same key on another body is refused. A dry run stores
+  // nothing and is answered afresh: it claims no key and is never given a stored answer.
+  void run_idempotent(const RouteHandler& route, const httplib::Request& req,
                       httplib::Response& res) {
     const std::string key = req.get_header_value("Idempotency-Key");
-    if (!req.has_header("Idempotency-Key")) return run(handler, req, res);
+    if (!req.has_header("Idempotency-Key")) return run(route, req, res);
     if (key.empty() || key.size() > kMaxIdempotencyKeyLength) {
       return send_problem(res,
                           Problem(400, "invalid-header", "Invalid Idempotency-Key",
                                   "the Idempotency-Key header must have 1 to 255 characters"),
                           instance_of(req));
     }
+    try {
+      if (dry_run(req)) return run(route, req, res);
+    } catch (const Problem& p) {
+      return send_problem(res, p, instance_of(req));
+    }
     const std::string scope = req.method + " " + req.path;
     const std::string request_hash = results::sha256_hex(req.body);
-    const auto replay = [&](const StoredAnswer& answer) {
-      if (answer.request_hash != request_hash) {
-        return send_problem(
-            res,
-            Problem(422, "idempotency-key-reused", "Idempotency-Key reused",
-                    "the Idempotency-Key '" + key + "' was used for another request to " +
-                        req.path + " (accepted: a new key for a new request, or the same body)"),
-            instance_of(req));
-      }
-      res.status = answer.status;
-      res.set_content(answer.body, answer.status >= 400 ? "application/problem+json"
-                                                        : "application/json");
-      if (!answer.location.empty()) res.set_header("Location", answer.location);
-      res.set_header("Idempotent-Replayed", "true");
+    const auto reused = [&] {
+      send_problem(
+          res,
+          Problem(422, "idempotency-key-reused", "Idempotency-Key reused",
+                  "the Idempotency-Key '" + key + "' was used for another request to " +
+                      req.path + " (accepted: a new key for a new request, or the same body)"),
+          instance_of(req));
     };
     try {
-      StorePool::Lease store = stores.get();
-      if (const auto stored = stored_answer(*store, scope, key)) return replay(*stored);
+      const Clock::time_point until = Clock::now() + kIdempotencyWait;
+      for (;;) {
+        StorePool::Lease store = stores.get();
+        const KeyClaim claim = claim_key(*store, scope, key, request_hash, kAbandonedClaim_s);
+        if (claim.state != KeyClaim::State::mine && claim.answer.request_hash != request_hash) {
+          return reused();
+        }
+        if (claim.state == KeyClaim::State::mine) break;
+        if (claim.state == KeyClaim::State::answered) {
+          const StoredAnswer& answer = claim.answer;
+          res.status = answer.status;
+          res.set_content(answer.body, answer.status >= 400 ? "application/problem+json"
+                                                            : "application/json");
+          if (!answer.location.empty()) res.set_header("Location", answer.location);
+          res.set_header("Idempotent-Replayed", "true");
+          return;
+        }
+        if (Clock::now() >= until) {  // the same request, still running
+          res.set_header("Retry-After", "1");
+          return send_problem(res,
+                              Problem(409, "idempotency-key-in-use", "Idempotency-Key in use",
+                                      "a request with the Idempotency-Key '" + key +
+                                          "' is still being answered; repeat it in a moment "
+                                          "for its answer"),
+                              instance_of(req));
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
     } catch (const results::StoreError& e) {
       return send_store_error(req, res, e);
     } catch (const std::exception& e) {
       return send_internal_error(req, res, e.what());
     }
-    run(handler, req, res);
-    if (res.status >= 500) return;  // not an answer worth keeping: the repeat may succeed
+    run(route, req, res);
     try {
       StorePool::Lease store = stores.get();
-      const StoredAnswer mine{request_hash, res.status, res.body, res.get_header_value("Location")};
-      const StoredAnswer first = store_answer(*store, scope, key, mine);
-      if (first.body != mine.body || first.status != mine.status) {
-        res.headers.clear();
-        res.body.clear();
-        replay(first);  // a repeat raced this request and answered first
+      if (res.status >= 500) {  // not an answer worth keeping: the repeat may succeed
+        release_key(*store, scope, key);
+      } else {
+        finish_key(*store, scope, key,
+                   {request_hash, res.status, res.body, res.get_header_value("Location")});
       }
     } catch (const std::exception& e) {
       std::fprintf(stderr, "granudamp serve: storing the answer for Idempotency-Key %s: %s\n",
@@ -277,18 +382,34 @@ struct ApiServer::Impl {
                           "nothing is served at " + req.path +
                               " (the routes are listed in GET /v1/openapi.json)");
       }
+    } else if (GuardedServer::read_refusal() == ReadRefusal::bad_framing) {
+      const FramingRefusal& refusal = GuardedServer::framing_refusal();
+      res.status = refusal.status;
+      problem = refusal.status == 501
+                    ? Problem(501, "not-implemented", "Not implemented", refusal.detail)
+                    : Problem(400, "bad-framing", "Bad message framing", refusal.detail);
+    } else if (GuardedServer::read_refusal() == ReadRefusal::uri_too_long) {
+      res.status = 414;
+      problem = Problem(414, "uri-too-long", "URI too long",
+                        "the request line is over " + std::to_string(kMaxHeadLineBytes - 2) +
+                            " bytes (accepted: shorter paths and queries)");
     } else if (GuardedServer::read_refusal() == ReadRefusal::head_too_large) {
       res.status = 431;
       problem =
           Problem(431, "header-too-large", "Request header fields too large",
                   "the request line and headers are over the limit (accepted: at most " +
                       std::to_string(ConnectionLimits{}.max_header_count) + " headers, " +
+                      std::to_string(kMaxHeadLineBytes - 2) + " bytes a line, " +
                       std::to_string(ConnectionLimits{}.max_header_bytes) + " bytes together)");
     } else if (GuardedServer::read_refusal() == ReadRefusal::too_slow) {
       res.status = 408;
       problem = Problem(
           408, "request-timeout", "Request timeout",
           "the request did not arrive within " + number_text(settings.request_timeout_s) + " s");
+    } else if (res.status == 400 && !GuardedServer::head_parsed()) {
+      problem = Problem(400, "bad-request", "Bad request",
+                        "the request line or a header could not be parsed (accepted: "
+                        "METHOD /path HTTP/1.1, then Name: value lines, each ending in CRLF)");
     } else if (res.status == 413 || GuardedServer::read_refusal() == ReadRefusal::body_too_large) {
       res.status = 413;
       problem = Problem(413, "body-too-large", "Request body too large",
@@ -328,6 +449,15 @@ struct ApiServer::Impl {
                      instance_of(req));
         return httplib::Server::HandlerResponse::Handled;
       }
+      if (std::optional<Problem> refused = foreign_page(req)) {
+        send_problem(res, *refused, instance_of(req));
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      if (std::optional<Problem> refused = not_json(req)) {
+        res.set_header("Accept-Post", "application/json");
+        send_problem(res, *refused, instance_of(req));
+        return httplib::Server::HandlerResponse::Handled;
+      }
       // cpp-httplib reads a POST without Content-Length to the end of the connection,
       // which a keep-alive client never closes: ask for the length instead.
       if (req.method == "POST" && !req.has_header("Content-Length") &&
@@ -357,15 +487,14 @@ struct ApiServer::Impl {
     http.set_error_handler(httplib::Server::HandlerWithResponse(
         [this](const httplib::Request& req, httplib::Response& res) { return on_error(req, res); }));
     for (const RouteHandler& route : route_handlers()) {
-      const Handler& handler = route.handler;
       const std::string pattern = route_regex(route.path);
       if (route.method == "GET") {
-        http.Get(pattern, [this, &handler](const httplib::Request& req, httplib::Response& res) {
-          run(handler, req, res);
+        http.Get(pattern, [this, &route](const httplib::Request& req, httplib::Response& res) {
+          run(route, req, res);
         });
       } else if (route.method == "POST") {
-        http.Post(pattern, [this, &handler](const httplib::Request& req, httplib::Response& res) {
-          run_idempotent(handler, req, res);
+        http.Post(pattern, [this, &route](const httplib::Request& req, httplib::Response& res) {
+          run_idempotent(route, req, res);
         });
       } else {
         throw std::logic_error("a route with method " + route.method);

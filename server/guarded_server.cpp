@@ -15,6 +15,7 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -42,6 +43,22 @@ Clock::duration seconds(double s) {
 
 thread_local bool refusing_connection = false;  // set by Queue::enqueue when over the cap
 thread_local ReadRefusal current_refusal = ReadRefusal::none;
+thread_local FramingRefusal current_framing_refusal;
+// Of the request on this thread: whether cpp-httplib parsed its head (setup_request ran),
+// whether it declared a body, and whether its connection closes after the answer.
+thread_local bool current_head_parsed = false;
+thread_local bool current_has_body = false;
+thread_local bool current_closes = false;
+
+// The answer says Connection: close (cpp-httplib writes it when the request says so) and
+// the connection loop closes after it. The request is not const: cpp-httplib hands its own
+// object to its hooks as const.
+void close_after_answer(const httplib::Request& req) {
+  auto& request = const_cast<httplib::Request&>(req);
+  request.headers.erase("Connection");
+  request.headers.emplace("Connection", "close");
+  current_closes = true;
+}
 
 // The answer to a connection over max_connections: written at once, without reading
 // the request, without blocking the accepting thread.
@@ -172,7 +189,20 @@ class GuardedServer::GuardedStream : public httplib::Stream {
     deadline_ = request_start_ + seconds(server_.limits_.request_timeout_s);
     in_head_ = true;
     head_bytes_ = body_bytes_ = head_lines_ = line_length_ = 0;
+    head_.clear();
+    framing_ = Framing{};
     current_refusal = ReadRefusal::none;
+  }
+
+  // What the head said of the body (valid once the head has been read).
+  const Framing& framing() const { return framing_; }
+  // Whether the parser read the request to its end: the whole head, and the body as long
+  // as its Content-Length says (a chunked body's end is not tracked: its connection
+  // closes after the answer).
+  bool read_to_end() const {
+    if (in_head_) return false;
+    if (framing_.content_length) return body_bytes_ == *framing_.content_length;
+    return !framing_.chunked && body_bytes_ == 0;
   }
 
   bool is_readable() const override { return buffered() > 0 || tls_pending() || wait_readable(); }
@@ -277,15 +307,38 @@ class GuardedServer::GuardedStream : public httplib::Stream {
   // header limits, what follows against the body limit. False refuses the read.
   bool account(const char* bytes, std::size_t n) {
     const ConnectionLimits& limits = server_.limits_;
+    const bool was_in_head = in_head_;
     std::size_t i = 0;
     for (; i < n && in_head_; ++i) {
       ++head_bytes_;
       if (bytes[i] == '\n') {
+        // A line cpp-httplib would skip unparsed (it ends lines at CRLF only).
+        if (head_.empty() || head_.back() != '\r') {
+          current_framing_refusal = {400, "a line of the head ends in LF without CR "
+                                          "(accepted: lines ending in CRLF, RFC 9112 2.2)"};
+          current_refusal = ReadRefusal::bad_framing;
+          return false;
+        }
         ++head_lines_;
+        if (head_lines_ == 1) {
+          const std::string_view request_line = std::string_view(head_).substr(0, head_.size() - 1);
+          // Not a failed read: cpp-httplib answers nothing to a request line it could not
+          // read, but refuses one with an unknown method itself (400), which the error
+          // handler then answers as this refusal (501).
+          if (std::optional<FramingRefusal> refusal = check_request_line(request_line)) {
+            current_framing_refusal = std::move(*refusal);
+            current_refusal = ReadRefusal::bad_framing;
+          }
+        }
         if (line_length_ == 0) in_head_ = false;  // the empty line that ends the head
         line_length_ = 0;
       } else if (bytes[i] != '\r') {
         ++line_length_;
+      }
+      if (head_bytes_ <= limits.max_header_bytes) head_ += bytes[i];
+      if (line_length_ + 2 > kMaxHeadLineBytes) {
+        current_refusal = head_lines_ == 0 ? ReadRefusal::uri_too_long : ReadRefusal::head_too_large;
+        return false;
       }
     }
     // The request line, the headers and the empty line.
@@ -293,6 +346,14 @@ class GuardedServer::GuardedStream : public httplib::Stream {
         head_lines_ > static_cast<std::size_t>(limits.max_header_count) + 2) {
       current_refusal = ReadRefusal::head_too_large;
       return false;
+    }
+    if (was_in_head && !in_head_) {
+      // The head ended within these bytes: check it before the parser takes its last line.
+      if (std::optional<FramingRefusal> refusal = check_framing(head_, framing_)) {
+        current_framing_refusal = std::move(*refusal);
+        current_refusal = ReadRefusal::bad_framing;
+        return false;
+      }
     }
     body_bytes_ += n - i;
     if (body_bytes_ > limits.max_body_bytes + kChunkFramingSlack) {
@@ -330,6 +391,8 @@ class GuardedServer::GuardedStream : public httplib::Stream {
   Clock::time_point request_start_ = Clock::now(), deadline_ = Clock::now();
   bool in_head_ = true;
   std::size_t head_bytes_ = 0, body_bytes_ = 0, head_lines_ = 0, line_length_ = 0;
+  std::string head_;  // the head as read, up to max_header_bytes
+  Framing framing_;
 };
 
 // A request's bytes in, the answer's bytes out: the stream answer() serves.
@@ -369,8 +432,48 @@ std::string GuardedServer::answer(std::string_view request) {
   MemoryStream stream(request);
   current_refusal = ReadRefusal::none;
   bool closed = false;
-  process_request(stream, true, closed, nullptr);
+  serve_one(stream, Framing{}, true, closed);
   return stream.written();
+}
+
+bool GuardedServer::serve_one(httplib::Stream& stream, const Framing& framing, bool last,
+                              bool& closed) {
+  current_head_parsed = current_has_body = current_closes = false;
+  // `framing` is filled as the stream reads the head, which is over when this runs.
+  return process_request(stream, last, closed, [&framing](httplib::Request& req) {
+    current_head_parsed = true;
+    current_has_body = framing.chunked || framing.content_length.value_or(0) > 0;
+    // Ranges are served nowhere: cpp-httplib would cut any answer, an error's or a JSON
+    // document's, into the parts asked for (2,000 overlapping ranges of a 51 kB file
+    // made 68 MB) and answer 200 with a part. RFC 9110 14.2 lets a server ignore Range.
+    req.ranges.clear();
+    for (const std::string& name : framing.empty_headers) {
+      if (!req.has_header(name.c_str())) req.headers.emplace(name, "");
+    }
+    if (framing.chunked) close_after_answer(req);
+  });
+}
+
+GuardedServer& GuardedServer::set_pre_routing_handler(HandlerWithResponse handler) {
+  httplib::Server::set_pre_routing_handler(
+      [handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
+        const HandlerResponse handled = handler(req, res);
+        // Answered before its body was read: the body would be taken for the next request.
+        if (handled == HandlerResponse::Handled && current_has_body) close_after_answer(req);
+        return handled;
+      });
+  return *this;
+}
+
+GuardedServer& GuardedServer::set_error_handler(HandlerWithResponse handler) {
+  httplib::Server::set_error_handler(HandlerWithResponse(
+      [handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
+        // Before cpp-httplib applies the Range of a request it refused before setup_request.
+        const_cast<httplib::Request&>(req).ranges.clear();
+        if (current_refusal != ReadRefusal::none || !current_head_parsed) close_after_answer(req);
+        return handler(req, res);
+      }));
+  return *this;
 }
 
 GuardedServer::GuardedServer(const ConnectionLimits& limits) : limits_(limits) {
@@ -446,6 +549,14 @@ ReadRefusal GuardedServer::read_refusal() {
   return current_refusal;
 }
 
+const FramingRefusal& GuardedServer::framing_refusal() {
+  return current_framing_refusal;
+}
+
+bool GuardedServer::head_parsed() {
+  return current_head_parsed;
+}
+
 // The keep-alive loop of cpp-httplib's process_server_socket, with the waits above.
 bool GuardedServer::process_and_close_socket(socket_t sock) {
   if (refusing_connection) {
@@ -459,6 +570,7 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
     return false;
   }
   GuardedStream stream(sock, *this, tls.get());
+  bool unread = false;
   for (std::size_t served = 0; served < keep_alive_max_count_; ++served) {
     const bool first = served == 0;
     const Clock::time_point until =
@@ -473,11 +585,12 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
     // on a connection closed under it and get no answer (a POST is not retried).
     const bool last = served + 1 == keep_alive_max_count_ || stopping() || waiting_ > 0;
     bool closed = false;
-    if (!process_request(stream, last, closed, nullptr) || closed || last) break;
-    // What follows a request that could not be read is not a request.
-    if (current_refusal != ReadRefusal::none) break;
+    const bool served_one = serve_one(stream, stream.framing(), last, closed);
+    // What follows a request that was refused, or not read to its end, is not a request.
+    unread = current_refusal != ReadRefusal::none || !current_head_parsed || !stream.read_to_end();
+    if (!served_one || closed || last || unread || current_closes) break;
   }
-  if (current_refusal != ReadRefusal::none && !stopping()) linger(sock);
+  if (unread && !stopping()) linger(sock);
   current_refusal = ReadRefusal::none;
   if (tls) SSL_shutdown(tls.get());  // close_notify, without waiting for the client's
   ::shutdown(sock, SHUT_RDWR);

@@ -5,7 +5,10 @@
 // task queue; it has no deadline for a whole request, no cap on connections, on the
 // number or size of headers or on chunked bodies, and its reads do not notice stop().
 // GuardedServer keeps cpp-httplib's parser, router and writer (process_request) and
-// replaces only the connection loop and the socket stream under it.
+// replaces only the connection loop and the socket stream under it. Every request's head
+// passes check_framing (request_framing.hpp) before the parser acts on it, and a
+// connection is closed after any request whose body was not read to its end. No request
+// is answered with a part of its answer: Range is ignored (the whole answer, 200).
 #include <httplib.h>
 #include <openssl/ssl.h>
 
@@ -14,6 +17,8 @@
 #include <memory>
 #include <string>
 #include <string_view>
+
+#include "server/request_framing.hpp"
 
 namespace granudamp::server {
 
@@ -34,7 +39,18 @@ struct ConnectionLimits {
 };
 
 // Why the request on this thread could not be read, for the error handler's answer.
-enum class ReadRefusal { none, head_too_large, body_too_large, too_slow };
+enum class ReadRefusal {
+  none,
+  head_too_large,  // the head, or one of its lines, over its limit
+  uri_too_long,    // the request line over cpp-httplib's line limit
+  body_too_large,
+  too_slow,
+  bad_framing,  // check_framing refused the head: framing_refusal() says why
+};
+
+// cpp-httplib refuses a header line over this many bytes (CRLF included) with a 400 and
+// reads on; the stream refuses it first (431, or 414 for the request line) and closes.
+inline constexpr std::size_t kMaxHeadLineBytes = CPPHTTPLIB_HEADER_MAX_LENGTH;
 
 class GuardedServer : public httplib::Server {
  public:
@@ -46,6 +62,15 @@ class GuardedServer : public httplib::Server {
   void enable_tls(const std::string& certificate_file, const std::string& key_file);
   // What stopped the current request's reading (call on the thread serving it).
   static ReadRefusal read_refusal();
+  // Why check_framing refused the current request (read_refusal() == bad_framing).
+  static const FramingRefusal& framing_refusal();
+  // Whether cpp-httplib parsed the current request's head (false: it refused it, 400).
+  static bool head_parsed();
+  // cpp-httplib's hooks, hiding its own: the connection is closed (and the answer says
+  // Connection: close) after a request that a pre-routing handler answers without reading
+  // its body, and after every error answer to a request the stream refused.
+  GuardedServer& set_pre_routing_handler(HandlerWithResponse handler);
+  GuardedServer& set_error_handler(HandlerWithResponse handler);
   // Serves one request given as its bytes, without a socket, and returns the bytes of
   // the answer: the request path (parser, router, handlers, problem rendering) as the
   // fuzz target sees it (fuzz/http_request_fuzz.cpp).
@@ -57,6 +82,8 @@ class GuardedServer : public httplib::Server {
   class MemoryStream;
   bool process_and_close_socket(socket_t sock) override;
   bool stopping() const { return svr_sock_ == INVALID_SOCKET; }
+  // Serves one request on `stream`: process_request with the checks above.
+  bool serve_one(httplib::Stream& stream, const Framing& framing, bool last, bool& closed);
 
   // The TLS handshake on a new connection, within the request deadline: null on failure.
   SSL* accept_tls(socket_t sock) const;

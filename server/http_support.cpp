@@ -1,5 +1,6 @@
 #include "server/http_support.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 
@@ -21,6 +22,35 @@ std::optional<std::int64_t> positive_integer(const std::string& text) {
 
 }  // namespace
 
+std::optional<Problem> unknown_parameter(const httplib::Request& req, const RouteHandler& route) {
+  if (route.any_parameter) return std::nullopt;
+  for (const auto& [name, value] : req.params) {
+    const bool read = std::find(route.parameters.begin(), route.parameters.end(), name) !=
+                      route.parameters.end();
+    std::string accepted;
+    for (const std::string& p : route.parameters) accepted += (accepted.empty() ? "" : ", ") + p;
+    if (!read) {
+      return invalid_parameter(name,
+                               name + " is not a query parameter of " + route.method + " " +
+                                   route.path,
+                               accepted.empty() ? "no query parameters" : accepted);
+    }
+    if (req.params.count(name) > 1) {
+      return invalid_parameter(name, name + " is given more than once", name + " once");
+    }
+  }
+  return std::nullopt;
+}
+
+bool dry_run(const httplib::Request& req) {
+  if (!req.has_param("dry_run")) return false;
+  const std::string value = req.get_param_value("dry_run");
+  if (value == "true") return true;
+  if (value == "false") return false;
+  throw invalid_parameter("dry_run", "dry_run=" + value + " is not a truth value",
+                          "true (check and estimate, queue nothing) or false");
+}
+
 double now_unix_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -31,6 +61,35 @@ std::vector<FieldError> field_errors(const Error& e) {
     errors.push_back({f.pointer, "", render_fields({f}, false), f.accepted});
   }
   return errors;
+}
+
+Problem::Problem(int status_code, std::string kind, std::string title_text,
+                 std::string detail_text, std::vector<FieldError> field_errors)
+    : std::runtime_error(detail_text),
+      status(status_code),
+      slug(std::move(kind)),
+      title(std::move(title_text)),
+      detail(std::move(detail_text)),
+      errors(std::move(field_errors)) {
+  if (errors.size() > kMaxListedErrors) {
+    const std::size_t left_out = errors.size() - kMaxListedErrors;
+    errors.erase(errors.begin() + static_cast<std::ptrdiff_t>(kMaxListedErrors), errors.end());
+    errors.push_back({"", "", std::to_string(left_out) + " more errors are not listed"});
+  }
+  // A text echoing the request (a pointer, a path of 300,000 parts) is cut as well.
+  const auto cut = [](std::string& text) {
+    if (text.size() <= kMaxDetailBytes) return;
+    const std::size_t left_out = text.size() - kMaxDetailBytes;
+    text.resize(kMaxDetailBytes);
+    text += " ... (" + std::to_string(left_out) + " more bytes are not shown)";
+  };
+  cut(detail);
+  for (FieldError& e : errors) {
+    cut(e.pointer);
+    cut(e.parameter);
+    cut(e.detail);
+    cut(e.accepted);
+  }
 }
 
 Problem invalid_parameter(const std::string& parameter, const std::string& message,
@@ -97,9 +156,48 @@ void StorePool::give_back(std::unique_ptr<results::Store> store) {
   idle_.push_back(std::move(store));
 }
 
+namespace {
+
+// The first place in `doc` that would make the server read a file: a granules.packing_file
+// anywhere (a scene's field, a set override's key, an axis's or a variable's path).
+std::optional<std::string> named_file(const json& doc, const std::string& at) {
+  constexpr std::string_view kFileField = "packing_file";
+  if (doc.is_object()) {
+    for (const auto& [key, value] : doc.items()) {
+      const std::string here = (json::json_pointer(at) / key).to_string();
+      if (key.find(kFileField) != std::string::npos) return here;
+      if (key == "path" && value.is_string() &&
+          value.get_ref<const std::string&>().find(kFileField) != std::string::npos) {
+        return here;
+      }
+      if (std::optional<std::string> inner = named_file(value, here)) return inner;
+    }
+  } else if (doc.is_array()) {
+    for (std::size_t i = 0; i < doc.size(); ++i) {
+      if (std::optional<std::string> inner = named_file(doc[i], at + "/" + std::to_string(i))) {
+        return inner;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 json parse_body(const httplib::Request& req) {
   try {
-    return io::read_json(req.body, "the request body");
+    json doc = io::read_json(req.body, "the request body");
+    // Before anything reads the document: a path such as /dev/zero or a FIFO would hold
+    // the handler (and shutdown) for as long as the file gives bytes or none.
+    if (const std::optional<std::string> pointer = named_file(doc, "")) {
+      const std::string detail =
+          *pointer + ": over HTTP the granules cannot come from a packing file (the server "
+                     "does not read files a client names; accepted: granules.count, mass_kg "
+                     "or fill_ratio)";
+      throw Problem(422, "cannot-run", "The request names a file", detail,
+                    {{*pointer, "", detail, "granules.count, mass_kg or fill_ratio"}});
+    }
+    return doc;
   } catch (const Error& e) {
     throw Problem(400, "malformed-json", "The request body is not JSON",
                   std::string("the body is not a JSON document the server reads: ") + e.what() +

@@ -40,19 +40,20 @@ struct FieldError {
 // An Error's fields as problem+json errors[], one per field, read from the Error as data.
 std::vector<FieldError> field_errors(const Error& e);
 
+// An answer lists at most this many errors[], and each of its texts (the detail, an
+// error's pointer, detail or accepted) has at most this many bytes: a body of 100,000
+// unknown keys once answered 32 MB, one error per key (docs/api.md "Errors").
+inline constexpr std::size_t kMaxListedErrors = 100;
+inline constexpr std::size_t kMaxDetailBytes = 16 << 10;
+
 // An error answer: thrown by a handler, written as application/problem+json.
 class Problem : public std::runtime_error {
  public:
   // `slug` names the kind ("invalid-document"); it becomes the type URI
-  // urn:granudamp:problem:<slug>.
+  // urn:granudamp:problem:<slug>. Errors and detail over the limits above are cut, saying
+  // how many were left out.
   Problem(int status_code, std::string kind, std::string title_text, std::string detail_text,
-          std::vector<FieldError> field_errors = {})
-      : std::runtime_error(detail_text),
-        status(status_code),
-        slug(std::move(kind)),
-        title(std::move(title_text)),
-        detail(std::move(detail_text)),
-        errors(std::move(field_errors)) {}
+          std::vector<FieldError> field_errors = {});
   int status;
   std::string slug, title, detail;
   std::vector<FieldError> errors;
@@ -115,7 +116,17 @@ struct RouteHandler {
   std::string method;
   std::string path;
   Handler handler;
+  // The query parameters the route reads; any other, or one given twice, is a 400 naming
+  // it before the handler runs. any_parameter: the handler checks them itself (/v1/results
+  // filters by any column).
+  std::vector<std::string> parameters = {};
+  bool any_parameter = false;
 };
+// The 400 for a query parameter `route` does not read, or one given twice; nullopt if none.
+std::optional<Problem> unknown_parameter(const httplib::Request& req, const RouteHandler& route);
+// ?dry_run: true (check and estimate, store nothing) or false (the default); any other
+// value is a 400 naming it.
+bool dry_run(const httplib::Request& req);
 // Every route of the API (routes.cpp).
 const std::vector<RouteHandler>& route_handlers();
 

@@ -120,7 +120,7 @@ void cancel_optimisation(const httplib::Request& req, httplib::Response& res, Co
 std::vector<RouteHandler> optimisation_routes() {
   return {
       {"POST", "/v1/optimisations", post_optimisation},
-      {"GET", "/v1/optimisations", list_optimisations},
+      {"GET", "/v1/optimisations", list_optimisations, {"page_size", "page_token"}},
       {"GET", "/v1/optimisations/{id}", get_optimisation},
       {"POST", "/v1/optimisations/{id}/cancel", cancel_optimisation},
   };

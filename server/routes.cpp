@@ -161,6 +161,7 @@ void validate_against(const std::string& name, const json& doc, const std::strin
   std::string detail;
   for (const jsonschema::Violation& v : violations) {
     errors.push_back({at + v.pointer, "", v.message, v.accepted});
+    if (errors.size() > kMaxListedErrors) continue;  // Problem says how many are left out
     detail += (detail.empty() ? "" : "; ") + (at + v.pointer) + ": " + v.message +
               (v.accepted.empty() ? "" : " (accepted: " + v.accepted + ")");
   }
@@ -210,9 +211,10 @@ std::pair<std::int64_t, bool> queue(Store& store, const CheckedSweep& checked) {
 }
 
 void post_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const bool estimate_only = dry_run(req);
   const CheckedSweep checked =
       check_sweep(parse_body(req), "sweep", ctx.settings.max_jobs_per_request);
-  if (req.get_param_value("dry_run") == "true") {  // the estimate only; nothing is stored
+  if (estimate_only) {  // the estimate only; nothing is stored
     send_json(res, 200, sweeper::estimate_json(sweeper::estimate_sweep(checked.sweep)));
     return;
   }
@@ -503,16 +505,16 @@ results::SweepRecord sweep_or_404(Store& store, std::int64_t id) {
 
 std::vector<RouteHandler> sweep_routes() {
   return {
-      {"POST", "/v1/sweeps", post_sweep},
-      {"GET", "/v1/sweeps", list_sweeps},
+      {"POST", "/v1/sweeps", post_sweep, {"dry_run"}},
+      {"GET", "/v1/sweeps", list_sweeps, {"page_size", "page_token"}},
       {"GET", "/v1/sweeps/{id}", get_sweep},
-      {"GET", "/v1/sweeps/{id}/columns", get_sweep_columns},
+      {"GET", "/v1/sweeps/{id}/columns", get_sweep_columns, {"scalars"}},
       {"POST", "/v1/sweeps/{id}/cancel", cancel_sweep},
       {"POST", "/v1/runs", post_run},
-      {"GET", "/v1/jobs", list_jobs},
+      {"GET", "/v1/jobs", list_jobs, {"sweep", "status", "page_size", "page_token"}},
       {"GET", "/v1/jobs/{id}", get_job},
       {"GET", "/v1/jobs/{id}/series", get_series},
-      {"GET", "/v1/results", get_results},
+      {"GET", "/v1/results", get_results, {}, true},
       {"GET", "/v1/health", get_health},
       {"GET", "/v1/schemas", list_schemas},
       {"GET", "/v1/schemas/{name}", get_schema},

@@ -194,9 +194,10 @@ io::Override number_override(const std::string& path, const std::string& pointer
 }
 
 std::string dotted_path(const std::string& pointer) {
-  std::string dotted;
-  for (json::json_pointer rest(pointer); !rest.empty(); rest.pop_back()) {
-    dotted = rest.back() + (dotted.empty() ? "" : "." + dotted);
+  std::string dotted;  // appended in place: linear in the pointer's length
+  for (const std::string& token : jsonschema::split_pointer(pointer).value_or(std::vector<std::string>{})) {
+    if (!dotted.empty()) dotted += '.';
+    dotted += token;
   }
   return dotted;
 }
@@ -372,6 +373,15 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       throw Error(at + "/path", e.what());
     }
     check_axis_path(axis, base_json, at);
+    // Two axes on one field would make two values of one parameter per job (and the store
+    // keeps one per path): the second is the description's mistake, named.
+    for (std::size_t k = 0; k < sweep.axes.size(); ++k) {
+      if (sweep.axes[k].pointer == axis.pointer) {
+        throw Error(ErrorKind::refused, at + "/path",
+                    axis.path + " is swept by /axes/" + std::to_string(k) + " already",
+                    "each field on one axis; put all its values on that one");
+      }
+    }
     axis.values = axis_values(axes[i], range_count(axes[i], at, limit));
     for (std::size_t j = 0; j < axis.values.size(); ++j) {
       const std::string value_at =

@@ -228,7 +228,7 @@ class HostileHttp : public granudamp::testing::TempDirTest {
   }
   std::string post(const std::string& path, const std::string& body) {
     return raw_exchange(server_->port(), "POST " + path +
-                                             " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+                                             " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
                                              "Content-Type: application/json\r\nContent-Length: " +
                                              std::to_string(body.size()) + "\r\n\r\n" + body);
   }
@@ -246,7 +246,7 @@ class HostileHttp : public granudamp::testing::TempDirTest {
   }
   void expect_still_serving() {
     const std::string health = raw_exchange(
-        server_->port(), "GET /v1/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+        server_->port(), "GET /v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
     EXPECT_EQ(status_of(health), 200) << "the server stopped answering: " << server_->errors();
   }
   std::unique_ptr<granudamp::testing::Server> server_;
@@ -254,7 +254,7 @@ class HostileHttp : public granudamp::testing::TempDirTest {
 
 TEST_F(HostileHttp, APathOfInvalidUtf8IsANotFoundProblemNotACrash) {
   const std::string answer =
-      raw_exchange(server_->port(), "GET /%FF%FE HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+      raw_exchange(server_->port(), "GET /%FF%FE HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   expect_problem(answer, 404, "");
   expect_still_serving();
 }
@@ -264,7 +264,7 @@ TEST_F(HostileHttp, AnAcceptHeaderOfInvalidUtf8IsRefusedWithoutTheExceptionText)
   const std::string run = post("/v1/runs", bare_scene().dump());
   ASSERT_EQ(status_of(run), 201) << run;
   const std::string answer = raw_exchange(server_->port(),
-                                          "GET /v1/jobs/1/series HTTP/1.1\r\nHost: x\r\nAccept: "
+                                          "GET /v1/jobs/1/series HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: "
                                           "text/\xff\xfe\r\nConnection: close\r\n\r\n");
   EXPECT_NE(status_of(answer), 500) << answer;
   EXPECT_EQ(answer.find("EXCEPTION_WHAT"), std::string::npos) << answer;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include <string>
 
 #include "description_fixtures.hpp"
+#include "serve_process.hpp"
 #include "tmpfs_fixture.hpp"
 
 namespace {
@@ -48,6 +50,27 @@ TEST_F(StoreOnReadOnlyDisk, ResultsAreReadFromIt) {
 TEST_F(StoreOnReadOnlyDisk, ASweepThatCannotWriteItExitsWithTheStoreCode) {
   EXPECT_EQ(run({"sweep", (dir_ / "sweep.json").string(), "--db", db_}), 3) << output();
   EXPECT_NE(output().find("store.sqlite"), std::string::npos) << output();
+}
+
+// A server on it once answered every POST 500. It is the disk's fault, and passes: 503 with
+// the reason and Retry-After, while reads go on.
+TEST_F(StoreOnReadOnlyDisk, TheServerAnswersWrites503AndReadsAsBefore) {
+  granudamp::testing::Server server(dir_, db_);
+  ASSERT_GT(server.port(), 0) << server.errors();
+  auto client = server.client();
+  const nlohmann::json sweep = granudamp::testing::zero_granule_sweep("ro-new", {400});
+  const httplib::Result posted = client->Post("/v1/sweeps", sweep.dump(), "application/json");
+  ASSERT_TRUE(posted);
+  EXPECT_EQ(posted->status, 503) << posted->body;
+  EXPECT_EQ(posted->get_header_value("Retry-After"), "60");
+  EXPECT_EQ(nlohmann::json::parse(posted->body)["type"], "urn:granudamp:problem:store-read-only")
+      << posted->body;
+  const httplib::Result listed = client->Get("/v1/sweeps");
+  ASSERT_TRUE(listed);
+  EXPECT_EQ(listed->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(listed->body)["sweeps"].size(), 1u) << listed->body;
+  server.process().signal(SIGTERM);
+  EXPECT_EQ(server.process().wait(std::chrono::seconds(20)), 0) << server.errors();
 }
 
 }  // namespace

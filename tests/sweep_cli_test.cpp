@@ -152,6 +152,19 @@ TEST_F(SweepCli, AnInvalidSweepIsRefusedWithItsPointerAndQueuesNothing) {
   EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
 }
 
+// The same path on two axes once reached the store and exited 3 with SQLite's "UNIQUE
+// constraint failed": it is the description's mistake, exit 2 naming the second axis.
+TEST_F(SweepCli, TheSameFieldOnTwoAxesIsRefusedWithTheSecondAxisPath) {
+  json description = zero_granule_sweep({100, 200});
+  description["axes"].push_back({{"path", "excitation.frequency_Hz"}, {"values", {100, 300}}});
+  const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("/axes/1/path"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("/axes/0"), std::string::npos) << "which axis has it: " << f.err;
+  EXPECT_EQ(f.err.find("UNIQUE"), std::string::npos) << f.err;
+  EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
+}
+
 TEST_F(SweepCli, AJobTheEngineWouldRefuseIsRefusedBeforeAnythingIsQueued) {
   // 1e-4 s is far above the stability bound of lead granules (~2e-6 s); the job without
   // granules has no bound and could run, but the sweep is refused whole.
