@@ -7,8 +7,9 @@ packages=(build-essential cmake ccache pkg-config libeigen3-dev libnlopt-dev lib
           libsqlite3-dev sqlite3 nlohmann-json3-dev libcpp-httplib-dev libgtest-dev libgmock-dev
           libcli11-dev json-schema-test-suite zlib1g-dev libssl-dev)
 # The suite alone needs these (the browser and Slurm tests, the paper-figure test's python3,
-# the fuzz targets' clang and libFuzzer, the TLS test's openssl), not the image's build stage.
-suite_only=(chromium slurm-wlm munge python3 clang libclang-rt-14-dev openssl)
+# the fuzz targets' clang, libFuzzer and OpenMP for clang++ (FuzzBuild: the engine is
+# built with OpenMP), the TLS test's openssl), not the image's build stage.
+suite_only=(chromium slurm-wlm munge python3 clang libclang-rt-14-dev libomp-dev openssl)
 # scripts/container-test.sh builds and runs the image with these (scripts/test.sh --containers).
 container_tools=(buildah podman runc debootstrap docker-compose jq curl)
 apt_options=()

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's first command: install what is missing, build, and run the main job, the
+# The README's first command: install what is missing, build the binary, and run the main job, the
 # demo sweep (examples/sweeps/demo.json) into out/demo.sqlite. Running it again resumes
 # the sweep: finished jobs are kept and the table is printed again.
 #
@@ -9,8 +9,10 @@
 # and followed there instead of running in this process.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
-"$top/scripts/install-deps.sh"
-"$top/scripts/build.sh" "$top/build"
+# Only what the main job needs: the build's packages and the granudamp binary. The test
+# command (scripts/test.sh) installs the suite's packages and builds the tests.
+"$top/scripts/install-deps.sh" --build
+"$top/scripts/build.sh" "$top/build" --target granudamp
 mkdir -p "$top/out"
 if [[ "${1:-}" == "--server" ]]; then
   exec "$top/build/app/granudamp" sweep "$top/examples/sweeps/demo.json" --server "${2:?--server needs an address}"

@@ -3,7 +3,9 @@
 // code (1). The disk is a real tmpfs, remounted read-only; the test needs root (CI runs
 // as root) and is skipped, saying why, where mounting is not allowed.
 #include <gtest/gtest.h>
+#include <linux/capability.h>
 #include <sys/mount.h>
+#include <sys/prctl.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -52,14 +54,32 @@ TEST_F(StoreOnReadOnlyDisk, ASweepThatCannotWriteItExitsWithTheStoreCode) {
   EXPECT_NE(output().find("store.sqlite"), std::string::npos) << output();
 }
 
-// A server on it once answered every POST 500. It is the disk's fault, and passes: 503 with
-// the reason and Retry-After, while reads go on.
-TEST_F(StoreOnReadOnlyDisk, TheServerAnswersWrites503AndReadsAsBefore) {
+// A store file the server may read but not write (what a chmod a-w store is to a user):
+// POSTs once answered 500. It is the disk's fault, and passes: 503 with the reason and
+// Retry-After, while reads go on. Root writes any file whatever its mode, so the server is
+// started without CAP_DAC_OVERRIDE (dropped from this test process's bounding set: each
+// ctest test is a process of its own); skipped, saying why, where that is not allowed.
+class StoreFileReadOnly : public granudamp::testing::TempDirTest {
+ protected:
+  StoreFileReadOnly() : TempDirTest("granudamp_rofile_", "store.sqlite") {}
+};
+
+TEST_F(StoreFileReadOnly, TheServerAnswersWrites503AndReadsAsBefore) {
+  const nlohmann::json sweep = granudamp::testing::zero_granule_sweep("ro", {100, 200, 300});
+  std::ofstream(dir_ / "sweep.json") << sweep.dump();
+  const granudamp::testing::Finished made =
+      granudamp::testing::run_granudamp({"sweep", (dir_ / "sweep.json").string(), "--db", db_},
+                                        dir_, std::chrono::seconds(120));
+  ASSERT_EQ(made.exit_code, 0) << made.out << made.err;
+  fs::permissions(db_, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  if (::prctl(PR_CAPBSET_DROP, CAP_DAC_OVERRIDE, 0, 0, 0) != 0) {
+    GTEST_SKIP() << "cannot drop CAP_DAC_OVERRIDE here: " << std::strerror(errno);
+  }
   granudamp::testing::Server server(dir_, db_);
   ASSERT_GT(server.port(), 0) << server.errors();
   auto client = server.client();
-  const nlohmann::json sweep = granudamp::testing::zero_granule_sweep("ro-new", {400});
-  const httplib::Result posted = client->Post("/v1/sweeps", sweep.dump(), "application/json");
+  const nlohmann::json another = granudamp::testing::zero_granule_sweep("ro-new", {400});
+  const httplib::Result posted = client->Post("/v1/sweeps", another.dump(), "application/json");
   ASSERT_TRUE(posted);
   EXPECT_EQ(posted->status, 503) << posted->body;
   EXPECT_EQ(posted->get_header_value("Retry-After"), "60");
