@@ -49,7 +49,7 @@ struct SweepArguments {
   int threads_per_job = 1;
   bool no_settle_sharing = false;
   // The most jobs the sweep may have: it is counted before any job is made, so a larger
-  // one is refused before it takes memory (docs/reliability.md "Cost limits").
+  // one is refused before it takes memory (docs/reliability.md "Cost").
   int max_jobs = kDefaultCliMaxJobs;
   std::string server;  // "http://HOST:PORT": submit to granudamp serve instead
   std::string token;

@@ -10,7 +10,7 @@
 namespace granudamp {
 
 // Transmissibility (dB) of the link model of `link` with `added_mass_kg` moving rigidly
-// with the link: the bare closed form (bare_transmissibility_dB, docs/scenes.md "Link")
+// with the link: the bare closed form (bare_transmissibility_dB, docs/scenes.md "link")
 // with m0 replaced by m0 + added_mass_kg. 0 dB for the prescribed model (z1 = z2).
 double rigid_mass_transmissibility_dB(const LinkSpec& link, double frequency_Hz,
                                       double added_mass_kg);

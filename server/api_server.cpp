@@ -227,12 +227,12 @@ struct ApiServer::Impl {
   std::optional<Problem> foreign_page(const httplib::Request& req) const {
     if (!settings.token.empty()) return std::nullopt;  // a page has no token to send
     if (req.has_header("Host") && !names_this_server(req.get_header_value("Host"))) {
-      return Problem(403, "foreign-host", "Foreign Host",
-                     "Host '" + req.get_header_value("Host") +
-                         "' does not name this server (accepted: 127.0.0.1:" +
-                         std::to_string(port) + ", localhost:" + std::to_string(port) +
-                         " or [::1]:" + std::to_string(port) +
-                         "; a server reached under another name needs --token)");
+      return Problem(
+          403, "foreign-host", "Foreign Host",
+          "Host '" + req.get_header_value("Host") +
+              "' does not name this server (accepted: 127.0.0.1:" + std::to_string(port) +
+              ", localhost:" + std::to_string(port) + " or [::1]:" + std::to_string(port) +
+              "; a server reached under another name needs --token)");
     }
     if (req.has_header("Origin")) {
       const std::string origin = req.get_header_value("Origin");
@@ -241,8 +241,8 @@ struct ApiServer::Impl {
         return Problem(403, "foreign-origin", "Foreign Origin",
                        "a request from the page at Origin '" + origin +
                            "' is refused: without a token this server answers only its own "
-                           "pages (accepted: no Origin, or " + scheme + "127.0.0.1:" +
-                           std::to_string(port) + ")");
+                           "pages (accepted: no Origin, or " +
+                           scheme + "127.0.0.1:" + std::to_string(port) + ")");
       }
     }
     return std::nullopt;
@@ -305,8 +305,8 @@ struct ApiServer::Impl {
       send_problem(
           res,
           Problem(422, "idempotency-key-reused", "Idempotency-Key reused",
-                  "the Idempotency-Key '" + key + "' was used for another request to " +
-                      req.path + " (accepted: a new key for a new request, or the same body)"),
+                  "the Idempotency-Key '" + key + "' was used for another request to " + req.path +
+                      " (accepted: a new key for a new request, or the same body)"),
           instance_of(req));
     };
     try {
@@ -321,8 +321,8 @@ struct ApiServer::Impl {
         if (claim.state == KeyClaim::State::answered) {
           const StoredAnswer& answer = claim.answer;
           res.status = answer.status;
-          res.set_content(answer.body, answer.status >= 400 ? "application/problem+json"
-                                                            : "application/json");
+          res.set_content(answer.body,
+                          answer.status >= 400 ? "application/problem+json" : "application/json");
           if (!answer.location.empty()) res.set_header("Location", answer.location);
           res.set_header("Idempotent-Replayed", "true");
           return;

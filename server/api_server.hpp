@@ -22,7 +22,7 @@ struct ServeSettings {
   // Required for any host but loopback, and then of kMinTokenLength characters or more;
   // when set, every request but GET /v1/health needs "Authorization: Bearer <token>".
   std::string token;
-  // PEM files: both set, the server speaks HTTPS only (docs/api.md "TLS").
+  // PEM files: both set, the server speaks HTTPS only (docs/reliability.md "TLS and tokens").
   std::string tls_certificate_file;
   std::string tls_key_file;
   std::size_t max_body_bytes = 4 << 20;  // Content-Length and chunked bodies alike

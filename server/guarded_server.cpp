@@ -314,8 +314,9 @@ class GuardedServer::GuardedStream : public httplib::Stream {
       if (bytes[i] == '\n') {
         // A line cpp-httplib would skip unparsed (it ends lines at CRLF only).
         if (head_.empty() || head_.back() != '\r') {
-          current_framing_refusal = {400, "a line of the head ends in LF without CR "
-                                          "(accepted: lines ending in CRLF, RFC 9112 2.2)"};
+          current_framing_refusal = {400,
+                                     "a line of the head ends in LF without CR "
+                                     "(accepted: lines ending in CRLF, RFC 9112 2.2)"};
           current_refusal = ReadRefusal::bad_framing;
           return false;
         }
@@ -337,7 +338,8 @@ class GuardedServer::GuardedStream : public httplib::Stream {
       }
       if (head_bytes_ <= limits.max_header_bytes) head_ += bytes[i];
       if (line_length_ + 2 > kMaxHeadLineBytes) {
-        current_refusal = head_lines_ == 0 ? ReadRefusal::uri_too_long : ReadRefusal::head_too_large;
+        current_refusal =
+            head_lines_ == 0 ? ReadRefusal::uri_too_long : ReadRefusal::head_too_large;
         return false;
       }
     }

@@ -25,15 +25,14 @@ std::optional<std::int64_t> positive_integer(const std::string& text) {
 std::optional<Problem> unknown_parameter(const httplib::Request& req, const RouteHandler& route) {
   if (route.any_parameter) return std::nullopt;
   for (const auto& [name, value] : req.params) {
-    const bool read = std::find(route.parameters.begin(), route.parameters.end(), name) !=
-                      route.parameters.end();
+    const bool read =
+        std::find(route.parameters.begin(), route.parameters.end(), name) != route.parameters.end();
     std::string accepted;
     for (const std::string& p : route.parameters) accepted += (accepted.empty() ? "" : ", ") + p;
     if (!read) {
-      return invalid_parameter(name,
-                               name + " is not a query parameter of " + route.method + " " +
-                                   route.path,
-                               accepted.empty() ? "no query parameters" : accepted);
+      return invalid_parameter(
+          name, name + " is not a query parameter of " + route.method + " " + route.path,
+          accepted.empty() ? "no query parameters" : accepted);
     }
     if (req.params.count(name) > 1) {
       return invalid_parameter(name, name + " is given more than once", name + " once");
@@ -63,8 +62,8 @@ std::vector<FieldError> field_errors(const Error& e) {
   return errors;
 }
 
-Problem::Problem(int status_code, std::string kind, std::string title_text,
-                 std::string detail_text, std::vector<FieldError> field_errors)
+Problem::Problem(int status_code, std::string kind, std::string title_text, std::string detail_text,
+                 std::vector<FieldError> field_errors)
     : std::runtime_error(detail_text),
       status(status_code),
       slug(std::move(kind)),
@@ -191,9 +190,10 @@ json parse_body(const httplib::Request& req) {
     // the handler (and shutdown) for as long as the file gives bytes or none.
     if (const std::optional<std::string> pointer = named_file(doc, "")) {
       const std::string detail =
-          *pointer + ": over HTTP the granules cannot come from a packing file (the server "
-                     "does not read files a client names; accepted: granules.count, mass_kg "
-                     "or fill_ratio)";
+          *pointer +
+          ": over HTTP the granules cannot come from a packing file (the server "
+          "does not read files a client names; accepted: granules.count, mass_kg "
+          "or fill_ratio)";
       throw Problem(422, "cannot-run", "The request names a file", detail,
                     {{*pointer, "", detail, "granules.count, mass_kg or fill_ratio"}});
     }

@@ -15,8 +15,7 @@ namespace {
 constexpr int kInProgress = 102;
 
 double unix_now_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 struct Row {
@@ -82,8 +81,9 @@ void finish_key(results::Store& store, const std::string& scope, const std::stri
 
 void release_key(results::Store& store, const std::string& scope, const std::string& key) {
   store.in_transaction(results::Store::Access::read_write, [&](sqlite3* db) {
-    results::Statement(db, "DELETE FROM idempotency_keys WHERE scope = ?1 AND key = ?2 AND "
-                           "status = ?3",
+    results::Statement(db,
+                       "DELETE FROM idempotency_keys WHERE scope = ?1 AND key = ?2 AND "
+                       "status = ?3",
                        store.path())
         .bind(1, scope)
         .bind(2, key)

@@ -11,8 +11,7 @@ namespace {
 // (detail::expect_content): a body on any other method would be read as the next request.
 constexpr std::array<std::string_view, 10> kKnownMethods = {
     "GET", "HEAD", "POST", "PUT", "DELETE", "CONNECT", "OPTIONS", "TRACE", "PATCH", "PRI"};
-constexpr std::array<std::string_view, 5> kBodyMethods = {"POST", "PUT", "PATCH", "DELETE",
-                                                          "PRI"};
+constexpr std::array<std::string_view, 5> kBodyMethods = {"POST", "PUT", "PATCH", "DELETE", "PRI"};
 // 19 digits always fit a std::uint64_t.
 constexpr std::size_t kMaxLengthDigits = 19;
 
@@ -75,8 +74,8 @@ std::optional<FramingRefusal> check_framing(std::string_view head, Framing& fram
     }
     const std::size_t colon = line.find(':');
     if (colon == std::string_view::npos || colon == 0) {
-      return ambiguous("a header line has no name and colon: '" +
-                       std::string(line.substr(0, 64)) + "'");
+      return ambiguous("a header line has no name and colon: '" + std::string(line.substr(0, 64)) +
+                       "'");
     }
     const std::string_view name = line.substr(0, colon);
     if (std::any_of(name.begin(), name.end(), is_blank)) {
@@ -87,8 +86,7 @@ std::optional<FramingRefusal> check_framing(std::string_view head, Framing& fram
     if (value.empty()) framing.empty_headers.emplace_back(name);
     if (same_name(name, "Content-Length")) {
       if (value.empty() || value.size() > kMaxLengthDigits ||
-          !std::all_of(value.begin(), value.end(),
-                       [](char c) { return c >= '0' && c <= '9'; })) {
+          !std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; })) {
         return ambiguous("Content-Length '" + std::string(value.substr(0, 32)) +
                          "' is not a decimal number of bytes");
       }
@@ -114,7 +112,8 @@ std::optional<FramingRefusal> check_framing(std::string_view head, Framing& fram
   framing.chunked = coding.has_value();
   const bool has_body = framing.chunked || framing.content_length.value_or(0) > 0;
   if (has_body && !one_of(kBodyMethods, framing.method)) {
-    return ambiguous("a " + framing.method + " request carries a body, which this server "
+    return ambiguous("a " + framing.method +
+                     " request carries a body, which this server "
                      "does not read (it would be taken for the next request)");
   }
   return std::nullopt;

@@ -31,7 +31,7 @@ struct BandPeak {
 // without a frequency axis.
 std::vector<BandPeak> band_peaks(results::Store& store, std::int64_t sweep_id);
 
-// The peaks as a JSON array for the HTTP API's results (docs/api.md "Band peaks"): one
+// The peaks as a JSON array for the HTTP API's results (docs/sweeps.md "Band peaks"): one
 // object per group with `parameters` (path -> value), `frequencies`, `band_start_Hz`,
 // `band_stop_Hz`, and `transmissibility_dB`, `bare_transmissibility_dB`,
 // `rigid_mass_transmissibility_dB`, each {"value_dB", "frequency_Hz"}.

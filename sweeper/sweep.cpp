@@ -195,7 +195,8 @@ io::Override number_override(const std::string& path, const std::string& pointer
 
 std::string dotted_path(const std::string& pointer) {
   std::string dotted;  // appended in place: linear in the pointer's length
-  for (const std::string& token : jsonschema::split_pointer(pointer).value_or(std::vector<std::string>{})) {
+  for (const std::string& token :
+       jsonschema::split_pointer(pointer).value_or(std::vector<std::string>{})) {
     if (!dotted.empty()) dotted += '.';
     dotted += token;
   }

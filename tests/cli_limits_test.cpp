@@ -1,5 +1,5 @@
 // `granudamp sweep` bounds a sweep's memory before it expands it (docs/reliability.md
-// "Cost limits"), as the server does per request: the 337-byte sweep that once grew the
+// "Cost"), as the server does per request: the 337-byte sweep that once grew the
 // CLI to 2.4 GB (max_jobs 1,000,000 and two 1,000-point axes) is refused at once.
 #include <gtest/gtest.h>
 #include <sys/resource.h>

@@ -150,7 +150,7 @@ TEST(ObliqueImpact, GrossSlidingTangentialRestitution) {
 }
 
 // A granule's impact on the bore: a sphere inside a cylinder is curved in one direction
-// only, so Hertz's non-conformal contact (docs/contact-laws.md "Bore") gives
+// only, so Hertz's non-conformal contact (docs/contact-laws.md "The bore") gives
 // R* = sqrt(r * r R / (R - r)) / F2^3. A 6 mm lead sphere in a 20 mm bore, elastic, moving
 // radially at 0.1 m/s: peak overlap, peak force and duration against Johnson's closed
 // form with that R* to 0.5 % (the tolerance for the plane); the spherical-cavity

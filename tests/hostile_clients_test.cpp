@@ -185,7 +185,8 @@ TEST_F(HostileClients, AChunkedBodyOverTheLimitIsAnswered413) {
   start();
   const int sock = connect_to(server_->port());
   ASSERT_TRUE(send_text(sock, "POST /v1/sweeps HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " +
-                                  kToken + "\r\nContent-Type: application/json\r\n"
+                                  kToken +
+                                  "\r\nContent-Type: application/json\r\n"
                                   "Transfer-Encoding: chunked\r\n\r\n"));
   // 5 MiB against the 4 MiB limit, in 64 KiB chunks, until the server stops reading.
   const std::string chunk = "10000\r\n" + std::string(0x10000, ' ') + "\r\n";

@@ -253,8 +253,8 @@ class HostileHttp : public granudamp::testing::TempDirTest {
 };
 
 TEST_F(HostileHttp, APathOfInvalidUtf8IsANotFoundProblemNotACrash) {
-  const std::string answer =
-      raw_exchange(server_->port(), "GET /%FF%FE HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+  const std::string answer = raw_exchange(
+      server_->port(), "GET /%FF%FE HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   expect_problem(answer, 404, "");
   expect_still_serving();
 }
@@ -263,9 +263,10 @@ TEST_F(HostileHttp, AnAcceptHeaderOfInvalidUtf8IsRefusedWithoutTheExceptionText)
   // A job to ask the series of: a bare run.
   const std::string run = post("/v1/runs", bare_scene().dump());
   ASSERT_EQ(status_of(run), 201) << run;
-  const std::string answer = raw_exchange(server_->port(),
-                                          "GET /v1/jobs/1/series HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: "
-                                          "text/\xff\xfe\r\nConnection: close\r\n\r\n");
+  const std::string answer =
+      raw_exchange(server_->port(),
+                   "GET /v1/jobs/1/series HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: "
+                   "text/\xff\xfe\r\nConnection: close\r\n\r\n");
   EXPECT_NE(status_of(answer), 500) << answer;
   EXPECT_EQ(answer.find("EXCEPTION_WHAT"), std::string::npos) << answer;
   EXPECT_EQ(answer.find("type_error"), std::string::npos) << answer;

@@ -75,8 +75,8 @@ class HostileRequests : public granudamp::testing::TempDirTest {
                     "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
   }
   json get_json(const std::string& path) {
-    const std::string reply = exchange("GET " + path + " HTTP/1.1\r\nHost: " + host_ +
-                                       "\r\nConnection: close\r\n\r\n");
+    const std::string reply =
+        exchange("GET " + path + " HTTP/1.1\r\nHost: " + host_ + "\r\nConnection: close\r\n\r\n");
     EXPECT_EQ(status_of(reply), 200) << reply.substr(0, 2000);
     return json::parse(body_of(reply));
   }
@@ -112,12 +112,12 @@ TEST_F(HostileRequests, AMessageWhoseLengthIsAmbiguousIsRefusedOnceAndItsConnect
   const std::vector<Case> cases = {
       {"two differing Content-Length",
        "POST /v1/runs HTTP/1.1\r\nHost: " + host_ +
-           "\r\nContent-Type: application/json\r\nContent-Length: 0\r\nContent-Length: " +
-           length + "\r\n\r\n" + hidden,
+           "\r\nContent-Type: application/json\r\nContent-Length: 0\r\nContent-Length: " + length +
+           "\r\n\r\n" + hidden,
        400},
       {"a GET with a body",
-       "GET /v1/health HTTP/1.1\r\nHost: " + host_ + "\r\nContent-Length: " + length +
-           "\r\n\r\n" + hidden,
+       "GET /v1/health HTTP/1.1\r\nHost: " + host_ + "\r\nContent-Length: " + length + "\r\n\r\n" +
+           hidden,
        400},
       {"Content-Length beside an unknown Transfer-Encoding",
        "POST /v1/runs HTTP/1.1\r\nHost: " + host_ +
@@ -138,17 +138,16 @@ TEST_F(HostileRequests, AMessageWhoseLengthIsAmbiguousIsRefusedOnceAndItsConnect
            "\r\n\r\n" + hidden,
        431},
       {"an unknown method with a body",
-       "BREW /v1/health HTTP/1.1\r\nHost: " + host_ + "\r\nContent-Length: " + length +
-           "\r\n\r\n" + hidden,
+       "BREW /v1/health HTTP/1.1\r\nHost: " + host_ + "\r\nContent-Length: " + length + "\r\n\r\n" +
+           hidden,
        501},
       {"a line ending in LF alone",
-       "GET /v1/health HTTP/1.1\r\nHost: " + host_ + "\nContent-Length: " + length +
-           "\r\n\r\n" + hidden,
+       "GET /v1/health HTTP/1.1\r\nHost: " + host_ + "\nContent-Length: " + length + "\r\n\r\n" +
+           hidden,
        400},
       {"white space before a header's colon",
        "POST /v1/runs HTTP/1.1\r\nHost: " + host_ +
-           "\r\nContent-Type: application/json\r\nContent-Length : " + length + "\r\n\r\n" +
-           hidden,
+           "\r\nContent-Type: application/json\r\nContent-Length : " + length + "\r\n\r\n" + hidden,
        400},
       // Refused before its body is read (415: not JSON): the body must not be parsed.
       {"a body the server refuses unread",
@@ -162,7 +161,7 @@ TEST_F(HostileRequests, AMessageWhoseLengthIsAmbiguousIsRefusedOnceAndItsConnect
     EXPECT_EQ(answers_in(reply), 1) << c.what << ": the hidden request was answered:\n"
                                     << reply.substr(0, 3000);
     EXPECT_NE(reply.find("Connection: close"), std::string::npos) << c.what << ":\n"
-                                                                   << reply.substr(0, 1500);
+                                                                  << reply.substr(0, 1500);
   }
   EXPECT_EQ(sweeps_stored(), 0u) << "a refused request queued something";
 }
@@ -171,11 +170,11 @@ TEST_F(HostileRequests, AMessageWhoseLengthIsAmbiguousIsRefusedOnceAndItsConnect
 // connection, so that a keep-alive client is served as before.
 TEST_F(HostileRequests, RequestsOfClearLengthStillShareTheirConnection) {
   const std::string body = bare_scene().dump();
-  const std::string reply =
-      exchange("POST /v1/runs HTTP/1.1\r\nHost: " + host_ +
-               "\r\nContent-Type: application/json\r\nContent-Length: " +
-               std::to_string(body.size()) + "\r\n\r\n" + body + kHealth +
-               "GET /v1/health HTTP/1.1\r\nHost: " + host_ + "\r\nConnection: close\r\n\r\n");
+  const std::string reply = exchange(
+      "POST /v1/runs HTTP/1.1\r\nHost: " + host_ +
+      "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+      "\r\n\r\n" + body + kHealth + "GET /v1/health HTTP/1.1\r\nHost: " + host_ +
+      "\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(answers_in(reply), 3) << reply.substr(0, 3000);
   EXPECT_EQ(status_of(reply), 201) << reply.substr(0, 1500);
   // A chunked body is read to its end, answered, and its connection closed (its end is not
@@ -238,8 +237,8 @@ TEST_F(HostileRequests, AFileAClientNamesIsRefusedBeforeItIsOpenedOnEveryRoute) 
                       "/set/granules.packing_file"));
     sweep.erase("set");
     sweep["axes"] = {{{"path", "granules.packing_file"}, {"values", {1}}}};
-    EXPECT_TRUE(names(problem_of(post("/v1/sweeps", sweep.dump()), 422), "pointer",
-                      "/axes/0/path"));
+    EXPECT_TRUE(
+        names(problem_of(post("/v1/sweeps", sweep.dump()), 422), "pointer", "/axes/0/path"));
 
     const json optimisation = {
         {"name", "files"},
@@ -256,8 +255,7 @@ TEST_F(HostileRequests, AFileAClientNamesIsRefusedBeforeItIsOpenedOnEveryRoute) 
 // ?dry_run=1 and ?dry_run=yes once queued for real; a dry run stored under a key was
 // replayed to the real request; an empty key was taken for none.
 TEST_F(HostileRequests, DryRunsAndQueryParametersAreTakenOnlyAsDocumented) {
-  const std::string sweep =
-      granudamp::testing::zero_granule_sweep("dry", {100, 200}).dump();
+  const std::string sweep = granudamp::testing::zero_granule_sweep("dry", {100, 200}).dump();
   for (const std::string value : {"1", "yes", "TRUE", ""}) {
     const json p = problem_of(post("/v1/sweeps?dry_run=" + value, sweep), 400);
     EXPECT_TRUE(names(p, "parameter", "dry_run")) << value << ": " << p.dump(2);
@@ -295,8 +293,8 @@ TEST_F(HostileRequests, ConcurrentRequestsWithOneKeyCreateExactlyOneSweep) {
   std::vector<std::thread> clients;
   for (int i = 0; i < kRequests; ++i) {
     clients.emplace_back([&, i] {
-      const std::string body = granudamp::testing::zero_granule_sweep(
-                                   "race-" + std::to_string(i), {100.0 + i}).dump();
+      const std::string body =
+          granudamp::testing::zero_granule_sweep("race-" + std::to_string(i), {100.0 + i}).dump();
       replies[static_cast<std::size_t>(i)] = post("/v1/sweeps", body, "Idempotency-Key: race\r\n");
     });
   }
@@ -323,15 +321,17 @@ TEST_F(HostileRequests, PagesOfOtherSitesAndOtherNamesAreRefusedWithoutAToken) {
   EXPECT_EQ(status_of(send("Host: " + host_ +
                            "\r\nOrigin: http://evil.example\r\nContent-Type: text/plain\r\n")),
             403);
-  EXPECT_EQ(status_of(send("Host: " + host_ +
-                           "\r\nOrigin: http://evil.example\r\nContent-Type: application/json\r\n")),
-            403);
-  EXPECT_EQ(status_of(send("Host: " + host_ + "\r\nOrigin: null\r\nContent-Type: application/json\r\n")),
-            403);
+  EXPECT_EQ(
+      status_of(send("Host: " + host_ +
+                     "\r\nOrigin: http://evil.example\r\nContent-Type: application/json\r\n")),
+      403);
+  EXPECT_EQ(
+      status_of(send("Host: " + host_ + "\r\nOrigin: null\r\nContent-Type: application/json\r\n")),
+      403);
   EXPECT_EQ(status_of(send("Host: " + host_ + "\r\nContent-Type: text/plain\r\n")), 415);
-  EXPECT_EQ(status_of(send("Host: " + host_ +
-                           "\r\nContent-Type: application/x-www-form-urlencoded\r\n")),
-            415);
+  EXPECT_EQ(
+      status_of(send("Host: " + host_ + "\r\nContent-Type: application/x-www-form-urlencoded\r\n")),
+      415);
   EXPECT_EQ(status_of(send("Host: evil.example\r\nContent-Type: application/json\r\n")), 403);
   EXPECT_EQ(status_of(exchange("GET /v1/health HTTP/1.1\r\nHost: evil.example:" +
                                std::to_string(server_->port()) + "\r\nConnection: close\r\n\r\n")),
@@ -378,8 +378,8 @@ TEST_F(HostileRequests, ParsingCostsAreBounded) {
   EXPECT_GE(status_of(deep), 400) << deep.substr(0, 500);
   EXPECT_LT(status_of(deep), 500) << deep.substr(0, 500);
   EXPECT_LT(deep.size(), 128u << 10);
-  std::printf("[ figures ] a set path of 300,000 parts: answered %d in %.3f s\n",
-              status_of(deep), seconds);
+  std::printf("[ figures ] a set path of 300,000 parts: answered %d in %.3f s\n", status_of(deep),
+              seconds);
 }
 
 // The same axis path twice was a 500 (SQLite's UNIQUE constraint) over HTTP.

@@ -1,4 +1,4 @@
-// `granudamp serve` over TLS and its token settings (docs/api.md "TLS and tokens"): a
+// `granudamp serve` over TLS and its token settings (docs/reliability.md "TLS and tokens"): a
 // real server with a certificate the test makes (openssl CLI, self-signed for
 // 127.0.0.1), a real HTTPS client that verifies it, the token read from a file so that it
 // is not in the process's command line, and the refusals of settings that would expose

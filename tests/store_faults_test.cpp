@@ -67,9 +67,8 @@ class StoreFileReadOnly : public granudamp::testing::TempDirTest {
 TEST_F(StoreFileReadOnly, TheServerAnswersWrites503AndReadsAsBefore) {
   const nlohmann::json sweep = granudamp::testing::zero_granule_sweep("ro", {100, 200, 300});
   std::ofstream(dir_ / "sweep.json") << sweep.dump();
-  const granudamp::testing::Finished made =
-      granudamp::testing::run_granudamp({"sweep", (dir_ / "sweep.json").string(), "--db", db_},
-                                        dir_, std::chrono::seconds(120));
+  const granudamp::testing::Finished made = granudamp::testing::run_granudamp(
+      {"sweep", (dir_ / "sweep.json").string(), "--db", db_}, dir_, std::chrono::seconds(120));
   ASSERT_EQ(made.exit_code, 0) << made.out << made.err;
   fs::permissions(db_, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
   if (::prctl(PR_CAPBSET_DROP, CAP_DAC_OVERRIDE, 0, 0, 0) != 0) {

@@ -1,7 +1,8 @@
 #pragma once
 // Tsuji damping (scene words: `restitution` or `damping_alpha`, and
-// `contact.normal_tension`; docs/contact-laws.md "damping"; docs/model.md eq. (9)):
-// c_n = alpha sqrt(m* k_n) delta^(1/4), finite (zero) as delta -> 0. With
+// `contact.normal_tension`; docs/contact-laws.md "Contact laws", the rows of
+// `damping.hpp`; docs/model.md eq. (9)): c_n = alpha sqrt(m* k_n) delta^(1/4), finite
+// (zero) as delta -> 0. With
 // `normal_tension: clip` the total normal force may not turn attractive. A scene whose
 // every alpha is 0 gets NoDamping: no damping term is computed at all.
 #include <algorithm>

@@ -1,7 +1,8 @@
 #pragma once
 // Mindlin no-slip tangential spring with Coulomb slip (scene word: `effects.friction`,
-// with `friction` and `friction_wall` its mu; docs/contact-laws.md "friction";
-// docs/model.md eqs. (12)-(16)): k_t = 8 G* sqrt(R* delta), c_t = alpha sqrt(m* k_t),
+// with `friction` and `friction_wall` its mu; docs/contact-laws.md "Contact laws", the
+// rows of `friction.hpp`; docs/model.md eqs. (12)-(16)): k_t = 8 G* sqrt(R* delta),
+// c_t = alpha sqrt(m* k_t),
 // |F_t| <= mu |F_n|. The stored displacement is rotated into the current tangent plane
 // (keeping its length) and, when k_t changes with the overlap, rescaled by
 // sqrt(k_t,old / k_t,new) so the stored energy (1/2) k_t |xi|^2 is unchanged: the plain
@@ -47,7 +48,7 @@ struct Friction {
   // integrated by the trapezoidal rule between force instants, while spring_change_J is
   // an exact difference of stored energies that telescopes to the final minus the
   // initial spring energy only if each step's change is counted once, in full
-  // (docs/numerics.md "Energy balance").
+  // (docs/contact-laws.md "Energy bookkeeping").
   struct Result {
     Vec3 force_on_a_N;
     double work_J;           // work the relative tangential motion did against the force

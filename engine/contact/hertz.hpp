@@ -1,8 +1,8 @@
 #pragma once
-// Hertz elastic normal force (always on; docs/contact-laws.md "hertz"; docs/model.md
-// eqs. (8), (10), (11)): F_e = k_n delta^(3/2), k_n = (4/3) E* sqrt(R*), stored energy
-// (2/5) k_n delta^(5/2). The force loop, the energy bookkeeping, the time-step bound and
-// the impact closed form all take k_n from here.
+// Hertz elastic normal force (always on; docs/contact-laws.md "Contact laws", its
+// `hertz.hpp` row; docs/model.md eqs. (8), (10), (11)): F_e = k_n delta^(3/2), k_n = (4/3) E*
+// sqrt(R*), stored energy (2/5) k_n delta^(5/2). The force loop, the energy bookkeeping, the
+// time-step bound and the impact closed form all take k_n from here.
 #include <cmath>
 
 namespace granudamp {

@@ -1,7 +1,7 @@
 #pragma once
 // Constant-torque rolling resistance (scene word: `effects.rolling_resistance`, with
 // `rolling_friction` its mu_r; not in the paper, off by default; docs/contact-laws.md
-// "rolling_resistance"): |M_r| = mu_r R* F_n opposing the relative rolling velocity w,
+// "Rolling resistance"): |M_r| = mu_r R* F_n opposing the relative rolling velocity w,
 // regularised near w = 0: the torque is at most kRollingStopFraction I |w| / dt, I the
 // inertia of the spin alone (1/I = 1/I_a + 1/I_b), so it brings the spin to rest over a
 // few steps instead of reversing it every step. With the predicted velocity the capped
