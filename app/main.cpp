@@ -21,6 +21,21 @@ int report(const char* what, int exit_code) {
   return exit_code;
 }
 
+// The exit code of an Error, from its kind: whether the input was at fault, not whether
+// the error happens to carry a pointer (a scene that is a JSON array has none).
+int exit_code_of(ErrorKind kind) {
+  switch (kind) {
+    case ErrorKind::failed:
+      return cli::kExitFailed;
+    case ErrorKind::refused:
+    case ErrorKind::invalid_document:
+    case ErrorKind::unknown_path:
+    case ErrorKind::too_many_jobs:
+      break;
+  }
+  return cli::kExitBadInput;
+}
+
 // Runs the action; an exception becomes a message on stderr and an exit code.
 int run_action(const cli::Action& action) {
   try {
@@ -37,8 +52,7 @@ int run_action(const cli::Action& action) {
   } catch (const results::StoreError& e) {
     return report(e.what(), cli::kExitStore);
   } catch (const Error& e) {
-    // Input errors carry the pointer of the scene field; simulation errors do not.
-    return report(e.what(), e.pointer().empty() ? cli::kExitFailed : cli::kExitBadInput);
+    return report(e.what(), exit_code_of(e.kind()));
   } catch (const std::exception& e) {
     return report(e.what(), cli::kExitFailed);
   }

@@ -15,10 +15,14 @@
 namespace granudamp {
 
 enum class ErrorKind {
-  refused,           // well-formed input that cannot run, or a run that failed (HTTP 422)
+  refused,           // well-formed input that cannot run (HTTP 422; CLI exit 2)
   invalid_document,  // malformed JSON or a document off its schema (HTTP 400)
   unknown_path,      // an override or swept path that names no field of the scene (HTTP 422)
   too_many_jobs,     // a sweep over its job limit (HTTP 413)
+  // Not the input's fault: a run that failed (a blow-up, a granule out of the link) or a
+  // file that could not be written or an installed file that is unusable (HTTP 500; CLI
+  // exit 1). The other kinds are the input's (CLI exit 2).
+  failed,
 };
 
 struct ErrorField {

@@ -59,13 +59,13 @@ void check_state(const World& w, const LinkSpec& link, const TimeStepBounds& bou
     const std::string where = "t = " + number_text(w.time_s) + " s (step " + std::to_string(w.step) +
                               "): granule " + std::to_string(i);
     if (!x.allFinite() || !w.velocity_m_s[i].allFinite()) {
-      throw Error("", where + " has a non-finite position or velocity; likely cause: a time step "
+      throw Error(ErrorKind::failed, "", where + " has a non-finite position or velocity; likely cause: a time step "
                               "above the stability bound (" +
                               number_text(bounds.stability_bound_s) + " s)");
     }
     const double z = x.z() - w.link_z_m;
     if (std::hypot(x.x(), x.y()) > R || z < 0 || z > link.length_m) {
-      throw Error("", where + " left the link (r = " + number_text(std::hypot(x.x(), x.y())) +
+      throw Error(ErrorKind::failed, "", where + " left the link (r = " + number_text(std::hypot(x.x(), x.y())) +
                               " m, z - z1 = " + number_text(z) +
                               " m); likely cause: an impact faster than the time step resolves");
     }
@@ -479,7 +479,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
                static_cast<double>(settle_done + k) / static_cast<double>(settle_done + excite_steps));
   }
   check_state(w, s.link, bounds);
-  if (!std::isfinite(link.z_m)) throw Error("", "the link displacement is not finite");
+  if (!std::isfinite(link.z_m)) throw Error(ErrorKind::failed, "", "the link displacement is not finite");
 
   // Measure over the last whole cycles (docs/model.md "What is measured").
   const std::size_t per_window = sampling.per_window;
@@ -544,7 +544,7 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
   r.stats.threads = w.threads;
   r.stats.neighbour_rebuilds = w.neighbours.builds();
   for (double v : {r.transmissibility_dB, r.link_amplitude_m, r.energy.relative_balance_error}) {
-    if (!std::isfinite(v)) throw Error("", "the result is not finite (a numerical failure)");
+    if (!std::isfinite(v)) throw Error(ErrorKind::failed, "", "the result is not finite (a numerical failure)");
   }
   add_rigid_mass_split(s.link, r);
   return r;

@@ -98,7 +98,7 @@ ParticleResult run_particles(const ParticleScene& s, const RunOptions& options) 
     stepper.step();
     for (int i = 0; i < w.size(); ++i) {
       if (!w.position_m[i].allFinite() || !w.velocity_m_s[i].allFinite()) {
-        throw Error("", "t = " + number_text(w.time_s) + " s (step " + std::to_string(w.step) +
+        throw Error(ErrorKind::failed, "", "t = " + number_text(w.time_s) + " s (step " + std::to_string(w.step) +
                             "): particle " + std::to_string(i) +
                             " has a non-finite position or velocity; likely cause: a time step "
                             "above the stability bound (" + number_text(bounds.stability_bound_s) + " s)");

@@ -530,7 +530,7 @@ void World::compute_forces(double dt_s, StepTally& tally) {
              "(try numerics.time_step_s = \"auto\" or a smaller step), or particles were "
              "placed overlapping";
     }
-    throw Error("", msg.str());
+    throw Error(ErrorKind::failed, "", msg.str());
   }
 }
 

@@ -129,6 +129,8 @@ JobRecord job_or_404(Store& store, std::int64_t id) {
     case ErrorKind::refused:
     case ErrorKind::unknown_path:
       break;
+    case ErrorKind::failed:  // the server's fault: a 500, its cause in the log only
+      throw std::runtime_error(e.what());
   }
   throw Problem(422, "cannot-run", "The " + what + " cannot run", e.what(), errors);
 }

@@ -73,7 +73,7 @@ class Reader {
 
  private:
   void need(std::uint64_t n) const {
-    if (n > in_.size() - at_) throw Error("", "a stored settled bed is truncated");
+    if (n > in_.size() - at_) throw Error(ErrorKind::failed, "", "a stored settled bed is truncated");
   }
   std::string_view in_;
   std::size_t at_ = 0;
@@ -114,13 +114,13 @@ std::string encode_settled_bed(const SettledBed& bed) {
 SettledBed decode_settled_bed(std::string_view blob) {
   const bool with_contacts = blob.starts_with(kMagic);
   if (!with_contacts && !blob.starts_with(kMagicWithoutContacts)) {
-    throw Error("", "a stored settled bed is of another format (expected " +
+    throw Error(ErrorKind::failed, "", "a stored settled bed is of another format (expected " +
                         std::string(kMagic.substr(0, kMagic.size() - 1)) + ")");
   }
   Reader r(blob.substr(kMagic.size()));
   SettledBed bed;
   const std::uint64_t n = r.u64();
-  if (n > blob.size() / 80) throw Error("", "a stored settled bed is truncated");
+  if (n > blob.size() / 80) throw Error(ErrorKind::failed, "", "a stored settled bed is truncated");
   bed.position_m = r.vectors(n);
   bed.velocity_m_s = r.vectors(n);
   bed.angular_velocity_rad_s = r.vectors(n);
@@ -139,7 +139,7 @@ SettledBed decode_settled_bed(std::string_view blob) {
   bed.wall_time_s = r.f64();
   if (with_contacts) {
     const std::uint64_t contacts = r.u64();
-    if (contacts > blob.size() / 48) throw Error("", "a stored settled bed is truncated");
+    if (contacts > blob.size() / 48) throw Error(ErrorKind::failed, "", "a stored settled bed is truncated");
     bed.contacts.resize(contacts);
     for (SettledContact& c : bed.contacts) {
       c.a = static_cast<int>(r.i64());
@@ -148,11 +148,11 @@ SettledBed decode_settled_bed(std::string_view blob) {
       c.overlap_m = r.f64();
       if (c.a < 0 || c.a >= static_cast<long>(n) || c.b >= static_cast<long>(n) || c.b < -3 ||
           (c.b >= 0 && c.b <= c.a)) {
-        throw Error("", "a stored settled bed names a contact of granules it does not hold");
+        throw Error(ErrorKind::failed, "", "a stored settled bed names a contact of granules it does not hold");
       }
     }
   }
-  if (!r.done()) throw Error("", "a stored settled bed has trailing bytes");
+  if (!r.done()) throw Error(ErrorKind::failed, "", "a stored settled bed has trailing bytes");
   return bed;
 }
 

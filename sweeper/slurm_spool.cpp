@@ -47,13 +47,13 @@ void write_file_atomically(const fs::path& file, const std::string& text) {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     out << text;
     out.flush();
-    if (!out) throw Error("", "cannot write " + temporary.string());
+    if (!out) throw Error(ErrorKind::failed, "", "cannot write " + temporary.string());
   }
   std::error_code ec;
   fs::rename(temporary, file, ec);
   if (ec) {
     fs::remove(temporary, ec);
-    throw Error("", "cannot rename " + temporary.string() + " to " + file.string());
+    throw Error(ErrorKind::failed, "", "cannot rename " + temporary.string() + " to " + file.string());
   }
 }
 
@@ -80,12 +80,12 @@ void write_task_file(const fs::path& file, const TaskFile& task) {
 
 TaskFile read_task_file(const fs::path& file) {
   const std::optional<std::string> text = read_file(file);
-  if (!text) throw Error("", "cannot read the task file " + file.string());
+  if (!text) throw Error(ErrorKind::failed, "", "cannot read the task file " + file.string());
   json doc;
   try {
     doc = json::parse(*text);
   } catch (const json::exception& e) {
-    throw Error("", file.string() + ": not a task file (" + e.what() + ")");
+    throw Error(ErrorKind::failed, "", file.string() + ": not a task file (" + e.what() + ")");
   }
   TaskFile task;
   const std::string kind = field<std::string>(doc, "kind", file);
@@ -127,7 +127,7 @@ bool run_task(const TaskFile& task) {
       const Scene scene =
           io::parse_scene(task.scene_json, {}, "job " + std::to_string(task.job_id));
       const auto* damper = std::get_if<DamperScene>(&scene);
-      if (damper == nullptr) throw Error("", "a settle task needs a damper scene");
+      if (damper == nullptr) throw Error(ErrorKind::failed, "", "a settle task needs a damper scene");
       write_file_atomically(task.bed_file,
                             encode_settled_bed(settle_damper(*damper, job_run_options(settings))));
       outcome = {{"settled", task.settle_key}};
@@ -178,7 +178,7 @@ std::optional<TaskOutcome> read_outcome(const fs::path& result_file) {
     }
     return outcome;
   } catch (const json::exception& e) {
-    throw Error("", result_file.string() + ": a damaged result file (" + e.what() + ")");
+    throw Error(ErrorKind::failed, "", result_file.string() + ": a damaged result file (" + e.what() + ")");
   }
 }
 

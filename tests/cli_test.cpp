@@ -93,6 +93,17 @@ TEST(Cli, MissingOrMalformedSceneExitsWithTwo) {
   fs::remove(bad);
 }
 
+// The exit code comes from the error's kind: a scene that is a JSON array is the input's
+// fault although its error names no field (the pointer once decided: exit 1, "failed").
+TEST(Cli, AnInputErrorWithoutAPointerStillExitsWithTwo) {
+  const fs::path bad = fs::temp_directory_path() / "granudamp_cli_test_array.json";
+  std::ofstream(bad) << "[1, 2]\n";
+  const Finished f = granudamp("run '" + bad.string() + "'");
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("array"), std::string::npos) << f.err;
+  fs::remove(bad);
+}
+
 TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(granudamp("").exit_code, 2) << "a subcommand is required";
   EXPECT_EQ(granudamp("run").exit_code, 2) << "a scene is required";

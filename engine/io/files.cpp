@@ -50,7 +50,7 @@ void write_text(const std::filesystem::path& file, std::string_view text) {
   if (error != 0 || renamed) {
     std::error_code ignored;
     std::filesystem::remove(partial, ignored);
-    throw Error("", "cannot write " + file.string() + ": " +
+    throw Error(ErrorKind::failed, "", "cannot write " + file.string() + ": " +
                         (error != 0 ? std::string(std::strerror(error)) : renamed.message()));
   }
 }
@@ -68,7 +68,7 @@ const jsonschema::Validator& schema_validator(const std::string& name) {
     } catch (const Error&) {
       throw;
     } catch (const std::exception& e) {
-      throw Error("", name + " schema " + file.string() + " is unusable: " + e.what() +
+      throw Error(ErrorKind::failed, "", name + " schema " + file.string() + " is unusable: " + e.what() +
                           " (set GRANUDAMP_SCHEMA_DIR to the directory of " + name +
                           ".schema.json)");
     }

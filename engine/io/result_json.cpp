@@ -17,7 +17,7 @@ using nlohmann::json;
 // is a failed run, not a number to store: the whole result is refused, naming the field.
 void require_finite(const json& value, const std::string& pointer) {
   if (value.is_number_float() && !std::isfinite(value.get<double>())) {
-    throw Error("", "the result's " + pointer + " is " +
+    throw Error(ErrorKind::failed, "", "the result's " + pointer + " is " +
                         (std::isnan(value.get<double>()) ? "NaN" : "infinite") +
                         ": the run diverged or a fit failed, so there is no result to write");
   }
@@ -153,7 +153,7 @@ void write_series_csv(std::ostream& out, const std::vector<SeriesSample>& series
                           s.wall_force_N};
     for (std::size_t column = 0; column < std::size(row); ++column) {
       if (!std::isfinite(row[column])) {
-        throw Error("", "series sample " + std::to_string(i) + " has a non-finite " +
+        throw Error(ErrorKind::failed, "", "series sample " + std::to_string(i) + " has a non-finite " +
                             kColumns[column] +
                             ": the run diverged, so there is no series to write");
       }

@@ -120,7 +120,7 @@ const SceneSchema& scene_schema() {
     } catch (const Error&) {
       throw;
     } catch (const std::exception& e) {
-      throw Error("", "scene schema " + file.string() + " is unusable: " + e.what() +
+      throw Error(ErrorKind::failed, "", "scene schema " + file.string() + " is unusable: " + e.what() +
                           " (set GRANUDAMP_SCHEMA_DIR to the directory of scene.schema.json)");
     }
   }

@@ -49,7 +49,7 @@ SnapshotWriter::SnapshotWriter(std::filesystem::path directory) : directory_(std
   std::error_code error;
   std::filesystem::create_directories(directory_, error);
   if (error || !std::filesystem::is_directory(directory_)) {
-    throw Error("", "cannot create the VTK directory " + directory_.string() +
+    throw Error(ErrorKind::failed, "", "cannot create the VTK directory " + directory_.string() +
                         (error ? ": " + error.message() : std::string()));
   }
 }
@@ -64,12 +64,12 @@ SnapshotWriter::~SnapshotWriter() {
 }
 
 void SnapshotWriter::write(const Snapshot& snapshot) {
-  if (snapshot.position_m == nullptr) throw Error("", "a VTK snapshot needs positions");
+  if (snapshot.position_m == nullptr) throw Error(ErrorKind::failed, "", "a VTK snapshot needs positions");
   const std::vector<Vec3>& position = *snapshot.position_m;
   const std::size_t n = position.size();
   const auto check_size = [&](std::size_t size, const char* what) {
     if (size != n) {
-      throw Error("", std::string("snapshot has ") + std::to_string(size) + " " + what + " for " +
+      throw Error(ErrorKind::failed, "", std::string("snapshot has ") + std::to_string(size) + " " + what + " for " +
                           std::to_string(n) + " positions");
     }
   };
