@@ -374,15 +374,6 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       throw Error(at + "/path", e.what());
     }
     check_axis_path(axis, base_json, at);
-    // Two axes on one field would make two values of one parameter per job (and the store
-    // keeps one per path): the second is the description's mistake, named.
-    for (std::size_t k = 0; k < sweep.axes.size(); ++k) {
-      if (sweep.axes[k].pointer == axis.pointer) {
-        throw Error(ErrorKind::refused, at + "/path",
-                    axis.path + " is swept by /axes/" + std::to_string(k) + " already",
-                    "each field on one axis; put all its values on that one");
-      }
-    }
     axis.values = axis_values(axes[i], range_count(axes[i], at, limit));
     for (std::size_t j = 0; j < axis.values.size(); ++j) {
       const std::string value_at =
@@ -428,6 +419,18 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
                     axis.path + " is overridden by a later axis",
                     "each field on one axis, and not two alternatives such as granules.mass_kg "
                     "and granules.fill_ratio");
+      }
+    }
+    // Two axes on one field whose first values agree pass the check above, and would make
+    // two values of one parameter per job (the store keeps one per path; it was SQLite's
+    // UNIQUE constraint as a 500): refused as above, at the first of the two.
+    for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
+      for (std::size_t k = i + 1; k < sweep.axes.size(); ++k) {
+        if (sweep.axes[k].pointer == sweep.axes[i].pointer) {
+          throw Error(ErrorKind::refused, "/axes/" + std::to_string(i) + "/path",
+                      sweep.axes[i].path + " is swept again by /axes/" + std::to_string(k),
+                      "each field on one axis; put all its values on that one");
+        }
       }
     }
   }

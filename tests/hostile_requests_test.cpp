@@ -387,7 +387,7 @@ TEST_F(HostileRequests, TheSameAxisTwiceIsTheClientsMistakeNamed) {
   json sweep = granudamp::testing::zero_granule_sweep("twice", {100, 200});
   sweep["axes"].push_back({{"path", "excitation.frequency_Hz"}, {"values", {100, 300}}});
   const json p = problem_of(post("/v1/sweeps", sweep.dump()), 422);
-  EXPECT_TRUE(names(p, "pointer", "/axes/1/path")) << p.dump(2);
+  EXPECT_TRUE(names(p, "pointer", "/axes/0/path")) << p.dump(2);
   EXPECT_EQ(p.dump().find("UNIQUE"), std::string::npos) << p.dump(2);
   EXPECT_EQ(sweeps_stored(), 0u);
 }

@@ -153,14 +153,14 @@ TEST_F(SweepCli, AnInvalidSweepIsRefusedWithItsPointerAndQueuesNothing) {
 }
 
 // The same path on two axes once reached the store and exited 3 with SQLite's "UNIQUE
-// constraint failed": it is the description's mistake, exit 2 naming the second axis.
-TEST_F(SweepCli, TheSameFieldOnTwoAxesIsRefusedWithTheSecondAxisPath) {
+// constraint failed": it is the description's mistake, exit 2 naming the first axis.
+TEST_F(SweepCli, TheSameFieldOnTwoAxesIsRefusedNamingBoth) {
   json description = zero_granule_sweep({100, 200});
   description["axes"].push_back({{"path", "excitation.frequency_Hz"}, {"values", {100, 300}}});
   const Finished f = granudamp({"sweep", write_sweep(description).string(), "--db", db_});
   EXPECT_EQ(f.exit_code, 2) << f.err;
-  EXPECT_NE(f.err.find("/axes/1/path"), std::string::npos) << f.err;
-  EXPECT_NE(f.err.find("/axes/0"), std::string::npos) << "which axis has it: " << f.err;
+  EXPECT_NE(f.err.find("/axes/0/path"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("/axes/1"), std::string::npos) << "which axis repeats it: " << f.err;
   EXPECT_EQ(f.err.find("UNIQUE"), std::string::npos) << f.err;
   EXPECT_FALSE(fs::exists(db_)) << "refused before the database was opened";
 }
