@@ -97,7 +97,7 @@ class ByteReader {
   }
   bool done() const { return at_ == in_.size(); }
   std::size_t left() const { return in_.size() - at_; }
-  [[noreturn]] void fail(const std::string& problem) const { throw Error("", what_ + " " + problem); }
+  [[noreturn]] void fail(const std::string& problem) const { throw Error(ErrorKind::failed, "", what_ + " " + problem); }
 
  private:
   std::size_t count(std::size_t bytes_each) {

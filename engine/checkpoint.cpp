@@ -262,14 +262,14 @@ struct Opened {
 
 Opened open_checkpoint(std::string_view blob, std::string_view identity) {
   if (!blob.starts_with(kMagic)) {
-    throw Error("", "the checkpoint is of another format (expected " +
+    throw Error(ErrorKind::failed, "", "the checkpoint is of another format (expected " +
                         std::string(kMagic.substr(0, kMagic.size() - 1)) + ")");
   }
   // The checksum first: nothing of a damaged checkpoint is read, not even its header.
-  if (blob.size() < kMagic.size() + 8) throw Error("", "the checkpoint is truncated");
+  if (blob.size() < kMagic.size() + 8) throw Error(ErrorKind::failed, "", "the checkpoint is truncated");
   const std::string_view body = blob.substr(0, blob.size() - 8);
   if (ByteReader(blob.substr(body.size()), std::string(kWhat)).u64() != fnv1a64(body)) {
-    throw Error("", "the checkpoint fails its checksum: it is truncated or a byte of it changed");
+    throw Error(ErrorKind::failed, "", "the checkpoint fails its checksum: it is truncated or a byte of it changed");
   }
   ByteReader in(body.substr(kMagic.size()), std::string(kWhat));
   Opened o;
@@ -280,10 +280,10 @@ Opened open_checkpoint(std::string_view blob, std::string_view identity) {
   const std::uint64_t payload_bytes = in.u64();
   if (payload_bytes != in.left()) in.fail("is truncated");
   if (version != kEngineVersion) {
-    throw Error("", "the checkpoint was written by " + version + ", not by this " +
+    throw Error(ErrorKind::failed, "", "the checkpoint was written by " + version + ", not by this " +
                         std::string(kEngineVersion));
   }
-  if (owner != identity) throw Error("", "the checkpoint belongs to another job");
+  if (owner != identity) throw Error(ErrorKind::failed, "", "the checkpoint belongs to another job");
   if (o.info.phase != "settle" && o.info.phase != "excite") in.fail("names no phase of a run");
   o.payload = std::string(body.substr(body.size() - payload_bytes));
   return o;

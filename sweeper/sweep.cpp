@@ -194,9 +194,11 @@ io::Override number_override(const std::string& path, const std::string& pointer
 }
 
 std::string dotted_path(const std::string& pointer) {
-  std::string dotted;
-  for (json::json_pointer rest(pointer); !rest.empty(); rest.pop_back()) {
-    dotted = rest.back() + (dotted.empty() ? "" : "." + dotted);
+  std::string dotted;  // appended in place: linear in the pointer's length
+  for (const std::string& token :
+       jsonschema::split_pointer(pointer).value_or(std::vector<std::string>{})) {
+    if (!dotted.empty()) dotted += '.';
+    dotted += token;
   }
   return dotted;
 }
@@ -417,6 +419,18 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
                     axis.path + " is overridden by a later axis",
                     "each field on one axis, and not two alternatives such as granules.mass_kg "
                     "and granules.fill_ratio");
+      }
+    }
+    // Two axes on one field whose first values agree pass the check above, and would make
+    // two values of one parameter per job (the store keeps one per path; it was SQLite's
+    // UNIQUE constraint as a 500): refused as above, at the first of the two.
+    for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
+      for (std::size_t k = i + 1; k < sweep.axes.size(); ++k) {
+        if (sweep.axes[k].pointer == sweep.axes[i].pointer) {
+          throw Error(ErrorKind::refused, "/axes/" + std::to_string(i) + "/path",
+                      sweep.axes[i].path + " is swept again by /axes/" + std::to_string(k),
+                      "each field on one axis; put all its values on that one");
+        }
       }
     }
   }
