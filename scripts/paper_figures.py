@@ -602,6 +602,66 @@ def d_over_time(job, times):
     return [bare - 20 * math.log10(w[t]["Z1"] / w[t]["Z2"]) if t in w else None for t in times]
 
 
+# The candidate causes of the gap between our damping effect and the paper's
+# (docs/paper.md "Why our damping is smaller: the verdict so far"). Each names the run
+# that tests it, as (variant sweep, baseline sweep, baseline swept value) or None where
+# no run exists yet, and what the paper's text says for it.
+VERDICT = [
+    ("the link: eq. (1) as printed, two isolators of k/2 and c/2",
+     ("paper-link-two-isolator-0p75kg", "paper-fig12-mass", 0.75),
+     "eq. (1): k (z2 - 2 z1) + c (z2' - 2 z1'); Table 1's k is m0 (2 pi 230 Hz)^2, their sum",
+     "supported for D (doubles it), not for the force"),
+    ("the link, central bed at 0.5 s", ("paper-link-two-isolator-central", CENTRAL, None),
+     "as above", "open: not run to its end yet"),
+    ("Table 1's 0.04 as the damping constant alpha, not e",
+     ("paper-restitution-alpha-0p75kg", "paper-fig12-mass", 0.75),
+     "Table 1: \"Restitution coefficient 0.04\"; eq. (9)'s \"alpha is a dimensionless constant "
+     "used as the restitution coefficient\"", "refuted at 230 Hz on this bed"),
+    ("the wall's friction limits the bed (mu1 0.3 -> 0.9)",
+     ("paper-fig16-mu1", "paper-fig16-mu1", 0.3), "Fig. 16: D grows with mu1", "refuted as the limit"),
+    ("the paper's count: 18,000 granules, denser than our lattice", None,
+     "Table 1: \"Number 18,000 (Max.)\"; the figures: 2.9 kg",
+     "open: the packer that builds it is not built"),
+    ("the bed pre-stressed against its end caps", None, "not stated", "open: not run"),
+]
+
+
+def verdict_table(by_sweep):
+    """One row per candidate cause (VERDICT): the run that tests it, its D and force against
+    its baseline's, and the status the runs support."""
+    def job_of(sweep, value=None, axis=None):
+        for j in by_sweep.get(sweep, []):
+            if not j.result:
+                continue
+            if value is None or axis is None or abs((j.parameters.get(axis) or 0) - value) < 1e-9:
+                return j
+        return None
+    rows = ["| candidate cause | the paper's text | run (sweep) | D: run / baseline (dB) | "
+            "force: run / baseline (N) | status |", "|---|---|---|---|---|---|"]
+    for cause, run, text, status in VERDICT:
+        if run is None:
+            rows.append(f"| {cause} | {text} | - | - | - | {status} |")
+            continue
+        variant, baseline, value = run
+        if variant == baseline:  # a swept figure: its top value against its baseline value
+            jobs = sorted((j for j in by_sweep.get(variant, []) if j.result),
+                          key=lambda j: j.parameters.get("granules.friction_wall", 0))
+            v = jobs[-1] if jobs else None
+            b = job_of(baseline, value, "granules.friction_wall")
+        else:
+            v = job_of(variant)
+            b = job_of(baseline, value, "granules.mass_kg") if value is not None else job_of(baseline)
+        if v is None or b is None:
+            rows.append(f"| {cause} | {text} | `{variant}`: not run | - | - | {status} |")
+            continue
+        d = f"{fmt(v.value('damping_effect_dB'))} / {fmt(b.value('damping_effect_dB'))}"
+        force = (f"{fmt(v.value('contact_force_amplitude_N')['total'], 1)} / "
+                 f"{fmt(b.value('contact_force_amplitude_N')['total'], 1)}")
+        rows.append(f"| {cause} | {text} | `{variant}` ({v.value('granule_count'):,} granules) | "
+                    f"{d} | {force} | {status} |")
+    return rows
+
+
 def central_table(by_sweep):
     """The central job beside the paper's values (docs/paper.md "The central job")."""
     central = [j for j in by_sweep.get(CENTRAL, []) if j.result]
@@ -869,6 +929,7 @@ def main():
     tables = {name: (lambda name=name: mechanism_table(name, by_sweep, args.studies))
               for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]}
     tables["central"] = lambda: central_table(by_sweep)
+    tables["verdict"] = lambda: verdict_table(by_sweep)
     tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
     tables["cost-measured"] = lambda: cost_table(by_sweep)
     for name, draw in tables.items():
