@@ -176,20 +176,23 @@ def apparent_mass(job, cycles=10):
 
 
 def link_transmissibility_dB(job, mass_kg):
-    """The base-excited link's closed form (docs/model.md "Bare link, closed form") carrying a
-    complex mass that moves with it, m0 z1'' = k (z2 - z1) + c (z2' - z1') + mass w^2 z1:
-    T = |k + i c w| / |k + i c w - (m0 + mass) w^2|, in dB. mass = 0 gives the bare link
-    (the result's bare_transmissibility_dB), the bed's mass the rigid-mass value
+    """The link's closed form (docs/model.md "Bare link, closed form") carrying a complex
+    mass that moves with it: base-excited, m0 z1'' = k (z2 - z1) + c (z2' - z1') + mass w^2 z1,
+    T = |k + i c w| / |k + i c w - (m0 + mass) w^2|; two-isolator (eq. (1) as printed),
+    T = |k + i c w| / |2 (k + i c w) - (m0 + mass) w^2| (engine/design_curve.hpp
+    link_response), in dB. mass = 0 gives the bare link (the result's
+    bare_transmissibility_dB), the bed's mass the rigid-mass value
     (rigid_mass_transmissibility_dB); the apparent mass, in phase - i dissipative, the bed as
     it acts (the in-phase part adds to m0, the dissipative part w x it to c). Written here
-    again, not called from the engine, because the engine only takes real masses; the test
-    checks both against the engine's numbers. None for the other link models."""
+    again, not called from the engine; the test checks it against the engine's numbers.
+    None for the prescribed rig."""
     link = job.scene.get("link", {})
-    if link.get("model", "base-excited") != "base-excited":
+    isolators = {"base-excited": 1, "two-isolator": 2}.get(link.get("model", "base-excited"))
+    if isolators is None:
         return None
     omega = 2 * math.pi * job.scene["excitation"]["frequency_Hz"]
     elastic = complex(link["stiffness_N_per_m"], link["damping_Ns_per_m"] * omega)
-    return 20 * math.log10(abs(elastic) / abs(elastic - (link["mass_kg"] + mass_kg) * omega ** 2))
+    return 20 * math.log10(abs(elastic) / abs(isolators * elastic - (link["mass_kg"] + mass_kg) * omega ** 2))
 
 
 def mass_and_dissipation_dB(job, m):

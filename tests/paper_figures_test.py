@@ -137,7 +137,12 @@ class LinkClosedFormTest(unittest.TestCase):
         self.assertAlmostEqual(split["rebuilt"], measured_dB, delta=1e-9)
         self.assertGreater(split["dissipation"], 0.5)
         self.assertGreater(split["mass"], 0.0)
-        # Another link model has no closed form here.
+        # The two-isolator form (eq. (1) as printed) with k/2 and c/2 per isolator: the
+        # variant scene's 19.80 dB bare (examples/scenes/paper-two-isolator.json).
+        job.scene["link"] = dict(link, model="two-isolator", stiffness_N_per_m=1.88e7,
+                                 damping_Ns_per_m=666.476)
+        self.assertAlmostEqual(paper_figures.link_transmissibility_dB(job, 0.0), 19.80, delta=1e-3)
+        # The prescribed rig has no link to carry a mass.
         job.scene["link"] = dict(link, model="prescribed")
         self.assertIsNone(paper_figures.link_transmissibility_dB(job, 0.0))
 
