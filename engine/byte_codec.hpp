@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/error.hpp"
+#include "engine/result.hpp"
 #include "engine/scene.hpp"
 
 namespace granudamp {
@@ -112,5 +113,27 @@ class ByteReader {
   std::size_t at_ = 0;
   std::string what_;
 };
+
+// A settle report, in the one field order the settled beds and the checkpoints share.
+inline void write_settle_report(ByteWriter& out, const SettleReport& s) {
+  out.flag(s.performed);
+  out.f64(s.settle_time_s);
+  out.flag(s.criterion_met);
+  out.f64(s.kinetic_energy_per_granule_J);
+  out.f64(s.threshold_J);
+  out.i64(s.steps);
+  out.text(s.source);
+}
+inline SettleReport read_settle_report(ByteReader& in) {
+  SettleReport s;
+  s.performed = in.flag();
+  s.settle_time_s = in.f64();
+  s.criterion_met = in.flag();
+  s.kinetic_energy_per_granule_J = in.f64();
+  s.threshold_J = in.f64();
+  s.steps = in.i64();
+  s.source = in.text();
+  return s;
+}
 
 }  // namespace granudamp

@@ -233,26 +233,6 @@ void read_samples(ByteReader& in, Samples& s, std::vector<SeriesSample>& series)
   }
 }
 
-void write_settle_report(ByteWriter& out, const SettleReport& s) {
-  out.flag(s.performed);
-  out.f64(s.settle_time_s);
-  out.flag(s.criterion_met);
-  out.f64(s.kinetic_energy_per_granule_J);
-  out.f64(s.threshold_J);
-  out.i64(s.steps);
-  out.text(s.source);
-}
-SettleReport read_settle_report(ByteReader& in) {
-  SettleReport s;
-  s.performed = in.flag();
-  s.settle_time_s = in.f64();
-  s.criterion_met = in.flag();
-  s.kinetic_energy_per_granule_J = in.f64();
-  s.threshold_J = in.f64();
-  s.steps = in.i64();
-  s.source = in.text();
-  return s;
-}
 
 // A checkpoint's header and payload after its checks.
 struct Opened {
