@@ -3,11 +3,11 @@
 // loop, engine/world.cpp; docs/performance.md "The batched pair kernel"). The scalar loop
 // spends most of a contact's time in a chain of roots and divisions that one contact
 // cannot overlap; here the loop gathers the touching pairs of a run of rows, evaluates
-// them lane by lane in a loop the compiler vectorises (the laws' formulas of
-// engine/contact/, written out per component, with the branches of the tangential
-// spring as selects), and hands each contact's force back in the order the scalar loop
-// would have applied it. Used where every granule is alike (one material, one size);
-// other beds, rolling resistance and contact events take the scalar path.
+// them lane by lane in a loop the compiler vectorises (the laws of engine/contact/, the
+// same evaluate_lanes the scalar loop calls, branch-free over the lane type), and hands
+// each contact's force back in the order the scalar loop would have applied it. Used
+// where every granule is alike (one material, one size); other beds, rolling resistance
+// and contact events take the scalar path.
 #include <cmath>
 
 #include "contact/contact.hpp"
@@ -36,19 +36,16 @@ struct PairBatch {
       spring_change_J[kCapacity];
 };
 
-// Evaluates every contact of the batch: the same laws as evaluate_contact<Model> for two
-// equal granules of radius r_m (arms r_m, scale s, constants p), with the history's
-// displacement advanced in the batch's arrays. Rolling resistance is not here.
+// Evaluates every contact of the batch with the laws of evaluate_lanes<Model>
+// (contact/contact.hpp), the same text the scalar loop runs, for two equal granules of
+// radius r_m (arms r_m, scale s, constants p), with the history's displacement advanced in
+// the batch's arrays. Rolling resistance is not here.
 template <class Model>
 void evaluate_batch(PairBatch& q, const PairConstants& p, const ContactScale& s, double r_m,
                     double dt_s) {
   static_assert(!Model::rolling::enabled, "rolling resistance takes the scalar path");
   const double rsum = 2 * r_m;
-  const double k_n = Hertz::stiffness(p.E_star_Pa, s.sqrt_R_star);
-  [[maybe_unused]] double damping_constant = 0;
-  if constexpr (Model::damping::enabled) {
-    damping_constant = Model::damping::coefficient(p, s.sqrt_m_star, s.quarter_R_star, 1.0);
-  }
+  const LawConstants<Model> k = LawConstants<Model>::of(p, s);
   const int count = q.count;
   // GCC is asked to vectorise; clang (the fuzz build, with sanitizers) would turn a
   // refused request into a -Werror failure, so it is left to its own vectoriser.
@@ -57,100 +54,43 @@ void evaluate_batch(PairBatch& q, const PairConstants& p, const ContactScale& s,
 #endif
   for (int c = 0; c < count; ++c) {
     const double dist = std::sqrt(q.dist2[c]);
-    const double nx = q.dx[c] / dist, ny = q.dy[c] / dist, nz = q.dz[c] / dist;
-    const double delta = rsum - dist;
-    double vrx = q.vx[c], vry = q.vy[c], vrz = q.vz[c];
+    LaneContact lc;
+    lc.normal = {q.dx[c] / dist, q.dy[c] / dist, q.dz[c] / dist};
+    lc.overlap_m = rsum - dist;
+    lc.relative_velocity_m_s = {q.vx[c], q.vy[c], q.vz[c]};
+    // (r_a omega_a + r_b omega_b) x n
     if constexpr (Model::rotation) {
-      // (r_a omega_a + r_b omega_b) x n
-      const double sx = q.wx[c], sy = q.wy[c], sz = q.wz[c];
-      vrx += sy * nz - sz * ny;
-      vry += sz * nx - sx * nz;
-      vrz += sx * ny - sy * nx;
+      lc.relative_velocity_m_s =
+          lc.relative_velocity_m_s + cross({q.wx[c], q.wy[c], q.wz[c]}, lc.normal);
     }
-    const double sqrt_delta = std::sqrt(delta);
-    const double elastic = Hertz::force_N(k_n, delta, sqrt_delta);
-    const double v_n = vrx * nx + vry * ny + vrz * nz;
-    double f_n = elastic, c_n = 0, normal_J = 0;
-    if constexpr (Model::damping::enabled) {
-      c_n = damping_constant * std::sqrt(sqrt_delta);
-      f_n = elastic + c_n * v_n;
-      if constexpr (Model::damping::clip) f_n = f_n > 0 ? f_n : 0.0;
-      normal_J = (f_n - elastic) * v_n * dt_s;
-    }
-    double fx = -f_n * nx, fy = -f_n * ny, fz = -f_n * nz;
-    double work_J = 0, spring_change_J = 0, tx = 0, ty = 0, tz = 0;
     if constexpr (Model::friction::enabled) {
-      const double vtx = vrx - v_n * nx, vty = vry - v_n * ny, vtz = vrz - v_n * nz;
-      const double k_t = Friction::stiffness(p.G_star_Pa, s.sqrt_R_star, sqrt_delta);
-      double xx = q.xix[c], xy = q.xiy[c], xz = q.xiz[c];
-      // Friction::force: rotate the stored displacement into the tangent plane keeping
-      // its length, rescaled to keep its energy; a select where there is none.
-      const double xi_len2 = xx * xx + xy * xy + xz * xz;
-      const double prev = q.prev_overlap[c] > 0 ? q.prev_overlap[c] : delta;
-      const double along = xx * nx + xy * ny + xz * nz;
-      const double px = xx - along * nx, py = xy - along * ny, pz = xz - along * nz;
-      const double len2 = px * px + py * py + pz * pz;
-      // Every lane computes both sides of a branch (from safe operands) and selects, so
-      // the loop has no control flow for the vectoriser to refuse.
-      const bool rescale = (xi_len2 > 0) & (len2 > 0);
-      const double rescaled =
-          std::sqrt(xi_len2 / (len2 > 0 ? len2 : 1.0) * std::sqrt(prev / delta));
-      const double scale = rescale ? rescaled : 1.0;
-      xx = xi_len2 > 0 ? px * scale : xx;
-      xy = xi_len2 > 0 ? py * scale : xy;
-      xz = xi_len2 > 0 ? pz * scale : xz;
-      const double stored_before = 0.5 * k_t * (xx * xx + xy * xy + xz * xz);
-      xx += vtx * dt_s;
-      xy += vty * dt_s;
-      xz += vtz * dt_s;
-      double ftx = -k_t * xx, fty = -k_t * xy, ftz = -k_t * xz;
-      if constexpr (Model::damping::enabled) {
-        const double c_t = c_n * p.tangential_damping_ratio;
-        ftx -= c_t * vtx;
-        fty -= c_t * vty;
-        ftz -= c_t * vtz;
-      }
-      const double limit = p.friction * std::abs(f_n);
-      const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-      const bool slip = ft2 > limit * limit;
-      // Gross slip: the force at the Coulomb limit, the spring holding just that.
-      const double at_limit = limit / std::sqrt(ft2 > 0 ? ft2 : 1.0);
-      const double cut = slip ? at_limit : 1.0;
-      ftx *= cut;
-      fty *= cut;
-      ftz *= cut;
-      const double carried_x = -ftx / k_t, carried_y = -fty / k_t, carried_z = -ftz / k_t;
-      xx = slip ? carried_x : xx;
-      xy = slip ? carried_y : xy;
-      xz = slip ? carried_z : xz;
-      work_J = -(ftx * vtx + fty * vty + ftz * vtz) * dt_s;
-      spring_change_J = 0.5 * k_t * (xx * xx + xy * xy + xz * xz) - stored_before;
-      q.xix[c] = xx;
-      q.xiy[c] = xy;
-      q.xiz[c] = xz;
-      fx += ftx;
-      fy += fty;
-      fz += ftz;
-      if constexpr (Model::rotation) {
-        // r n x f_t, for both granules (equal arms)
-        tx = r_m * (ny * ftz - nz * fty);
-        ty = r_m * (nz * ftx - nx * ftz);
-        tz = r_m * (nx * fty - ny * ftx);
-      }
+      lc.tangential_displacement_m = {q.xix[c], q.xiy[c], q.xiz[c]};
+      lc.prev_overlap_m = q.prev_overlap[c];
+    } else {
+      lc.tangential_displacement_m = {0, 0, 0};
+      lc.prev_overlap_m = 0;
     }
-    q.vx[c] = vrx;
-    q.vy[c] = vry;
-    q.vz[c] = vrz;
-    q.fx[c] = fx;
-    q.fy[c] = fy;
-    q.fz[c] = fz;
-    q.tx[c] = tx;
-    q.ty[c] = ty;
-    q.tz[c] = tz;
-    q.overlap[c] = delta;
-    q.normal_J[c] = normal_J;
-    q.work_J[c] = work_J;
-    q.spring_change_J[c] = spring_change_J;
+    const LaneForce f = evaluate_lanes<Model>(p, k, lc, dt_s);
+    // r n x f_t, for both granules (equal arms)
+    const Lane3 torque = r_m * cross(lc.normal, f.tangential_force_N);
+    q.vx[c] = lc.relative_velocity_m_s.x;
+    q.vy[c] = lc.relative_velocity_m_s.y;
+    q.vz[c] = lc.relative_velocity_m_s.z;
+    if constexpr (Model::friction::enabled) {
+      q.xix[c] = f.tangential_displacement_m.x;
+      q.xiy[c] = f.tangential_displacement_m.y;
+      q.xiz[c] = f.tangential_displacement_m.z;
+    }
+    q.fx[c] = f.force_on_a_N.x;
+    q.fy[c] = f.force_on_a_N.y;
+    q.fz[c] = f.force_on_a_N.z;
+    q.tx[c] = torque.x;
+    q.ty[c] = torque.y;
+    q.tz[c] = torque.z;
+    q.overlap[c] = lc.overlap_m;
+    q.normal_J[c] = f.dissipated_normal_J;
+    q.work_J[c] = f.friction_work_J;
+    q.spring_change_J[c] = f.friction_spring_change_J;
   }
 }
 

@@ -121,7 +121,7 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
                         World& w) {
   const Material& g = s.granules.material;
   w.effects = s.effects;
-  w.normal_tension = s.contact.normal_tension;
+  w.contact = s.contact;
   w.max_overlap_fraction = s.numerics.max_overlap_fraction;
   // Threads pay off only beyond a few hundred granules; below that the barriers cost
   // more than the work. The count is a function of the scene, so results stay
@@ -130,13 +130,12 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   w.threads = std::clamp(static_cast<int>(bed.radius_m.size()) / kParticlesPerThread, 1,
                          threads_asked);
   bind_threads_once(w.threads);
-  const double alpha = material_alpha(g, s.contact.normal_tension);
+  const double alpha = material_alpha(g, s.contact);
   w.material_count = 1;
   w.pair.push_back(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, g.youngs_modulus_Pa,
                                        g.poisson_ratio, alpha, g.friction, g.rolling_friction));
   const double wall_alpha =
-      s.wall.restitution ? alpha_for_restitution(*s.wall.restitution, s.contact.normal_tension)
-                         : alpha;
+      s.wall.restitution ? restitution_alpha(*s.wall.restitution, s.contact) : alpha;
   for (std::size_t i = 0; i < bed.radius_m.size(); ++i) {
     w.add_particle(bed.position_m[i], bed.velocity_m_s[i],
                    s.effects.rotation ? bed.angular_velocity_rad_s[i] : Vec3::Zero(),

@@ -6,12 +6,9 @@
 #include "run_setup.hpp"
 
 namespace granudamp {
-namespace {
 
-// Restitution, friction and rolling friction of a material pair: the scene's pairs table,
-// else the mixing rule (geometric mean of the two materials' values; when either gives
-// damping_alpha instead of restitution, the mean of the two alphas).
-PairConstants pair_constants(const ParticleScene& s, const std::string& a, const std::string& b) {
+PairConstants particle_pair_constants(const ParticleScene& s, const std::string& a,
+                                      const std::string& b) {
   const Material& ma = s.materials.at(a);
   const Material& mb = s.materials.at(b);
   const PairSpec* spec = nullptr;
@@ -20,13 +17,11 @@ PairConstants pair_constants(const ParticleScene& s, const std::string& a, const
   }
   double alpha;
   if (spec && spec->restitution) {
-    alpha = alpha_for_restitution(*spec->restitution, s.contact.normal_tension);
+    alpha = restitution_alpha(*spec->restitution, s.contact);
   } else if (ma.restitution && mb.restitution) {
-    alpha = alpha_for_restitution(std::sqrt(*ma.restitution * *mb.restitution),
-                                  s.contact.normal_tension);
+    alpha = restitution_alpha(std::sqrt(*ma.restitution * *mb.restitution), s.contact);
   } else {
-    alpha = 0.5 * (material_alpha(ma, s.contact.normal_tension) +
-                   material_alpha(mb, s.contact.normal_tension));
+    alpha = 0.5 * (material_alpha(ma, s.contact) + material_alpha(mb, s.contact));
   }
   const double friction = spec && spec->friction ? *spec->friction
                                                  : std::sqrt(ma.friction * mb.friction);
@@ -37,8 +32,6 @@ PairConstants pair_constants(const ParticleScene& s, const std::string& a, const
                              mb.poisson_ratio, alpha, friction, rolling);
 }
 
-}  // namespace
-
 ParticleResult run_particles(const ParticleScene& s, const RunOptions& options) {
   RunClock clock(options);
   ParticleResult result;
@@ -48,7 +41,7 @@ ParticleResult run_particles(const ParticleScene& s, const RunOptions& options) 
 
   World w;
   w.effects = s.effects;
-  w.normal_tension = s.contact.normal_tension;
+  w.contact = s.contact;
   w.max_overlap_fraction = s.numerics.max_overlap_fraction;
   w.track_events = true;
   std::map<std::string, int> index;
@@ -59,7 +52,7 @@ ParticleResult run_particles(const ParticleScene& s, const RunOptions& options) 
   }
   w.material_count = static_cast<int>(names.size());
   for (const std::string& a : names) {
-    for (const std::string& b : names) w.pair.push_back(pair_constants(s, a, b));
+    for (const std::string& b : names) w.pair.push_back(particle_pair_constants(s, a, b));
   }
   double max_d = 0;
   for (std::size_t k = 0; k < s.particles.size(); ++k) {
@@ -75,7 +68,7 @@ ParticleResult run_particles(const ParticleScene& s, const RunOptions& options) 
     wall.normal = s.walls[k].normal.normalized();
     wall.name = "walls/" + std::to_string(k);
     w.walls.push_back(wall);
-    for (const std::string& m : names) w.wall_pair.push_back(pair_constants(s, m, s.walls[k].material));
+    for (const std::string& m : names) w.wall_pair.push_back(particle_pair_constants(s, m, s.walls[k].material));
   }
   w.skin_m = s.numerics.skin_fraction * max_d;
   w.threads = 1;

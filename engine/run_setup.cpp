@@ -1,13 +1,20 @@
 #include "run_setup.hpp"
 
+#include "contact/laws.hpp"
+
 #include <Eigen/Dense>
 #include <cmath>
 
 namespace granudamp {
 
-double material_alpha(const Material& m, NormalTension tension) {
-  return m.damping_alpha ? *m.damping_alpha
-                         : alpha_for_restitution(m.restitution.value_or(1.0), tension);
+double restitution_alpha(double restitution, const ContactOptions& contact) {
+  const double exponent = with_chosen(NormalLaws{}, law_choice(contact, {}, true),
+                                      []<class Normal>() { return Normal::exponent; });
+  return alpha_for_restitution(restitution, contact.normal_tension, exponent);
+}
+
+double material_alpha(const Material& m, const ContactOptions& contact) {
+  return m.damping_alpha ? *m.damping_alpha : restitution_alpha(m.restitution.value_or(1.0), contact);
 }
 
 std::complex<double> fit_sinusoid(const std::vector<double>& t_s, const std::vector<double>& y,

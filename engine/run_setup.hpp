@@ -27,8 +27,16 @@ struct ExcitationSampling {
 };
 ExcitationSampling excitation_sampling(const DamperScene& s, double dt);
 
-// Tsuji alpha for a material, from its damping_alpha or its restitution.
-double material_alpha(const Material& m, NormalTension tension);
+// Tsuji alpha for a material, from its damping_alpha or its restitution (through the
+// restitution map of the scene's normal law and normal tension).
+double material_alpha(const Material& m, const ContactOptions& contact);
+// Tsuji alpha giving restitution e under the scene's normal law and normal tension.
+double restitution_alpha(double restitution, const ContactOptions& contact);
+// Restitution, friction and rolling friction of a material pair of a particle scene: the
+// scene's pairs table, else the mixing rule (geometric mean of the two materials' values;
+// when either gives damping_alpha instead of restitution, the mean of the two alphas).
+PairConstants particle_pair_constants(const ParticleScene& s, const std::string& a,
+                                      const std::string& b);
 
 // Least-squares fit of samples y(t) ~ C + Re(Y exp(i w t)); returns Y.
 std::complex<double> fit_sinusoid(const std::vector<double>& t_s, const std::vector<double>& y,

@@ -51,6 +51,10 @@ struct Material {
 
 struct ContactOptions {
   NormalTension normal_tension = NormalTension::clip;
+  // The normal law's scene word (contact/laws.hpp): absent is "hertz", the paper's; a scene
+  // that names "hertz" is read as absent, so both have one identity.
+  std::optional<std::string> normal_law;
+  std::optional<double> normal_stiffness_N_per_m;  // the linear law's k
 };
 
 // numerics.stop (docs/numerics.md "Stopping at a steady state"): the excitation ends once

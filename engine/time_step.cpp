@@ -13,6 +13,7 @@
 #include <limits>
 #include <numbers>
 
+#include "contact/laws.hpp"
 #include "error.hpp"
 #include "run_setup.hpp"
 #include "simulate.hpp"
@@ -36,27 +37,31 @@ double rayleigh_time_s(const Material& m, double radius_m) {
          (0.1631 * m.poisson_ratio + 0.8766);
 }
 
+// One kind of contact the bed will have: its surface pair's own constants (each law's
+// parameters, its alpha), its effective radius and mass.
 struct ContactCase {
-  double E_star, G_star, R_star, m_star, alpha;
+  PairConstants p;
+  double R_star, m_star;
 };
 
+// The step limits of one kind of contact, from the laws' own stiffness and damping: the
+// normal law's tangent stiffness at the peak overlap of the expected impact and its
+// damping ratio with Tsuji's dashpot; the tangential spring's with the rolling inertia.
+template <class Normal>
 void bound_contact(const ContactCase& c, double speed, const Effects& effects, TimeStepBounds& b) {
   const bool rotation = effects.rotation;
-  const HertzImpact impact = hertz_impact(c.E_star, c.R_star, c.m_star, speed);
-  const double k_n = Hertz::stiffness(c.E_star, std::sqrt(c.R_star));
-  const double k_lin = 1.5 * k_n * std::sqrt(impact.peak_overlap_m);
+  const Impact impact = Normal::impact(c.p, c.R_star, c.m_star, speed);
+  const ContactScale scale = ContactScale::of(c.R_star, c.m_star);
+  const double k_lin = Normal::tangent_stiffness(Normal::stiffness(c.p, scale), impact.peak_overlap_m);
   const double k_t =
-      Friction::stiffness(c.G_star, std::sqrt(c.R_star), std::sqrt(impact.peak_overlap_m));
+      Friction::stiffness(c.p.G_star_Pa, scale.sqrt_R_star, std::sqrt(impact.peak_overlap_m));
   // A sphere's contact point moves 7/2 times as far tangentially per unit impulse as its
   // centre when it can roll (1 + m r^2 / I = 7/2).
   const double inertia_factor = rotation ? 3.5 : 1.0;
   const double omega_n = std::sqrt(k_lin / c.m_star);
   const double omega_t = std::sqrt(k_t * inertia_factor / c.m_star);
-  // Damping ratios of the two modes: c_n = alpha sqrt(m* k_n) delta^(1/4) against the
-  // linearised stiffness 1.5 k_n sqrt(delta); c_t = alpha sqrt(m* k_t) against k_t with
-  // the effective mass m* / inertia_factor.
-  const double zeta_n = c.alpha / (2 * std::sqrt(1.5));
-  const double zeta_t = c.alpha * std::sqrt(inertia_factor) / 2;
+  const double zeta_n = Damping<true>::normal_damping_ratio<Normal>(c.p.alpha);
+  const double zeta_t = Friction::damping_ratio(c.p.alpha, inertia_factor);
   // Without friction there is no tangential spring (NoFriction): no tangential mode.
   const double bound = effects.friction ? std::min(normal_mode_step_limit_s(omega_n, zeta_n),
                                                    tangential_mode_step_limit_s(omega_t, zeta_t))
@@ -87,9 +92,14 @@ double expected_granule_count(const DamperScene& s) {
   return s.granules.fill_ratio.value_or(1.0) * 0.64 * bore / granule_volume;
 }
 
-}  // namespace
+// A pair's constants with the scene's own law parameters (World::finalise does the same).
+PairConstants scene_constants(PairConstants p, const ContactOptions& contact) {
+  p.normal_stiffness_N_per_m = contact.normal_stiffness_N_per_m.value_or(0);
+  return p;
+}
 
-TimeStepBounds time_step_bounds(const DamperScene& s) {
+template <class Normal>
+TimeStepBounds damper_bounds(const DamperScene& s) {
   TimeStepBounds b;
   const Material& g = s.granules.material;
   const double r = 0.5 * s.granules.diameter_m;
@@ -107,20 +117,25 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
     b.expected_max_speed_m_s = std::max(fall + 2 * link_speed, 0.05);
   }
   const double mass = g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
-  const PairConstants gg = make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
-                                               g.youngs_modulus_Pa, g.poisson_ratio, 0, 0, 0);
-  const PairConstants gw = make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
-                                               s.wall.youngs_modulus_Pa, s.wall.poisson_ratio, 0, 0, 0);
-  const double alpha = material_alpha(g, s.contact.normal_tension);
-  bound_contact({gg.E_star_Pa, gg.G_star_Pa, r / 2, mass / 2, alpha}, b.expected_max_speed_m_s,
-                s.effects, b);
-  bound_contact({gw.E_star_Pa, gw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s, s.effects,
-                b);
+  // Each surface with its own constants, as the run builds them (run_damper.cpp): the
+  // granules' alpha between granules, the wall's (wall.restitution) against the walls.
+  const double alpha = material_alpha(g, s.contact);
+  const double wall_alpha = s.wall.restitution ? restitution_alpha(*s.wall.restitution, s.contact) : alpha;
+  const PairConstants gg = scene_constants(
+      make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, g.youngs_modulus_Pa,
+                          g.poisson_ratio, alpha, 0, 0),
+      s.contact);
+  const PairConstants gw = scene_constants(
+      make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, s.wall.youngs_modulus_Pa,
+                          s.wall.poisson_ratio, wall_alpha, 0, 0),
+      s.contact);
+  bound_contact<Normal>({gg, r / 2, mass / 2}, b.expected_max_speed_m_s, s.effects, b);
+  bound_contact<Normal>({gw, r, mass}, b.expected_max_speed_m_s, s.effects, b);
   Wall bore;
   bore.shape = WallShape::cylinder_inside;
   bore.radius_m = 0.5 * s.link.inner_diameter_m;
-  bound_contact({gw.E_star_Pa, gw.G_star_Pa, wall_contact_radius_m(bore, r), mass, alpha},
-                b.expected_max_speed_m_s, s.effects, b);
+  bound_contact<Normal>({gw, wall_contact_radius_m(bore, r), mass}, b.expected_max_speed_m_s,
+                        s.effects, b);
   const bool no_granules = expected_granule_count(s) == 0;
   if (no_granules && s.link.model != LinkModel::prescribed) {
     // No granule, no contact mode: the link's own mode is the only one (the DEM path of
@@ -131,11 +146,14 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
     // The link oscillator is integrated by the same explicit scheme, and it is the other
     // body of every granule-wall contact: its stiffness is the isolators' plus, at worst,
     // every granule pressing on it at the peak overlap of the expected impact (a light
-    // link on a heavy bed is limited by this, not by the granules).
-    const HertzImpact impact = hertz_impact(gw.E_star_Pa, r, mass, b.expected_max_speed_m_s);
-    const double k_n = Hertz::stiffness(gw.E_star_Pa, std::sqrt(r));
-    const double k_contact = 1.5 * k_n * std::sqrt(impact.peak_overlap_m);
-    const double c_contact = alpha * std::sqrt(mass * k_n) * std::sqrt(std::sqrt(impact.peak_overlap_m));
+    // link on a heavy bed is limited by this, not by the granules), with the wall's
+    // dashpot.
+    const Impact impact = Normal::impact(gw, r, mass, b.expected_max_speed_m_s);
+    const ContactScale scale = ContactScale::of(r, mass);
+    const typename Normal::Stiffness k_n = Normal::stiffness(gw, scale);
+    const double k_contact = Normal::tangent_stiffness(k_n, impact.peak_overlap_m);
+    const double c_contact = Damping<true>::coefficient<Normal>(gw, scale, k_n) *
+                             Normal::root_secant_shape(std::sqrt(impact.peak_overlap_m));
     const double granules = expected_granule_count(s);
     const double n = s.link.model == LinkModel::two_isolator ? 2.0 : 1.0;
     const double k = n * s.link.stiffness_N_per_m + granules * k_contact;
@@ -148,7 +166,8 @@ TimeStepBounds time_step_bounds(const DamperScene& s) {
   return b;
 }
 
-TimeStepBounds time_step_bounds(const ParticleScene& s) {
+template <class Normal>
+TimeStepBounds particle_bounds(const ParticleScene& s) {
   TimeStepBounds b;
   double speed = 0, extent = 0;
   for (const ParticleSpec& p : s.particles) {
@@ -165,22 +184,31 @@ TimeStepBounds time_step_bounds(const ParticleScene& s) {
     const double t_r = rayleigh_time_s(m, r);
     b.rayleigh_time_s = b.rayleigh_time_s > 0 ? std::min(b.rayleigh_time_s, t_r) : t_r;
     const double mass = m.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
-    const double alpha = material_alpha(m, s.contact.normal_tension);
-    const PairConstants pp = make_pair_constants(m.youngs_modulus_Pa, m.poisson_ratio,
-                                                 m.youngs_modulus_Pa, m.poisson_ratio, 0, 0, 0);
-    bound_contact({pp.E_star_Pa, pp.G_star_Pa, r / 2, mass / 2, alpha}, b.expected_max_speed_m_s,
-                  s.effects, b);
+    // Each pair with its own constants, as the run builds them (run_particles.cpp).
+    const PairConstants pp =
+        scene_constants(particle_pair_constants(s, p.material, p.material), s.contact);
+    bound_contact<Normal>({pp, r / 2, mass / 2}, b.expected_max_speed_m_s, s.effects, b);
     for (const PlaneWallSpec& w : s.walls) {
-      const Material& wm = s.materials.at(w.material);
-      const PairConstants pw = make_pair_constants(m.youngs_modulus_Pa, m.poisson_ratio,
-                                                   wm.youngs_modulus_Pa, wm.poisson_ratio, 0, 0, 0);
-      bound_contact({pw.E_star_Pa, pw.G_star_Pa, r, mass, alpha}, b.expected_max_speed_m_s,
-                    s.effects, b);
+      const PairConstants pw =
+          scene_constants(particle_pair_constants(s, p.material, w.material), s.contact);
+      bound_contact<Normal>({pw, r, mass}, b.expected_max_speed_m_s, s.effects, b);
     }
   }
   if (s.particles.empty()) b.contact_time_s = b.stability_bound_s = b.rayleigh_time_s = 1e-3;
   finish(b);
   return b;
+}
+
+}  // namespace
+
+TimeStepBounds time_step_bounds(const DamperScene& s) {
+  return with_chosen(NormalLaws{}, law_choice(s.contact, s.effects, true),
+                     [&]<class Normal>() { return damper_bounds<Normal>(s); });
+}
+
+TimeStepBounds time_step_bounds(const ParticleScene& s) {
+  return with_chosen(NormalLaws{}, law_choice(s.contact, s.effects, true),
+                     [&]<class Normal>() { return particle_bounds<Normal>(s); });
 }
 
 // Picks the step a scene runs with, or refuses one above the stability bound.

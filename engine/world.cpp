@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "contact/laws.hpp"
 #include "error.hpp"
 #include "parallel.hpp"
 
@@ -38,6 +39,20 @@ bool World::damped() const {
   return any(pair) || any(wall_pair);
 }
 
+LawChoice law_choice(const ContactOptions& contact, const Effects& effects, bool damped) {
+  LawChoice c;
+  if (contact.normal_law) c.normal_law = *contact.normal_law;
+  c.damped = damped;
+  c.clip = contact.normal_tension == NormalTension::clip;
+  c.friction = effects.friction;
+  c.rotation = effects.rotation;
+  c.rolling_resistance = effects.rolling_resistance;
+  return c;
+}
+
+LawChoice World::law_choice() const { return granudamp::law_choice(contact, effects, damped()); }
+
+
 void World::allocate_history() {
   const bool keep = keeps_history();
   neighbours.keep_history(keep);
@@ -45,6 +60,12 @@ void World::allocate_history() {
 }
 
 void World::finalise() {
+  // The linear normal law's spring is the scene's, one for every surface.
+  for (auto* constants : {&pair, &wall_pair}) {
+    for (PairConstants& p : *constants) {
+      p.normal_stiffness_N_per_m = contact.normal_stiffness_N_per_m.value_or(0);
+    }
+  }
   allocate_history();
   threads = std::max(1, threads);
   thread_force_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
@@ -448,31 +469,13 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
 
 using ForceFunction = void (*)(World&, double, StepTally&);
 
-// The short list of instantiations a runtime scene chooses from: one per set of laws it
-// enables. Rolling resistance needs spins; spins matter only to a law with a torque.
-template <class DampingLaw, bool kEvents>
-ForceFunction pick_laws(const Effects& e) {
-  if (e.friction && e.rotation && e.rolling_resistance)
-    return compute_forces_impl<ContactModel<DampingLaw, Friction, RollingResistance, true>,
-                               kEvents>;
-  if (e.friction && e.rotation)
-    return compute_forces_impl<ContactModel<DampingLaw, Friction, NoRollingResistance, true>,
-                               kEvents>;
-  if (e.friction)
-    return compute_forces_impl<ContactModel<DampingLaw, Friction, NoRollingResistance, false>,
-                               kEvents>;
-  if (e.rotation && e.rolling_resistance)
-    return compute_forces_impl<ContactModel<DampingLaw, NoFriction, RollingResistance, true>,
-                               kEvents>;
-  return compute_forces_impl<ContactModel<DampingLaw, NoFriction, NoRollingResistance, false>,
-                             kEvents>;
-}
-
+// The instantiation a runtime scene runs: one per set of laws it enables, generated from
+// the lists of contact/laws.hpp.
 template <bool kEvents>
 ForceFunction pick_model(const World& w) {
-  if (!w.damped()) return pick_laws<NoDamping, kEvents>(w.effects);
-  return w.normal_tension == NormalTension::clip ? pick_laws<Damping<true>, kEvents>(w.effects)
-                                                 : pick_laws<Damping<false>, kEvents>(w.effects);
+  return with_chosen_model(w.law_choice(), []<class Model>() -> ForceFunction {
+    return compute_forces_impl<Model, kEvents>;
+  });
 }
 
 std::string describe_partner(const World& w, int partner) {
@@ -551,6 +554,10 @@ double World::potential_energy_J() const {
 }
 
 double World::elastic_energy_J() const {
+  // The stored energy of the scene's normal law (and tangential spring).
+  const auto stored = with_chosen(NormalLaws{}, law_choice(), []<class Normal>() {
+    return &contact_energy_J<Normal>;
+  });
   double e = 0;
   const auto& start = neighbours.start();
   const auto& nb = neighbours.neighbour();
@@ -564,8 +571,9 @@ double World::elastic_energy_J() const {
       const double overlap = radius_m[i] + radius_m[j] - (position_m[j] - position_m[i]).norm();
       if (overlap <= 0) continue;
       const double R_star = radius_m[i] * radius_m[j] / (radius_m[i] + radius_m[j]);
-      e += contact_energy_J(pair[material[i] * M + material[j]], std::sqrt(R_star), overlap,
-                            history ? &hist[k] : nullptr);
+      const double m_star = mass_kg[i] * mass_kg[j] / (mass_kg[i] + mass_kg[j]);
+      e += stored(pair[material[i] * M + material[j]], ContactScale::of(R_star, m_star), overlap,
+                  history ? &hist[k] : nullptr);
     }
   }
   const bool wall_history_kept = effects.friction && wall_history.size() == walls.size();
@@ -576,8 +584,9 @@ double World::elastic_energy_J() const {
       const double overlap =
           wall_gap(walls[wi], position_m[i], radius_m[i], link_z_m, false).overlap_m;
       if (overlap <= 0) continue;
-      e += contact_energy_J(wall_pair[wi * M + material[i]],
-                            std::sqrt(wall_contact_radius_m(walls[wi], radius_m[i])), overlap, h);
+      e += stored(wall_pair[wi * M + material[i]],
+                  ContactScale::of(wall_contact_radius_m(walls[wi], radius_m[i]), mass_kg[i]),
+                  overlap, h);
     }
   }
   return e;

@@ -15,6 +15,9 @@
 
 namespace granudamp {
 
+// What a scene's contact options and effects ask of the laws; damped: some alpha is not 0.
+LawChoice law_choice(const ContactOptions& contact, const Effects& effects, bool damped);
+
 enum class WallShape { plane, cylinder_inside };
 
 struct Wall {
@@ -93,7 +96,7 @@ struct World {
   double link_z_m = 0, link_v_m_s = 0;
 
   Effects effects;
-  NormalTension normal_tension = NormalTension::clip;
+  ContactOptions contact;  // the normal law and its tension (contact/laws.hpp picks from it)
   Vec3 gravity_m_s2 = Vec3(0, -9.81, 0);
   double skin_m = 0;
   double max_overlap_fraction = 0.25;
@@ -119,6 +122,8 @@ struct World {
   bool keeps_history() const;
   // Some pair has a damping constant: otherwise no damping term is computed.
   bool damped() const;
+  // What the scene asks of the contact laws (contact/laws.hpp picks them from it).
+  LawChoice law_choice() const;
   void allocate_history();
   Vec3 wall_velocity(const Wall& w) const {
     return w.moves_with_link ? Vec3(0, 0, link_v_m_s) : Vec3::Zero();

@@ -159,7 +159,7 @@ TEST(HertzImpact, GranuleOnTheBoreMatchesTheNonConformalClosedForm) {
   const double d = 6e-3, r = d / 2, bore_radius = 10e-3, speed = 0.1;
   World w;
   w.effects = {false, false, false, false};
-  w.normal_tension = NormalTension::allow;
+  w.contact.normal_tension = NormalTension::allow;
   w.track_events = true;
   const PairConstants pair =
       make_pair_constants(lead().youngs_modulus_Pa, lead().poisson_ratio, steel().youngs_modulus_Pa,

@@ -1,9 +1,10 @@
-// The batched pair kernel (engine/pair_batch.hpp) against the scalar laws
+// The batched pair kernel (engine/pair_batch.hpp) against the scalar loop's
 // (evaluate_contact<Model>, engine/contact/contact.hpp) on random contacts of two equal
 // lead granules: the same force, torques, tangential displacement and energy terms.
-// Tolerance: 1e-12 of each quantity's scale. Both evaluate the same formulas; they may
-// differ only by rounding where the compiler fuses a multiply and add in one and not in
-// the other (1e-16 per operation, a few tens of operations per contact).
+// Tolerance: 1e-12 of each quantity's scale. Both run the same law text (evaluate_lanes);
+// they may differ only by rounding where the compiler fuses a multiply and add in the
+// vectorised loop and not in the scalar one (1e-16 per operation, a few tens of
+// operations per contact), and where the scalar loop forms the torque with Eigen's cross.
 #include "engine/pair_batch.hpp"
 
 #include <gtest/gtest.h>
@@ -26,7 +27,10 @@ struct Sample {
 template <class Model>
 void expect_batch_matches_scalar(const char* name) {
   SCOPED_TRACE(name);
-  const PairConstants p = make_pair_constants(14e9, 0.39, 14e9, 0.39, 1.118, 0.3, 0);
+  PairConstants p = make_pair_constants(14e9, 0.39, 14e9, 0.39, 1.118, 0.3, 0);
+  // The linear law's k: about Hertz's secant stiffness k_n sqrt(delta) at a 1e-5 m overlap
+  // of 3 mm lead (k_n = 3.0e8 N/m^1.5), so both branches of the tangential law occur.
+  p.normal_stiffness_N_per_m = 1e6;
   const double mass = 11400 * 4.0 / 3.0 * 3.141592653589793 * kRadius_m * kRadius_m * kRadius_m;
   const ContactScale scale = ContactScale::of(kRadius_m / 2, mass / 2);
   std::mt19937_64 rng(7);
@@ -108,16 +112,19 @@ void expect_batch_matches_scalar(const char* name) {
 }
 
 TEST(PairBatch, EveryBatchedModelMatchesTheScalarLaws) {
-  expect_batch_matches_scalar<ContactModel<Damping<false>, Friction, NoRollingResistance, true>>(
+  expect_batch_matches_scalar<ContactModel<Hertz, Damping<false>, Friction, NoRollingResistance, true>>(
       "damping (tension allowed), friction, rotation");
-  expect_batch_matches_scalar<ContactModel<Damping<true>, Friction, NoRollingResistance, true>>(
+  expect_batch_matches_scalar<ContactModel<Hertz, Damping<true>, Friction, NoRollingResistance, true>>(
       "damping (clipped), friction, rotation");
-  expect_batch_matches_scalar<ContactModel<Damping<true>, Friction, NoRollingResistance, false>>(
+  expect_batch_matches_scalar<ContactModel<Hertz, Damping<true>, Friction, NoRollingResistance, false>>(
       "damping (clipped), friction, no rotation");
-  expect_batch_matches_scalar<ContactModel<NoDamping, Friction, NoRollingResistance, true>>(
+  expect_batch_matches_scalar<ContactModel<Hertz, NoDamping, Friction, NoRollingResistance, true>>(
       "no damping, friction, rotation");
-  expect_batch_matches_scalar<ContactModel<Damping<true>, NoFriction, NoRollingResistance, false>>(
+  expect_batch_matches_scalar<ContactModel<Hertz, Damping<true>, NoFriction, NoRollingResistance, false>>(
       "damping (clipped), no friction");
+  expect_batch_matches_scalar<
+      ContactModel<LinearSpring, Damping<true>, Friction, NoRollingResistance, true>>(
+      "linear spring, damping (clipped), friction, rotation");
 }
 
 }  // namespace

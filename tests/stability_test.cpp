@@ -103,7 +103,7 @@ class ExcursionTracker {
 Excursion growth(const RestingContact& c, IntegratorKind kind, double dt_s, bool tangential) {
   World w;
   w.effects = {true, c.friction > 0, c.rotation, false};
-  w.normal_tension = NormalTension::clip;
+  w.contact.normal_tension = NormalTension::clip;
   w.gravity_m_s2 = Vec3(0, 0, -kGravity_m_s2);
   w.pair = {c.pair()};
   w.wall_pair = {c.pair()};

@@ -147,6 +147,8 @@ void visit_fields(S& s, V& v) {
 template <Is<ContactOptions> S, class V>
 void visit_fields(S& s, V& v) {
   v("normal_tension", s.normal_tension, kNormalTensions);
+  v("normal_law", s.normal_law);
+  v("normal_stiffness_N_per_m", s.normal_stiffness_N_per_m);
 }
 
 template <Is<Output> S, class V>
@@ -477,6 +479,22 @@ void resolve_packing_file(std::string& packing_file, const std::filesystem::path
   packing_file = path.string();
 }
 
+// contact.normal_law and its parameters: the linear law needs its stiffness, Hertz takes
+// its stiffness from the materials. "hertz" named is read as absent (one identity).
+void check_normal_law(ContactOptions& c) {
+  if (c.normal_law == "hertz") c.normal_law.reset();
+  if (c.normal_law == "linear" && !c.normal_stiffness_N_per_m) {
+    throw Error(ErrorKind::refused, "/contact/normal_stiffness_N_per_m",
+                "the linear normal law needs its spring constant",
+                "a stiffness in N/m above 0 beside contact.normal_law: \"linear\"");
+  }
+  if (!c.normal_law && c.normal_stiffness_N_per_m) {
+    throw Error(ErrorKind::refused, "/contact/normal_stiffness_N_per_m",
+                "the Hertz normal law takes its stiffness from the materials' E and nu",
+                "leave it out, or set contact.normal_law: \"linear\"");
+  }
+}
+
 // The whole load of a parsed document: overrides -> alternatives -> schema -> structs ->
 // cross-checks.
 Scene load_document(json doc, const std::vector<Override>& overrides,
@@ -494,12 +512,14 @@ Scene load_document(json doc, const std::vector<Override>& overrides,
       DamperScene scene;
       scene.granules.material = kTable1Lead;
       FieldReader::object_into(doc, scene);
+      check_normal_law(scene.contact);
       if (base_dir != nullptr) resolve_packing_file(scene.granules.packing_file, *base_dir);
       apply_accuracy_plan(scene);
       return scene;
     }
     ParticleScene scene;
     FieldReader::object_into(doc, scene);
+    check_normal_law(scene.contact);
     if (scene.numerics.accuracy_dB) {
       throw Error(ErrorKind::refused, "/numerics/accuracy_dB",
                   "the accuracy planner is for damper scenes",
