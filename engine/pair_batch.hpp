@@ -47,10 +47,14 @@ void evaluate_batch(PairBatch& q, const PairConstants& p, const ContactScale& s,
   const double rsum = 2 * r_m;
   const LawConstants<Model> k = LawConstants<Model>::of(p, s);
   const int count = q.count;
-  // GCC is asked to vectorise; clang (the fuzz build, with sanitizers) would turn a
-  // refused request into a -Werror failure, so it is left to its own vectoriser.
+  // GCC is told the lanes are independent (ivdep), not asked for `omp simd`: OpenMP's
+  // lowering runs before inlining and turns the loop's lane structs (lanes.hpp), whose
+  // address the laws take, into per-lane arrays of structs, which the vectoriser then
+  // refuses ("no vectype"). With ivdep the inlined laws are scalarised first and every
+  // instantiation vectorises (-fopt-info-vec: "loop vectorized using 64 byte vectors").
+  // clang (the fuzz build, with sanitizers) is left to its own vectoriser.
 #ifndef __clang__
-#pragma omp simd
+#pragma GCC ivdep
 #endif
   for (int c = 0; c < count; ++c) {
     const double dist = std::sqrt(q.dist2[c]);

@@ -116,8 +116,12 @@ template <class Model>
         out.tangential_displacement_m, dt_s);
     out.friction_work_J = t.work_J;
     out.friction_spring_change_J = t.spring_change_J;
-    out.tangential_force_N = t.force_on_a_N;
-    out.force_on_a_N = out.force_on_a_N + t.force_on_a_N;
+    // Component by component: GCC does not scalarise a copy of one aggregate member into
+    // another, and a loop holding such a copy is not vectorised.
+    const double ftx = t.force_on_a_N.x, fty = t.force_on_a_N.y, ftz = t.force_on_a_N.z;
+    out.tangential_force_N = {ftx, fty, ftz};
+    out.force_on_a_N = {out.force_on_a_N.x + ftx, out.force_on_a_N.y + fty,
+                        out.force_on_a_N.z + ftz};
   }
   return out;
 }

@@ -1,11 +1,10 @@
 #pragma once
 // The lane type every contact law is written over (docs/contact-laws.md
-// "Writing a law: the linear spring, a worked example"):
-// one contact's vectors as three doubles, and the few operations the laws use. The scalar
-// force loop calls a law on one contact; the batched pair kernel (pair_batch.hpp) calls
-// the same law on every lane of a `#pragma omp simd` loop, which the compiler turns into
-// SIMD over contacts — one text, two instantiations, the way HOOMD-blue compiles one pair
-// evaluator for host and device. Laws are branch-free where a lane could go either way
+// "Writing a law: the linear spring, a worked example"): one contact's vectors as three
+// doubles, and the few operations the laws use. The scalar force loop calls a law on one
+// contact; the batched pair kernel (pair_batch.hpp) calls the same law on every lane of a
+// loop the compiler vectorises over contacts — one text, two instantiations, the way
+// HOOMD-blue compiles one pair evaluator for host and device. Laws are branch-free where a lane could go either way
 // (`select`), so the vectoriser has no control flow to refuse.
 //
 // Why not Eigen::Vector3d: Eigen's fixed-size expressions vectorise within one vector (its
