@@ -4,10 +4,14 @@ foreach(src ${BENCH_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE granudamp_scene_io)
 endforeach()
-# api_bench drives a real server with cpp-httplib's client.
+# api_bench drives a real server with cpp-httplib's client; its read-path mode expands a
+# sweep over examples/scenes/quick.json and runs the granudamp binary's export.
 if(TARGET api_bench)
-  target_link_libraries(api_bench PRIVATE granudamp_server PkgConfig::HTTPLIB
+  target_link_libraries(api_bench PRIVATE granudamp_server granudamp_sweeper PkgConfig::HTTPLIB
                         nlohmann_json::nlohmann_json)
+  target_compile_definitions(api_bench PRIVATE GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}"
+                             GRANUDAMP_BINARY="$<TARGET_FILE:granudamp>")
+  add_dependencies(api_bench granudamp)
 endif()
 # The checkpoint bench keeps its checkpoint in a real store.
 if(TARGET checkpoint_bench)
