@@ -140,20 +140,16 @@ void print_text(const json& doc, std::ostream& out) {
     table.columns.emplace_back(column);
   }
   table.columns.insert(table.columns.begin() + 1 + static_cast<long>(paths.size()), quantity);
-  const auto cell = [](const json& value) -> std::optional<std::string> {
-    if (value.is_null()) return std::nullopt;
-    if (value.is_string()) return value.get<std::string>();
-    return value.dump();
-  };
+  const auto cell = [](const json& value) { return sweeper::cell_of(value); };
   for (const json& row : history) {
-    std::vector<std::optional<std::string>> cells = {cell(row["evaluation"])};
+    std::vector<sweeper::Cell> cells = {cell(row["evaluation"])};
     for (const std::string& path : paths) cells.push_back(cell(row["design"][path]));
     cells.push_back(cell(row["objective"]));
     cells.push_back(cell(row["scatter"]));
     cells.emplace_back(row["feasible"].get<bool>() ? "yes" : "no");
     cells.push_back(cell(row["best_so_far"]));
     cells.push_back(cell(row["sweep_id"]));
-    cells.push_back(row.contains("error") ? cell(row["error"]) : std::nullopt);
+    cells.push_back(row.contains("error") ? cell(row["error"]) : sweeper::Cell{});
     table.rows.push_back(std::move(cells));
   }
   out << sweeper::to_text(table);

@@ -293,17 +293,8 @@ int run_on_server(const SweepArguments& args) {
   sweeper::Table table;
   table.columns = doc["columns"].get<std::vector<std::string>>();
   for (const json& row : doc["rows"]) {
-    std::vector<std::optional<std::string>> cells;
-    for (const std::string& column : table.columns) {
-      const json& v = row[column];
-      if (v.is_null()) {
-        cells.emplace_back(std::nullopt);
-      } else if (v.is_string()) {
-        cells.emplace_back(v.get<std::string>());
-      } else {
-        cells.emplace_back(v.dump());
-      }
-    }
+    std::vector<sweeper::Cell> cells;
+    for (const std::string& column : table.columns) cells.push_back(sweeper::cell_of(row[column]));
     table.rows.push_back(std::move(cells));
   }
   std::cout << sweeper::to_text(sweeper::select_columns(table, summary_columns(sweep)));

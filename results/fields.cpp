@@ -1,11 +1,29 @@
 #include "results/fields.hpp"
 
 #include <array>
-#include <cstdio>
 #include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace granudamp::results::fields {
 namespace {
+
+// The excitation levels from each other (docs/model.md "Excitation"): a = A w^2 with
+// w = 2 pi f. The engine makes the same conversion when it runs a job and reports the
+// amplitude it used (excitation_amplitude_m); tests/field_list_test.cpp holds the two to
+// each other.
+double angular_frequency_rad_s(double frequency_Hz) {
+  return 2 * std::numbers::pi * frequency_Hz;
+}
+double acceleration_from_amplitude(double amplitude_m, double frequency_Hz) {
+  const double w = angular_frequency_rad_s(frequency_Hz);
+  return amplitude_m * w * w;
+}
+double amplitude_from_acceleration(double acceleration_m_s2, double frequency_Hz) {
+  const double w = angular_frequency_rad_s(frequency_Hz);
+  return acceleration_m_s2 / (w * w);
+}
 
 // The fields the results view always shows (mass, fill ratio, acceleration, frequency,
 // length, the two friction coefficients, diameter, seed), where the scene has them.
@@ -13,10 +31,10 @@ constexpr std::array<SceneField, 11> kSceneFields = {{
     {"granules.mass_kg", ColumnType::real, Fallback::realised, "granule_mass_kg"},
     {"granules.fill_ratio", ColumnType::real},
     {"granules.count", ColumnType::integer, Fallback::realised, "granule_count"},
-    {"excitation.acceleration_m_s2", ColumnType::real, Fallback::from_amplitude, "",
-     "excitation.amplitude_m"},
-    {"excitation.amplitude_m", ColumnType::real, Fallback::from_acceleration,
-     "excitation_amplitude_m", "excitation.acceleration_m_s2"},
+    {"excitation.acceleration_m_s2", ColumnType::real, Fallback::derived, "",
+     "excitation.amplitude_m", acceleration_from_amplitude},
+    {"excitation.amplitude_m", ColumnType::real, Fallback::derived, "excitation_amplitude_m",
+     "excitation.acceleration_m_s2", amplitude_from_acceleration},
     {kFrequencyPath, ColumnType::real},
     {"link.length_m", ColumnType::real},
     {"granules.friction_wall", ColumnType::real},
@@ -36,8 +54,10 @@ constexpr std::array<ResultField, 7> kResultFields = {{
     {"steps", ColumnType::integer},
 }};
 
-std::string scene_value(std::string_view path) {
-  return "json_extract(j.scene_json, '$." + std::string(path) + "')";
+std::string scene_value(const SceneField& f) {
+  const std::string value = "(SELECT value FROM job_parameters WHERE job_id = j.id AND path = '" +
+                            std::string(f.path) + "')";
+  return f.type == ColumnType::integer ? "CAST(" + value + " AS INTEGER)" : value;
 }
 
 std::string result_value(std::string_view name, ColumnType type) {
@@ -47,30 +67,9 @@ std::string result_value(std::string_view name, ColumnType type) {
   return type == ColumnType::integer ? "CAST(" + value + " AS INTEGER)" : value;
 }
 
-// The angular frequency 2 pi f of the job's excitation, in SQL.
-std::string angular_frequency() {
-  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "(" + std::string.
-  char two_pi[32];
-  std::snprintf(two_pi, sizeof two_pi, "%.17g", 2 * std::numbers::pi);
-  std::string w = "(";
-  w.append(two_pi).append(" * ").append(scene_value(kFrequencyPath)).append(")");
-  return w;
-}
-
 std::string scene_column(const SceneField& f) {
-  const std::string value = scene_value(f.path);
-  const std::string w = angular_frequency();
-  switch (f.fallback) {
-    case Fallback::none:
-      return value;
-    case Fallback::realised:
-      return "COALESCE(" + value + ", " + result_value(f.realised_as, f.type) + ")";
-    case Fallback::from_amplitude:  // a = A w^2
-      return "COALESCE(" + value + ", " + scene_value(f.alternative) + " * " + w + " * " + w + ")";
-    case Fallback::from_acceleration:  // A = a / w^2
-      return "COALESCE(" + value + ", " + scene_value(f.alternative) + " / " + w + " / " + w + ")";
-  }
-  return value;
+  if (f.fallback != Fallback::realised) return scene_value(f);
+  return "COALESCE(" + scene_value(f) + ", " + result_value(f.realised_as, f.type) + ")";
 }
 
 }  // namespace
@@ -97,9 +96,29 @@ std::string column_of(std::string_view path) {
   return column;
 }
 
+void add_derived(std::vector<std::pair<std::string, double>>& values) {
+  const auto value_of = [&values](std::string_view path) -> const double* {
+    for (const auto& [p, v] : values) {
+      if (p == path) return &v;
+    }
+    return nullptr;
+  };
+  const double* frequency_Hz = value_of(kFrequencyPath);
+  if (frequency_Hz == nullptr) return;
+  const double f = *frequency_Hz;  // values may grow below
+  for (const SceneField& field : kSceneFields) {
+    if (field.fallback != Fallback::derived || value_of(field.path)) continue;
+    if (const double* from = value_of(field.alternative)) {
+      const double derived = field.derive(*from, f);
+      values.emplace_back(std::string(field.path), derived);
+    }
+  }
+}
+
 std::string results_view_sql() {
-  // Parameters come from the job's scene, so they exist for every job, swept or not,
-  // queued or done; a reused job shows its source's figures.
+  // Parameters come from job_parameters, where the sweeper records every field of the
+  // list the job's scene has (and add_derived the derived ones), swept or not, queued or
+  // done; a reused job shows its source's figures.
   std::string sql =
       "CREATE VIEW results_view AS\nSELECT\n  j.id AS job_id,\n  j.sweep_id,\n"
       "  j.status,\n  j.reused,\n";

@@ -19,22 +19,23 @@ class JobResults : public internal::StorePart {
   // A reused job answers with its source's result and series; no result: nullopt / {}.
   std::optional<std::string> result_json(std::int64_t job_id);
   std::vector<double> series(std::int64_t job_id);
-  // The flat results table (the SQL view `results_view`): one row per job, the swept
-  // parameters as columns named by path with '.' -> '_', beside job_id, sweep_id, status,
-  // reused, transmissibility_dB, bare_transmissibility_dB, damping_effect_dB, steps,
-  // wall_time_s; after the view's columns, one per swept path the view lacks (from the
-  // job's parameters); last, where a job of the table failed, `error`: the failed job's
-  // stored error (NULL for the others). Rows in expansion order. Numbers are their shortest
-  // round-trip text. sweep_id 0: all sweeps.
+  // The flat results table, with the columns of the SQL view `results_view` (the field
+  // list, results/fields.hpp): one row per job, job_id, sweep_id, status, reused, the
+  // scene fields as columns named by path with '.' -> '_', the result quantities,
+  // wall_time_s; after them, one per swept path the list lacks (from the job's
+  // parameters); last, where a job of the table failed, `error`: the failed job's stored
+  // error (monostate for the others). Rows in expansion order. Each cell typed as the
+  // store holds it (a field or quantity the list calls an integer is an integer). Read
+  // by the same reader as sweep_columns, from job_parameters and result_scalars by their
+  // keys, not through the view. sweep_id 0: all sweeps.
   struct Table {
     std::vector<std::string> columns;
-    std::vector<std::vector<std::optional<std::string>>> rows;  // text form; null = NULL
+    std::vector<std::vector<Cell>> rows;
   };
   Table results_table(std::int64_t sweep_id = 0);
   // The jobs of `sweep_id` with their swept parameters and the result scalars named in
   // `scalars`, column by column (store_sweep_columns.cpp): what a page that lists and
-  // plots a whole sweep needs, read from the tables by their keys in one snapshot, not
-  // through results_view (which parses every job's scene).
+  // plots a whole sweep needs, read from the tables by their keys in one snapshot.
   SweepColumns sweep_columns(std::int64_t sweep_id, const std::vector<std::string>& scalars);
   // A scalar of a job's result by dotted name (a reused job answers with its source's);
   // nullopt if the job has no result or the result no such scalar.

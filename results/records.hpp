@@ -6,11 +6,17 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "results/status.hpp"
 
 namespace granudamp::results {
+
+// One value of a table as SQLite holds it: NULL, an INTEGER, a REAL or a TEXT. Tables keep
+// it so from the store to the HTTP answer and the CSV: a number never goes through text
+// and back on the way (sweeper/result_tables.hpp writes each kind once, at the end).
+using Cell = std::variant<std::monostate, std::int64_t, double, std::string>;
 
 // One job of a sweep as the sweeper hands it over: a complete scene, its identity.
 struct NewJob {
@@ -96,9 +102,10 @@ struct JobFilter {
 
 // A sweep's jobs column by column (JobResults::sweep_columns): element i of every column is
 // the sweep's i-th job in expansion order. A reused job shows its source's wall time and
-// scalars; a job without a result has nullopt there.
+// scalars; a job without a result has nullopt there. The store's one reader of a sweep's
+// jobs fills it (results/store_sweep_columns.cpp); the results table is made from it too.
 struct SweepColumns {
-  std::vector<std::int64_t> job_id, job_index, repeat, attempts;
+  std::vector<std::int64_t> job_id, sweep_id, job_index, repeat, attempts;
   std::vector<std::string> status;
   std::vector<std::optional<std::int64_t>> reused_from;
   std::vector<std::optional<std::string>> error;

@@ -12,6 +12,7 @@
 
 #include "results/error.hpp"
 #include "results/integrity.hpp"
+#include "results/records.hpp"
 
 namespace granudamp::results {
 
@@ -85,21 +86,29 @@ class Statement {
                                static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
                  : std::string();
   }
+  // The text without a copy, valid until the next step or reset.
+  std::string_view text_view(int column) const {
+    const auto* bytes = sqlite3_column_text(statement_, column);
+    return bytes ? std::string_view(
+                       reinterpret_cast<const char*>(bytes),
+                       static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
+                 : std::string_view();
+  }
   std::string blob(int column) const {
     const auto* bytes = static_cast<const char*>(sqlite3_column_blob(statement_, column));
     return bytes ? std::string(bytes,
                                static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
                  : std::string();
   }
-  // The value as results_table shows it: NULL as nullopt, numbers in shortest form.
-  std::optional<std::string> display(int column) const {
+  // The value as SQLite holds it, typed (records.hpp Cell).
+  Cell cell(int column) const {
     switch (sqlite3_column_type(statement_, column)) {
       case SQLITE_NULL:
-        return std::nullopt;
+        return std::monostate{};
       case SQLITE_INTEGER:
-        return std::to_string(integer(column));
+        return integer(column);
       case SQLITE_FLOAT:
-        return round_trip_text(real(column));
+        return real(column);
       default:
         return text(column);
     }

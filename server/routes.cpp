@@ -356,7 +356,7 @@ void get_series(const httplib::Request& req, httplib::Response& res, Context& ct
   send_json(res, 200, {{"job_id", job.job_id}, {"samples", samples.size()}, {"series", columns}});
 }
 
-std::optional<double> number_of(const std::string& text) {
+std::optional<double> number_in(const std::string& text) {
   double value = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
@@ -364,20 +364,23 @@ std::optional<double> number_of(const std::string& text) {
 }
 
 // A filter on one column: "=1.45" (equal, as numbers when both are), "=0.5..1.5" (from,
-// to, inclusive; either end may be left out), or text.
-bool passes(const std::optional<std::string>& cell, const std::string& wanted) {
-  if (!cell) return false;
+// to, inclusive; either end may be left out), or text. The cell is as the store typed it:
+// a number is compared as a number, text as text.
+bool passes(const sweeper::Cell& cell, const std::string& wanted) {
+  if (std::holds_alternative<std::monostate>(cell)) return false;
   const std::size_t dots = wanted.find("..");
-  const std::optional<double> value = number_of(*cell);
+  const std::optional<double> value = sweeper::number_of(cell);
   if (dots != std::string::npos) {
     if (!value) return false;
-    const std::optional<double> low = number_of(wanted.substr(0, dots));
-    const std::optional<double> high = number_of(wanted.substr(dots + 2));
+    const std::optional<double> low = number_in(wanted.substr(0, dots));
+    const std::optional<double> high = number_in(wanted.substr(dots + 2));
     return (!low || *value >= *low) && (!high || *value <= *high);
   }
-  const std::optional<double> target = number_of(wanted);
-  if (value && target) return *value == *target;
-  return *cell == wanted;
+  if (value) {
+    const std::optional<double> target = number_in(wanted);
+    return target && *value == *target;
+  }
+  return std::get<std::string>(cell) == wanted;
 }
 
 void get_results(const httplib::Request& req, httplib::Response& res, Context& ctx) {

@@ -25,12 +25,9 @@ void keep_larger(PeakValue& peak, double value_dB, double frequency_Hz, bool fir
 }  // namespace
 
 std::vector<BandPeak> band_peaks(results::Store& store, std::int64_t sweep_id) {
-  // Key: the job's scene with the frequency taken out (canonical JSON, so equal scenes
-  // give equal text).
-  std::map<std::string, BandPeak> groups;
-  std::vector<std::string> order;
-  // The group is named by the sweep's other axes (a job's parameters also hold the view's
-  // standard columns, which are the same for the whole group).
+  // A group: the jobs whose scenes differ in nothing but frequency, which in one sweep are
+  // those with the same values of the other axes and the same repeat (the seed). Read
+  // with the store's one reader of a sweep (results/store_sweep_columns.cpp), typed.
   std::vector<std::string> axes;
   if (const auto sweep = store.queue().sweep(sweep_id)) {
     const nlohmann::json description =
@@ -39,36 +36,48 @@ std::vector<BandPeak> band_peaks(results::Store& store, std::int64_t sweep_id) {
       for (const nlohmann::json& axis : description["axes"]) axes.push_back(axis.value("path", ""));
     }
   }
-  for (const results::JobRecord& job : store.queue().jobs(sweep_id)) {
-    if (job.status != results::JobStatus::succeeded) continue;
-    nlohmann::json scene = nlohmann::json::parse(job.scene_json);
-    if (scene.value("kind", "") != "damper") continue;
-    scene["excitation"].erase("frequency_Hz");
-    const std::string key = scene.dump();
-    const auto t = store.results().result_scalar(job.job_id, "transmissibility_dB");
-    const auto bare = store.results().result_scalar(job.job_id, "bare_transmissibility_dB");
-    const auto rigid = store.results().result_scalar(job.job_id, "rigid_mass_transmissibility_dB");
-    const auto f = store.results().result_scalar(job.job_id, "frequency_Hz");
-    if (!t || !bare || !rigid || !f) continue;  // a result from before the split
+  if (std::find(axes.begin(), axes.end(), kFrequencyPath) == axes.end()) return {};
+  const results::SweepColumns c =
+      store.results().sweep_columns(sweep_id, {"transmissibility_dB", "bare_transmissibility_dB",
+                                               "rigid_mass_transmissibility_dB", "frequency_Hz"});
+  const auto& t = c.scalars[0].second;
+  const auto& bare = c.scalars[1].second;
+  const auto& rigid = c.scalars[2].second;
+  const auto& f = c.scalars[3].second;
+  std::vector<std::size_t> others;  // the parameters of the other axes, in axis order
+  for (const std::string& axis : axes) {
+    for (std::size_t p = 0; p < c.parameters.size(); ++p) {
+      if (c.parameters[p].first == axis && axis != kFrequencyPath) others.push_back(p);
+    }
+  }
+  std::map<std::vector<double>, BandPeak> groups;
+  std::vector<std::vector<double>> order;
+  for (std::size_t j = 0; j < c.job_id.size(); ++j) {
+    if (c.status[j] != "succeeded") continue;
+    if (!t[j] || !bare[j] || !rigid[j] || !f[j])
+      continue;  // a particle scene, or a result
+                 // from before the split
+    std::vector<double> key = {static_cast<double>(c.repeat[j])};
+    for (const std::size_t p : others) key.push_back(c.parameters[p].second[j].value_or(0));
     auto [it, added] = groups.try_emplace(key);
     BandPeak& peak = it->second;
     if (added) {
       order.push_back(key);
-      for (const auto& parameter : store.queue().job_parameters(job.job_id)) {
-        const bool swept = std::find(axes.begin(), axes.end(), parameter.first) != axes.end();
-        if (swept && parameter.first != kFrequencyPath) peak.parameters.push_back(parameter);
+      for (const std::size_t p : others) {
+        if (c.parameters[p].second[j])
+          peak.parameters.emplace_back(c.parameters[p].first, *c.parameters[p].second[j]);
       }
-      peak.band_start_Hz = peak.band_stop_Hz = *f;
+      peak.band_start_Hz = peak.band_stop_Hz = *f[j];
     }
-    peak.band_start_Hz = std::min(peak.band_start_Hz, *f);
-    peak.band_stop_Hz = std::max(peak.band_stop_Hz, *f);
-    keep_larger(peak.transmissibility_dB, *t, *f, added);
-    keep_larger(peak.bare_transmissibility_dB, *bare, *f, added);
-    keep_larger(peak.rigid_mass_transmissibility_dB, *rigid, *f, added);
+    peak.band_start_Hz = std::min(peak.band_start_Hz, *f[j]);
+    peak.band_stop_Hz = std::max(peak.band_stop_Hz, *f[j]);
+    keep_larger(peak.transmissibility_dB, *t[j], *f[j], added);
+    keep_larger(peak.bare_transmissibility_dB, *bare[j], *f[j], added);
+    keep_larger(peak.rigid_mass_transmissibility_dB, *rigid[j], *f[j], added);
     ++peak.frequencies;
   }
   std::vector<BandPeak> peaks;
-  for (const std::string& key : order) {
+  for (const std::vector<double>& key : order) {
     if (groups[key].frequencies >= 2) peaks.push_back(groups[key]);
   }
   return peaks;

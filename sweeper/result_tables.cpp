@@ -3,24 +3,21 @@
 #include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <variant>
+
+#include "results/statement.hpp"
 
 namespace granudamp::sweeper {
 namespace {
 
 using nlohmann::json;
 
-// The number `text` spells as JSON, if it is one.
-std::optional<json> as_number(const std::string& text) {
-  json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded() || !value.is_number()) return std::nullopt;
-  return value;
-}
-
+// A column is numeric when every value it has is a number.
 std::vector<bool> numeric_columns(const Table& table) {
   std::vector<bool> numeric(table.columns.size(), true);
   for (const auto& row : table.rows) {
     for (std::size_t c = 0; c < row.size() && c < numeric.size(); ++c) {
-      if (row[c] && !as_number(*row[c])) numeric[c] = false;
+      if (std::holds_alternative<std::string>(row[c])) numeric[c] = false;
     }
   }
   return numeric;
@@ -36,12 +33,26 @@ std::string csv_field(const std::string& text) {
   return quoted + '"';
 }
 
-std::string short_number(const std::string& text) {
-  const std::optional<json> number = as_number(text);
-  if (!number || number->is_number_integer() || number->is_number_unsigned()) return text;
-  char out[32];
-  std::snprintf(out, sizeof out, "%.6g", number->get<double>());
-  return out;
+// The cell as CSV writes it; NULL is "".
+void append_csv(std::string& out, const Cell& cell) {
+  if (const auto* i = std::get_if<std::int64_t>(&cell)) {
+    out += std::to_string(*i);
+  } else if (const auto* d = std::get_if<double>(&cell)) {
+    out += results::round_trip_text(*d);
+  } else if (const auto* s = std::get_if<std::string>(&cell)) {
+    out += csv_field(*s);
+  }
+}
+
+std::string short_text(const Cell& cell) {
+  if (const auto* i = std::get_if<std::int64_t>(&cell)) return std::to_string(*i);
+  if (const auto* d = std::get_if<double>(&cell)) {
+    char out[32];
+    std::snprintf(out, sizeof out, "%.6g", *d);
+    return out;
+  }
+  if (const auto* s = std::get_if<std::string>(&cell)) return *s;
+  return "-";
 }
 
 }  // namespace
@@ -56,7 +67,7 @@ std::string to_csv(const Table& table) {
   for (const auto& row : table.rows) {
     for (std::size_t c = 0; c < row.size(); ++c) {
       if (c > 0) out += ',';
-      if (row[c]) out += csv_field(*row[c]);
+      append_csv(out, row[c]);
     }
     out += "\r\n";
   }
@@ -64,19 +75,20 @@ std::string to_csv(const Table& table) {
 }
 
 nlohmann::json to_json(const Table& table) {
-  const std::vector<bool> numeric = numeric_columns(table);
   json rows = json::array();
   for (const auto& row : table.rows) {
     json object = json::object();
     for (std::size_t c = 0; c < row.size() && c < table.columns.size(); ++c) {
-      const std::string& name = table.columns[c];
-      if (!row[c]) {
-        object[name] = nullptr;
-      } else if (numeric[c]) {
-        object[name] = *as_number(*row[c]);
-      } else {
-        object[name] = *row[c];
-      }
+      json& value = object[table.columns[c]];
+      std::visit(
+          [&value](const auto& v) {
+            if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::monostate>) {
+              value = nullptr;
+            } else {
+              value = v;
+            }
+          },
+          row[c]);
     }
     rows.push_back(std::move(object));
   }
@@ -88,7 +100,7 @@ std::string to_text(const Table& table) {
   cells.push_back(table.columns);
   for (const auto& row : table.rows) {
     std::vector<std::string> line;
-    for (const auto& value : row) line.push_back(value ? short_number(*value) : "-");
+    for (const Cell& value : row) line.push_back(short_text(value));
     cells.push_back(std::move(line));
   }
   std::vector<std::size_t> width(table.columns.size(), 0);
@@ -122,11 +134,25 @@ Table select_columns(const Table& table, const std::vector<std::string>& columns
     out.columns.push_back(name);
   }
   for (const auto& row : table.rows) {
-    std::vector<std::optional<std::string>> selected;
-    for (std::size_t c : keep) selected.push_back(c < row.size() ? row[c] : std::nullopt);
+    std::vector<Cell> selected;
+    for (std::size_t c : keep) selected.push_back(c < row.size() ? row[c] : Cell{});
     out.rows.push_back(std::move(selected));
   }
   return out;
+}
+
+Cell cell_of(const nlohmann::json& value) {
+  if (value.is_null()) return std::monostate{};
+  if (value.is_number_integer()) return value.get<std::int64_t>();
+  if (value.is_number()) return value.get<double>();
+  if (value.is_string()) return value.get<std::string>();
+  return value.dump();
+}
+
+std::optional<double> number_of(const Cell& cell) {
+  if (const auto* i = std::get_if<std::int64_t>(&cell)) return static_cast<double>(*i);
+  if (const auto* d = std::get_if<double>(&cell)) return *d;
+  return std::nullopt;
 }
 
 }  // namespace granudamp::sweeper

@@ -535,6 +535,8 @@ std::vector<Job> expand(const Sweep& sweep) {
         }
         record.parameters.emplace_back(path, value.get<double>());
       }
+      // The fields the list derives from others (the excitation level the scene left out).
+      results::fields::add_derived(record.parameters);
       jobs.push_back(std::move(job));
     }
   }

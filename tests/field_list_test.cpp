@@ -12,10 +12,12 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "description_fixtures.hpp"
 #include "results/fields.hpp"
+#include "results/statement.hpp"
 #include "results/store.hpp"
 #include "sweeper/scheduler.hpp"
 #include "sweeper/sweep.hpp"
@@ -58,7 +60,10 @@ std::optional<double> number_at(const json& doc, std::string_view dotted) {
   return doc.at(at).get<double>();
 }
 
-// What results_view should show for `field`, from the job's scene and result alone.
+// What results_view should show for `field`, from the job's scene and result alone. A
+// derived field is checked against the closed form of docs/model.md "Excitation",
+// a = A (2 pi f)^2, written here again on purpose (the list's own add_derived made the
+// value), and where the engine reports the value it ran with, against that too.
 std::optional<double> expected_scene_column(const SceneField& field, const json& scene,
                                             const json& result) {
   if (const std::optional<double> value = number_at(scene, field.path)) return value;
@@ -69,26 +74,41 @@ std::optional<double> expected_scene_column(const SceneField& field, const json&
       return std::nullopt;
     case Fallback::realised:
       return number_at(result, field.realised_as);
-    case Fallback::from_amplitude:
-      if (const auto a = number_at(scene, field.alternative)) return *a * w * w;
+    case Fallback::derived: {
+      const std::optional<double> other = number_at(scene, field.alternative);
+      if (!other) return std::nullopt;
+      if (field.path == "excitation.acceleration_m_s2") return *other * w * w;
+      if (field.path == "excitation.amplitude_m") {
+        const double amplitude_m = *other / w / w;
+        if (const auto engine = number_at(result, field.realised_as)) {
+          EXPECT_NEAR(*engine, amplitude_m, 1e-12 * amplitude_m)
+              << "the engine's amplitude and the list's";
+        }
+        return amplitude_m;
+      }
+      ADD_FAILURE() << field.path << " is derived, and this test has no closed form for it";
       return std::nullopt;
-    case Fallback::from_acceleration:
-      if (const auto a = number_at(scene, field.alternative)) return *a / w / w;
-      return std::nullopt;
+    }
   }
   return std::nullopt;
 }
 
-// Equal to the last bits SQLite's REAL arithmetic and shortest-text printing keep: the
-// view computes a w^2 in doubles as the expectation does, so 1e-12 relative is ample.
-void expect_column(const std::optional<std::string>& cell, const std::optional<double>& expected,
+// A number cell equal to `expected` to the last bits: a w^2 is computed in doubles here
+// as in the list, so 1e-12 relative is ample; an integer field an integer cell.
+void expect_column(const Cell& cell, const std::optional<double>& expected, ColumnType type,
                    const std::string& what) {
   if (!expected) {
-    EXPECT_EQ(cell, std::nullopt) << what;
+    EXPECT_TRUE(std::holds_alternative<std::monostate>(cell)) << what << ": expected NULL";
     return;
   }
-  ASSERT_TRUE(cell.has_value()) << what << ": NULL, expected " << *expected;
-  EXPECT_NEAR(std::stod(*cell), *expected, 1e-12 * std::max(1.0, std::abs(*expected))) << what;
+  if (type == ColumnType::integer) {
+    ASSERT_TRUE(std::holds_alternative<std::int64_t>(cell)) << what << ": not an integer cell";
+    EXPECT_EQ(static_cast<double>(std::get<std::int64_t>(cell)), *expected) << what;
+    return;
+  }
+  ASSERT_TRUE(std::holds_alternative<double>(cell)) << what << ": not a REAL cell";
+  EXPECT_NEAR(std::get<double>(cell), *expected, 1e-12 * std::max(1.0, std::abs(*expected)))
+      << what;
 }
 
 TEST_F(FieldList, EveryViewColumnIsItsScenesFieldOrItsResultsQuantity) {
@@ -118,30 +138,51 @@ TEST_F(FieldList, EveryViewColumnIsItsScenesFieldOrItsResultsQuantity) {
 
   std::vector<int> seen(columns.size(), 0);  // rows with a value, per column
   for (const auto& row : table.rows) {
-    const std::int64_t job_id = std::stoll(*row[0]);
+    const std::int64_t job_id = std::get<std::int64_t>(row[0]);
     const std::optional<JobRecord> job = store.queue().job(job_id);
     ASSERT_TRUE(job.has_value());
     ASSERT_EQ(job->status, JobStatus::succeeded) << job->error;
     const json scene = json::parse(job->scene_json);
     const json result = json::parse(store.results().result_json(job_id).value());
-    for (std::size_t c = 0; c < columns.size(); ++c) seen[c] += row[c].has_value();
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      seen[c] += !std::holds_alternative<std::monostate>(row[c]);
 
     std::size_t c = 4;
     for (const SceneField& f : scene_fields()) {
-      expect_column(row[c++], expected_scene_column(f, scene, result),
+      expect_column(row[c++], expected_scene_column(f, scene, result), f.type,
                     "job " + std::to_string(job_id) + " " + std::string(f.path));
     }
     for (const ResultField& f : result_fields()) {
-      expect_column(row[c++], number_at(result, f.name),
+      expect_column(row[c++], number_at(result, f.name), f.type,
                     "job " + std::to_string(job_id) + " " + std::string(f.name));
     }
-    expect_column(row[c], number_at(result, "wall_time_s"), "wall_time_s");
+    expect_column(row[c], number_at(result, "wall_time_s"), ColumnType::real, "wall_time_s");
   }
   // A column that is NULL in every row would pass the comparisons above with a field
   // renamed on one side only: each one has a value somewhere.
   for (std::size_t c = 0; c < columns.size(); ++c) {
     EXPECT_GT(seen[c], 0) << columns[c] << " is NULL in every row";
   }
+
+  // The SQL view, for the sqlite3 shell, is made from the same list and reads the same
+  // tables: the same cells, of the same types, as the table the store's reader made.
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db_.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  {
+    const std::string where = db_;
+    Statement view(raw, "SELECT * FROM results_view ORDER BY job_id", where);
+    ASSERT_EQ(static_cast<std::size_t>(view.columns()), columns.size());
+    std::size_t r = 0;
+    while (view.step()) {
+      for (int c = 0; c < view.columns(); ++c) {
+        EXPECT_EQ(view.cell(c), table.rows.at(r).at(static_cast<std::size_t>(c)))
+            << "row " << r << ", " << columns[static_cast<std::size_t>(c)];
+      }
+      ++r;
+    }
+    EXPECT_EQ(r, table.rows.size());
+  }
+  sqlite3_close(raw);
 }
 
 TEST_F(FieldList, FieldsWithARealisedValueNameResultQuantities) {

@@ -189,10 +189,21 @@ std::size_t column_of(const JobResults::Table& table, const std::string& name) {
   return static_cast<std::size_t>(found - table.columns.begin());
 }
 
-std::optional<std::string> cell(const JobResults::Table& table, std::size_t row,
-                                const std::string& name) {
+Cell cell(const JobResults::Table& table, std::size_t row, const std::string& name) {
   return table.rows.at(row).at(column_of(table, name));
 }
+
+// Cells as the store types them.
+Cell real(double value) {
+  return value;
+}
+Cell integer(std::int64_t value) {
+  return value;
+}
+Cell words(const std::string& value) {
+  return value;
+}
+const Cell kNull = std::monostate{};
 
 void sleep_s(double seconds) {
   std::this_thread::sleep_for(duration<double>(seconds));
@@ -362,10 +373,10 @@ TEST(StoreMigration, Version1FileMadeByHandIsMigratedWithItsDataKept) {
   // The view that version 2 added sees the old rows.
   const JobResults::Table table = store.results().results_table(1);
   ASSERT_EQ(table.rows.size(), 2u);
-  EXPECT_EQ(cell(table, 0, "granules_mass_kg"), "0.75");
-  EXPECT_EQ(cell(table, 0, "transmissibility_dB"), "12.5");
-  EXPECT_EQ(cell(table, 0, "wall_time_s"), "3.25");
-  EXPECT_EQ(cell(table, 1, "transmissibility_dB"), std::nullopt);
+  EXPECT_EQ(cell(table, 0, "granules_mass_kg"), real(0.75));
+  EXPECT_EQ(cell(table, 0, "transmissibility_dB"), real(12.5));
+  EXPECT_EQ(cell(table, 0, "wall_time_s"), real(3.25));
+  EXPECT_EQ(cell(table, 1, "transmissibility_dB"), kNull);
   // And the old queued job can be run.
   const auto claimed = store.queue().claim_job("w2", 60);
   ASSERT_TRUE(claimed);
@@ -626,7 +637,7 @@ TEST(StoreLease, StaleWorkerCannotOverwriteTheJobItLost) {
   EXPECT_EQ(b.results().result_json(job->job_id), output_with(12.0).result_json);
   EXPECT_FALSE(a.queue().finish_job(job->job_id, "a", output_with(1.0)))
       << "a finished job was rewritten";
-  EXPECT_EQ(cell(b.results().results_table(sweep), 0, "transmissibility_dB"), "12");
+  EXPECT_EQ(cell(b.results().results_table(sweep), 0, "transmissibility_dB"), real(12));
 }
 
 TEST(StoreLease, ReleasedJobIsQueuedAgainWithItsAttempts) {
@@ -744,11 +755,11 @@ TEST(StoreReuse, SucceededIdentityIsReusedByALaterSweepWithoutRunning) {
   EXPECT_EQ(bits_of(store.results().series(second_jobs[0].job_id)), bits_of(sample_series(30)));
 
   const auto table = store.results().results_table(second);
-  EXPECT_EQ(cell(table, 0, "reused"), "1");
-  EXPECT_EQ(cell(table, 0, "status"), "succeeded");
-  EXPECT_EQ(cell(table, 0, "transmissibility_dB"), "11.5");
-  EXPECT_EQ(cell(table, 0, "damping_effect_dB"), text(19.8 - 11.5));
-  EXPECT_EQ(cell(table, 1, "reused"), "0");
+  EXPECT_EQ(cell(table, 0, "reused"), integer(1));
+  EXPECT_EQ(cell(table, 0, "status"), words("succeeded"));
+  EXPECT_EQ(cell(table, 0, "transmissibility_dB"), real(11.5));
+  EXPECT_EQ(cell(table, 0, "damping_effect_dB"), real(19.8 - 11.5));
+  EXPECT_EQ(cell(table, 1, "reused"), integer(0));
 
   // The reused job is claimed by nobody; a third sweep reuses the job that ran, never a
   // reused one.
@@ -931,19 +942,46 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
   Scratch scratch;
   Store store(scratch.file());
   // One scene gives a fill ratio and a displacement amplitude instead of mass and
-  // acceleration: the view derives those.
+  // acceleration. The table shows what the sweeper recorded in job_parameters (the swept
+  // paths, then each field of the list the scene has, and the derived excitation level:
+  // sweeper/sweep.cpp, results/fields.hpp add_derived), so each job here records that by
+  // hand; mass and count fall back to the engine's realised values.
   const std::string by_fill =
       R"({"excitation":{"amplitude_m":4.69e-7,"frequency_Hz":230.0},"granules":{"diameter_m":)"
       R"(0.006,"fill_ratio":0.5,"friction_granule":0.3,"friction_wall":0.25},"kind":"damper",)"
       R"("link":{"length_m":0.3},"numerics":{"seed":7}})";
+  const double omega = 2 * std::numbers::pi * 230.0;
+  const auto scene_fields = [](std::vector<std::pair<std::string, double>> swept, int seed) {
+    for (const auto& field :
+         std::vector<std::pair<std::string, double>>{{"excitation.frequency_Hz", 230.0},
+                                                     {"link.length_m", 0.3},
+                                                     {"granules.friction_wall", 0.25},
+                                                     {"granules.friction_granule", 0.3},
+                                                     {"granules.diameter_m", 0.006},
+                                                     {"numerics.seed", seed}})
+      swept.push_back(field);
+    return swept;
+  };
   const std::vector<NewJob> jobs = {
-      job_for(scene_json(0.75, 1.0), {{"granules.mass_kg", 0.75},
-                                      {"granules.restitution", 0.04},
-                                      {"link.damping_Ns_per_m", 2676.485}}),
-      job_for(scene_json(1.45, 1.0), {{"granules.mass_kg", 1.45},
-                                      {"granules.restitution", 0.1},
-                                      {"link.damping_Ns_per_m", 4800}}),
-      job_for(by_fill, {{"granules.restitution", 0.2}}),
+      job_for(scene_json(0.75, 1.0),
+              scene_fields({{"granules.mass_kg", 0.75},
+                            {"granules.restitution", 0.04},
+                            {"link.damping_Ns_per_m", 2676.485},
+                            {"excitation.acceleration_m_s2", 1.0},
+                            {"excitation.amplitude_m", 1.0 / (omega * omega)}},
+                           1)),
+      job_for(scene_json(1.45, 1.0),
+              scene_fields({{"granules.mass_kg", 1.45},
+                            {"granules.restitution", 0.1},
+                            {"link.damping_Ns_per_m", 4800},
+                            {"excitation.acceleration_m_s2", 1.0},
+                            {"excitation.amplitude_m", 1.0 / (omega * omega)}},
+                           1)),
+      job_for(by_fill, scene_fields({{"granules.restitution", 0.2},
+                                     {"granules.fill_ratio", 0.5},
+                                     {"excitation.amplitude_m", 4.69e-7},
+                                     {"excitation.acceleration_m_s2", 4.69e-7 * omega * omega}},
+                                    7)),
   };
   const auto sweep = store.queue().create_sweep("table", "{}", jobs);
   const auto other = store.queue().create_sweep("other", "{}", mass_jobs(1, 5.0));
@@ -984,53 +1022,51 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
   EXPECT_EQ(table.columns, expected_columns);
   ASSERT_EQ(table.rows.size(), 3u);
 
-  const std::map<std::string, std::optional<std::string>> first = {
-      {"job_id", std::to_string(ids[0].job_id)},
-      {"sweep_id", std::to_string(sweep)},
-      {"status", "succeeded"},
-      {"reused", "0"},
-      {"granules_mass_kg", "0.75"},
-      {"granules_fill_ratio", std::nullopt},
-      {"granules_count", "78"},
-      {"excitation_acceleration_m_s2", "1"},
-      {"excitation_frequency_Hz", "230"},
-      {"link_length_m", "0.3"},
-      {"granules_friction_wall", "0.25"},
-      {"granules_friction_granule", "0.3"},
-      {"granules_diameter_m", "0.006"},
-      {"numerics_seed", "1"},
-      {"transmissibility_dB", "12.5"},
-      {"bare_transmissibility_dB", "19.8"},
-      {"damping_effect_dB", text(19.8 - 12.5)},
-      {"rigid_mass_transmissibility_dB", "17.9"},
-      {"rigid_mass_damping_effect_dB", text(19.8 - 17.9)},
-      {"dissipative_damping_effect_dB", text(17.9 - 12.5)},
-      {"steps", "168780"},
-      {"wall_time_s", "2.5"},
-      {"granules_restitution", "0.04"},
-      {"link_damping_Ns_per_m", "2676.485"}};
+  const std::map<std::string, Cell> first = {{"job_id", integer(ids[0].job_id)},
+                                             {"sweep_id", integer(sweep)},
+                                             {"status", words("succeeded")},
+                                             {"reused", integer(0)},
+                                             {"granules_mass_kg", real(0.75)},
+                                             {"granules_fill_ratio", kNull},
+                                             {"granules_count", integer(78)},
+                                             {"excitation_acceleration_m_s2", real(1)},
+                                             {"excitation_frequency_Hz", real(230)},
+                                             {"link_length_m", real(0.3)},
+                                             {"granules_friction_wall", real(0.25)},
+                                             {"granules_friction_granule", real(0.3)},
+                                             {"granules_diameter_m", real(0.006)},
+                                             {"numerics_seed", integer(1)},
+                                             {"transmissibility_dB", real(12.5)},
+                                             {"bare_transmissibility_dB", real(19.8)},
+                                             {"damping_effect_dB", real(19.8 - 12.5)},
+                                             {"rigid_mass_transmissibility_dB", real(17.9)},
+                                             {"rigid_mass_damping_effect_dB", real(19.8 - 17.9)},
+                                             {"dissipative_damping_effect_dB", real(17.9 - 12.5)},
+                                             {"steps", integer(168780)},
+                                             {"wall_time_s", real(2.5)},
+                                             {"granules_restitution", real(0.04)},
+                                             {"link_damping_Ns_per_m", real(2676.485)}};
   for (const auto& [name, value] : first) EXPECT_EQ(cell(table, 0, name), value) << name;
   // a = A / (2 pi f)^2 (docs/scenes.md), to rounding.
-  const double omega = 2 * std::numbers::pi * 230.0;
-  EXPECT_NEAR(std::stod(*cell(table, 0, "excitation_amplitude_m")), 1.0 / (omega * omega),
+  EXPECT_NEAR(std::get<double>(cell(table, 0, "excitation_amplitude_m")), 1.0 / (omega * omega),
               1e-15 / (omega * omega));
 
-  EXPECT_EQ(cell(table, 1, "status"), "queued");
-  EXPECT_EQ(cell(table, 1, "granules_mass_kg"), "1.45");
+  EXPECT_EQ(cell(table, 1, "status"), words("queued"));
+  EXPECT_EQ(cell(table, 1, "granules_mass_kg"), real(1.45));
   for (const char* figure :
        {"granules_count", "transmissibility_dB", "damping_effect_dB", "steps", "wall_time_s"}) {
-    EXPECT_EQ(cell(table, 1, figure), std::nullopt) << figure;
+    EXPECT_EQ(cell(table, 1, figure), kNull) << figure;
   }
-  EXPECT_EQ(cell(table, 1, "link_damping_Ns_per_m"), "4800");
+  EXPECT_EQ(cell(table, 1, "link_damping_Ns_per_m"), real(4800));
 
-  EXPECT_EQ(cell(table, 2, "granules_fill_ratio"), "0.5");
-  EXPECT_EQ(cell(table, 2, "granules_mass_kg"), "0.1005") << "the engine's realised mass";
-  EXPECT_EQ(cell(table, 2, "excitation_amplitude_m"), "4.69e-07");
-  EXPECT_NEAR(std::stod(*cell(table, 2, "excitation_acceleration_m_s2")), 4.69e-7 * omega * omega,
-              1e-15 * 4.69e-7 * omega * omega);
-  EXPECT_EQ(cell(table, 2, "numerics_seed"), "7");
-  EXPECT_EQ(cell(table, 2, "transmissibility_dB"), "14.5");
-  EXPECT_EQ(cell(table, 2, "link_damping_Ns_per_m"), std::nullopt);
+  EXPECT_EQ(cell(table, 2, "granules_fill_ratio"), real(0.5));
+  EXPECT_EQ(cell(table, 2, "granules_mass_kg"), real(0.1005)) << "the engine's realised mass";
+  EXPECT_EQ(cell(table, 2, "excitation_amplitude_m"), real(4.69e-7));
+  EXPECT_NEAR(std::get<double>(cell(table, 2, "excitation_acceleration_m_s2")),
+              4.69e-7 * omega * omega, 1e-15 * 4.69e-7 * omega * omega);
+  EXPECT_EQ(cell(table, 2, "numerics_seed"), integer(7));
+  EXPECT_EQ(cell(table, 2, "transmissibility_dB"), real(14.5));
+  EXPECT_EQ(cell(table, 2, "link_damping_Ns_per_m"), kNull);
 
   // Every sweep: the other sweep's row too; its sweep alone: only the view's columns.
   EXPECT_EQ(store.results().results_table(0).rows.size(), 4u);
@@ -1060,9 +1096,9 @@ TEST(StoreTable, AFailedJobsStoredErrorIsTheLastColumn) {
   const JobResults::Table table = store.results().results_table(sweep);
   ASSERT_EQ(table.columns.back(), "error");
   ASSERT_EQ(table.rows.size(), 3u);
-  EXPECT_EQ(table.rows[0].back(), std::nullopt) << "succeeded";
-  EXPECT_EQ(table.rows[1].back(), error);
-  EXPECT_EQ(table.rows[2].back(), std::nullopt) << "queued";
+  EXPECT_EQ(table.rows[0].back(), kNull) << "succeeded";
+  EXPECT_EQ(table.rows[1].back(), words(error));
+  EXPECT_EQ(table.rows[2].back(), kNull) << "queued";
   const auto other = store.queue().create_sweep("other", "{}", mass_jobs(1, 5.0));
   EXPECT_EQ(store.results().results_table(other).columns.back(), "wall_time_s")
       << "another sweep's failure is not this sweep's column";

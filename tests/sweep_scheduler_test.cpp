@@ -122,8 +122,8 @@ TEST_F(SchedulerTest, AnIdentityComputedInAnEarlierSweepIsReusedAndMarkedReused)
   const Table table = select_columns(store.results().results_table(second),
                                      {"excitation_frequency_Hz", "reused", "status"});
   ASSERT_EQ(table.rows.size(), 2u);
-  EXPECT_EQ(table.rows[0][1], "1");
-  EXPECT_EQ(table.rows[1][1], "0");
+  EXPECT_EQ(table.rows[0][1], results::Cell{std::int64_t{1}});
+  EXPECT_EQ(table.rows[1][1], results::Cell{std::int64_t{0}});
 }
 
 TEST_F(SchedulerTest, TheSameNameAndDescriptionResumeTheSameSweep) {
@@ -332,20 +332,36 @@ TEST(SettledBedCache, ContactHistoriesReadBackAndOldBedsStillLoad) {
   EXPECT_THROW(decode_settled_bed(encode_settled_bed(bed)), Error);
 }
 
-TEST(ResultTables, JsonGivesNumbersAsNumbersAndCsvQuotes) {
+TEST(ResultTables, EachCellKeepsItsStoreTypeInJsonCsvAndText) {
+  using results::Cell;
   Table table;
   table.columns = {"job_id", "status", "damping_effect_dB", "note"};
-  table.rows = {{"1", "succeeded", "2.5", "a, b"}, {"2", "failed", std::nullopt, "say \"x\""}};
+  table.rows = {{Cell{std::int64_t{1}}, Cell{std::string("succeeded")}, Cell{2.5}, Cell{std::string("a, b")}},
+                {Cell{std::int64_t{2}}, Cell{std::string("failed")}, Cell{}, Cell{std::string("say \"x\"")}},
+                // A REAL that is whole stays a REAL; a text that reads as a number stays text;
+                // 0.1 + 0.2 keeps all 17 digits it needs to read back.
+                {Cell{std::int64_t{3}}, Cell{std::string("007")}, Cell{2.0}, Cell{0.1 + 0.2}}};
   const json rows = to_json(table);
   ASSERT_TRUE(rows.is_array());
-  ASSERT_EQ(rows.size(), 2u);
+  ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[0]["job_id"], 1);
+  EXPECT_TRUE(rows[0]["job_id"].is_number_integer());
   EXPECT_EQ(rows[0]["damping_effect_dB"], 2.5);
   EXPECT_TRUE(rows[1]["damping_effect_dB"].is_null());
   EXPECT_EQ(rows[0]["status"], "succeeded");
+  EXPECT_TRUE(rows[2]["damping_effect_dB"].is_number_float());
+  EXPECT_EQ(rows[2]["status"], "007") << "text is never read as a number";
+  EXPECT_EQ(rows[2]["note"].get<double>(), 0.1 + 0.2) << "the same double, bit for bit";
   EXPECT_EQ(to_csv(table),
             "job_id,status,damping_effect_dB,note\r\n1,succeeded,2.5,\"a, b\"\r\n"
-            "2,failed,,\"say \"\"x\"\"\"\r\n");
+            "2,failed,,\"say \"\"x\"\"\"\r\n3,007,2,0.30000000000000004\r\n");
+  // The terminal's form: 6 significant digits, integers whole, NULL as "-", a column of
+  // numbers right-aligned (damping_effect_dB), one with text left-aligned (status).
+  EXPECT_EQ(to_text(table),
+            "job_id  status     damping_effect_dB  note\n"
+            "     1  succeeded                2.5  a, b\n"
+            "     2  failed                     -  say \"x\"\n"
+            "     3  007                        2  0.3\n");
   EXPECT_EQ(select_columns(table, {"note", "missing", "job_id"}).columns,
             (std::vector<std::string>{"note", "job_id"}));
 }
