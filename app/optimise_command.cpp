@@ -27,6 +27,7 @@
 #include "progress.hpp"
 #include "results/store.hpp"
 #include "scheduler_options.hpp"
+#include "sweeper/description_json.hpp"
 #include "sweeper/optimisation.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
@@ -183,7 +184,9 @@ int run(const OptimiseArguments& args) {
   try {
     optimisation = sweeper::load_optimisation(args.optimisation);
   } catch (const Error& e) {
-    throw BadInput(args.optimisation.string() + ": " + e.what());
+    // The file's error as the cause: its kind picks the exit code (main.cpp), its
+    // pointers stay pointers.
+    throw sweeper::with_cause(e, "", args.optimisation.string() + " is refused", "");
   }
   std::int64_t id = 0;
   {

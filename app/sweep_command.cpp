@@ -31,6 +31,7 @@
 #include "progress.hpp"
 #include "results/store.hpp"
 #include "scheduler_options.hpp"
+#include "sweeper/description_json.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
 #include "sweeper/sweep.hpp"
@@ -133,7 +134,9 @@ int run(const SweepArguments& args) {
     jobs = sweeper::expand(sweep);
     sweeper::check_runnable(sweep, jobs);
   } catch (const Error& e) {
-    throw BadInput(args.sweep.string() + ": " + e.what());
+    // The file's error as the cause: its kind picks the exit code (main.cpp), its
+    // pointers stay pointers.
+    throw sweeper::with_cause(e, "", args.sweep.string() + " is refused", "");
   }
   const std::string db = args.db;
   std::vector<results::NewJob> records;
@@ -240,7 +243,9 @@ int run_on_server(const SweepArguments& args) {
   try {
     sweep = sweeper::load_sweep(args.sweep);
   } catch (const Error& e) {
-    throw BadInput(args.sweep.string() + ": " + e.what());
+    // The file's error as the cause: its kind picks the exit code (main.cpp), its
+    // pointers stay pointers.
+    throw sweeper::with_cause(e, "", args.sweep.string() + " is refused", "");
   }
   ApiClient api(args.server, args.token);
   // As the server takes it: the scene file put inline (it reads no file a client names).

@@ -185,6 +185,7 @@ std::optional<std::string> named_file(const json& doc, const std::string& at) {
 
 json parse_body(const httplib::Request& req) {
   try {
+    // The one parse of the body: the document goes down to the sweeper as it is.
     json doc = io::read_json(req.body, "the request body");
     // Before anything reads the document: a path such as /dev/zero or a FIFO would hold
     // the handler (and shutdown) for as long as the file gives bytes or none.

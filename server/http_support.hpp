@@ -131,6 +131,8 @@ bool dry_run(const httplib::Request& req);
 const std::vector<RouteHandler>& route_handlers();
 
 // Request helpers; each throws a Problem naming what is wrong.
+// The body, parsed once (the document then goes down as it is: sweeper::description_of),
+// refused before anything reads it where it names a file (granules.packing_file).
 json parse_body(const httplib::Request& req);
 // The path segment `index` as a positive id; 404 naming `what` ("sweep") otherwise.
 std::int64_t path_id(const httplib::Request& req, int index, const std::string& what);

@@ -60,11 +60,12 @@ void refuse_over_budget(const sweeper::Optimisation& optimisation, int most_jobs
 }
 
 void post_optimisation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
-  const json doc = parse_body(req);
+  json doc = parse_body(req);
   check_inline_scene(doc, "optimisation");
   sweeper::Optimisation optimisation;
   try {
-    optimisation = sweeper::parse_optimisation(doc.dump(), std::filesystem::path(), "request body");
+    optimisation = sweeper::parse_optimisation(sweeper::description_of(std::move(doc)),
+                                               std::filesystem::path());
     const json scene = json::parse(optimisation.base_scene_json);
     refuse_packing_file(scene.value("/granules/packing_file"_json_pointer, std::string()));
   } catch (const Error& e) {

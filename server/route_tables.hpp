@@ -17,9 +17,11 @@ void validate_against(const std::string& name, const json& doc, const std::strin
 [[noreturn]] void refuse_description(const Error& e, const std::string& what);
 
 // The server reads no file a client names. check_inline_scene: a description's "scene"
-// must be inline (422) and follow scene.schema.json (400). refuse_packing_file: an Error
+// must be inline (422) and follow scene.schema.json (400; the violations' pointers under
+// `scene_at`, where the scene sits in the client's body). refuse_packing_file: an Error
 // at /scene/granules/packing_file if a scene's granules come from one.
-void check_inline_scene(const json& doc, const std::string& what);
+void check_inline_scene(const json& doc, const std::string& what,
+                        const std::string& scene_at = "/scene");
 void refuse_packing_file(const std::string& packing_file);
 
 // The sweep `id`, or a 404 Problem naming it.

@@ -135,7 +135,7 @@ JobRecord job_or_404(Store& store, std::int64_t id) {
   throw Problem(422, "cannot-run", "The " + what + " cannot run", e.what(), errors);
 }
 
-void check_inline_scene(const json& doc, const std::string& what) {
+void check_inline_scene(const json& doc, const std::string& what, const std::string& scene_at) {
   if (!doc.is_object() || !doc.contains("scene")) return;  // the schema check says so
   if (doc["scene"].is_string()) {
     throw Problem(422, "cannot-run", "The " + what + " cannot run",
@@ -144,7 +144,7 @@ void check_inline_scene(const json& doc, const std::string& what) {
                   {{"/scene", "", "a file name (accepted: the scene as an inline object)",
                     "the scene as an inline object"}});
   }
-  validate_against("scene", doc["scene"], "/scene", what);
+  validate_against("scene", doc["scene"], scene_at, what);
 }
 
 void refuse_packing_file(const std::string& packing_file) {
@@ -180,13 +180,17 @@ struct CheckedSweep {
   std::vector<results::NewJob> records;
 };
 
-CheckedSweep check_sweep(const json& doc, const std::string& what, int most_jobs) {
-  check_inline_scene(doc, what);
+// `doc` parsed once by parse_body; its scene checked against the scene schema here and the
+// whole against the sweep schema by parse_sweep, once each. `scene_at`: where the scene
+// sits in the client's body ("/scene"; "" for POST /v1/runs, whose body is the scene).
+CheckedSweep check_sweep(json doc, const std::string& what, int most_jobs,
+                         const std::string& scene_at = "/scene") {
+  check_inline_scene(doc, what, scene_at);
   CheckedSweep checked;
   std::vector<sweeper::Job> jobs;
   try {
-    checked.sweep =
-        sweeper::parse_sweep(doc.dump(), std::filesystem::path(), "request body", most_jobs);
+    checked.sweep = sweeper::parse_sweep(sweeper::description_of(std::move(doc)),
+                                         std::filesystem::path(), most_jobs);
     jobs = sweeper::expand(checked.sweep);
     for (const sweeper::Job& job : jobs) {
       if (const auto* damper = std::get_if<DamperScene>(&job.scene)) {
@@ -259,19 +263,19 @@ void cancel_sweep(const httplib::Request& req, httplib::Response& res, Context& 
 }
 
 void post_run(const httplib::Request& req, httplib::Response& res, Context& ctx) {
-  const json scene = parse_body(req);
+  json scene = parse_body(req);
   if (!scene.is_object()) {
     throw Problem(400, "invalid-document", "Invalid scene",
                   "the body must be a scene object (schemas/scene.schema.json)",
                   {{"", "", "not an object (accepted: a JSON object)", "a JSON object"}});
   }
-  validate_against("scene", scene, "", "scene");
-  // A sweep of one point, named by the scene: the same scene posted again is the same run.
-  const json description = {{"name", "run-" + results::sha256_hex(scene.dump()).substr(0, 16)},
-                            {"scene", scene}};
+  // A sweep of one point, named by the scene (its canonical text, keys sorted): the same
+  // scene posted again is the same run. Made from the parsed document, not parsed again.
+  const std::string name = "run-" + results::sha256_hex(scene.dump()).substr(0, 16);
+  json description = {{"name", name}, {"scene", std::move(scene)}};
   CheckedSweep checked;
   try {
-    checked = check_sweep(description, "scene", ctx.settings.max_jobs_per_request);
+    checked = check_sweep(std::move(description), "scene", ctx.settings.max_jobs_per_request, "");
   } catch (Problem& p) {
     for (FieldError& e : p.errors) {
       if (e.pointer.rfind("/scene", 0) == 0) e.pointer.erase(0, 6);  // into the body

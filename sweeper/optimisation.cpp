@@ -89,10 +89,14 @@ double middle(const DesignVariable& v) {
 
 Optimisation parse_optimisation(std::string_view json_text, const std::filesystem::path& base_dir,
                                 std::string_view origin) {
-  const DescriptionJson parsed = parse_description_json(json_text, origin);
+  return parse_optimisation(parse_description_json(json_text, origin), base_dir);
+}
+
+Optimisation parse_optimisation(const DescriptionJson& parsed,
+                                const std::filesystem::path& base_dir) {
   const json& doc = parsed.doc;
-  const nlohmann::ordered_json& ordered = parsed.ordered;
   check_against_schema(doc, "optimisation");
+  const nlohmann::ordered_json ordered = parsed.in_order();
 
   Optimisation opt;
   opt.name = doc["name"];
@@ -102,7 +106,7 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
   {
     nlohmann::ordered_json base_sweep = {{"name", opt.name}, {"scene", ordered["scene"]}};
     if (ordered.contains("set")) base_sweep["set"] = ordered["set"];
-    const Sweep sweep = parse_sweep(base_sweep.dump(), base_dir, origin);
+    const Sweep sweep = parse_sweep(description_of(std::move(base_sweep)), base_dir);
     opt.base_scene_json = expand(sweep).front().record.scene_json;
     opt.base_scene = io::SceneDocument::parse(opt.base_scene_json, "the optimisation's base scene");
   }
@@ -126,7 +130,7 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     try {
       variable.pointer = io::pointer_of_path(variable.path);
     } catch (const Error& e) {
-      throw Error(at_variable(i, "path"), e.what());
+      throw with_cause(e, at_variable(i, "path"), variable.path + " is not a scene path", "");
     }
     if (!pointers.insert(variable.pointer).second) {
       throw Error(ErrorKind::refused, at_variable(i, "path"),
@@ -168,11 +172,11 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
         std::visit([](const auto& s) { granudamp::check_runnable(s); }, scene);
       } catch (const Error& e) {
         if (e.kind() == ErrorKind::unknown_path) {
-          throw Error(ErrorKind::unknown_path, at_variable(i, "path"),
-                      variable.path + ": " + e.what());
+          throw with_cause(e, at_variable(i, "path"), variable.path + " names no field of the scene",
+                           "/scene", ErrorKind::unknown_path);
         }
-        throw Error(at_variable(i, field),
-                    variable.path + " = " + value_text(value) + ": " + e.what());
+        throw with_cause(e, at_variable(i, field),
+                         variable.path + " = " + value_text(value) + " is refused", "/scene");
       }
     }
     opt.variables.push_back(std::move(variable));
@@ -186,8 +190,8 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
     try {
       point = io::scene_to_json(opt.base_scene.load(all));
     } catch (const Error& e) {
-      throw Error("/variables", "the middle of the bounds together is not a valid scene: " +
-                                    std::string(e.what()));
+      throw with_cause(e, "/variables",
+                       "the middle of the bounds together is not a valid scene", "/scene");
     }
     for (std::size_t i = 0; i < opt.variables.size(); ++i) {
       const DesignVariable& v = opt.variables[i];
@@ -239,7 +243,8 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
         opt.base_scene.load(
             {number_override("excitation.frequency_Hz", "/excitation/frequency_Hz", f)});
       } catch (const Error& e) {
-        throw Error("/objective/band", e.what());
+        throw with_cause(e, "/objective/band",
+                         "the band's frequency " + number_text(f) + " Hz is refused", "/scene");
       }
     }
     opt.objective.band = band;

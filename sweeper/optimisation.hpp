@@ -86,6 +86,9 @@ Optimisation load_optimisation(const std::filesystem::path& file);
 // names the text in messages.
 Optimisation parse_optimisation(std::string_view json_text, const std::filesystem::path& base_dir,
                                 std::string_view origin = "optimisation");
+// The same from a document parsed already (a request body the server read once).
+Optimisation parse_optimisation(const DescriptionJson& parsed,
+                                const std::filesystem::path& base_dir);
 
 // The NLopt names a description accepts (besides "default"), in the order docs list them.
 const std::vector<std::string>& accepted_algorithms();

@@ -219,13 +219,23 @@ std::string settle_key(const Scene& scene) {
 }
 
 DescriptionJson parse_description_json(std::string_view json_text, std::string_view origin) {
-  DescriptionJson parsed;
   try {
-    parsed.ordered = io::read_ordered_json(json_text, origin);
-    parsed.doc = io::read_json(json_text, origin);
+    return description_of(io::read_ordered_json(json_text, origin));
   } catch (const Error& e) {
     throw InvalidDescription(e.fields());
   }
+}
+
+DescriptionJson description_of(nlohmann::ordered_json ordered) {
+  DescriptionJson parsed;
+  parsed.doc = json(ordered);  // a copy of the tree, not a second parse of the text
+  parsed.ordered = std::move(ordered);
+  return parsed;
+}
+
+DescriptionJson description_of(nlohmann::json doc) {
+  DescriptionJson parsed;
+  parsed.doc = std::move(doc);
   return parsed;
 }
 
@@ -240,15 +250,19 @@ void check_against_schema(const json& doc, const std::string& schema) {
 
 Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
                   std::string_view origin, int most_jobs) {
-  const DescriptionJson parsed = parse_description_json(json_text, origin);
+  return parse_sweep(parse_description_json(json_text, origin), base_dir, most_jobs);
+}
+
+Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& base_dir,
+                  int most_jobs) {
   const json& doc = parsed.doc;
-  const nlohmann::ordered_json& ordered = parsed.ordered;
   if (doc.is_object() && doc.contains("axes") && doc["axes"].is_array()) {
     for (std::size_t i = 0; i < doc["axes"].size(); ++i) {
       check_axis_form(doc["axes"][i], "/axes/" + std::to_string(i));
     }
   }
   check_against_schema(doc, "sweep");
+  const nlohmann::ordered_json ordered = parsed.in_order();
 
   Sweep sweep;
   sweep.name = doc["name"];
@@ -289,7 +303,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     try {
       sweep.scene = io::SceneDocument::read(file);
     } catch (const Error& e) {
-      throw Error(e.kind(), "/scene", file.string() + ": " + std::string(e.what()));
+      throw with_cause(e, "/scene", file.string() + " is not a scene file", "/scene");
     }
   } else {
     sweep.scene = io::SceneDocument::of(doc["scene"]);
@@ -306,7 +320,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
         sweep.set.push_back(std::move(o));
         set_keys.push_back(at);
       } catch (const Error& e) {
-        throw Error(at, e.what());
+        throw with_cause(e, at, path + " cannot be set", "/scene");
       }
     }
   }
@@ -319,11 +333,11 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
       const std::string& wrote = sweep.set[i].pointer;
       if (is_within(e.pointer(), wrote) ||
           (e.kind() == ErrorKind::unknown_path && is_within(wrote, e.pointer()))) {
-        throw Error(e.kind(), set_keys[i], e.what());
+        throw with_cause(e, set_keys[i], "the scene refuses this value", "/scene");
       }
     }
     if (sweep.scene_file.empty()) throw e.within("/scene");
-    throw Error(e.kind(), "/scene", sweep.scene_file.string() + ": " + std::string(e.what()));
+    throw with_cause(e, "/scene", sweep.scene_file.string() + " is not a valid scene", "/scene");
   }
   const json base_json = io::scene_to_json(base);
 
@@ -371,7 +385,7 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     try {
       axis.pointer = io::pointer_of_path(axis.path);
     } catch (const Error& e) {
-      throw Error(at + "/path", e.what());
+      throw with_cause(e, at + "/path", axis.path + " is not a scene path", "");
     }
     check_axis_path(axis, base_json, at);
     axis.values = axis_values(axes[i], range_count(axes[i], at, limit));
@@ -384,13 +398,16 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
         make_scene(sweep, overrides);
       } catch (const Error& e) {
         if (e.kind() == ErrorKind::unknown_path) {
-          throw Error(ErrorKind::unknown_path, at + "/path", axis.path + ": " + e.what());
+          throw with_cause(e, at + "/path", axis.path + " names no field of the scene",
+                           "/scene", ErrorKind::unknown_path);
         }
-        throw Error(value_at, axis.path + " = " + value_text(axis.values[j]) +
-                                  (axes[i].contains("values")
-                                       ? ""
-                                       : " (value " + std::to_string(j + 1) + " of the range)") +
-                                  ": " + e.what());
+        throw with_cause(e, value_at,
+                         axis.path + " = " + value_text(axis.values[j]) +
+                             (axes[i].contains("values")
+                                  ? ""
+                                  : " (value " + std::to_string(j + 1) + " of the range)") +
+                             " is refused",
+                         "/scene");
       }
     }
     axes_out.push_back({{"path", axis.path}, {"values", axis.values}});
@@ -407,8 +424,8 @@ Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_
     try {
       point_json = io::scene_to_json(make_scene(sweep, first_point));
     } catch (const Error& e) {
-      throw Error("/axes", "the first point of the axes together is not a valid scene: " +
-                               std::string(e.what()));
+      throw with_cause(e, "/axes", "the first point of the axes together is not a valid scene",
+                       "/scene");
     }
     for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
       const Axis& axis = sweep.axes[i];
@@ -483,8 +500,10 @@ std::vector<Job> expand(const Sweep& sweep) {
       point = make_scene(sweep, overrides);
     } catch (const Error& e) {
       // Each value passed alone (parse_sweep); together they can still clash.
-      throw Error("/axes", "the point " + join_words(words, ", ") + " (job " +
-                               std::to_string(jobs.size()) + ") is not a valid scene: " + e.what());
+      throw with_cause(e, "/axes",
+                       "the point " + join_words(words, ", ") + " (job " +
+                           std::to_string(jobs.size()) + ") is not a valid scene",
+                       "/scene");
     }
     const std::uint64_t base_seed = seed_of(point);
     if (base_seed > io::kMaxSeed - static_cast<std::uint64_t>(sweep.repeats - 1)) {
@@ -573,9 +592,11 @@ void check_runnable(const Sweep& sweep, const std::vector<Job>& jobs) {
         });
         if (swept) point += (point.empty() ? "" : ", ") + path + " = " + number_text(value);
       }
-      throw Error(at, "job " + std::to_string(j + 1) + " of " + std::to_string(jobs.size()) +
-                          (point.empty() ? "" : " (" + point + ")") + " cannot run: " + e.what() +
-                          "; nothing was queued");
+      throw with_cause(e, at,
+                       "job " + std::to_string(j + 1) + " of " + std::to_string(jobs.size()) +
+                           (point.empty() ? "" : " (" + point + ")") +
+                           " cannot run; nothing was queued",
+                       "/scene");
     }
   }
 }

@@ -15,6 +15,7 @@
 #include "engine/io/scene_json.hpp"
 #include "engine/scene.hpp"
 #include "results/store.hpp"
+#include "sweeper/description_json.hpp"
 
 namespace granudamp::sweeper {
 
@@ -81,6 +82,9 @@ Sweep load_sweep(const std::filesystem::path& file, int most_jobs = kMaxJobsLimi
 // max_jobs above it, or a sweep over it, is TooManyJobs, counted before any job is made.
 Sweep parse_sweep(std::string_view json_text, const std::filesystem::path& base_dir,
                   std::string_view origin = "sweep", int most_jobs = kMaxJobsLimit);
+// The same from a document parsed already (a request body the server read once).
+Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& base_dir,
+                  int most_jobs = kMaxJobsLimit);
 
 // One job: a complete scene and what the store keeps of it.
 struct Job {

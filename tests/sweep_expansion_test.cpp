@@ -261,6 +261,36 @@ TEST(SweepExpansion, OutOfRangeAxisValueIsRefusedAtThatValue) {
             "/axes/0");
 }
 
+// The scene loader's refusal of an axis value travels as the cause of the sweep's error,
+// as data: the axis value's pointer first, then the loader's own field (its pointer in
+// the scene, placed under /scene) with its kind, not folded into one message.
+TEST(SweepExpansion, ARefusedAxisValueCarriesTheLoadersErrorAsItsCause) {
+  try {
+    parse(quick_sweep({{"axes", {{{"path", "granules.mass_kg"}, {"values", {0.5, -1}}}}}}));
+    FAIL() << "a negative mass was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::refused);
+    ASSERT_EQ(e.fields().size(), 2u) << e.what();
+    EXPECT_EQ(e.fields()[0].pointer, "/axes/0/values/1");
+    EXPECT_NE(e.fields()[0].message.find("granules.mass_kg = -1"), std::string::npos)
+        << e.fields()[0].message;
+    EXPECT_EQ(e.fields()[1].pointer, "/scene/granules/mass_kg") << "the cause's own pointer";
+    EXPECT_NE(e.fields()[1].message.find("below the minimum 0"), std::string::npos)
+        << e.fields()[1].message;
+    EXPECT_NE(e.fields()[1].accepted.find(">= 0"), std::string::npos) << e.fields()[1].accepted;
+    EXPECT_EQ(e.fields()[0].message.find("minimum"), std::string::npos)
+        << "the cause is not folded into the first field: " << e.fields()[0].message;
+  }
+  // An unknown path keeps its own kind (unknown_path: HTTP 422, CLI exit 2).
+  try {
+    parse(quick_sweep({{"axes", {{{"path", "granules.mas_kg"}, {"values", {0.5}}}}}}));
+    FAIL() << "an unknown path was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::unknown_path) << e.what();
+    EXPECT_EQ(e.pointer(), "/axes/0/path");
+  }
+}
+
 TEST(SweepExpansion, MalformedDescriptionsAreRefusedByTheSchema) {
   EXPECT_EQ(refusal(json{{"scene", "x.json"}}), "/name");
   EXPECT_EQ(refusal(quick_sweep({{"combine", "cross"}})), "/combine");
