@@ -80,6 +80,11 @@ add_test(NAME DurationFromSeries
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/duration_from_series_test.py)
 set_tests_properties(DurationFromSeries PROPERTIES TIMEOUT 300)
 
+# scripts/install-deps.sh's list against the packages of what the build and the tests use
+# (tests/install_deps_test.py): CMake's found files, the binaries' libraries, the programs
+# the tests run and require; with clang, after FuzzBuild, its build's files too.
+set(INSTALL_DEPS_TEST_ARGS ${GRANUDAMP_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:granudamp>
+    $<TARGET_FILE:granudamp_tests> $<TARGET_FILE:granudamp_slurm_tests>)
 # The libFuzzer targets (fuzz/, docs/reliability.md "Fuzzing"), where clang is installed:
 # built once by clang (FuzzBuild), then each run from its seeds for a few seconds, 1 s in
 # the normal suite and 5 s in the sanitizer build. bench/fuzz.sh runs them for longer.
@@ -100,4 +105,13 @@ if(GRANUDAMP_CLANGXX)
                      ${FUZZ_DIR})
     set_tests_properties(Fuzz.${target} PROPERTIES FIXTURES_REQUIRED fuzz_targets TIMEOUT 300)
   endforeach()
+endif()
+if(GRANUDAMP_CLANGXX)
+  list(APPEND INSTALL_DEPS_TEST_ARGS --cache ${FUZZ_DIR})
+endif()
+add_test(NAME InstallDepsList COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/install_deps_test.py
+                                      ${INSTALL_DEPS_TEST_ARGS})
+set_tests_properties(InstallDepsList PROPERTIES TIMEOUT 120)
+if(GRANUDAMP_CLANGXX)
+  set_tests_properties(InstallDepsList PROPERTIES FIXTURES_REQUIRED fuzz_targets)
 endif()
