@@ -14,4 +14,4 @@ if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modu
   PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error
 fi
 if $bench; then GRANUDAMP_BINARY=$binary exec node bench.js "${2:-5}"; fi
-GRANUDAMP_BINARY=$binary GRANUDAMP_SCREENSHOTS=${2:-} exec node --test dashboard.test.js
+GRANUDAMP_BINARY=$binary GRANUDAMP_SCREENSHOTS=${2:-} exec node --test dashboard.test.js store_under_load.test.js
