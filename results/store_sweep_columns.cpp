@@ -130,31 +130,55 @@ SweepColumns read_jobs(sqlite3* db, const std::string& where, std::int64_t sweep
       columns.scalars.emplace_back(name, std::vector<std::optional<double>>(n));
   }
   if (!columns.scalars.empty()) {
-    std::string sql =
-        "SELECT j.id, s.name, s.value FROM jobs AS j JOIN result_scalars AS s "
-        "ON s.job_id = COALESCE(j.reused_from, j.id) AND s.name IN (";
+    std::string names = "s.name IN (";
     for (std::size_t i = 0; i < columns.scalars.size(); ++i) {
-      sql += i == 0 ? "?" : ", ?";
-      sql += std::to_string(i + 2);
+      names += i == 0 ? "?" : ", ?";
+      names += std::to_string(i + 2);
     }
-    sql += ")";
-    sql += selected;
-    Statement values(db, sql, where);
-    if (sweep_id != 0) values.bind(1, sweep_id);
-    for (std::size_t i = 0; i < columns.scalars.size(); ++i)
-      values.bind(static_cast<int>(i + 2), columns.scalars[i].first);
+    names += ")";
     // The scalars of a job come in the order of the primary key (job_id, name).
     std::vector<std::pair<std::string, std::size_t>> sorted;
     for (const auto& [name, at] : column_of_name) sorted.emplace_back(name, at);
     std::sort(sorted.begin(), sorted.end());
-    last_row = 0;
-    while (values.step()) {
+    const auto read_values = [&](Statement& values, std::size_t row) {
       const std::string_view name = values.text_view(1);
       const auto it = std::lower_bound(sorted.begin(), sorted.end(), name,
                                        [](const std::pair<std::string, std::size_t>& a,
                                           std::string_view b) { return a.first < b; });
-      if (it == sorted.end() || it->first != name) continue;
-      columns.scalars[it->second].second[row_of(values.integer(0))] = values.real(2);
+      if (it != sorted.end() && it->first == name)
+        columns.scalars[it->second].second[row] = values.real(2);
+    };
+    const auto bind_names = [&](Statement& values) {
+      for (std::size_t i = 0; i < columns.scalars.size(); ++i)
+        values.bind(static_cast<int>(i + 2), columns.scalars[i].first);
+    };
+    // A job's own scalars, by the jobs' ids alone: the ids come from an index, so no job
+    // row (whose scene text comes before reused_from) is read a second time.
+    Statement own(db,
+                  "SELECT s.job_id, s.name, s.value FROM jobs AS j JOIN result_scalars AS s "
+                  "ON s.job_id = j.id AND " +
+                      names + selected,
+                  where);
+    if (sweep_id != 0) own.bind(1, sweep_id);
+    bind_names(own);
+    last_row = 0;
+    while (own.step()) {
+      const std::size_t row = row_of(own.integer(0));
+      if (!columns.reused_from[row]) read_values(own, row);
+    }
+    // A reused job's are its source's (a job of any sweep): one lookup each.
+    Statement source(
+        db,
+        "SELECT s.job_id, s.name, s.value FROM result_scalars AS s WHERE s.job_id = ?1 "
+        "AND " +
+            names,
+        where);
+    for (std::size_t row = 0; row < n; ++row) {
+      if (!columns.reused_from[row]) continue;
+      source.reset();
+      source.bind(1, *columns.reused_from[row]);
+      bind_names(source);
+      while (source.step()) read_values(source, row);
     }
   }
   return columns;
