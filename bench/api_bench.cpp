@@ -212,26 +212,25 @@ int results_bench(int side, double seconds) {
     }
   }
 
-  // The CLI's export as its own process, so that its peak RSS is its own.
+  // The CLI's export as its own process. Its peak RSS is read by a fresh, small process
+  // (this program again, `peak-rss-of`) that starts it: a child forked from this one
+  // starts with this process's memory, and Linux keeps that high-water mark across exec
+  // (it read 148 MiB for an export of 27 MiB).
+  // $GRANUDAMP_BINARY: another build's binary, to compare two builds on one store file.
+  const char* binary = std::getenv("GRANUDAMP_BINARY");
+  if (binary == nullptr) binary = GRANUDAMP_BINARY;
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  const std::string command = "'" + self + "' peak-rss-of '" + binary + "' results --db '" + db +
+                              "' --sweep " + std::to_string(sweep_id) + " --format csv";
   const auto started = Clock::now();
-  const pid_t child = fork();
-  if (child == 0) {
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, STDOUT_FILENO);
-    // $GRANUDAMP_BINARY: another build's binary, to compare two builds on one store file.
-    const char* binary = std::getenv("GRANUDAMP_BINARY");
-    if (binary == nullptr) binary = GRANUDAMP_BINARY;
-    ::execl(binary, binary, "results", "--db", db.c_str(), "--sweep",
-            std::to_string(sweep_id).c_str(), "--format", "csv", static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
-  int status = 0;
-  rusage usage{};
-  ::wait4(child, &status, 0, &usage);
+  FILE* measuring = ::popen(command.c_str(), "r");
+  long peak_kib = -1;
+  if (measuring == nullptr || std::fscanf(measuring, "%ld", &peak_kib) != 1) peak_kib = -1;
+  const int status = measuring ? ::pclose(measuring) : -1;
   std::printf("granudamp results --sweep ID --format csv: exit %d, %.2f s, peak RSS %.1f MiB\n",
               WIFEXITED(status) ? WEXITSTATUS(status) : -1,
               std::chrono::duration<double>(Clock::now() - started).count(),
-              static_cast<double>(usage.ru_maxrss) / 1024.0);
+              static_cast<double>(peak_kib) / 1024.0);
   if (std::getenv("API_BENCH_KEEP") != nullptr ||
       kept != nullptr) {  // to compare two builds' exports on it
     std::printf("kept %s\n", db.c_str());
@@ -243,7 +242,25 @@ int results_bench(int side, double seconds) {
 
 }  // namespace
 
+// `api_bench peak-rss-of PROGRAM ARGS...`: runs PROGRAM (its output to /dev/null), prints
+// its peak RSS in KiB and exits with its exit status.
+int peak_rss_of(char** argv) {
+  const pid_t child = fork();
+  if (child == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, STDOUT_FILENO);
+    ::execv(argv[0], argv);
+    std::_Exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  ::wait4(child, &status, 0, &usage);
+  std::printf("%ld\n", usage.ru_maxrss);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+}
+
 int main(int argc, char** argv) {
+  if (argc > 2 && std::string(argv[1]) == "peak-rss-of") return peak_rss_of(argv + 2);
   if (argc > 1 && std::string(argv[1]) == "results") {
     return results_bench(argc > 2 ? std::atoi(argv[2]) : 100, argc > 3 ? std::atof(argv[3]) : 10.0);
   }
