@@ -43,17 +43,14 @@ void create_directory(const std::filesystem::path& dir, const char* option) {
   }
 }
 
-// Everything that can be wrong with the input is found here, before the run starts.
+// Everything that can be wrong with the input is found here, before the run starts. An
+// Error goes up as it is: its kind picks the exit code (main.cpp), its fields stay fields.
 Scene load_input(const RunArguments& args) {
-  try {
-    std::vector<io::Override> overrides;
-    for (const std::string& set : args.sets) overrides.push_back(io::parse_override(set));
-    Scene scene = io::load_scene(args.scene, overrides);
-    if (args.out_dir) create_directory(*args.out_dir, "--out");
-    return scene;
-  } catch (const Error& e) {
-    throw BadInput(e.what());
-  }
+  std::vector<io::Override> overrides;
+  for (const std::string& set : args.sets) overrides.push_back(io::parse_override(set));
+  Scene scene = io::load_scene(args.scene, overrides);
+  if (args.out_dir) create_directory(*args.out_dir, "--out");
+  return scene;
 }
 
 int run(const RunArguments& args) {
