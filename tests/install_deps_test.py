@@ -109,6 +109,13 @@ def owner(path):
     return None
 
 
+# The binary tools CMake looks up beside the compiler, taking a clang build's llvm-ar or
+# ld.lld where they happen to be installed and binutils' otherwise: found, not needed.
+CMAKE_PROBED_TOOLS = {"CMAKE_AR", "CMAKE_RANLIB", "CMAKE_NM", "CMAKE_OBJCOPY", "CMAKE_OBJDUMP",
+                      "CMAKE_READELF", "CMAKE_STRIP", "CMAKE_ADDR2LINE", "CMAKE_DLLTOOL",
+                      "CMAKE_LINKER", "CMAKE_MT", "CMAKE_TAPI"}
+
+
 def cache_paths(folder, tests_own, for_tests):
     """(path, where, for_tests) for each system file in folder/CMakeCache.txt."""
     uses = []
@@ -122,6 +129,8 @@ def cache_paths(folder, tests_own, for_tests):
                 continue
             if name.startswith("CMAKE_INSTALL") or value in ("/usr", "/usr/local"):
                 continue  # where to install, not a file that is used
+            if name in CMAKE_PROBED_TOOLS or name.startswith(("CMAKE_CXX_COMPILER_AR", "CMAKE_CXX_COMPILER_RANLIB", "CMAKE_C_COMPILER_AR", "CMAKE_C_COMPILER_RANLIB")):
+                continue
             if os.path.exists(value):
                 where = os.path.relpath(os.path.join(folder, "CMakeCache.txt"), SOURCE) + " " + name
                 uses.append((value, where, for_tests or name in tests_own))
