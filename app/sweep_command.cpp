@@ -31,6 +31,7 @@
 #include "progress.hpp"
 #include "results/store.hpp"
 #include "scheduler_options.hpp"
+#include "sweeper/description_json.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
 #include "sweeper/sweep.hpp"
@@ -133,7 +134,9 @@ int run(const SweepArguments& args) {
     jobs = sweeper::expand(sweep);
     sweeper::check_runnable(sweep, jobs);
   } catch (const Error& e) {
-    throw BadInput(args.sweep.string() + ": " + e.what());
+    // The file's error as the cause: its kind picks the exit code (main.cpp), its
+    // pointers stay pointers.
+    throw sweeper::with_cause(e, "", args.sweep.string() + " is refused", "");
   }
   const std::string db = args.db;
   std::vector<results::NewJob> records;
@@ -240,7 +243,9 @@ int run_on_server(const SweepArguments& args) {
   try {
     sweep = sweeper::load_sweep(args.sweep);
   } catch (const Error& e) {
-    throw BadInput(args.sweep.string() + ": " + e.what());
+    // The file's error as the cause: its kind picks the exit code (main.cpp), its
+    // pointers stay pointers.
+    throw sweeper::with_cause(e, "", args.sweep.string() + " is refused", "");
   }
   ApiClient api(args.server, args.token);
   // As the server takes it: the scene file put inline (it reads no file a client names).
@@ -293,17 +298,8 @@ int run_on_server(const SweepArguments& args) {
   sweeper::Table table;
   table.columns = doc["columns"].get<std::vector<std::string>>();
   for (const json& row : doc["rows"]) {
-    std::vector<std::optional<std::string>> cells;
-    for (const std::string& column : table.columns) {
-      const json& v = row[column];
-      if (v.is_null()) {
-        cells.emplace_back(std::nullopt);
-      } else if (v.is_string()) {
-        cells.emplace_back(v.get<std::string>());
-      } else {
-        cells.emplace_back(v.dump());
-      }
-    }
+    std::vector<sweeper::Cell> cells;
+    for (const std::string& column : table.columns) cells.push_back(sweeper::cell_of(row[column]));
     table.rows.push_back(std::move(cells));
   }
   std::cout << sweeper::to_text(sweeper::select_columns(table, summary_columns(sweep)));

@@ -135,7 +135,7 @@ JobRecord job_or_404(Store& store, std::int64_t id) {
   throw Problem(422, "cannot-run", "The " + what + " cannot run", e.what(), errors);
 }
 
-void check_inline_scene(const json& doc, const std::string& what) {
+void check_inline_scene(const json& doc, const std::string& what, const std::string& scene_at) {
   if (!doc.is_object() || !doc.contains("scene")) return;  // the schema check says so
   if (doc["scene"].is_string()) {
     throw Problem(422, "cannot-run", "The " + what + " cannot run",
@@ -144,7 +144,7 @@ void check_inline_scene(const json& doc, const std::string& what) {
                   {{"/scene", "", "a file name (accepted: the scene as an inline object)",
                     "the scene as an inline object"}});
   }
-  validate_against("scene", doc["scene"], "/scene", what);
+  validate_against("scene", doc["scene"], scene_at, what);
 }
 
 void refuse_packing_file(const std::string& packing_file) {
@@ -180,13 +180,17 @@ struct CheckedSweep {
   std::vector<results::NewJob> records;
 };
 
-CheckedSweep check_sweep(const json& doc, const std::string& what, int most_jobs) {
-  check_inline_scene(doc, what);
+// `doc` parsed once by parse_body; its scene checked against the scene schema here and the
+// whole against the sweep schema by parse_sweep, once each. `scene_at`: where the scene
+// sits in the client's body ("/scene"; "" for POST /v1/runs, whose body is the scene).
+CheckedSweep check_sweep(json doc, const std::string& what, int most_jobs,
+                         const std::string& scene_at = "/scene") {
+  check_inline_scene(doc, what, scene_at);
   CheckedSweep checked;
   std::vector<sweeper::Job> jobs;
   try {
-    checked.sweep =
-        sweeper::parse_sweep(doc.dump(), std::filesystem::path(), "request body", most_jobs);
+    checked.sweep = sweeper::parse_sweep(sweeper::description_of(std::move(doc)),
+                                         std::filesystem::path(), most_jobs);
     jobs = sweeper::expand(checked.sweep);
     for (const sweeper::Job& job : jobs) {
       if (const auto* damper = std::get_if<DamperScene>(&job.scene)) {
@@ -259,19 +263,19 @@ void cancel_sweep(const httplib::Request& req, httplib::Response& res, Context& 
 }
 
 void post_run(const httplib::Request& req, httplib::Response& res, Context& ctx) {
-  const json scene = parse_body(req);
+  json scene = parse_body(req);
   if (!scene.is_object()) {
     throw Problem(400, "invalid-document", "Invalid scene",
                   "the body must be a scene object (schemas/scene.schema.json)",
                   {{"", "", "not an object (accepted: a JSON object)", "a JSON object"}});
   }
-  validate_against("scene", scene, "", "scene");
-  // A sweep of one point, named by the scene: the same scene posted again is the same run.
-  const json description = {{"name", "run-" + results::sha256_hex(scene.dump()).substr(0, 16)},
-                            {"scene", scene}};
+  // A sweep of one point, named by the scene (its canonical text, keys sorted): the same
+  // scene posted again is the same run. Made from the parsed document, not parsed again.
+  const std::string name = "run-" + results::sha256_hex(scene.dump()).substr(0, 16);
+  json description = {{"name", name}, {"scene", std::move(scene)}};
   CheckedSweep checked;
   try {
-    checked = check_sweep(description, "scene", ctx.settings.max_jobs_per_request);
+    checked = check_sweep(std::move(description), "scene", ctx.settings.max_jobs_per_request, "");
   } catch (Problem& p) {
     for (FieldError& e : p.errors) {
       if (e.pointer.rfind("/scene", 0) == 0) e.pointer.erase(0, 6);  // into the body
@@ -356,7 +360,7 @@ void get_series(const httplib::Request& req, httplib::Response& res, Context& ct
   send_json(res, 200, {{"job_id", job.job_id}, {"samples", samples.size()}, {"series", columns}});
 }
 
-std::optional<double> number_of(const std::string& text) {
+std::optional<double> number_in(const std::string& text) {
   double value = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
@@ -364,20 +368,23 @@ std::optional<double> number_of(const std::string& text) {
 }
 
 // A filter on one column: "=1.45" (equal, as numbers when both are), "=0.5..1.5" (from,
-// to, inclusive; either end may be left out), or text.
-bool passes(const std::optional<std::string>& cell, const std::string& wanted) {
-  if (!cell) return false;
+// to, inclusive; either end may be left out), or text. The cell is as the store typed it:
+// a number is compared as a number, text as text.
+bool passes(const sweeper::Cell& cell, const std::string& wanted) {
+  if (std::holds_alternative<std::monostate>(cell)) return false;
   const std::size_t dots = wanted.find("..");
-  const std::optional<double> value = number_of(*cell);
+  const std::optional<double> value = sweeper::number_of(cell);
   if (dots != std::string::npos) {
     if (!value) return false;
-    const std::optional<double> low = number_of(wanted.substr(0, dots));
-    const std::optional<double> high = number_of(wanted.substr(dots + 2));
+    const std::optional<double> low = number_in(wanted.substr(0, dots));
+    const std::optional<double> high = number_in(wanted.substr(dots + 2));
     return (!low || *value >= *low) && (!high || *value <= *high);
   }
-  const std::optional<double> target = number_of(wanted);
-  if (value && target) return *value == *target;
-  return *cell == wanted;
+  if (value) {
+    const std::optional<double> target = number_in(wanted);
+    return target && *value == *target;
+  }
+  return std::get<std::string>(cell) == wanted;
 }
 
 void get_results(const httplib::Request& req, httplib::Response& res, Context& ctx) {
