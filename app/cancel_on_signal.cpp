@@ -1,6 +1,7 @@
 #include "cancel_on_signal.hpp"
 
 #include <csignal>
+#include <utility>
 
 namespace granudamp::cli {
 namespace {
@@ -10,8 +11,6 @@ std::atomic<bool> cancel_requested{false};
 std::atomic<int> cancel_signal{0};
 static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free);
 
-struct sigaction previous_int, previous_term;
-
 extern "C" void raise_cancel(int signal) {
   cancel_signal.store(signal);
   cancel_requested.store(true);
@@ -19,18 +18,22 @@ extern "C" void raise_cancel(int signal) {
 
 }  // namespace
 
-CancelOnSignal::CancelOnSignal() {
+CancelOnSignal::CancelOnSignal(std::initializer_list<int> more) {
   struct sigaction action {};
   action.sa_handler = raise_cancel;
   sigemptyset(&action.sa_mask);
   action.sa_flags = SA_RESETHAND;  // the second signal is not caught
-  sigaction(SIGINT, &action, &previous_int);
-  sigaction(SIGTERM, &action, &previous_term);
+  std::vector<int> signals = {SIGINT, SIGTERM};
+  signals.insert(signals.end(), more.begin(), more.end());
+  for (const int signal : signals) {
+    struct sigaction previous {};
+    sigaction(signal, &action, &previous);
+    previous_.emplace_back(signal, previous);
+  }
 }
 
 CancelOnSignal::~CancelOnSignal() {
-  sigaction(SIGINT, &previous_int, nullptr);
-  sigaction(SIGTERM, &previous_term, nullptr);
+  for (const auto& [signal, previous] : previous_) sigaction(signal, &previous, nullptr);
 }
 
 const std::atomic<bool>* CancelOnSignal::flag() const {

@@ -45,6 +45,13 @@ void add_scheduler_options(CLI::App& app, SchedulerOptions& options) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100))
       ->group(group);
+  app.add_option("--warning-signal-s", s.warning_signal_s,
+                 "Seconds before a task's time limit at which Slurm sends it SIGUSR1 (sbatch "
+                 "--signal=B:USR1@S): the task writes its checkpoint, stops and is submitted "
+                 "again (0: none; a task also checkpoints on its time limit's SIGTERM)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535))
+      ->group(group);
   app.add_option("--poll-s", s.poll_interval_s, "Seconds between looks at squeue and the spool")
       ->capture_default_str()
       ->check(CLI::Range(0.05, 3600.0))
@@ -58,6 +65,14 @@ void add_scheduler_options(CLI::App& app, SchedulerOptions& options) {
   app.add_option("--slurm-worker", s.worker_command,
                  "The granudamp the nodes run (default: this executable)")
       ->group(group);
+}
+
+void add_checkpoint_interval_option(CLI::App& app, double& interval_s) {
+  app.add_option("--checkpoint-interval-s", interval_s,
+                 "Wall time between two checkpoints of a running job (and one on SIGINT or "
+                 "SIGTERM); a job claimed again resumes from its latest (0: every 256 steps)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e9));
 }
 
 std::unique_ptr<sweeper::Scheduler> make_scheduler(SchedulerOptions options) {

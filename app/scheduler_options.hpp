@@ -23,6 +23,10 @@ void add_scheduler_options(CLI::App& app, SchedulerOptions& options);
 // BadInput naming the option for a wrong setting.
 std::unique_ptr<sweeper::Scheduler> make_scheduler(SchedulerOptions options);
 
+// --checkpoint-interval-s (sweeper::RunSettings::checkpoint_interval_s), as sweep and serve
+// take it.
+void add_checkpoint_interval_option(CLI::App& app, double& interval_s);
+
 // The tasks of one array that run at once (%N) when --workers is not given.
 inline constexpr int kDefaultSlurmTasksAtOnce = 64;
 

@@ -1,6 +1,7 @@
 // granudamp serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--workers N]
 //                 [--threads-per-job N] [--token TOKEN | --token-file FILE]
-//                 [--tls-cert PEM --tls-key PEM] [--scheduler local|slurm ...]
+//                 [--tls-cert PEM --tls-key PEM] [--checkpoint-interval-s S]
+//                 [--scheduler local|slurm ...]
 //
 // The HTTP API (docs/api.md) over the store, with a worker pool running what is queued.
 // Prints the address it serves on stdout (one line, "granudamp: serving http://HOST:PORT"),
@@ -102,6 +103,7 @@ void add_serve_command(CLI::App& app, Action& action) {
   serve_app->add_option("--tls-cert", settings->tls_certificate_file,
                         "PEM certificate chain: serve HTTPS (with --tls-key)");
   serve_app->add_option("--tls-key", settings->tls_key_file, "PEM private key of --tls-cert");
+  add_checkpoint_interval_option(*serve_app, settings->checkpoint_interval_s);
   add_scheduler_options(*serve_app, *scheduler);
   serve_app->add_option("--http-threads", settings->http_threads, "Connections served at once")
       ->capture_default_str()

@@ -345,12 +345,7 @@ void add_sweep_command(CLI::App& app, Action& action) {
                    "expanded (each job takes memory until it is queued)")
       ->capture_default_str()
       ->check(CLI::Range(1, sweeper::kMaxJobsLimit));
-  sweep_app
-      ->add_option("--checkpoint-interval-s", args->checkpoint_interval_s,
-                   "Wall time between two checkpoints of a running job (and one on SIGINT or "
-                   "SIGTERM); a job claimed again resumes from its latest (0: every 256 steps)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 1e9));
+  add_checkpoint_interval_option(*sweep_app, args->checkpoint_interval_s);
   sweep_app->add_flag("--no-settle-sharing", args->no_settle_sharing,
                       "Settle every job's bed on its own (to measure what sharing saves)");
   sweep_app->add_option("--server", args->server,

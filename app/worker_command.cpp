@@ -3,13 +3,20 @@
 //
 // One Slurm array task (docs/cluster.md): runs the task file (the Nth line of the manifest
 // names it, counting from 0) and writes its result file atomically. Touches no database:
-// the process that submitted the task stores the result. Exit 0 when the task succeeded,
-// 1 when it failed (its error is in the result file), 2 for a wrong argument or task file.
+// the process that submitted the task stores the result. SIGTERM (Slurm's at a time limit,
+// preemption or scancel) and SIGUSR1 (the warning of sbatch --signal): the run writes its
+// checkpoint to the spool, stops, and its result file says so; the owner submits it again
+// and the next task resumes from the checkpoint. Exit 0 when the task succeeded, 1 when it
+// failed (its error is in the result file), 2 for a wrong argument or task file, 128 + the
+// signal when it stopped on one.
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "cancel_on_signal.hpp"
 #include "commands.hpp"
 #include "engine/error.hpp"
 #include "sweeper/slurm_spool.hpp"
@@ -48,7 +55,21 @@ int work(const WorkerArguments& args) {
   std::fprintf(stderr, "granudamp worker: %s of job %lld (%s)\n",
                task.kind == sweeper::slurm::TaskFile::Kind::run ? "running" : "settling the bed",
                static_cast<long long>(task.job_id), file.c_str());
-  const bool ok = sweeper::slurm::run_task(task);
+  const CancelOnSignal signals({SIGUSR1});
+  const bool ok = sweeper::slurm::run_task(task, signals.flag());
+  const int signal = CancelOnSignal::signal_received();
+  if (!ok && signal != 0) {
+    const std::optional<sweeper::slurm::TaskOutcome> outcome =
+        sweeper::slurm::read_outcome(task.result_file);
+    const long step = outcome ? outcome->checkpoint_step : -1;
+    std::fprintf(stderr, "granudamp worker: job %lld stopped on signal %d %s; its owner submits it again\n",
+                 static_cast<long long>(task.job_id), signal,
+                 step >= 0 ? ("with its checkpoint at step " + std::to_string(step) + " in " +
+                              task.checkpoint_file.string())
+                                 .c_str()
+                           : "without a checkpoint");
+    return 128 + signal;
+  }
   std::fprintf(stderr, "granudamp worker: job %lld %s; result in %s\n",
                static_cast<long long>(task.job_id), ok ? "succeeded" : "failed",
                task.result_file.c_str());

@@ -561,6 +561,7 @@ void ApiServer::serve(const std::atomic<bool>& stop) {
     sweeper::RunSettings run;
     run.workers = impl_->settings.workers;
     run.threads_per_job = impl_->settings.threads_per_job;
+    run.checkpoint_interval_s = impl_->settings.checkpoint_interval_s;
     run.stop = &pool_stop;
     run.wait_for_work = true;
     sweeper::LocalScheduler local;

@@ -19,6 +19,9 @@ struct ServeSettings {
   int port = 8080;  // 0: any free port (ApiServer::port says which)
   int workers = 1;
   int threads_per_job = 1;
+  // Wall time between two checkpoints of a running job (sweeper::RunSettings); SIGTERM of
+  // the server writes one too.
+  double checkpoint_interval_s = 300;
   // Required for any host but loopback, and then of kMinTokenLength characters or more;
   // when set, every request but GET /v1/health needs "Authorization: Bearer <token>".
   std::string token;

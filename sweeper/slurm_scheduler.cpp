@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -14,6 +15,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "engine/checkpoint.hpp"
 #include "engine/error.hpp"
 #include "sweeper/slurm_commands.hpp"
 #include "sweeper/slurm_spool.hpp"
@@ -42,6 +44,9 @@ struct Spool {
   fs::path task_file(std::int64_t job) const { return root / "tasks" / job_name(job, ".json"); }
   fs::path result_file(std::int64_t job) const { return root / "results" / job_name(job, ".json"); }
   fs::path progress_file(std::int64_t job) const { return root / "progress" / job_name(job, ""); }
+  fs::path checkpoint_file(std::int64_t job) const {
+    return root / "checkpoints" / job_name(job, ".checkpoint");
+  }
   fs::path settle_task_file(const std::string& key) const {
     return root / "tasks" / ("settle-" + key + ".json");
   }
@@ -107,7 +112,9 @@ struct Followed {
   std::string task;         // "ARRAY_INDEX"
   std::string settle_task;  // "" if none
   std::string settle_key;
+  std::string identity;  // the job's, which its checkpoints must carry
   int attempt = 0;
+  std::optional<fs::file_time_type> checkpoint_collected;  // the spool file's, when stored
   double progress = 0;
   double reported_progress = -1;
   Clock::time_point renewed_at{};
@@ -161,7 +168,7 @@ class Owner {
 
  private:
   void prepare_spool() {
-    for (const char* sub : {"tasks", "results", "progress", "beds", "logs", "arrays"}) {
+    for (const char* sub : {"tasks", "results", "progress", "beds", "logs", "arrays", "checkpoints"}) {
       std::error_code ec;
       fs::create_directories(spool_.root / sub, ec);
       if (ec) {
@@ -210,6 +217,7 @@ class Owner {
       f.task = row.task;
       f.settle_task = row.settle_task;
       f.settle_key = job->settle_key;
+      f.identity = job->identity;
       f.attempt = row.attempt;
       f.renewed_at = Clock::now();
       followed_[row.job_id] = f;
@@ -265,11 +273,13 @@ class Owner {
     // squeue first, the spool after: a task squeue shows ended has written its result
     // file by then, so it is found in this round (the grace is for slow file systems).
     const std::optional<std::map<std::string, std::string>> states = task_states();
-    const std::set<std::int64_t> with_results = jobs_with_result_files();
+    const std::set<std::int64_t> with_results = jobs_with_files("results", ".json");
+    const std::set<std::int64_t> with_checkpoints = jobs_with_files("checkpoints", ".checkpoint");
     const auto now = Clock::now();
     for (auto it = followed_.begin(); it != followed_.end();) {
       const std::int64_t job_id = it->first;
       Followed& f = it->second;
+      if (with_checkpoints.count(job_id) > 0) collect_checkpoint(job_id, f);
       if (with_results.count(job_id) > 0 && ingest(job_id, f)) {
         it = followed_.erase(it);
         continue;
@@ -312,15 +322,16 @@ class Owner {
     }
   }
 
-  // The jobs whose result file is in the spool: one directory listing, not a look per job.
-  std::set<std::int64_t> jobs_with_result_files() const {
+  // The jobs with a file "job-ID`extension`" in the spool's `sub` directory (results,
+  // checkpoints): one directory listing, not a look per job.
+  std::set<std::int64_t> jobs_with_files(const char* sub, const std::string& extension) const {
     std::set<std::int64_t> jobs;
     std::error_code ec;
-    for (fs::directory_iterator it(spool_.root / "results", ec), end; !ec && it != end;
+    for (fs::directory_iterator it(spool_.root / sub, ec), end; !ec && it != end;
          it.increment(ec)) {
       const std::string name = it->path().filename().string();
-      if (name.rfind("job-", 0) != 0 || it->path().extension() != ".json") continue;
-      const std::string digits = name.substr(4, name.size() - 4 - 5);
+      if (name.rfind("job-", 0) != 0 || it->path().extension() != extension) continue;
+      const std::string digits = name.substr(4, name.size() - 4 - extension.size());
       if (digits.empty() || digits.size() > 18 ||
           digits.find_first_not_of("0123456789") != std::string::npos) {
         continue;
@@ -331,7 +342,7 @@ class Owner {
   }
 
   // Stores the job's result file if there is one; true if the job is done with here.
-  bool ingest(std::int64_t job_id, const Followed& f) {
+  bool ingest(std::int64_t job_id, Followed& f) {
     const auto started = Clock::now();
     std::optional<slurm::TaskOutcome> outcome;
     try {
@@ -340,6 +351,19 @@ class Owner {
       outcome = slurm::TaskOutcome{std::nullopt, e.what()};
     }
     if (!outcome) return false;
+    if (outcome->stopped) {
+      // Told to stop before its end (its time limit, preemption, the warning signal): its
+      // checkpoint is stored, and it is submitted again to resume from it.
+      remove_quietly(spool_.result_file(job_id));
+      const std::string how =
+          "Slurm task " + f.task + " stopped on a signal" +
+          (outcome->checkpoint_step >= 0
+               ? " with its checkpoint at step " + std::to_string(outcome->checkpoint_step)
+               : std::string(" without a checkpoint"));
+      std::fprintf(stderr, "granudamp: job %lld: %s\n", static_cast<long long>(job_id), how.c_str());
+      run_again_or_fail(job_id, f, how);
+      return true;
+    }
     bool stored = false;
     if (outcome->output) {
       stored = store_.queue().finish_job(job_id, kSlurmWorker, *outcome->output);
@@ -356,8 +380,46 @@ class Owner {
     return true;
   }
 
+  // Stores the task's latest checkpoint from the spool if it is newer than the one stored,
+  // so that the store keeps one writer and a task submitted again resumes from it. One
+  // that fails its checks (another identity, a damaged file) is left out, with a line.
+  void collect_checkpoint(std::int64_t job_id, Followed& f) {
+    const fs::path file = spool_.checkpoint_file(job_id);
+    std::error_code ec;
+    const fs::file_time_type written = fs::last_write_time(file, ec);
+    if (ec || f.checkpoint_collected == written) return;
+    const std::optional<std::string> blob = slurm::read_file(file);
+    if (!blob) return;
+    f.checkpoint_collected = written;
+    try {
+      const CheckpointInfo info = read_checkpoint_info(*blob, f.identity);
+      store_.checkpoints().put(job_id, kSlurmWorker,
+                               {*blob, info.phase, info.step, kSlurmWorker, 0});
+    } catch (const Error& e) {
+      std::fprintf(stderr, "granudamp: job %lld: the checkpoint %s is not kept: %s\n",
+                   static_cast<long long>(job_id), file.c_str(), e.what());
+    }
+  }
+
+  // A task that ended before the job's end: the job is submitted again (resuming from its
+  // checkpoint, if it has one) until it has had max_attempts; then it fails with `how`.
+  void run_again_or_fail(std::int64_t job_id, Followed& f, const std::string& how) {
+    collect_checkpoint(job_id, f);
+    if (f.attempt >= slurm_.max_attempts) {
+      if (store_.queue().fail_job(job_id, kSlurmWorker,
+                                  how + " after " + std::to_string(f.attempt) +
+                                      " attempts (its log: " + spool_.log_file(f.task).string() +
+                                      ")" + log_tail(spool_.log_file(f.task)))) {
+        ++finished_here_;
+      }
+      forget_files(job_id);
+      return;
+    }
+    store_.queue().release_job(job_id, kSlurmWorker);  // submitted again by the next claim
+  }
+
   // The task ended without a result file.
-  void lost(std::int64_t job_id, const Followed& f) {
+  void lost(std::int64_t job_id, Followed& f) {
     const std::string how = "Slurm task " + f.task + " ended " +
                             (f.end_state.empty() ? std::string("(it left squeue)") : f.end_state) +
                             " without a result";
@@ -379,17 +441,7 @@ class Owner {
         return;
       }
     }
-    if (f.attempt >= slurm_.max_attempts) {
-      if (store_.queue().fail_job(job_id, kSlurmWorker,
-                                  how + " after " + std::to_string(f.attempt) +
-                                      " attempts (its log: " + spool_.log_file(f.task).string() +
-                                      ")" + log_tail(spool_.log_file(f.task)))) {
-        ++finished_here_;
-      }
-      forget_files(job_id);
-      return;
-    }
-    store_.queue().release_job(job_id, kSlurmWorker);  // submitted again by the next claim
+    run_again_or_fail(job_id, f, how);
   }
 
   // The job's lease, and its progress while its task runs.
@@ -413,6 +465,7 @@ class Owner {
     remove_quietly(spool_.result_file(job_id));
     remove_quietly(spool_.progress_file(job_id));
     remove_quietly(spool_.task_file(job_id));
+    remove_quietly(spool_.checkpoint_file(job_id));
   }
 
   void scancel(const std::vector<std::string>& tasks) {
@@ -467,6 +520,9 @@ class Owner {
     if (!slurm_.account.empty()) argv.push_back("--account=" + slurm_.account);
     if (!slurm_.time_limit.empty()) argv.push_back("--time=" + slurm_.time_limit);
     if (!slurm_.memory.empty()) argv.push_back("--mem=" + slurm_.memory);
+    // B: the batch shell, which is the worker (task.sh execs it): it checkpoints and stops.
+    if (slurm_.warning_signal_s > 0)
+      argv.push_back("--signal=B:USR1@" + std::to_string(slurm_.warning_signal_s));
     if (!dependency.empty()) {
       argv.push_back("--dependency=afterok:" + dependency);
       argv.push_back("--kill-on-invalid-dep=yes");  // a failed settle cancels its dependents
@@ -504,12 +560,15 @@ class Owner {
     t.kind = kind;
     t.job_id = job.job_id;
     t.scene_json = job.scene_json;
+    t.identity = job.identity;
     t.settle_key = job.settle_key;
     t.threads = settings_.threads_per_job;
     t.share_settled_beds = settings_.share_settled_beds;
     if (kind == TaskFile::Kind::run) {
       t.result_file = spool_.result_file(job.job_id);
       t.progress_file = spool_.progress_file(job.job_id);
+      t.checkpoint_file = spool_.checkpoint_file(job.job_id);
+      t.checkpoint_interval_s = settings_.checkpoint_interval_s;
     } else {
       t.result_file = spool_.settle_result_file(job.settle_key);
       t.progress_file = spool_.root / "progress" / ("settle-" + job.settle_key);
@@ -590,8 +649,13 @@ class Owner {
         const std::size_t to = std::min(jobs.size(), from + kMaxArrayTasks);
         std::vector<fs::path> files;
         for (std::size_t i = from; i < to; ++i) {
-          files.push_back(spool_.task_file(jobs[i]->job_id));
+          const std::int64_t job_id = jobs[i]->job_id;
+          files.push_back(spool_.task_file(job_id));
           slurm::write_task_file(files.back(), task_for(*jobs[i], TaskFile::Kind::run));
+          // A job run before (its task timed out, was preempted or lost) resumes from its
+          // latest checkpoint, which the store has from the spool.
+          if (std::optional<results::StoredCheckpoint> c = store_.checkpoints().find(job_id))
+            slurm::write_file_atomically(spool_.checkpoint_file(job_id), c->blob);
         }
         const Submitted s = sbatch(files, dependency);
         std::vector<results::SlurmTask> rows;
@@ -608,6 +672,7 @@ class Owner {
           f.task = s.array_id + "_" + std::to_string(i - from);
           f.settle_task = dependency;
           f.settle_key = job.settle_key;
+          f.identity = job.identity;
           f.attempt = job.attempts;
           f.renewed_at = Clock::now();
           rows.push_back({job.job_id, f.task, dependency, job.attempts, now_unix_s});
@@ -701,6 +766,9 @@ void check_slurm_settings(const SlurmSettings& s) {
   if (s.cpus_per_task < 0) refuse(is("--cpus-per-task", s.cpus_per_task), "1 or more");
   if (s.max_attempts < 1) refuse(is("--max-attempts", s.max_attempts), "1 or more");
   if (s.max_running_tasks < 0) refuse(is("--workers", s.max_running_tasks), "1 or more");
+  if (s.warning_signal_s < 0 || s.warning_signal_s > 65535) {
+    refuse(is("--warning-signal-s", s.warning_signal_s), "0 (none) to 65535 seconds");
+  }
   if (!(s.poll_interval_s > 0 && s.poll_interval_s <= 3600)) {
     refuse(is("--poll-s", s.poll_interval_s), "more than 0 and at most 3600 seconds");
   }

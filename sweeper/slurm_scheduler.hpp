@@ -11,7 +11,11 @@
 // and ingests what they wrote meanwhile; finish_job stores a result once. A task that
 // ends without a result (scancel, timeout, preemption, node failure, a crash) is
 // submitted again until the job has had max_attempts; after that the job fails with how
-// its last task ended and where its log is. A task whose job failed in the engine stores
+// its last task ended and where its log is. A task writes its checkpoints to the spool
+// (every RunSettings::checkpoint_interval_s, and when told to stop: SIGTERM at its time
+// limit or on preemption, SIGUSR1 ahead of the limit with warning_signal_s); this owner
+// stores each in the store's checkpoints, and a task submitted again resumes from the
+// latest (docs/reliability.md "Checkpoints"). A task whose job failed in the engine stores
 // that error at once (running it again would fail the same way). Logs of failed tasks are
 // kept in the spool.
 //
@@ -35,6 +39,10 @@ struct SlurmSettings {
   std::vector<std::string> extra_sbatch_args;  // appended to every sbatch as given
   int max_running_tasks = 0;                   // an array's %N; 0: RunSettings::workers
   int max_attempts = 3;                        // tasks a job gets before it fails
+  // sbatch --signal=B:USR1@S: Slurm warns each task S seconds before its time limit, and
+  // the task checkpoints and stops to be submitted again. 0: no warning (a task still
+  // checkpoints on the SIGTERM of its time limit, KillWait seconds before the SIGKILL).
+  int warning_signal_s = 0;
   double poll_interval_s = 2;                  // squeue and the spool looked at this often
   // How long a task that has ended may take for its result file to be seen (a shared
   // file system may show it late) before the task counts as ended without one.

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -69,12 +70,15 @@ void write_task_file(const fs::path& file, const TaskFile& task) {
   const json doc = {{"kind", kind_name(task.kind)},
                     {"job_id", task.job_id},
                     {"scene_json", task.scene_json},
+                    {"identity", task.identity},
                     {"settle_key", task.settle_key},
                     {"threads", task.threads},
                     {"share_settled_beds", task.share_settled_beds},
                     {"result_file", task.result_file.string()},
                     {"progress_file", task.progress_file.string()},
-                    {"bed_file", task.bed_file.string()}};
+                    {"bed_file", task.bed_file.string()},
+                    {"checkpoint_file", task.checkpoint_file.string()},
+                    {"checkpoint_interval_s", task.checkpoint_interval_s}};
   write_file_atomically(file, doc.dump());
 }
 
@@ -97,19 +101,39 @@ TaskFile read_task_file(const fs::path& file) {
   task.kind = kind == "run" ? TaskFile::Kind::run : TaskFile::Kind::settle;
   task.job_id = field<std::int64_t>(doc, "job_id", file);
   task.scene_json = field<std::string>(doc, "scene_json", file);
+  task.identity = field<std::string>(doc, "identity", file);
   task.settle_key = field<std::string>(doc, "settle_key", file);
   task.threads = field<int>(doc, "threads", file);
   task.share_settled_beds = field<bool>(doc, "share_settled_beds", file);
   task.result_file = field<std::string>(doc, "result_file", file);
   task.progress_file = field<std::string>(doc, "progress_file", file);
   task.bed_file = field<std::string>(doc, "bed_file", file);
+  task.checkpoint_file = field<std::string>(doc, "checkpoint_file", file);
+  task.checkpoint_interval_s = field<double>(doc, "checkpoint_interval_s", file);
   return task;
 }
 
-bool run_task(const TaskFile& task) {
+bool run_task(const TaskFile& task, const std::atomic<bool>* stop) {
   JobSettings settings;
   settings.threads = task.threads;
   settings.share_settled_beds = task.share_settled_beds;
+  settings.cancel = stop;
+  long checkpoint_step = -1;  // of the last checkpoint this task wrote
+  settings.log = [](const std::string& line) {
+    std::fprintf(stderr, "granudamp worker: %s\n", line.c_str());
+  };
+  if (task.kind == TaskFile::Kind::run && !task.checkpoint_file.empty()) {
+    settings.checkpoint_interval_s = task.checkpoint_interval_s;
+    // Every stop of a task is one to be run again: the owner decides whether it is.
+    settings.stopping = [] { return true; };
+    settings.save_checkpoint = [&task, &checkpoint_step](const std::string& blob,
+                                                         const CheckpointInfo& info) {
+      write_file_atomically(task.checkpoint_file, blob);
+      checkpoint_step = info.step;
+    };
+    if (std::optional<std::string> blob = read_file(task.checkpoint_file))
+      settings.resume_checkpoint = std::move(*blob);
+  }
   settings.on_progress = [&task](double fraction) {
     try {
       write_file_atomically(task.progress_file, std::to_string(fraction));
@@ -120,6 +144,7 @@ bool run_task(const TaskFile& task) {
   results::JobRecord job;
   job.job_id = task.job_id;
   job.scene_json = task.scene_json;
+  job.identity = task.identity;
   job.settle_key = task.settle_key;
   json outcome;
   try {
@@ -149,12 +174,14 @@ bool run_task(const TaskFile& task) {
                  {"series", series},
                  {"wall_time_s", output.wall_time_s}};
     }
+  } catch (const Cancelled&) {
+    outcome = {{"stopped", true}, {"checkpoint_step", checkpoint_step}};
   } catch (const std::exception& e) {
     outcome = {{"error", e.what()}};
   }
   outcome["job_id"] = task.job_id;
   write_file_atomically(task.result_file, outcome.dump());
-  return !outcome.contains("error");
+  return outcome.contains("result_json") || outcome.contains("settled");
 }
 
 std::optional<TaskOutcome> read_outcome(const fs::path& result_file) {
@@ -163,7 +190,10 @@ std::optional<TaskOutcome> read_outcome(const fs::path& result_file) {
   try {
     const json doc = json::parse(*text);
     TaskOutcome outcome;
-    if (doc.contains("error")) {
+    if (doc.value("stopped", false)) {
+      outcome.stopped = true;
+      outcome.checkpoint_step = doc.value("checkpoint_step", -1L);
+    } else if (doc.contains("error")) {
       outcome.error = doc["error"].get<std::string>();
       if (outcome.error.empty()) outcome.error = "the task failed without a message";
     } else if (doc.contains("result_json")) {

@@ -9,7 +9,6 @@
 #include <sqlite3.h>
 
 #include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -18,8 +17,10 @@
 #include <thread>
 #include <vector>
 
+#include "description_fixtures.hpp"
 #include "granudamp_command.hpp"
 #include "process.hpp"
+#include "resumed_result.hpp"
 #include "results/store.hpp"
 #include "serve_process.hpp"
 #include "temp_dir_fixture.hpp"
@@ -38,19 +39,8 @@ using granudamp::testing::kQuick;
 using granudamp::testing::Process;
 using granudamp::testing::read_text;
 
-// One job of 30 granules of the quick scene: settling that runs its whole settle_max_s
-// (the threshold is out of reach) and an excitation of about as many steps, a few seconds
-// of one core in all. The scene inline, so that the HTTP API takes the same description.
 json one_job_sweep() {
-  return {{"name", "checkpointed"},
-          {"scene", json::parse(read_text(kQuick))},
-          {"set",
-           {{"granules.count", 30},
-            {"numerics.settle_max_s", 0.06},
-            {"numerics.settle_kinetic_energy_J", 1e-300},
-            {"numerics.duration_s", 0.08},
-            {"numerics.steady_state_cycles", 4}}},
-          {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", {2.0}}}}}};
+  return granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick)));
 }
 
 class CheckpointCli : public granudamp::testing::TempDirTest {
@@ -107,19 +97,8 @@ class CheckpointCli : public granudamp::testing::TempDirTest {
   // (wall times, the rate, the step it resumed at); the series bit for bit.
   void expect_reference_result(long resumed_at_step) {
     Store store(db_);
-    ASSERT_EQ(store.queue().job(1)->status, JobStatus::succeeded) << store.queue().job(1)->error;
-    json result = json::parse(*store.results().result_json(1));
-    EXPECT_EQ(result.value("resumed_at_step", -1L), resumed_at_step);
-    json reference = reference_;
-    for (json* r : {&result, &reference}) {
-      for (const char* wall : {"wall_time_s", "particle_steps_per_s", "resumed_at_step"})
-        r->erase(wall);
-    }
-    EXPECT_EQ(result.dump(), reference.dump()) << "numbers print to 17 digits: equal text, equal bits";
-    const std::vector<double> series = store.results().series(1);
-    ASSERT_EQ(series.size(), reference_series_.size());
-    EXPECT_EQ(std::memcmp(series.data(), reference_series_.data(), series.size() * sizeof(double)), 0);
-    EXPECT_FALSE(store.checkpoints().find(1)) << "deleted with the stored result";
+    granudamp::testing::expect_resumed_to_reference(store, resumed_at_step, reference_,
+                                                    reference_series_);
   }
 
   // kill -9 once the job has a checkpoint of `phase`; then the same command to its end.

@@ -38,4 +38,20 @@ inline nlohmann::json zero_granule_sweep(const std::string& name,
           {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", frequencies_Hz}}}}};
 }
 
+// The one job of the checkpoint tests (local workers, serve and Slurm tasks alike): 30
+// granules of `quick_scene` (quick.json's document, inline, so that the HTTP API takes
+// the same description), settling its whole settle_max_s (the threshold is out of reach)
+// and an excitation of about as many steps, a few seconds of one core in all.
+inline nlohmann::json checkpointed_job_sweep(const nlohmann::json& quick_scene) {
+  return {{"name", "checkpointed"},
+          {"scene", quick_scene},
+          {"set",
+           {{"granules.count", 30},
+            {"numerics.settle_max_s", 0.06},
+            {"numerics.settle_kinetic_energy_J", 1e-300},
+            {"numerics.duration_s", 0.08},
+            {"numerics.steady_state_cycles", 4}}},
+          {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", {2.0}}}}}};
+}
+
 }  // namespace granudamp::testing

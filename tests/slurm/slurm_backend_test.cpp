@@ -2,19 +2,22 @@
 // ctest brings up before these tests (scripts/slurm-up.sh, as root; fixture
 // slurm_cluster) and stops after them. Every owner here is a real `granudamp sweep
 // --scheduler slurm` process; tasks are killed with the real scancel and the owner with a
-// real SIGKILL. Where the cluster could not be brought up (not root), each test says why
-// and skips.
+// real SIGKILL; a task's time limit and its warning signal are Slurm's own. Where the
+// cluster could not be brought up (not root), each test says why and skips.
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -24,6 +27,7 @@
 #include "description_fixtures.hpp"
 #include "granudamp_command.hpp"
 #include "process.hpp"
+#include "resumed_result.hpp"
 #include "results/store.hpp"
 #include "serve_process.hpp"
 #include "temp_dir_fixture.hpp"
@@ -415,6 +419,140 @@ TEST_F(SlurmBackend, ServeRunsApiSubmittedSweepsAsSlurmTasks) {
   EXPECT_EQ(serve.process().wait(30s), 0) << serve.errors();
   EXPECT_EQ(recorded_tasks().size(), 3u) << "each job ran as a Slurm task";
   for (const JobRecord& job : Store(db_).queue().jobs(id)) EXPECT_EQ(job.worker, "slurm");
+}
+
+// The pid of the granudamp worker of a task of `spool` ("" none): the process whose
+// command line names a manifest in the spool.
+pid_t worker_pid(const fs::path& spool) {
+  const std::string manifest_dir = (spool / "arrays").string();
+  for (const fs::directory_entry& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = read_text(entry.path() / "cmdline");
+    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+    if (cmdline.find(" worker --manifest " + manifest_dir) != std::string::npos)
+      return static_cast<pid_t>(std::stol(name));
+  }
+  return 0;
+}
+
+class SlurmCheckpoints : public SlurmBackend {
+ protected:
+  void SetUp() override {
+    SlurmBackend::SetUp();
+    if (IsSkipped()) return;
+    sweep_ = write_sweep(granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick))));
+  }
+
+  // The job run by a local worker, never interrupted (one thread, as the tasks run).
+  void run_reference() {
+    const std::string db = (dir_ / "reference.sqlite").string();
+    Process p({"sweep", sweep_.string(), "--db", db, "--workers", "1", "--threads-per-job", "1",
+               "--no-settle-sharing", "--checkpoint-interval-s", "1e6"},
+              dir_ / "reference.out", dir_ / "reference.err");
+    ASSERT_EQ(p.wait(120s), 0) << read_text(dir_ / "reference.err");
+    Store store(db);
+    reference_ = json::parse(*store.results().result_json(1));
+    reference_series_ = store.results().series(1);
+    ASSERT_FALSE(reference_series_.empty());
+  }
+
+  // The step `text` says after `said`; -1 if it does not say it.
+  static long step_after(const std::string& text, const std::string& said) {
+    const std::size_t at = text.find(said);
+    if (at == std::string::npos) return -1;
+    return std::stol(text.substr(at + said.size()));
+  }
+
+  // The job succeeded on its second task, which resumed from `resumed_at_step` (logged
+  // and in the result): the stored result equals the uninterrupted one in everything but
+  // what measures the process (wall times, the rate, the step it resumed at), its series
+  // bit for bit, and nothing of its checkpoints is left in the store or the spool.
+  void expect_reference_result(long resumed_at_step) {
+    Store store(db_);
+    const std::optional<JobRecord> job = store.queue().job(1);
+    ASSERT_TRUE(job);
+    ASSERT_EQ(job->status, JobStatus::succeeded) << job->error;
+    EXPECT_EQ(job->attempts, 2) << "the stopped task, then the one that resumed";
+    // The steps are the whole job's, as the uninterrupted run counts them (the same result
+    // below), the second task having run only those after the checkpoint.
+    granudamp::testing::expect_resumed_to_reference(store, resumed_at_step, reference_,
+                                                    reference_series_);
+    EXPECT_TRUE(fs::is_empty(spool_ / "checkpoints"));
+  }
+
+  fs::path sweep_;
+  json reference_;
+  std::vector<double> reference_series_;
+};
+
+// What a preemption's warning sends (sbatch --signal=B:USR1@S, --warning-signal-s), sent
+// here at once with scancel --signal=USR1 --batch 40 % of the way through the job by the
+// uninterrupted run's wall time (early enough that a faster task is still running). No
+// checkpoint falls due by time (the interval is longer than the job): the one the second
+// task resumes from is the one the first wrote on the signal.
+TEST_F(SlurmCheckpoints, TaskStoppedByTheWarningSignalResumesFromItsCheckpointToTheUninterruptedResult) {
+  run_reference();
+  Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6"}),
+                dir_ / "out", dir_ / "err");
+  const std::string first = running_task();
+  ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
+  std::this_thread::sleep_for(std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
+  ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
+  ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+  // The task said it stopped on the signal with a checkpoint (its log is kept), the owner
+  // that it submits it again, and the next task resumed from that step.
+  const std::string first_log = read_text(spool_ / "logs" / (first + ".log"));
+  const long step = step_after(first_log, "job 1 stopped on signal " + std::to_string(SIGUSR1) +
+                                              " with its checkpoint at step ");
+  ASSERT_GT(step, 0) << first_log;
+  const std::string err = read_text(dir_ / "err");
+  EXPECT_NE(err.find("job 1: Slurm task " + first + " stopped on a signal with its checkpoint at step " +
+                     std::to_string(step)),
+            std::string::npos)
+      << err;
+  const std::vector<std::string> tasks = recorded_tasks();
+  ASSERT_EQ(tasks.size(), 1u);
+  EXPECT_NE(tasks[0], first) << "the job's row names the task that resumed it";
+  RecordProperty("checkpoint_step", static_cast<int>(step));
+  expect_reference_result(step);
+}
+
+// Slurm's shortest time limit is a minute (--time counts whole minutes) and slurmctld
+// looks for tasks past theirs about every 30 s; a job of seconds outlasts it only if it
+// waits, so the test pauses the worker (SIGSTOP, no CPU) once the owner has stored one of
+// its periodic checkpoints. At the limit Slurm sends SIGCONT and SIGTERM and, KillWait
+// (2 s) later, SIGKILL: the second task resumes from the last checkpoint the first wrote
+// (the one on SIGTERM if it got to it), never from before the one seen here.
+TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUninterruptedResult) {
+  Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "0.2",
+                                    "--time-limit", "1"}),
+                dir_ / "out", dir_ / "err");
+  const std::string first = running_task();
+  ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
+  std::optional<granudamp::results::StoredCheckpoint> seen;
+  ASSERT_TRUE(wait_until([&] {
+    seen = Store(db_).checkpoints().find(1);
+    return seen && seen->step > 0;
+  })) << read_text(dir_ / "err");
+  const pid_t worker = worker_pid(spool_);
+  ASSERT_GT(worker, 0);
+  ASSERT_EQ(kill(worker, SIGSTOP), 0);
+  EXPECT_EQ(seen->worker, "slurm") << "the owner stored it, the store's one writer";
+  run_reference();  // meanwhile
+  ASSERT_EQ(owner.wait(180s), 0) << read_text(dir_ / "err");
+  EXPECT_EQ(state_of(first), "TIMEOUT");
+  const std::vector<std::string> tasks = recorded_tasks();
+  ASSERT_EQ(tasks.size(), 1u);
+  ASSERT_NE(tasks[0], first);
+  // The second task's log went with its success; the result says where it began.
+  const std::optional<std::string> result = Store(db_).results().result_json(1);
+  ASSERT_TRUE(result) << read_text(dir_ / "err");
+  const long step = json::parse(*result).value("resumed_at_step", -1L);
+  EXPECT_GE(step, seen->step) << "resumed from before the checkpoint the owner had stored";
+  RecordProperty("checkpoint_step", static_cast<int>(step));
+  RecordProperty("first_task_log", read_text(spool_ / "logs" / (first + ".log")));
+  expect_reference_result(step);
 }
 
 TEST_F(SlurmBackend, WrongSlurmSettingIsRefusedNamingTheOption) {
