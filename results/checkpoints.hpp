@@ -30,6 +30,9 @@ class Checkpoints : public internal::StorePart {
   // overwrite the new holder's checkpoint).
   bool put(std::int64_t job_id, const std::string& worker, const StoredCheckpoint& checkpoint);
   std::optional<StoredCheckpoint> find(std::int64_t job_id);
+  // The job's latest checkpoint as find gives it but without its blob (empty): what a
+  // listing shows (when, which phase, which step), without reading megabytes.
+  std::optional<StoredCheckpoint> describe(std::int64_t job_id);
 
  private:
   friend class Store;

@@ -44,4 +44,15 @@ std::optional<StoredCheckpoint> Checkpoints::find(std::int64_t job_id) {
                           row.text(3), row.real(4)};
 }
 
+std::optional<StoredCheckpoint> Checkpoints::describe(std::int64_t job_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement row(impl_->db,
+                "SELECT phase, step, worker, written_unix_s FROM checkpoints WHERE job_id = ?1",
+                impl_->path);
+  row.bind(1, job_id);
+  if (!row.step()) return std::nullopt;
+  return StoredCheckpoint{"", row.text(0), static_cast<long>(row.integer(1)), row.text(2),
+                          row.real(3)};
+}
+
 }  // namespace granudamp::results

@@ -108,6 +108,15 @@ json job_json(Store& store, const JobRecord& job) {
   body["running_time_s"] = job.started_unix_s > 0 && job.finished_unix_s > job.started_unix_s
                                ? json(job.finished_unix_s - job.started_unix_s)
                                : json(nullptr);
+  // The latest checkpoint of an unfinished job: a job claimed again resumes from it, so
+  // it says how much work a stop would cost (docs/reliability.md "Checkpoints").
+  const std::optional<results::StoredCheckpoint> checkpoint =
+      store.checkpoints().describe(job.job_id);
+  body["checkpoint"] = checkpoint ? json{{"written_unix_s", checkpoint->written_unix_s},
+                                         {"phase", checkpoint->phase},
+                                         {"step", checkpoint->step},
+                                         {"worker", checkpoint->worker}}
+                                  : json(nullptr);
   return body;
 }
 

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -255,6 +256,51 @@ TEST_F(CheckpointCli, SigtermOfServeWritesACheckpointThatTheRestartedServerResum
     EXPECT_EQ(again.process().wait(20s), 0);
   }
   expect_reference_result(at_stop->step);
+}
+
+// serve --checkpoint-interval-s: its pool checkpoints at that interval (at the default
+// 300 s this few-second job would have none), and GET /v1/jobs/1 shows the latest while
+// the job runs (what the dashboard's job page shows) and null once its result is stored.
+TEST_F(CheckpointCli, ServeCheckpointsAtItsIntervalAndTheJobShowsItsLatestCheckpoint) {
+  granudamp::testing::Server server(dir_, db_, {"--checkpoint-interval-s", "0.2"});
+  ASSERT_GT(server.port(), 0) << server.errors();
+  auto client = server.client();
+  const httplib::Result posted = client->Post("/v1/sweeps", one_job_sweep().dump(), "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 201) << posted->body;
+  json shown;
+  const auto deadline = Clock::now() + 120s;
+  while (Clock::now() < deadline) {
+    const httplib::Result r = client->Get("/v1/jobs/1");
+    ASSERT_TRUE(r);
+    shown = json::parse(r->body);
+    if (shown["status"] == "running" && shown["checkpoint"].is_object()) break;
+    if (shown["status"] == "succeeded") break;
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(shown["checkpoint"].is_object()) << "no checkpoint shown while running: " << shown.dump();
+  const json& c = shown["checkpoint"];
+  EXPECT_GT(c["step"].get<long>(), 0);
+  EXPECT_TRUE(c["phase"] == "settle" || c["phase"] == "excite") << c.dump();
+  // A worker of this server's pool wrote it ("HOST:PID:POOL:wN").
+  std::ostringstream pid;
+  pid << ':' << server.process().pid() << ':';
+  EXPECT_NE(c["worker"].get<std::string>().find(pid.str()), std::string::npos) << c.dump();
+  // Written moments ago by this server (the job began seconds ago).
+  const double now_unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  EXPECT_LE(c["written_unix_s"].get<double>(), now_unix_s + 1);
+  EXPECT_GE(c["written_unix_s"].get<double>(), shown["started_unix_s"].get<double>());
+  json finished;
+  while (Clock::now() < deadline) {
+    finished = json::parse(client->Get("/v1/jobs/1")->body);
+    if (finished["status"] == "succeeded") break;
+    std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_EQ(finished["status"], "succeeded") << finished.dump();
+  EXPECT_TRUE(finished["checkpoint"].is_null()) << "deleted with the stored result";
+  server.process().signal(SIGTERM);
+  EXPECT_EQ(server.process().wait(20s), 0);
 }
 
 }  // namespace

@@ -74,6 +74,9 @@ export function showJob(main, [id]) {
       h('dt', {}, 'progress'), h('dd', {}, progressBar(job.progress, 'progress of the job')),
       h('dt', {}, 'point, repeat'), h('dd', {}, `${job.index}, ${job.repeat}`),
       h('dt', {}, 'attempts'), h('dd', {}, String(job.attempts)),
+      h('dt', {}, 'last checkpoint'), h('dd', { id: 'job-checkpoint' }, job.checkpoint
+        ? `${when(job.checkpoint.written_unix_s)} (step ${job.checkpoint.step}, ${job.checkpoint.phase === 'settle' ? 'settling' : 'excitation'}); a restart resumes from it`
+        : 'none'),
       h('dt', {}, 'reused'), h('dd', {}, job.reused ? h('a', { href: `#/jobs/${job.reused_from}` }, `yes, the result of job ${job.reused_from}`) : 'no'),
       h('dt', {}, 'wall time'), h('dd', {}, job.wall_time_s === null ? '–' : `${num(job.wall_time_s, 3)} s`),
       h('dt', {}, 'queued, started, finished'), h('dd', {}, `${when(job.queued_unix_s)}; ${when(job.started_unix_s)}; ${when(job.finished_unix_s)}`),
