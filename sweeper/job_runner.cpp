@@ -120,6 +120,14 @@ results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
   const double share = settle_share(scene);
   double settled = 0;  // the progress at which settling here ended (0: none here)
   bool settling = false;
+  // A job that settles its own bed and resumes in its excitation settled before its
+  // checkpoint: its progress counts that work (settling taken whole, as its share), not 0.
+  // (A shared bed is another job's work: its progress starts at the excitation.)
+  if (checkpoints.resumed_phase() == "excite" &&
+      !(settings.share_settled_beds && !job.settle_key.empty())) {
+    settling = true;
+    settled = share;
+  }
   options.on_progress = [&](const Progress& p) {
     if (!settings.on_progress) return;
     if (p.phase == "settle") {

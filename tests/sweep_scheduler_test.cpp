@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -21,6 +22,7 @@
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
 #include "results/store.hpp"
+#include "sweeper/job_runner.hpp"
 #include "sweeper/result_tables.hpp"
 #include "sweeper/scheduler.hpp"
 #include "sweeper/settled_beds.hpp"
@@ -241,6 +243,44 @@ TEST_F(SchedulerTest, JobsSharingASettleKeyGiveTheResultsOfFreshRuns) {
     }
     EXPECT_EQ(shared.at("energy"), fresh.at("energy"));
   }
+}
+
+// A job that settles its own bed and resumes from a checkpoint of its excitation reports
+// the settling before the checkpoint as done: its first progress is at least settling's
+// share of the job (settle_max_s / (settle_max_s + duration_s): 0.06 / 0.14 here), not
+// the excitation's own fraction (about 0 just after its start), which it reported before.
+TEST_F(SchedulerTest, AJobResumedInItsExcitationCountsItsSettlingAsDone) {
+  queue(granudamp::testing::checkpointed_job_sweep(json::parse(std::ifstream(kQuick))));
+  const std::optional<results::JobRecord> job = results::Store(db_).queue().job(1);
+  ASSERT_TRUE(job);
+  const BedSource no_shared_beds = [](const std::string&, const std::function<SettledBed()>& settle) {
+    return std::make_shared<const SettledBed>(settle());
+  };
+  std::atomic<bool> cancel{false};
+  std::string blob;
+  JobSettings first;
+  first.share_settled_beds = false;
+  first.cancel = &cancel;
+  first.checkpoint_interval_s = 0;  // at every chance: the first is 256 steps into the excitation
+  first.save_checkpoint = [&](const std::string& b, const CheckpointInfo& info) {
+    if (info.phase != "excite" || !blob.empty()) return;
+    blob = b;
+    cancel = true;
+  };
+  EXPECT_THROW(run_job(*job, no_shared_beds, first), Cancelled);
+  ASSERT_FALSE(blob.empty());
+
+  std::vector<double> reported;
+  JobSettings again;
+  again.share_settled_beds = false;
+  again.resume_checkpoint = blob;
+  again.on_progress = [&](double fraction) { reported.push_back(fraction); };
+  const results::JobOutput output = run_job(*job, no_shared_beds, again);
+  ASSERT_FALSE(reported.empty());
+  const double share = 0.06 / (0.06 + 0.08);
+  EXPECT_GE(reported.front(), share);
+  EXPECT_LT(reported.front(), share + 0.05) << "256 steps into the excitation";
+  EXPECT_GT(json::parse(output.result_json).value("resumed_at_step", 0L), 0);
 }
 
 TEST(SettledBedCache, SettlesEachKeyOnceWhileOthersWaitForIt) {
