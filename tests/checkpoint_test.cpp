@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -51,7 +54,7 @@ struct Stopped {
 // Runs `s` with a checkpoint wanted at every poll and stops it (as a cancelled worker is)
 // after the `nth` checkpoint of `phase`; returns that one.
 Stopped run_until_checkpoint(const DamperScene& s, const std::string& identity,
-                             std::string_view phase, int nth) {
+                             std::string_view phase, int nth, int threads = 0) {
   std::atomic<bool> cancel{false};
   Stopped stopped;
   int seen = 0;
@@ -66,12 +69,13 @@ Stopped run_until_checkpoint(const DamperScene& s, const std::string& identity,
   RunOptions options;
   options.cancel = &cancel;
   options.checkpoint = &c;
+  options.threads = threads;
   EXPECT_THROW(run_damper(s, options), Cancelled);
   return stopped;
 }
 
 DamperResult resume(const DamperScene& s, const std::string& identity, const std::string& blob,
-                    std::vector<std::string>* dropped = nullptr) {
+                    std::vector<std::string>* dropped = nullptr, int threads = 0) {
   CheckpointOptions c;
   c.identity = identity;
   c.resume = blob;
@@ -80,6 +84,7 @@ DamperResult resume(const DamperScene& s, const std::string& identity, const std
   };
   RunOptions options;
   options.checkpoint = &c;
+  options.threads = threads;
   return run_damper(s, options);
 }
 
@@ -159,6 +164,82 @@ TEST(Checkpoint, ResumedWithTheStopRuleStopsWhereTheUninterruptedRunStopped) {
   EXPECT_EQ(resumed.stop.time_s, whole.stop.time_s);
   EXPECT_EQ(physics(resumed), physics(whole));
   EXPECT_EQ(resumed.stats.resumed_at_step, stopped.info.step);
+}
+
+// 1008 granules of 6 mm stacked in touching layers of 24 from the floor up (a square grid
+// 6.5 mm apart in the 40 mm tube, each granule moved off it by up to 0.2 mm so that the
+// contacts are oblique: in a perfect lattice each force component is a sum of at most two
+// terms, which no order of addition rounds otherwise). Every granule has contacts from
+// the first step, across the force loop's thread blocks too (they split the bed along
+// the tube). 460 Hz: two cycles (the measurement window) in 6 ms.
+DamperScene stacked_bed(const std::string& packing_file) {
+  std::ofstream out(packing_file);
+  const double r = 3e-3, pitch = 2 * r * (1 - 1e-4);
+  const double grid[] = {-16.25e-3, -9.75e-3, -3.25e-3, 3.25e-3, 9.75e-3, 16.25e-3};
+  int n = 0;
+  for (int layer = 0; layer < 42; ++layer) {
+    for (const double x : grid) {
+      for (const double y : grid) {
+        if (x * x + y * y > (20e-3 - r - 0.3e-3) * (20e-3 - r - 0.3e-3)) continue;
+        ++n;
+        out << x + 0.2e-3 * std::sin(1.7 * n) << ' ' << y + 0.2e-3 * std::cos(2.3 * n) << ' '
+            << r + layer * pitch << ' ' << r << '\n';
+      }
+    }
+  }
+  DamperScene s = testing::small_damper(0);
+  s.granules.count.reset();
+  s.granules.packing_file = packing_file;
+  s.link.length_m = 0.26;
+  s.excitation.frequency_Hz = 460;
+  s.excitation.acceleration_m_s2 = 20;
+  s.numerics.settle_max_s = 0.002;
+  s.numerics.duration_s = 0.006;
+  s.numerics.steady_state_cycles = 2;
+  return s;
+}
+
+// Another thread count: a checkpoint of a one-thread run resumed with two. The state it
+// continues from is the same, but from there the force loop adds the contacts that reach
+// across its two thread blocks in another order (each block's overflow after its own
+// pairs, engine/world.cpp), so the sums can round otherwise and the bed's chaos grow the
+// difference: the result is then that of a run that changed its thread count halfway,
+// which a fresh two-thread run bounds. More than 1000 granules: the engine gives a damper
+// one thread per 500 (docs/numerics.md "Threads and reproducibility"), so two are two.
+// Tolerance 0.01 dB on the transmissibility: a third of the seed-to-seed scatter of the
+// paper scene (0.028 dB, docs/accuracy.md), a difference no study here could see.
+TEST(Checkpoint, ResumedWithAnotherThreadCountDiffersOnlyAsFreshRunsWithThoseCountsDo) {
+  const DamperScene s = stacked_bed(::testing::TempDir() + "/stacked-1008.csv");
+  RunOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const DamperResult whole_one = run_damper(s, one);
+  ASSERT_EQ(whole_one.stats.threads, 1);
+  const DamperResult whole_two = run_damper(s, two);
+  ASSERT_EQ(whole_two.stats.threads, 2) << "the bed must be large enough for two threads";
+  // Halfway through the excitation.
+  const long excite_steps = whole_one.stats.steps - whole_one.settle.steps;
+  const Stopped stopped =
+      run_until_checkpoint(s, "job-a", "excite", static_cast<int>(excite_steps / 2 / 256), 1);
+  ASSERT_EQ(stopped.info.phase, "excite");
+  const DamperResult resumed = resume(s, "job-a", stopped.blob, nullptr, 2);
+  EXPECT_EQ(resumed.stats.threads, 2);
+  EXPECT_EQ(resumed.stats.resumed_at_step, stopped.info.step);
+  EXPECT_EQ(resumed.stats.steps, whole_one.stats.steps) << "the same steps: the same time step";
+  const double fresh_dB = std::abs(whole_two.transmissibility_dB - whole_one.transmissibility_dB);
+  const double resumed_dB = std::abs(resumed.transmissibility_dB - whole_one.transmissibility_dB);
+  const double fresh_J =
+      std::abs(whole_two.energy.dissipated_normal_J / whole_one.energy.dissipated_normal_J - 1);
+  const double resumed_J =
+      std::abs(resumed.energy.dissipated_normal_J / whole_one.energy.dissipated_normal_J - 1);
+  char said[160];
+  std::snprintf(said, sizeof said,
+                "transmissibility %.3e dB fresh, %.3e dB resumed; normal dissipation %.3e "
+                "fresh, %.3e resumed (relative)",
+                fresh_dB, resumed_dB, fresh_J, resumed_J);
+  RecordProperty("two_threads_against_one", said);
+  EXPECT_LE(resumed_dB, 0.01);
+  EXPECT_LE(fresh_dB, 0.01);
 }
 
 TEST(Checkpoint, WrittenWhenCancellingIsAskedForWithTheFlagRaised) {
