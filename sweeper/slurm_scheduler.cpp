@@ -279,11 +279,6 @@ class Owner {
     for (auto it = followed_.begin(); it != followed_.end();) {
       const std::int64_t job_id = it->first;
       Followed& f = it->second;
-      if (with_checkpoints.count(job_id) > 0) collect_checkpoint(job_id, f);
-      if (with_results.count(job_id) > 0 && ingest(job_id, f)) {
-        it = followed_.erase(it);
-        continue;
-      }
       bool task_running = false;
       if (states) {
         const auto state = states->find(f.task);
@@ -296,6 +291,11 @@ class Owner {
         } else {
           f.ended_at.reset();
         }
+      }
+      if (with_checkpoints.count(job_id) > 0) collect_checkpoint(job_id, f);
+      if (with_results.count(job_id) > 0 && ingest(job_id, f)) {
+        it = followed_.erase(it);
+        continue;
       }
       if (f.ended_at && now - *f.ended_at >= std::chrono::duration<double>(slurm_.result_grace_s)) {
         lost(job_id, f);
@@ -352,16 +352,20 @@ class Owner {
     }
     if (!outcome) return false;
     if (outcome->stopped) {
-      // Told to stop before its end (its time limit, preemption, the warning signal): its
-      // checkpoint is stored, and it is submitted again to resume from it.
+      // Told to stop before its end (its time limit, preemption, the warning signal, a
+      // scancel): its checkpoint is stored, and it is submitted again to resume from it,
+      // once squeue shows the task ended and so says how.
+      if (!f.ended_at) return false;
       remove_quietly(spool_.result_file(job_id));
       const std::string how =
-          "Slurm task " + f.task + " stopped on a signal" +
+          "Slurm task " + f.task + " ended " +
+          (f.end_state.empty() ? std::string("(it left squeue)") : f.end_state) +
           (outcome->checkpoint_step >= 0
-               ? " with its checkpoint at step " + std::to_string(outcome->checkpoint_step)
-               : std::string(" without a checkpoint"));
+               ? ", stopped on a signal with its checkpoint at step " +
+                     std::to_string(outcome->checkpoint_step)
+               : std::string(", stopped on a signal without a checkpoint"));
       std::fprintf(stderr, "granudamp: job %lld: %s\n", static_cast<long long>(job_id), how.c_str());
-      run_again_or_fail(job_id, f, how);
+      run_again_or_fail(job_id, f, how + ",");
       return true;
     }
     bool stored = false;

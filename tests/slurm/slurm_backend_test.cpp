@@ -386,10 +386,13 @@ TEST_F(SlurmBackend, TaskLostOnItsLastAttemptFailsWithHowItEndedAndItsLog) {
   const std::optional<JobRecord> job = Store(db_).queue().job(1);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->status, JobStatus::failed);
-  EXPECT_NE(
-      job->error.find("Slurm task " + task + " ended CANCELLED without a result after 1 attempts"),
-      std::string::npos)
+  // The worker caught scancel's SIGTERM and wrote a checkpoint (a job that is run again
+  // resumes from it): the task ended with no result but that.
+  EXPECT_NE(job->error.find("Slurm task " + task +
+                            " ended CANCELLED, stopped on a signal with its checkpoint at step "),
+            std::string::npos)
       << job->error;
+  EXPECT_NE(job->error.find(", after 1 attempts"), std::string::npos) << job->error;
   // The end of its log, where slurmstepd wrote why the task stopped.
   const std::size_t tail = job->error.find("--- end of its log ---");
   ASSERT_NE(tail, std::string::npos) << job->error;
@@ -507,8 +510,8 @@ TEST_F(SlurmCheckpoints, TaskStoppedByTheWarningSignalResumesFromItsCheckpointTo
                                               " with its checkpoint at step ");
   ASSERT_GT(step, 0) << first_log;
   const std::string err = read_text(dir_ / "err");
-  EXPECT_NE(err.find("job 1: Slurm task " + first + " stopped on a signal with its checkpoint at step " +
-                     std::to_string(step)),
+  EXPECT_NE(err.find("job 1: Slurm task " + first + " ended "), std::string::npos) << err;
+  EXPECT_NE(err.find(", stopped on a signal with its checkpoint at step " + std::to_string(step) + "\n"),
             std::string::npos)
       << err;
   const std::vector<std::string> tasks = recorded_tasks();
