@@ -62,6 +62,9 @@ class JobQueue : public internal::StorePart {
   // At most `limit` sweeps with ids above `after_id`, in id order: a page of a listing.
   std::vector<SweepRecord> sweeps_after(std::int64_t after_id, int limit);
   SweepState sweep_state(std::int64_t sweep_id);
+  // The weight of a job in sweep_state(sweep_id)'s figures of work: its predicted CPU
+  // seconds, the mean of the predicted jobs where it has none, 1 s where none has one.
+  double job_work_cpu_s(std::int64_t job_id, std::int64_t sweep_id);
   // At most `limit` jobs matching `filter` with ids above `after_job_id`, in id order.
   std::vector<JobRecord> jobs_after(const JobFilter& filter, std::int64_t after_job_id, int limit);
   // The swept parameters a job was queued with, in the order of the sweep's axes.

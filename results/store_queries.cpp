@@ -57,18 +57,33 @@ std::vector<SweepRecord> JobQueue::sweeps_after(std::int64_t after_id, int limit
   return sweeps;
 }
 
+namespace {
+// j: the jobs of sweep ?1 (0: every sweep), each with c, its weight in the figures of
+// work: its predicted CPU time, the mean of the predicted jobs where it has none, 1 s
+// where no job has one (then every job weighs the same).
+constexpr std::string_view kJobWorkCte =
+    "WITH mean AS (SELECT COALESCE(avg(predicted_cpu_s), 1.0) AS cpu_s FROM jobs "
+    "WHERE ?1 = 0 OR sweep_id = ?1), "
+    "j AS (SELECT jobs.*, COALESCE(jobs.predicted_cpu_s, mean.cpu_s) AS c FROM jobs, mean "
+    "WHERE ?1 = 0 OR sweep_id = ?1) ";
+}  // namespace
+
+double JobQueue::job_work_cpu_s(std::int64_t job_id, std::int64_t sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement weight(impl_->db, std::string(kJobWorkCte) + "SELECT c FROM j WHERE id = ?2",
+                   impl_->path);
+  weight.bind(1, sweep_id).bind(2, job_id);
+  return weight.step() ? weight.real(0) : 0;
+}
+
 SweepState JobQueue::sweep_state(std::int64_t sweep_id) {
   SweepState state;
   state.counts = counts(sweep_id);
   std::lock_guard lock(impl_->mutex);
-  // c: a job's predicted CPU time, the mean of the predicted jobs where it has none, 1 s
-  // where no job has one (then every job weighs the same). sweep_id 0: every sweep.
+  // c: a job's weight (kJobWorkCte).
   Statement figures(
       impl_->db,
-      "WITH mean AS (SELECT COALESCE(avg(predicted_cpu_s), 1.0) AS cpu_s FROM jobs "
-      "WHERE ?1 = 0 OR sweep_id = ?1), "
-      "j AS (SELECT jobs.*, COALESCE(jobs.predicted_cpu_s, mean.cpu_s) AS c FROM jobs, mean "
-      "WHERE ?1 = 0 OR sweep_id = ?1) "
+      std::string(kJobWorkCte) +
       "SELECT COALESCE(sum(CASE WHEN status = 'running' THEN progress END), 0), "
       "COALESCE(min(CASE WHEN reused = 0 THEN started_unix_s END), 0), "
       "COALESCE(max(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') "

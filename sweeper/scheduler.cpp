@@ -128,6 +128,18 @@ struct Pool {
   }
   std::mutex error_mutex;
   std::exception_ptr error;
+  // The work (as SweepState counts it) that resumed jobs had done before their
+  // checkpoints: done, but not in this run's time, so the time left leaves it out.
+  std::mutex restored_mutex;
+  double restored_cpu_s = 0;
+  void add_restored(double cpu_s) {
+    const std::lock_guard lock(restored_mutex);
+    restored_cpu_s += cpu_s;
+  }
+  double restored() {
+    const std::lock_guard lock(restored_mutex);
+    return restored_cpu_s;
+  }
 
   bool stop_requested() const {
     return abort.load() || (settings.stop != nullptr && settings.stop->load());
@@ -217,7 +229,15 @@ void work(Pool& pool, int index) {
       settings.threads = pool.settings.threads_per_job;
       settings.share_settled_beds = pool.settings.share_settled_beds;
       settings.cancel = &current.cancel;
-      settings.on_progress = [&current](double fraction) {
+      // A resumed job's first progress is its checkpoint's: work done before this run.
+      const double restorable_cpu_s =
+          store.checkpoints().describe(job->job_id)
+              ? store.queue().job_work_cpu_s(job->job_id, pool.sweep_id)
+              : 0;
+      settings.on_progress = [&current, &pool, restorable_cpu_s,
+                              first = true](double fraction) mutable {
+        if (first && restorable_cpu_s > 0) pool.add_restored(fraction * restorable_cpu_s);
+        first = false;
         const std::lock_guard lock(current.mutex);
         current.progress = fraction;
       };
@@ -270,7 +290,7 @@ void work(Pool& pool, int index) {
   if (beat.joinable()) beat.join();
 }
 
-SweepProgress progress_of(results::Store& store, const Pool& pool, Clock::time_point started,
+SweepProgress progress_of(results::Store& store, Pool& pool, Clock::time_point started,
                           const results::SweepState& at_start) {
   SweepProgress p;
   const results::SweepState state = store.queue().sweep_state(pool.sweep_id);
@@ -279,8 +299,11 @@ SweepProgress progress_of(results::Store& store, const Pool& pool, Clock::time_p
   p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
   // The work done since this run started (by every worker of the sweep), in predicted CPU
   // seconds, at this run's rate; the running jobs' progress is the one their last lease
-  // renewal stored.
-  p.eta_s = time_left_s(p.elapsed_s, state.done_cpu_s() - at_start.done_cpu_s(), state.left_cpu_s);
+  // renewal stored, and what resumed jobs restored from their checkpoints is not this
+  // run's work.
+  p.eta_s = time_left_s(p.elapsed_s,
+                        state.done_cpu_s() - at_start.done_cpu_s() - pool.restored(),
+                        state.left_cpu_s);
   return p;
 }
 

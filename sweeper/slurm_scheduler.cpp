@@ -115,6 +115,9 @@ struct Followed {
   std::string identity;  // the job's, which its checkpoints must carry
   int attempt = 0;
   std::optional<fs::file_time_type> checkpoint_collected;  // the spool file's, when stored
+  // A task resuming from a checkpoint: its job's weight in the work figures until its first
+  // progress, which is the checkpoint's (work done before this run); then 0.
+  double restorable_cpu_s = 0;
   double progress = 0;
   double reported_progress = -1;
   Clock::time_point renewed_at{};
@@ -454,6 +457,8 @@ class Owner {
             running ? slurm::read_file(spool_.progress_file(job_id)) : std::nullopt) {
       try {
         f.progress = std::clamp(std::stod(*text), 0.0, 1.0);
+        restored_cpu_s_ += f.progress * f.restorable_cpu_s;
+        f.restorable_cpu_s = 0;
       } catch (const std::exception&) {
         // A file being replaced reads as nothing useful: keep the last figure.
       }
@@ -652,14 +657,17 @@ class Owner {
       for (std::size_t from = 0; from < jobs.size(); from += kMaxArrayTasks) {
         const std::size_t to = std::min(jobs.size(), from + kMaxArrayTasks);
         std::vector<fs::path> files;
+        std::set<std::int64_t> resuming;  // jobs whose task starts from a checkpoint
         for (std::size_t i = from; i < to; ++i) {
           const std::int64_t job_id = jobs[i]->job_id;
           files.push_back(spool_.task_file(job_id));
           slurm::write_task_file(files.back(), task_for(*jobs[i], TaskFile::Kind::run));
           // A job run before (its task timed out, was preempted or lost) resumes from its
           // latest checkpoint, which the store has from the spool.
-          if (std::optional<results::StoredCheckpoint> c = store_.checkpoints().find(job_id))
+          if (std::optional<results::StoredCheckpoint> c = store_.checkpoints().find(job_id)) {
             slurm::write_file_atomically(spool_.checkpoint_file(job_id), c->blob);
+            resuming.insert(job_id);
+          }
         }
         const Submitted s = sbatch(files, dependency);
         std::vector<results::SlurmTask> rows;
@@ -679,6 +687,8 @@ class Owner {
           f.identity = job.identity;
           f.attempt = job.attempts;
           f.renewed_at = Clock::now();
+          if (resuming.count(job.job_id) > 0)
+            f.restorable_cpu_s = store_.queue().job_work_cpu_s(job.job_id, sweep_id_);
           rows.push_back({job.job_id, f.task, dependency, job.attempts, now_unix_s});
           followed_[job.job_id] = f;
         }
@@ -706,9 +716,11 @@ class Owner {
     p.finished_here = finished_here_;
     p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
     // The work done since this run started, in predicted CPU seconds (the running tasks'
-    // progress as their spooled reports stored it), at this run's rate.
-    p.eta_s =
-        time_left_s(p.elapsed_s, state.done_cpu_s() - at_start_.done_cpu_s(), state.left_cpu_s);
+    // progress as their spooled reports stored it), at this run's rate; what resumed tasks
+    // restored from their checkpoints is not this run's work.
+    p.eta_s = time_left_s(p.elapsed_s,
+                          state.done_cpu_s() - at_start_.done_cpu_s() - restored_cpu_s_,
+                          state.left_cpu_s);
     progress(p);
   }
 
@@ -724,6 +736,7 @@ class Owner {
   int finished_here_ = 0;
   results::SweepState at_start_;  // the sweep when this run began (for the time left)
   int manifests_ = 0;
+  double restored_cpu_s_ = 0;  // work resumed tasks restored (Followed::restorable_cpu_s)
   bool submit_failed_ = false;
   Clock::time_point last_submit_{};
 };
