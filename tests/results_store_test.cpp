@@ -513,6 +513,14 @@ TEST(StoreState, WorkIsCountedInPredictedCpuSeconds) {
   EXPECT_DOUBLE_EQ(state.finished_cpu_s, 10);
   EXPECT_DOUBLE_EQ(state.running_done_cpu_s, 0);
   EXPECT_DOUBLE_EQ(state.left_cpu_s, 140);
+
+  // Each job's weight alone, as the schedulers take it for what a resumed job restored.
+  const std::vector<results::JobRecord> all = store.queue().jobs(sweep);
+  EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(all[0].job_id, sweep), 10);
+  EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(all[1].job_id, sweep), 90);
+  EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(all[2].job_id, sweep), 50);
+  EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(all[2].job_id, 0), 50) << "0: every sweep";
+  EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(12345, sweep), 0) << "no such job";
 }
 
 // Jobs without a prediction (queued before schema version 9, particle scenes) weigh the
@@ -668,6 +676,15 @@ TEST(StoreCheckpoints, OnlyTheLatestIsKeptAndOnlyTheLeaseHolderWrites) {
   EXPECT_EQ(kept->blob, second) << "bytes kept exactly, NULs included";
   EXPECT_EQ(kept->step, 200);
   EXPECT_EQ(kept->worker, "a");
+  // What a listing shows: the same row without its bytes.
+  const auto described = b.checkpoints().describe(job->job_id);
+  ASSERT_TRUE(described);
+  EXPECT_TRUE(described->blob.empty());
+  EXPECT_EQ(described->phase, "excite");
+  EXPECT_EQ(described->step, 200);
+  EXPECT_EQ(described->worker, "a");
+  EXPECT_EQ(described->written_unix_s, kept->written_unix_s);
+  EXPECT_GT(described->written_unix_s, 0);
   EXPECT_FALSE(a.checkpoints().put(job->job_id, "b", checkpoint_of(first, 300)))
       << "a worker without the lease wrote";
 
