@@ -146,6 +146,29 @@ test('a job opened from its sweep shows its displacement and force traces', asyn
   await page.close();
 });
 
+test("a running job's page shows its last checkpoint", async () => {
+  // A server of its own that checkpoints every 0.2 s (the default 300 s would not write one
+  // in this job's few seconds).
+  const own = await startServer({ workers: 1, extra: ['--checkpoint-interval-s', '0.2'] });
+  try {
+    const created = await apiCall(own.url, '/v1/sweeps', { method: 'POST', body: { name: 'checkpointed', scene: tinyDem(3), axes: [{ path: 'granules.count', values: [4] }] } });
+    assert.equal(created.status, 201);
+    const page = await openPage(browser.context, own.url);
+    await page.goto(`${own.url}/dashboard/#/jobs/1`);
+    const shown = page.locator('#job-checkpoint', { hasText: 'step' });
+    await shown.waitFor({ timeout: 30000 });
+    const text = await shown.innerText();
+    const said = text.match(/\(step (\d+), (settling|excitation)\); a restart resumes from it$/);
+    assert.ok(said && Number(said[1]) > 0, text);
+    await screenshot(page.locator('dl.facts'), 'job-checkpoint');
+    assertNoProblems(page);
+    await page.close();
+    await apiCall(own.url, `/v1/sweeps/${created.body.id}`, { method: 'DELETE' });
+  } finally {
+    await own.stop();
+  }
+});
+
 test('a running sweep is cancelled from the sweeps list', async () => {
   const created = await apiCall(server.url, '/v1/sweeps', { method: 'POST', body: { name: 'long', scene: tinyDem(5), axes: [{ path: 'granules.count', values: [4, 5, 6, 7] }] } });
   assert.equal(created.status, 201);

@@ -12,12 +12,14 @@ export const CHROMIUM = process.env.GRANUDAMP_CHROMIUM || '/usr/bin/chromium';
 export const SCREENSHOTS = process.env.GRANUDAMP_SCREENSHOTS || '';
 
 // Starts `granudamp serve --port 0` and answers {url, stop()} once it prints its address.
-// db: an existing store to serve (default: a new one in a fresh directory).
-export async function startServer({ token, workers = 2, db } = {}) {
+// db: an existing store to serve (default: a new one in a fresh directory); extra: more
+// arguments of serve.
+export async function startServer({ token, workers = 2, db, extra = [] } = {}) {
   if (!BINARY) throw new Error('GRANUDAMP_BINARY must name the granudamp binary');
   const dir = mkdtempSync(join(tmpdir(), 'granudamp-dash-'));
   const args = ['serve', '--db', db || join(dir, 'store.sqlite'), '--host', '127.0.0.1', '--port', '0', '--workers', String(workers)];
   if (token) args.push('--token', token);
+  args.push(...extra);
   const child = spawn(BINARY, args, { stdio: ['ignore', 'pipe', 'pipe'] });
   let stderr = '';
   child.stderr.on('data', (d) => { stderr += d; });
