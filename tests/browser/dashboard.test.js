@@ -160,7 +160,6 @@ test("a running job's page shows its last checkpoint", async () => {
     const text = await shown.innerText();
     const said = text.match(/\(step (\d+), (settling|excitation)\); a restart resumes from it$/);
     assert.ok(said && Number(said[1]) > 0, text);
-    await screenshot(page.locator('dl.facts'), 'job-checkpoint');
     assertNoProblems(page);
     await page.close();
     await apiCall(own.url, `/v1/sweeps/${created.body.id}`, { method: 'DELETE' });
