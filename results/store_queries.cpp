@@ -84,16 +84,17 @@ SweepState JobQueue::sweep_state(std::int64_t sweep_id) {
   Statement figures(
       impl_->db,
       std::string(kJobWorkCte) +
-      "SELECT COALESCE(sum(CASE WHEN status = 'running' THEN progress END), 0), "
-      "COALESCE(min(CASE WHEN reused = 0 THEN started_unix_s END), 0), "
-      "COALESCE(max(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') "
-      "THEN finished_unix_s END), 0), "
-      "count(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN 1 END), "
-      "COALESCE(sum(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN c END), 0), "
-      "COALESCE(sum(CASE WHEN status = 'running' THEN c * progress END), 0), "
-      "COALESCE(sum(CASE WHEN status = 'queued' THEN c "
-      "WHEN status = 'running' THEN c * (1 - progress) END), 0) "
-      "FROM j",
+          "SELECT COALESCE(sum(CASE WHEN status = 'running' THEN progress END), 0), "
+          "COALESCE(min(CASE WHEN reused = 0 THEN started_unix_s END), 0), "
+          "COALESCE(max(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') "
+          "THEN finished_unix_s END), 0), "
+          "count(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN 1 END), "
+          "COALESCE(sum(CASE WHEN reused = 0 AND status IN ('succeeded', 'failed') THEN c END), "
+          "0), "
+          "COALESCE(sum(CASE WHEN status = 'running' THEN c * progress END), 0), "
+          "COALESCE(sum(CASE WHEN status = 'queued' THEN c "
+          "WHEN status = 'running' THEN c * (1 - progress) END), 0) "
+          "FROM j",
       impl_->path);
   figures.bind(1, sweep_id);
   if (figures.step()) {

@@ -230,10 +230,9 @@ void work(Pool& pool, int index) {
       settings.share_settled_beds = pool.settings.share_settled_beds;
       settings.cancel = &current.cancel;
       // A resumed job's first progress is its checkpoint's: work done before this run.
-      const double restorable_cpu_s =
-          store.checkpoints().describe(job->job_id)
-              ? store.queue().job_work_cpu_s(job->job_id, pool.sweep_id)
-              : 0;
+      const double restorable_cpu_s = store.checkpoints().describe(job->job_id)
+                                          ? store.queue().job_work_cpu_s(job->job_id, pool.sweep_id)
+                                          : 0;
       settings.on_progress = [&current, &pool, restorable_cpu_s,
                               first = true](double fraction) mutable {
         if (first && restorable_cpu_s > 0) pool.add_restored(fraction * restorable_cpu_s);
@@ -301,8 +300,7 @@ SweepProgress progress_of(results::Store& store, Pool& pool, Clock::time_point s
   // seconds, at this run's rate; the running jobs' progress is the one their last lease
   // renewal stored, and what resumed jobs restored from their checkpoints is not this
   // run's work.
-  p.eta_s = time_left_s(p.elapsed_s,
-                        state.done_cpu_s() - at_start.done_cpu_s() - pool.restored(),
+  p.eta_s = time_left_s(p.elapsed_s, state.done_cpu_s() - at_start.done_cpu_s() - pool.restored(),
                         state.left_cpu_s);
   return p;
 }

@@ -1,5 +1,6 @@
 #include "sweeper/slurm_scheduler.hpp"
 
+#include <regex.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,7 +10,6 @@
 #include <filesystem>
 #include <map>
 #include <optional>
-#include <regex.h>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -171,7 +171,8 @@ class Owner {
 
  private:
   void prepare_spool() {
-    for (const char* sub : {"tasks", "results", "progress", "beds", "logs", "arrays", "checkpoints"}) {
+    for (const char* sub :
+         {"tasks", "results", "progress", "beds", "logs", "arrays", "checkpoints"}) {
       std::error_code ec;
       fs::create_directories(spool_.root / sub, ec);
       if (ec) {
@@ -367,7 +368,8 @@ class Owner {
                ? ", stopped on a signal with its checkpoint at step " +
                      std::to_string(outcome->checkpoint_step)
                : std::string(", stopped on a signal without a checkpoint"));
-      std::fprintf(stderr, "granudamp: job %lld: %s\n", static_cast<long long>(job_id), how.c_str());
+      std::fprintf(stderr, "granudamp: job %lld: %s\n", static_cast<long long>(job_id),
+                   how.c_str());
       run_again_or_fail(job_id, f, how + ",");
       return true;
     }
@@ -718,9 +720,9 @@ class Owner {
     // The work done since this run started, in predicted CPU seconds (the running tasks'
     // progress as their spooled reports stored it), at this run's rate; what resumed tasks
     // restored from their checkpoints is not this run's work.
-    p.eta_s = time_left_s(p.elapsed_s,
-                          state.done_cpu_s() - at_start_.done_cpu_s() - restored_cpu_s_,
-                          state.left_cpu_s);
+    p.eta_s =
+        time_left_s(p.elapsed_s, state.done_cpu_s() - at_start_.done_cpu_s() - restored_cpu_s_,
+                    state.left_cpu_s);
     progress(p);
   }
 

@@ -50,7 +50,7 @@ bool run_task(const TaskFile& task, const std::atomic<bool>* stop = nullptr);
 struct TaskOutcome {
   std::optional<results::JobOutput> output;  // run tasks that succeeded
   std::string error;                         // "" unless it failed
-  bool stopped = false;  // told to stop (a signal) before its end; its checkpoint is kept
+  bool stopped = false;       // told to stop (a signal) before its end; its checkpoint is kept
   long checkpoint_step = -1;  // stopped: the step of the last checkpoint it wrote (-1 none)
 };
 // nullopt while there is no result file; throws granudamp::Error for a damaged one.

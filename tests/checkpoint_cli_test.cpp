@@ -21,8 +21,8 @@
 #include "description_fixtures.hpp"
 #include "granudamp_command.hpp"
 #include "process.hpp"
-#include "resumed_result.hpp"
 #include "results/store.hpp"
+#include "resumed_result.hpp"
 #include "serve_process.hpp"
 #include "temp_dir_fixture.hpp"
 
@@ -265,7 +265,8 @@ TEST_F(CheckpointCli, ServeCheckpointsAtItsIntervalAndTheJobShowsItsLatestCheckp
   granudamp::testing::Server server(dir_, db_, {"--checkpoint-interval-s", "0.2"});
   ASSERT_GT(server.port(), 0) << server.errors();
   auto client = server.client();
-  const httplib::Result posted = client->Post("/v1/sweeps", one_job_sweep().dump(), "application/json");
+  const httplib::Result posted =
+      client->Post("/v1/sweeps", one_job_sweep().dump(), "application/json");
   ASSERT_TRUE(posted);
   ASSERT_EQ(posted->status, 201) << posted->body;
   json shown;
@@ -278,7 +279,8 @@ TEST_F(CheckpointCli, ServeCheckpointsAtItsIntervalAndTheJobShowsItsLatestCheckp
     if (shown["status"] == "succeeded") break;
     std::this_thread::sleep_for(10ms);
   }
-  ASSERT_TRUE(shown["checkpoint"].is_object()) << "no checkpoint shown while running: " << shown.dump();
+  ASSERT_TRUE(shown["checkpoint"].is_object())
+      << "no checkpoint shown while running: " << shown.dump();
   const json& c = shown["checkpoint"];
   EXPECT_GT(c["step"].get<long>(), 0);
   EXPECT_TRUE(c["phase"] == "settle" || c["phase"] == "excite") << c.dump();

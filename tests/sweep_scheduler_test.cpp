@@ -253,7 +253,8 @@ TEST_F(SchedulerTest, AJobResumedInItsExcitationCountsItsSettlingAsDone) {
   queue(granudamp::testing::checkpointed_job_sweep(json::parse(std::ifstream(kQuick))));
   const std::optional<results::JobRecord> job = results::Store(db_).queue().job(1);
   ASSERT_TRUE(job);
-  const BedSource no_shared_beds = [](const std::string&, const std::function<SettledBed()>& settle) {
+  const BedSource no_shared_beds = [](const std::string&,
+                                      const std::function<SettledBed()>& settle) {
     return std::make_shared<const SettledBed>(settle());
   };
   std::atomic<bool> cancel{false};

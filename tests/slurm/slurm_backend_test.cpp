@@ -27,8 +27,8 @@
 #include "description_fixtures.hpp"
 #include "granudamp_command.hpp"
 #include "process.hpp"
-#include "resumed_result.hpp"
 #include "results/store.hpp"
+#include "resumed_result.hpp"
 #include "serve_process.hpp"
 #include "temp_dir_fixture.hpp"
 
@@ -444,7 +444,8 @@ class SlurmCheckpoints : public SlurmBackend {
   void SetUp() override {
     SlurmBackend::SetUp();
     if (IsSkipped()) return;
-    sweep_ = write_sweep(granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick))));
+    sweep_ =
+        write_sweep(granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick))));
   }
 
   // The job run by a local worker, never interrupted (one thread, as the tasks run).
@@ -494,13 +495,15 @@ class SlurmCheckpoints : public SlurmBackend {
 // uninterrupted run's wall time (early enough that a faster task is still running). No
 // checkpoint falls due by time (the interval is longer than the job): the one the second
 // task resumes from is the one the first wrote on the signal.
-TEST_F(SlurmCheckpoints, TaskStoppedByTheWarningSignalResumesFromItsCheckpointToTheUninterruptedResult) {
+TEST_F(SlurmCheckpoints,
+       TaskStoppedByTheWarningSignalResumesFromItsCheckpointToTheUninterruptedResult) {
   run_reference();
   Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6"}),
                 dir_ / "out", dir_ / "err");
   const std::string first = running_task();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
-  std::this_thread::sleep_for(std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
+  std::this_thread::sleep_for(
+      std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
   ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
   // The task said it stopped on the signal with a checkpoint (its log is kept), the owner
@@ -511,8 +514,9 @@ TEST_F(SlurmCheckpoints, TaskStoppedByTheWarningSignalResumesFromItsCheckpointTo
   ASSERT_GT(step, 0) << first_log;
   const std::string err = read_text(dir_ / "err");
   EXPECT_NE(err.find("job 1: Slurm task " + first + " ended "), std::string::npos) << err;
-  EXPECT_NE(err.find(", stopped on a signal with its checkpoint at step " + std::to_string(step) + "\n"),
-            std::string::npos)
+  EXPECT_NE(
+      err.find(", stopped on a signal with its checkpoint at step " + std::to_string(step) + "\n"),
+      std::string::npos)
       << err;
   const std::vector<std::string> tasks = recorded_tasks();
   ASSERT_EQ(tasks.size(), 1u);
