@@ -529,8 +529,8 @@ TEST_F(SlurmCheckpoints,
 // looks for tasks past theirs about every 30 s; a job of seconds outlasts it only if it
 // waits, so the test pauses the worker (SIGSTOP, no CPU) once the owner has stored one of
 // its periodic checkpoints. At the limit Slurm sends SIGCONT and SIGTERM and, KillWait
-// (2 s) later, SIGKILL: the second task resumes from the last checkpoint the first wrote
-// (the one on SIGTERM if it got to it), never from before the one seen here.
+// (2 s) later, SIGKILL: the worker, continued, writes its checkpoint on the SIGTERM and
+// stops, and the second task resumes from that one (after the one seen here).
 TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUninterruptedResult) {
   Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "0.2",
                                     "--time-limit", "1"}),
@@ -557,8 +557,14 @@ TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUn
   ASSERT_TRUE(result) << read_text(dir_ / "err");
   const long step = json::parse(*result).value("resumed_at_step", -1L);
   EXPECT_GE(step, seen->step) << "resumed from before the checkpoint the owner had stored";
+  // The limit's SIGCONT and SIGTERM reached the paused worker, which checkpointed there.
+  const std::string first_log = read_text(spool_ / "logs" / (first + ".log"));
+  EXPECT_NE(first_log.find("DUE TO TIME LIMIT"), std::string::npos) << first_log;
+  EXPECT_EQ(step_after(first_log, "job 1 stopped on signal " + std::to_string(SIGTERM) +
+                                      " with its checkpoint at step "),
+            step)
+      << first_log;
   RecordProperty("checkpoint_step", static_cast<int>(step));
-  RecordProperty("first_task_log", read_text(spool_ / "logs" / (first + ".log")));
   expect_reference_result(step);
 }
 
