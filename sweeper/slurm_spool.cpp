@@ -34,6 +34,13 @@ T field(const json& doc, const char* name, const fs::path& file) {
   }
 }
 
+// A field a task file written before checkpoints (or by hand) may leave out: `otherwise`
+// then; present, it must be of the type.
+template <class T>
+T field_or(const json& doc, const char* name, const fs::path& file, T otherwise) {
+  return doc.contains(name) ? field<T>(doc, name, file) : otherwise;
+}
+
 // A NaN series value is written as null (JSON has no NaN) and read back as NaN.
 double number_or_nan(const json& value) {
   return value.is_number() ? value.get<double>() : std::numeric_limits<double>::quiet_NaN();
@@ -101,15 +108,15 @@ TaskFile read_task_file(const fs::path& file) {
   task.kind = kind == "run" ? TaskFile::Kind::run : TaskFile::Kind::settle;
   task.job_id = field<std::int64_t>(doc, "job_id", file);
   task.scene_json = field<std::string>(doc, "scene_json", file);
-  task.identity = field<std::string>(doc, "identity", file);
+  task.identity = field_or<std::string>(doc, "identity", file, "");
   task.settle_key = field<std::string>(doc, "settle_key", file);
   task.threads = field<int>(doc, "threads", file);
   task.share_settled_beds = field<bool>(doc, "share_settled_beds", file);
   task.result_file = field<std::string>(doc, "result_file", file);
   task.progress_file = field<std::string>(doc, "progress_file", file);
   task.bed_file = field<std::string>(doc, "bed_file", file);
-  task.checkpoint_file = field<std::string>(doc, "checkpoint_file", file);
-  task.checkpoint_interval_s = field<double>(doc, "checkpoint_interval_s", file);
+  task.checkpoint_file = field_or<std::string>(doc, "checkpoint_file", file, "");
+  task.checkpoint_interval_s = field_or<double>(doc, "checkpoint_interval_s", file, 300.0);
   return task;
 }
 

@@ -35,7 +35,9 @@ struct TaskFile {
 };
 
 void write_task_file(const std::filesystem::path& file, const TaskFile& task);
-// Throws granudamp::Error naming the file and the field when it is not a task file.
+// Throws granudamp::Error naming the file and the field when it is not a task file. One
+// without identity, checkpoint_file and checkpoint_interval_s (written before checkpoints)
+// is read as a task without checkpoints.
 TaskFile read_task_file(const std::filesystem::path& file);
 
 // Runs the task where this process is (the `granudamp worker` subcommand) and writes its
