@@ -9,18 +9,20 @@
 #include <sqlite3.h>
 
 #include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "description_fixtures.hpp"
 #include "granudamp_command.hpp"
 #include "process.hpp"
 #include "results/store.hpp"
+#include "resumed_result.hpp"
 #include "serve_process.hpp"
 #include "temp_dir_fixture.hpp"
 
@@ -38,19 +40,8 @@ using granudamp::testing::kQuick;
 using granudamp::testing::Process;
 using granudamp::testing::read_text;
 
-// One job of 30 granules of the quick scene: settling that runs its whole settle_max_s
-// (the threshold is out of reach) and an excitation of about as many steps, a few seconds
-// of one core in all. The scene inline, so that the HTTP API takes the same description.
 json one_job_sweep() {
-  return {{"name", "checkpointed"},
-          {"scene", json::parse(read_text(kQuick))},
-          {"set",
-           {{"granules.count", 30},
-            {"numerics.settle_max_s", 0.06},
-            {"numerics.settle_kinetic_energy_J", 1e-300},
-            {"numerics.duration_s", 0.08},
-            {"numerics.steady_state_cycles", 4}}},
-          {"axes", {{{"path", "excitation.acceleration_m_s2"}, {"values", {2.0}}}}}};
+  return granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick)));
 }
 
 class CheckpointCli : public granudamp::testing::TempDirTest {
@@ -107,19 +98,8 @@ class CheckpointCli : public granudamp::testing::TempDirTest {
   // (wall times, the rate, the step it resumed at); the series bit for bit.
   void expect_reference_result(long resumed_at_step) {
     Store store(db_);
-    ASSERT_EQ(store.queue().job(1)->status, JobStatus::succeeded) << store.queue().job(1)->error;
-    json result = json::parse(*store.results().result_json(1));
-    EXPECT_EQ(result.value("resumed_at_step", -1L), resumed_at_step);
-    json reference = reference_;
-    for (json* r : {&result, &reference}) {
-      for (const char* wall : {"wall_time_s", "particle_steps_per_s", "resumed_at_step"})
-        r->erase(wall);
-    }
-    EXPECT_EQ(result.dump(), reference.dump()) << "numbers print to 17 digits: equal text, equal bits";
-    const std::vector<double> series = store.results().series(1);
-    ASSERT_EQ(series.size(), reference_series_.size());
-    EXPECT_EQ(std::memcmp(series.data(), reference_series_.data(), series.size() * sizeof(double)), 0);
-    EXPECT_FALSE(store.checkpoints().find(1)) << "deleted with the stored result";
+    granudamp::testing::expect_resumed_to_reference(store, resumed_at_step, reference_,
+                                                    reference_series_);
   }
 
   // kill -9 once the job has a checkpoint of `phase`; then the same command to its end.
@@ -276,6 +256,53 @@ TEST_F(CheckpointCli, SigtermOfServeWritesACheckpointThatTheRestartedServerResum
     EXPECT_EQ(again.process().wait(20s), 0);
   }
   expect_reference_result(at_stop->step);
+}
+
+// serve --checkpoint-interval-s: its pool checkpoints at that interval (at the default
+// 300 s this few-second job would have none), and GET /v1/jobs/1 shows the latest while
+// the job runs (what the dashboard's job page shows) and null once its result is stored.
+TEST_F(CheckpointCli, ServeCheckpointsAtItsIntervalAndTheJobShowsItsLatestCheckpoint) {
+  granudamp::testing::Server server(dir_, db_, {"--checkpoint-interval-s", "0.2"});
+  ASSERT_GT(server.port(), 0) << server.errors();
+  auto client = server.client();
+  const httplib::Result posted =
+      client->Post("/v1/sweeps", one_job_sweep().dump(), "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 201) << posted->body;
+  json shown;
+  const auto deadline = Clock::now() + 120s;
+  while (Clock::now() < deadline) {
+    const httplib::Result r = client->Get("/v1/jobs/1");
+    ASSERT_TRUE(r);
+    shown = json::parse(r->body);
+    if (shown["status"] == "running" && shown["checkpoint"].is_object()) break;
+    if (shown["status"] == "succeeded") break;
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(shown["checkpoint"].is_object())
+      << "no checkpoint shown while running: " << shown.dump();
+  const json& c = shown["checkpoint"];
+  EXPECT_GT(c["step"].get<long>(), 0);
+  EXPECT_TRUE(c["phase"] == "settle" || c["phase"] == "excite") << c.dump();
+  // A worker of this server's pool wrote it ("HOST:PID:POOL:wN").
+  std::ostringstream pid;
+  pid << ':' << server.process().pid() << ':';
+  EXPECT_NE(c["worker"].get<std::string>().find(pid.str()), std::string::npos) << c.dump();
+  // Written moments ago by this server (the job began seconds ago).
+  const double now_unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  EXPECT_LE(c["written_unix_s"].get<double>(), now_unix_s + 1);
+  EXPECT_GE(c["written_unix_s"].get<double>(), shown["started_unix_s"].get<double>());
+  json finished;
+  while (Clock::now() < deadline) {
+    finished = json::parse(client->Get("/v1/jobs/1")->body);
+    if (finished["status"] == "succeeded") break;
+    std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_EQ(finished["status"], "succeeded") << finished.dump();
+  EXPECT_TRUE(finished["checkpoint"].is_null()) << "deleted with the stored result";
+  server.process().signal(SIGTERM);
+  EXPECT_EQ(server.process().wait(20s), 0);
 }
 
 }  // namespace
