@@ -665,6 +665,54 @@ def verdict_table(by_sweep):
     return rows
 
 
+# Pairs of runs of one bed under two links (docs/paper.md "Why our damping is smaller: the
+# verdict so far", docs/design-curves.md "Checked against coupled runs"): the variant's
+# sweep, and the baseline's sweep with its swept mass (None: the sweep's one job).
+LINK_PREDICTIONS = [
+    ("paper-link-two-isolator-0p75kg", "paper-fig12-mass", 0.75),
+    ("paper-link-two-isolator-central", CENTRAL, None),
+]
+
+
+def predicted_under(baseline, variant):
+    """The damping effect the baseline job's bed would give under the variant job's link: the
+    baseline's apparent mass (apparent_mass, from its own coupled run) put through the
+    variant's link closed form (link_transmissibility_dB) at the variant's excitation — the
+    design-curve fast path, with the mass measured at the baseline's link amplitude."""
+    m = apparent_mass(baseline)
+    if m is None:
+        return None
+    bare = link_transmissibility_dB(variant, 0.0)
+    return bare - link_transmissibility_dB(variant, complex(m["in_phase_kg"], -m["dissipative_kg"]))
+
+
+def link_prediction_rows(by_sweep):
+    """(variant job, baseline job, predicted D) for each LINK_PREDICTIONS pair run so far."""
+    rows = []
+    for variant, baseline, mass in LINK_PREDICTIONS:
+        v = next((j for j in by_sweep.get(variant, []) if j.result and j.series), None)
+        b = next((j for j in by_sweep.get(baseline, []) if j.result and j.series and
+                  (mass is None or abs((j.parameters.get("granules.mass_kg") or 0) - mass) < 1e-9)), None)
+        if v is not None and b is not None:
+            rows.append((v, b, predicted_under(b, v)))
+    return rows
+
+
+def link_prediction_table(by_sweep):
+    """The variant link's D predicted from the baseline bed's apparent mass against the
+    variant's own coupled run."""
+    rows = ["| bed | baseline D (base-excited, dB) | its apparent mass: in phase / dissipative (kg) | "
+            "two-isolator D predicted (dB) | two-isolator D run (dB) | predicted - run (dB) |",
+            "|---|---|---|---|---|---|"]
+    for v, b, predicted in link_prediction_rows(by_sweep):
+        m = apparent_mass(b)
+        rows.append(f"| {b.value('granule_mass_kg'):.2f} kg, {b.value('granule_count'):,} granules | "
+                    f"{fmt(b.value('damping_effect_dB'))} | {fmt(m['in_phase_kg'], 3)} / "
+                    f"{fmt(m['dissipative_kg'], 3)} | {fmt(predicted)} | {fmt(v.value('damping_effect_dB'))} | "
+                    f"{predicted - v.value('damping_effect_dB'):+.3f} |")
+    return rows
+
+
 def central_table(by_sweep):
     """The central job beside the paper's values (docs/paper.md "The central job")."""
     central = [j for j in by_sweep.get(CENTRAL, []) if j.result]
@@ -933,6 +981,7 @@ def main():
               for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]}
     tables["central"] = lambda: central_table(by_sweep)
     tables["verdict"] = lambda: verdict_table(by_sweep)
+    tables["link-prediction"] = lambda: link_prediction_table(by_sweep)
     tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
     tables["cost-measured"] = lambda: cost_table(by_sweep)
     for name, draw in tables.items():

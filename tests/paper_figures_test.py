@@ -171,6 +171,21 @@ class LinkClosedFormTest(unittest.TestCase):
         self.assertGreaterEqual(checked, 43)
 
 
+    def test_a_bed_measured_under_one_link_predicts_it_under_another(self):
+        # The design-curve fast path on the committed export: the base-excited run's apparent
+        # mass, through the two-isolator link's closed form, against the two-isolator coupled
+        # run of the same bed at the same excitation. Tolerance 0.3 dB: issue 36's goal for
+        # the fast path. The mass is measured at the baseline's link amplitude, not the
+        # variant's, so a bed whose mass changes with amplitude could miss it.
+        export = os.path.join(HERE, "..", "examples", "studies", "paper", "results", "paper.jsonl.gz")
+        rows = paper_figures.link_prediction_rows(paper_figures.load([export]))
+        self.assertGreaterEqual(len(rows), 1)
+        for variant, baseline, predicted in rows:
+            self.assertEqual(variant.scene["link"]["model"], "two-isolator")
+            self.assertNotEqual(baseline.scene["link"].get("model", "base-excited"), "two-isolator")
+            self.assertAlmostEqual(predicted, variant.value("damping_effect_dB"), delta=0.3,
+                                   msg=variant.identity)
+
 @unittest.skipIf(BINARY is None and len(sys.argv) < 2, "needs the granudamp binary")
 class ExportTest(unittest.TestCase):
     def test_a_real_export_is_drawn_with_its_stored_values(self):
