@@ -615,7 +615,8 @@ VERDICT = [
      "eq. (1): k (z2 - 2 z1) + c (z2' - 2 z1'); Table 1's k is m0 (2 pi 230 Hz)^2, their sum",
      "supported for D (doubles it), not for the force"),
     ("the link, central bed at 0.5 s", ("paper-link-two-isolator-central", CENTRAL, None),
-     "as above", "open: not run to its end yet"),
+     "as above", "explains D (5.35 against the paper's 4.6, 0.75 dB over where our default is "
+     "1.9 dB under); the force stays at 42 % of the paper's"),
     ("Table 1's 0.04 as the damping constant alpha, not e",
      ("paper-restitution-alpha-0p75kg", "paper-fig12-mass", 0.75),
      "Table 1: \"Restitution coefficient 0.04\"; eq. (9)'s \"alpha is a dimensionless constant "
@@ -667,18 +668,20 @@ def verdict_table(by_sweep):
 
 # Pairs of runs of one bed under two links (docs/paper.md "Why our damping is smaller: the
 # verdict so far", docs/design-curves.md "Checked against coupled runs"): the variant's
-# sweep, and the baseline's sweep with its swept mass (None: the sweep's one job).
+# sweep, the baseline's sweep with its swept mass (None: the sweep's one job), and the
+# sweeps that ran the same bed at other base accelerations (its apparent mass at other
+# link amplitudes).
 LINK_PREDICTIONS = [
-    ("paper-link-two-isolator-0p75kg", "paper-fig12-mass", 0.75),
-    ("paper-link-two-isolator-central", CENTRAL, None),
+    ("paper-link-two-isolator-0p75kg", "paper-fig12-mass", 0.75, []),
+    ("paper-link-two-isolator-central", CENTRAL, None, ["paper-fig13-excitation"]),
 ]
 
 
 def predicted_under(baseline, variant):
     """The damping effect the baseline job's bed would give under the variant job's link: the
     baseline's apparent mass (apparent_mass, from its own coupled run) put through the
-    variant's link closed form (link_transmissibility_dB) at the variant's excitation — the
-    design-curve fast path, with the mass measured at the baseline's link amplitude."""
+    variant's link closed form (link_transmissibility_dB) at the variant's excitation, with
+    the mass as measured at the baseline's link amplitude."""
     m = apparent_mass(baseline)
     if m is None:
         return None
@@ -686,30 +689,77 @@ def predicted_under(baseline, variant):
     return bare - link_transmissibility_dB(variant, complex(m["in_phase_kg"], -m["dissipative_kg"]))
 
 
+def predicted_from_map(points, variant):
+    """The design-curve fast path (engine/design_curve.hpp predict_link) on a map of one
+    frequency built from coupled runs of the bed: points are (link amplitude m, apparent
+    mass) pairs; M(A) is linear in ln A between them (constant beyond; one point: constant),
+    and the variant's link amplitude A solves A = |Z1/Z2|(M(A)) |Z2|, scanned on a log grid
+    over the map's range and refined by bisection. Returns (D, A) of the first branch, or
+    None where the map has no point."""
+    points = sorted(points)
+    if not points:
+        return None
+    omega = 2 * math.pi * variant.scene["excitation"]["frequency_Hz"]
+    z2 = variant.scene["excitation"]["acceleration_m_s2"] / omega ** 2
+
+    def mass(a):
+        if a <= points[0][0] or len(points) == 1:
+            return points[0][1]
+        for (a0, m0), (a1, m1) in zip(points, points[1:]):
+            if a <= a1:
+                t = math.log(a / a0) / math.log(a1 / a0)
+                return m0 + t * (m1 - m0)
+        return points[-1][1]
+
+    def residual(a):
+        return 10 ** (link_transmissibility_dB(variant, mass(a)) / 20) * z2 - a
+
+    lo, hi = points[0][0] / 2, points[-1][0] * 2
+    grid = [lo * (hi / lo) ** (k / 1000) for k in range(1001)]
+    for a, b in zip(grid, grid[1:]):
+        if residual(a) * residual(b) <= 0:
+            for _ in range(60):
+                mid = 0.5 * (a + b)
+                a, b = (mid, b) if residual(a) * residual(mid) > 0 else (a, mid)
+            amplitude = 0.5 * (a + b)
+            return link_transmissibility_dB(variant, 0.0) - link_transmissibility_dB(variant, mass(amplitude)), amplitude
+    return None
+
+
 def link_prediction_rows(by_sweep):
-    """(variant job, baseline job, predicted D) for each LINK_PREDICTIONS pair run so far."""
+    """(variant job, baseline job, D predicted from the baseline's mass alone, (D, A) from
+    the bed's map over amplitude, the map's point count) for each LINK_PREDICTIONS pair run
+    so far."""
     rows = []
-    for variant, baseline, mass in LINK_PREDICTIONS:
+    for variant, baseline, mass, others in LINK_PREDICTIONS:
         v = next((j for j in by_sweep.get(variant, []) if j.result and j.series), None)
         b = next((j for j in by_sweep.get(baseline, []) if j.result and j.series and
                   (mass is None or abs((j.parameters.get("granules.mass_kg") or 0) - mass) < 1e-9)), None)
-        if v is not None and b is not None:
-            rows.append((v, b, predicted_under(b, v)))
+        if v is None or b is None:
+            continue
+        points = {}
+        for j in [b] + [j for name in others for j in by_sweep.get(name, []) if j.result and j.series]:
+            m = apparent_mass(j)
+            points[round(j.value("link_amplitude_m"), 12)] = complex(m["in_phase_kg"], -m["dissipative_kg"])
+        rows.append((v, b, predicted_under(b, v), predicted_from_map(list(points.items()), v), len(points)))
     return rows
 
 
 def link_prediction_table(by_sweep):
-    """The variant link's D predicted from the baseline bed's apparent mass against the
-    variant's own coupled run."""
+    """The variant link's D predicted from the baseline bed's apparent mass, alone and as a
+    map over amplitude, against the variant's own coupled run."""
     rows = ["| bed | baseline D (base-excited, dB) | its apparent mass: in phase / dissipative (kg) | "
-            "two-isolator D predicted (dB) | two-isolator D run (dB) | predicted - run (dB) |",
-            "|---|---|---|---|---|---|"]
-    for v, b, predicted in link_prediction_rows(by_sweep):
+            "two-isolator D from it alone (dB) | map over amplitude: points, predicted A (um), D (dB) | "
+            "two-isolator run: A (um), D (dB) | map - run (dB) |",
+            "|---|---|---|---|---|---|---|"]
+    for v, b, alone, mapped, count in link_prediction_rows(by_sweep):
         m = apparent_mass(b)
         rows.append(f"| {b.value('granule_mass_kg'):.2f} kg, {b.value('granule_count'):,} granules | "
                     f"{fmt(b.value('damping_effect_dB'))} | {fmt(m['in_phase_kg'], 3)} / "
-                    f"{fmt(m['dissipative_kg'], 3)} | {fmt(predicted)} | {fmt(v.value('damping_effect_dB'))} | "
-                    f"{predicted - v.value('damping_effect_dB'):+.3f} |")
+                    f"{fmt(m['dissipative_kg'], 3)} | {fmt(alone)} ({alone - v.value('damping_effect_dB'):+.2f}) | "
+                    f"{count}, {fmt(mapped[1] * 1e6)}, {fmt(mapped[0])} | "
+                    f"{fmt(v.value('link_amplitude_m') * 1e6)}, {fmt(v.value('damping_effect_dB'))} | "
+                    f"{mapped[0] - v.value('damping_effect_dB'):+.3f} |")
     return rows
 
 

@@ -172,19 +172,24 @@ class LinkClosedFormTest(unittest.TestCase):
 
 
     def test_a_bed_measured_under_one_link_predicts_it_under_another(self):
-        # The design-curve fast path on the committed export: the base-excited run's apparent
-        # mass, through the two-isolator link's closed form, against the two-isolator coupled
-        # run of the same bed at the same excitation. Tolerance 0.3 dB: issue 36's goal for
-        # the fast path. The mass is measured at the baseline's link amplitude, not the
-        # variant's, so a bed whose mass changes with amplitude could miss it.
+        # The design-curve fast path on the committed export: the bed's apparent mass from its
+        # base-excited coupled runs (one amplitude, or Fig. 13's three where the bed has
+        # them), as a map linear in ln A with the amplitude solved self-consistently, through
+        # the two-isolator link's closed form, against the two-isolator coupled run of the
+        # same bed at the same excitation. Tolerance 0.3 dB: issue 36's goal for the fast
+        # path. The mass of one amplitude alone misses the central bed by 0.31 dB (the link
+        # moves it 26 % less): the map over amplitude is what the fast path uses.
         export = os.path.join(HERE, "..", "examples", "studies", "paper", "results", "paper.jsonl.gz")
         rows = paper_figures.link_prediction_rows(paper_figures.load([export]))
-        self.assertGreaterEqual(len(rows), 1)
-        for variant, baseline, predicted in rows:
+        self.assertGreaterEqual(len(rows), 2)
+        for variant, baseline, alone, mapped, count in rows:
             self.assertEqual(variant.scene["link"]["model"], "two-isolator")
             self.assertNotEqual(baseline.scene["link"].get("model", "base-excited"), "two-isolator")
-            self.assertAlmostEqual(predicted, variant.value("damping_effect_dB"), delta=0.3,
+            self.assertAlmostEqual(mapped[0], variant.value("damping_effect_dB"), delta=0.3,
                                    msg=variant.identity)
+            # The amplitude the fixed point finds is the run's, within the map's resolution
+            # between its points (10 %).
+            self.assertAlmostEqual(mapped[1] / variant.value("link_amplitude_m"), 1.0, delta=0.1)
 
 @unittest.skipIf(BINARY is None and len(sys.argv) < 2, "needs the granudamp binary")
 class ExportTest(unittest.TestCase):
