@@ -130,12 +130,9 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   w.threads = std::clamp(static_cast<int>(bed.radius_m.size()) / kParticlesPerThread, 1,
                          threads_asked);
   bind_threads_once(w.threads);
-  const double alpha = material_alpha(g, s.contact);
+  const DamperPairConstants constants = damper_pair_constants(s);
   w.material_count = 1;
-  w.pair.push_back(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, g.youngs_modulus_Pa,
-                                       g.poisson_ratio, alpha, g.friction, g.rolling_friction));
-  const double wall_alpha =
-      s.wall.restitution ? restitution_alpha(*s.wall.restitution, s.contact) : alpha;
+  w.pair.push_back(constants.granule);
   for (std::size_t i = 0; i < bed.radius_m.size(); ++i) {
     w.add_particle(bed.position_m[i], bed.velocity_m_s[i],
                    s.effects.rotation ? bed.angular_velocity_rad_s[i] : Vec3::Zero(),
@@ -154,10 +151,7 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   for (Wall* wall : {&floor, &ceiling, &bore}) {
     wall->moves_with_link = true;
     w.walls.push_back(*wall);
-    w.wall_pair.push_back(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
-                                              s.wall.youngs_modulus_Pa, s.wall.poisson_ratio,
-                                              wall_alpha, s.granules.friction_wall,
-                                              g.rolling_friction));
+    w.wall_pair.push_back(constants.wall);
   }
   w.skin_m = s.numerics.skin_fraction * s.granules.diameter_m;
   w.count_contacts = static_cast<bool>(options.on_snapshot);

@@ -28,8 +28,10 @@ PairConstants particle_pair_constants(const ParticleScene& s, const std::string&
   const double rolling = spec && spec->rolling_friction
                              ? *spec->rolling_friction
                              : std::sqrt(ma.rolling_friction * mb.rolling_friction);
-  return make_pair_constants(ma.youngs_modulus_Pa, ma.poisson_ratio, mb.youngs_modulus_Pa,
-                             mb.poisson_ratio, alpha, friction, rolling);
+  return with_scene_laws(make_pair_constants(ma.youngs_modulus_Pa, ma.poisson_ratio,
+                                             mb.youngs_modulus_Pa, mb.poisson_ratio, alpha,
+                                             friction, rolling),
+                         s.contact);
 }
 
 ParticleResult run_particles(const ParticleScene& s, const RunOptions& options) {

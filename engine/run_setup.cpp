@@ -17,6 +17,28 @@ double material_alpha(const Material& m, const ContactOptions& contact) {
   return m.damping_alpha ? *m.damping_alpha : restitution_alpha(m.restitution.value_or(1.0), contact);
 }
 
+PairConstants with_scene_laws(PairConstants p, const ContactOptions& contact) {
+  // The linear normal law's spring is the scene's, one for every surface.
+  p.normal_stiffness_N_per_m = contact.normal_stiffness_N_per_m.value_or(0);
+  return p;
+}
+
+DamperPairConstants damper_pair_constants(const DamperScene& s) {
+  const Material& g = s.granules.material;
+  const double alpha = material_alpha(g, s.contact);
+  const double wall_alpha =
+      s.wall.restitution ? restitution_alpha(*s.wall.restitution, s.contact) : alpha;
+  return {with_scene_laws(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
+                                              g.youngs_modulus_Pa, g.poisson_ratio, alpha,
+                                              g.friction, g.rolling_friction),
+                          s.contact),
+          with_scene_laws(make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio,
+                                              s.wall.youngs_modulus_Pa, s.wall.poisson_ratio,
+                                              wall_alpha, s.granules.friction_wall,
+                                              g.rolling_friction),
+                          s.contact)};
+}
+
 std::complex<double> fit_sinusoid(const std::vector<double>& t_s, const std::vector<double>& y,
                                   double omega) {
   // docs/model.md "What is measured": y ~ a cos(wt) + b sin(wt) + c by least squares;

@@ -32,6 +32,15 @@ ExcitationSampling excitation_sampling(const DamperScene& s, double dt);
 double material_alpha(const Material& m, const ContactOptions& contact);
 // Tsuji alpha giving restitution e under the scene's normal law and normal tension.
 double restitution_alpha(double restitution, const ContactOptions& contact);
+// A pair's constants with the scene's own law parameters (the linear law's stiffness).
+PairConstants with_scene_laws(PairConstants p, const ContactOptions& contact);
+// The granule-granule and granule-wall constants of a damper scene, each surface with its
+// own alpha (the granules', the wall's from wall.restitution) and the scene's law
+// parameters: what the run's World holds and the time-step bound takes.
+struct DamperPairConstants {
+  PairConstants granule, wall;
+};
+DamperPairConstants damper_pair_constants(const DamperScene& s);
 // Restitution, friction and rolling friction of a material pair of a particle scene: the
 // scene's pairs table, else the mixing rule (geometric mean of the two materials' values;
 // when either gives damping_alpha instead of restitution, the mean of the two alphas).

@@ -92,12 +92,6 @@ double expected_granule_count(const DamperScene& s) {
   return s.granules.fill_ratio.value_or(1.0) * 0.64 * bore / granule_volume;
 }
 
-// A pair's constants with the scene's own law parameters (World::finalise does the same).
-PairConstants scene_constants(PairConstants p, const ContactOptions& contact) {
-  p.normal_stiffness_N_per_m = contact.normal_stiffness_N_per_m.value_or(0);
-  return p;
-}
-
 template <class Normal>
 TimeStepBounds damper_bounds(const DamperScene& s) {
   TimeStepBounds b;
@@ -117,18 +111,9 @@ TimeStepBounds damper_bounds(const DamperScene& s) {
     b.expected_max_speed_m_s = std::max(fall + 2 * link_speed, 0.05);
   }
   const double mass = g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
-  // Each surface with its own constants, as the run builds them (run_damper.cpp): the
-  // granules' alpha between granules, the wall's (wall.restitution) against the walls.
-  const double alpha = material_alpha(g, s.contact);
-  const double wall_alpha = s.wall.restitution ? restitution_alpha(*s.wall.restitution, s.contact) : alpha;
-  const PairConstants gg = scene_constants(
-      make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, g.youngs_modulus_Pa,
-                          g.poisson_ratio, alpha, 0, 0),
-      s.contact);
-  const PairConstants gw = scene_constants(
-      make_pair_constants(g.youngs_modulus_Pa, g.poisson_ratio, s.wall.youngs_modulus_Pa,
-                          s.wall.poisson_ratio, wall_alpha, 0, 0),
-      s.contact);
+  // Each surface with the constants the run gives it: the granules' alpha between
+  // granules, the wall's (wall.restitution) against the walls.
+  const auto [gg, gw] = damper_pair_constants(s);
   bound_contact<Normal>({gg, r / 2, mass / 2}, b.expected_max_speed_m_s, s.effects, b);
   bound_contact<Normal>({gw, r, mass}, b.expected_max_speed_m_s, s.effects, b);
   Wall bore;
@@ -185,12 +170,10 @@ TimeStepBounds particle_bounds(const ParticleScene& s) {
     b.rayleigh_time_s = b.rayleigh_time_s > 0 ? std::min(b.rayleigh_time_s, t_r) : t_r;
     const double mass = m.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
     // Each pair with its own constants, as the run builds them (run_particles.cpp).
-    const PairConstants pp =
-        scene_constants(particle_pair_constants(s, p.material, p.material), s.contact);
+    const PairConstants pp = particle_pair_constants(s, p.material, p.material);
     bound_contact<Normal>({pp, r / 2, mass / 2}, b.expected_max_speed_m_s, s.effects, b);
     for (const PlaneWallSpec& w : s.walls) {
-      const PairConstants pw =
-          scene_constants(particle_pair_constants(s, p.material, w.material), s.contact);
+      const PairConstants pw = particle_pair_constants(s, p.material, w.material);
       bound_contact<Normal>({pw, r, mass}, b.expected_max_speed_m_s, s.effects, b);
     }
   }

@@ -60,12 +60,6 @@ void World::allocate_history() {
 }
 
 void World::finalise() {
-  // The linear normal law's spring is the scene's, one for every surface.
-  for (auto* constants : {&pair, &wall_pair}) {
-    for (PairConstants& p : *constants) {
-      p.normal_stiffness_N_per_m = contact.normal_stiffness_N_per_m.value_or(0);
-    }
-  }
   allocate_history();
   threads = std::max(1, threads);
   thread_force_.assign(threads, std::vector<Vec3>(position_m.size(), Vec3::Zero()));
