@@ -61,8 +61,23 @@ test('the sweep page of a store four workers and an export are writing to and re
   assert.equal(await alone.done, 0, `granudamp sweep alone: ${alone.output()}`);
   const alone_s = (Date.now() - started) / 1000;
 
+  // The load: the sweep, then (on a machine fast enough that it ends before the page has
+  // asked ten times) further rounds of new jobs into the same store, so that the page is
+  // always read under the workers' writes and the count below does not hang on the
+  // machine's speed. Each round shifts the frequencies, so no job is reused.
+  const sweepFileOf = (round) => {
+    if (round === 0) return sweepFile;
+    const file = join(server.dir, `load-${round}.json`);
+    writeFileSync(file, JSON.stringify({
+      name: `under-load-${round}`,
+      scene: tinyDem,
+      axes: [{ path: 'excitation.frequency_Hz', start: 150 + round, stop: 300 + round, num: 30 }],
+      repeats: 4,
+    }));
+    return file;
+  };
   started = Date.now();
-  const sweep = run(['sweep', sweepFile, '--db', db, '--workers', '4']);
+  let sweep = run(['sweep', sweepFile, '--db', db, '--workers', '4']);
 
   // The sweep as the server sees it, once the sweep command has queued it.
   let id;
@@ -77,8 +92,9 @@ test('the sweep page of a store four workers and an export are writing to and re
 
   const page = await openPage(browser.context, server.url);
   const answers = [];  // every answer the page got: status, url, whether it said "locked"
+  let loaded = true;   // whether workers were writing when the answer came
   page.on('response', async (response) => {
-    const entry = { status: response.status(), url: response.url(), locked: false };
+    const entry = { status: response.status(), url: response.url(), locked: false, loaded };
     answers.push(entry);
     try {
       entry.locked = LOCKED.test(await response.text());
@@ -88,7 +104,7 @@ test('the sweep page of a store four workers and an export are writing to and re
   });
   await page.goto(`${server.url}/dashboard/#/sweeps/${id}`);
 
-  // Exports of the whole store, one after another, for as long as the sweep runs.
+  // Exports of the whole store, one after another, for as long as the sweeps run.
   const exports = [];
   let running = true;
   const exporting = (async () => {
@@ -98,8 +114,17 @@ test('the sweep page of a store four workers and an export are writing to and re
     }
   })();
 
-  const sweepCode = await sweep.done;
+  const polledUnderLoad = () => answers.filter((a) => a.loaded && a.url.includes('/v1/')).length;
+  const sweeps = [];
+  let sweepCode = await sweep.done;
+  sweeps.push({ code: sweepCode, output: sweep.output() });
   const loaded_s = (Date.now() - started) / 1000;
+  for (let round = 1; sweepCode === 0 && polledUnderLoad() < 10 && round < 8; ++round) {
+    sweep = run(['sweep', sweepFileOf(round), '--db', db, '--workers', '4']);
+    sweepCode = await sweep.done;
+    sweeps.push({ code: sweepCode, output: sweep.output() });
+  }
+  loaded = false;
   running = false;
   await exporting;
   // The page sees the end: the status it polls for says succeeded.
@@ -107,20 +132,22 @@ test('the sweep page of a store four workers and an export are writing to and re
   const pageText = await page.locator('body').innerText();
   await page.close();
 
-  assert.equal(sweepCode, 0, `granudamp sweep: ${sweep.output()}`);
-  assert.doesNotMatch(sweep.output(), LOCKED);
-  assert.ok(exports.length >= 2, `only ${exports.length} exports ran while the sweep ran`);
+  for (const s of sweeps) {
+    assert.equal(s.code, 0, `granudamp sweep: ${s.output}`);
+    assert.doesNotMatch(s.output, LOCKED);
+  }
+  assert.ok(exports.length >= 2, `only ${exports.length} exports ran while the sweeps ran`);
   for (const e of exports) {
     assert.equal(e.code, 0, `granudamp export: ${e.output}`);
     assert.doesNotMatch(e.output, LOCKED);
   }
-  const polled = answers.filter((a) => a.url.includes('/v1/'));
-  assert.ok(polled.length >= 10, `the page asked the API only ${polled.length} times`);
+  const polled = polledUnderLoad();
+  assert.ok(polled >= 10, `the page asked the API only ${polled} times while workers wrote (${sweeps.length} sweeps)`);
   assert.deepEqual(answers.filter((a) => a.status >= 500 || a.locked), [],
     'no answer the page got was a 5xx or said the database was locked');
   assert.doesNotMatch(pageText, LOCKED);
   assert.deepEqual(page.problems, [], 'no script error and no request off the origin');
-  console.log(`[ figures ] ${polled.length} API answers to the page, ${exports.length} exports, ` +
-    `while 4 workers ran 120 tiny DEM jobs in ${loaded_s.toFixed(1)} s (alone: ${alone_s.toFixed(1)} s, ` +
+  console.log(`[ figures ] ${polled} API answers to the page under load, ${exports.length} exports, ` +
+    `${sweeps.length} sweep(s); 4 workers ran the first 120 tiny DEM jobs in ${loaded_s.toFixed(1)} s (alone: ${alone_s.toFixed(1)} s, ` +
     `${(100 * (loaded_s / alone_s - 1)).toFixed(0)} % longer)`);
 });
