@@ -27,10 +27,10 @@
 #include "progress.hpp"
 #include "results/store.hpp"
 #include "scheduler_options.hpp"
-#include "sweeper/description_json.hpp"
-#include "sweeper/optimisation.hpp"
-#include "sweeper/result_tables.hpp"
-#include "sweeper/scheduler.hpp"
+#include "sweeper/sweeps/description_json.hpp"
+#include "sweeper/optimise/optimisation.hpp"
+#include "sweeper/sweeps/result_tables.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
 
 namespace granudamp::cli {
 namespace {

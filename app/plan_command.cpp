@@ -9,7 +9,7 @@
 #include <string>
 
 #include "commands.hpp"
-#include "sweeper/plan_estimate.hpp"
+#include "sweeper/planning/plan_estimate.hpp"
 
 namespace granudamp::cli {
 namespace {

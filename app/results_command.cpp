@@ -11,8 +11,8 @@
 
 #include "commands.hpp"
 #include "results/store.hpp"
-#include "sweeper/band_peaks.hpp"
-#include "sweeper/result_tables.hpp"
+#include "sweeper/sweeps/band_peaks.hpp"
+#include "sweeper/sweeps/result_tables.hpp"
 
 namespace granudamp::cli {
 namespace {

@@ -21,7 +21,7 @@
 #include "engine/io/vtk.hpp"
 #include "engine/simulate.hpp"
 #include "progress.hpp"
-#include "sweeper/plan_estimate.hpp"
+#include "sweeper/planning/plan_estimate.hpp"
 
 namespace granudamp::cli {
 namespace {

@@ -5,8 +5,8 @@
 #include <memory>
 #include <string>
 
-#include "sweeper/scheduler.hpp"
-#include "sweeper/slurm_scheduler.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/scheduling/slurm_scheduler.hpp"
 
 namespace granudamp::cli {
 

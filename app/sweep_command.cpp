@@ -31,10 +31,10 @@
 #include "progress.hpp"
 #include "results/store.hpp"
 #include "scheduler_options.hpp"
-#include "sweeper/description_json.hpp"
-#include "sweeper/result_tables.hpp"
-#include "sweeper/scheduler.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/description_json.hpp"
+#include "sweeper/sweeps/result_tables.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::cli {
 namespace {

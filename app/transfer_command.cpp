@@ -11,7 +11,7 @@
 
 #include "commands.hpp"
 #include "results/store.hpp"
-#include "sweeper/transfer.hpp"
+#include "sweeper/sweeps/transfer.hpp"
 
 namespace granudamp::cli {
 namespace {

@@ -19,7 +19,7 @@
 #include "cancel_on_signal.hpp"
 #include "commands.hpp"
 #include "engine/error.hpp"
-#include "sweeper/slurm_spool.hpp"
+#include "sweeper/scheduling/slurm_spool.hpp"
 
 namespace granudamp::cli {
 namespace {

@@ -51,7 +51,7 @@
 
 #include "results/store.hpp"
 #include "server/api_server.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace {
 

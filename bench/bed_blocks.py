@@ -4,7 +4,7 @@
     bench/bed_blocks.py STORE JOB_ID [THREADS=2]
 
 Reads the settled bed a job of the store started from (the `settled_beds` row of its
-settle_key, in the format of sweeper/settled_beds.cpp, version 2: granules, then the
+settle_key, in the format of sweeper/sweeps/settled_beds.cpp, version 2: granules, then the
 contacts that touch) and prints, for each of THREADS equal blocks of granules by index
 (the split of World::update_partition in engine/world.cpp), the touching granule pairs
 whose first granule is in it and the wall contacts of its granules:

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace {
 

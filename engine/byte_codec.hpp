@@ -1,6 +1,6 @@
 #pragma once
 // Little-endian binary records, every double bit for bit: the settled beds a sweep shares
-// (sweeper/settled_beds.hpp) and the checkpoints of a run (engine/checkpoint.hpp) are
+// (sweeper/sweeps/settled_beds.hpp) and the checkpoints of a run (engine/checkpoint.hpp) are
 // written with these, so that what is read back runs exactly as what was written. A
 // reader that runs out of bytes throws Error saying that `what` is truncated.
 #include <bit>

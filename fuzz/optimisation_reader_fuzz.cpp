@@ -1,7 +1,7 @@
-// The optimisation reader (sweeper/optimisation.hpp): any text is an optimisation or an
+// The optimisation reader (sweeper/optimise/optimisation.hpp): any text is an optimisation or an
 // Error.
 #include "fuzz/fuzz_support.hpp"
-#include "sweeper/optimisation.hpp"
+#include "sweeper/optimise/optimisation.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace granudamp;

@@ -1,8 +1,8 @@
-// The sweep reader (sweeper/sweep.hpp): any text is a sweep or an Error, and a sweep it
+// The sweep reader (sweeper/sweeps/sweep.hpp): any text is a sweep or an Error, and a sweep it
 // accepts expands into exactly the jobs it counted. The job cap is small so that one
 // input costs little; the reader counts before it expands, so the cap is what bounds it.
 #include "fuzz/fuzz_support.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace granudamp;

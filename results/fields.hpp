@@ -4,8 +4,8 @@
 // ("granules.mass_kg"); its column is the path with '.' -> '_' ("granules_mass_kg"). Each
 // result quantity is named as in result.json and result_scalars ("transmissibility_dB"),
 // which is also its column. results_view (results/schema.cpp), the swept-parameter
-// columns of a job (sweeper/sweep.cpp) and the realised values an optimisation reads
-// (sweeper/optimisation.cpp) are all made from this list, and so are the quantities one
+// columns of a job (sweeper/sweeps/sweep.cpp) and the realised values an optimisation reads
+// (sweeper/optimise/optimisation.cpp) are all made from this list, and so are the quantities one
 // field is derived from another by (add_derived: the one place they are computed; the
 // view and the results table only read what it recorded); tests/field_list_test.cpp runs
 // real scenes through the engine and checks every view column against its scene and

@@ -1,7 +1,7 @@
 #pragma once
 // What the store keeps of design optimisations (tables optimisations and
 // optimisation_iterations, schema version 4; docs/optimise.md). The optimisation logic is
-// the sweeper's (sweeper/optimisation.hpp); the store only keeps rows.
+// the sweeper's (sweeper/optimise/optimisation.hpp); the store only keeps rows.
 #include <cstdint>
 #include <optional>
 #include <string>

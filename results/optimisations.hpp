@@ -1,7 +1,7 @@
 #pragma once
 // The store's design optimisations (Store::optimisations(); schema version 4,
 // docs/optimise.md): one row per optimisation and one per evaluated design point. The
-// optimisation logic is the sweeper's (sweeper/optimisation.hpp); this keeps the rows.
+// optimisation logic is the sweeper's (sweeper/optimise/optimisation.hpp); this keeps the rows.
 #include <cstdint>
 #include <optional>
 #include <string>

@@ -15,7 +15,7 @@ namespace granudamp::results {
 
 // One value of a table as SQLite holds it: NULL, an INTEGER, a REAL or a TEXT. Tables keep
 // it so from the store to the HTTP answer and the CSV: a number never goes through text
-// and back on the way (sweeper/result_tables.hpp writes each kind once, at the end).
+// and back on the way (sweeper/sweeps/result_tables.hpp writes each kind once, at the end).
 using Cell = std::variant<std::monostate, std::int64_t, double, std::string>;
 
 // One job of a sweep as the sweeper hands it over: a complete scene, its identity.
@@ -63,7 +63,7 @@ struct JobOutput {
   double wall_time_s = 0;
 };
 
-// A job's Slurm task as the store owner submitted it (sweeper/slurm_scheduler.hpp).
+// A job's Slurm task as the store owner submitted it (sweeper/scheduling/slurm_scheduler.hpp).
 struct SlurmTask {
   std::int64_t job_id = 0;
   std::string task;         // "ARRAYID_INDEX", as squeue and scancel name it

@@ -1,5 +1,5 @@
 // Reading a job's whole record out of a store and writing one computed elsewhere into
-// another: what `granudamp export` and `granudamp import` (sweeper/transfer.hpp) use.
+// another: what `granudamp export` and `granudamp import` (sweeper/sweeps/transfer.hpp) use.
 #include <string>
 #include <utility>
 #include <vector>

@@ -19,7 +19,7 @@
 // Eigen (a parameter of that name), which the engine headers include. (clang-format off:
 // include sorting would move it after them.)
 // clang-format off
-#include "sweeper/optimisation.hpp"
+#include "sweeper/optimise/optimisation.hpp"
 // clang-format on
 
 #include "engine/error.hpp"
@@ -28,7 +28,7 @@
 #include "server/guarded_server.hpp"
 #include "server/http_support.hpp"
 #include "server/idempotency_keys.hpp"
-#include "sweeper/scheduler.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
 
 namespace granudamp::server {
 namespace {

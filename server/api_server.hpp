@@ -9,7 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "sweeper/scheduler.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
 
 namespace granudamp::server {
 

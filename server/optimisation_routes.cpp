@@ -4,7 +4,7 @@
 
 // Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
 // Eigen (a parameter of that name), which the engine headers include.
-#include "sweeper/optimisation.hpp"
+#include "sweeper/optimise/optimisation.hpp"
 #include "engine/error.hpp"
 #include "server/http_support.hpp"
 #include "server/route_tables.hpp"

@@ -15,11 +15,11 @@
 #include "results/digest.hpp"
 #include "server/http_support.hpp"
 #include "server/route_tables.hpp"
-#include "sweeper/band_peaks.hpp"
-#include "sweeper/plan_estimate.hpp"
-#include "sweeper/result_tables.hpp"
-#include "sweeper/scheduler.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/band_peaks.hpp"
+#include "sweeper/planning/plan_estimate.hpp"
+#include "sweeper/sweeps/result_tables.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::server {
 namespace {

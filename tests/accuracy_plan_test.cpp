@@ -1,5 +1,5 @@
 // The accuracy planner (engine/accuracy_plan.hpp) and its estimates
-// (sweeper/plan_estimate.hpp): the choice is the cheapest measured setting meeting the
+// (sweeper/planning/plan_estimate.hpp): the choice is the cheapest measured setting meeting the
 // target, the loader applies it and only it, the cost model counts what the engine runs.
 #include "engine/accuracy_plan.hpp"
 
@@ -11,8 +11,8 @@
 
 #include "engine/error.hpp"
 #include "engine/io/scene_json.hpp"
-#include "sweeper/plan_estimate.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/planning/plan_estimate.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 #include "test_scenes.hpp"
 
 namespace granudamp {

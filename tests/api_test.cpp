@@ -219,7 +219,7 @@ TEST_F(Api, TheSameDescriptionAgainIsTheSameSweepAndQueuesNothingNew) {
   EXPECT_EQ(get("/v1/jobs").doc()["jobs"].size(), 2u);
 }
 
-// POST /v1/sweeps?dry_run=true: the planner's estimate (sweeper/plan_estimate.hpp) for
+// POST /v1/sweeps?dry_run=true: the planner's estimate (sweeper/planning/plan_estimate.hpp) for
 // the description, checked as a real submission is, and nothing stored.
 TEST_F(Api, ADryRunAnswersWithTheEstimateAndStoresNothing) {
   const Answer a = post("/v1/sweeps?dry_run=true", dem_sweep("dry", 0.01, {1.0, 2.0}));

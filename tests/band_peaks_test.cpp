@@ -1,6 +1,6 @@
 // `granudamp results --sweep N` of a sweep over frequency ends with the band's peaks
-// (sweeper/band_peaks.hpp): with granules, without, and with the bed as a rigid mass.
-#include "sweeper/band_peaks.hpp"
+// (sweeper/sweeps/band_peaks.hpp): with granules, without, and with the bed as a rigid mass.
+#include "sweeper/sweeps/band_peaks.hpp"
 
 #include <gtest/gtest.h>
 

@@ -19,8 +19,8 @@
 #include "results/fields.hpp"
 #include "results/statement.hpp"
 #include "results/store.hpp"
-#include "sweeper/scheduler.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace granudamp::results::fields {

@@ -14,8 +14,8 @@
 #include "engine/io/json_text.hpp"
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
-#include "sweeper/optimisation.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/optimise/optimisation.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 #include "temp_dir_fixture.hpp"
 
 // After the engine headers: httplib.h includes <resolv.h>, whose macro _res breaks Eigen.

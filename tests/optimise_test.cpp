@@ -1,4 +1,4 @@
-// Design optimisation (sweeper/optimisation.hpp, `granudamp optimise`): the closed-form
+// Design optimisation (sweeper/optimise/optimisation.hpp, `granudamp optimise`): the closed-form
 // bare link's resonant mass found by every accepted algorithm, constraints moving the
 // optimum to their edge, the stored history, a rerun replayed from the store without
 // running the engine, cancelling and resuming, and bad descriptions refused by the real
@@ -25,10 +25,10 @@
 #include <vector>
 
 #include "results/store.hpp"
-#include "sweeper/job_runner.hpp"
-#include "sweeper/optimisation.hpp"
-#include "sweeper/scheduler.hpp"
-#include "sweeper/settled_beds.hpp"
+#include "sweeper/scheduling/job_runner.hpp"
+#include "sweeper/optimise/optimisation.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/sweeps/settled_beds.hpp"
 #include "description_fixtures.hpp"
 #include "temp_dir_fixture.hpp"
 

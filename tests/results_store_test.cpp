@@ -961,7 +961,7 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
   // One scene gives a fill ratio and a displacement amplitude instead of mass and
   // acceleration. The table shows what the sweeper recorded in job_parameters (the swept
   // paths, then each field of the list the scene has, and the derived excitation level:
-  // sweeper/sweep.cpp, results/fields.hpp add_derived), so each job here records that by
+  // sweeper/sweeps/sweep.cpp, results/fields.hpp add_derived), so each job here records that by
   // hand; mass and count fall back to the engine's realised values.
   const std::string by_fill =
       R"({"excitation":{"amplitude_m":4.69e-7,"frequency_Hz":230.0},"granules":{"diameter_m":)"

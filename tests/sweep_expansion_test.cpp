@@ -1,4 +1,4 @@
-// Sweep descriptions and their expansion into jobs (sweeper/sweep.hpp, docs/sweeps.md):
+// Sweep descriptions and their expansion into jobs (sweeper/sweeps/sweep.hpp, docs/sweeps.md):
 // the order, the values ranges lay out, repeats, the limit, refusals with their pointer,
 // and job identities.
 #include <gtest/gtest.h>
@@ -13,7 +13,7 @@
 #include "engine/error.hpp"
 #include "engine/io/scene_json.hpp"
 #include "results/digest.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::sweeper {
 namespace {

@@ -1,4 +1,4 @@
-// The local worker pool (sweeper/scheduler.hpp) on real SQLite files: jobs run once and
+// The local worker pool (sweeper/scheduling/scheduler.hpp) on real SQLite files: jobs run once and
 // their outputs land in the store, results are reused across sweeps, a failed job keeps
 // its error without stopping the sweep, cancelling stops running jobs within a second,
 // a stop request puts them back in the queue, and settled beds are shared.
@@ -22,12 +22,12 @@
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
 #include "results/store.hpp"
-#include "sweeper/job_runner.hpp"
-#include "sweeper/result_tables.hpp"
-#include "sweeper/scheduler.hpp"
-#include "sweeper/settled_beds.hpp"
-#include "sweeper/slurm_scheduler.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/scheduling/job_runner.hpp"
+#include "sweeper/sweeps/result_tables.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/sweeps/settled_beds.hpp"
+#include "sweeper/scheduling/slurm_scheduler.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace granudamp::sweeper {

@@ -1,4 +1,4 @@
-// The Slurm backend (sweeper/slurm_scheduler.hpp) against a real single-node Slurm that
+// The Slurm backend (sweeper/scheduling/slurm_scheduler.hpp) against a real single-node Slurm that
 // ctest brings up before these tests (scripts/slurm-up.sh, as root; fixture
 // slurm_cluster) and stops after them. Every owner here is a real `granudamp sweep
 // --scheduler slurm` process; tasks are killed with the real scancel and the owner with a
@@ -189,7 +189,7 @@ std::vector<std::string> transmissibilities(const std::string& db) {
 }
 
 // Results of the same sweep run by local workers, by job index: a job gives the same
-// output wherever it runs (sweeper/job_runner.hpp), so they must agree exactly.
+// output wherever it runs (sweeper/scheduling/job_runner.hpp), so they must agree exactly.
 std::vector<std::string> local_transmissibilities(const fs::path& dir, const fs::path& sweep) {
   const std::string db = (dir / "local.sqlite").string();
   Process p({"sweep", sweep.string(), "--db", db}, dir / "local.out", dir / "local.err");

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "engine/io/scene_json.hpp"
-#include "sweeper/optimisation.hpp"
+#include "sweeper/optimise/optimisation.hpp"
 
 namespace granudamp::sweeper {
 

@@ -1,4 +1,4 @@
-#include "sweeper/slurm_commands.hpp"
+#include "sweeper/scheduling/slurm_commands.hpp"
 
 #include <fcntl.h>
 #include <spawn.h>

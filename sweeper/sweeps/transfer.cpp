@@ -1,4 +1,4 @@
-#include "sweeper/transfer.hpp"
+#include "sweeper/sweeps/transfer.hpp"
 
 #include <unistd.h>
 #include <zlib.h>

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "results/store.hpp"
-#include "sweeper/settled_beds.hpp"
+#include "sweeper/sweeps/settled_beds.hpp"
 
 namespace granudamp::sweeper {
 

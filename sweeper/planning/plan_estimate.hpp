@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "engine/accuracy_plan.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::sweeper {
 

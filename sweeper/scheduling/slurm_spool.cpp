@@ -1,4 +1,4 @@
-#include "sweeper/slurm_spool.hpp"
+#include "sweeper/scheduling/slurm_spool.hpp"
 
 #include <unistd.h>
 
@@ -11,8 +11,8 @@
 
 #include "engine/error.hpp"
 #include "engine/io/scene_json.hpp"
-#include "sweeper/job_runner.hpp"
-#include "sweeper/settled_beds.hpp"
+#include "sweeper/scheduling/job_runner.hpp"
+#include "sweeper/sweeps/settled_beds.hpp"
 
 namespace granudamp::sweeper::slurm {
 namespace {

@@ -1,4 +1,4 @@
-#include "sweeper/sweep.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -21,7 +21,7 @@
 #include "jsonschema/validator.hpp"
 #include "results/digest.hpp"
 #include "results/fields.hpp"
-#include "sweeper/description_json.hpp"
+#include "sweeper/sweeps/description_json.hpp"
 
 namespace granudamp::sweeper {
 namespace {

@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "sweeper/scheduler.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
 
 namespace granudamp::sweeper {
 

@@ -1,4 +1,4 @@
-#include "sweeper/job_runner.hpp"
+#include "sweeper/scheduling/job_runner.hpp"
 
 #include <chrono>
 #include <nlohmann/json.hpp>
@@ -7,7 +7,7 @@
 #include "engine/io/result_json.hpp"
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
-#include "sweeper/plan_estimate.hpp"
+#include "sweeper/planning/plan_estimate.hpp"
 
 namespace granudamp::sweeper {
 namespace {

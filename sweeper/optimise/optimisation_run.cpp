@@ -19,8 +19,8 @@
 #include <thread>
 
 #include "results/digest.hpp"
-#include "sweeper/optimisation.hpp"
-#include "sweeper/optimisation_internal.hpp"
+#include "sweeper/optimise/optimisation.hpp"
+#include "sweeper/optimise/optimisation_internal.hpp"
 
 namespace granudamp::sweeper {
 namespace {

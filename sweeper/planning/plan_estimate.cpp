@@ -1,4 +1,4 @@
-#include "sweeper/plan_estimate.hpp"
+#include "sweeper/planning/plan_estimate.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -8,8 +8,8 @@
 
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
-#include "sweeper/optimisation.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/optimise/optimisation.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::sweeper {
 namespace {

@@ -23,8 +23,8 @@
 #include "engine/error.hpp"
 #include "engine/io/scene_json.hpp"
 #include "results/store.hpp"
-#include "sweeper/scheduler.hpp"
-#include "sweeper/sweep.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::sweeper {
 

@@ -1,4 +1,4 @@
-#include "sweeper/band_peaks.hpp"
+#include "sweeper/sweeps/band_peaks.hpp"
 
 #include <algorithm>
 #include <iomanip>

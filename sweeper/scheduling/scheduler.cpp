@@ -1,4 +1,4 @@
-#include "sweeper/scheduler.hpp"
+#include "sweeper/scheduling/scheduler.hpp"
 
 #include <signal.h>
 #include <unistd.h>
@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "engine/simulate.hpp"
-#include "sweeper/job_runner.hpp"
-#include "sweeper/settled_beds.hpp"
+#include "sweeper/scheduling/job_runner.hpp"
+#include "sweeper/sweeps/settled_beds.hpp"
 
 namespace granudamp::sweeper {
 namespace {

@@ -1,6 +1,6 @@
 // Optimisation descriptions: reading, checking, the normal form, and the stored
 // optimisation as a JSON document. The run itself is in optimisation_run.cpp.
-#include "sweeper/optimisation.hpp"
+#include "sweeper/optimise/optimisation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,8 +17,8 @@
 #include "engine/simulate.hpp"
 #include "jsonschema/validator.hpp"
 #include "results/fields.hpp"
-#include "sweeper/description_json.hpp"
-#include "sweeper/optimisation_internal.hpp"
+#include "sweeper/sweeps/description_json.hpp"
+#include "sweeper/optimise/optimisation_internal.hpp"
 
 namespace granudamp::sweeper {
 namespace {

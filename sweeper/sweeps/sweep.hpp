@@ -15,7 +15,7 @@
 #include "engine/io/scene_json.hpp"
 #include "engine/scene.hpp"
 #include "results/store.hpp"
-#include "sweeper/description_json.hpp"
+#include "sweeper/sweeps/description_json.hpp"
 
 namespace granudamp::sweeper {
 

@@ -1,4 +1,4 @@
-#include "sweeper/slurm_scheduler.hpp"
+#include "sweeper/scheduling/slurm_scheduler.hpp"
 
 #include <regex.h>
 #include <unistd.h>
@@ -17,8 +17,8 @@
 
 #include "engine/checkpoint.hpp"
 #include "engine/error.hpp"
-#include "sweeper/slurm_commands.hpp"
-#include "sweeper/slurm_spool.hpp"
+#include "sweeper/scheduling/slurm_commands.hpp"
+#include "sweeper/scheduling/slurm_spool.hpp"
 
 namespace granudamp::sweeper {
 namespace {

@@ -1,4 +1,4 @@
-#include "sweeper/result_tables.hpp"
+#include "sweeper/sweeps/result_tables.hpp"
 
 #include <algorithm>
 #include <cstdio>

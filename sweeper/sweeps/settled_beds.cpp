@@ -1,4 +1,4 @@
-#include "sweeper/settled_beds.hpp"
+#include "sweeper/sweeps/settled_beds.hpp"
 
 #include <cstdint>
 
