@@ -103,7 +103,8 @@ class SweepProgressLine {
 };
 
 // The result columns the end-of-sweep table shows: the swept parameters, then the
-// damping figures.
+// damping figures with the damping effect's error bar (u, docs/results.md "The error bar"),
+// and last each result's warnings, beside the numbers they are about.
 std::vector<std::string> summary_columns(const sweeper::Sweep& sweep) {
   std::vector<std::string> columns = {"job_id"};
   for (const sweeper::Axis& axis : sweep.axes) {
@@ -113,7 +114,8 @@ std::vector<std::string> summary_columns(const sweeper::Sweep& sweep) {
   }
   if (sweep.repeats > 1) columns.push_back("numerics_seed");
   for (const char* column : {"transmissibility_dB", "bare_transmissibility_dB", "damping_effect_dB",
-                             "wall_time_s", "status", "reused"}) {
+                             "damping_effect_uncertainty_dB", "wall_time_s", "status", "reused",
+                             "warnings"}) {
     columns.emplace_back(column);
   }
   return columns;

@@ -29,6 +29,10 @@ struct MeasuredSetting {
 // The settings the planner chooses from, cheapest last is not assumed: it costs each.
 const std::vector<MeasuredSetting>& measured_settings();
 
+// The reference's seed-to-seed scatter that every MeasuredSetting::error_dB includes
+// (a user's packing is one of many): the setting's own error is error_dB minus this.
+double reference_seed_scatter_dB();
+
 // CPU seconds of one core for a run: steps x (seconds_per_step + granules /
 // particle_steps_per_s), fitted to CPU times measured by bench/cost_model_bench
 // (docs/accuracy.md "Cost model"; engine/cost_model.cpp, written by

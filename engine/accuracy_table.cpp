@@ -28,4 +28,8 @@ const std::vector<MeasuredSetting>& measured_settings() {
   return settings;
 }
 
+double reference_seed_scatter_dB() {
+  return 0.028;  // docs/accuracy.md "Engine and scale": the reference's packings
+}
+
 }  // namespace granudamp

@@ -89,6 +89,23 @@ struct StopReport {
   double time_s = 0;
 };
 
+// The error bar of the damping effect (engine/uncertainty.hpp): a combined standard
+// uncertainty and the terms it is made of, each in dB of damping effect.
+struct Uncertainty {
+  double damping_effect_dB = 0;
+  double transmissibility_dB = 0;  // the same: T = the bare closed form - D
+  std::optional<double> drift_dB;    // |level of the last window - the one before|; empty:
+                                     // fewer than 16 samples
+  double drift_window_s = 0;         // the windows' length: steady_state_cycles cycles, or
+                                     // half the excitation where two of those do not fit
+  bool drift_over_halves = false;    // the excitation's two halves stood in for the windows
+  std::optional<double> setting_dB;  // the table's bound / sqrt(3); empty: no measured
+                                     // setting is as fine as this run's
+  std::string setting;               // the measured setting behind setting_dB
+  double seed_scatter_dB = 0;
+  std::string seed_scatter_source;
+};
+
 struct DamperResult {
   std::string model;  // link model name
   double frequency_Hz = 0;
@@ -109,6 +126,8 @@ struct DamperResult {
   double measurement_window_s = 0;
   StopReport stop;
   ForceAmplitudes contact_force_amplitude_N;
+  // The damping effect's error bar; empty on the rig (prescribed model: no transmissibility).
+  std::optional<Uncertainty> uncertainty;
   // prescribed model: what a shaker rig measures
   std::optional<double> apparent_mass_kg;
   std::optional<double> apparent_mass_phase_deg;

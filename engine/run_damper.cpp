@@ -13,6 +13,7 @@
 #include "rigid_mass.hpp"
 #include "run_setup.hpp"
 #include "steady_stop.hpp"
+#include "uncertainty.hpp"
 #include "thread_binding.hpp"
 
 namespace granudamp {
@@ -424,6 +425,12 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     r.steady_state_reached = true;
     r.steady_state_time_s = 0.0;
     r.stop = {"closed-form", 0.0};
+    Uncertainty exact;  // the closed form has no step, duration or bed to be off by
+    exact.drift_dB = 0;
+    exact.setting_dB = 0;
+    exact.setting = "the closed form (no granules, no DEM)";
+    exact.seed_scatter_source = "none: no granules";
+    r.uncertainty = exact;
     r.stats.effects = Effects{false, false, false, false};
     add_rigid_mass_split(s.link, r);
     return r;
@@ -571,6 +578,24 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     r.steady_state_reached = true;
     r.steady_state_time_s = window_end_s[k - 1];
   }
+  if (link.model != LinkModel::prescribed) {
+    UncertaintyInputs inputs{dt, bounds.auto_time_step_s, r.stop.time_s, {}, 0, false};
+    const double sample_s = static_cast<double>(sampling.stride) * dt;
+    if (amplitudes.size() >= 2) {
+      for (double a : amplitudes) inputs.window_levels_dB.push_back(20 * std::log10(a));
+      inputs.window_s = static_cast<double>(per_window) * sample_s;
+    } else if (n >= 16) {
+      // Two windows do not fit: the excitation's two halves (at least 8 samples each, the
+      // floor of a fit) stand in for them.
+      const std::size_t half = n / 2;
+      for (std::size_t e : {n - half, n})
+        inputs.window_levels_dB.push_back(20 * std::log10(window_amplitude(samples, e - half, e, omega)));
+      inputs.window_s = static_cast<double>(half) * sample_s;
+      inputs.windows_are_halves = true;
+    }
+    r.uncertainty = estimate_uncertainty(s, inputs);
+  }
+  add_uncertainty_warnings(s, r, r.stats.warnings);
 
   r.energy = stepper.energy().finish(w, stepper.synchronised());
   r.stats.time_step_s = dt;

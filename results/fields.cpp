@@ -44,10 +44,12 @@ constexpr std::array<SceneField, 11> kSceneFields = {{
 }};
 
 // The figures of a result (result_scalars), after the scene fields.
-constexpr std::array<ResultField, 7> kResultFields = {{
+constexpr std::array<ResultField, 9> kResultFields = {{
     {"transmissibility_dB", ColumnType::real},
+    {"transmissibility_uncertainty_dB", ColumnType::real},
     {"bare_transmissibility_dB", ColumnType::real},
     {"damping_effect_dB", ColumnType::real},
+    {"damping_effect_uncertainty_dB", ColumnType::real},
     {"rigid_mass_transmissibility_dB", ColumnType::real},
     {"rigid_mass_damping_effect_dB", ColumnType::real},
     {"dissipative_damping_effect_dB", ColumnType::real},
@@ -128,8 +130,10 @@ std::string results_view_sql() {
   for (const ResultField& f : kResultFields) {
     sql += "  " + result_value(f.name, f.type) + " AS " + std::string(f.name) + ",\n";
   }
+  // The result's warnings, one text joined by "; " (NULL: none), as the table shows them.
   sql +=
-      "  r.wall_time_s\n"
+      "  r.wall_time_s,\n"
+      "  (SELECT group_concat(w.value, '; ') FROM json_each(r.warnings) AS w) AS warnings\n"
       "FROM (SELECT *, COALESCE(reused_from, id) AS source_id FROM jobs) AS j\n"
       "LEFT JOIN results AS r ON r.job_id = j.source_id;\n";
   return sql;

@@ -110,6 +110,8 @@ struct SweepColumns {
   std::vector<std::optional<std::int64_t>> reused_from;
   std::vector<std::optional<std::string>> error;
   std::vector<std::optional<double>> wall_time_s;
+  // The result's warnings joined by "; " (empty: none, or no result yet).
+  std::vector<std::optional<std::string>> warnings;
   // The swept parameters by dotted path (granules.mass_kg), in the order of the axes.
   std::vector<std::pair<std::string, std::vector<std::optional<double>>>> parameters;
   // The result scalars asked for, by dotted name, in the order asked.

@@ -270,6 +270,15 @@ CREATE TABLE checkpoints (
 );
 )sql";
 
+// Version 11: each result's warnings (the engine's stats.warnings: a steady state not
+// reached, an error bar wider than the target; engine/uncertainty.hpp) beside its JSON, so
+// that every table shows them without parsing each result (docs/results.md "The error
+// bar"). A JSON array of texts, filled here for what is already stored.
+constexpr std::string_view kWarnings = R"sql(
+ALTER TABLE results ADD COLUMN warnings TEXT;
+UPDATE results SET warnings = COALESCE(json_extract(result_json, '$.warnings'), '[]');
+)sql";
+
 }  // namespace
 
 std::string results_view_from_field_list() {
@@ -282,7 +291,7 @@ std::span<const Migration> migrations() {
   // columns of version 6. Later changes to the list need no step of their own: Store
   // remakes the view from the list when it opens a file whose view differs.
   static const std::string view_v8 = results_view_from_field_list();
-  static const std::array<Migration, 10> all = {{
+  static const std::array<Migration, 11> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
@@ -293,6 +302,7 @@ std::span<const Migration> migrations() {
       {8, "results_view made from the field list", view_v8},
       {9, "each job's predicted CPU time", kPredictedCost},
       {10, "create checkpoints", kCheckpoints},
+      {11, "each result's warnings", kWarnings},
   }};
   return all;
 }

@@ -134,8 +134,9 @@ void insert_output(sqlite3* db, const std::string& path, std::int64_t job_id,
                    const std::string& identity, const JobOutput& output,
                    const std::string& series_blob, double now) {
   Statement(db,
-            "INSERT INTO results (job_id, result_json, wall_time_s, result_sha256) "
-            "VALUES (?1, ?2, ?3, granudamp_sha256(?2))",
+            "INSERT INTO results (job_id, result_json, wall_time_s, result_sha256, warnings) "
+            "VALUES (?1, ?2, ?3, granudamp_sha256(?2), "
+            "COALESCE(json_extract(?2, '$.warnings'), '[]'))",
             path)
       .bind(1, job_id)
       .bind(2, output.result_json)

@@ -36,7 +36,9 @@ SweepColumns read_jobs(sqlite3* db, const std::string& where, std::int64_t sweep
   const std::string selected = sweep_id == 0 ? "" : " WHERE j.sweep_id = ?1";
   Statement jobs(db,
                  "SELECT j.id, j.sweep_id, j.job_index, j.repeat, j.status, j.attempts, "
-                 "j.reused_from, j.error, r.wall_time_s FROM jobs AS j LEFT JOIN results AS r "
+                 "j.reused_from, j.error, r.wall_time_s, "
+                 "(SELECT group_concat(w.value, '; ') FROM json_each(r.warnings) AS w) "
+                 "FROM jobs AS j LEFT JOIN results AS r "
                  "ON r.job_id = COALESCE(j.reused_from, j.id)" +
                      selected + (sweep_id == 0 ? " ORDER BY j.id" : " ORDER BY j.job_index"),
                  where);
@@ -55,6 +57,8 @@ SweepColumns read_jobs(sqlite3* db, const std::string& where, std::int64_t sweep
     columns.error.push_back(jobs.null(7) ? std::nullopt : std::optional<std::string>(jobs.text(7)));
     columns.wall_time_s.push_back(jobs.null(8) ? std::nullopt
                                                : std::optional<double>(jobs.real(8)));
+    columns.warnings.push_back(jobs.null(9) ? std::nullopt
+                                            : std::optional<std::string>(jobs.text(9)));
   }
   const std::size_t n = columns.job_id.size();
 
@@ -243,6 +247,7 @@ JobResults::Table JobResults::results_table(std::int64_t sweep_id) {
     table.columns.push_back(fields::column_of(f.path));
   for (const fields::ResultField& f : fields::result_fields()) table.columns.emplace_back(f.name);
   table.columns.emplace_back("wall_time_s");
+  table.columns.emplace_back("warnings");
   const std::size_t listed = fields::scene_fields().size();
   for (std::size_t p = listed; p < c.parameters.size(); ++p) {
     const std::string& path = c.parameters[p].first;
@@ -281,6 +286,11 @@ JobResults::Table JobResults::results_table(std::int64_t sweep_id) {
     for (const fields::ResultField& f : fields::result_fields())
       row.push_back(cell_of(scalar(f.name)[j], f.type));
     row.push_back(cell_of(c.wall_time_s[j], fields::ColumnType::real));
+    if (c.warnings[j]) {
+      row.emplace_back(*c.warnings[j]);
+    } else {
+      row.emplace_back(std::monostate{});
+    }
     for (; p < c.parameters.size(); ++p)
       row.push_back(cell_of(c.parameters[p].second[j], fields::ColumnType::real));
     if (any_error) {

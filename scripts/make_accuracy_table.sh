@@ -7,6 +7,7 @@ cd "$(dirname "$0")/.."
 out=$(python3 scripts/accuracy_study.py examples/studies/results/quick.jsonl.gz --plan-table)
 rows=$(echo "$out" | grep '^      {')
 scatter=$(echo "$out" | grep 'seed-to-seed' | sed 's|^// ||')
+scatter_dB=$(echo "$scatter" | grep -o '[0-9.]* dB' | head -1 | cut -d' ' -f1)
 cat > engine/accuracy_table.cpp <<CPP
 // The accuracy study's measured settings (docs/accuracy.md), the planner's table. Every
 // figure here is measured: examples/studies/ holds the sweeps, the export in
@@ -27,6 +28,10 @@ const std::vector<MeasuredSetting>& measured_settings() {
 ${rows}
   };
   return settings;
+}
+
+double reference_seed_scatter_dB() {
+  return ${scatter_dB};  // docs/accuracy.md "Engine and scale": the reference's packings
 }
 
 }  // namespace granudamp

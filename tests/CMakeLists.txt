@@ -74,6 +74,11 @@ set_tests_properties(PaperStudyResume PROPERTIES TIMEOUT 600)
 add_test(NAME AccuracyStudyTables
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/accuracy_study_test.py)
 set_tests_properties(AccuracyStudyTables PROPERTIES TIMEOUT 300)
+# The error bar's coverage check (scripts/error_bar_coverage.py) on its committed export:
+# the stored error bars against their terms, and the docs' table against the data.
+add_test(NAME ErrorBarCoverage
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/error_bar_coverage_test.py)
+
 # Shorter runs' answers read from a long run's series (scripts/duration_from_series.py),
 # against real shorter runs in the accuracy study's export.
 add_test(NAME DurationFromSeries

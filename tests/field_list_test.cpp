@@ -133,6 +133,7 @@ TEST_F(FieldList, EveryViewColumnIsItsScenesFieldOrItsResultsQuantity) {
   for (const SceneField& f : scene_fields()) columns.push_back(column_of(f.path));
   for (const ResultField& f : result_fields()) columns.push_back(std::string(f.name));
   columns.push_back("wall_time_s");
+  columns.push_back("warnings");
   ASSERT_EQ(table.columns, columns) << "the view is the field list, in its order";
   ASSERT_EQ(table.rows.size(), 3u);
 
@@ -156,7 +157,12 @@ TEST_F(FieldList, EveryViewColumnIsItsScenesFieldOrItsResultsQuantity) {
       expect_column(row[c++], number_at(result, f.name), f.type,
                     "job " + std::to_string(job_id) + " " + std::string(f.name));
     }
-    expect_column(row[c], number_at(result, "wall_time_s"), ColumnType::real, "wall_time_s");
+    expect_column(row[c++], number_at(result, "wall_time_s"), ColumnType::real, "wall_time_s");
+    // The result's warnings, joined by "; " (NULL for none).
+    std::string warnings;
+    for (const json& w : result.at("warnings")) warnings += (warnings.empty() ? "" : "; ") + w.get<std::string>();
+    EXPECT_EQ(row[c], warnings.empty() ? Cell{std::monostate{}} : Cell{warnings})
+        << "job " << job_id << " warnings";
   }
   // A column that is NULL in every row would pass the comparisons above with a field
   // renamed on one side only: each one has a value somewhere.

@@ -311,10 +311,12 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
   // 5: slurm_tasks; 6: results_view with the mass/dissipation split; 7: the per-result
   // checksum; 8: results_view made from the field list; 9: jobs.predicted_cpu_s;
-  // 10: checkpoints
-  EXPECT_EQ(Store::schema_version(), 10);
+  // 10: checkpoints; 11: results.warnings
+  EXPECT_EQ(Store::schema_version(), 11);
   EXPECT_FALSE(
       raw.rows("SELECT 1 FROM pragma_table_info('jobs') WHERE name = 'predicted_cpu_s'").empty());
+  EXPECT_FALSE(
+      raw.rows("SELECT 1 FROM pragma_table_info('results') WHERE name = 'warnings'").empty());
   EXPECT_EQ(raw.value("PRAGMA journal_mode"), "wal");
   const auto objects =
       raw.rows("SELECT name FROM sqlite_schema WHERE type IN ('table', 'view') ORDER BY name");
@@ -377,6 +379,7 @@ TEST(StoreMigration, Version1FileMadeByHandIsMigratedWithItsDataKept) {
   EXPECT_EQ(cell(table, 0, "transmissibility_dB"), real(12.5));
   EXPECT_EQ(cell(table, 0, "wall_time_s"), real(3.25));
   EXPECT_EQ(cell(table, 1, "transmissibility_dB"), kNull);
+  EXPECT_EQ(cell(table, 0, "warnings"), kNull) << "version 11 filled an old result's as none";
   // And the old queued job can be run.
   const auto claimed = store.queue().claim_job("w2", 60);
   ASSERT_TRUE(claimed);
@@ -532,6 +535,41 @@ TEST(StoreState, WorkIsCountedInPredictedCpuSeconds) {
   EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(all[2].job_id, sweep), 50);
   EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(all[2].job_id, 0), 50) << "0: every sweep";
   EXPECT_DOUBLE_EQ(store.queue().job_work_cpu_s(12345, sweep), 0) << "no such job";
+}
+
+// A result's warnings (engine stats.warnings, e.g. a steady state not reached) travel
+// with it into the table and the view, joined by "; ", beside its error bar's column; a
+// result without any shows NULL there, never an empty text.
+TEST(StoreResults, WarningsAreShownBesideTheNumbersInTheTableAndTheView) {
+  Scratch scratch;
+  Store store(scratch.file());
+  const auto sweep = store.queue().create_sweep("warned", "{}", mass_jobs(2));
+  JobOutput warned = output_with(10);
+  warned.result_json =
+      R"({"transmissibility_dB":10,"warnings":["steady state not reached","error bar wide"]})";
+  warned.scalars.emplace_back("damping_effect_uncertainty_dB", 0.25);
+  const auto first = store.queue().claim_job("w", 30, sweep);
+  ASSERT_TRUE(first);
+  ASSERT_TRUE(store.queue().finish_job(first->job_id, "w", warned));
+  const auto second = store.queue().claim_job("w", 30, sweep);
+  ASSERT_TRUE(second);
+  ASSERT_TRUE(store.queue().finish_job(second->job_id, "w", output_with(11)));
+
+  const JobResults::Table table = store.results().results_table(sweep);
+  ASSERT_EQ(table.rows.size(), 2u);
+  const std::size_t warned_row = cell(table, 0, "job_id") == Cell{first->job_id} ? 0 : 1;
+  EXPECT_EQ(cell(table, warned_row, "warnings"),
+            Cell{std::string("steady state not reached; error bar wide")});
+  EXPECT_EQ(cell(table, warned_row, "damping_effect_uncertainty_dB"), real(0.25));
+  EXPECT_EQ(cell(table, 1 - warned_row, "warnings"), kNull);
+  RawDb raw(scratch.file());
+  EXPECT_EQ(raw.value("SELECT warnings FROM results_view WHERE job_id = " +
+                      std::to_string(first->job_id)),
+            "steady state not reached; error bar wide");
+  const SweepColumns columns = store.results().sweep_columns(sweep, {});
+  ASSERT_EQ(columns.warnings.size(), 2u);
+  EXPECT_EQ(columns.warnings[warned_row], "steady state not reached; error bar wide");
+  EXPECT_FALSE(columns.warnings[1 - warned_row].has_value());
 }
 
 // Jobs without a prediction (queued before schema version 9, particle scenes) weigh the
@@ -1027,13 +1065,16 @@ TEST(StoreTable, ResultsTableHasTheViewColumnsThenTheOtherSweptPaths) {
                                                      "granules_diameter_m",
                                                      "numerics_seed",
                                                      "transmissibility_dB",
+                                                     "transmissibility_uncertainty_dB",
                                                      "bare_transmissibility_dB",
                                                      "damping_effect_dB",
+                                                     "damping_effect_uncertainty_dB",
                                                      "rigid_mass_transmissibility_dB",
                                                      "rigid_mass_damping_effect_dB",
                                                      "dissipative_damping_effect_dB",
                                                      "steps",
                                                      "wall_time_s",
+                                                     "warnings",
                                                      "granules_restitution",
                                                      "link_damping_Ns_per_m"};
   EXPECT_EQ(table.columns, expected_columns);
@@ -1117,8 +1158,8 @@ TEST(StoreTable, AFailedJobsStoredErrorIsTheLastColumn) {
   EXPECT_EQ(table.rows[1].back(), words(error));
   EXPECT_EQ(table.rows[2].back(), kNull) << "queued";
   const auto other = store.queue().create_sweep("other", "{}", mass_jobs(1, 5.0));
-  EXPECT_EQ(store.results().results_table(other).columns.back(), "wall_time_s")
-      << "another sweep's failure is not this sweep's column";
+  EXPECT_EQ(store.results().results_table(other).columns.back(), "warnings")
+      << "another sweep's failure is not this sweep's column (the view's last column is last)";
 }
 
 TEST(StoreSettledBed, FirstBedPutUnderAKeyIsKept) {

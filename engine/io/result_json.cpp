@@ -111,6 +111,21 @@ nlohmann::json result_to_json(const DamperResult& r) {
   if (r.apparent_mass_phase_deg) out["apparent_mass_phase_deg"] = *r.apparent_mass_phase_deg;
   if (r.apparent_mass_spread_kg) out["apparent_mass_spread_kg"] = *r.apparent_mass_spread_kg;
   if (r.dissipated_power_W) out["dissipated_power_W"] = *r.dissipated_power_W;
+  if (r.uncertainty) {
+    // The error bar (engine/uncertainty.hpp; docs/results.md "The error bar"): u beside the
+    // two figures it belongs to, and its terms (null: a term not measured).
+    const Uncertainty& u = *r.uncertainty;
+    const auto optional = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+    out["damping_effect_uncertainty_dB"] = u.damping_effect_dB;
+    out["transmissibility_uncertainty_dB"] = u.transmissibility_dB;
+    out["uncertainty"] = {{"drift_dB", optional(u.drift_dB)},
+                          {"drift_window_s", u.drift_window_s},
+                          {"drift_over_halves", u.drift_over_halves},
+                          {"setting_dB", optional(u.setting_dB)},
+                          {"setting", u.setting},
+                          {"seed_scatter_dB", u.seed_scatter_dB},
+                          {"seed_scatter_source", u.seed_scatter_source}};
+  }
   add_stats(out, r.stats);
   return checked(std::move(out));
 }

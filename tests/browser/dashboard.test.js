@@ -146,6 +146,45 @@ test('a job opened from its sweep shows its displacement and force traces', asyn
   await page.close();
 });
 
+// Every DEM result carries its error bar (docs/results.md "The error bar"): the plot draws
+// one bar of +-2u per point, the jobs table shows the figure with its bar and the result's
+// warnings beside it, and the CSV has both columns. A 0.02 s run of four granules hardly
+// reaches a steady state (its last two windows differ by more than 1 %), and says so.
+test('results show their error bars and their warnings beside the number', async () => {
+  const created = await apiCall(server.url, '/v1/sweeps', {
+    method: 'POST',
+    body: { name: 'error-bars', scene: tinyDem(0.02), axes: [{ path: 'excitation.frequency_Hz', values: [200, 230, 260] }] },
+  });
+  assert.equal(created.status, 201);
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/sweeps/${created.body.id}`);
+  await page.locator('#sweep-status', { hasText: 'succeeded' }).waitFor({ timeout: 60000 });
+  const chart = page.locator('#sweep-chart');
+  await until('the plot with its error bars', async () => (await chart.getAttribute('data-points')) === '3' &&
+    (await chart.getAttribute('data-error-bars')) === '3');
+  assert.match(await page.locator('.chart-note').innerText(), /the bars are ±2u/);
+  const columns = await page.locator('table.data thead').innerText();
+  assert.match(columns, /damping effect \(dB\) ± 2u/);
+  assert.match(columns, /warnings/);
+  const table = await page.locator('table.data tbody').innerText();
+  assert.match(table, /-?\d+\.\d+ ± \d/, 'a figure with its bar');
+  const warned = (await page.locator('table.data tbody .warning-text').allInnerTexts());
+  const r = await fetch(`${server.url}/v1/results?sweep=${created.body.id}&format=csv`, { headers: { Accept: 'text/csv' } });
+  const lines = (await r.text()).trim().split('\n');
+  const header = lines[0].split(',');
+  assert.ok(header.includes('damping_effect_uncertainty_dB'), header.join(','));
+  const warningsAt = header.indexOf('warnings');
+  assert.ok(warningsAt >= 0, header.join(','));
+  // As many rows warned on the page as in the CSV (the server's table), and every one here.
+  const warnedInCsv = lines.slice(1).filter((l) => /steady state not reached/.test(l)).length;
+  assert.equal(warned.length, warnedInCsv);
+  assert.ok(warnedInCsv >= 1, 'a 0.02 s run of 4-5 cycles settles hardly any of the three');
+  assert.ok(warned.every((w) => /steady state not reached/.test(w)), warned.join(' | '));
+  await screenshot(page.locator('section:has(#plot-title)'), 'sweep-error-bars');
+  assertNoProblems(page);
+  await page.close();
+});
+
 test("a running job's page shows its last checkpoint", async () => {
   // A server of its own that checkpoints every 0.2 s (the default 300 s would not write one
   // in this job's few seconds).

@@ -28,13 +28,44 @@ function onWidthChange(element, redraw) {
 // xName/yName are field names whose units label the axes (or give xLabel/yLabel).
 // integerX: ticks on whole numbers only (evaluations, counts). A series with `stepped` is
 // drawn as a staircase (a best-so-far holds until the next improvement).
+// A series may carry `errors`: each point's half width (2u, docs/results.md "The error
+// bar"), drawn as a vertical bar with caps over the point.
+function drawErrorBars(u, series) {
+  const g = u.ctx;
+  let bars = 0;
+  series.forEach((s, i) => {
+    if (!s.errors) return;
+    g.save();
+    g.strokeStyle = s.colour || COLOURS[i % COLOURS.length];
+    g.lineWidth = 1.5 * (window.devicePixelRatio || 1);
+    const cap = 4 * (window.devicePixelRatio || 1);
+    u.data[0].forEach((xv, k) => {
+      const v = s.values[k], e = s.errors[k];
+      if (v === null || v === undefined || e === null || e === undefined || !(e > 0)) return;
+      const x = u.valToPos(xv, 'x', true);
+      const top = u.valToPos(v + e, 'y', true), bottom = u.valToPos(v - e, 'y', true);
+      g.beginPath();
+      g.moveTo(x, top); g.lineTo(x, bottom);
+      g.moveTo(x - cap, top); g.lineTo(x + cap, top);
+      g.moveTo(x - cap, bottom); g.lineTo(x + cap, bottom);
+      g.stroke();
+      bars++;
+    });
+    g.restore();
+  });
+  return bars;
+}
+
 export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, height = 300, title, integerX = false }) {
   target.replaceChildren();
+  const withErrors = series.some((s) => s.errors);
   const options = {
     title,
     width: width(target),
     height,
-    scales: { x: { time: false } },
+    // With error bars the y range holds the bars too, not only the points.
+    scales: { x: { time: false }, ...(withErrors ? { y: { range: (u, lo, hi) => errorRange(series, lo, hi) } } : {}) },
+    hooks: withErrors ? { draw: [(u) => { target.dataset.errorBars = String(drawErrorBars(u, series)); }] } : {},
     cursor: { focus: { prox: 24 } },
     // Past a dozen lines a legend is a wall of labels: the caption says what they are.
     legend: { show: series.length <= 12, live: true },
@@ -72,6 +103,20 @@ export function lineChart(target, { xName, yName, xLabel, yLabel, xs, series, he
   const observer = onWidthChange(target, () => chart.setSize({ width: width(target), height }));
   chart.dispose = () => { observer.disconnect(); chart.destroy(); };
   return chart;
+}
+
+// The y range of points and their error bars, with a little room above and below.
+function errorRange(series, lo, hi) {
+  let min = lo, max = hi;
+  for (const s of series) {
+    s.values.forEach((v, k) => {
+      if (v === null || v === undefined) return;
+      const e = s.errors ? s.errors[k] || 0 : 0;
+      min = Math.min(min, v - e); max = Math.max(max, v + e);
+    });
+  }
+  const pad = (max - min) * 0.05 || Math.abs(max) * 0.05 || 1;
+  return [min - pad, max + pad];
 }
 
 // Sizes `canvas` to w x height CSS pixels at the screen's pixel ratio and paints it white;

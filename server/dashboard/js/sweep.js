@@ -11,7 +11,11 @@ import { cancelSweep } from './sweeps.js';
 // any other is fetched when chosen. Scalars that are counters, not results, are not offered.
 const PREFERRED = ['damping_effect_dB', 'transmissibility_dB', 'bare_transmissibility_dB',
   'rigid_mass_damping_effect_dB', 'dissipative_damping_effect_dB'];
-const FIRST = PREFERRED.slice(0, 2);  // asked for with the jobs: each is a lookup per job
+// Asked for with the jobs (each is a lookup per job): the first two and their error bars.
+const FIRST = [...PREFERRED.slice(0, 2), 'damping_effect_uncertainty_dB', 'transmissibility_uncertainty_dB'];
+// The uncertainty of a quantity that has one (docs/results.md "The error bar").
+export const uncertaintyOf = (name) => (name.endsWith('_dB') && !name.endsWith('_uncertainty_dB') ? name.replace(/_dB$/, '_uncertainty_dB') : null);
+const isUncertainty = (name) => name.endsWith('_uncertainty_dB') || name.startsWith('uncertainty.');
 const NOT_QUANTITIES = new Set(['steps', 'neighbour_rebuilds', 'closed_form', 'settle.steps', 'settle.performed', 'settle.criterion_met']);
 const MAX_LINES = 8;  // more values across than this: the grid is shown as a heat map
 
@@ -21,7 +25,7 @@ function axesOf(description, parameters) {
 }
 
 function quantitiesOf(names) {
-  const results = names.filter((n) => !NOT_QUANTITIES.has(n) && !n.startsWith('effects.'));
+  const results = names.filter((n) => !NOT_QUANTITIES.has(n) && !n.startsWith('effects.') && !isUncertainty(n));
   return [...PREFERRED.filter((c) => results.includes(c)), ...results.filter((c) => !PREFERRED.includes(c)), 'wall_time_s'];
 }
 
@@ -34,6 +38,7 @@ export function rowsOf(answer) {
     rows[i] = {
       id: c.id[i], index: c.index[i], repeat: c.repeat[i], status: c.status[i], attempts: c.attempts[i],
       reused: c.reused_from[i] !== null, reused_from: c.reused_from[i], error: c.error[i], wall_time_s: c.wall_time_s[i],
+      warnings: c.warnings ? c.warnings[i] : null,
     };
   }
   for (const { path, values } of answer.parameters) for (let i = 0; i < answer.jobs; i++) rows[i][path] = values[i];
@@ -43,6 +48,12 @@ export function rowsOf(answer) {
 
 function addScalars(rows, scalars) {  // rows in the answer's order
   for (const { name, values } of scalars) for (let i = 0; i < rows.length; i++) rows[i][name] = values[i];
+}
+
+// "0.912 ± 0.084": a figure and its error bar (2u), or the figure alone.
+function withError(value, u) {
+  if (value === null || value === undefined) return '';
+  return u === null || u === undefined ? num(value, 3) : `${num(value, 3)} ± ${num(2 * u, 2)}`;
 }
 
 function distinct(values) {
@@ -87,10 +98,12 @@ export function showSweep(main, [id]) {
       { id: 'index', label: 'point', numeric: true, value: (j) => j.index },
       { id: 'repeat', label: 'repeat', numeric: true, value: (j) => j.repeat },
       { id: 'status', label: 'status', value: (j) => j.status, render: (j) => statusBadge(j.status) },
+      { id: 'effect', label: 'damping effect (dB) ± 2u', numeric: true, value: (j) => j.damping_effect_dB, render: (j) => withError(j.damping_effect_dB, j.damping_effect_uncertainty_dB) },
       { id: 'wall', label: 'wall time (s)', numeric: true, value: (j) => j.wall_time_s, render: (j) => num(j.wall_time_s, 3) },
       { id: 'attempts', label: 'attempts', numeric: true, value: (j) => j.attempts },
       { id: 'reused', label: 'reused', value: (j) => (j.reused ? `yes, from job ${j.reused_from}` : 'no') },
       { id: 'error', label: 'error', value: (j) => j.error || '', render: (j) => (j.error ? h('span', { class: 'error-text' }, j.error) : '') },
+      { id: 'warnings', label: 'warnings', value: (j) => j.warnings || '', render: (j) => (j.warnings ? h('span', { class: 'warning-text', role: 'note' }, `⚠ ${j.warnings}`) : '') },
     ],
   });
   const csvButton = h('button', { type: 'button', onclick: () => downloadCsv() }, 'Download results (CSV)');
@@ -135,7 +148,8 @@ export function showSweep(main, [id]) {
     const done = rows.filter((r) => r.status === 'succeeded');
     // A quantity first chosen is fetched, then drawn; the plot shown stays till then.
     if (choice.quantityChosen && quantities.includes(choice.quantity) && !isLoaded(choice.quantity)) {
-      loadScalars([choice.quantity]).then(draw, showError);
+      const u = uncertaintyOf(choice.quantity);
+      loadScalars([choice.quantity, ...(u && state.names.includes(u) ? [u] : [])]).then(draw, showError);
       return;
     }
     if (chart) { chart.dispose(); chart = null; }
@@ -183,6 +197,10 @@ export function showSweep(main, [id]) {
 
     const x = choice.x, y = choice.quantity, by = choice.by || null;
     const mean = groupMeans(shown, x, y, by);
+    // Error bars of +-2u where the quantity has an uncertainty (the mean u of a point's repeats).
+    const uName = uncertaintyOf(y);
+    const meanU = uName && isLoaded(uName) ? groupMeans(shown, x, uName, by) : null;
+    const errors = (b) => (meanU ? xs.map((v) => { const u = meanU(b, v); return u === null ? null : 2 * u; }) : undefined);
     const xs = distinct(rows.map((r) => r[x]));
     const bys = by ? distinct(rows.map((r) => r[by])) : [null];
     if (choice.view === 'heatmap' && by) {
@@ -190,12 +208,14 @@ export function showSweep(main, [id]) {
     } else {
       chart = lineChart(figure, {
         xName: x, yName: y, xs,
-        series: bys.map((b) => ({ label: by ? `${axisLabel(by)} = ${num(b)}` : axisLabel(y), values: xs.map((v) => mean(b, v)) })),
+        series: bys.map((b) => ({ label: by ? `${axisLabel(by)} = ${num(b)}` : axisLabel(y), values: xs.map((v) => mean(b, v)), errors: errors(b) })),
       });
     }
     const repeats = Math.max(...state.jobs.map((j) => j.repeat + 1), 1);
     caption.textContent = `${figure.dataset.points} points from ${done.length} succeeded jobs of ${rows.length}` +
-      (repeats > 1 ? `; each point is the mean of its ${repeats} repeats` : '') + '.';
+      (repeats > 1 ? `; each point is the mean of its ${repeats} repeats` : '') +
+      (meanU && choice.view !== 'heatmap' ? '; the bars are ±2u, the error bar of each result (docs/results.md "The error bar")' : '') +
+      (done.some((r) => r.warnings) ? `; ${done.filter((r) => r.warnings).length} result(s) carry a warning (see the jobs table)` : '') + '.';
   }
 
   const isLoaded = (name) => name === 'wall_time_s' || state.loaded.has(name);
