@@ -135,7 +135,7 @@ TEST(Uncertainty, AShortRealRunCarriesItsErrorBarAndItsWarnings) {
   if (!r.steady_state_reached) {
     EXPECT_TRUE(any_warning_with(r.stats.warnings, "steady state not reached"));
   }
-  const nlohmann::json j = result_to_json(r);
+  const nlohmann::json j = io::result_to_json(r);
   EXPECT_EQ(j.at("damping_effect_uncertainty_dB").get<double>(), u.damping_effect_dB);
   EXPECT_EQ(j.at("uncertainty").at("drift_dB").get<double>(), *u.drift_dB);
   EXPECT_EQ(j.at("warnings").size(), r.stats.warnings.size());
