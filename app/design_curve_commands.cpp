@@ -85,42 +85,71 @@ ApparentMassMap map_from_json(const json& doc, const std::string& file) {
   auto refuse = [&](const std::string& pointer, const std::string& what, const std::string& accepted) {
     throw BadInput(Error(ErrorKind::refused, pointer, "--map " + file + ": " + what, accepted));
   };
-  if (!doc.is_object() || doc.value("format", "") != kMapFormat) {
+  // Compared as JSON values, so that a format of another type is refused, not thrown as a
+  // type error.
+  if (!doc.is_object() || !doc.contains("format") || doc.at("format") != kMapFormat) {
     refuse("/format", "is not a map file", std::string("a file `granudamp characterise` wrote (format ") +
                                                kMapFormat + ")");
   }
-  if (doc.value("format_version", 0) != kMapFormatVersion) {
+  if (!doc.contains("format_version") || doc.at("format_version") != kMapFormatVersion) {
     refuse("/format_version", "has another format version",
            "format_version " + std::to_string(kMapFormatVersion));
   }
-  try {
-    const auto frequencies = doc.at("frequencies_Hz").get<std::vector<double>>();
-    const auto accelerations = doc.at("accelerations_m_s2").get<std::vector<double>>();
-    std::vector<std::complex<double>> mass;
-    std::vector<double> uncertainty;
-    const json& points = doc.at("points");
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      const json& p = points[i];
-      // Points are frequency major; each must sit where the grid puts it.
-      const std::size_t f = i / std::max<std::size_t>(1, accelerations.size());
-      const std::size_t a = i % std::max<std::size_t>(1, accelerations.size());
-      if (f >= frequencies.size() || p.at("frequency_Hz").get<double>() != frequencies[f] ||
-          p.at("acceleration_m_s2").get<double>() != accelerations[a]) {
-        refuse("/points/" + std::to_string(i), "is not the grid's point in frequency-major order",
-               "the points as `granudamp characterise` wrote them");
-      }
-      mass.emplace_back(p.at("in_phase_kg").get<double>(), -p.at("dissipative_kg").get<double>());
-      uncertainty.push_back(p.at("uncertainty_kg").is_null() ? 0.0 : p.at("uncertainty_kg").get<double>());
+  // Every value is read where its pointer is known, so that a wrong one is refused by name
+  // (never as a JSON library's message without a place).
+  auto number = [&](const json& object, const std::string& at, const char* key) {
+    const auto value = object.find(key);
+    if (value == object.end()) refuse(at + "/" + key, "is missing", "a number");
+    if (!value->is_number()) {
+      refuse(at + "/" + key, std::string("is a JSON ") + value->type_name(), "a number");
     }
-    return ApparentMassMap(frequencies, accelerations, mass, uncertainty);
-  } catch (const json::exception& e) {
-    refuse("", std::string("is malformed: ") + e.what(), "a file `granudamp characterise` wrote");
-  } catch (const BadInput&) {
-    throw;
-  } catch (const Error& e) {
-    refuse(e.pointer(), e.what(), "a file `granudamp characterise` wrote");
+    return value->get<double>();
+  };
+  auto numbers = [&](const char* key) {
+    const std::string at = std::string("/") + key;
+    const auto list = doc.find(key);
+    if (list == doc.end() || !list->is_array()) refuse(at, "is not a list", "a list of numbers");
+    std::vector<double> values;
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      if (!(*list)[i].is_number())
+        refuse(at + "/" + std::to_string(i), "is not a number", "a number");
+      values.push_back((*list)[i].get<double>());
+    }
+    return values;
+  };
+  const std::vector<double> frequencies = numbers("frequencies_Hz");
+  const std::vector<double> accelerations = numbers("accelerations_m_s2");
+  const auto points = doc.find("points");
+  if (points == doc.end() || !points->is_array()) {
+    refuse("/points", "is not a list", "the points as `granudamp characterise` wrote them");
   }
-  return ApparentMassMap({1}, {1}, {0.0}, {0.0});  // not reached
+  std::vector<std::complex<double>> mass;
+  std::vector<double> uncertainty;
+  for (std::size_t i = 0; i < points->size(); ++i) {
+    const json& p = (*points)[i];
+    const std::string at = "/points/" + std::to_string(i);
+    if (!p.is_object())
+      refuse(at, "is not an object", "a point as `granudamp characterise` wrote it");
+    // Points are frequency major; each must sit where the grid puts it.
+    const std::size_t f = i / std::max<std::size_t>(1, accelerations.size());
+    const std::size_t a = i % std::max<std::size_t>(1, accelerations.size());
+    if (f >= frequencies.size() || number(p, at, "frequency_Hz") != frequencies[f] ||
+        number(p, at, "acceleration_m_s2") != accelerations[a]) {
+      refuse(at, "is not the grid's point in frequency-major order",
+             "the points as `granudamp characterise` wrote them");
+    }
+    mass.emplace_back(number(p, at, "in_phase_kg"), -number(p, at, "dissipative_kg"));
+    const auto spread = p.find("uncertainty_kg");
+    uncertainty.push_back(spread != p.end() && spread->is_null() ? 0.0
+                                                                 : number(p, at, "uncertainty_kg"));
+  }
+  try {
+    return ApparentMassMap(frequencies, accelerations, mass, uncertainty);
+  } catch (const Error& e) {
+    // The map's own check (a grid that is not increasing, points that do not fill it): its
+    // fields, with their pointers into the map file, travel as the cause.
+    throw BadInput(with_cause(e, "", "--map " + file + " is refused", ""));
+  }
 }
 
 std::vector<double> parse_list(const std::string& text, const char* option) {
@@ -209,7 +238,7 @@ int predict(const PredictArguments& args) {
   try {
     doc = io::read_json(io::read_text(args.map, "map file"), args.map.string());
   } catch (const Error& e) {
-    throw BadInput("--map: " + std::string(e.what()));
+    throw BadInput(with_cause(e, "", "--map " + args.map.string() + " is refused", ""));
   }
   const ApparentMassMap map = map_from_json(doc, args.map.string());
   std::vector<LinkPrediction> branches;
@@ -225,7 +254,8 @@ int predict(const PredictArguments& args) {
   out["frequency_Hz"] = scene.excitation.frequency_Hz;
   out["source"] = "design-curve";
   out["map"] = args.map.string();
-  out["map_engine_version"] = doc.value("engine_version", "");
+  const auto engine = doc.find("engine_version");
+  out["map_engine_version"] = engine != doc.end() && engine->is_string() ? *engine : json("");
   if (args.format == "text") {
     std::cout << "f = " << scene.excitation.frequency_Hz << " Hz, " << branches.size()
               << " branch(es) (design curve, " << args.map.string() << ")\n";

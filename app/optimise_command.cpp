@@ -186,7 +186,7 @@ int run(const OptimiseArguments& args) {
   } catch (const Error& e) {
     // The file's error as the cause: its kind picks the exit code (main.cpp), its
     // pointers stay pointers.
-    throw sweeper::with_cause(e, "", args.optimisation.string() + " is refused", "");
+    throw with_cause(e, "", args.optimisation.string() + " is refused", "");
   }
   std::int64_t id = 0;
   {

@@ -59,7 +59,10 @@ int run(const RunArguments& args) {
   try {
     if (args.vtk_dir) snapshots.emplace(*args.vtk_dir);
   } catch (const Error& e) {
-    throw BadInput(std::string("--vtk: ") + e.what());
+    // The directory named is the input's fault (exit 2, as for --out); the writer's reason
+    // travels as the cause.
+    throw BadInput(with_cause(e, "", "--vtk " + args.vtk_dir->string() + " is refused", "",
+                              ErrorKind::refused));
   }
 
   const CancelOnSignal cancel;

@@ -136,7 +136,7 @@ int run(const SweepArguments& args) {
   } catch (const Error& e) {
     // The file's error as the cause: its kind picks the exit code (main.cpp), its
     // pointers stay pointers.
-    throw sweeper::with_cause(e, "", args.sweep.string() + " is refused", "");
+    throw with_cause(e, "", args.sweep.string() + " is refused", "");
   }
   const std::string db = args.db;
   std::vector<results::NewJob> records;
@@ -245,7 +245,7 @@ int run_on_server(const SweepArguments& args) {
   } catch (const Error& e) {
     // The file's error as the cause: its kind picks the exit code (main.cpp), its
     // pointers stay pointers.
-    throw sweeper::with_cause(e, "", args.sweep.string() + " is refused", "");
+    throw with_cause(e, "", args.sweep.string() + " is refused", "");
   }
   ApiClient api(args.server, args.token);
   // As the server takes it: the scene file put inline (it reads no file a client names).

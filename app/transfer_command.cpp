@@ -10,6 +10,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "results/error.hpp"
 #include "results/store.hpp"
 #include "sweeper/sweeps/transfer.hpp"
 
@@ -28,8 +29,10 @@ int run_export(const TransferArguments& args) {
   sweeper::ExportSummary summary;
   try {
     summary = sweeper::export_sweeps(store, args.sweep_id, args.file);
+  } catch (const results::StoreError&) {
+    throw;  // the store's own failure: exit 3 (main.cpp), not the input's
   } catch (const std::runtime_error& e) {
-    throw BadInput(e.what());
+    throw BadInput(e.what());  // the file named by --out cannot be written, or no such sweep
   }
   std::cerr << "exported " << summary.sweeps << " sweep(s), " << summary.jobs << " job(s), "
             << summary.results << " result(s)" << (args.file == "-" ? "" : " to " + args.file)

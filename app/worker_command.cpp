@@ -50,7 +50,7 @@ int work(const WorkerArguments& args) {
   try {
     task = sweeper::slurm::read_task_file(file);
   } catch (const Error& e) {
-    throw BadInput(e.what());
+    throw BadInput(e);
   }
   std::fprintf(stderr, "granudamp worker: %s of job %lld (%s)\n",
                task.kind == sweeper::slurm::TaskFile::Kind::run ? "running" : "settling the bed",

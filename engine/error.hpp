@@ -6,6 +6,7 @@
 // add context by making a new Error from an old one's fields, never by parsing what() back;
 // what() is the text rendering a person reads (render_fields).
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -83,6 +84,24 @@ class Error : public std::runtime_error {
   std::vector<ErrorField> fields_;
   std::string message_;
 };
+
+// `cause` seen from an outer input: a first field at `pointer` saying `context` (what of
+// the outer input was refused: "--map m.json is refused", "/scene: not a scene file"), then
+// the cause's own fields, each pointer placed under `within` (where the cause's document
+// sits in the outer one: "/scene" for a scene field of a sweep description; "" where the
+// cause is about another file). The cause travels as data, its kind (unless `kind` says
+// another) and its pointers intact for the HTTP API's error list and the CLI's exit code,
+// not folded into one message; what() reads the context, then one line per field of the
+// cause. The way every layer adds context to an inner error.
+inline Error with_cause(const Error& cause, std::string pointer, std::string context,
+                        const std::string& within, std::optional<ErrorKind> kind = {}) {
+  std::vector<ErrorField> fields = {{std::move(pointer), std::move(context), ""}};
+  for (ErrorField f : cause.fields()) {
+    f.pointer = within + f.pointer;
+    fields.push_back(std::move(f));
+  }
+  return Error(kind.value_or(cause.kind()), std::move(fields));
+}
 
 // Words as a message lists them: "a, b, c" for separator ", ".
 inline std::string join_words(const std::vector<std::string>& words, std::string_view separator) {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "engine/scene.hpp"
+#include "temp_dir_fixture.hpp"
 
 namespace {
 
@@ -124,6 +125,78 @@ TEST(Cli, RunPrintsTheResultAndWritesOut) {
   EXPECT_TRUE(fs::exists(out / "scene.json"));
   EXPECT_FALSE(fs::exists(out / "series.csv")) << "a particle scene has no link series";
   fs::remove_all(out);
+}
+
+// An inner error reaches the user as a cause: a first line saying what of the command was
+// refused, then the inner error's own fields, each with its pointer, on lines of their own
+// (never folded into one message), and the exit code of the input's fault.
+class CliCause : public granudamp::testing::TempDirTest {
+ protected:
+  CliCause() : TempDirTest("granudamp_cli_cause_", "unused.sqlite") {}
+  // `text` as the file `name` in the test's directory.
+  fs::path file(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return dir_ / name;
+  }
+  // `predict` of the quick damper from the map `text`.
+  Finished predict(const std::string& text) {
+    return granudamp("predict " + scene("quick.json") + " --map '" +
+                     file("map.json", text).string() + "'");
+  }
+  static std::string map_with(const std::string& grid_and_points) {
+    return R"({"format": "granudamp-apparent-mass-map", "format_version": 1, )" + grid_and_points +
+           "}";
+  }
+};
+
+TEST_F(CliCause, AMapThatIsNotJsonIsRefusedWithTheReadersPositionAsTheCause) {
+  const Finished f = predict("{\"format\": ");
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("map.json is refused\n(top level): malformed JSON in"), std::string::npos)
+      << f.err;
+  EXPECT_NE(f.err.find("at line 1, column"), std::string::npos) << f.err;
+  EXPECT_EQ(f.out, "");
+}
+
+TEST_F(CliCause, AMapValueOfTheWrongTypeIsRefusedByItsPointer) {
+  const Finished f = predict(map_with(
+      R"("frequencies_Hz": [230], "accelerations_m_s2": [1], "points": [{"frequency_Hz": 230,
+      "acceleration_m_s2": 1, "in_phase_kg": "heavy", "dissipative_kg": 0, "uncertainty_kg": null}])"));
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("/points/0/in_phase_kg: --map"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("is a JSON string (accepted: a number)"), std::string::npos) << f.err;
+  EXPECT_EQ(f.err.find("json.exception"), std::string::npos) << "no library message: " << f.err;
+}
+
+TEST_F(CliCause, AMapWhosePointsDoNotFillItsGridIsRefusedWithTheMapsOwnFieldAsTheCause) {
+  const Finished f = predict(map_with(
+      R"("frequencies_Hz": [220, 240], "accelerations_m_s2": [1], "points": [{"frequency_Hz": 220,
+      "acceleration_m_s2": 1, "in_phase_kg": 0.5, "dissipative_kg": 0, "uncertainty_kg": 0}])"));
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("map.json is refused\n/points: holds 1 points for a grid of 2"),
+            std::string::npos)
+      << f.err;
+}
+
+TEST_F(CliCause, AVtkDirectoryThatCannotBeMadeIsRefusedBeforeTheRunWithTheWritersReason) {
+  const fs::path blocker = file("a-file", "not a directory\n");
+  const Finished f =
+      granudamp("run " + scene("quick.json") + " --vtk '" + (blocker / "vtk").string() + "'");
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("vtk is refused\n(top level): cannot create the VTK directory"),
+            std::string::npos)
+      << f.err;
+  EXPECT_EQ(f.out, "") << "nothing ran";
+}
+
+TEST_F(CliCause, AWorkersTaskFileThatIsNotJsonIsRefusedWithTheReadersPositionAsTheCause) {
+  const fs::path task = file("task.json", "{\"kind\": \"run\",\n \"job_id\": }\n");
+  const Finished f = granudamp("worker '" + task.string() + "'");
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("task.json is not a task file\n(top level): malformed JSON in task file"),
+            std::string::npos)
+      << f.err;
+  EXPECT_NE(f.err.find("at line 2, column"), std::string::npos) << f.err;
 }
 
 }  // namespace

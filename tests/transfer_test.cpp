@@ -209,7 +209,23 @@ TEST_F(Transfer, AnEditedSceneOrAMalformedLineIsRefusedWithNothingWritten) {
     std::ofstream out(broken);
     for (const std::string& line : lines) out << line << "\n";
   }
-  expect_refused(broken, "broken.jsonl:3: malformed");
+  expect_refused(broken,
+                 "broken.jsonl:3: malformed\n(top level): malformed JSON in the record at line 1");
+
+  // A field of the wrong type: refused by its pointer in the line's record, the cause on a
+  // line of its own, not as the JSON library's message.
+  lines = lines_of(read_text(file));
+  json job = json::parse(lines[2]);
+  ASSERT_TRUE(job.contains("job")) << lines[2];
+  job["job"]["index"] = "first";
+  lines[2] = job.dump();
+  const fs::path mistyped = dir_ / "mistyped.jsonl";
+  {
+    std::ofstream out(mistyped);
+    for (const std::string& line : lines) out << line << "\n";
+  }
+  expect_refused(mistyped,
+                 "mistyped.jsonl:3: malformed\n/job/index: is \"first\", which is not an integer");
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "engine/error.hpp"
+#include "engine/io/json_text.hpp"
 #include "engine/io/scene_json.hpp"
 #include "sweeper/scheduling/job_runner.hpp"
 #include "sweeper/sweeps/settled_beds.hpp"
@@ -94,9 +95,9 @@ TaskFile read_task_file(const fs::path& file) {
   if (!text) throw Error(ErrorKind::failed, "", "cannot read the task file " + file.string());
   json doc;
   try {
-    doc = json::parse(*text);
-  } catch (const json::exception& e) {
-    throw Error(ErrorKind::failed, "", file.string() + ": not a task file (" + e.what() + ")");
+    doc = io::read_json(*text, "task file " + file.string());
+  } catch (const Error& e) {
+    throw with_cause(e, "", file.string() + " is not a task file", "", ErrorKind::failed);
   }
   TaskFile task;
   const std::string kind = field<std::string>(doc, "kind", file);
@@ -194,8 +195,15 @@ bool run_task(const TaskFile& task, const std::atomic<bool>* stop) {
 std::optional<TaskOutcome> read_outcome(const fs::path& result_file) {
   const std::optional<std::string> text = read_file(result_file);
   if (!text) return std::nullopt;
+  const std::string damaged = result_file.string() + " is a damaged result file";
+  const json doc = [&] {
+    try {
+      return io::read_json(*text, "result file " + result_file.string());
+    } catch (const Error& e) {
+      throw with_cause(e, "", damaged, "", ErrorKind::failed);
+    }
+  }();
   try {
-    const json doc = json::parse(*text);
     TaskOutcome outcome;
     if (doc.value("stopped", false)) {
       outcome.stopped = true;
@@ -214,8 +222,10 @@ std::optional<TaskOutcome> read_outcome(const fs::path& result_file) {
       outcome.output = std::move(output);
     }
     return outcome;
-  } catch (const json::exception& e) {
-    throw Error(ErrorKind::failed, "", result_file.string() + ": a damaged result file (" + e.what() + ")");
+  } catch (const json::exception&) {
+    // A field of the wrong type (the library's message names no field; the file is the
+    // worker's own, so what a person needs is which file).
+    throw Error(ErrorKind::failed, "", damaged + ": a field is missing or of the wrong type");
   }
 }
 

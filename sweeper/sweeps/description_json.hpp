@@ -4,7 +4,6 @@
 // into and hands down, so that a body is parsed once and checked against its schema once
 // (by parse_sweep / parse_optimisation). sweep.cpp defines these.
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <string_view>
 
@@ -33,21 +32,5 @@ DescriptionJson description_of(nlohmann::json doc);
 // InvalidDescription with every violation of schemas/<schema>.schema.json, the first one's
 // pointer in front.
 void check_against_schema(const nlohmann::json& doc, const std::string& schema);
-
-// `cause` seen from the description: a first field at `pointer` saying `context` (what of
-// the description was refused), then the cause's own fields, each pointer placed under
-// `within` (where the cause's document sits in the description: "/scene" for a scene
-// field). The cause travels as data, its kind (unless `kind` says another) and its
-// pointers intact for the HTTP API's error list and the CLI's exit code, not folded into
-// one message; what() reads the context, then one line per field of the cause.
-inline Error with_cause(const Error& cause, std::string pointer, std::string context,
-                        const std::string& within, std::optional<ErrorKind> kind = {}) {
-  std::vector<ErrorField> fields = {{std::move(pointer), std::move(context), ""}};
-  for (ErrorField f : cause.fields()) {
-    f.pointer = within + f.pointer;
-    fields.push_back(std::move(f));
-  }
-  return Error(kind.value_or(cause.kind()), std::move(fields));
-}
 
 }  // namespace granudamp::sweeper

@@ -3,6 +3,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <climits>
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -10,6 +11,7 @@
 #include <sstream>
 #include <vector>
 
+#include "engine/io/json_text.hpp"
 #include "engine/scene.hpp"
 #include "results/digest.hpp"
 
@@ -79,17 +81,62 @@ json pairs_json(const std::vector<std::pair<std::string, double>>& pairs) {
   return out;
 }
 
-std::vector<std::pair<std::string, double>> pairs_from(const json& array) {
+// The value at `pointer` of one line's record, of the type `is_type` tests for (any type
+// where it is null), or an Error at that pointer saying what is accepted. Every field of a
+// line is read through these, so that a refusal names the field instead of passing on a
+// JSON library's message that has no place in it.
+const json& value_at(const json& record, const std::string& pointer,
+                     bool (json::*is_type)() const noexcept, const char* accepted) {
+  const json::json_pointer at(pointer);
+  if (!record.contains(at)) throw Error(ErrorKind::refused, pointer, "is missing", accepted);
+  const json& value = record.at(at);
+  if (is_type != nullptr && !(value.*is_type)()) {
+    throw Error(ErrorKind::refused, pointer, std::string("is a JSON ") + value.type_name(),
+                accepted);
+  }
+  return value;
+}
+std::string text_at(const json& record, const std::string& pointer) {
+  return value_at(record, pointer, &json::is_string, "a string").get<std::string>();
+}
+double number_at(const json& record, const std::string& pointer) {
+  return value_at(record, pointer, &json::is_number, "a number").get<double>();
+}
+std::int64_t integer_at(const json& record, const std::string& pointer, std::int64_t lowest,
+                        std::int64_t highest) {
+  // checked_integer refuses any other type, a fraction and a number out of range itself.
+  return io::checked_integer(value_at(record, pointer, nullptr, "an integer"), pointer, lowest,
+                             highest);
+}
+std::vector<double> numbers_at(const json& record, const std::string& pointer) {
+  std::vector<double> numbers;
+  const json& array = value_at(record, pointer, &json::is_array, "a list of numbers");
+  for (std::size_t i = 0; i < array.size(); ++i) {
+    numbers.push_back(number_at(record, pointer + "/" + std::to_string(i)));
+  }
+  return numbers;
+}
+
+// [[name, value], ...] at `pointer`.
+std::vector<std::pair<std::string, double>> pairs_from(const json& record,
+                                                       const std::string& pointer) {
   std::vector<std::pair<std::string, double>> pairs;
-  for (const json& pair : array)
-    pairs.emplace_back(pair.at(0).get<std::string>(), pair.at(1).get<double>());
+  const std::size_t n =
+      value_at(record, pointer, &json::is_array, "a list of [name, number] pairs").size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string at = pointer + "/" + std::to_string(i);
+    pairs.emplace_back(text_at(record, at + "/0"), number_at(record, at + "/1"));
+  }
   return pairs;
 }
 
-// The engine version that computed a result (its result.json says).
-std::string result_engine_version(const std::string& result_json) {
-  const json result = json::parse(result_json);
-  return result.value("engine_version", std::string());
+// The engine version that computed a result (its result.json, at `pointer`, says).
+std::string result_engine_version(const std::string& result_json, const std::string& pointer) {
+  const json result = json::parse(result_json, nullptr, false);
+  if (result.is_discarded())
+    throw Error(ErrorKind::refused, pointer, "is not JSON", "a result.json");
+  const auto version = result.find("engine_version");
+  return version != result.end() && version->is_string() ? version->get<std::string>() : "";
 }
 
 // "granudamp-engine 0.1.0" -> {0, 1, 0}; nullopt for anything else.
@@ -114,26 +161,28 @@ std::optional<std::vector<int>> version_numbers(const std::string& version) {
 }
 
 void check_header(const std::string& file, const json& header) {
-  if (!header.is_object() || header.value("format", std::string()) != kFormatName) {
+  // Compared as a JSON value: a format of another type is refused here, not thrown as a
+  // type error.
+  if (!header.is_object() || !header.contains("format") || header.at("format") != kFormatName) {
     refuse(file, 1, "not a granudamp export",
            "a file `granudamp export` wrote; its first line is "
            "{\"format\": \"granudamp-export\", ...}");
   }
-  const int format_version = header.at("format_version").get<int>();
+  const std::int64_t format_version = integer_at(header, "/format_version", 0, INT_MAX);
   if (format_version > kExportFormatVersion) {
     refuse(file, 1,
            "written in export format version " + std::to_string(format_version) +
                ", newer than this build reads (" + std::to_string(kExportFormatVersion) +
                "); import it with that granudamp or a later one");
   }
-  const int schema_version = header.at("schema_version").get<int>();
+  const std::int64_t schema_version = integer_at(header, "/schema_version", 0, INT_MAX);
   if (schema_version > results::Store::schema_version()) {
     refuse(file, 1,
            "written from a store at schema version " + std::to_string(schema_version) +
                ", newer than this build's " + std::to_string(results::Store::schema_version()) +
                "; import it with that granudamp or a later one");
   }
-  const std::string engine = header.at("engine_version").get<std::string>();
+  const std::string engine = text_at(header, "/engine_version");
   if (engine_is_newer(engine)) {
     refuse(file, 1,
            "written by " + engine + ", newer than this build's " + kEngineVersion +
@@ -150,26 +199,24 @@ ExportContents parse_file(const std::string& file, const std::string& text) {
     ++number;
     if (line.empty()) continue;
     try {
-      const json record = json::parse(line);
+      const json record = io::read_json(line, "the record");
       if (number == 1) {
         check_header(file, record);
         continue;
       }
       if (record.contains("sweep")) {
-        const json& s = record.at("sweep");
-        ExportContents::Sweep& sweep = parsed.sweeps[s.at("id").get<std::int64_t>()];
-        sweep.name = s.at("name").get<std::string>();
-        sweep.description_json = s.at("description_json").get<std::string>();
+        ExportContents::Sweep& sweep = parsed.sweeps[integer_at(record, "/sweep/id", 1, INT64_MAX)];
+        sweep.name = text_at(record, "/sweep/name");
+        sweep.description_json = text_at(record, "/sweep/description_json");
       } else if (record.contains("job")) {
-        const json& j = record.at("job");
         ExportContents::Job job;
-        const std::int64_t sweep_id = j.at("sweep").get<std::int64_t>();
-        job.index = j.at("index").get<int>();
-        job.record.repeat = j.at("repeat").get<int>();
-        job.record.identity = j.at("identity").get<std::string>();
-        job.record.scene_json = j.at("scene_json").get<std::string>();
-        job.record.settle_key = j.at("settle_key").get<std::string>();
-        job.record.parameters = pairs_from(j.at("parameters"));
+        const std::int64_t sweep_id = integer_at(record, "/job/sweep", 1, INT64_MAX);
+        job.index = static_cast<int>(integer_at(record, "/job/index", 0, INT_MAX));
+        job.record.repeat = static_cast<int>(integer_at(record, "/job/repeat", 0, INT_MAX));
+        job.record.identity = text_at(record, "/job/identity");
+        job.record.scene_json = text_at(record, "/job/scene_json");
+        job.record.settle_key = text_at(record, "/job/settle_key");
+        job.record.parameters = pairs_from(record, "/job/parameters");
         if (!json::accept(job.record.scene_json)) refuse(file, number, "/job/scene_json: not JSON");
         const auto sweep = parsed.sweeps.find(sweep_id);
         if (sweep == parsed.sweeps.end())
@@ -182,14 +229,13 @@ ExportContents parse_file(const std::string& file, const std::string& text) {
         sweep->second.jobs.push_back(std::move(job));
         ++parsed.jobs;
       } else if (record.contains("result")) {
-        const json& r = record.at("result");
         results::JobOutput output;
-        output.result_json = r.at("result_json").get<std::string>();
-        output.scalars = pairs_from(r.at("scalars"));
-        output.series = r.at("series").get<std::vector<double>>();
-        output.wall_time_s = r.at("wall_time_s").get<double>();
-        const std::string identity = r.at("identity").get<std::string>();
-        const std::string engine = result_engine_version(output.result_json);
+        output.result_json = text_at(record, "/result/result_json");
+        output.scalars = pairs_from(record, "/result/scalars");
+        output.series = numbers_at(record, "/result/series");
+        output.wall_time_s = number_at(record, "/result/wall_time_s");
+        const std::string identity = text_at(record, "/result/identity");
+        const std::string engine = result_engine_version(output.result_json, "/result/result_json");
         if (engine_is_newer(engine)) {
           refuse(file, number,
                  "the result of job " + identity + " was computed by " + engine +
@@ -204,8 +250,12 @@ ExportContents parse_file(const std::string& file, const std::string& text) {
       } else {
         refuse(file, number, "a line that is none of sweep, job, result");
       }
-    } catch (const json::exception& e) {
-      refuse(file, number, std::string("malformed: ") + e.what());
+    } catch (const ImportRefused&) {
+      throw;
+    } catch (const Error& e) {
+      // What of the line is wrong, each pointer into the line's record, travels as the cause.
+      throw ImportRefused(
+          with_cause(e, "", file + ":" + std::to_string(number) + ": malformed", ""));
     }
   }
   if (number == 0) refuse(file, 1, "empty", "a file `granudamp export` wrote");
@@ -215,7 +265,8 @@ ExportContents parse_file(const std::string& file, const std::string& text) {
     for (const ExportContents::Job& job : sweep.jobs) {
       const auto result = parsed.results.find(job.record.identity);
       if (result == parsed.results.end()) continue;
-      const std::string engine = result_engine_version(result->second.result_json);
+      const std::string engine =
+          result_engine_version(result->second.result_json, "/result/result_json");
       if (results::sha256_hex(job.record.scene_json + "\n" + engine) != job.record.identity) {
         throw ImportRefused(file + ": job " + std::to_string(job.index) + " of sweep \"" +
                             sweep.name +

@@ -25,6 +25,9 @@ class ImportRefused : public Error {
  public:
   explicit ImportRefused(const std::string& message, std::string accepted = "")
       : Error(ErrorKind::refused, "", message, std::move(accepted)) {}
+  // The refusal of a line, its fields (an outer one naming the line, then the cause's) as
+  // they are.
+  explicit ImportRefused(const Error& e) : Error(e) {}
 };
 
 struct ExportSummary {
