@@ -32,21 +32,17 @@ using nlohmann::json;
 constexpr const char* kMapFormat = "granudamp-apparent-mass-map";
 constexpr int kMapFormatVersion = 1;
 
+// The scene's Error goes up as it is: its kind picks the exit code (main.cpp), so that an
+// unusable installed schema is a failure (1), not the scene's fault (2).
 DamperScene load_damper(const std::filesystem::path& file, const std::vector<std::string>& sets) {
-  try {
-    std::vector<io::Override> overrides;
-    for (const std::string& set : sets) overrides.push_back(io::parse_override(set));
-    Scene scene = io::load_scene(file, overrides);
-    auto* damper = std::get_if<DamperScene>(&scene);
-    if (damper == nullptr) {
-      throw BadInput("SCENE " + file.string() + " is a particle scene", "a damper scene");
-    }
-    return *damper;
-  } catch (const BadInput&) {
-    throw;
-  } catch (const Error& e) {
-    throw BadInput(e);
+  std::vector<io::Override> overrides;
+  for (const std::string& set : sets) overrides.push_back(io::parse_override(set));
+  Scene scene = io::load_scene(file, overrides);
+  auto* damper = std::get_if<DamperScene>(&scene);
+  if (damper == nullptr) {
+    throw BadInput("SCENE " + file.string() + " is a particle scene", "a damper scene");
   }
+  return *damper;
 }
 
 // The map file: the grid, one point per (frequency, acceleration) with M's two parts and

@@ -189,6 +189,22 @@ TEST_F(CliCause, AVtkDirectoryThatCannotBeMadeIsRefusedBeforeTheRunWithTheWriter
   EXPECT_EQ(f.out, "") << "nothing ran";
 }
 
+// A missing installed schema is the installation's fault: exit 1 (failed), not 2, from
+// `run` and from `predict` alike, the reader's error as the cause.
+TEST_F(CliCause, AMissingSchemaIsAFailureNotTheScenesFault) {
+  ASSERT_EQ(setenv("GRANUDAMP_SCHEMA_DIR", "/nonexistent/schemas", 1), 0);
+  const Finished run = granudamp("run " + scene("quick.json"));
+  const Finished predicted = predict("{}");
+  unsetenv("GRANUDAMP_SCHEMA_DIR");
+  for (const Finished& f : {run, predicted}) {
+    EXPECT_EQ(f.exit_code, 1) << f.err;
+    EXPECT_NE(f.err.find("is unusable (set GRANUDAMP_SCHEMA_DIR to the directory of "
+                         "scene.schema.json)\n(top level): cannot read scene schema"),
+              std::string::npos)
+        << f.err;
+  }
+}
+
 TEST_F(CliCause, AWorkersTaskFileThatIsNotJsonIsRefusedWithTheReadersPositionAsTheCause) {
   const fs::path task = file("task.json", "{\"kind\": \"run\",\n \"job_id\": }\n");
   const Finished f = granudamp("worker '" + task.string() + "'");

@@ -1,6 +1,7 @@
 // Scene files, overrides, canonical JSON, results as JSON/CSV and VTK snapshots
 // (engine/io). The schema is schemas/scene.schema.json; its words are pinned here.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -463,10 +464,40 @@ TEST(SceneErrors, SchemaDirectoryComesFromTheEnvironment) {
     ADD_FAILURE() << "no schema, yet the scene loaded";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/schemas"), std::string::npos) << e.what();
+    // The installation's fault, not the scene's (CLI exit 1, HTTP 500), the reader's error
+    // as the cause.
+    EXPECT_EQ(e.kind(), ErrorKind::failed);
+    ASSERT_EQ(e.fields().size(), 2u) << e.what();
+    EXPECT_NE(e.fields()[0].message.find("is unusable (set GRANUDAMP_SCHEMA_DIR"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(e.fields()[1].message.find("cannot read scene schema"), std::string::npos)
+        << e.what();
   }
   ASSERT_EQ(setenv("GRANUDAMP_SCHEMA_DIR", (kSource / "schemas").c_str(), 1), 0);
   EXPECT_NO_THROW(parse_scene(kMinimalDamper));
   unsetenv("GRANUDAMP_SCHEMA_DIR");
+}
+
+TEST(SceneErrors, ASchemaThatIsNotJsonIsTheInstallationsFaultWithTheReadersPositionAsItsCause) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("granudamp_broken_schema_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "scene.schema.json") << "{\"type\": \"object\",\n \"properties\": }\n";
+  ASSERT_EQ(setenv("GRANUDAMP_SCHEMA_DIR", dir.c_str(), 1), 0);
+  try {
+    parse_scene(kMinimalDamper);
+    ADD_FAILURE() << "a schema that is not JSON was used";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::failed);
+    ASSERT_EQ(e.fields().size(), 2u) << e.what();
+    EXPECT_NE(e.fields()[0].message.find((dir / "scene.schema.json").string() + " is unusable"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(e.fields()[1].message.find("at line 2, column"), std::string::npos) << e.what();
+  }
+  unsetenv("GRANUDAMP_SCHEMA_DIR");
+  fs::remove_all(dir);
 }
 
 // ----------------------------------------------------------------------------------------

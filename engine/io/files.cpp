@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "engine/error.hpp"
+#include "engine/io/json_text.hpp"
 #include "jsonschema/validator.hpp"
 
 namespace granudamp::io {
@@ -64,16 +65,23 @@ const jsonschema::Validator& schema_validator(const std::string& name) {
   if (!validator) {
     try {
       validator = std::make_unique<const jsonschema::Validator>(
-          nlohmann::json::parse(read_text(file, name + " schema")));
-    } catch (const Error&) {
-      throw;
+          read_json(read_text(file, name + " schema"), file.string()));
     } catch (const std::exception& e) {
-      throw Error(ErrorKind::failed, "", name + " schema " + file.string() + " is unusable: " + e.what() +
-                          " (set GRANUDAMP_SCHEMA_DIR to the directory of " + name +
-                          ".schema.json)");
+      throw unusable_schema(file, name, e);
     }
   }
   return *validator;
+}
+
+Error unusable_schema(const std::filesystem::path& file, const std::string& name,
+                      const std::exception& e) {
+  const std::string context = name + " schema " + file.string() +
+                              " is unusable (set GRANUDAMP_SCHEMA_DIR to the directory of " + name +
+                              ".schema.json)";
+  if (const auto* error = dynamic_cast<const Error*>(&e)) {
+    return with_cause(*error, "", context, "", ErrorKind::failed);
+  }
+  return Error(ErrorKind::failed, {{"", context, ""}, {"", e.what(), ""}});
 }
 
 }  // namespace granudamp::io

@@ -2,9 +2,12 @@
 // Reading the files users and the project provide: scene and sweep files, and the JSON
 // Schemas in schemas/ (one copy of these two rules for every loader); and writing the
 // files a run leaves (one rule: never half a file).
+#include <exception>
 #include <filesystem>
 #include <string>
 #include <string_view>
+
+#include "engine/error.hpp"
 
 namespace granudamp::jsonschema {
 class Validator;
@@ -26,7 +29,15 @@ std::string read_text(const std::filesystem::path& file, std::string_view what);
 void write_text(const std::filesystem::path& file, std::string_view text);
 
 // The validator of schemas/<name>.schema.json in schema_dir(), loaded once per directory
-// (thread-safe); Error("", ...) naming the file if it is missing or unusable.
+// (thread-safe); unusable_schema's Error if it is missing or unusable.
 const jsonschema::Validator& schema_validator(const std::string& name);
+
+// The error for an installed schema `file` (schemas/<name>.schema.json) that could not be
+// loaded because of `e`: kind failed (the installation's fault, never the input's), a first
+// field naming the file and GRANUDAMP_SCHEMA_DIR, then `e` as the cause: its own fields
+// where it is a granudamp::Error (missing, not JSON: the reader's position), else its text
+// as one field (the schema validator, which knows no granudamp::Error, refused the schema).
+Error unusable_schema(const std::filesystem::path& file, const std::string& name,
+                      const std::exception& e);
 
 }  // namespace granudamp::io

@@ -10,6 +10,7 @@
 
 #include "engine/error.hpp"
 #include "engine/io/files.hpp"
+#include "engine/io/json_text.hpp"
 #include "jsonschema/describe.hpp"
 #include "jsonschema/pointer.hpp"
 
@@ -116,12 +117,10 @@ const SceneSchema& scene_schema() {
   if (!schema) {
     const std::filesystem::path file = std::filesystem::path(dir) / "scene.schema.json";
     try {
-      schema = std::make_unique<const SceneSchema>(json::parse(read_text(file, "scene schema")));
-    } catch (const Error&) {
-      throw;
+      schema = std::make_unique<const SceneSchema>(
+          read_json(read_text(file, "scene schema"), file.string()));
     } catch (const std::exception& e) {
-      throw Error(ErrorKind::failed, "", "scene schema " + file.string() + " is unusable: " + e.what() +
-                          " (set GRANUDAMP_SCHEMA_DIR to the directory of scene.schema.json)");
+      throw unusable_schema(file, "scene", e);
     }
   }
   return *schema;
