@@ -62,13 +62,15 @@ int work(const WorkerArguments& args) {
     const std::optional<sweeper::slurm::TaskOutcome> outcome =
         sweeper::slurm::read_outcome(task.result_file);
     const long step = outcome ? outcome->checkpoint_step : -1;
-    std::fprintf(stderr,
-                 "granudamp worker: job %lld stopped on signal %d %s; its owner submits it again\n",
-                 static_cast<long long>(task.job_id), signal,
-                 step >= 0 ? ("with its checkpoint at step " + std::to_string(step) + " in " +
-                              task.checkpoint_file.string())
-                                 .c_str()
-                           : "without a checkpoint");
+    std::fprintf(
+        stderr,
+        "granudamp worker: %sjob %lld stopped on signal %d %s; its owner submits it again\n",
+        task.kind == sweeper::slurm::TaskFile::Kind::settle ? "settling the bed of " : "",
+        static_cast<long long>(task.job_id), signal,
+        step >= 0 ? ("with its checkpoint at step " + std::to_string(step) + " in " +
+                     task.checkpoint_file.string())
+                        .c_str()
+                  : "without a checkpoint");
     return 128 + signal;
   }
   std::fprintf(stderr, "granudamp worker: job %lld %s; result in %s\n",

@@ -36,7 +36,7 @@ set_tests_properties(DashboardBrowser PROPERTIES TIMEOUT 300)
 set(SLURM_TEST_CLUSTER ${CMAKE_BINARY_DIR}/slurm-cluster)
 add_executable(granudamp_slurm_tests slurm/slurm_backend_test.cpp)
 target_include_directories(granudamp_slurm_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(granudamp_slurm_tests PRIVATE granudamp_results GTest::gtest_main
+target_link_libraries(granudamp_slurm_tests PRIVATE granudamp_sweeper GTest::gtest_main
                       nlohmann_json::nlohmann_json SQLite::SQLite3 PkgConfig::HTTPLIB)
 target_compile_definitions(granudamp_slurm_tests PRIVATE
   GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}"

@@ -100,6 +100,21 @@ RunOptions job_run_options(const JobSettings& settings) {
   return options;
 }
 
+SettledBed settle_job_bed(const results::JobRecord& job, const JobSettings& settings) {
+  const std::string name = "job " + std::to_string(job.job_id);
+  const Scene scene = io::parse_scene(job.scene_json, {}, name);
+  const auto* damper = std::get_if<DamperScene>(&scene);
+  if (damper == nullptr)
+    throw Error(ErrorKind::failed, "", name + ": only a damper scene settles a bed");
+  RunOptions options = job_run_options(settings);
+  const JobCheckpoints checkpoints(job, settings);
+  options.checkpoint = checkpoints.options();
+  options.on_progress = [&](const Progress& p) {
+    if (settings.on_progress && p.phase == "settle") settings.on_progress(p.fraction);
+  };
+  return settle_damper(*damper, options);
+}
+
 results::JobOutput run_job(const results::JobRecord& job, results::Store& store,
                            SettledBedCache& beds, const JobSettings& settings) {
   return run_job(

@@ -53,4 +53,11 @@ results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
 // The options a job's engine runs with: its threads, cancel flag and progress.
 RunOptions job_run_options(const JobSettings& settings);
 
+// Settles the bed of a damper job (its scene with a settle key) as run_job does when it
+// settles a shared bed itself, with the job's threads, cancel flag and checkpoints: what a
+// Slurm settle task runs. Its checkpoints carry the job's identity; on_progress hears the
+// fraction of settling done. The bed's resumed_at_step says where a resumed one began.
+// Throws granudamp::Error when the scene is no damper scene or the run fails, and Cancelled.
+SettledBed settle_job_bed(const results::JobRecord& job, const JobSettings& settings);
+
 }  // namespace granudamp::sweeper

@@ -53,6 +53,9 @@ struct Spool {
   fs::path settle_result_file(const std::string& key) const {
     return root / "results" / ("settle-" + key + ".json");
   }
+  fs::path settle_checkpoint_file(const std::string& key) const {
+    return root / "checkpoints" / ("settle-" + key + ".checkpoint");
+  }
   fs::path bed_file(const std::string& key) const { return root / "beds" / (key + ".bed"); }
   fs::path log_file(const std::string& task) const { return root / "logs" / (task + ".log"); }
   fs::path arrays() const { return root / "arrays"; }
@@ -277,6 +280,9 @@ class Owner {
     // squeue first, the spool after: a task squeue shows ended has written its result
     // file by then, so it is found in this round (the grace is for slow file systems).
     const std::optional<std::map<std::string, std::string>> states = task_states();
+    // Settle tasks before the jobs that wait for them: a stopped one's checkpoint is stored
+    // while its job still runs here, before the job, lost with its settle task, is released.
+    follow_settle_tasks(states);
     const std::set<std::int64_t> with_results = jobs_with_files("results", ".json");
     const std::set<std::int64_t> with_checkpoints = jobs_with_files("checkpoints", ".checkpoint");
     const auto now = Clock::now();
@@ -309,20 +315,72 @@ class Owner {
       renew(job_id, f, task_running, now);
       ++it;
     }
-    // Settle tasks that ended: their bed (if they wrote one) goes into the store too, for
-    // later runs here or on local workers.
-    if (states) {
-      for (auto it = settling_.begin(); it != settling_.end();) {
-        const auto state = states->find(it->second);
-        if (state != states->end() && !is_end_state(state->second)) {
-          ++it;
-          continue;
-        }
-        if (const std::optional<std::string> blob = slurm::read_file(spool_.bed_file(it->first))) {
-          store_.settled_beds().put(it->first, *blob);
-        }
-        it = settling_.erase(it);
+  }
+
+  // Settle tasks: each one's latest checkpoint stored as it is written; one that ended
+  // leaves its bed (if it wrote one) in the store too, for later runs here or on local
+  // workers, or, stopped on a signal, its checkpoint for the settle task submitted again.
+  void follow_settle_tasks(const std::optional<std::map<std::string, std::string>>& states) {
+    for (auto it = settling_.begin(); it != settling_.end();) {
+      const std::string& key = it->first;
+      collect_settle_checkpoint(key, it->second);
+      if (!states) {
+        ++it;
+        continue;
       }
+      const auto state = states->find(it->second);
+      if (state != states->end() && !is_end_state(state->second)) {
+        ++it;
+        continue;
+      }
+      if (const std::optional<std::string> blob = slurm::read_file(spool_.bed_file(key))) {
+        store_.settled_beds().put(key, *blob);
+        remove_quietly(spool_.settle_checkpoint_file(key));
+      } else {
+        std::optional<slurm::TaskOutcome> outcome;
+        try {
+          outcome = slurm::read_outcome(spool_.settle_result_file(key));
+        } catch (const Error&) {
+          // Its jobs say what is wrong with it as they are lost (lost()).
+        }
+        if (outcome && outcome->stopped) {
+          std::fprintf(
+              stderr, "granudamp: the bed %s: settle task %s ended %s, stopped on a signal %s\n",
+              key.c_str(), it->second.c_str(),
+              state == states->end() ? "(it left squeue)" : state->second.c_str(),
+              outcome->checkpoint_step >= 0
+                  ? ("with its checkpoint at step " + std::to_string(outcome->checkpoint_step))
+                        .c_str()
+                  : "without a checkpoint");
+        }
+      }
+      settle_collected_.erase(key);
+      it = settling_.erase(it);
+    }
+  }
+
+  // Stores a settle task's latest checkpoint from the spool (when newer than the one
+  // stored) as the checkpoint of the job its task file names, which the settling belongs
+  // to: the store keeps one writer, and that job's settle task submitted again resumes
+  // from it. One that fails its checks is left out, with a line.
+  void collect_settle_checkpoint(const std::string& key, const std::string& task) {
+    const fs::path file = spool_.settle_checkpoint_file(key);
+    std::error_code ec;
+    const fs::file_time_type written = fs::last_write_time(file, ec);
+    if (ec || settle_collected_[key] == written) return;
+    const std::optional<std::string> blob = slurm::read_file(file);
+    if (!blob) return;
+    settle_collected_[key] = written;
+    try {
+      const TaskFile settle = slurm::read_task_file(spool_.settle_task_file(key));
+      const CheckpointInfo info = read_checkpoint_info(*blob, settle.identity);
+      if (info.phase != "settle") throw Error(ErrorKind::failed, "", "it is not of settling");
+      store_.checkpoints().put(settle.job_id, kSlurmWorker,
+                               {*blob, info.phase, info.step, kSlurmWorker, 0});
+    } catch (const Error& e) {
+      std::fprintf(stderr,
+                   "granudamp: the bed %s (settle task %s): the checkpoint %s is not kept: %s\n",
+                   key.c_str(), task.c_str(), file.c_str(), e.what());
     }
   }
 
@@ -429,9 +487,9 @@ class Owner {
 
   // The task ended without a result file.
   void lost(std::int64_t job_id, Followed& f) {
-    const std::string how = "Slurm task " + f.task + " ended " +
-                            (f.end_state.empty() ? std::string("(it left squeue)") : f.end_state) +
-                            " without a result";
+    std::string how = "Slurm task " + f.task + " ended " +
+                      (f.end_state.empty() ? std::string("(it left squeue)") : f.end_state) +
+                      " without a result";
     if (!f.settle_task.empty()) {
       std::optional<slurm::TaskOutcome> settle;
       try {
@@ -448,6 +506,11 @@ class Owner {
         }
         forget_files(job_id);
         return;
+      }
+      if (settle && settle->stopped) {
+        how += " (its settle task " + f.settle_task + " stopped on a signal)";
+        std::fprintf(stderr, "granudamp: job %lld: %s\n", static_cast<long long>(job_id),
+                     how.c_str());
       }
     }
     run_again_or_fail(job_id, f, how);
@@ -495,10 +558,14 @@ class Owner {
       tasks.push_back(f.task);
       forget_files(job_id);
     }
-    for (const auto& [key, task] : settling_) tasks.push_back(task);
+    for (const auto& [key, task] : settling_) {
+      tasks.push_back(task);
+      remove_quietly(spool_.settle_checkpoint_file(key));
+    }
     scancel(tasks);
     followed_.clear();
     settling_.clear();
+    settle_collected_.clear();
   }
 
   // One array of task files; the array's id, or the sbatch error.
@@ -583,6 +650,8 @@ class Owner {
     } else {
       t.result_file = spool_.settle_result_file(job.settle_key);
       t.progress_file = spool_.root / "progress" / ("settle-" + job.settle_key);
+      t.checkpoint_file = spool_.settle_checkpoint_file(job.settle_key);
+      t.checkpoint_interval_s = settings_.checkpoint_interval_s;
     }
     if (!job.settle_key.empty()) t.bed_file = spool_.bed_file(job.settle_key);
     return t;
@@ -616,7 +685,11 @@ class Owner {
         slurm::write_file_atomically(bed, *blob);
         continue;
       }
-      new_settles.emplace(job.settle_key, &job);
+      // The job whose settling was stopped with a checkpoint settles the bed again, from
+      // that checkpoint; otherwise the first job that needs it.
+      const auto [at, added] = new_settles.emplace(job.settle_key, &job);
+      if (!added && !settling_checkpoint(*at->second) && settling_checkpoint(job))
+        at->second = &job;
     }
     std::map<std::string, std::string> settle_error;  // key -> why its settle task is not there
     std::vector<std::string> keys;
@@ -626,6 +699,14 @@ class Owner {
       settle_files.push_back(spool_.settle_task_file(key));
       remove_quietly(spool_.settle_result_file(key));
       slurm::write_task_file(settle_files.back(), task_for(*job, TaskFile::Kind::settle));
+      if (std::optional<results::StoredCheckpoint> c = settling_checkpoint(*job)) {
+        const fs::path file = spool_.settle_checkpoint_file(key);
+        slurm::write_file_atomically(file, c->blob);
+        std::error_code ec;
+        settle_collected_[key] = fs::last_write_time(file, ec);  // stored already
+      } else {
+        remove_quietly(spool_.settle_checkpoint_file(key));  // another job's settling
+      }
     }
     for (std::size_t from = 0; from < keys.size(); from += kMaxArrayTasks) {
       const std::size_t to = std::min(keys.size(), from + kMaxArrayTasks);
@@ -665,8 +746,10 @@ class Owner {
           files.push_back(spool_.task_file(job_id));
           slurm::write_task_file(files.back(), task_for(*jobs[i], TaskFile::Kind::run));
           // A job run before (its task timed out, was preempted or lost) resumes from its
-          // latest checkpoint, which the store has from the spool.
-          if (std::optional<results::StoredCheckpoint> c = store_.checkpoints().find(job_id)) {
+          // latest checkpoint, which the store has from the spool; one of settling a shared
+          // bed is its settle task's, not the run's (which takes the bed from the spool).
+          std::optional<results::StoredCheckpoint> c = store_.checkpoints().find(job_id);
+          if (c && !(c->phase == "settle" && shares_a_bed(*jobs[i]))) {
             slurm::write_file_atomically(spool_.checkpoint_file(job_id), c->blob);
             resuming.insert(job_id);
           }
@@ -698,6 +781,21 @@ class Owner {
       }
     }
     stats_.submit_s += std::chrono::duration<double>(Clock::now() - started).count();
+  }
+
+  // The job's stored checkpoint if it is one of settling its shared bed (a settle task
+  // of it stopped): what its settle task, submitted again, resumes from.
+  std::optional<results::StoredCheckpoint> settling_checkpoint(const results::JobRecord& job) {
+    if (!shares_a_bed(job)) return std::nullopt;
+    const std::optional<results::StoredCheckpoint> described =
+        store_.checkpoints().describe(job.job_id);
+    if (!described || described->phase != "settle") return std::nullopt;
+    return store_.checkpoints().find(job.job_id);
+  }
+
+  // Whether the job takes its bed from a settle task (and settles none of its own).
+  bool shares_a_bed(const results::JobRecord& job) const {
+    return settings_.share_settled_beds && !job.settle_key.empty();
   }
 
   void sleep_until_next_poll() {
@@ -735,6 +833,8 @@ class Owner {
   double lease_s_;
   std::map<std::int64_t, Followed> followed_;
   std::map<std::string, std::string> settling_;  // settle key -> its task, while it runs
+  // Settle key -> the write time of its spool checkpoint when it was stored.
+  std::map<std::string, std::optional<fs::file_time_type>> settle_collected_;
   int finished_here_ = 0;
   results::SweepState at_start_;  // the sweep when this run began (for the time left)
   int manifests_ = 0;

@@ -10,7 +10,6 @@
 #include <sstream>
 
 #include "engine/error.hpp"
-#include "engine/io/scene_json.hpp"
 #include "sweeper/scheduling/job_runner.hpp"
 #include "sweeper/sweeps/settled_beds.hpp"
 
@@ -61,7 +60,8 @@ void write_file_atomically(const fs::path& file, const std::string& text) {
   fs::rename(temporary, file, ec);
   if (ec) {
     fs::remove(temporary, ec);
-    throw Error(ErrorKind::failed, "", "cannot rename " + temporary.string() + " to " + file.string());
+    throw Error(ErrorKind::failed, "",
+                "cannot rename " + temporary.string() + " to " + file.string());
   }
 }
 
@@ -121,6 +121,11 @@ TaskFile read_task_file(const fs::path& file) {
 }
 
 bool run_task(const TaskFile& task, const std::atomic<bool>* stop) {
+  results::JobRecord job;
+  job.job_id = task.job_id;
+  job.scene_json = task.scene_json;
+  job.identity = task.identity;
+  job.settle_key = task.settle_key;
   JobSettings settings;
   settings.threads = task.threads;
   settings.share_settled_beds = task.share_settled_beds;
@@ -129,7 +134,9 @@ bool run_task(const TaskFile& task, const std::atomic<bool>* stop) {
   settings.log = [](const std::string& line) {
     std::fprintf(stderr, "granudamp worker: %s\n", line.c_str());
   };
-  if (task.kind == TaskFile::Kind::run && !task.checkpoint_file.empty()) {
+  // A settle task's checkpoints are those of its job's settling (the job's identity), so
+  // that the bed it resumes settles exactly as one never interrupted.
+  if (!task.checkpoint_file.empty()) {
     settings.checkpoint_interval_s = task.checkpoint_interval_s;
     // Every stop of a task is one to be run again: the owner decides whether it is.
     settings.stopping = [] { return true; };
@@ -148,21 +155,12 @@ bool run_task(const TaskFile& task, const std::atomic<bool>* stop) {
       // Progress is a courtesy; the result file is what counts.
     }
   };
-  results::JobRecord job;
-  job.job_id = task.job_id;
-  job.scene_json = task.scene_json;
-  job.identity = task.identity;
-  job.settle_key = task.settle_key;
   json outcome;
   try {
     if (task.kind == TaskFile::Kind::settle) {
-      const Scene scene =
-          io::parse_scene(task.scene_json, {}, "job " + std::to_string(task.job_id));
-      const auto* damper = std::get_if<DamperScene>(&scene);
-      if (damper == nullptr) throw Error(ErrorKind::failed, "", "a settle task needs a damper scene");
-      write_file_atomically(task.bed_file,
-                            encode_settled_bed(settle_damper(*damper, job_run_options(settings))));
-      outcome = {{"settled", task.settle_key}};
+      const SettledBed bed = settle_job_bed(job, settings);
+      write_file_atomically(task.bed_file, encode_settled_bed(bed));
+      outcome = {{"settled", task.settle_key}, {"resumed_at_step", bed.resumed_at_step}};
     } else {
       const BedSource beds = [&task](const std::string&,
                                      const std::function<SettledBed()>& settle) {
@@ -215,7 +213,8 @@ std::optional<TaskOutcome> read_outcome(const fs::path& result_file) {
     }
     return outcome;
   } catch (const json::exception& e) {
-    throw Error(ErrorKind::failed, "", result_file.string() + ": a damaged result file (" + e.what() + ")");
+    throw Error(ErrorKind::failed, "",
+                result_file.string() + ": a damaged result file (" + e.what() + ")");
   }
 }
 

@@ -27,9 +27,10 @@ struct TaskFile {
   std::filesystem::path result_file;    // written when the task ends, success or error
   std::filesystem::path progress_file;  // the fraction done (0-1) as text, about once a second
   std::filesystem::path bed_file;       // the shared bed: read by run, written by settle
-  // A run's checkpoints (engine/checkpoint.hpp): resumed from if the file is there when the
-  // task starts, replaced every checkpoint_interval_s of wall time and when the task is
-  // told to stop (SIGTERM at its time limit, its warning signal SIGUSR1). "": none.
+  // The task's checkpoints (engine/checkpoint.hpp; a settle task's are those of its job's
+  // settling): resumed from if the file is there when the task starts, replaced every
+  // checkpoint_interval_s of wall time and when the task is told to stop (SIGTERM at its
+  // time limit, its warning signal SIGUSR1). "": none.
   std::filesystem::path checkpoint_file;
   double checkpoint_interval_s = 300;
 };
@@ -42,9 +43,10 @@ TaskFile read_task_file(const std::filesystem::path& file);
 
 // Runs the task where this process is (the `granudamp worker` subcommand) and writes its
 // result file; true if it succeeded. A run whose bed file is not there settles its own
-// bed. `stop` raised (a signal): the run writes a checkpoint, stops, and its result file
-// says it stopped, so that the owner submits it again to resume. Throws only when the
-// result file cannot be written.
+// bed. A settle task's result file says where its settling began ("resumed_at_step": 0, or
+// the step of the checkpoint it resumed from). `stop` raised (a signal): the task writes a
+// checkpoint, stops, and its result file says it stopped, so that the owner submits it
+// again to resume. Throws only when the result file cannot be written.
 bool run_task(const TaskFile& task, const std::atomic<bool>* stop = nullptr);
 
 // A task's result file as the owner reads it back: the job's output, the error, or that

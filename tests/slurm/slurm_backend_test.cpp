@@ -4,6 +4,11 @@
 // --scheduler slurm` process; tasks are killed with the real scancel and the owner with a
 // real SIGKILL; a task's time limit and its warning signal are Slurm's own. Where the
 // cluster could not be brought up (not root), each test says why and skips.
+// First, before httplib.h, whose <resolv.h> defines _res, a parameter name in Eigen's
+// templates (which the engine's headers include).
+// clang-format off
+#include "sweeper/sweeps/settled_beds.hpp"
+// clang-format on
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <sqlite3.h>
@@ -448,12 +453,15 @@ class SlurmCheckpoints : public SlurmBackend {
         write_sweep(granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick))));
   }
 
-  // The job run by a local worker, never interrupted (one thread, as the tasks run).
-  void run_reference() {
+  // The job run by a local worker, never interrupted (one thread, as the tasks run);
+  // `settle_sharing`: its bed settled as a shared one (and kept in the reference store).
+  void run_reference(bool settle_sharing = false) {
     const std::string db = (dir_ / "reference.sqlite").string();
-    Process p({"sweep", sweep_.string(), "--db", db, "--workers", "1", "--threads-per-job", "1",
-               "--no-settle-sharing", "--checkpoint-interval-s", "1e6"},
-              dir_ / "reference.out", dir_ / "reference.err");
+    std::vector<std::string> args = {
+        "sweep", sweep_.string(),           "--db", db, "--workers", "1", "--threads-per-job",
+        "1",     "--checkpoint-interval-s", "1e6"};
+    if (!settle_sharing) args.push_back("--no-settle-sharing");
+    Process p(args, dir_ / "reference.out", dir_ / "reference.err");
     ASSERT_EQ(p.wait(120s), 0) << read_text(dir_ / "reference.err");
     Store store(db);
     reference_ = json::parse(*store.results().result_json(1));
@@ -485,6 +493,58 @@ class SlurmCheckpoints : public SlurmBackend {
     EXPECT_TRUE(fs::is_empty(spool_ / "checkpoints"));
   }
 
+  // The owner of the one job, which settles its own bed, with no checkpoint due by time
+  // (the interval is longer than the job).
+  Process start_owner() {
+    return Process(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6"}),
+                   dir_ / "out", dir_ / "err");
+  }
+
+  // The job's task 40 % of the way through the job by the uninterrupted run's wall time
+  // (early enough that a faster task is still running); "" if it was not seen running.
+  std::string task_well_into_the_job() {
+    const std::string task = running_task();
+    if (!task.empty()) {
+      std::this_thread::sleep_for(
+          std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
+    }
+    return task;
+  }
+
+  // The checkpoint a task wrote on the warning signal (as in the test below), damaged in
+  // the spool by `damage` before the owner reads it (the owner is paused with SIGSTOP
+  // from before the signal until the damage is done; no checkpoint falls due by time):
+  // its checksum catches it when the owner collects it, the owner drops it with a line
+  // naming the file, and the job, submitted again, runs from its start to the
+  // uninterrupted result.
+  void expect_damaged_checkpoint_dropped(void (*damage)(std::string& blob)) {
+    run_reference();
+    Process owner = start_owner();
+    const std::string first = task_well_into_the_job();
+    ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
+    owner.signal(SIGSTOP);
+    ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
+    // The worker writes its checkpoint, then its result file, then ends.
+    const fs::path checkpoint = spool_ / "checkpoints" / "job-1.checkpoint";
+    const bool stopped = wait_until([&] { return fs::exists(spool_ / "results" / "job-1.json"); });
+    std::string blob = read_text(checkpoint);
+    if (stopped && !blob.empty()) {
+      damage(blob);
+      std::ofstream(checkpoint, std::ios::binary | std::ios::trunc) << blob;
+    }
+    owner.signal(SIGCONT);
+    ASSERT_TRUE(stopped) << "the task did not stop";
+    ASSERT_FALSE(blob.empty()) << "the task stopped without a checkpoint";
+    ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+    const std::string err = read_text(dir_ / "err");
+    EXPECT_NE(err.find("granudamp: job 1: the checkpoint " + checkpoint.string() +
+                       " is not kept: the checkpoint fails its checksum"),
+              std::string::npos)
+        << err;
+    EXPECT_FALSE(Store(db_).checkpoints().find(1));
+    expect_reference_result(0);
+  }
+
   fs::path sweep_;
   json reference_;
   std::vector<double> reference_series_;
@@ -498,12 +558,9 @@ class SlurmCheckpoints : public SlurmBackend {
 TEST_F(SlurmCheckpoints,
        TaskStoppedByTheWarningSignalResumesFromItsCheckpointToTheUninterruptedResult) {
   run_reference();
-  Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6"}),
-                dir_ / "out", dir_ / "err");
-  const std::string first = running_task();
+  Process owner = start_owner();
+  const std::string first = task_well_into_the_job();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
-  std::this_thread::sleep_for(
-      std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
   ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
   // The task said it stopped on the signal with a checkpoint (its log is kept), the owner
@@ -566,6 +623,109 @@ TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUn
       << first_log;
   RecordProperty("checkpoint_step", static_cast<int>(step));
   expect_reference_result(step);
+}
+
+// A settle task, which settles the bed that the jobs with its settle key share, stopped by
+// the warning signal (scancel --signal=USR1 --batch, as in the test above) halfway through
+// its settling by the uninterrupted run's settling time. Its checkpoint is the settling
+// job's; the owner stores it, and the settle task submitted again resumes from it: the
+// bed it writes is the uninterrupted one bit for bit (all but its wall time), and so is
+// the job's result. Settling here lasts 0.3 s simulated (about 2 s of wall time), so that
+// the signal finds it still settling.
+TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterruptedBed) {
+  json description = granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick)));
+  description["set"]["numerics.settle_max_s"] = 0.3;
+  sweep_ = write_sweep(description);
+  run_reference(true);
+  const std::string reference_db = (dir_ / "reference.sqlite").string();
+  const auto reference_bed = query(reference_db, "SELECT settle_key FROM settled_beds");
+  ASSERT_EQ(reference_bed.size(), 1u);
+  const std::string key = reference_bed[0][0];
+  const long settle_steps = reference_.at("settle").at("steps").get<long>();
+  const double settle_s = reference_.at("wall_time_s").get<double>() *
+                          static_cast<double>(settle_steps) / reference_.at("steps").get<double>();
+
+  Process owner(sweep_args(sweep_, {"--checkpoint-interval-s", "1e6"}), dir_ / "out", dir_ / "err");
+  // The settle task once squeue shows it running and its worker has begun settling (its
+  // first progress report, at step 0).
+  std::string first;
+  ASSERT_TRUE(wait_until([&] {
+    const auto rows = query(db_, "SELECT settle_task FROM slurm_tasks WHERE job_id = 1");
+    if (rows.empty() || rows[0][0] == "NULL") return false;
+    first = rows[0][0];
+    return state_of(first) == "RUNNING" && fs::exists(spool_ / "progress" / ("settle-" + key));
+  })) << read_text(dir_ / "err");
+  std::this_thread::sleep_for(std::chrono::duration<double>(0.5 * settle_s));
+  ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
+  ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+
+  // The first settle task stopped with its checkpoint in the middle of settling; the
+  // owner said so and submitted the job (whose task waited for the bed) again.
+  const std::string first_log = read_text(spool_ / "logs" / (first + ".log"));
+  const long step =
+      step_after(first_log, "settling the bed of job 1 stopped on signal " +
+                                std::to_string(SIGUSR1) + " with its checkpoint at step ");
+  ASSERT_GT(step, 0) << first_log;
+  EXPECT_LT(step, settle_steps) << "the signal came after settling";
+  const std::string err = read_text(dir_ / "err");
+  EXPECT_NE(err.find("granudamp: the bed " + key + ": settle task " + first + " ended "),
+            std::string::npos)
+      << err;
+  EXPECT_NE(
+      err.find(", stopped on a signal with its checkpoint at step " + std::to_string(step) + "\n"),
+      std::string::npos)
+      << err;
+  // The settle task submitted again began at that step: it did not settle the steps
+  // before it again (its result file and its log say so).
+  const auto rows = query(db_, "SELECT settle_task FROM slurm_tasks WHERE job_id = 1");
+  ASSERT_EQ(rows.size(), 1u);
+  const std::string second = rows[0][0];
+  ASSERT_NE(second, first);
+  EXPECT_EQ(state_of(second), "COMPLETED");
+  const json settled = json::parse(read_text(spool_ / "results" / ("settle-" + key + ".json")));
+  EXPECT_EQ(settled.value("resumed_at_step", -1L), step) << settled.dump();
+  const std::string second_log = read_text(spool_ / "logs" / (second + ".log"));
+  EXPECT_NE(second_log.find("job 1: resuming from its checkpoint at step " + std::to_string(step) +
+                            " (settle)"),
+            std::string::npos)
+      << second_log;
+
+  // The bed, bit for bit the uninterrupted one but for the wall time it took (its
+  // doubles are written bit for bit: equal bytes, equal bits).
+  const auto bed_blob = [](const std::string& db, const std::string& settle_key) {
+    std::string blob;
+    sqlite3* handle = nullptr;
+    if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+      sqlite3_stmt* row = nullptr;
+      sqlite3_prepare_v2(handle, "SELECT blob FROM settled_beds WHERE settle_key = ?1", -1, &row,
+                         nullptr);
+      sqlite3_bind_text(row, 1, settle_key.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(row) == SQLITE_ROW) {
+        blob.assign(static_cast<const char*>(sqlite3_column_blob(row, 0)),
+                    static_cast<std::size_t>(sqlite3_column_bytes(row, 0)));
+      }
+      sqlite3_finalize(row);
+    }
+    sqlite3_close(handle);
+    granudamp::SettledBed bed = granudamp::sweeper::decode_settled_bed(blob);
+    bed.wall_time_s = 0;
+    return granudamp::sweeper::encode_settled_bed(bed);
+  };
+  const std::string bed = bed_blob(db_, key);
+  EXPECT_EQ(bed, bed_blob(reference_db, key));
+  EXPECT_EQ(granudamp::sweeper::decode_settled_bed(bed).steps, settle_steps);
+  // The job's result (its task took the resumed bed from the spool, resuming nothing).
+  expect_reference_result(0);
+}
+
+TEST_F(SlurmCheckpoints, ACheckpointWithAChangedByteInTheSpoolIsDroppedAndTheJobRunsFromItsStart) {
+  expect_damaged_checkpoint_dropped([](std::string& blob) {
+    blob[blob.size() / 2] = static_cast<char>(blob[blob.size() / 2] ^ 0x10);
+  });
+}
+
+TEST_F(SlurmCheckpoints, ATruncatedCheckpointInTheSpoolIsDroppedAndTheJobRunsFromItsStart) {
+  expect_damaged_checkpoint_dropped([](std::string& blob) { blob.resize(blob.size() / 2); });
 }
 
 TEST_F(SlurmBackend, WrongSlurmSettingIsRefusedNamingTheOption) {
