@@ -444,6 +444,18 @@ pid_t worker_pid(const fs::path& spool) {
   return 0;
 }
 
+// Whether `signal` is pending on the process `pid` (blocked or, the process stopped, not yet
+// handled): /proc/PID/status's SigPnd (the thread's) or ShdPnd (the process's) has its bit.
+bool signal_pending(pid_t pid, int signal) {
+  std::istringstream status(read_text(fs::path("/proc") / std::to_string(pid) / "status"));
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("SigPnd:", 0) != 0 && line.rfind("ShdPnd:", 0) != 0) continue;
+    const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+    if ((mask >> (signal - 1)) & 1) return true;
+  }
+  return false;
+}
+
 class SlurmCheckpoints : public SlurmBackend {
  protected:
   void SetUp() override {
@@ -667,6 +679,7 @@ TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterr
                                 std::to_string(SIGUSR1) + " with its checkpoint at step ");
   ASSERT_GT(step, 0) << first_log;
   EXPECT_LT(step, settle_steps) << "the signal came after settling";
+  RecordProperty("checkpoint_step", static_cast<int>(step));
   const std::string err = read_text(dir_ / "err");
   EXPECT_NE(err.find("granudamp: the bed " + key + ": settle task " + first + " ended "),
             std::string::npos)
@@ -716,6 +729,41 @@ TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterr
   EXPECT_EQ(granudamp::sweeper::decode_settled_bed(bed).steps, settle_steps);
   // The job's result (its task took the resumed bed from the spool, resuming nothing).
   expect_reference_result(0);
+}
+
+// The warning as sbatch itself sends it: --warning-signal-s 55 with the one-minute
+// --time-limit (Slurm's shortest) asks for SIGUSR1 5 s into the task, which Slurm sends
+// when it next looks for tasks near their limit (about every 30 s). A job of seconds would
+// be over by then, so its worker is paused (SIGSTOP, no CPU) as it begins: the signal it
+// handles is the one Slurm sent. It checkpoints and stops, the task ends FAILED by its
+// exit code (128 + 10), not by its limit, and the next task resumes from that step to the
+// uninterrupted result.
+TEST_F(SlurmCheckpoints, TaskWarnedBySbatchAheadOfItsTimeLimitResumesFromItsCheckpoint) {
+  Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6",
+                                    "--time-limit", "1", "--warning-signal-s", "55"}),
+                dir_ / "out", dir_ / "err");
+  const std::string first = running_task();
+  ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
+  const pid_t worker = worker_pid(spool_);
+  ASSERT_GT(worker, 0);
+  ASSERT_EQ(kill(worker, SIGSTOP), 0);
+  // Slurm continues a paused task as it signals it (seen here: the worker ends without a
+  // SIGCONT of the test's); should the signal be left pending instead, the test continues it.
+  const fs::path alive = fs::path("/proc") / std::to_string(worker);
+  const bool warned =
+      wait_until([&] { return !fs::exists(alive) || signal_pending(worker, SIGUSR1); }, 90s);
+  kill(worker, SIGCONT);
+  ASSERT_TRUE(warned) << "no SIGUSR1 from Slurm within 90 s";
+  run_reference();  // meanwhile
+  ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+  EXPECT_EQ(state_of(first), "FAILED");
+  const std::string first_log = read_text(spool_ / "logs" / (first + ".log"));
+  const long step = step_after(first_log, "job 1 stopped on signal " + std::to_string(SIGUSR1) +
+                                              " with its checkpoint at step ");
+  ASSERT_GT(step, 0) << first_log;
+  EXPECT_EQ(first_log.find("DUE TO TIME LIMIT"), std::string::npos) << first_log;
+  RecordProperty("checkpoint_step", static_cast<int>(step));
+  expect_reference_result(step);
 }
 
 TEST_F(SlurmCheckpoints, ACheckpointWithAChangedByteInTheSpoolIsDroppedAndTheJobRunsFromItsStart) {
