@@ -505,6 +505,27 @@ class SlurmCheckpoints : public SlurmBackend {
     EXPECT_TRUE(fs::is_empty(spool_ / "checkpoints"));
   }
 
+  // Sends the warning signal to `task`, whose worker the test paused (SIGSTOP): a pause
+  // at a chosen point, not a sleep, makes the signal come where the test wants whatever the
+  // machine's load (the tasks run at another priority than the test's processes). Slurm
+  // continues a paused task as it signals it (seen here: the worker ends without a SIGCONT
+  // of the test's); should the signal be left pending instead, it is continued here. True
+  // once the worker has ended or has the signal.
+  bool signal_paused(pid_t worker, const std::string& task) {
+    if (shell("scancel --signal=USR1 --batch " + task) != "") return false;
+    return continued_once_signalled(worker);
+  }
+
+  // Waits (90 s at most) until the paused worker has ended or has SIGUSR1 pending, then
+  // continues it; false if neither came.
+  bool continued_once_signalled(pid_t worker) {
+    const fs::path alive = fs::path("/proc") / std::to_string(worker);
+    const bool signalled =
+        wait_until([&] { return !fs::exists(alive) || signal_pending(worker, SIGUSR1); }, 90s);
+    kill(worker, SIGCONT);
+    return signalled;
+  }
+
   // The owner of the one job, which settles its own bed, with no checkpoint due by time
   // (the interval is longer than the job).
   Process start_owner() {
@@ -523,19 +544,23 @@ class SlurmCheckpoints : public SlurmBackend {
     return task;
   }
 
-  // The checkpoint a task wrote on the warning signal (as in the test below), damaged in
-  // the spool by `damage` before the owner reads it (the owner is paused with SIGSTOP
-  // from before the signal until the damage is done; no checkpoint falls due by time):
+  // The checkpoint a task wrote on the warning signal (its worker paused as it begins, then
+  // signalled: signal_paused), damaged in the spool by `damage` before the owner reads it
+  // (the owner is paused with SIGSTOP from before the signal until the damage is done; no
+  // checkpoint falls due by time):
   // its checksum catches it when the owner collects it, the owner drops it with a line
   // naming the file, and the job, submitted again, runs from its start to the
   // uninterrupted result.
   void expect_damaged_checkpoint_dropped(void (*damage)(std::string& blob)) {
     run_reference();
     Process owner = start_owner();
-    const std::string first = task_well_into_the_job();
+    const std::string first = running_task();
     ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
+    const pid_t worker = worker_pid(spool_);
+    ASSERT_GT(worker, 0);
+    ASSERT_EQ(kill(worker, SIGSTOP), 0);
     owner.signal(SIGSTOP);
-    ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
+    ASSERT_TRUE(signal_paused(worker, first));
     // The worker writes its checkpoint, then its result file, then ends.
     const fs::path checkpoint = spool_ / "checkpoints" / "job-1.checkpoint";
     const bool stopped = wait_until([&] { return fs::exists(spool_ / "results" / "job-1.json"); });
@@ -638,12 +663,12 @@ TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUn
 }
 
 // A settle task, which settles the bed that the jobs with its settle key share, stopped by
-// the warning signal (scancel --signal=USR1 --batch, as in the test above) halfway through
-// its settling by the uninterrupted run's settling time. Its checkpoint is the settling
-// job's; the owner stores it, and the settle task submitted again resumes from it: the
-// bed it writes is the uninterrupted one bit for bit (all but its wall time), and so is
-// the job's result. Settling here lasts 0.3 s simulated (about 2 s of wall time), so that
-// the signal finds it still settling.
+// the warning signal (scancel --signal=USR1 --batch) past half its settling: once the
+// owner has stored one of its periodic checkpoints there, its worker is paused and
+// signalled (signal_paused). Its checkpoints are the settling job's; the owner stores
+// them, and the settle task submitted again resumes from the one written on the signal:
+// the bed it writes is the uninterrupted one bit for bit (all but its wall time), and so is
+// the job's result. Settling here lasts 0.3 s simulated (about 2 s of wall time).
 TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterruptedBed) {
   json description = granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick)));
   description["set"]["numerics.settle_max_s"] = 0.3;
@@ -654,21 +679,21 @@ TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterr
   ASSERT_EQ(reference_bed.size(), 1u);
   const std::string key = reference_bed[0][0];
   const long settle_steps = reference_.at("settle").at("steps").get<long>();
-  const double settle_s = reference_.at("wall_time_s").get<double>() *
-                          static_cast<double>(settle_steps) / reference_.at("steps").get<double>();
 
-  Process owner(sweep_args(sweep_, {"--checkpoint-interval-s", "1e6"}), dir_ / "out", dir_ / "err");
-  // The settle task once squeue shows it running and its worker has begun settling (its
-  // first progress report, at step 0).
-  std::string first;
+  Process owner(sweep_args(sweep_, {"--checkpoint-interval-s", "0.2"}), dir_ / "out", dir_ / "err");
+  // Well into settling: once the owner has stored a checkpoint of it past half its steps.
+  std::optional<granudamp::results::StoredCheckpoint> seen;
   ASSERT_TRUE(wait_until([&] {
-    const auto rows = query(db_, "SELECT settle_task FROM slurm_tasks WHERE job_id = 1");
-    if (rows.empty() || rows[0][0] == "NULL") return false;
-    first = rows[0][0];
-    return state_of(first) == "RUNNING" && fs::exists(spool_ / "progress" / ("settle-" + key));
+    seen = Store(db_).checkpoints().find(1);
+    return seen && seen->phase == "settle" && seen->step > settle_steps / 2;
   })) << read_text(dir_ / "err");
-  std::this_thread::sleep_for(std::chrono::duration<double>(0.5 * settle_s));
-  ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
+  const pid_t worker = worker_pid(spool_);
+  ASSERT_GT(worker, 0);
+  ASSERT_EQ(kill(worker, SIGSTOP), 0);
+  const auto rows_before = query(db_, "SELECT settle_task FROM slurm_tasks WHERE job_id = 1");
+  ASSERT_EQ(rows_before.size(), 1u);
+  const std::string first = rows_before[0][0];
+  ASSERT_TRUE(signal_paused(worker, first)) << read_text(dir_ / "err");
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
 
   // The first settle task stopped with its checkpoint in the middle of settling; the
@@ -677,7 +702,7 @@ TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterr
   const long step =
       step_after(first_log, "settling the bed of job 1 stopped on signal " +
                                 std::to_string(SIGUSR1) + " with its checkpoint at step ");
-  ASSERT_GT(step, 0) << first_log;
+  ASSERT_GE(step, seen->step) << first_log;
   EXPECT_LT(step, settle_steps) << "the signal came after settling";
   RecordProperty("checkpoint_step", static_cast<int>(step));
   const std::string err = read_text(dir_ / "err");
@@ -747,12 +772,7 @@ TEST_F(SlurmCheckpoints, TaskWarnedBySbatchAheadOfItsTimeLimitResumesFromItsChec
   const pid_t worker = worker_pid(spool_);
   ASSERT_GT(worker, 0);
   ASSERT_EQ(kill(worker, SIGSTOP), 0);
-  // Slurm continues a paused task as it signals it (seen here: the worker ends without a
-  // SIGCONT of the test's); should the signal be left pending instead, the test continues it.
-  const fs::path alive = fs::path("/proc") / std::to_string(worker);
-  const bool warned =
-      wait_until([&] { return !fs::exists(alive) || signal_pending(worker, SIGUSR1); }, 90s);
-  kill(worker, SIGCONT);
+  const bool warned = continued_once_signalled(worker);
   ASSERT_TRUE(warned) << "no SIGUSR1 from Slurm within 90 s";
   run_reference();  // meanwhile
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
