@@ -474,7 +474,8 @@ class SlurmCheckpoints : public SlurmBackend {
         "1",     "--checkpoint-interval-s", "1e6"};
     if (!settle_sharing) args.push_back("--no-settle-sharing");
     Process p(args, dir_ / "reference.out", dir_ / "reference.err");
-    ASSERT_EQ(p.wait(120s), 0) << read_text(dir_ / "reference.err");
+    // Four minutes: seconds here, but a sanitizer build beside other builds once took two.
+    ASSERT_EQ(p.wait(240s), 0) << read_text(dir_ / "reference.err");
     Store store(db);
     reference_ = json::parse(*store.results().result_json(1));
     reference_series_ = store.results().series(1);
@@ -663,15 +664,15 @@ TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUn
 }
 
 // A settle task, which settles the bed that the jobs with its settle key share, stopped by
-// the warning signal (scancel --signal=USR1 --batch) past half its settling: once the
-// owner has stored one of its periodic checkpoints there, its worker is paused and
+// the warning signal (scancel --signal=USR1 --batch) past a third of its settling: once
+// the owner has stored one of its periodic checkpoints there, its worker is paused and
 // signalled (signal_paused). Its checkpoints are the settling job's; the owner stores
 // them, and the settle task submitted again resumes from the one written on the signal:
 // the bed it writes is the uninterrupted one bit for bit (all but its wall time), and so is
-// the job's result. Settling here lasts 0.3 s simulated (about 2 s of wall time).
+// the job's result. Settling here lasts 0.2 s simulated (about 1.7 s of wall time).
 TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterruptedBed) {
   json description = granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick)));
-  description["set"]["numerics.settle_max_s"] = 0.3;
+  description["set"]["numerics.settle_max_s"] = 0.2;
   sweep_ = write_sweep(description);
   run_reference(true);
   const std::string reference_db = (dir_ / "reference.sqlite").string();
@@ -681,11 +682,12 @@ TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterr
   const long settle_steps = reference_.at("settle").at("steps").get<long>();
 
   Process owner(sweep_args(sweep_, {"--checkpoint-interval-s", "0.2"}), dir_ / "out", dir_ / "err");
-  // Well into settling: once the owner has stored a checkpoint of it past half its steps.
+  // Well into settling (the bed has landed by a third of it): once the owner has stored a
+  // checkpoint of it past a third of its steps.
   std::optional<granudamp::results::StoredCheckpoint> seen;
   ASSERT_TRUE(wait_until([&] {
     seen = Store(db_).checkpoints().find(1);
-    return seen && seen->phase == "settle" && seen->step > settle_steps / 2;
+    return seen && seen->phase == "settle" && seen->step > settle_steps / 3;
   })) << read_text(dir_ / "err");
   const pid_t worker = worker_pid(spool_);
   ASSERT_GT(worker, 0);
