@@ -669,7 +669,7 @@ TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUn
 // signalled (signal_paused). Its checkpoints are the settling job's; the owner stores
 // them, and the settle task submitted again resumes from the one written on the signal:
 // the bed it writes is the uninterrupted one bit for bit (all but its wall time), and so is
-// the job's result. Settling here lasts 0.2 s simulated (about 1.7 s of wall time).
+// the job's result. Settling here lasts 0.2 s simulated (2-5 s of wall time).
 TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterruptedBed) {
   json description = granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick)));
   description["set"]["numerics.settle_max_s"] = 0.2;
