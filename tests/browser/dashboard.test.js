@@ -170,7 +170,7 @@ test('results show their error bars and their warnings beside the number', async
   assert.match(table, /-?\d+\.\d+ ± \d/, 'a figure with its bar');
   const warned = (await page.locator('table.data tbody .warning-text').allInnerTexts());
   const r = await fetch(`${server.url}/v1/results?sweep=${created.body.id}&format=csv`, { headers: { Accept: 'text/csv' } });
-  const lines = (await r.text()).trim().split('\n');
+  const lines = (await r.text()).trim().split(/\r?\n/);
   const header = lines[0].split(',');
   assert.ok(header.includes('damping_effect_uncertainty_dB'), header.join(','));
   const warningsAt = header.indexOf('warnings');

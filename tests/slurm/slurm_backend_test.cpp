@@ -4,6 +4,11 @@
 // --scheduler slurm` process; tasks are killed with the real scancel and the owner with a
 // real SIGKILL; a task's time limit and its warning signal are Slurm's own. Where the
 // cluster could not be brought up (not root), each test says why and skips.
+// First, before httplib.h, whose <resolv.h> defines _res, a parameter name in Eigen's
+// templates (which the engine's headers include).
+// clang-format off
+#include "sweeper/sweeps/settled_beds.hpp"
+// clang-format on
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <sqlite3.h>
@@ -439,6 +444,18 @@ pid_t worker_pid(const fs::path& spool) {
   return 0;
 }
 
+// Whether `signal` is pending on the process `pid` (blocked or, the process stopped, not yet
+// handled): /proc/PID/status's SigPnd (the thread's) or ShdPnd (the process's) has its bit.
+bool signal_pending(pid_t pid, int signal) {
+  std::istringstream status(read_text(fs::path("/proc") / std::to_string(pid) / "status"));
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("SigPnd:", 0) != 0 && line.rfind("ShdPnd:", 0) != 0) continue;
+    const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+    if ((mask >> (signal - 1)) & 1) return true;
+  }
+  return false;
+}
+
 class SlurmCheckpoints : public SlurmBackend {
  protected:
   void SetUp() override {
@@ -448,13 +465,17 @@ class SlurmCheckpoints : public SlurmBackend {
         write_sweep(granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick))));
   }
 
-  // The job run by a local worker, never interrupted (one thread, as the tasks run).
-  void run_reference() {
+  // The job run by a local worker, never interrupted (one thread, as the tasks run);
+  // `settle_sharing`: its bed settled as a shared one (and kept in the reference store).
+  void run_reference(bool settle_sharing = false) {
     const std::string db = (dir_ / "reference.sqlite").string();
-    Process p({"sweep", sweep_.string(), "--db", db, "--workers", "1", "--threads-per-job", "1",
-               "--no-settle-sharing", "--checkpoint-interval-s", "1e6"},
-              dir_ / "reference.out", dir_ / "reference.err");
-    ASSERT_EQ(p.wait(120s), 0) << read_text(dir_ / "reference.err");
+    std::vector<std::string> args = {
+        "sweep", sweep_.string(),           "--db", db, "--workers", "1", "--threads-per-job",
+        "1",     "--checkpoint-interval-s", "1e6"};
+    if (!settle_sharing) args.push_back("--no-settle-sharing");
+    Process p(args, dir_ / "reference.out", dir_ / "reference.err");
+    // Four minutes: seconds here, but a sanitizer build beside other builds once took two.
+    ASSERT_EQ(p.wait(240s), 0) << read_text(dir_ / "reference.err");
     Store store(db);
     reference_ = json::parse(*store.results().result_json(1));
     reference_series_ = store.results().series(1);
@@ -485,6 +506,83 @@ class SlurmCheckpoints : public SlurmBackend {
     EXPECT_TRUE(fs::is_empty(spool_ / "checkpoints"));
   }
 
+  // Sends the warning signal to `task`, whose worker the test paused (SIGSTOP): a pause
+  // at a chosen point, not a sleep, makes the signal come where the test wants whatever the
+  // machine's load (the tasks run at another priority than the test's processes). Slurm
+  // continues a paused task as it signals it (seen here: the worker ends without a SIGCONT
+  // of the test's); should the signal be left pending instead, it is continued here. True
+  // once the worker has ended or has the signal.
+  bool signal_paused(pid_t worker, const std::string& task) {
+    if (shell("scancel --signal=USR1 --batch " + task) != "") return false;
+    return continued_once_signalled(worker);
+  }
+
+  // Waits (90 s at most) until the paused worker has ended or has SIGUSR1 pending, then
+  // continues it; false if neither came.
+  bool continued_once_signalled(pid_t worker) {
+    const fs::path alive = fs::path("/proc") / std::to_string(worker);
+    const bool signalled =
+        wait_until([&] { return !fs::exists(alive) || signal_pending(worker, SIGUSR1); }, 90s);
+    kill(worker, SIGCONT);
+    return signalled;
+  }
+
+  // The owner of the one job, which settles its own bed, with no checkpoint due by time
+  // (the interval is longer than the job).
+  Process start_owner() {
+    return Process(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6"}),
+                   dir_ / "out", dir_ / "err");
+  }
+
+  // The job's task 40 % of the way through the job by the uninterrupted run's wall time
+  // (early enough that a faster task is still running); "" if it was not seen running.
+  std::string task_well_into_the_job() {
+    const std::string task = running_task();
+    if (!task.empty()) {
+      std::this_thread::sleep_for(
+          std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
+    }
+    return task;
+  }
+
+  // The checkpoint a task wrote on the warning signal (its worker paused as it begins, then
+  // signalled: signal_paused), damaged in the spool by `damage` before the owner reads it
+  // (the owner is paused with SIGSTOP from before the signal until the damage is done; no
+  // checkpoint falls due by time):
+  // its checksum catches it when the owner collects it, the owner drops it with a line
+  // naming the file, and the job, submitted again, runs from its start to the
+  // uninterrupted result.
+  void expect_damaged_checkpoint_dropped(void (*damage)(std::string& blob)) {
+    run_reference();
+    Process owner = start_owner();
+    const std::string first = running_task();
+    ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
+    const pid_t worker = worker_pid(spool_);
+    ASSERT_GT(worker, 0);
+    ASSERT_EQ(kill(worker, SIGSTOP), 0);
+    owner.signal(SIGSTOP);
+    ASSERT_TRUE(signal_paused(worker, first));
+    // The worker writes its checkpoint, then its result file, then ends.
+    const fs::path checkpoint = spool_ / "checkpoints" / "job-1.checkpoint";
+    const bool stopped = wait_until([&] { return fs::exists(spool_ / "results" / "job-1.json"); });
+    std::string blob = read_text(checkpoint);
+    if (stopped && !blob.empty()) {
+      damage(blob);
+      std::ofstream(checkpoint, std::ios::binary | std::ios::trunc) << blob;
+    }
+    owner.signal(SIGCONT);
+    ASSERT_TRUE(stopped) << "the task did not stop";
+    ASSERT_FALSE(blob.empty()) << "the task stopped without a checkpoint";
+    ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+    const std::string err = read_text(dir_ / "err");
+    EXPECT_NE(err.find("granudamp: job 1: the checkpoint " + checkpoint.string() +
+                       " is not kept: the checkpoint fails its checksum"),
+              std::string::npos)
+        << err;
+    EXPECT_FALSE(Store(db_).checkpoints().find(1));
+    expect_reference_result(0);
+  }
+
   fs::path sweep_;
   json reference_;
   std::vector<double> reference_series_;
@@ -498,12 +596,9 @@ class SlurmCheckpoints : public SlurmBackend {
 TEST_F(SlurmCheckpoints,
        TaskStoppedByTheWarningSignalResumesFromItsCheckpointToTheUninterruptedResult) {
   run_reference();
-  Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6"}),
-                dir_ / "out", dir_ / "err");
-  const std::string first = running_task();
+  Process owner = start_owner();
+  const std::string first = task_well_into_the_job();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
-  std::this_thread::sleep_for(
-      std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
   ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
   // The task said it stopped on the signal with a checkpoint (its log is kept), the owner
@@ -566,6 +661,141 @@ TEST_F(SlurmCheckpoints, TaskKilledByItsTimeLimitResumesFromItsCheckpointToTheUn
       << first_log;
   RecordProperty("checkpoint_step", static_cast<int>(step));
   expect_reference_result(step);
+}
+
+// A settle task, which settles the bed that the jobs with its settle key share, stopped by
+// the warning signal (scancel --signal=USR1 --batch) past a third of its settling: once
+// the owner has stored one of its periodic checkpoints there, its worker is paused and
+// signalled (signal_paused). Its checkpoints are the settling job's; the owner stores
+// them, and the settle task submitted again resumes from the one written on the signal:
+// the bed it writes is the uninterrupted one bit for bit (all but its wall time), and so is
+// the job's result. Settling here lasts 0.2 s simulated (2-5 s of wall time).
+TEST_F(SlurmCheckpoints, SettleTaskStoppedByTheWarningSignalResumesToTheUninterruptedBed) {
+  json description = granudamp::testing::checkpointed_job_sweep(json::parse(read_text(kQuick)));
+  description["set"]["numerics.settle_max_s"] = 0.2;
+  sweep_ = write_sweep(description);
+  run_reference(true);
+  const std::string reference_db = (dir_ / "reference.sqlite").string();
+  const auto reference_bed = query(reference_db, "SELECT settle_key FROM settled_beds");
+  ASSERT_EQ(reference_bed.size(), 1u);
+  const std::string key = reference_bed[0][0];
+  const long settle_steps = reference_.at("settle").at("steps").get<long>();
+
+  Process owner(sweep_args(sweep_, {"--checkpoint-interval-s", "0.2"}), dir_ / "out", dir_ / "err");
+  // Well into settling (the bed has landed by a third of it): once the owner has stored a
+  // checkpoint of it past a third of its steps.
+  std::optional<granudamp::results::StoredCheckpoint> seen;
+  ASSERT_TRUE(wait_until([&] {
+    seen = Store(db_).checkpoints().find(1);
+    return seen && seen->phase == "settle" && seen->step > settle_steps / 3;
+  })) << read_text(dir_ / "err");
+  const pid_t worker = worker_pid(spool_);
+  ASSERT_GT(worker, 0);
+  ASSERT_EQ(kill(worker, SIGSTOP), 0);
+  const auto rows_before = query(db_, "SELECT settle_task FROM slurm_tasks WHERE job_id = 1");
+  ASSERT_EQ(rows_before.size(), 1u);
+  const std::string first = rows_before[0][0];
+  ASSERT_TRUE(signal_paused(worker, first)) << read_text(dir_ / "err");
+  ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+
+  // The first settle task stopped with its checkpoint in the middle of settling; the
+  // owner said so and submitted the job (whose task waited for the bed) again.
+  const std::string first_log = read_text(spool_ / "logs" / (first + ".log"));
+  const long step =
+      step_after(first_log, "settling the bed of job 1 stopped on signal " +
+                                std::to_string(SIGUSR1) + " with its checkpoint at step ");
+  ASSERT_GE(step, seen->step) << first_log;
+  EXPECT_LT(step, settle_steps) << "the signal came after settling";
+  RecordProperty("checkpoint_step", static_cast<int>(step));
+  const std::string err = read_text(dir_ / "err");
+  EXPECT_NE(err.find("granudamp: the bed " + key + ": settle task " + first + " ended "),
+            std::string::npos)
+      << err;
+  EXPECT_NE(
+      err.find(", stopped on a signal with its checkpoint at step " + std::to_string(step) + "\n"),
+      std::string::npos)
+      << err;
+  // The settle task submitted again began at that step: it did not settle the steps
+  // before it again (its result file and its log say so).
+  const auto rows = query(db_, "SELECT settle_task FROM slurm_tasks WHERE job_id = 1");
+  ASSERT_EQ(rows.size(), 1u);
+  const std::string second = rows[0][0];
+  ASSERT_NE(second, first);
+  EXPECT_EQ(state_of(second), "COMPLETED");
+  const json settled = json::parse(read_text(spool_ / "results" / ("settle-" + key + ".json")));
+  EXPECT_EQ(settled.value("resumed_at_step", -1L), step) << settled.dump();
+  const std::string second_log = read_text(spool_ / "logs" / (second + ".log"));
+  EXPECT_NE(second_log.find("job 1: resuming from its checkpoint at step " + std::to_string(step) +
+                            " (settle)"),
+            std::string::npos)
+      << second_log;
+
+  // The bed, bit for bit the uninterrupted one but for the wall time it took (its
+  // doubles are written bit for bit: equal bytes, equal bits).
+  const auto bed_blob = [](const std::string& db, const std::string& settle_key) {
+    std::string blob;
+    sqlite3* handle = nullptr;
+    if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+      sqlite3_stmt* row = nullptr;
+      sqlite3_prepare_v2(handle, "SELECT blob FROM settled_beds WHERE settle_key = ?1", -1, &row,
+                         nullptr);
+      sqlite3_bind_text(row, 1, settle_key.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(row) == SQLITE_ROW) {
+        blob.assign(static_cast<const char*>(sqlite3_column_blob(row, 0)),
+                    static_cast<std::size_t>(sqlite3_column_bytes(row, 0)));
+      }
+      sqlite3_finalize(row);
+    }
+    sqlite3_close(handle);
+    granudamp::SettledBed bed = granudamp::sweeper::decode_settled_bed(blob);
+    bed.wall_time_s = 0;
+    return granudamp::sweeper::encode_settled_bed(bed);
+  };
+  const std::string bed = bed_blob(db_, key);
+  EXPECT_EQ(bed, bed_blob(reference_db, key));
+  EXPECT_EQ(granudamp::sweeper::decode_settled_bed(bed).steps, settle_steps);
+  // The job's result (its task took the resumed bed from the spool, resuming nothing).
+  expect_reference_result(0);
+}
+
+// The warning as sbatch itself sends it: --warning-signal-s 55 with the one-minute
+// --time-limit (Slurm's shortest) asks for SIGUSR1 5 s into the task, which Slurm sends
+// when it next looks for tasks near their limit (about every 30 s). A job of seconds would
+// be over by then, so its worker is paused (SIGSTOP, no CPU) as it begins: the signal it
+// handles is the one Slurm sent. It checkpoints and stops, the task ends FAILED by its
+// exit code (128 + 10), not by its limit, and the next task resumes from that step to the
+// uninterrupted result.
+TEST_F(SlurmCheckpoints, TaskWarnedBySbatchAheadOfItsTimeLimitResumesFromItsCheckpoint) {
+  Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "1e6",
+                                    "--time-limit", "1", "--warning-signal-s", "55"}),
+                dir_ / "out", dir_ / "err");
+  const std::string first = running_task();
+  ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
+  const pid_t worker = worker_pid(spool_);
+  ASSERT_GT(worker, 0);
+  ASSERT_EQ(kill(worker, SIGSTOP), 0);
+  const bool warned = continued_once_signalled(worker);
+  ASSERT_TRUE(warned) << "no SIGUSR1 from Slurm within 90 s";
+  run_reference();  // meanwhile
+  ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
+  EXPECT_EQ(state_of(first), "FAILED");
+  const std::string first_log = read_text(spool_ / "logs" / (first + ".log"));
+  const long step = step_after(first_log, "job 1 stopped on signal " + std::to_string(SIGUSR1) +
+                                              " with its checkpoint at step ");
+  ASSERT_GT(step, 0) << first_log;
+  EXPECT_EQ(first_log.find("DUE TO TIME LIMIT"), std::string::npos) << first_log;
+  RecordProperty("checkpoint_step", static_cast<int>(step));
+  expect_reference_result(step);
+}
+
+TEST_F(SlurmCheckpoints, ACheckpointWithAChangedByteInTheSpoolIsDroppedAndTheJobRunsFromItsStart) {
+  expect_damaged_checkpoint_dropped([](std::string& blob) {
+    blob[blob.size() / 2] = static_cast<char>(blob[blob.size() / 2] ^ 0x10);
+  });
+}
+
+TEST_F(SlurmCheckpoints, ATruncatedCheckpointInTheSpoolIsDroppedAndTheJobRunsFromItsStart) {
+  expect_damaged_checkpoint_dropped([](std::string& blob) { blob.resize(blob.size() / 2); });
 }
 
 TEST_F(SlurmBackend, WrongSlurmSettingIsRefusedNamingTheOption) {
