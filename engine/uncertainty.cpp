@@ -59,7 +59,8 @@ void seed_term(const DamperScene& s, Uncertainty& u) {
   const MeasuredSeedScatter* nearest = nullptr;
   const auto better = [&](const MeasuredSeedScatter& m) {
     if (nearest == nullptr) return true;
-    const bool same = m.packing == s.granules.packing, nearest_same = nearest->packing == s.granules.packing;
+    const bool same = m.packing == s.granules.packing,
+               nearest_same = nearest->packing == s.granules.packing;
     if (same != nearest_same) return same;
     return std::abs(m.diameter_m - s.granules.diameter_m) <
            std::abs(nearest->diameter_m - s.granules.diameter_m);

@@ -40,7 +40,7 @@ struct UncertaintyInputs {
   double auto_time_step_s = 0;
   double excitation_s = 0;
   std::vector<double> window_levels_dB;
-  double window_s = 0;             // the windows' length
+  double window_s = 0;              // the windows' length
   bool windows_are_halves = false;  // the two halves of the excitation, not whole windows
 };
 Uncertainty estimate_uncertainty(const DamperScene& scene, const UncertaintyInputs& in);

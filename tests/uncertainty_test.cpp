@@ -4,6 +4,8 @@
 // result carries the error bar and the warnings a user must see beside the number. How well
 // 2u covers the real error is a measurement, not a test: docs/accuracy.md "The error bar"
 // (and tests/error_bar_coverage_test.py on its committed export).
+#include "engine/uncertainty.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +15,6 @@
 #include "engine/accuracy_plan.hpp"
 #include "engine/io/result_json.hpp"
 #include "engine/simulate.hpp"
-#include "engine/uncertainty.hpp"
 #include "test_scenes.hpp"
 
 namespace granudamp {
@@ -77,7 +78,8 @@ TEST(Uncertainty, TheSettingTermIsTheFinestMeasuredRowTheRunIsAtLeastAsFineAs) {
   u = estimate_uncertainty(s, in);
   double best = 1e9;
   for (const MeasuredSetting& m : measured_settings()) {
-    if (m.youngs_modulus_factor == 1 && m.duration_s <= 0.15 + 1e-12) best = std::min(best, m.error_dB);
+    if (m.youngs_modulus_factor == 1 && m.duration_s <= 0.15 + 1e-12)
+      best = std::min(best, m.error_dB);
   }
   EXPECT_NEAR(*u.setting_dB, (best - seed) / std::sqrt(3.0), 1e-12);
   // Twice the automatic step: coarser than every row.
