@@ -140,6 +140,11 @@ test('a job opened from its sweep shows its displacement and force traces', asyn
   assert.match(await page.locator('.chart-note').first().innerText(), new RegExp(`^${samples} samples`));
   assert.match(await page.locator('#displacement-chart .u-legend').innerText(), /link z1 \(µm\)/);
   assert.match(await page.locator('table.energy').innerText(), /dissipated by friction/);
+  // The damping effect with its error bar, the bar's terms, and the result's warnings.
+  const result = (await apiCall(server.url, `/v1/jobs/${jobId}`)).body.result;
+  assert.match(await page.locator('#job-figures').innerText(), /damping effect[^\n]*±/);
+  assert.match(await page.locator('#job-error-bar').innerText(), /^Error bar ±2u, u = .* dB: drift .* seed scatter/);
+  assert.equal(await page.locator('#job-warnings li').count(), result.warnings.length);
   assert.match(await page.locator('pre.scene').innerText(), /"count": 4/);
   await screenshot(page.locator('section:has(#trace-title)'), 'job-trace');
   assertNoProblems(page);

@@ -91,9 +91,22 @@ export function showJob(main, [id]) {
       figures.replaceChildren(h('p', {}, job.status === 'failed' ? 'The job failed: no result.' : 'No result yet.'));
       return;
     }
-    figures.replaceChildren(h('table', { class: 'data' }, h('caption', {}, 'Figures of the result'),
+    // A figure with an uncertainty is shown with its error bar, 2u (docs/results.md "The
+    // error bar"); the bar's terms and the result's warnings follow the table.
+    const withBar = (k) => {
+      const u = r[k.replace(/_dB$/, '_uncertainty_dB')];
+      return k.endsWith('_dB') && typeof u === 'number' ? `${num(r[k])} ± ${num(2 * u, 3)}` : num(r[k]);
+    };
+    const terms = r.uncertainty;
+    const warnings = r.warnings || [];
+    figures.replaceChildren(h('table', { class: 'data', id: 'job-figures' }, h('caption', {}, 'Figures of the result'),
       h('tbody', {}, FIGURES.filter((k) => typeof r[k] === 'number').map((k) =>
-        h('tr', {}, h('th', { scope: 'row' }, axisLabel(k)), h('td', { class: 'num' }, num(r[k])))))));
+        h('tr', {}, h('th', { scope: 'row' }, axisLabel(k)), h('td', { class: 'num' }, withBar(k)))))),
+    terms ? h('p', { class: 'error-bar-note', id: 'job-error-bar' },
+      `Error bar ±2u, u = ${num(r.damping_effect_uncertainty_dB, 3)} dB: drift ${terms.drift_dB === null ? 'not measured' : `${num(terms.drift_dB, 3)} dB`}` +
+      `${terms.drift_over_halves ? ' (over the two halves of the excitation)' : ''}, setting ${terms.setting_dB === null ? 'none measured' : `${num(terms.setting_dB, 3)} dB (${terms.setting})`}, ` +
+      `seed scatter ${num(terms.seed_scatter_dB, 3)} dB (${terms.seed_scatter_source}).`) : null,
+    warnings.length ? h('ul', { class: 'warnings', id: 'job-warnings' }, warnings.map((w) => h('li', { class: 'warning-text', role: 'note' }, `⚠ ${w}`))) : null);
     if (r.energy) energy.replaceChildren(energyTable(r.energy));
     await drawTrace();
   }
