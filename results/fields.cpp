@@ -76,6 +76,10 @@ std::string scene_column(const SceneField& f) {
 
 }  // namespace
 
+std::string_view warnings_sql() {
+  return "(SELECT group_concat(w.value, '; ') FROM json_each(r.warnings) AS w)";
+}
+
 std::span<const SceneField> scene_fields() {
   return kSceneFields;
 }
@@ -130,10 +134,8 @@ std::string results_view_sql() {
   for (const ResultField& f : kResultFields) {
     sql += "  " + result_value(f.name, f.type) + " AS " + std::string(f.name) + ",\n";
   }
-  // The result's warnings, one text joined by "; " (NULL: none), as the table shows them.
+  sql += "  r.wall_time_s,\n  " + std::string(warnings_sql()) + " AS warnings\n";
   sql +=
-      "  r.wall_time_s,\n"
-      "  (SELECT group_concat(w.value, '; ') FROM json_each(r.warnings) AS w) AS warnings\n"
       "FROM (SELECT *, COALESCE(reused_from, id) AS source_id FROM jobs) AS j\n"
       "LEFT JOIN results AS r ON r.job_id = j.source_id;\n";
   return sql;

@@ -62,6 +62,11 @@ std::string column_of(std::string_view path);
 // each derived field they lack, where they have its alternative and the frequency.
 void add_derived(std::vector<std::pair<std::string, double>>& values);
 
+// A result's warnings (the JSON array results.warnings of the results row `r`) as the
+// tables show them: one text joined by "; ", NULL when there are none. The view and the
+// store's reader (store_sweep_columns.cpp) both select this expression.
+std::string_view warnings_sql();
+
 // CREATE VIEW results_view AS ..., made from the lists above: the scene fields read from
 // job_parameters (REAL, cast where the list says integer), a realised fallback from the
 // result's scalars; no quantity is computed in SQL.

@@ -36,9 +36,9 @@ SweepColumns read_jobs(sqlite3* db, const std::string& where, std::int64_t sweep
   const std::string selected = sweep_id == 0 ? "" : " WHERE j.sweep_id = ?1";
   Statement jobs(db,
                  "SELECT j.id, j.sweep_id, j.job_index, j.repeat, j.status, j.attempts, "
-                 "j.reused_from, j.error, r.wall_time_s, "
-                 "(SELECT group_concat(w.value, '; ') FROM json_each(r.warnings) AS w) "
-                 "FROM jobs AS j LEFT JOIN results AS r "
+                 "j.reused_from, j.error, r.wall_time_s, " +
+                     std::string(fields::warnings_sql()) +
+                     " FROM jobs AS j LEFT JOIN results AS r "
                  "ON r.job_id = COALESCE(j.reused_from, j.id)" +
                      selected + (sweep_id == 0 ? " ORDER BY j.id" : " ORDER BY j.job_index"),
                  where);
