@@ -133,11 +133,6 @@ TEST(Cli, RunPrintsTheResultAndWritesOut) {
 class CliCause : public granudamp::testing::TempDirTest {
  protected:
   CliCause() : TempDirTest("granudamp_cli_cause_", "unused.sqlite") {}
-  // `text` as the file `name` in the test's directory.
-  fs::path file(const std::string& name, const std::string& text) {
-    std::ofstream(dir_ / name) << text;
-    return dir_ / name;
-  }
   // `predict` of the quick damper from the map `text`.
   Finished predict(const std::string& text) {
     return granudamp("predict " + scene("quick.json") + " --map '" +

@@ -23,10 +23,6 @@ namespace slurm = granudamp::sweeper::slurm;
 class SpoolFiles : public granudamp::testing::TempDirTest {
  protected:
   SpoolFiles() : TempDirTest("granudamp_spool_files_", "unused.sqlite") {}
-  fs::path file(const std::string& name, const std::string& text) {
-    std::ofstream(dir_ / name) << text;
-    return dir_ / name;
-  }
   // The Error `read` throws; a failed test when it throws none.
   template <class Read>
   static Error refusal(Read read) {

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace granudamp::testing {
@@ -22,6 +23,12 @@ class TempDirTest : public ::testing::Test {
     db_ = (dir_ / db_file_).string();
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  // `text` as the file `name` in the test's directory.
+  std::filesystem::path file(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return dir_ / name;
+  }
 
   std::filesystem::path dir_;
   std::string db_;
