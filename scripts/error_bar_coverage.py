@@ -15,6 +15,7 @@ covers it, per T and over all; the goal is at least 90 %.
 Plain Python 3 standard library.
 """
 import argparse
+import json
 import os
 import re
 import sys
@@ -31,7 +32,6 @@ SWEPT = ("granules.mass_kg", "excitation.frequency_Hz", "excitation.acceleration
 
 def rows_of(path):
     """One row per job: (T, variant key, D, u, drift, setting term, warnings)."""
-    import json
     sweeps, jobs, results = read_export(path)
     rows = []
     for where, job in jobs:

@@ -80,3 +80,13 @@ export function progressBar(fraction, label) {
   return h('span', { class: 'progress' },
     h('progress', { max: '1', value: String(fraction), 'aria-label': label }), ` ${percent}%`);
 }
+
+// The uncertainty of a quantity that has one (docs/results.md "The error bar"):
+// X_dB -> X_uncertainty_dB; null for a quantity that is itself one or has no unit of dB.
+export const uncertaintyOf = (name) => (name.endsWith('_dB') && !name.endsWith('_uncertainty_dB') ? name.replace(/_dB$/, '_uncertainty_dB') : null);
+
+// "0.912 ± 0.084": a figure and its error bar (2u, `barDigits` digits), or the figure alone.
+export function withErrorBar(value, u, digits = 4, barDigits = digits) {
+  if (value === null || value === undefined) return '';
+  return u === null || u === undefined ? num(value, digits) : `${num(value, digits)} ± ${num(2 * u, barDigits)}`;
+}

@@ -1,7 +1,7 @@
 // One job: its state, its result's figures, the link's displacement and the contact
 // forces over time (GET /v1/jobs/{id}/series), the energy balance and the scene it ran.
 import { api, ApiError } from './api.js';
-import { h, statusBadge, progressBar, num, when, axisLabel } from './format.js';
+import { h, statusBadge, progressBar, num, when, axisLabel, uncertaintyOf, withErrorBar } from './format.js';
 import { lineChart } from './charts.js';
 
 const ENERGY_IN = [['work_by_link_J', 'work by the link'], ['work_by_gravity_J', 'work by gravity'],
@@ -93,10 +93,7 @@ export function showJob(main, [id]) {
     }
     // A figure with an uncertainty is shown with its error bar, 2u (docs/results.md "The
     // error bar"); the bar's terms and the result's warnings follow the table.
-    const withBar = (k) => {
-      const u = r[k.replace(/_dB$/, '_uncertainty_dB')];
-      return k.endsWith('_dB') && typeof u === 'number' ? `${num(r[k])} ± ${num(2 * u, 3)}` : num(r[k]);
-    };
+    const withBar = (k) => withErrorBar(r[k], uncertaintyOf(k) ? r[uncertaintyOf(k)] : undefined, 4, 3);
     const terms = r.uncertainty;
     const warnings = r.warnings || [];
     figures.replaceChildren(h('table', { class: 'data', id: 'job-figures' }, h('caption', {}, 'Figures of the result'),

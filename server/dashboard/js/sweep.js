@@ -2,7 +2,7 @@
 // against a swept axis (a line per value of a second axis, or a heat map over two), and
 // the results as CSV.
 import { api, ApiError } from './api.js';
-import { h, statusBadge, progressBar, duration, when, num, axisLabel } from './format.js';
+import { h, statusBadge, progressBar, duration, when, num, axisLabel, uncertaintyOf, withErrorBar } from './format.js';
 import { DataTable } from './table.js';
 import { lineChart, heatMap } from './charts.js';
 import { cancelSweep } from './sweeps.js';
@@ -13,8 +13,6 @@ const PREFERRED = ['damping_effect_dB', 'transmissibility_dB', 'bare_transmissib
   'rigid_mass_damping_effect_dB', 'dissipative_damping_effect_dB'];
 // Asked for with the jobs (each is a lookup per job): the first two and their error bars.
 const FIRST = [...PREFERRED.slice(0, 2), 'damping_effect_uncertainty_dB', 'transmissibility_uncertainty_dB'];
-// The uncertainty of a quantity that has one (docs/results.md "The error bar").
-export const uncertaintyOf = (name) => (name.endsWith('_dB') && !name.endsWith('_uncertainty_dB') ? name.replace(/_dB$/, '_uncertainty_dB') : null);
 const isUncertainty = (name) => name.endsWith('_uncertainty_dB') || name.startsWith('uncertainty.');
 const NOT_QUANTITIES = new Set(['steps', 'neighbour_rebuilds', 'closed_form', 'settle.steps', 'settle.performed', 'settle.criterion_met']);
 const MAX_LINES = 8;  // more values across than this: the grid is shown as a heat map
@@ -48,12 +46,6 @@ export function rowsOf(answer) {
 
 function addScalars(rows, scalars) {  // rows in the answer's order
   for (const { name, values } of scalars) for (let i = 0; i < rows.length; i++) rows[i][name] = values[i];
-}
-
-// "0.912 ± 0.084": a figure and its error bar (2u), or the figure alone.
-function withError(value, u) {
-  if (value === null || value === undefined) return '';
-  return u === null || u === undefined ? num(value, 3) : `${num(value, 3)} ± ${num(2 * u, 2)}`;
 }
 
 function distinct(values) {
@@ -98,7 +90,7 @@ export function showSweep(main, [id]) {
       { id: 'index', label: 'point', numeric: true, value: (j) => j.index },
       { id: 'repeat', label: 'repeat', numeric: true, value: (j) => j.repeat },
       { id: 'status', label: 'status', value: (j) => j.status, render: (j) => statusBadge(j.status) },
-      { id: 'effect', label: 'damping effect (dB) ± 2u', numeric: true, value: (j) => j.damping_effect_dB, render: (j) => withError(j.damping_effect_dB, j.damping_effect_uncertainty_dB) },
+      { id: 'effect', label: 'damping effect (dB) ± 2u', numeric: true, value: (j) => j.damping_effect_dB, render: (j) => withErrorBar(j.damping_effect_dB, j.damping_effect_uncertainty_dB, 3, 2) },
       { id: 'wall', label: 'wall time (s)', numeric: true, value: (j) => j.wall_time_s, render: (j) => num(j.wall_time_s, 3) },
       { id: 'attempts', label: 'attempts', numeric: true, value: (j) => j.attempts },
       { id: 'reused', label: 'reused', value: (j) => (j.reused ? `yes, from job ${j.reused_from}` : 'no') },
