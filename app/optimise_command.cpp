@@ -137,16 +137,22 @@ void print_text(const json& doc, std::ostream& out) {
   sweeper::Table table;
   table.columns = {"evaluation"};
   table.columns.insert(table.columns.end(), paths.begin(), paths.end());
-  for (const char* column : {"scatter", "feasible", "best_so_far", "sweep_id", "error"}) {
-    table.columns.emplace_back(column);
-  }
+  const bool ladder = doc["rungs"].size() > 1;
+  std::vector<std::string> after = {"u", "scatter", "repeats", "stage"};
+  if (ladder) after.emplace_back("fidelity");
+  for (const char* column : {"feasible", "best_so_far", "sweep_id", "error"}) after.emplace_back(column);
+  table.columns.insert(table.columns.end(), after.begin(), after.end());
   table.columns.insert(table.columns.begin() + 1 + static_cast<long>(paths.size()), quantity);
   const auto cell = [](const json& value) { return sweeper::cell_of(value); };
   for (const json& row : history) {
     std::vector<sweeper::Cell> cells = {cell(row["evaluation"])};
     for (const std::string& path : paths) cells.push_back(cell(row["design"][path]));
     cells.push_back(cell(row["objective"]));
+    cells.push_back(cell(row["uncertainty"]));
     cells.push_back(cell(row["scatter"]));
+    cells.push_back(cell(row["repeats"]));
+    cells.push_back(cell(row["stage"]));
+    if (ladder) cells.push_back(cell(doc["rungs"][row["fidelity"].get<std::size_t>()]["name"]));
     cells.emplace_back(row["feasible"].get<bool>() ? "yes" : "no");
     cells.push_back(cell(row["best_so_far"]));
     cells.push_back(cell(row["sweep_id"]));
@@ -166,6 +172,13 @@ void print_text(const json& doc, std::ostream& out) {
     }
     out << "  " << quantity << " = " << number_or_dash(best["objective"]) << " +- "
         << number_or_dash(best["scatter"]) << " (standard deviation over the repeats)\n";
+    out << "  combined standard uncertainty u = " << number_or_dash(best["uncertainty"])
+        << " (the error bar is +- 2u)\n";
+    std::string members;
+    for (const json& e : doc["optimum_set"]) members += (members.empty() ? "" : ", ") + e.dump();
+    out << "optimum set (the designs within 2 combined u of the best, which the data cannot "
+           "tell from it): evaluation(s) "
+        << (members.empty() ? "-" : members) << "\n";
     const json& base = doc["base"];
     if (!base.is_null() && base["objective"].is_number() && best["objective"].is_number()) {
       const double change = best["objective"].get<double>() - base["objective"].get<double>();
@@ -176,6 +189,15 @@ void print_text(const json& doc, std::ostream& out) {
       out << "base scene: failed: " << base["error"].get<std::string>() << "\n";
     }
   }
+  out << "predicted CPU time of what ran: " << number(doc["planned_cpu_s"].get<double>() / 3600)
+      << " CPU-hours";
+  if (ladder) {
+    for (const json& r : doc["rungs"]) {
+      out << "; " << r["name"].get<std::string>() << ": " << r["evaluations"] << " evaluation(s), "
+          << number(r["planned_cpu_s"].get<double>() / 3600) << " h";
+    }
+  }
+  out << "\n";
 }
 
 int run(const OptimiseArguments& args) {

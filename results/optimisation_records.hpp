@@ -1,6 +1,6 @@
 #pragma once
 // What the store keeps of design optimisations (tables optimisations and
-// optimisation_iterations, schema version 4; docs/optimise.md). The optimisation logic is
+// optimisation_iterations, schema versions 4 and 12; docs/optimise.md). The optimisation logic is
 // the sweeper's (sweeper/optimise/optimisation.hpp); the store only keeps rows.
 #include <cstdint>
 #include <optional>
@@ -36,6 +36,12 @@ struct IterationRecord {
   std::int64_t sweep_id = 0;          // the sweep whose jobs evaluated it (0: none)
   std::string error;
   double created_unix_s = 0;
+  // Version 12 (docs/optimise.md "Noise and fidelity"):
+  std::optional<double> uncertainty;  // combined standard uncertainty of the objective (its unit)
+  int fidelity = 0;                   // index into the description's fidelities (0 without any)
+  int repeats = 1;                    // runs averaged (a confirmation has more than the others)
+  std::string stage;                  // "grid", "promoted", "polish", "confirm"; "" before v12
+  double planned_cpu_s = 0;           // the cost model's CPU time of the jobs it queued
 };
 
 }  // namespace granudamp::results

@@ -279,6 +279,20 @@ ALTER TABLE results ADD COLUMN warnings TEXT;
 UPDATE results SET warnings = COALESCE(json_extract(result_json, '$.warnings'), '[]');
 )sql";
 
+// Version 12: what an evaluation of a noise- and fidelity-aware optimisation is
+// (docs/optimise.md "Noise and fidelity"): the combined standard uncertainty of its
+// objective, the fidelity it ran at, the runs it averages, its stage, and the CPU time the
+// cost model predicted for the jobs it queued (what its CPU-hour budget is charged).
+// Evaluations stored before have NULL, 0, 1, '' and 0.
+constexpr std::string_view kIterationNoise = R"sql(
+ALTER TABLE optimisation_iterations ADD COLUMN uncertainty REAL CHECK (uncertainty IS NULL OR uncertainty >= 0);
+ALTER TABLE optimisation_iterations ADD COLUMN fidelity INTEGER NOT NULL DEFAULT 0 CHECK (fidelity >= 0);
+ALTER TABLE optimisation_iterations ADD COLUMN repeats INTEGER NOT NULL DEFAULT 1 CHECK (repeats >= 1);
+ALTER TABLE optimisation_iterations ADD COLUMN stage TEXT NOT NULL DEFAULT ''
+  CHECK (stage IN ('', 'grid', 'promoted', 'polish', 'confirm'));
+ALTER TABLE optimisation_iterations ADD COLUMN planned_cpu_s REAL NOT NULL DEFAULT 0 CHECK (planned_cpu_s >= 0);
+)sql";
+
 }  // namespace
 
 std::string results_view_from_field_list() {
@@ -291,7 +305,7 @@ std::span<const Migration> migrations() {
   // columns of version 6. Later changes to the list need no step of their own: Store
   // remakes the view from the list when it opens a file whose view differs.
   static const std::string view_v8 = results_view_from_field_list();
-  static const std::array<Migration, 11> all = {{
+  static const std::array<Migration, 12> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
@@ -303,6 +317,7 @@ std::span<const Migration> migrations() {
       {9, "each job's predicted CPU time", kPredictedCost},
       {10, "create checkpoints", kCheckpoints},
       {11, "each result's warnings", kWarnings},
+      {12, "optimisation evaluations: uncertainty, fidelity, repeats, stage", kIterationNoise},
   }};
   return all;
 }

@@ -156,8 +156,9 @@ void Optimisations::put_iteration(const IterationRecord& it) {
   Statement insert(impl_->db,
                    "INSERT OR REPLACE INTO optimisation_iterations (optimisation_id, evaluation, "
                    "design_json, objective, scatter, constraints_json, feasible, best_so_far, "
-                   "sweep_id, error, created_unix_s) "
-                   "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+                   "sweep_id, error, created_unix_s, uncertainty, fidelity, repeats, stage, "
+                   "planned_cpu_s) "
+                   "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
                    impl_->path);
   insert.bind(1, it.optimisation_id)
       .bind(2, it.evaluation)
@@ -165,7 +166,12 @@ void Optimisations::put_iteration(const IterationRecord& it) {
       .bind(6, it.constraints_json)
       .bind(7, it.feasible ? 1 : 0)
       .bind_text_or_null(10, it.error)
-      .bind(11, it.created_unix_s > 0 ? it.created_unix_s : now_unix_s());
+      .bind(11, it.created_unix_s > 0 ? it.created_unix_s : now_unix_s())
+      .bind(13, it.fidelity)
+      .bind(14, it.repeats)
+      .bind(15, it.stage)
+      .bind(16, it.planned_cpu_s);
+  bind_optional(insert, 12, it.uncertainty);
   bind_optional(insert, 4, it.objective);
   bind_optional(insert, 5, it.scatter);
   bind_optional(insert, 8, it.best_so_far);
@@ -207,7 +213,8 @@ std::vector<IterationRecord> Optimisations::iterations(std::int64_t optimisation
   std::lock_guard lock(impl_->mutex);
   Statement row(impl_->db,
                 "SELECT optimisation_id, evaluation, design_json, objective, scatter, "
-                "constraints_json, feasible, best_so_far, sweep_id, error, created_unix_s "
+                "constraints_json, feasible, best_so_far, sweep_id, error, created_unix_s, "
+                "uncertainty, fidelity, repeats, stage, planned_cpu_s "
                 "FROM optimisation_iterations WHERE optimisation_id = ?1 ORDER BY evaluation",
                 impl_->path);
   row.bind(1, optimisation_id);
@@ -225,6 +232,11 @@ std::vector<IterationRecord> Optimisations::iterations(std::int64_t optimisation
     it.sweep_id = row.integer(8);
     it.error = row.text(9);
     it.created_unix_s = row.real(10);
+    it.uncertainty = optional_real(row, 11);
+    it.fidelity = static_cast<int>(row.integer(12));
+    it.repeats = static_cast<int>(row.integer(13));
+    it.stage = row.text(14);
+    it.planned_cpu_s = row.real(15);
     list.push_back(std::move(it));
   }
   return list;

@@ -311,8 +311,16 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   EXPECT_EQ(raw.value("PRAGMA user_version"), std::to_string(Store::schema_version()));
   // 5: slurm_tasks; 6: results_view with the mass/dissipation split; 7: the per-result
   // checksum; 8: results_view made from the field list; 9: jobs.predicted_cpu_s;
-  // 10: checkpoints; 11: results.warnings
-  EXPECT_EQ(Store::schema_version(), 11);
+  // 10: checkpoints; 11: results.warnings; 12: an optimisation evaluation's uncertainty,
+  // fidelity, repeats, stage and planned CPU time
+  EXPECT_EQ(Store::schema_version(), 12);
+  for (const char* column : {"uncertainty", "fidelity", "repeats", "stage", "planned_cpu_s"}) {
+    EXPECT_FALSE(raw.rows(std::string("SELECT 1 FROM pragma_table_info('optimisation_iterations') "
+                                      "WHERE name = '") +
+                          column + "'")
+                     .empty())
+        << column;
+  }
   EXPECT_FALSE(
       raw.rows("SELECT 1 FROM pragma_table_info('jobs') WHERE name = 'predicted_cpu_s'").empty());
   EXPECT_FALSE(

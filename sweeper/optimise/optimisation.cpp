@@ -7,14 +7,17 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <numeric>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <variant>
 
+#include "engine/accuracy_plan.hpp"
 #include "engine/io/files.hpp"
 #include "engine/io/json_text.hpp"
 #include "engine/io/result_json.hpp"
 #include "engine/simulate.hpp"
+#include "jsonschema/pointer.hpp"
 #include "jsonschema/validator.hpp"
 #include "results/fields.hpp"
 #include "sweeper/sweeps/description_json.hpp"
@@ -56,6 +59,10 @@ const std::set<std::string>& result_quantities() {
     r.apparent_mass_kg = 0;
     r.apparent_mass_phase_deg = 0;
     r.dissipated_power_W = 0;
+    Uncertainty u;
+    u.drift_dB = 0;
+    u.setting_dB = 0;
+    r.uncertainty = u;
     std::set<std::string> out;
     flatten_names(io::result_to_json(r), "", out);
     return out;
@@ -85,6 +92,105 @@ io::Override design_override(const DesignVariable& variable, double value) {
 
 double middle(const DesignVariable& v) {
   return v.scale == Scale::log ? std::sqrt(v.lower * v.upper) : 0.5 * (v.lower + v.upper);
+}
+
+Grid default_grid(const Optimisation& o) {
+  const std::size_t d = o.variables.size();
+  const int half = std::max(1, (o.max_evaluations - o.confirm_designs) / 2);
+  const int n = std::max(
+      2, static_cast<int>(std::floor(std::pow(half, 1.0 / static_cast<double>(d)) + 1e-9)));
+  Grid grid;
+  if (std::pow(n, static_cast<double>(d)) <= half) {
+    grid.per_axis = n;
+    const std::size_t count =
+        static_cast<std::size_t>(std::llround(std::pow(n, static_cast<double>(d))));
+    for (std::size_t p = 0; p < count; ++p) {
+      std::vector<double> u(d);
+      std::size_t rest = p;
+      for (std::size_t a = d; a-- > 0;) {
+        u[a] = (static_cast<double>(rest % static_cast<std::size_t>(n)) + 0.5) / n;
+        rest /= static_cast<std::size_t>(n);
+      }
+      grid.points.push_back(std::move(u));
+    }
+    return grid;
+  }
+  // Point k takes level (k g_a mod m) of variable a, with generators g_a coprime to m so
+  // that each variable runs through all m levels.
+  const int m = half;
+  grid.per_axis = m;
+  // (More variables than such numbers below m take them again in turn.)
+  std::vector<int> coprime;
+  for (int g = 1; g <= m; ++g) {
+    if (std::gcd(g, m) == 1) coprime.push_back(g);
+  }
+  for (int k = 0; k < m; ++k) {
+    std::vector<double> u(d);
+    for (std::size_t a = 0; a < d; ++a) {
+      const int g = coprime[a % coprime.size()];
+      u[a] = (static_cast<double>((k * g) % m) + 0.5) / m;
+    }
+    grid.points.push_back(std::move(u));
+  }
+  return grid;
+}
+
+std::optional<std::string> uncertainty_quantity(const std::string& quantity) {
+  // The result's naming rule (docs/results.md "The error bar"): X_dB has X_uncertainty_dB.
+  constexpr std::string_view unit = "_dB";
+  if (!quantity.ends_with(unit)) return std::nullopt;
+  const std::string name =
+      quantity.substr(0, quantity.size() - unit.size()) + "_uncertainty" + std::string(unit);
+  if (!result_quantities().contains(name)) return std::nullopt;
+  return name;
+}
+
+std::vector<RungPlan> plan_rungs(const Optimisation& o) {
+  const int top = std::max<int>(1, static_cast<int>(o.fidelities.size())) - 1;
+  const auto name_of = [&](int f) {
+    return o.fidelities.empty() ? std::string("the scene") : o.fidelities[f].name;
+  };
+  // Each job costed as the base scene at that fidelity (the design values change it).
+  const auto job_cpu_s = [&](int f) {
+    const Scene scene =
+        o.base_scene.load(o.fidelities.empty() ? std::vector<io::Override>{} : o.fidelities[f].set);
+    const auto* damper = std::get_if<DamperScene>(&scene);
+    return damper == nullptr ? 0.0 : cost_as_given(*damper).predicted_cpu_s;
+  };
+  const auto rung = [&](std::string name, int f, int evaluations, int runs) {
+    RungPlan r;
+    r.name = std::move(name);
+    r.fidelity = f;
+    r.evaluations = evaluations;
+    r.jobs = evaluations * runs * jobs_per_run(o);
+    r.cpu_s = r.jobs * job_cpu_s(f);
+    return r;
+  };
+  std::vector<RungPlan> plan;
+  plan.push_back(rung("base scene at " + name_of(top), top, 1, o.repeats));
+  plan.back().evaluations = 0;  // not counted against the budget
+  const int search = o.max_evaluations - o.confirm_designs;
+  int left = search;
+  int n = std::min<int>(left, static_cast<int>(default_grid(o).points.size()));
+  if (o.algorithm != "default") {
+    plan.push_back(rung(o.algorithm + " at " + name_of(0), 0, search, o.repeats));
+    left = 0;
+  } else {
+    plan.push_back(rung("grid at " + name_of(0), 0, n, o.repeats));
+    left -= n;
+    for (int f = 1; f <= top; ++f) {
+      n = std::min(left, std::max(1, static_cast<int>(std::ceil(o.fidelities[f - 1].keep * n - 1e-9))));
+      plan.push_back(rung("promoted to " + name_of(f), f, n, o.repeats));
+      left -= n;
+    }
+    plan.push_back(rung("polish at " + name_of(top) + " (at most)", top, left, o.repeats));
+  }
+  if (o.confirm_designs > 0) {
+    // The first `repeats` runs of each are the ones it had: reused, not run again.
+    plan.push_back(rung("confirm at " + name_of(top), top, o.confirm_designs,
+                        o.confirm_repeats - o.repeats));
+  }
+  return plan;
 }
 
 Optimisation parse_optimisation(std::string_view json_text, const std::filesystem::path& base_dir,
@@ -337,6 +443,66 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
   opt.ftol_abs = doc.value("ftol_abs", 0.0);
   opt.ftol_rel = doc.value("ftol_rel", 0.0);
   opt.max_wall_time_s = doc.value("max_wall_time_s", 0.0);
+  opt.max_cpu_hours = doc.value("max_cpu_hours", 0.0);
+
+  // The fidelity ladder: each rung's overrides checked through the scene loader, as `set`
+  // is, and never on a design variable's field (the design would overwrite it).
+  if (doc.contains("fidelities")) {
+    if (opt.algorithm != "default") {
+      throw Error(ErrorKind::refused, "/fidelities",
+                  "fidelities with algorithm \"" + opt.algorithm + "\"",
+                  "the default algorithm (its grid is screened at the lowest fidelity and "
+                  "promoted), or no fidelities");
+    }
+    const nlohmann::ordered_json& rungs = ordered["fidelities"];
+    for (std::size_t i = 0; i < rungs.size(); ++i) {
+      const std::string at = "/fidelities/" + std::to_string(i);
+      Fidelity fidelity;
+      fidelity.name = rungs[i].value("name", "fidelity " + std::to_string(i + 1));
+      fidelity.keep = rungs[i].value("keep", 1.0 / 3);
+      for (const auto& [path, value] : rungs[i]["set"].items()) {
+        const std::string set_at = jsonschema::child_pointer(at + "/set", path);
+        try {
+          fidelity.set.push_back(io::make_override(path, json(value), path + "=" + value.dump()));
+        } catch (const Error& e) {
+          throw with_cause(e, set_at, path + " cannot be set", "/scene");
+        }
+        for (const DesignVariable& v : opt.variables) {
+          if (v.pointer == fidelity.set.back().pointer) {
+            throw Error(ErrorKind::refused, set_at, path + " is a design variable",
+                        "a setting no variable changes, e.g. numerics.duration_s");
+          }
+        }
+      }
+      try {
+        const Scene scene = opt.base_scene.load(fidelity.set);
+        std::visit([](const auto& sc) { granudamp::check_runnable(sc); }, scene);
+      } catch (const Error& e) {
+        throw with_cause(e, at + "/set", "the base scene at " + fidelity.name + " is refused",
+                         "/scene");
+      }
+      opt.fidelities.push_back(std::move(fidelity));
+    }
+  }
+  if (doc.contains("confirm")) {
+    opt.confirm_designs = static_cast<int>(
+        io::checked_integer(doc["confirm"]["designs"], "/confirm/designs", 1, 100));
+    opt.confirm_repeats = static_cast<int>(
+        io::checked_integer(doc["confirm"]["repeats"], "/confirm/repeats", 2, 1000));
+    if (opt.confirm_repeats <= opt.repeats) {
+      throw Error(ErrorKind::refused, "/confirm/repeats",
+                  std::to_string(opt.confirm_repeats) + " is not more than repeats = " +
+                      std::to_string(opt.repeats),
+                  "more runs than every evaluation already has: at least " +
+                      std::to_string(opt.repeats + 1));
+    }
+    if (opt.confirm_designs >= opt.max_evaluations) {
+      throw Error(ErrorKind::refused, "/confirm/designs",
+                  std::to_string(opt.confirm_designs) + " confirmations leave none of the " +
+                      std::to_string(opt.max_evaluations) + " evaluations for the search",
+                  "fewer than max_evaluations");
+    }
+  }
 
   // The normal form: a valid description itself, so parse_optimisation reproduces it.
   json normal = doc;
@@ -357,6 +523,12 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
     if (!v.contains("scale")) v["scale"] = "linear";
   }
   if (!normal.contains("constraints")) normal["constraints"] = json::array();
+  // (Fields that came with version 12 are written only where given, so that a description
+  // without them keeps the normal form, and the stored optimisation, it had.)
+  for (std::size_t i = 0; i < opt.fidelities.size(); ++i) {
+    normal["fidelities"][i]["name"] = opt.fidelities[i].name;
+    normal["fidelities"][i]["keep"] = opt.fidelities[i].keep;
+  }
   opt.description_json = normal.dump();
   return opt;
 }
@@ -391,24 +563,83 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
                          {"upper", v["upper"]},
                          {"scale", v.value("scale", "linear")}});
   }
+  const json fidelities = description.value("fidelities", json::array());
+  const int top = std::max<int>(1, static_cast<int>(fidelities.size())) - 1;
+  const bool maximise = description["objective"]["goal"] == "maximise";
   json history = json::array();
   json best = nullptr;
-  for (const results::IterationRecord& it : store.optimisations().iterations(optimisation_id)) {
+  const std::vector<results::IterationRecord> iterations =
+      store.optimisations().iterations(optimisation_id);
+  // What ran at each fidelity, in the ladder's order.
+  json rungs = json::array();
+  for (int f = 0; f <= top; ++f) {
+    rungs.push_back({{"name", fidelities.empty() ? json("the scene") : fidelities[f]["name"]},
+                     {"fidelity", f},
+                     {"evaluations", 0},
+                     {"planned_cpu_s", 0.0}});
+  }
+  double planned_cpu_s = 0;
+  if (!record->base_json.empty()) {
+    planned_cpu_s += json::parse(record->base_json).value("planned_cpu_s", 0.0);
+  }
+  for (const results::IterationRecord& it : iterations) {
     json row = {{"evaluation", it.evaluation},
                 {"design", json::parse(it.design_json)},
                 {"objective", optional_number(it.objective)},
                 {"scatter", optional_number(it.scatter)},
+                {"uncertainty", optional_number(it.uncertainty)},
                 {"constraints", json::parse(it.constraints_json)},
                 {"feasible", it.feasible},
                 {"best_so_far", optional_number(it.best_so_far)},
-                {"sweep_id", it.sweep_id > 0 ? json(it.sweep_id) : json(nullptr)}};
+                {"sweep_id", it.sweep_id > 0 ? json(it.sweep_id) : json(nullptr)},
+                {"fidelity", it.fidelity},
+                {"repeats", it.repeats},
+                {"stage", it.stage},
+                {"planned_cpu_s", it.planned_cpu_s}};
     if (!it.error.empty()) row["error"] = it.error;
     if (record->best_evaluation && *record->best_evaluation == it.evaluation) {
       best = {{"evaluation", it.evaluation},       {"design", row["design"]},
               {"objective", row["objective"]},     {"scatter", row["scatter"]},
+              {"uncertainty", row["uncertainty"]}, {"repeats", it.repeats},
               {"constraints", row["constraints"]}, {"sweep_id", row["sweep_id"]}};
     }
+    if (it.fidelity >= 0 && it.fidelity <= top) {
+      json& r = rungs[static_cast<std::size_t>(it.fidelity)];
+      r["evaluations"] = r["evaluations"].get<int>() + 1;
+      r["planned_cpu_s"] = r["planned_cpu_s"].get<double>() + it.planned_cpu_s;
+    }
+    planned_cpu_s += it.planned_cpu_s;
     history.push_back(std::move(row));
+  }
+  // The optimum set: the designs of the top fidelity the data cannot tell from the best,
+  // each by its latest evaluation (a confirmation supersedes the run it had), once the
+  // confirmation has begun only among the confirmed.
+  json optimum_set = json::array();
+  if (record->best_evaluation) {
+    const auto confirmed = std::any_of(iterations.begin(), iterations.end(),
+                                       [](const results::IterationRecord& it) { return it.stage == "confirm"; });
+    std::map<std::string, const results::IterationRecord*> latest;  // by design
+    for (const results::IterationRecord& it : iterations) {
+      if (it.fidelity != top || !it.feasible || !it.objective) continue;
+      if (confirmed && it.stage != "confirm") continue;
+      latest[json::parse(it.design_json).dump()] = &it;
+    }
+    const results::IterationRecord* b = nullptr;
+    for (const results::IterationRecord& it : iterations) {
+      if (it.evaluation == *record->best_evaluation) b = &it;
+    }
+    if (b != nullptr && b->objective) {
+      const double best_value = *b->objective, best_u = b->uncertainty.value_or(0);
+      std::vector<int> members;
+      for (const auto& [design, it] : latest) {
+        const double behind = maximise ? best_value - *it->objective : *it->objective - best_value;
+        if (behind <= kCoverageFactor * std::hypot(best_u, it->uncertainty.value_or(0))) {
+          members.push_back(it->evaluation);
+        }
+      }
+      std::sort(members.begin(), members.end());
+      optimum_set = members;
+    }
   }
   json out = {
       {"id", record->optimisation_id},
@@ -421,6 +652,9 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
       {"evaluations", history.size()},
       {"max_evaluations", description["max_evaluations"]},
       {"best", best},
+      {"optimum_set", optimum_set},
+      {"rungs", rungs},
+      {"planned_cpu_s", planned_cpu_s},
       {"base", record->base_json.empty() ? json(nullptr) : json::parse(record->base_json)},
       {"history", history},
       {"created_unix_s", record->created_unix_s},

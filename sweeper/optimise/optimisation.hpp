@@ -23,6 +23,7 @@
 #include "engine/error.hpp"
 #include "engine/io/scene_json.hpp"
 #include "results/store.hpp"
+#include "sweeper/optimise/rung_plan.hpp"
 #include "sweeper/scheduling/scheduler.hpp"
 #include "sweeper/sweeps/sweep.hpp"
 
@@ -59,6 +60,15 @@ struct ResultConstraint {
   std::optional<double> min, max;
 };
 
+// One rung of a multi-fidelity optimisation (docs/optimise.md "Noise and fidelity"): the
+// overrides that make a job of this fidelity (applied after the description's `set`,
+// before the design values), and the share of its designs promoted to the next rung.
+struct Fidelity {
+  std::string name;               // as written, or "fidelity N"
+  std::vector<io::Override> set;  // e.g. numerics.duration_s = 0.1
+  double keep = 1.0 / 3;          // successive halving's 1/eta
+};
+
 struct Optimisation {
   std::string name;
   // The base scene after `set`, as canonical scene JSON (design values are applied to it),
@@ -73,6 +83,13 @@ struct Optimisation {
   int repeats = 1;
   unsigned long seed = 1;  // of NLopt's random numbers
   double xtol_rel = 1e-3, ftol_abs = 0, ftol_rel = 0, max_wall_time_s = 0;
+  // Cheapest first; the last is the top fidelity, where the polish and the confirmation
+  // run. Empty: one fidelity, the base scene as it is.
+  std::vector<Fidelity> fidelities;
+  // The best `confirm_designs` designs of the top fidelity evaluated again with
+  // `confirm_repeats` runs each (0: no confirmation).
+  int confirm_designs = 0, confirm_repeats = 1;
+  double max_cpu_hours = 0;  // the cost model's CPU time budget; 0: none
   // The description in normal form: scene inline and after `set`, every default written.
   // What the store compares to resume, and what run_optimisation reads back (it is
   // itself a valid description).
@@ -89,6 +106,12 @@ Optimisation parse_optimisation(std::string_view json_text, const std::filesyste
 // The same from a document parsed already (a request body the server read once).
 Optimisation parse_optimisation(const DescriptionJson& parsed,
                                 const std::filesystem::path& base_dir);
+
+// What the run plans for each rung, before anything runs (`granudamp plan OPT.json`): the
+// grid at the lowest fidelity, the designs promoted to each higher one (the planned share;
+// designs within the noise of a rung's best are promoted too), the polish at the top and
+// the confirmation. The same sizes the run uses.
+std::vector<RungPlan> plan_rungs(const Optimisation& optimisation);
 
 // The NLopt names a description accepts (besides "default"), in the order docs list them.
 const std::vector<std::string>& accepted_algorithms();
@@ -153,7 +176,12 @@ void run_optimisation_queue(const std::string& db_path, const std::atomic<bool>&
 // "scatter", "evaluation", "sweep_id"} or null, "base": {"objective", "scatter",
 // "constraints", "sweep_id", "error"?} or null, "history": [{"evaluation", "design",
 // "objective", "scatter", "constraints", "feasible", "best_so_far", "sweep_id",
-// "error"?}], "error"?, "created_unix_s", "started_unix_s", "finished_unix_s"}. Without
+// "error"?, and since version 12 "uncertainty", "fidelity", "repeats", "stage",
+// "planned_cpu_s"}], "optimum_set": [evaluation numbers] (the top fidelity's designs whose
+// objective is within twice the combined uncertainty of the best's: those the data cannot
+// tell from it), "rungs": [{"name", "fidelity", "evaluations", "planned_cpu_s"}] (what ran
+// at each fidelity), "planned_cpu_s", "error"?, "created_unix_s", "started_unix_s",
+// "finished_unix_s"}. Without
 // the history (a listing's rows) "history" is left out; "evaluations" stays. Throws
 // granudamp::Error for an unknown id.
 std::string optimisation_json(results::Store& store, std::int64_t optimisation_id,

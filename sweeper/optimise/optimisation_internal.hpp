@@ -1,8 +1,10 @@
 #pragma once
 // What optimisation.cpp (descriptions) and optimisation_run.cpp (the run) share. Not for
 // use outside sweeper/.
+#include <optional>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "engine/io/scene_json.hpp"
 #include "sweeper/optimise/optimisation.hpp"
@@ -20,5 +22,29 @@ bool supports_inequality_constraints(const std::string& algorithm);
 io::Override design_override(const DesignVariable& variable, double value);
 // The middle of the bounds: arithmetic for linear scale, geometric for log.
 double middle(const DesignVariable& variable);
+
+// The default algorithm's first phase, in unit coordinates (each variable's u in [0, 1]):
+// a cell-centred grid of n points per variable, n^d at most half the search's budget (the
+// evaluations not kept for the confirmation; n >= 2), or where even 2^d is more, a rank-1
+// lattice of half that budget. `per_axis` is n (the lattice's levels).
+struct Grid {
+  std::vector<std::vector<double>> points;
+  int per_axis = 2;
+};
+Grid default_grid(const Optimisation& optimisation);
+
+// Two evaluations differ only when their objectives are further apart than this many
+// combined standard uncertainties: 2, the coverage factor of the error bars (about 95 %
+// for a normal difference; docs/accuracy.md "The error bar" measured 96 % coverage).
+inline constexpr double kCoverageFactor = 2;
+
+// The result scalar that holds `quantity`'s standard uncertainty, where the result has one
+// ("damping_effect_dB" -> "damping_effect_uncertainty_dB"), else nothing.
+std::optional<std::string> uncertainty_quantity(const std::string& quantity);
+
+// The jobs of one run of a design: one per frequency of the band (one without a band).
+inline int jobs_per_run(const Optimisation& o) {
+  return o.objective.band ? o.objective.band->num : 1;
+}
 
 }  // namespace granudamp::sweeper

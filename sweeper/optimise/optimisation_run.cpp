@@ -17,6 +17,7 @@
 #include <optional>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "results/digest.hpp"
 #include "sweeper/optimise/optimisation.hpp"
@@ -37,16 +38,36 @@ constexpr double kConstraintTolerance = 1e-6;
 struct Halted {};
 // The budget or the wall-time limit is spent: a normal end.
 struct BudgetSpent {};
+// The polish's last steps all fell inside the noise: a normal end of the polish.
+struct InsideTheNoise {};
+
+// A design point to evaluate: where, at which fidelity, with how many runs, and why.
+struct Point {
+  std::vector<double> unit;  // each variable's u in [0, 1]
+  std::vector<double> design = {};  // its design where already known (else from `unit`)
+  int fidelity = 0;
+  int repeats = 1;
+  std::string stage;  // "grid", "promoted", "polish", "confirm"
+};
 
 // One design point's outcome.
 struct Evaluation {
   std::vector<double> design;  // in the variables' order, in their units
   std::optional<double> objective, scatter;
+  std::optional<double> uncertainty;      // combined standard uncertainty of the objective
   std::vector<double> constraint_values;  // per result constraint (NaN when failed)
   bool feasible = false;
   std::int64_t sweep_id = 0;
   std::string error;
+  int fidelity = 0, repeats = 1;
+  std::string stage;
+  double planned_cpu_s = 0;  // the cost model's CPU time of the jobs it queued
 };
+
+// Whether `a` is better than `b` (both minimised) by more than their noise.
+bool better_beyond_noise(double a, double u_a, double b, double u_b) {
+  return b - a > kCoverageFactor * std::hypot(u_a, u_b);
+}
 
 double sample_deviation(const std::vector<double>& values) {
   if (values.size() < 2) return 0;
@@ -117,25 +138,16 @@ class OptimisationRun {
 
   // The whole run; throws Halted when stopped or cancelled.
   void run() {
-    const bool batched = opt_.algorithm == "default";
-    std::vector<std::vector<double>> grid;
-    if (batched) grid = grid_points();
-    evaluate_base_and(grid);
-    if (!batched) {
-      std::vector<double> u0(opt_.variables.size());
-      for (std::size_t i = 0; i < u0.size(); ++i) {
-        const DesignVariable& v = opt_.variables[i];
-        u0[i] = to_unit(v, v.start.value_or(middle(v)));
-      }
-      run_nlopt(opt_.algorithm, u0, {});
-      return;
+    search_budget_ = opt_.max_evaluations - opt_.confirm_designs;
+    if (opt_.max_cpu_hours > 0 && opt_.confirm_designs > 0) {
+      reserved_cpu_s_ = plan_rungs(opt_).back().cpu_s;  // the confirmation's
     }
-    // The default: polish from the best grid point, with steps of half the grid spacing.
-    std::vector<double> u0(opt_.variables.size(), 0.5);
-    if (best_) u0 = best_->unit;
-    const double spacing = 1.0 / static_cast<double>(grid_per_axis_);
-    run_nlopt(opt_.constraints.empty() ? "LN_SBPLX" : "LN_COBYLA", u0,
-              std::vector<double>(u0.size(), 0.5 * spacing));
+    try {
+      search();
+    } catch (const BudgetSpent&) {
+      // the search's budget ran out inside a batch: confirm what it found
+    }
+    confirm();
   }
 
   int evaluations() const { return evaluations_; }
@@ -148,7 +160,94 @@ class OptimisationRun {
   struct Best {
     double minimised;
     std::vector<double> unit;
+    double uncertainty = 0;
   };
+
+  int top() const { return std::max<int>(1, static_cast<int>(opt_.fidelities.size())) - 1; }
+
+  // A named algorithm from its start at the top fidelity; the default's grid at the lowest
+  // fidelity, promoted rung by rung, then polished at the top (docs/optimise.md).
+  void search() {
+    if (opt_.algorithm != "default") {
+      evaluate_base_and({});
+      std::vector<double> u0(opt_.variables.size());
+      for (std::size_t i = 0; i < u0.size(); ++i) {
+        const DesignVariable& v = opt_.variables[i];
+        u0[i] = to_unit(v, v.start.value_or(middle(v)));
+      }
+      run_nlopt(opt_.algorithm, u0, {});
+      return;
+    }
+    const Grid grid = default_grid(opt_);
+    grid_per_axis_ = grid.per_axis;
+    std::vector<Point> rung;
+    for (const std::vector<double>& u : grid.points) {
+      rung.push_back({u, design_of(u), 0, opt_.repeats, "grid"});
+    }
+    std::vector<const Evaluation*> done = evaluate_base_and(rung);
+    for (int f = 1; f <= top(); ++f) done = evaluate_points(promoted(done, f), f);
+    // The polish from the best of the top rung, with steps of half the grid spacing.
+    std::vector<double> u0(opt_.variables.size(), 0.5);
+    if (best_) u0 = best_->unit;
+    const double spacing = 1.0 / static_cast<double>(grid_per_axis_);
+    run_nlopt(opt_.constraints.empty() ? "LN_SBPLX" : "LN_COBYLA", u0,
+              std::vector<double>(u0.size(), 0.5 * spacing));
+  }
+
+  // Successive halving's promotion: the best `keep` share of the rung's feasible designs
+  // (at least one), and every other design the rung cannot tell from its best (within
+  // the coverage factor of their combined uncertainty), so that noise at a low fidelity
+  // does not drop the best design. Best first.
+  std::vector<Point> promoted(const std::vector<const Evaluation*>& rung, int fidelity) const {
+    std::vector<const Evaluation*> feasible;
+    for (const Evaluation* e : rung) {
+      if (e->feasible && e->objective) feasible.push_back(e);
+    }
+    std::stable_sort(feasible.begin(), feasible.end(), [&](const Evaluation* a, const Evaluation* b) {
+      return minimised(*a->objective) < minimised(*b->objective);
+    });
+    std::vector<Point> out;
+    if (feasible.empty()) return out;
+    const double keep = opt_.fidelities[static_cast<std::size_t>(fidelity - 1)].keep;
+    const std::size_t kept = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::ceil(keep * static_cast<double>(rung.size()) - 1e-9)));
+    const Evaluation& best = *feasible.front();
+    for (std::size_t i = 0; i < feasible.size(); ++i) {
+      const Evaluation& e = *feasible[i];
+      if (i >= kept && better_beyond_noise(minimised(*best.objective), best.uncertainty.value_or(0),
+                                           minimised(*e.objective), e.uncertainty.value_or(0))) {
+        continue;
+      }
+      out.push_back({unit_of(e.design), e.design, fidelity, opt_.repeats, "promoted"});
+    }
+    return out;
+  }
+
+  // The best `confirm_designs` designs at the top fidelity, run again with
+  // `confirm_repeats` runs each; their best is the answer.
+  void confirm() {
+    if (opt_.confirm_designs == 0 || !best_) return;
+    if (halt_.load()) throw Halted{};
+    if (wall_time_spent()) return;
+    confirming_ = true;
+    reserved_cpu_s_ = 0;
+    std::vector<std::pair<double, std::vector<double>>> ranked;  // (minimised, design)
+    for (const auto& [key, e] : seen_) {
+      if (e.fidelity == top() && e.feasible && e.objective && e.stage != "confirm") {
+        ranked.emplace_back(minimised(*e.objective), e.design);
+      }
+    }
+    std::sort(ranked.begin(), ranked.end());
+    std::vector<Point> points;
+    for (const auto& [value, design] : ranked) {
+      if (points.size() == static_cast<std::size_t>(opt_.confirm_designs)) break;
+      points.push_back({unit_of(design), design, top(), opt_.confirm_repeats, "confirm"});
+    }
+    try {
+      evaluate_points(points, top());
+    } catch (const BudgetSpent&) {
+    }
+  }
 
   // ---- design space: each variable as u in [0, 1] (linear, or linear in its log) -----
   static double to_unit(const DesignVariable& v, double x) {
@@ -173,49 +272,10 @@ class OptimisationRun {
     for (std::size_t i = 0; i < unit.size(); ++i) x[i] = from_unit(opt_.variables[i], unit[i]);
     return x;
   }
-
-  // The default's first phase: a cell-centred grid of n points per variable, n^d at most
-  // half the budget (n >= 2); where even 2^d is more, a rank-1 lattice of half the budget
-  // (a Latin hypercube: every variable takes every level once).
-  std::vector<std::vector<double>> grid_points() {
-    const std::size_t d = opt_.variables.size();
-    const int half = std::max(1, opt_.max_evaluations / 2);
-    int n = std::max(
-        2, static_cast<int>(std::floor(std::pow(half, 1.0 / static_cast<double>(d)) + 1e-9)));
-    std::vector<std::vector<double>> points;
-    if (std::pow(n, static_cast<double>(d)) <= half) {
-      grid_per_axis_ = n;
-      const std::size_t count =
-          static_cast<std::size_t>(std::llround(std::pow(n, static_cast<double>(d))));
-      for (std::size_t p = 0; p < count; ++p) {
-        std::vector<double> u(d);
-        std::size_t rest = p;
-        for (std::size_t a = d; a-- > 0;) {
-          u[a] = (static_cast<double>(rest % static_cast<std::size_t>(n)) + 0.5) / n;
-          rest /= static_cast<std::size_t>(n);
-        }
-        points.push_back(std::move(u));
-      }
-      return points;
-    }
-    // Point k takes level (k g_a mod m) of variable a, with generators g_a coprime to m so
-    // that each variable runs through all m levels.
-    const int m = half;
-    grid_per_axis_ = m;
-    // (More variables than such numbers below m take them again in turn.)
-    std::vector<int> coprime;
-    for (int g = 1; g <= m; ++g) {
-      if (std::gcd(g, m) == 1) coprime.push_back(g);
-    }
-    for (int k = 0; k < m; ++k) {
-      std::vector<double> u(d);
-      for (std::size_t a = 0; a < d; ++a) {
-        const int g = coprime[a % coprime.size()];
-        u[a] = (static_cast<double>((k * g) % m) + 0.5) / m;
-      }
-      points.push_back(std::move(u));
-    }
-    return points;
+  std::vector<double> unit_of(const std::vector<double>& design) const {
+    std::vector<double> u(design.size());
+    for (std::size_t i = 0; i < design.size(); ++i) u[i] = to_unit(opt_.variables[i], design[i]);
+    return u;
   }
 
   // ---- evaluations -----------------------------------------------------------------------
@@ -233,8 +293,9 @@ class OptimisationRun {
     return c;
   }
 
-  // The stored evaluation `number` if it evaluated exactly `design`.
-  std::optional<Evaluation> replay(int number, const std::vector<double>& design) {
+  // The stored evaluation `number` if it evaluated exactly `design` at that fidelity with
+  // that many runs.
+  std::optional<Evaluation> replay(int number, const std::vector<double>& design, const Point& p) {
     const auto found = stored_.find(number);
     if (found == stored_.end()) return std::nullopt;
     const results::IterationRecord& it = found->second;
@@ -244,6 +305,10 @@ class OptimisationRun {
       const std::string& path = opt_.variables[i].path;
       same = stored_design.contains(path) && stored_design[path].get<double>() == design[i];
     }
+    // (An evaluation stored before version 12 has no stage: it ran at the one fidelity
+    // with the description's repeats.)
+    const int stored_repeats = it.stage.empty() ? opt_.repeats : it.repeats;
+    same = same && it.fidelity == p.fidelity && stored_repeats == p.repeats;
     if (!same) {
       // The path went elsewhere (another engine version's results): forget the rest.
       store_.optimisations().delete_iterations_from(id_, number);
@@ -254,9 +319,14 @@ class OptimisationRun {
     e.design = design;
     e.objective = it.objective;
     e.scatter = it.scatter;
+    e.uncertainty = it.uncertainty;
     e.feasible = it.feasible;
     e.sweep_id = it.sweep_id;
     e.error = it.error;
+    e.fidelity = p.fidelity;
+    e.repeats = p.repeats;
+    e.stage = p.stage;
+    e.planned_cpu_s = it.planned_cpu_s;
     const json c = json::parse(it.constraints_json);
     for (const ResultConstraint& rc : opt_.constraints) {
       e.constraint_values.push_back(c.contains(rc.quantity) && c[rc.quantity].is_number()
@@ -266,52 +336,84 @@ class OptimisationRun {
     return e;
   }
 
-  // Evaluates the designs as one sweep (so that the pool runs them side by side) and
-  // returns their outcomes in order. Every failure of a point is its own: recorded, not
-  // thrown.
-  std::vector<Evaluation> evaluate_batch(const std::vector<std::vector<double>>& designs,
+  // Evaluates the points as one sweep (so that the pool runs them side by side) and
+  // returns their outcomes in order: all of them, or with a CPU-hour budget the first
+  // ones whose jobs' predicted CPU time, as if none were reused, fits in what is left.
+  // Every failure of a point is its own: recorded, not thrown. An empty design is the
+  // base scene (at the top fidelity).
+  std::vector<Evaluation> evaluate_batch(const std::vector<Point>& points,
                                          const std::string& sweep_name) {
-    std::vector<Evaluation> out(designs.size());
+    std::vector<Evaluation> out(points.size());
     std::vector<results::NewJob> records;
-    std::vector<std::pair<std::size_t, std::size_t>> ranges(designs.size());
+    std::vector<std::pair<std::size_t, std::size_t>> ranges(points.size());
     json described = json::array();
-    for (std::size_t p = 0; p < designs.size(); ++p) {
-      out[p].design = designs[p];
+    double batch_cpu_s = 0;
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      Evaluation& e = out[p];
+      e.design = points[p].design;
+      e.fidelity = points[p].fidelity;
+      e.repeats = points[p].repeats;
+      e.stage = points[p].stage;
       Sweep point;
       point.name = sweep_name;
       point.scene = opt_.base_scene;
-      // An empty design is the base scene as it is.
-      for (std::size_t i = 0; i < designs[p].size(); ++i) {
-        point.set.push_back(design_override(opt_.variables[i], designs[p][i]));
+      if (!opt_.fidelities.empty()) {
+        point.set = opt_.fidelities[static_cast<std::size_t>(e.fidelity)].set;
+      }
+      for (std::size_t i = 0; i < e.design.size(); ++i) {
+        point.set.push_back(design_override(opt_.variables[i], e.design[i]));
       }
       if (opt_.objective.band) {
         point.axes.push_back({"excitation.frequency_Hz", "/excitation/frequency_Hz",
                               band_frequencies(*opt_.objective.band)});
       }
-      point.repeats = opt_.repeats;
+      point.repeats = e.repeats;
       const std::size_t begin = records.size();
       try {
-        for (Job& job : expand(point)) records.push_back(std::move(job.record));
-      } catch (const Error& e) {
-        out[p].error = std::string("the design is not a valid scene: ") + e.what();
+        std::vector<Job> jobs = expand(point);
+        double cpu_s = 0;
+        for (const Job& job : jobs) cpu_s += job.record.predicted_cpu_s;
+        if (!cpu_budget_fits(batch_cpu_s + cpu_s)) {
+          out.resize(p);
+          ranges.resize(p);
+          break;
+        }
+        batch_cpu_s += cpu_s;
+        for (Job& job : jobs) records.push_back(std::move(job.record));
+      } catch (const Error& refused) {
+        out[p].error = std::string("the design is not a valid scene: ") + refused.what();
       }
       ranges[p] = {begin, records.size()};
-      described.push_back(design_json(designs[p]));
+      json d = design_json(out[p].design);
+      if (!opt_.fidelities.empty()) d["fidelity"] = opt_.fidelities[out[p].fidelity].name;
+      if (out[p].repeats != opt_.repeats) d["repeats"] = out[p].repeats;
+      described.push_back(std::move(d));
     }
     if (!records.empty()) {
       const json description = {{"optimisation", opt_hash_}, {"designs", described}};
       const std::int64_t sweep_id =
           store_.queue().create_sweep(sweep_name, description.dump(), records);
       store_.queue().reopen_sweep(sweep_id);
-      const results::SweepCounts counts = store_.queue().counts(sweep_id);
-      if (counts.queued + counts.running > 0) {
+      // What runs (not answered by reuse) is what the CPU-hour budget is charged.
+      std::set<int> to_run;
+      for (const results::JobRecord& j : store_.queue().jobs(sweep_id)) {
+        if (j.status == results::JobStatus::queued || j.status == results::JobStatus::running) {
+          to_run.insert(j.index);
+        }
+      }
+      for (std::size_t p = 0; p < out.size(); ++p) {
+        for (std::size_t i = ranges[p].first; i < ranges[p].second; ++i) {
+          if (to_run.contains(static_cast<int>(i))) out[p].planned_cpu_s += records[i].predicted_cpu_s;
+        }
+      }
+      if (!to_run.empty()) {
         running_sweep_ = sweep_id;
         const RunEnd end = run_sweep_(sweep_id, halt_);
         if (end == RunEnd::stopped || halt_.load()) throw Halted{};
         running_sweep_ = 0;
       }
       const std::vector<results::JobRecord> jobs = store_.queue().jobs(sweep_id);
-      for (std::size_t p = 0; p < designs.size(); ++p) {
+      for (std::size_t p = 0; p < out.size(); ++p) {
         if (!out[p].error.empty()) continue;
         out[p].sweep_id = sweep_id;
         read_outcome(jobs, ranges[p], out[p]);
@@ -321,17 +423,27 @@ class OptimisationRun {
   }
 
   // The objective and constraint values of one point from its jobs (frequency-major,
-  // repeats inner: expand()'s order).
+  // repeats inner: expand()'s order), and the objective's combined standard uncertainty:
+  // - each job's own where the result has one (damping_effect_uncertainty_dB: drift,
+  //   setting and the studies' seed scatter; engine/uncertainty.hpp), reduced over the
+  //   band as the objective is (the mean of a band by the mean of its jobs', taken as fully
+  //   correlated, as their setting terms are; min or max by the chosen job's);
+  // - with two or more runs, the seed term from them instead of the studies' figure: the
+  //   standard error of their mean, scatter / sqrt(runs).
+  // A quantity without one has only the second (0 with one run).
   void read_outcome(const std::vector<results::JobRecord>& jobs,
                     std::pair<std::size_t, std::size_t> range, Evaluation& e) {
-    const std::size_t repeats = static_cast<std::size_t>(opt_.repeats);
+    const std::size_t repeats = static_cast<std::size_t>(e.repeats);
     const std::size_t frequencies = (range.second - range.first) / repeats;
     std::vector<std::string> quantities = {opt_.objective.quantity};
     for (const ResultConstraint& c : opt_.constraints) quantities.push_back(c.quantity);
+    const std::optional<std::string> u_name = uncertainty_quantity(opt_.objective.quantity);
     // per quantity, per repeat: the band reduced to one value
     std::vector<std::vector<double>> reduced(quantities.size());
+    std::vector<double> run_u, run_seed_u;  // per repeat: the objective's u without / of seed
     for (std::size_t r = 0; r < repeats; ++r) {
       std::vector<std::vector<double>> band(quantities.size());
+      std::vector<double> band_u, band_seed_u;
       for (std::size_t f = 0; f < frequencies; ++f) {
         const std::size_t index = range.first + f * repeats + r;
         const results::JobRecord* job = nullptr;
@@ -356,13 +468,33 @@ class OptimisationRun {
           }
           band[q].push_back(*value);
         }
+        const double u =
+            u_name ? store_.results().result_scalar(job->job_id, *u_name).value_or(0) : 0;
+        const double seed =
+            u_name ? store_.results().result_scalar(job->job_id, "uncertainty.seed_scatter_dB").value_or(0)
+                   : 0;
+        band_seed_u.push_back(std::min(seed, u));
+        band_u.push_back(std::sqrt(std::max(0.0, u * u - seed * seed)));
       }
       for (std::size_t q = 0; q < quantities.size(); ++q) {
         reduced[q].push_back(reduce(band[q], opt_.objective.reduce));
       }
+      if (opt_.objective.reduce == Reduce::mean) {
+        run_u.push_back(reduce(band_u, Reduce::mean));
+        run_seed_u.push_back(reduce(band_seed_u, Reduce::mean));
+      } else {
+        const auto chosen = std::find(band[0].begin(), band[0].end(), reduced[0].back());
+        const std::size_t at = static_cast<std::size_t>(chosen - band[0].begin());
+        run_u.push_back(band_u[at]);
+        run_seed_u.push_back(band_seed_u[at]);
+      }
     }
     e.objective = reduce(reduced[0], Reduce::mean);
     e.scatter = sample_deviation(reduced[0]);
+    const double u_runs = reduce(run_u, Reduce::mean);
+    const double u_seed = repeats >= 2 ? *e.scatter / std::sqrt(static_cast<double>(repeats))
+                                       : reduce(run_seed_u, Reduce::mean);
+    e.uncertainty = std::hypot(u_runs, u_seed);
     e.feasible = true;
     for (std::size_t c = 0; c < opt_.constraints.size(); ++c) {
       const double value = reduce(reduced[c + 1], Reduce::mean);
@@ -372,18 +504,24 @@ class OptimisationRun {
   }
 
   // Records evaluation number `number` (stores it unless it came from the store) and
-  // updates the best.
+  // updates the best: the best feasible design of the top fidelity, and once the
+  // confirmation has begun, the best confirmed one.
   void record(const Evaluation& e, int number, bool replayed, const std::vector<double>& unit) {
     evaluations_ = number;
     if (replayed) ++replayed_;
+    spent_cpu_s_ += e.planned_cpu_s;
     if (!e.error.empty()) last_error_ = e.error;
+    if (e.stage == "confirm" && !best_is_confirmed_) {
+      best_is_confirmed_ = true;
+      best_.reset();
+    }
     bool new_best = false;
     if (e.objective) {
       const double g = minimised(*e.objective);
       worst_ = std::max(worst_.value_or(g), g);
       best_any_ = std::min(best_any_.value_or(g), g);
-      if (e.feasible && (!best_ || g < best_->minimised)) {
-        best_ = Best{g, unit};
+      if (e.feasible && e.fidelity == top() && (!best_ || g < best_->minimised)) {
+        best_ = Best{g, unit, e.uncertainty.value_or(0)};
         new_best = true;
       }
     }
@@ -394,12 +532,17 @@ class OptimisationRun {
       it.design_json = design_json(e.design).dump();
       it.objective = e.objective;
       it.scatter = e.scatter;
+      it.uncertainty = e.uncertainty;
       it.constraints_json = constraints_json(e).dump();
       it.feasible = e.feasible;
       if (best_) it.best_so_far = minimised(best_->minimised);  // its own inverse
       it.new_best = new_best;
       it.sweep_id = e.sweep_id;
       it.error = e.error;
+      it.fidelity = e.fidelity;
+      it.repeats = e.repeats;
+      it.stage = e.stage;
+      it.planned_cpu_s = e.planned_cpu_s;
       store_.optimisations().put_iteration(it);
     }
     report();
@@ -422,50 +565,108 @@ class OptimisationRun {
     return opt_.objective.goal == Goal::maximise ? -objective : objective;
   }
 
+  bool wall_time_spent() const {
+    return opt_.max_wall_time_s > 0 &&
+           std::chrono::duration<double>(Clock::now() - started_).count() >= opt_.max_wall_time_s;
+  }
+  // Whether `cpu_s` more fits in the CPU-hour budget, beside what the confirmation keeps.
+  bool cpu_budget_fits(double cpu_s) const {
+    return opt_.max_cpu_hours <= 0 ||
+           spent_cpu_s_ + reserved_cpu_s_ + cpu_s <= opt_.max_cpu_hours * 3600;
+  }
+  // The evaluations the current phase may still use: the search's (the confirmation's are
+  // kept aside), then all.
+  int evaluation_limit() const { return confirming_ ? opt_.max_evaluations : search_budget_; }
+
   void check_budget() const {
     if (halt_.load()) throw Halted{};
-    if (evaluations_ >= opt_.max_evaluations) throw BudgetSpent{};
-    if (opt_.max_wall_time_s > 0 &&
-        std::chrono::duration<double>(Clock::now() - started_).count() >= opt_.max_wall_time_s) {
-      throw BudgetSpent{};
-    }
+    if (evaluations_ >= evaluation_limit()) throw BudgetSpent{};
+    if (wall_time_spent()) throw BudgetSpent{};
   }
 
-  // The base scene (stored once, not counted), then `first` (numbered from 1), together.
-  void evaluate_base_and(std::vector<std::vector<double>> first) {
-    first.resize(
-        std::min<std::size_t>(first.size(), static_cast<std::size_t>(opt_.max_evaluations)));
+  // The base scene (stored once, not counted), at the top fidelity, then `first`
+  // (numbered from 1), together.
+  std::vector<const Evaluation*> evaluate_base_and(std::vector<Point> first) {
     const std::optional<results::OptimisationRecord> stored =
         store_.optimisations().optimisation(id_);
     const bool need_base = !stored || stored->base_json.empty();
-    std::vector<std::vector<double>> to_run;
-    std::vector<std::optional<Evaluation>> replayed(first.size());
-    for (std::size_t p = 0; p < first.size(); ++p) {
-      replayed[p] = replay(static_cast<int>(p) + 1, design_of(first[p]));
-      if (!replayed[p]) to_run.push_back(design_of(first[p]));
+    if (!need_base) spent_cpu_s_ += json::parse(stored->base_json).value("planned_cpu_s", 0.0);
+    return evaluate_points(first, top(), need_base);
+  }
+
+  // Evaluates `points` (each answered from this run's evaluations or the stored history
+  // where it can be, the rest as one sweep, with the base scene first if `with_base`),
+  // numbered on from the last evaluation, within the budget. Returns the evaluations of
+  // the points that were evaluated, in order; throws BudgetSpent after recording them
+  // when the budget cut the batch short.
+  std::vector<const Evaluation*> evaluate_points(std::vector<Point> points, int base_fidelity,
+                                                 bool with_base = false) {
+    const int room = std::max(0, evaluation_limit() - evaluations_);
+    const bool cut = points.size() > static_cast<std::size_t>(room);
+    if (cut) points.resize(static_cast<std::size_t>(room));
+    if (halt_.load()) throw Halted{};
+    std::vector<std::optional<Evaluation>> known(points.size());
+    std::vector<Point> to_run;
+    const int first_number = evaluations_ + 1;
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      const auto found = seen_.find(key_of(points[p].design, points[p]));
+      if (found != seen_.end()) continue;  // this run's: not counted again
+      known[p] = replay(first_number + static_cast<int>(to_run.size() + count_known(known, p)),
+                        points[p].design, points[p]);
+      if (!known[p]) to_run.push_back(points[p]);
     }
     std::vector<Evaluation> fresh;
-    if (need_base || !to_run.empty()) {
+    if (with_base || !to_run.empty()) {
       if (halt_.load()) throw Halted{};
-      std::vector<std::vector<double>> batch = to_run;
-      if (need_base) batch.insert(batch.begin(), std::vector<double>{});
+      std::vector<Point> batch = to_run;
+      if (with_base) batch.insert(batch.begin(), Point{{}, {}, base_fidelity, opt_.repeats, ""});
+      std::string what = points.empty() ? "" : points.front().stage;
+      if (what == "promoted") what = "promoted to " + opt_.fidelities[points.front().fidelity].name;
       const std::string name =
-          "optimisation " + opt_.name + ": " + (need_base ? std::string("base scene") : "") +
-          (need_base && !to_run.empty() ? " and " : "") +
-          (to_run.empty() ? "" : "evaluations 1-" + std::to_string(first.size()));
+          "optimisation " + opt_.name + ": " + (with_base ? std::string("base scene") : "") +
+          (with_base && !to_run.empty() ? " and " : "") +
+          (to_run.empty() ? ""
+                          : "evaluations " + std::to_string(first_number) + "-" +
+                                std::to_string(first_number + static_cast<int>(points.size()) - 1) +
+                                (what.empty() || what == "grid" ? "" : " (" + what + ")"));
       fresh = evaluate_batch(batch, name);
-      if (need_base) {
+      if (with_base) {
+        if (fresh.empty()) throw BudgetSpent{};  // not even the base fits the CPU budget
+        spent_cpu_s_ += fresh.front().planned_cpu_s;
         store_base(fresh.front());
         fresh.erase(fresh.begin());
       }
     }
+    std::vector<const Evaluation*> out;
     std::size_t next_fresh = 0;
-    for (std::size_t p = 0; p < first.size(); ++p) {
-      const bool was_stored = replayed[p].has_value();
-      const Evaluation& e = was_stored ? *replayed[p] : fresh[next_fresh++];
-      record(e, static_cast<int>(p) + 1, was_stored, first[p]);
-      seen_.emplace(design_of(first[p]), e);
+    bool short_of_cpu = false;
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      const auto found = seen_.find(key_of(points[p].design, points[p]));
+      if (found != seen_.end()) {
+        out.push_back(&found->second);
+        continue;
+      }
+      const bool was_stored = known[p].has_value();
+      if (!was_stored && next_fresh >= fresh.size()) {
+        short_of_cpu = true;  // the CPU budget cut the batch here
+        break;
+      }
+      Evaluation e = was_stored ? std::move(*known[p]) : std::move(fresh[next_fresh++]);
+      record(e, evaluations_ + 1, was_stored, points[p].unit);
+      out.push_back(&seen_.emplace(key_of(points[p].design, points[p]), std::move(e)).first->second);
     }
+    if (cut || short_of_cpu) throw BudgetSpent{};
+    return out;
+  }
+  static std::size_t count_known(const std::vector<std::optional<Evaluation>>& known,
+                                 std::size_t before) {
+    return static_cast<std::size_t>(
+        std::count_if(known.begin(), known.begin() + static_cast<std::ptrdiff_t>(before),
+                      [](const std::optional<Evaluation>& k) { return k.has_value(); }));
+  }
+  using Key = std::tuple<std::vector<double>, int, int>;  // design, fidelity, runs
+  static Key key_of(const std::vector<double>& design, const Point& p) {
+    return {design, p.fidelity, p.repeats};
   }
 
   // The base scene's values of the variables, where it has the field (null where it gives
@@ -484,6 +685,9 @@ class OptimisationRun {
     json base = {{"design", base_design_json()},
                  {"objective", e.objective ? json(*e.objective) : json(nullptr)},
                  {"scatter", e.scatter ? json(*e.scatter) : json(nullptr)},
+                 {"uncertainty", e.uncertainty ? json(*e.uncertainty) : json(nullptr)},
+                 {"fidelity", e.fidelity},
+                 {"planned_cpu_s", e.planned_cpu_s},
                  {"constraints", constraints_json(e)},
                  {"feasible", e.feasible},
                  {"sweep_id", e.sweep_id > 0 ? json(e.sweep_id) : json(nullptr)}};
@@ -491,24 +695,30 @@ class OptimisationRun {
     store_.optimisations().set_optimisation_base(id_, base.dump());
   }
 
-  // One point for NLopt: from this run's evaluations (COBYLA asks the constraints at the
-  // point it just evaluated; SBPLX comes back to points), from the stored history, or as
-  // a new sweep.
+  // One point for NLopt, at the top fidelity: from this run's evaluations (COBYLA asks the
+  // constraints at the point it just evaluated; SBPLX comes back to points), from the
+  // stored history, or as a new sweep. Once the best has an error bar, the polish ends
+  // when 2d + 1 evaluations in a row (a probe each way along every variable, and one
+  // more) have not beaten the best by more than their noise: steps inside the noise.
   const Evaluation& evaluate_point(const std::vector<double>& unit) {
     // By design, not by u: points NLopt tells apart by 1e-17 are one design once rounded.
-    const std::vector<double> design = design_of(unit);
-    if (const auto found = seen_.find(design); found != seen_.end()) return found->second;
-    check_budget();
-    const int number = evaluations_ + 1;
-    std::optional<Evaluation> e = replay(number, design);
-    const bool was_stored = e.has_value();
-    if (!e) {
-      e = evaluate_batch({design},
-                         "optimisation " + opt_.name + ": evaluation " + std::to_string(number))
-              .front();
+    const Point point{unit, design_of(unit), top(), opt_.repeats, "polish"};
+    if (const auto found = seen_.find(key_of(point.design, point)); found != seen_.end()) {
+      return found->second;
     }
-    record(*e, number, was_stored, unit);
-    return seen_.emplace(design, std::move(*e)).first->second;
+    check_budget();
+    const std::optional<Best> before = best_;
+    // (Throws BudgetSpent where the CPU-hour budget has no room for it.)
+    const Evaluation& e = *evaluate_points({point}, top()).front();
+    if (before && before->uncertainty > 0 && e.objective && e.feasible) {
+      const bool gained = better_beyond_noise(minimised(*e.objective), e.uncertainty.value_or(0),
+                                              before->minimised, before->uncertainty);
+      steps_inside_noise_ = gained ? 0 : steps_inside_noise_ + 1;
+      if (steps_inside_noise_ >= 2 * static_cast<int>(opt_.variables.size()) + 1) {
+        throw InsideTheNoise{};
+      }
+    }
+    return e;
   }
 
   // What NLopt is told the objective is (minimised). A failed point, and for algorithms
@@ -613,6 +823,8 @@ class OptimisationRun {
         std::rethrow_exception(call.failure);
       } catch (const BudgetSpent&) {
         return;
+      } catch (const InsideTheNoise&) {
+        return;
       }
     }
     if (result < 0 && result != NLOPT_FORCED_STOP && result != NLOPT_ROUNDOFF_LIMITED) {
@@ -636,8 +848,12 @@ class OptimisationRun {
   Clock::time_point started_;
   std::string opt_hash_;
   std::map<int, results::IterationRecord> stored_;
-  std::map<std::vector<double>, Evaluation> seen_;  // this run's evaluations by design
+  std::map<Key, Evaluation> seen_;  // this run's evaluations
   int evaluations_ = 0, replayed_ = 0;
+  int search_budget_ = 0;  // evaluations for the search: the budget less the confirmations
+  double spent_cpu_s_ = 0, reserved_cpu_s_ = 0;  // predicted CPU time charged, kept aside
+  bool confirming_ = false, best_is_confirmed_ = false;
+  int steps_inside_noise_ = 0;
   int grid_per_axis_ = 2;
   std::optional<Best> best_;
   std::optional<double> worst_, best_any_;  // minimised objective values seen

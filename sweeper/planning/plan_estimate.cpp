@@ -134,12 +134,21 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
     estimate.kind = "optimisation";
     estimate.name = o.name;
     add(estimate, estimate_job(0, io::parse_scene(o.base_scene_json), allow_bed_changes));
-    const int per_evaluation = o.repeats * (o.objective.band ? o.objective.band->num : 1);
-    estimate.job_count = o.max_evaluations * per_evaluation;
-    estimate.total_cpu_s = estimate.job_count * estimate.jobs.front().plan.predicted_cpu_s;
-    estimate.note = "at most " + std::to_string(o.max_evaluations) + " evaluations of " +
-                    std::to_string(per_evaluation) +
-                    " job(s), each costed as the base scene (design values change it)";
+    estimate.rungs = plan_rungs(o);
+    estimate.job_count = 0;
+    estimate.total_cpu_s = 0;
+    for (const RungPlan& r : estimate.rungs) {
+      estimate.job_count += r.jobs;
+      estimate.total_cpu_s += r.cpu_s;
+    }
+    estimate.note = "at most " + std::to_string(o.max_evaluations) +
+                    " evaluations; each job costed as the base scene at its fidelity (design "
+                    "values change it); designs within the noise of a rung's best are "
+                    "promoted beyond the planned share";
+    if (o.max_cpu_hours > 0) {
+      estimate.note += "; the run stops at its budget of " + short_text(o.max_cpu_hours) +
+                       " CPU-hours";
+    }
     return estimate;
   }
   return sweep_estimate(load_sweep(file), allow_bed_changes);
@@ -166,6 +175,17 @@ json estimate_json(const Estimate& e) {
   out["largest_promised_error_dB"] =
       e.largest_promised_error_dB ? json(*e.largest_promised_error_dB) : json(nullptr);
   if (!e.note.empty()) out["note"] = e.note;
+  if (!e.rungs.empty()) {
+    json rungs = json::array();
+    for (const RungPlan& r : e.rungs) {
+      rungs.push_back({{"name", r.name},
+                       {"fidelity", r.fidelity},
+                       {"evaluations", r.evaluations},
+                       {"jobs", r.jobs},
+                       {"predicted_cpu_s", r.cpu_s}});
+    }
+    out["rungs"] = rungs;
+  }
   return out;
 }
 
@@ -216,6 +236,13 @@ std::string estimate_text(const Estimate& e) {
   }
   if (e.unplanned_jobs > 0) {
     out << e.unplanned_jobs << " job(s) without numerics.accuracy_dB: costed as given\n";
+  }
+  if (!e.rungs.empty()) {
+    out << "planned per rung:\n";
+    for (const RungPlan& r : e.rungs) {
+      out << "  " << r.name << ": " << r.evaluations << " evaluation(s), " << r.jobs
+          << " job(s), " << seconds_text(r.cpu_s) << " CPU\n";
+    }
   }
   if (!e.note.empty()) out << "note: " << e.note << "\n";
   out << "cost model: " << cost_model().origin << "\n";

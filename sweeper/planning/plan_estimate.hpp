@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/accuracy_plan.hpp"
+#include "sweeper/optimise/rung_plan.hpp"
 #include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::sweeper {
@@ -31,6 +32,7 @@ struct Estimate {
   double total_cpu_s = 0;
   std::optional<double> largest_promised_error_dB;  // over planned jobs
   int unplanned_jobs = 0;                           // damper jobs without numerics.accuracy_dB
+  std::vector<RungPlan> rungs;                      // an optimisation's, in the order run
   std::string note;
 };
 
