@@ -133,7 +133,12 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
     Estimate estimate;
     estimate.kind = "optimisation";
     estimate.name = o.name;
-    add(estimate, estimate_job(0, io::parse_scene(o.base_scene_json), allow_bed_changes));
+    // The base scene as it runs: at the top fidelity.
+    add(estimate,
+        estimate_job(0,
+                     o.base_scene.load(o.fidelities.empty() ? std::vector<io::Override>{}
+                                                            : o.fidelities.back().set),
+                     allow_bed_changes));
     estimate.rungs = plan_rungs(o);
     estimate.job_count = 0;
     estimate.total_cpu_s = 0;

@@ -1,7 +1,7 @@
 // The dashboard in a real browser against a real server (docs/dashboard.md): submit a
 // sweep and watch it finish, count the points plotted, see a schema error on its line,
 // cancel a running sweep, follow a job's trace, walk a table with the keyboard, follow an
-// optimisation, and give a token once.
+// optimisation with its error bars and optimum set, and give a token once.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { startServer, startBrowser, openPage, screenshot, apiCall } from './harness.js';
@@ -307,6 +307,45 @@ test('an optimisation shows its convergence, its designs (plane and parallel coo
   assert.match(await page.locator('section:has(#hist-title) .table-info').innerText(), new RegExp(`of ${n}$`));
   await screenshot(page.locator('section:has(#conv-title)'), 'optimisation-convergence');
   await screenshot(page.locator('section:has(#plane-title)'), 'optimisation-designs');
+  assertNoProblems(page);
+  await page.close();
+});
+
+// A real DEM optimisation (four granules, 0.02 s runs: error bars of a dB or more): the
+// convergence plot draws each evaluation's bar of ±2u, the history shows each objective
+// with its bar and marks the optimum set, which the facts list as the API gives it.
+test('an optimisation shows its error bars and its optimum set', async () => {
+  const created = await apiCall(server.url, '/v1/optimisations', {
+    method: 'POST',
+    body: {
+      name: 'tiny-dem-noise',
+      scene: tinyDem(0.02),
+      variables: [{ path: 'granules.friction_wall', lower: 0.1, upper: 0.6 }],
+      objective: { quantity: 'damping_effect_dB', goal: 'maximise' },
+      max_evaluations: 4,
+    },
+  });
+  assert.equal(created.status, 201, JSON.stringify(created.body));
+  const id = created.body.id;
+  const done = await until('the optimisation to end', async () => {
+    const o = (await apiCall(server.url, `/v1/optimisations/${id}`)).body;
+    return o.status === 'succeeded' ? o : null;
+  }, 120000);
+  const barred = done.history.filter((e) => e.uncertainty > 0).length;
+  assert.ok(barred >= 1, 'a 0.02 s DEM run has an error bar');
+  assert.ok(done.optimum_set.includes(done.best.evaluation), JSON.stringify(done.optimum_set));
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/optimisations/${id}`);
+  const convergence = page.locator('#convergence-chart');
+  await until('the convergence plot with its error bars', async () => (await convergence.getAttribute('data-error-bars')) === String(barred));
+  const facts = await page.locator('[data-optimum-set]').innerText();
+  assert.ok(facts.includes(`evaluations ${done.optimum_set.join(', ')}`), facts);
+  const history = await page.locator('section:has(#hist-title) table.data').innerText();
+  assert.match(history, /± 2u/);
+  assert.match(history, /-?\d+\.\d+ ± \d/, 'a figure with its bar');
+  const marked = await page.locator('section:has(#hist-title) table.data tbody tr', { hasText: 'member' }).count();
+  assert.equal(marked, done.optimum_set.length, 'each member of the set marked, and no other row');
+  await screenshot(page.locator('section:has(#conv-title)'), 'optimisation-error-bars');
   assertNoProblems(page);
   await page.close();
 });

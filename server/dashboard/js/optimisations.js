@@ -1,8 +1,9 @@
 // Optimisations: the list (live), and one optimisation: its objective per evaluation with
-// the best so far, its designs in the plane of two variables, the best design against the
-// base scene, and cancel.
+// its error bar (± 2u) and the best so far, its designs in the plane of two variables, the
+// best design against the base scene, the optimum set (the designs within the noise of the
+// best; docs/optimise.md "Noise and fidelity"), and cancel.
 import { api, allPages, ApiError } from './api.js';
-import { h, statusBadge, num, when, axisLabel } from './format.js';
+import { h, statusBadge, num, when, axisLabel, withErrorBar } from './format.js';
 import { DataTable } from './table.js';
 import { lineChart, parallelCoordinates } from './charts.js';
 
@@ -123,7 +124,12 @@ export function showOptimisation(main, [id]) {
     charts.push(lineChart(convergence, {
       xName: 'evaluation', xLabel: 'evaluation (count)', yName: doc.quantity, xs: evaluations, integerX: true,
       series: [
-        { label: `${axisLabel(doc.quantity)} of the evaluation`, values: doc.history.map((e) => (typeof e.objective === 'number' ? e.objective : null)), points: true },
+        {
+          label: `${axisLabel(doc.quantity)} of the evaluation ± 2u`,
+          values: doc.history.map((e) => (typeof e.objective === 'number' ? e.objective : null)),
+          errors: doc.history.map((e) => (typeof e.uncertainty === 'number' ? 2 * e.uncertainty : 0)),
+          points: true,
+        },
         { label: 'best so far', stepped: true, values: doc.history.map((e) => (typeof e.best_so_far === 'number' ? e.best_so_far : null)) },
       ],
     }));
@@ -136,11 +142,17 @@ export function showOptimisation(main, [id]) {
       h('thead', {}, h('tr', {}, h('th', { scope: 'col' }, ''), h('th', { scope: 'col', class: 'num' }, 'base scene'), h('th', { scope: 'col', class: 'num' }, 'best design'))),
       h('tbody', {},
         ...variables.map((p) => row(axisLabel(p), (d) => (d && d.design ? num(d.design[p]) : '–'))),
-        row(`${axisLabel(doc.quantity)}, ${doc.goal}`, (d) => (d ? num(d.objective) : '–')))));
+        row(`${axisLabel(doc.quantity)} ± 2u, ${doc.goal}`, (d) => (d ? withErrorBar(d.objective, d.uncertainty) : '–')))));
+    const inSet = new Set(doc.optimum_set || []);
+    const ladder = (doc.rungs || []).length > 1;
     history.columns = [
       { id: 'evaluation', label: 'evaluation', numeric: true, value: (e) => e.evaluation },
       ...variables.map((p) => ({ id: p, label: axisLabel(p), numeric: true, value: (e) => (e.design ? e.design[p] : null), render: (e) => num(e.design ? e.design[p] : null) })),
-      { id: 'objective', label: axisLabel(doc.quantity), numeric: true, value: (e) => e.objective, render: (e) => num(e.objective) },
+      { id: 'objective', label: `${axisLabel(doc.quantity)} ± 2u`, numeric: true, value: (e) => e.objective, render: (e) => withErrorBar(e.objective, e.uncertainty) },
+      { id: 'set', label: 'optimum set', value: (e) => (inSet.has(e.evaluation) ? 'member' : '') },
+      { id: 'stage', label: 'stage', value: (e) => e.stage || '' },
+      ...(ladder ? [{ id: 'fidelity', label: 'fidelity', value: (e) => doc.rungs[e.fidelity].name }] : []),
+      { id: 'repeats', label: 'runs', numeric: true, value: (e) => e.repeats },
       { id: 'best', label: 'best so far', numeric: true, value: (e) => e.best_so_far, render: (e) => num(e.best_so_far) },
       { id: 'feasible', label: 'feasible', value: (e) => (e.feasible === false ? 'no' : 'yes') },
       { id: 'sweep', label: 'sweep', numeric: true, value: (e) => e.sweep_id, render: (e) => (e.sweep_id ? h('a', { href: `#/sweeps/${e.sweep_id}` }, String(e.sweep_id)) : '') },
@@ -160,6 +172,11 @@ export function showOptimisation(main, [id]) {
       h('dt', {}, 'goal'), h('dd', {}, `${doc.goal} ${axisLabel(doc.quantity)}`),
       h('dt', {}, 'evaluations'), h('dd', {}, `${doc.evaluations} of ${doc.max_evaluations}`),
       h('dt', {}, 'algorithm'), h('dd', {}, doc.algorithm),
+      h('dt', {}, 'optimum set'), h('dd', { 'data-optimum-set': '' }, (doc.optimum_set || []).length
+        ? `evaluations ${doc.optimum_set.join(', ')}: the data cannot tell them from the best (within 2 combined u)`
+        : '–'),
+      (doc.rungs || []).length > 1 ? [h('dt', {}, 'fidelities'), h('dd', {}, doc.rungs.map((r) => `${r.name}: ${r.evaluations} evaluations`).join('; '))] : null,
+      h('dt', {}, 'predicted CPU time'), h('dd', {}, `${num((doc.planned_cpu_s || 0) / 3600)} CPU-hours of the jobs that ran`),
       h('dt', {}, 'created, finished'), h('dd', {}, `${when(doc.created_unix_s)}; ${when(doc.finished_unix_s)}`),
       doc.error ? [h('dt', {}, 'error'), h('dd', { class: 'error-text' }, doc.error)] : null));
     cancelButton.hidden = !isLive(doc);
