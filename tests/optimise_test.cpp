@@ -628,6 +628,61 @@ TEST_F(OptimiseTest, AKilledOptimisationRestartedWithTheSameCommandResumes) {
   }
 }
 
+// The same with a fidelity ladder (docs/optimise.md "Noise and fidelity"): killed while
+// the designs promoted from the short rung run at the long one, the same command resumes
+// and ends with the history of a run that was never killed, value for value (the engine
+// is deterministic on one thread per job).
+TEST_F(OptimiseTest, AKilledMultiFidelityOptimisationResumesToTheUninterruptedHistory) {
+  json description = tiny_dem_optimisation("kill -9, two fidelities", "default", kSlowEnough_s, 6);
+  description["fidelities"] = json::array(
+      {{{"name", "short"}, {"set", {{"numerics.duration_s", kSlowEnough_s / 2}}}},
+       {{"name", "long"}, {"set", {{"numerics.duration_s", kSlowEnough_s}}}}});
+  const fs::path file = write(description);
+  const std::string reference_db = (dir_ / "reference.sqlite").string();
+  const Finished reference = granudamp(
+      {"optimise", file.string(), "--db", reference_db, "--workers", "1", "--format", "json"});
+  ASSERT_EQ(reference.exit_code, 0) << reference.err;
+  const json whole = json::parse(reference.out);
+  ASSERT_GT(whole["history"].size(), 3u) << "the grid and at least one promoted design";
+
+  bool killed = false;
+  std::size_t stored_at_kill = 0;
+  const Finished first =
+      granudamp({"optimise", file.string(), "--db", db_, "--workers", "1"}, [&](pid_t pid) {
+        if (killed || !fs::exists(db_)) return;
+        Store store(db_);
+        const auto list = store.optimisations().optimisations_after(0, 1);
+        if (list.empty()) return;
+        // The grid's evaluations are stored together when its sweep ends: kill after that,
+        // while a promoted design's job runs.
+        const auto stored = store.optimisations().iterations(list[0].optimisation_id);
+        if (stored.empty()) return;
+        bool running = false;
+        for (const auto& job : store.queue().jobs_after({}, 0, 1000)) {
+          running = running || job.status == granudamp::results::JobStatus::running;
+        }
+        if (!running) return;
+        kill(pid, SIGKILL);
+        killed = true;
+        stored_at_kill = stored.size();
+      });
+  ASSERT_TRUE(killed) << first.err;
+  EXPECT_EQ(first.exit_code, 128 + SIGKILL);
+  EXPECT_LT(stored_at_kill, whole["history"].size());
+  const Finished resumed = granudamp({"optimise", file.string(), "--db", db_, "--format", "json"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const json doc = json::parse(resumed.out);
+  ASSERT_EQ(doc["history"].size(), whole["history"].size());
+  for (std::size_t i = 0; i < doc["history"].size(); ++i) {
+    for (const char* field : {"design", "objective", "uncertainty", "fidelity", "stage", "feasible"}) {
+      EXPECT_EQ(doc["history"][i][field], whole["history"][i][field])
+          << "evaluation " << i + 1 << ": " << field;
+    }
+  }
+  EXPECT_EQ(doc["optimum_set"], whole["optimum_set"]);
+  EXPECT_EQ(doc["best"]["evaluation"], whole["best"]["evaluation"]);
+}
+
 TEST_F(OptimiseTest, AFailedEvaluationIsRecordedCountedAndInfeasible) {
   // A packing file is read when a job runs: its granule (radius 1.5 mm at r = 10 mm) fits
   // a bore of 23 mm or more, so designs below fail in the engine, not in the checks.
