@@ -155,6 +155,11 @@ class OptimisationRun {
   bool has_best() const { return best_.has_value(); }
   const std::string& last_error() const { return last_error_; }
   std::int64_t running_sweep() const { return running_sweep_; }
+  // " at the top fidelity (NAME)" where there is a ladder: only that rung's answer counts.
+  std::string at_the_top() const {
+    return opt_.fidelities.empty() ? std::string()
+                                   : " at the top fidelity (" + opt_.fidelities.back().name + ")";
+  }
 
  private:
   struct Best {
@@ -975,7 +980,7 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
   if (!run.has_best()) {
     store.optimisations().set_optimisation_status(
         optimisation_id, results::JobStatus::failed,
-        "no evaluation gave a feasible design" +
+        "no evaluation" + run.at_the_top() + " gave a feasible design" +
             (run.last_error().empty() ? std::string() : " (last error: " + run.last_error() + ")"));
     return OptimisationEnd::failed;
   }
