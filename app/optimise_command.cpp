@@ -88,9 +88,14 @@ class OptimisationProgressLine {
     if (!terminal_ && !over && now - last_line_ < std::chrono::seconds(5)) return;
     last_line_ = now;
     const sweeper::OptimisationProgress& p = last_;
-    const std::string best = p.best_objective
-                                 ? "best " + quantity_ + " " + number(*p.best_objective)
-                                 : "no feasible design yet";
+    // With a fidelity ladder only the top fidelity's designs count as the best.
+    const bool ladder = !p.stage.empty() && !p.stage.ends_with("the scene");
+    const std::string best = p.best_objective ? "best " + quantity_ + " " + number(*p.best_objective)
+                             : ladder         ? "no feasible design at the top fidelity yet"
+                                              : "no feasible design yet";
+    // The rung it is on, where there is more than the one (a ladder, or the confirmation).
+    const std::string stage =
+        ladder || p.stage.starts_with("confirm") ? " (" + p.stage + ")" : std::string();
     const std::string replayed =
         p.replayed > 0 ? " (" + std::to_string(p.replayed) + " from the store)" : "";
     std::string running;
@@ -102,8 +107,9 @@ class OptimisationProgressLine {
     const double elapsed_s = std::chrono::duration<double>(now - started_).count();
     char line[512];
     std::snprintf(line, sizeof line,
-                  "granudamp: optimisation %s: %d/%d evaluations%s, %s, %s elapsed%s",
-                  name_.c_str(), p.evaluations, p.max_evaluations, replayed.c_str(), best.c_str(),
+                  "granudamp: optimisation %s: %d/%d evaluations%s%s, %s, %s elapsed%s",
+                  name_.c_str(), p.evaluations, p.max_evaluations, replayed.c_str(), stage.c_str(),
+                  best.c_str(),
                   format_duration(elapsed_s).c_str(), running.c_str());
     if (terminal_) {
       std::fprintf(stderr, "\r%s\033[K", line);

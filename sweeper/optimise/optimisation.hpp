@@ -140,6 +140,9 @@ struct OptimisationProgress {
   int replayed = 0;                      // of `evaluations`, answered from the stored history
   double elapsed_s = 0;
   bool done = false;  // the last call, once the run ends (however it ends)
+  // What the run is doing: "grid at 0.06 s", "promoted to 0.3 s", "polish at 0.3 s",
+  // "confirm at 0.3 s" (each fidelity by its name; "the scene" without a ladder).
+  std::string stage = {};
 };
 using OptimisationProgressCallback = std::function<void(const OptimisationProgress&)>;
 

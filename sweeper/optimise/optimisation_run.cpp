@@ -560,6 +560,7 @@ class OptimisationRun {
     p.max_evaluations = opt_.max_evaluations;
     if (best_) p.best_objective = minimised(best_->minimised);
     p.replayed = replayed_;
+    p.stage = stage_;
     p.elapsed_s = std::chrono::duration<double>(Clock::now() - started_).count();
     p.done = done;
     progress_(p);
@@ -606,6 +607,7 @@ class OptimisationRun {
   // when the budget cut the batch short.
   std::vector<const Evaluation*> evaluate_points(std::vector<Point> points, int base_fidelity,
                                                  bool with_base = false) {
+    if (!points.empty()) set_stage(points.front());
     const int room = std::max(0, evaluation_limit() - evaluations_);
     const bool cut = points.size() > static_cast<std::size_t>(room);
     if (cut) points.resize(static_cast<std::size_t>(room));
@@ -662,6 +664,12 @@ class OptimisationRun {
     }
     if (cut || short_of_cpu) throw BudgetSpent{};
     return out;
+  }
+  void set_stage(const Point& p) {
+    const std::string fidelity =
+        opt_.fidelities.empty() ? std::string("the scene")
+                                : opt_.fidelities[static_cast<std::size_t>(p.fidelity)].name;
+    stage_ = (p.stage == "promoted" ? "promoted to " : p.stage + " at ") + fidelity;
   }
   static std::size_t count_known(const std::vector<std::optional<Evaluation>>& known,
                                  std::size_t before) {
@@ -859,6 +867,7 @@ class OptimisationRun {
   double spent_cpu_s_ = 0, reserved_cpu_s_ = 0;  // predicted CPU time charged, kept aside
   bool confirming_ = false, best_is_confirmed_ = false;
   int steps_inside_noise_ = 0;
+  std::string stage_;  // what the run is doing, for its progress
   int grid_per_axis_ = 2;
   std::optional<Best> best_;
   std::optional<double> worst_, best_any_;  // minimised objective values seen
