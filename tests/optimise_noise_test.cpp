@@ -344,8 +344,15 @@ TEST_F(OptimiseNoise, ThePlanPerRungHasTheRunsSizesAndTheCostModelsTimes) {
   // The same through the planner the command line prints.
   const std::filesystem::path file = dir_ / "planned.json";
   std::ofstream(file) << description.dump();
-  const sweeper::Estimate estimate = sweeper::estimate_file(file);
+  const sweeper::Estimate estimate = sweeper::estimate_file(file, false, 4);
   ASSERT_EQ(estimate.rungs.size(), 5u);
+  // Wall times on 4 workers: a rung's jobs side by side, ceil(jobs / 4) rounds of one job;
+  // the polish one design after the other, whatever the workers.
+  EXPECT_DOUBLE_EQ(sweeper::rung_wall_s(estimate.rungs[1], 4), 3 * short_job);  // 9 jobs
+  EXPECT_DOUBLE_EQ(sweeper::rung_wall_s(estimate.rungs[2], 4), 1 * long_job);   // 4 jobs
+  EXPECT_TRUE(estimate.rungs[3].one_at_a_time);
+  EXPECT_DOUBLE_EQ(sweeper::rung_wall_s(estimate.rungs[3], 4), 5 * long_job);
+  EXPECT_DOUBLE_EQ(sweeper::rung_wall_s(estimate.rungs[4], 4), 1 * long_job);   // 4 jobs
   double total = 0;
   for (const sweeper::RungPlan& r : plan) total += r.cpu_s;
   EXPECT_DOUBLE_EQ(estimate.total_cpu_s, total);

@@ -162,8 +162,10 @@ std::vector<RungPlan> plan_rungs(const Optimisation& o) {
     r.name = std::move(name);
     r.fidelity = f;
     r.evaluations = evaluations;
-    r.jobs = evaluations * runs * jobs_per_run(o);
-    r.cpu_s = r.jobs * job_cpu_s(f);
+    r.jobs_per_evaluation = runs * jobs_per_run(o);
+    r.jobs = evaluations * r.jobs_per_evaluation;
+    r.job_cpu_s = job_cpu_s(f);
+    r.cpu_s = r.jobs * r.job_cpu_s;
     return r;
   };
   std::vector<RungPlan> plan;
@@ -174,6 +176,7 @@ std::vector<RungPlan> plan_rungs(const Optimisation& o) {
   int n = std::min<int>(left, static_cast<int>(default_grid(o).points.size()));
   if (o.algorithm != "default") {
     plan.push_back(rung(o.algorithm + " at " + name_of(0), 0, search, o.repeats));
+    plan.back().one_at_a_time = true;
     left = 0;
   } else {
     plan.push_back(rung("grid at " + name_of(0), 0, n, o.repeats));
@@ -184,6 +187,7 @@ std::vector<RungPlan> plan_rungs(const Optimisation& o) {
       left -= n;
     }
     plan.push_back(rung("polish at " + name_of(top) + " (at most)", top, left, o.repeats));
+    plan.back().one_at_a_time = true;
   }
   if (o.confirm_designs > 0) {
     // The first `repeats` runs of each are the ones it had: reused, not run again.

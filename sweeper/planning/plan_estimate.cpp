@@ -1,5 +1,6 @@
 #include "sweeper/planning/plan_estimate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -118,7 +119,7 @@ Estimate estimate_sweep(const Sweep& sweep, bool allow_bed_changes) {
   return sweep_estimate(sweep, allow_bed_changes);
 }
 
-Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes) {
+Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes, int workers) {
   const std::string text = text_of(file);
   const json doc = json::parse(text, nullptr, false);
   if (doc.is_object() && doc.contains("kind")) {
@@ -140,6 +141,7 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
                                                             : o.fidelities.back().set),
                      allow_bed_changes));
     estimate.rungs = plan_rungs(o);
+    estimate.workers = std::max(1, workers);
     estimate.job_count = 0;
     estimate.total_cpu_s = 0;
     for (const RungPlan& r : estimate.rungs) {
@@ -187,9 +189,15 @@ json estimate_json(const Estimate& e) {
                        {"fidelity", r.fidelity},
                        {"evaluations", r.evaluations},
                        {"jobs", r.jobs},
-                       {"predicted_cpu_s", r.cpu_s}});
+                       {"predicted_cpu_s", r.cpu_s},
+                       {"one_at_a_time", r.one_at_a_time},
+                       {"predicted_wall_s", rung_wall_s(r, e.workers)}});
     }
     out["rungs"] = rungs;
+    out["workers"] = e.workers;
+    double wall_s = 0;
+    for (const RungPlan& r : e.rungs) wall_s += rung_wall_s(r, e.workers);
+    out["predicted_wall_s"] = wall_s;
   }
   return out;
 }
@@ -243,11 +251,16 @@ std::string estimate_text(const Estimate& e) {
     out << e.unplanned_jobs << " job(s) without numerics.accuracy_dB: costed as given\n";
   }
   if (!e.rungs.empty()) {
-    out << "planned per rung:\n";
+    out << "planned per rung (wall times on " << e.workers << " worker(s) of one core each):\n";
+    double wall_s = 0;
     for (const RungPlan& r : e.rungs) {
+      wall_s += rung_wall_s(r, e.workers);
       out << "  " << r.name << ": " << r.evaluations << " evaluation(s), " << r.jobs
-          << " job(s), " << seconds_text(r.cpu_s) << " CPU\n";
+          << " job(s), " << seconds_text(r.cpu_s) << " CPU, " << seconds_text(rung_wall_s(r, e.workers))
+          << " wall" << (r.one_at_a_time ? " (one design at a time)" : "") << "\n";
     }
+    out << "predicted wall time: " << seconds_text(wall_s) << " on " << e.workers
+        << " worker(s)\n";
   }
   if (!e.note.empty()) out << "note: " << e.note << "\n";
   out << "cost model: " << cost_model().origin << "\n";

@@ -33,12 +33,14 @@ struct Estimate {
   std::optional<double> largest_promised_error_dB;  // over planned jobs
   int unplanned_jobs = 0;                           // damper jobs without numerics.accuracy_dB
   std::vector<RungPlan> rungs;                      // an optimisation's, in the order run
+  int workers = 1;  // what the wall times of an optimisation's rungs are for (rung_wall_s)
   std::string note;
 };
 
 // Reads a scene, sweep or optimisation file (told apart by its fields: "kind" is a scene,
 // "objective" an optimisation, else a sweep) and estimates it. Errors as their loaders.
-Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes = false);
+Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes = false,
+                       int workers = 1);
 // The same for a checked sweep (the HTTP API's dry run).
 Estimate estimate_sweep(const Sweep& sweep, bool allow_bed_changes = false);
 
