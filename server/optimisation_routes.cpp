@@ -5,6 +5,7 @@
 // Before httplib.h: <resolv.h>, which it includes, defines a macro _res that breaks
 // Eigen (a parameter of that name), which the engine headers include.
 #include "sweeper/optimise/optimisation.hpp"
+#include "sweeper/planning/plan_estimate.hpp"
 #include "engine/error.hpp"
 #include "server/http_support.hpp"
 #include "server/route_tables.hpp"
@@ -60,6 +61,7 @@ void refuse_over_budget(const sweeper::Optimisation& optimisation, int most_jobs
 }
 
 void post_optimisation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const bool estimate_only = dry_run(req);
   json doc = parse_body(req);
   check_inline_scene(doc, "optimisation");
   sweeper::Optimisation optimisation;
@@ -72,6 +74,12 @@ void post_optimisation(const httplib::Request& req, httplib::Response& res, Cont
     refuse_description(e, "optimisation");
   }
   refuse_over_budget(optimisation, ctx.settings.max_jobs_per_request);
+  if (estimate_only) {  // the plan per rung on this server's workers; nothing is stored
+    send_json(res, 200,
+              sweeper::estimate_json(
+                  sweeper::estimate_optimisation(optimisation, false, ctx.settings.workers)));
+    return;
+  }
   StorePool::Lease store = ctx.stores.get();
   const double asked_unix_s = now_unix_s();
   const std::int64_t id = sweeper::queue_optimisation(*store, optimisation);
@@ -120,7 +128,7 @@ void cancel_optimisation(const httplib::Request& req, httplib::Response& res, Co
 
 std::vector<RouteHandler> optimisation_routes() {
   return {
-      {"POST", "/v1/optimisations", post_optimisation},
+      {"POST", "/v1/optimisations", post_optimisation, {"dry_run"}},
       {"GET", "/v1/optimisations", list_optimisations, {"page_size", "page_token"}},
       {"GET", "/v1/optimisations/{id}", get_optimisation},
       {"POST", "/v1/optimisations/{id}/cancel", cancel_optimisation},

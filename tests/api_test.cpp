@@ -437,6 +437,40 @@ json bare_optimisation(const std::string& algorithm, int budget) {
           {"max_evaluations", budget}};
 }
 
+// POST /v1/optimisations?dry_run=true: the plan per rung (sweeper::plan_rungs) of a
+// two-fidelity optimisation, checked as a real submission is, and nothing stored.
+TEST_F(Api, AnOptimisationDryRunAnswersWithItsPlanPerRungAndStoresNothing) {
+  json d = {{"name", "dry ladder"},
+            {"scene", quick_scene()},
+            {"set", granudamp::testing::tiny_dem_set(0.02)},
+            {"variables", {{{"path", "granules.friction_wall"}, {"lower", 0.1}, {"upper", 0.6}}}},
+            {"objective", {{"quantity", "damping_effect_dB"}, {"goal", "maximise"}}},
+            {"fidelities",
+             {{{"name", "short"}, {"set", {{"numerics.duration_s", 0.01}}}},
+              {{"name", "long"}, {"set", {{"numerics.duration_s", 0.02}}}}}},
+            {"max_evaluations", 12}};
+  const Answer a = post("/v1/optimisations?dry_run=true", d);
+  ASSERT_EQ(a.status, 200) << a.body;
+  const json e = a.doc();
+  EXPECT_EQ(e["kind"], "optimisation");
+  // The base scene, the grid of floor(12 / 2) = 6 at "short", ceil(6 / 3) = 2 promoted to
+  // "long", and at most 12 - 6 - 2 = 4 polished there.
+  ASSERT_EQ(e["rungs"].size(), 4u) << e.dump();
+  EXPECT_EQ(e["rungs"][1]["name"], "grid at short");
+  EXPECT_EQ(e["rungs"][1]["evaluations"], 6);
+  EXPECT_EQ(e["rungs"][2]["evaluations"], 2);
+  EXPECT_EQ(e["rungs"][3]["evaluations"], 4);
+  double wall_s = 0;
+  for (const json& r : e["rungs"]) wall_s += r["predicted_wall_s"].get<double>();
+  EXPECT_DOUBLE_EQ(e["predicted_wall_s"].get<double>(), wall_s);
+  EXPECT_GE(e["workers"].get<int>(), 1);
+  EXPECT_EQ(get("/v1/optimisations").doc()["optimisations"].size(), 0u) << "a dry run stores nothing";
+  EXPECT_EQ(get("/v1/jobs").doc()["jobs"].size(), 0u);
+  d["fidelities"][0]["set"] = {{"granules.friction_wall", 0.3}};
+  expect_problem(post("/v1/optimisations?dry_run=true", d), 422,
+                 "/fidelities/0/set/granules.friction_wall");
+}
+
 TEST_F(Api, AnOptimisationRunsOnTheServerAndItsHistoryIsServed) {
   const Answer created = post("/v1/optimisations", bare_optimisation("LN_SBPLX", 40));
   ASSERT_EQ(created.status, 201) << created.body;

@@ -119,6 +119,35 @@ Estimate estimate_sweep(const Sweep& sweep, bool allow_bed_changes) {
   return sweep_estimate(sweep, allow_bed_changes);
 }
 
+Estimate estimate_optimisation(const Optimisation& o, bool allow_bed_changes, int workers) {
+  Estimate estimate;
+  estimate.kind = "optimisation";
+  estimate.name = o.name;
+  // The base scene as it runs: at the top fidelity.
+  add(estimate,
+      estimate_job(0,
+                   o.base_scene.load(o.fidelities.empty() ? std::vector<io::Override>{}
+                                                          : o.fidelities.back().set),
+                   allow_bed_changes));
+  estimate.rungs = plan_rungs(o);
+  estimate.workers = std::max(1, workers);
+  estimate.job_count = 0;
+  estimate.total_cpu_s = 0;
+  for (const RungPlan& r : estimate.rungs) {
+    estimate.job_count += r.jobs;
+    estimate.total_cpu_s += r.cpu_s;
+  }
+  estimate.note = "at most " + std::to_string(o.max_evaluations) +
+                  " evaluations; each job costed as the base scene at its fidelity (design "
+                  "values change it); designs within the noise of a rung's best are "
+                  "promoted beyond the planned share";
+  if (o.max_cpu_hours > 0) {
+    estimate.note += "; the run stops at its budget of " + short_text(o.max_cpu_hours) +
+                     " CPU-hours";
+  }
+  return estimate;
+}
+
 Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes, int workers) {
   const std::string text = text_of(file);
   const json doc = json::parse(text, nullptr, false);
@@ -130,33 +159,7 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
     return estimate;
   }
   if (doc.is_object() && doc.contains("objective")) {
-    const Optimisation o = load_optimisation(file);
-    Estimate estimate;
-    estimate.kind = "optimisation";
-    estimate.name = o.name;
-    // The base scene as it runs: at the top fidelity.
-    add(estimate,
-        estimate_job(0,
-                     o.base_scene.load(o.fidelities.empty() ? std::vector<io::Override>{}
-                                                            : o.fidelities.back().set),
-                     allow_bed_changes));
-    estimate.rungs = plan_rungs(o);
-    estimate.workers = std::max(1, workers);
-    estimate.job_count = 0;
-    estimate.total_cpu_s = 0;
-    for (const RungPlan& r : estimate.rungs) {
-      estimate.job_count += r.jobs;
-      estimate.total_cpu_s += r.cpu_s;
-    }
-    estimate.note = "at most " + std::to_string(o.max_evaluations) +
-                    " evaluations; each job costed as the base scene at its fidelity (design "
-                    "values change it); designs within the noise of a rung's best are "
-                    "promoted beyond the planned share";
-    if (o.max_cpu_hours > 0) {
-      estimate.note += "; the run stops at its budget of " + short_text(o.max_cpu_hours) +
-                       " CPU-hours";
-    }
-    return estimate;
+    return estimate_optimisation(load_optimisation(file), allow_bed_changes, workers);
   }
   return sweep_estimate(load_sweep(file), allow_bed_changes);
 }

@@ -43,6 +43,11 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
                        int workers = 1);
 // The same for a checked sweep (the HTTP API's dry run).
 Estimate estimate_sweep(const Sweep& sweep, bool allow_bed_changes = false);
+struct Optimisation;
+// The same for a checked optimisation: the base job at its top fidelity, and the plan per
+// rung with wall times on `workers` workers (POST /v1/optimisations?dry_run=true).
+Estimate estimate_optimisation(const Optimisation& optimisation, bool allow_bed_changes = false,
+                               int workers = 1);
 
 nlohmann::json estimate_json(const Estimate& estimate);
 // For a damper scene with numerics.accuracy_dB (already planned by the loader): the plan
