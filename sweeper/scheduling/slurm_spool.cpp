@@ -122,7 +122,8 @@ TaskFile read_task_file(const fs::path& file) {
   return task;
 }
 
-bool run_task(const TaskFile& task, const std::atomic<bool>* stop) {
+bool run_task(const TaskFile& task, const std::atomic<bool>* stop,
+              const std::function<void(const CheckpointInfo&)>& checkpoint_written) {
   results::JobRecord job;
   job.job_id = task.job_id;
   job.scene_json = task.scene_json;
@@ -142,10 +143,11 @@ bool run_task(const TaskFile& task, const std::atomic<bool>* stop) {
     settings.checkpoint_interval_s = task.checkpoint_interval_s;
     // Every stop of a task is one to be run again: the owner decides whether it is.
     settings.stopping = [] { return true; };
-    settings.save_checkpoint = [&task, &checkpoint_step](const std::string& blob,
-                                                         const CheckpointInfo& info) {
+    settings.save_checkpoint = [&task, &checkpoint_step, &checkpoint_written](
+                                   const std::string& blob, const CheckpointInfo& info) {
       write_file_atomically(task.checkpoint_file, blob);
       checkpoint_step = info.step;
+      if (checkpoint_written) checkpoint_written(info);
     };
     if (std::optional<std::string> blob = read_file(task.checkpoint_file))
       settings.resume_checkpoint = std::move(*blob);

@@ -7,9 +7,11 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
+#include "engine/checkpoint.hpp"
 #include "results/store.hpp"
 
 namespace granudamp::sweeper::slurm {
@@ -46,8 +48,11 @@ TaskFile read_task_file(const std::filesystem::path& file);
 // bed. A settle task's result file says where its settling began ("resumed_at_step": 0, or
 // the step of the checkpoint it resumed from). `stop` raised (a signal): the task writes a
 // checkpoint, stops, and its result file says it stopped, so that the owner submits it
-// again to resume. Throws only when the result file cannot be written.
-bool run_task(const TaskFile& task, const std::atomic<bool>* stop = nullptr);
+// again to resume. `checkpoint_written`, if given, is called after each checkpoint the task
+// writes (as written, before the run goes on). Throws only when the result file cannot be
+// written.
+bool run_task(const TaskFile& task, const std::atomic<bool>* stop = nullptr,
+              const std::function<void(const CheckpointInfo&)>& checkpoint_written = {});
 
 // A task's result file as the owner reads it back: the job's output, the error, or that
 // the task stopped to be run again.

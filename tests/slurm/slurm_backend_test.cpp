@@ -534,15 +534,33 @@ class SlurmCheckpoints : public SlurmBackend {
                    dir_ / "out", dir_ / "err");
   }
 
-  // The job's task 40 % of the way through the job by the uninterrupted run's wall time
-  // (early enough that a faster task is still running); "" if it was not seen running.
-  std::string task_well_into_the_job() {
-    const std::string task = running_task();
-    if (!task.empty()) {
-      std::this_thread::sleep_for(
-          std::chrono::duration<double>(0.4 * reference_.at("wall_time_s").get<double>()));
-    }
-    return task;
+  // The worker that has paused itself right after one of its checkpoints past step 0, as
+  // GRANUDAMP_WORKER_PAUSE_FILE=`pause_file` in the owner's environment asks
+  // (app/worker_command.cpp): its pid and that checkpoint's step and phase once the file
+  // names a stopped process, or {0, -1, ""} if none paused within two minutes.
+  struct Paused {
+    pid_t worker = 0;
+    long step = -1;
+    std::string phase;
+  };
+  Paused paused_worker(const fs::path& pause_file) {
+    Paused paused;
+    wait_until(
+        [&] {
+          std::istringstream said(read_text(pause_file));
+          long pid = 0;
+          return said >> pid >> paused.step >> paused.phase &&
+                 stopped(paused.worker = static_cast<pid_t>(pid));
+        },
+        120s);
+    return paused;
+  }
+
+  // Whether the process `pid` is stopped (SIGSTOP): /proc/PID/stat's state is T.
+  static bool stopped(pid_t pid) {
+    const std::string stat = read_text(fs::path("/proc") / std::to_string(pid) / "stat");
+    const std::size_t name_end = stat.rfind(')');
+    return name_end != std::string::npos && stat.compare(name_end, 3, ") T") == 0;
   }
 
   // The checkpoint a task wrote on the warning signal (its worker paused as it begins, then
@@ -589,24 +607,40 @@ class SlurmCheckpoints : public SlurmBackend {
 };
 
 // What a preemption's warning sends (sbatch --signal=B:USR1@S, --warning-signal-s), sent
-// here at once with scancel --signal=USR1 --batch 40 % of the way through the job by the
-// uninterrupted run's wall time (early enough that a faster task is still running). No
-// checkpoint falls due by time (the interval is longer than the job): the one the second
-// task resumes from is the one the first wrote on the signal.
+// here at once with scancel --signal=USR1 --batch to a worker that has paused itself in
+// the excitation right after one of its periodic checkpoints (every 0.05 s of wall time)
+// past step 0 (GRANUDAMP_WORKER_PAUSE_FILE): the signal comes at a step the worker has
+// reached and before its end whatever the machine's load (a signal sent after a share of
+// the reference's wall time once came after the task's end under load). On the signal it
+// writes one more checkpoint, at that step or later, and the second task resumes from it.
 TEST_F(SlurmCheckpoints,
        TaskStoppedByTheWarningSignalResumesFromItsCheckpointToTheUninterruptedResult) {
   run_reference();
-  Process owner = start_owner();
-  const std::string first = task_well_into_the_job();
+  const fs::path pause_file = dir_ / "paused";
+  setenv("GRANUDAMP_WORKER_PAUSE_FILE", pause_file.c_str(), 1);
+  setenv("GRANUDAMP_WORKER_PAUSE_PHASE", "excite", 1);
+  Process owner(sweep_args(sweep_, {"--no-settle-sharing", "--checkpoint-interval-s", "0.05"}),
+                dir_ / "out", dir_ / "err");
+  unsetenv("GRANUDAMP_WORKER_PAUSE_FILE");
+  unsetenv("GRANUDAMP_WORKER_PAUSE_PHASE");
+  const std::string first = running_task();
   ASSERT_FALSE(first.empty()) << read_text(dir_ / "err");
-  ASSERT_EQ(shell("scancel --signal=USR1 --batch " + first), "");
+  const Paused paused = paused_worker(pause_file);
+  ASSERT_GT(paused.step, 0) << "no worker paused: " << read_text(dir_ / "err");
+  EXPECT_EQ(paused.phase, "excite");
+  EXPECT_EQ(paused.worker, worker_pid(spool_)) << "the paused worker is the task's";
+  ASSERT_TRUE(signal_paused(paused.worker, first)) << read_text(dir_ / "err");
   ASSERT_EQ(owner.wait(120s), 0) << read_text(dir_ / "err");
   // The task said it stopped on the signal with a checkpoint (its log is kept), the owner
   // that it submits it again, and the next task resumed from that step.
   const std::string first_log = read_text(spool_ / "logs" / (first + ".log"));
   const long step = step_after(first_log, "job 1 stopped on signal " + std::to_string(SIGUSR1) +
                                               " with its checkpoint at step ");
-  ASSERT_GT(step, 0) << first_log;
+  ASSERT_GE(step, paused.step) << first_log;
+  EXPECT_NE(first_log.find("granudamp worker: paused after its checkpoint at step " +
+                           std::to_string(paused.step) + " (excite)"),
+            std::string::npos)
+      << first_log;
   const std::string err = read_text(dir_ / "err");
   EXPECT_NE(err.find("job 1: Slurm task " + first + " ended "), std::string::npos) << err;
   EXPECT_NE(
@@ -616,6 +650,7 @@ TEST_F(SlurmCheckpoints,
   const std::vector<std::string> tasks = recorded_tasks();
   ASSERT_EQ(tasks.size(), 1u);
   EXPECT_NE(tasks[0], first) << "the job's row names the task that resumed it";
+  RecordProperty("paused_step", static_cast<int>(paused.step));
   RecordProperty("checkpoint_step", static_cast<int>(step));
   expect_reference_result(step);
 }
