@@ -26,6 +26,28 @@ enum class ErrorKind {
   failed,
 };
 
+// What a message may echo of a client's or a user's text (a value, a path, a name, a
+// --set assignment): its first kMaxEchoedChars code points, so that an error about a
+// value of a megabyte is a line, not a megabyte (it goes into HTTP answers and logs).
+// Paths of the scene are far shorter. A pointer rendered in front of a message is cut at
+// kMaxEchoedPointerChars; the pointer an Error carries as data is kept whole.
+inline constexpr std::size_t kMaxEchoedChars = 100;
+inline constexpr std::size_t kMaxEchoedPointerChars = 256;
+
+// `text` whole if it has at most `max_chars` code points (UTF-8), else its first
+// `max_chars` and "... (N bytes)", N the whole text's size. Every message that repeats
+// what was sent passes it through here.
+inline std::string echoed(std::string_view text, std::size_t max_chars = kMaxEchoedChars) {
+  std::size_t chars = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const bool starts_code_point = (static_cast<unsigned char>(text[i]) & 0xC0u) != 0x80u;
+    if (starts_code_point && chars++ == max_chars) {
+      return std::string(text.substr(0, i)) + "... (" + std::to_string(text.size()) + " bytes)";
+    }
+  }
+  return std::string(text);
+}
+
 struct ErrorField {
   std::string pointer;   // "" for the whole input or a simulation fault
   std::string message;   // what is wrong, without the pointer in front
@@ -33,13 +55,15 @@ struct ErrorField {
 };
 
 // "pointer: message (accepted: ...)" per field, the first on the first line and each
-// further one on its own ("(top level)" for an empty pointer there).
+// further one on its own ("(top level)" for an empty pointer there). A pointer longer than
+// kMaxEchoedPointerChars is cut (echoed).
 inline std::string render_fields(const std::vector<ErrorField>& fields, bool with_first_pointer) {
   std::string text;
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const ErrorField& f = fields[i];
-    if (i > 0) text += "\n" + (f.pointer.empty() ? std::string("(top level)") : f.pointer) + ": ";
-    if (i == 0 && with_first_pointer && !f.pointer.empty()) text += f.pointer + ": ";
+    const std::string pointer = echoed(f.pointer, kMaxEchoedPointerChars);
+    if (i > 0) text += "\n" + (f.pointer.empty() ? std::string("(top level)") : pointer) + ": ";
+    if (i == 0 && with_first_pointer && !f.pointer.empty()) text += pointer + ": ";
     text += f.message;
     if (!f.accepted.empty()) text += " (accepted: " + f.accepted + ")";
   }

@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/error.hpp"
 #include "jsonschema/pointer.hpp"
 
 namespace granudamp::jsonschema {
@@ -236,15 +237,10 @@ std::uint64_t count_value(const json& value) {
 // ---------------------------------------------------------------------------
 // Message pieces
 
-// A value as a message shows it: compact JSON, cut after `max_chars` code points.
-std::string quote(const json& value, std::size_t max_chars = 60) {
-  const std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
-  std::size_t chars = 0;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const bool starts_code_point = (static_cast<unsigned char>(text[i]) & 0xC0u) != 0x80u;
-    if (starts_code_point && chars++ == max_chars) return text.substr(0, i) + "...";
-  }
-  return text;
+// A value as a message shows it: compact JSON, echoed (engine/error.hpp: a value of a
+// megabyte is shown by its first characters and its size).
+std::string quote(const json& value, std::size_t max_chars = kMaxEchoedChars) {
+  return echoed(value.dump(-1, ' ', false, json::error_handler_t::replace), max_chars);
 }
 
 std::string kind_of(const json& value) {

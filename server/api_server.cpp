@@ -375,11 +375,11 @@ struct ApiServer::Impl {
         res.status = 405;
         res.set_header("Allow", allowed);
         problem = Problem(405, "method-not-allowed", "Method not allowed",
-                          req.method + " is not served on " + req.path + " (accepted: " +
-                              allowed + ")");
+                          echoed(req.method) + " is not served on " + echoed(req.path) +
+                              " (accepted: " + allowed + ")");
       } else {
         problem = Problem(404, "no-route", "No such resource",
-                          "nothing is served at " + req.path +
+                          "nothing is served at " + echoed(req.path) +
                               " (the routes are listed in GET /v1/openapi.json)");
       }
     } else if (GuardedServer::read_refusal() == ReadRefusal::bad_framing) {

@@ -31,11 +31,12 @@ std::optional<Problem> unknown_parameter(const httplib::Request& req, const Rout
     for (const std::string& p : route.parameters) accepted += (accepted.empty() ? "" : ", ") + p;
     if (!read) {
       return invalid_parameter(
-          name, name + " is not a query parameter of " + route.method + " " + route.path,
+          name, echoed(name) + " is not a query parameter of " + route.method + " " + route.path,
           accepted.empty() ? "no query parameters" : accepted);
     }
     if (req.params.count(name) > 1) {
-      return invalid_parameter(name, name + " is given more than once", name + " once");
+      return invalid_parameter(name, echoed(name) + " is given more than once",
+                               echoed(name) + " once");
     }
   }
   return std::nullopt;
@@ -46,7 +47,7 @@ bool dry_run(const httplib::Request& req) {
   const std::string value = req.get_param_value("dry_run");
   if (value == "true") return true;
   if (value == "false") return false;
-  throw invalid_parameter("dry_run", "dry_run=" + value + " is not a truth value",
+  throw invalid_parameter("dry_run", "dry_run=" + echoed(value) + " is not a truth value",
                           "true (check and estimate, queue nothing) or false");
 }
 
@@ -84,8 +85,10 @@ Problem::Problem(int status_code, std::string kind, std::string title_text, std:
   };
   cut(detail);
   for (FieldError& e : errors) {
-    cut(e.pointer);
-    cut(e.parameter);
+    // A pointer or a parameter's name this long names nothing the server reads (its
+    // fields' are far shorter): cut as a message echoes it (engine/error.hpp).
+    e.pointer = echoed(e.pointer, kMaxEchoedPointerChars);
+    e.parameter = echoed(e.parameter, kMaxEchoedPointerChars);
     cut(e.detail);
     cut(e.accepted);
   }
@@ -213,9 +216,9 @@ std::int64_t path_id(const httplib::Request& req, int index, const std::string& 
   const std::string text = req.matches[static_cast<std::size_t>(index)].str();
   const std::optional<std::int64_t> id = positive_integer(text);
   if (!id) {
-    throw Problem(404, "not-found", "No such " + what,
-                  "there is no " + what + " '" + text + "' (" + what +
-                      " ids are positive integers)");
+    throw Problem(
+        404, "not-found", "No such " + what,
+        "there is no " + what + " '" + echoed(text) + "' (" + what + " ids are positive integers)");
   }
   return *id;
 }
@@ -225,7 +228,8 @@ std::optional<std::int64_t> query_id(const httplib::Request& req, const std::str
   const std::string text = req.get_param_value(name.c_str());
   const std::optional<std::int64_t> id = positive_integer(text);
   if (!id) {
-    throw invalid_parameter(name, name + "=" + text + " is not an id", "a positive integer");
+    throw invalid_parameter(name, name + "=" + echoed(text) + " is not an id",
+                            "a positive integer");
   }
   return id;
 }

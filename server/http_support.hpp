@@ -41,8 +41,10 @@ struct FieldError {
 std::vector<FieldError> field_errors(const Error& e);
 
 // An answer lists at most this many errors[], and each of its texts (the detail, an
-// error's pointer, detail or accepted) has at most this many bytes: a body of 100,000
-// unknown keys once answered 32 MB, one error per key (docs/api.md "Errors").
+// error's detail or accepted) has at most this many bytes: a body of 100,000 unknown keys
+// once answered 32 MB, one error per key (docs/api.md "Errors"). An error's pointer or
+// parameter is cut at kMaxEchoedPointerChars code points, and what a message echoes of
+// the request (a value, a path, a name) at kMaxEchoedChars (engine/error.hpp).
 inline constexpr std::size_t kMaxListedErrors = 100;
 inline constexpr std::size_t kMaxDetailBytes = 16 << 10;
 

@@ -173,8 +173,8 @@ void validate_against(const std::string& name, const json& doc, const std::strin
   for (const jsonschema::Violation& v : violations) {
     errors.push_back({at + v.pointer, "", v.message, v.accepted});
     if (errors.size() > kMaxListedErrors) continue;  // Problem says how many are left out
-    detail += (detail.empty() ? "" : "; ") + (at + v.pointer) + ": " + v.message +
-              (v.accepted.empty() ? "" : " (accepted: " + v.accepted + ")");
+    detail += (detail.empty() ? "" : "; ") + echoed(at + v.pointer, kMaxEchoedPointerChars) + ": " +
+              v.message + (v.accepted.empty() ? "" : " (accepted: " + v.accepted + ")");
   }
   throw Problem(400, "invalid-document", "Invalid " + what,
                 "the " + what + " does not follow schemas/" + name + ".schema.json: " + detail,
@@ -413,7 +413,7 @@ void get_results(const httplib::Request& req, httplib::Response& res, Context& c
     if (column == table.columns.end()) {
       std::string accepted;
       for (const std::string& c : table.columns) accepted += (accepted.empty() ? "" : ", ") + c;
-      throw invalid_parameter(name, name + " is not a column of these results",
+      throw invalid_parameter(name, echoed(name) + " is not a column of these results",
                               "sweep, format, or a column: " + accepted);
     }
     const std::size_t at = static_cast<std::size_t>(column - table.columns.begin());
@@ -499,7 +499,7 @@ void get_schema(const httplib::Request& req, httplib::Response& res, Context&) {
     std::string accepted;
     for (const std::string& n : names) accepted += (accepted.empty() ? "" : ", ") + n;
     throw Problem(404, "not-found", "No such schema",
-                  "there is no schema '" + name + "' (accepted: " + accepted + ")");
+                  "there is no schema '" + echoed(name) + "' (accepted: " + accepted + ")");
   }
   res.status = 200;
   res.set_content(io::read_text(file, "schema"), "application/schema+json");

@@ -67,7 +67,8 @@ void get_sweep_columns(const httplib::Request& req, httplib::Response& res, Cont
     }
     std::string accepted;
     for (const std::string& n : c.scalar_names) accepted += (accepted.empty() ? "" : ", ") + n;
-    throw invalid_parameter("scalars", name + " is not a scalar of this sweep's results", accepted);
+    throw invalid_parameter("scalars", echoed(name) + " is not a scalar of this sweep's results",
+                            accepted);
   }
   send_json(res, 200,
             {{"sweep_id", sweep_id},

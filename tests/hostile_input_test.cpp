@@ -107,6 +107,33 @@ TEST(CheckedInteger, RefusesFractionsInfinitiesAndOutOfRangeAndKeepsExactValues)
   EXPECT_EQ(refused_at([] { checked_unsigned(json(-1), "/s", UINT64_MAX); }), "/s");
 }
 
+// A message echoes at most the first 100 code points of what was sent (engine/error.hpp),
+// never cutting one in two, and says how long the whole was; a value of a megabyte that is
+// not an integer is refused in a line, not a megabyte.
+TEST(EchoedText, AMessageShowsTheFirstCodePointsOfALongValueAndItsSize) {
+  using granudamp::echoed;
+  EXPECT_EQ(echoed("granules.mass_kg"), "granules.mass_kg");
+  const std::string hundred(100, 'x');
+  EXPECT_EQ(echoed(hundred), hundred);
+  EXPECT_EQ(echoed(hundred + "y"), hundred + "... (101 bytes)");
+  std::string accents;
+  for (int i = 0; i < 101; ++i) accents += "\xc3\xa9";  // U+00E9, two bytes each
+  EXPECT_EQ(echoed(accents), accents.substr(0, 200) + "... (202 bytes)");
+
+  const std::string big(1 << 20, 'x');
+  try {
+    granudamp::io::checked_integer(json(big), "/granules/count", 0, 10);
+    ADD_FAILURE() << "a string taken as an integer";
+  } catch (const granudamp::Error& e) {
+    EXPECT_EQ(e.pointer(), "/granules/count");
+    EXPECT_LT(std::string(e.what()).size(), 400u) << std::string(e.what()).substr(0, 400);
+    EXPECT_NE(std::string(e.what()).find("... (1048578 bytes), which is not an integer from 0 "
+                                         "to 10"),
+              std::string::npos)
+        << std::string(e.what()).substr(0, 400);
+  }
+}
+
 TEST(HostileScene, ASeedBeyondExactDoublesIsRefusedNotStoredAsAnotherNumber) {
   json scene = bare_scene();
   scene["numerics"] = {{"seed", 1.8e19}};

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
@@ -380,6 +381,60 @@ TEST_F(HostileRequests, ParsingCostsAreBounded) {
   EXPECT_LT(deep.size(), 128u << 10);
   std::printf("[ figures ] a set path of 300,000 parts: answered %d in %.3f s\n", status_of(deep),
               seconds);
+}
+
+// A value, a path or a key of a megabyte in a body: its refusal names its field and echoes
+// only its first characters and its size (engine/error.hpp echoed). Before, a set value of
+// 1 MB answered 49 kB, a path or a key of 1 MB 33-82 kB (each text cut at 16 KiB only).
+TEST_F(HostileRequests, ARefusalEchoesAtMostTheFirstCharactersOfAHugeValue) {
+  const std::string big(1 << 20, 'x');
+  const std::string digits(1 << 20, '7');
+  json count_string = bare_scene();
+  count_string["granules"]["count"] = big;
+  std::string count_literal = bare_scene().dump();  // a number literal of 1 MB
+  count_literal.replace(count_literal.find("\"count\":0"), 9, "\"count\":" + digits);
+  json unknown_key = bare_scene();
+  unknown_key[big] = 1;
+  json set_value = granudamp::testing::zero_granule_sweep("huge", {100});
+  set_value["set"] = {{"granules.count", big}};
+  json set_path = granudamp::testing::zero_granule_sweep("huge", {100});
+  set_path["set"] = {{big, 1}};
+  json axis_path = granudamp::testing::zero_granule_sweep("huge", {100});
+  axis_path["axes"][0]["path"] = big;
+  struct Case {
+    const char* what;
+    std::string target, body;
+    int status;
+    std::string pointer;  // an error names it
+  };
+  const std::vector<Case> cases = {
+      {"a string of 1 MB as the granule count", "/v1/runs", count_string.dump(), 400,
+       "/granules/count"},
+      {"a number literal of 1 MB as the granule count", "/v1/runs", count_literal, 400,
+       "/granules/count"},
+      {"a key of 1 MB", "/v1/runs", unknown_key.dump(), 400, ""},
+      {"a set value of 1 MB", "/v1/sweeps?dry_run=true", set_value.dump(), 422,
+       "/set/granules.count"},
+      {"a set path of 1 MB", "/v1/sweeps?dry_run=true", set_path.dump(), 422, ""},
+      {"an axis path of 1 MB", "/v1/sweeps?dry_run=true", axis_path.dump(), 422, "/axes/0/path"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    const std::string reply = post(c.target, c.body);
+    const json p = problem_of(reply, c.status);
+    EXPECT_LT(reply.size(), 4096u) << reply.substr(0, 4096);
+    if (!c.pointer.empty()) {
+      EXPECT_TRUE(names(p, "pointer", c.pointer)) << p.dump(2);
+    } else {
+      // The pointer is the key itself: cut as a message echoes it, its size said.
+      ASSERT_TRUE(p.contains("errors")) << p.dump(2);
+      const std::string pointer = p["errors"][0].value("pointer", "");
+      EXPECT_NE(pointer.find("xxxxxxxx... (10485"), std::string::npos) << pointer;
+    }
+    std::printf("[ figures ] %s: answered %d with %zu bytes\n", c.what, status_of(reply),
+                reply.size());
+  }
+  EXPECT_EQ(sweeps_stored(), 0u);
 }
 
 // The same axis path twice was a 500 (SQLite's UNIQUE constraint) over HTTP.

@@ -125,12 +125,24 @@ BasicJson read(std::string_view text, std::string_view origin) {
 
 [[noreturn]] void refuse_range(const nlohmann::json& value, const std::string& pointer,
                                const std::string& lowest, const std::string& highest) {
-  throw Error(ErrorKind::refused, pointer,
-              "is " + value.dump() + ", which is not an integer from " + lowest + " to " + highest,
-              "an integer from " + lowest + " to " + highest);
+  throw Error(
+      ErrorKind::refused, pointer,
+      "is " + echoed_json(value) + ", which is not an integer from " + lowest + " to " + highest,
+      "an integer from " + lowest + " to " + highest);
 }
 
 }  // namespace
+
+std::string echoed_json(const nlohmann::json& value) {
+  return echoed(value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+}
+
+std::string value_words(const nlohmann::json& value) {
+  if (value.is_object()) return "an object";
+  if (value.is_array()) return "an array";
+  if (value.is_boolean()) return value.dump() + " (a boolean)";
+  return echoed_json(value);
+}
 
 nlohmann::json read_json(std::string_view text, std::string_view origin) {
   return read<nlohmann::json>(text, origin);

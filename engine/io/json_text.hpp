@@ -23,6 +23,13 @@ nlohmann::json read_json(std::string_view text, std::string_view origin);
 // The same, keeping every object's keys in the order written.
 nlohmann::ordered_json read_ordered_json(std::string_view text, std::string_view origin);
 
+// A JSON value as a message shows it: compact JSON (an invalid UTF-8 byte as U+FFFD),
+// echoed (engine/error.hpp): a value of a megabyte is shown by its first characters.
+std::string echoed_json(const nlohmann::json& value);
+// A value's words in a message: "an object", "an array", "true (a boolean)", else the
+// value as echoed_json shows it ("\"auto\"", 2.5).
+std::string value_words(const nlohmann::json& value);
+
 // `value` (the number at `pointer`) as an integer from `lowest` to `highest`, or
 // an Error at `pointer` that accepts "an integer from lowest to highest": a fraction, an
 // infinity or a number out of range is refused, never rounded or wrapped.

@@ -186,7 +186,7 @@ std::string pointer_of_path(const std::string& path, const std::string& source) 
         path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     if (name.empty()) {
       throw Error(ErrorKind::refused, "",
-                  (source.empty() ? "the path " + path : "--set " + source) +
+                  (source.empty() ? "the path " + echoed(path) : "--set " + echoed(source)) +
                       " has an empty name in its path",
                   "dotted field names, e.g. granules.mass_kg");
     }
@@ -202,12 +202,11 @@ Override parse_override(std::string_view assignment) {
   const std::size_t equals = assignment.find('=');
   const std::string path(assignment.substr(0, equals));
   if (equals == std::string_view::npos || path.empty()) {
-    throw Error(ErrorKind::refused, "",
-                "--set " + std::string(assignment) + " is not an assignment",
+    throw Error(ErrorKind::refused, "", "--set " + echoed(assignment) + " is not an assignment",
                 "PATH=VALUE, e.g. granules.mass_kg=1.45");
   }
   Override o;
-  o.source = std::string(assignment);
+  o.source = echoed(assignment);
   o.pointer = pointer_of_path(path, o.source);
   o.value = parse_value(std::string(assignment.substr(equals + 1)), o.pointer, o.source);
   return o;
@@ -215,7 +214,7 @@ Override parse_override(std::string_view assignment) {
 
 Override make_override(std::string_view path, json value, std::string source) {
   Override o;
-  o.source = std::move(source);
+  o.source = echoed(source);
   o.pointer = pointer_of_path(std::string(path), o.source);
   o.value = std::move(value);
   return o;

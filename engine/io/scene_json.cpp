@@ -431,7 +431,7 @@ std::string kind_of(const json& doc, const SceneSchema& schema) {
   const auto kind = doc.find("kind");
   if (kind == doc.end()) throw Error(ErrorKind::refused, "/kind", "is missing", accepted);
   if (*kind != "damper" && *kind != "particles") {
-    throw Error(ErrorKind::refused, "/kind", kind->dump() + " is not a scene kind", accepted);
+    throw Error(ErrorKind::refused, "/kind", echoed_json(*kind) + " is not a scene kind", accepted);
   }
   return kind->get<std::string>();
 }
@@ -473,7 +473,8 @@ void resolve_packing_file(std::string& packing_file, const std::filesystem::path
   std::filesystem::path path(packing_file);
   if (path.is_relative()) path = (base_dir / path).lexically_normal();
   if (!std::filesystem::is_regular_file(path)) {
-    throw Error(ErrorKind::refused, "/granules/packing_file", path.string() + " is not a file",
+    throw Error(ErrorKind::refused, "/granules/packing_file",
+                echoed(path.string()) + " is not a file",
                 "a readable file, relative to the scene file's directory");
   }
   packing_file = path.string();

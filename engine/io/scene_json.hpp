@@ -27,7 +27,7 @@ inline constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53) - 1;
 struct Override {
   std::string pointer;   // "/granules/mass_kg"
   nlohmann::json value;  // 1.45, parsed once when the override is made
-  std::string source;    // as written, for messages: "granules.mass_kg=1.45"
+  std::string source;    // as written, for messages: "granules.mass_kg=1.45" (echoed)
 };
 // Throws Error("", ...) if `assignment` has no '=' or an empty path, and an Error at the
 // path if VALUE begins as JSON (an array, an object or a number) but is not.

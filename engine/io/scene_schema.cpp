@@ -65,7 +65,7 @@ bool is_index(std::string_view token) {
 }
 
 std::string json_string(std::string_view word) {
-  return json(std::string(word)).dump();
+  return echoed_json(json(std::string(word)));
 }
 
 SceneSchema::SceneSchema(json root)

@@ -36,13 +36,6 @@ void flatten_names(const json& value, const std::string& name, std::set<std::str
   }
 }
 
-std::string kind_of_value(const json& value) {
-  if (value.is_object()) return "an object";
-  if (value.is_array()) return "an array";
-  if (value.is_boolean()) return value.dump() + " (a boolean)";
-  return value.dump();
-}
-
 std::string at_variable(std::size_t i, const char* field) {
   return "/variables/" + std::to_string(i) + "/" + field;
 }
@@ -130,16 +123,17 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
     try {
       variable.pointer = io::pointer_of_path(variable.path);
     } catch (const Error& e) {
-      throw with_cause(e, at_variable(i, "path"), variable.path + " is not a scene path", "");
+      throw with_cause(e, at_variable(i, "path"), echoed(variable.path) + " is not a scene path",
+                       "");
     }
     if (!pointers.insert(variable.pointer).second) {
       throw Error(ErrorKind::refused, at_variable(i, "path"),
-                  variable.path + " is already a design variable", "each field once");
+                  echoed(variable.path) + " is already a design variable", "each field once");
     }
     const json::json_pointer pointer(variable.pointer);
     if (base.contains(pointer) && !base.at(pointer).is_number()) {
       throw Error(ErrorKind::refused, at_variable(i, "path"),
-                  variable.path + " is " + kind_of_value(base.at(pointer)) +
+                  echoed(variable.path) + " is " + io::value_words(base.at(pointer)) +
                       " in the base scene, not a number",
                   "a numeric scene field, e.g. granules.mass_kg, granules.friction_wall");
     }
@@ -172,11 +166,13 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
         std::visit([](const auto& s) { granudamp::check_runnable(s); }, scene);
       } catch (const Error& e) {
         if (e.kind() == ErrorKind::unknown_path) {
-          throw with_cause(e, at_variable(i, "path"), variable.path + " names no field of the scene",
-                           "/scene", ErrorKind::unknown_path);
+          throw with_cause(e, at_variable(i, "path"),
+                           echoed(variable.path) + " names no field of the scene", "/scene",
+                           ErrorKind::unknown_path);
         }
         throw with_cause(e, at_variable(i, field),
-                         variable.path + " = " + value_text(value) + " is refused", "/scene");
+                         echoed(variable.path) + " = " + value_text(value) + " is refused",
+                         "/scene");
       }
     }
     opt.variables.push_back(std::move(variable));
@@ -198,7 +194,7 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
       const json::json_pointer pointer(v.pointer);
       if (!point.contains(pointer) || !point.at(pointer).is_number()) {
         throw Error(ErrorKind::refused, at_variable(i, "path"),
-                    v.path + " is overridden by a later variable",
+                    echoed(v.path) + " is overridden by a later variable",
                     "not two alternatives such as granules.mass_kg and granules.fill_ratio");
       }
     }
@@ -281,9 +277,9 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
       const double upper = std::min(variable->upper, max.value_or(variable->upper));
       if (!(lower < upper)) {
         throw Error(ErrorKind::refused, at,
-                    "leaves " + path + " no room: its bounds " + number_text(variable->lower) +
-                        " to " + number_text(variable->upper) + " become " + number_text(lower) +
-                        " to " + number_text(upper),
+                    "leaves " + echoed(path) + " no room: its bounds " +
+                        number_text(variable->lower) + " to " + number_text(variable->upper) +
+                        " become " + number_text(lower) + " to " + number_text(upper),
                     "a constraint that overlaps the variable's bounds");
       }
       variable->lower = lower;
@@ -295,12 +291,12 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
         point.at(json::json_pointer(pointer)).is_number()) {
       const double value = point.at(json::json_pointer(pointer)).get<double>();
       if ((min && value < *min) || (max && value > *max)) {
-        throw Error(
-            ErrorKind::refused, at,
-            path + " is " + number_text(value) +
-                " in the base scene and no design variable changes it, so no design "
-                "meets the constraint",
-            "a design variable on " + path + ", or bounds that admit " + number_text(value));
+        throw Error(ErrorKind::refused, at,
+                    echoed(path) + " is " + number_text(value) +
+                        " in the base scene and no design variable changes it, so no design "
+                        "meets the constraint",
+                    "a design variable on " + echoed(path) + ", or bounds that admit " +
+                        number_text(value));
       }
       continue;  // always met
     }
@@ -311,10 +307,11 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
       opt.constraints.push_back({std::string(field->realised_as), min, max});
       continue;
     }
-    throw Error(ErrorKind::refused, at + "/path",
-                path + " is neither a result quantity nor a numeric field of the base scene",
-                "a result quantity: " + quantity_list +
-                    "; or a scene field such as a design variable's path");
+    throw Error(
+        ErrorKind::refused, at + "/path",
+        echoed(path) + " is neither a result quantity nor a numeric field of the base scene",
+        "a result quantity: " + quantity_list +
+            "; or a scene field such as a design variable's path");
   }
 
   // The algorithm and its stopping rules.

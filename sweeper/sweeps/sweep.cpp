@@ -123,21 +123,13 @@ std::uint64_t& seed_of(Scene& scene) {
   return std::visit([](auto& s) -> std::uint64_t& { return s.numerics.seed; }, scene);
 }
 
-// A description's word for a JSON value's type, for messages.
-std::string kind_of_value(const json& value) {
-  if (value.is_object()) return "an object";
-  if (value.is_array()) return "an array";
-  if (value.is_boolean()) return value.dump() + " (a boolean)";
-  return value.dump();
-}
-
 void check_axis_path(const Axis& axis, const json& base, const std::string& at) {
   const json::json_pointer pointer(axis.pointer);
   if (base.contains(pointer) && !base.at(pointer).is_number()) {
-    throw Error(
-        ErrorKind::refused, at + "/path",
-        axis.path + " is " + kind_of_value(base.at(pointer)) + " in the base scene, not a number",
-        "a numeric scene field, e.g. granules.mass_kg, excitation.acceleration_m_s2");
+    throw Error(ErrorKind::refused, at + "/path",
+                echoed(axis.path) + " is " + io::value_words(base.at(pointer)) +
+                    " in the base scene, not a number",
+                "a numeric scene field, e.g. granules.mass_kg, excitation.acceleration_m_s2");
   }
 }
 
@@ -189,7 +181,7 @@ io::Override number_override(const std::string& path, const std::string& pointer
   io::Override o;
   o.pointer = pointer;
   o.value = value_json(value);
-  o.source = path + "=" + o.value.dump();  // the messages' "from --set ..." words
+  o.source = echoed(path + "=" + o.value.dump());  // the messages' "from --set ..." words
   return o;
 }
 
@@ -320,7 +312,7 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
         sweep.set.push_back(std::move(o));
         set_keys.push_back(at);
       } catch (const Error& e) {
-        throw with_cause(e, at, path + " cannot be set", "/scene");
+        throw with_cause(e, at, echoed(path) + " cannot be set", "/scene");
       }
     }
   }
@@ -385,7 +377,7 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
     try {
       axis.pointer = io::pointer_of_path(axis.path);
     } catch (const Error& e) {
-      throw with_cause(e, at + "/path", axis.path + " is not a scene path", "");
+      throw with_cause(e, at + "/path", echoed(axis.path) + " is not a scene path", "");
     }
     check_axis_path(axis, base_json, at);
     axis.values = axis_values(axes[i], range_count(axes[i], at, limit));
@@ -398,11 +390,11 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
         make_scene(sweep, overrides);
       } catch (const Error& e) {
         if (e.kind() == ErrorKind::unknown_path) {
-          throw with_cause(e, at + "/path", axis.path + " names no field of the scene",
+          throw with_cause(e, at + "/path", echoed(axis.path) + " names no field of the scene",
                            "/scene", ErrorKind::unknown_path);
         }
         throw with_cause(e, value_at,
-                         axis.path + " = " + value_text(axis.values[j]) +
+                         echoed(axis.path) + " = " + value_text(axis.values[j]) +
                              (axes[i].contains("values")
                                   ? ""
                                   : " (value " + std::to_string(j + 1) + " of the range)") +
@@ -433,7 +425,7 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
       if (!point_json.contains(pointer) || !point_json.at(pointer).is_number() ||
           point_json.at(pointer).get<double>() != axis.values.front()) {
         throw Error(ErrorKind::refused, "/axes/" + std::to_string(i) + "/path",
-                    axis.path + " is overridden by a later axis",
+                    echoed(axis.path) + " is overridden by a later axis",
                     "each field on one axis, and not two alternatives such as granules.mass_kg "
                     "and granules.fill_ratio");
       }
@@ -445,7 +437,7 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
       for (std::size_t k = i + 1; k < sweep.axes.size(); ++k) {
         if (sweep.axes[k].pointer == sweep.axes[i].pointer) {
           throw Error(ErrorKind::refused, "/axes/" + std::to_string(i) + "/path",
-                      sweep.axes[i].path + " is swept again by /axes/" + std::to_string(k),
+                      echoed(sweep.axes[i].path) + " is swept again by /axes/" + std::to_string(k),
                       "each field on one axis; put all its values on that one");
         }
       }
