@@ -31,8 +31,13 @@ int run_export(const TransferArguments& args) {
     summary = sweeper::export_sweeps(store, args.sweep_id, args.file);
   } catch (const results::StoreError&) {
     throw;  // the store's own failure: exit 3 (main.cpp), not the input's
-  } catch (const std::runtime_error& e) {
-    throw BadInput(e.what());  // the file named by --out cannot be written, or no such sweep
+  } catch (const Error& e) {
+    // The file named by --out cannot be written (failed, exit 1), or no such sweep
+    // (refused, exit 2): what did not happen, then the cause's fields as they are.
+    const std::string to = args.file == "-" ? "standard output" : args.file;
+    throw with_cause(
+        e, "", "the export to " + to + (e.kind() == ErrorKind::failed ? " failed" : " is refused"),
+        "");
   }
   std::cerr << "exported " << summary.sweeps << " sweep(s), " << summary.jobs << " job(s), "
             << summary.results << " result(s)" << (args.file == "-" ? "" : " to " + args.file)

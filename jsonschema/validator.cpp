@@ -20,7 +20,6 @@
 #include <utility>
 #include <vector>
 
-#include "engine/error.hpp"
 #include "jsonschema/pointer.hpp"
 
 namespace granudamp::jsonschema {
@@ -410,7 +409,7 @@ std::vector<const json*> same_location_subschemas(const json& root, const json& 
   return subschemas;
 }
 
-// Rejects, with std::invalid_argument naming the schema location, any schema
+// Rejects, with an Error at the schema location, any schema
 // this validator could not evaluate as draft-07 prescribes: unknown keywords
 // (so a misspelt "maximun" is an error, not a silently missing bound),
 // malformed keyword values, bad patterns, non-local or dangling $ref, and
@@ -427,7 +426,8 @@ class SchemaChecker {
 
  private:
   [[noreturn]] static void reject(const std::string& at, const std::string& what) {
-    throw std::invalid_argument("invalid schema at \"" + at + "\": " + what);
+    // Kind failed: a schema is the installation's, never a user's input.
+    throw Error(ErrorKind::failed, at, what);
   }
 
   void check(const json& schema, const std::string& at) {

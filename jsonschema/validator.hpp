@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/error.hpp"
+
 namespace granudamp::jsonschema {
 
 struct Violation {
@@ -17,7 +19,9 @@ struct Violation {
 
 class Validator {
  public:
-  // Throws std::invalid_argument if the schema uses a keyword this validator lacks.
+  // Throws granudamp::Error (engine/error.hpp), kind failed, at the schema's location
+  // ("/properties/mass_kg": its pointer) saying what is wrong there, if the schema uses a
+  // keyword this validator lacks or one it cannot evaluate as draft-07 prescribes.
   explicit Validator(nlohmann::json schema);
   // Empty when the instance is valid.
   std::vector<Violation> validate(const nlohmann::json& instance) const;

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "description_fixtures.hpp"
 #include "engine/scene.hpp"
 #include "temp_dir_fixture.hpp"
 
@@ -198,6 +199,69 @@ TEST_F(CliCause, AMissingSchemaIsAFailureNotTheScenesFault) {
               std::string::npos)
         << f.err;
   }
+}
+
+// An installed schema the validator cannot use (a misspelt keyword) is the installation's
+// fault, exit 1; where in the schema travels as the cause's pointer, on its own line.
+TEST_F(CliCause, AnInstalledSchemaWithAnUnknownKeywordIsAFailureNamingWhereInIt) {
+  const fs::path schemas = dir_ / "schemas";
+  fs::create_directories(schemas);
+  for (const auto& entry : fs::directory_iterator(fs::path(GRANUDAMP_SOURCE_DIR) / "schemas")) {
+    fs::copy_file(entry.path(), schemas / entry.path().filename());
+  }
+  json scene_schema = json::parse(read_text(schemas / "scene.schema.json"));
+  scene_schema["definitions"]["granules"]["properties"]["count"]["maximun"] = 3;
+  std::ofstream(schemas / "scene.schema.json", std::ios::trunc) << scene_schema.dump(2);
+  ASSERT_EQ(setenv("GRANUDAMP_SCHEMA_DIR", schemas.c_str(), 1), 0);
+  const Finished f = granudamp("run " + scene("quick.json"));
+  unsetenv("GRANUDAMP_SCHEMA_DIR");
+  EXPECT_EQ(f.exit_code, 1) << f.err;
+  EXPECT_NE(f.err.find("scene schema " + (schemas / "scene.schema.json").string() +
+                       " is unusable (set GRANUDAMP_SCHEMA_DIR to the directory of "
+                       "scene.schema.json)\n/definitions/granules/properties/count: unknown "
+                       "keyword \"maximun\""),
+            std::string::npos)
+      << f.err;
+  EXPECT_EQ(f.out, "") << "nothing ran";
+}
+
+// An export file that cannot be written is a failure (exit 1), not the input's fault; a
+// file to import that zlib cannot read is refused (exit 2). Each says what did not happen,
+// the file, then the system's or zlib's reason on a line of its own.
+TEST_F(CliCause, ExportAndImportFilesThatCannotBeWrittenOrReadSayTheFileThenTheReason) {
+  const fs::path sweep =
+      file("sweep.json", granudamp::testing::zero_granule_sweep("s", {100}).dump());
+  const std::string db = (dir_ / "store.sqlite").string();
+  const Finished swept = granudamp("sweep '" + sweep.string() + "' --db '" + db + "'");
+  ASSERT_EQ(swept.exit_code, 0) << swept.err;
+
+  const std::string out = (dir_ / "missing" / "export.jsonl.gz").string();
+  const Finished exported = granudamp("export --db '" + db + "' --out '" + out + "'");
+  EXPECT_EQ(exported.exit_code, 1) << exported.err;
+  EXPECT_NE(exported.err.find("the export to " + out + " failed\n(top level): " + out +
+                              " cannot be opened for writing\n(top level): No such file or "
+                              "directory"),
+            std::string::npos)
+      << exported.err;
+  const Finished no_sweep = granudamp("export --db '" + db + "' --sweep 7");
+  EXPECT_EQ(no_sweep.exit_code, 2) << no_sweep.err;
+  EXPECT_NE(no_sweep.err.find("the export to standard output is refused\n(top level): --sweep "
+                              "7: no such sweep in the store"),
+            std::string::npos)
+      << no_sweep.err;
+
+  // A gzip header, then a deflate block of the reserved type 3.
+  const fs::path damaged = dir_ / "damaged.jsonl.gz";
+  std::ofstream(damaged, std::ios::binary)
+      << std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03\x07\x00\x00\x00", 14);
+  const std::string target = (dir_ / "imported.sqlite").string();
+  const Finished imported = granudamp("import --db '" + target + "' '" + damaged.string() + "'");
+  EXPECT_EQ(imported.exit_code, 2) << imported.err;
+  EXPECT_NE(imported.err.find("import refused: " + damaged.string() +
+                              " cannot be read\n(top level): invalid block type"),
+            std::string::npos)
+      << imported.err;
+  EXPECT_FALSE(fs::exists(target)) << "a refused file makes no store";
 }
 
 TEST_F(CliCause, AWorkersTaskFileThatIsNotJsonIsRefusedWithTheReadersPositionAsTheCause) {

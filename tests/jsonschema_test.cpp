@@ -103,7 +103,7 @@ TEST_P(Draft7Suite, EveryCaseGetsTheSuitesVerdict) {
     SCOPED_TRACE(file + ": " + description);
     const json& cases = group.at("tests");
     if (const RejectedGroup* rejected = rejection(file, description)) {
-      EXPECT_THROW(Validator{group.at("schema")}, std::invalid_argument) << rejected->reason;
+      EXPECT_THROW(Validator{group.at("schema")}, granudamp::Error) << rejected->reason;
       rejected_cases += static_cast<int>(cases.size());
       continue;
     }
@@ -368,19 +368,25 @@ TEST(Messages, AllOfBranchesDoNotRepeatTheSameViolation) {
 // ---------------------------------------------------------------------------
 // Schemas the constructor refuses
 
-void expect_rejected(const char* schema, const std::string& message_part) {
+// The Error (kind failed: a schema is the installation's) refusing `schema`, whose
+// message has `message_part`; its pointer is where in the schema.
+std::string expect_rejected(const char* schema, const std::string& message_part) {
   try {
     Validator{json::parse(schema)};
     ADD_FAILURE() << "accepted " << schema;
-  } catch (const std::invalid_argument& error) {
-    EXPECT_NE(std::string(error.what()).find(message_part), std::string::npos) << error.what();
+  } catch (const granudamp::Error& error) {
+    EXPECT_EQ(error.kind(), granudamp::ErrorKind::failed);
+    EXPECT_NE(error.message().find(message_part), std::string::npos) << error.what();
+    return error.pointer();
   }
+  return "(accepted)";
 }
 
 TEST(Constructor, RejectsUnknownKeywordsNamingWhere) {
-  expect_rejected(R"({"properties": {"mass_kg": {"maximun": 3}}})",
-                  R"(at "/properties/mass_kg": unknown keyword "maximun")");
-  expect_rejected(R"({"$defs": {}})", R"(unknown keyword "$defs")");
+  EXPECT_EQ(expect_rejected(R"({"properties": {"mass_kg": {"maximun": 3}}})",
+                            R"(unknown keyword "maximun")"),
+            "/properties/mass_kg");
+  EXPECT_EQ(expect_rejected(R"({"$defs": {}})", R"(unknown keyword "$defs")"), "");
 }
 
 TEST(Constructor, IgnoresAnnotationsAndExtensions) {

@@ -3,8 +3,10 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <cerrno>
 #include <climits>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -28,13 +30,22 @@ bool ends_with(const std::string& text, const std::string& suffix) {
 }
 
 // A gzip stream, or a plain one written through zlib's transparent mode ("T"), so that one
-// code path writes both; reading detects either by itself.
+// code path writes both; reading detects either by itself. Its failures are Errors of two
+// fields: the file and what was being done, then the reason (the system's or zlib's);
+// kind refused when reading (the file to import is at fault), failed when writing (a file
+// that cannot be written is not the input's fault, as io::write_text says).
 class GzFile {
  public:
   GzFile(const std::string& file, const char* mode)
-      : name_(file == "-" ? "standard output" : file) {
+      : name_(file == "-" ? "standard output" : file),
+        path_(file),
+        kind_(mode[0] == 'r' ? ErrorKind::refused : ErrorKind::failed) {
+    errno = 0;
     file_ = file == "-" ? gzdopen(dup(STDOUT_FILENO), mode) : gzopen(file.c_str(), mode);
-    if (file_ == nullptr) throw std::runtime_error(name_ + ": cannot open");
+    if (file_ == nullptr) {
+      fail(kind_ == ErrorKind::refused ? "cannot be opened" : "cannot be opened for writing",
+           errno != 0 ? std::strerror(errno) : "zlib could not allocate its stream");
+    }
   }
   ~GzFile() {
     if (file_ != nullptr) gzclose(file_);
@@ -46,14 +57,17 @@ class GzFile {
     const std::string line = record.dump() + "\n";
     if (gzwrite(file_, line.data(), static_cast<unsigned>(line.size())) !=
         static_cast<int>(line.size())) {
-      throw std::runtime_error(name_ + ": write failed: " + error());
+      fail("cannot be written", error());
     }
   }
   void close() {
+    errno = 0;
     const int rc = gzclose(file_);
     file_ = nullptr;
-    if (rc != Z_OK)
-      throw std::runtime_error(name_ + ": closing failed (zlib error " + std::to_string(rc) + ")");
+    if (rc != Z_OK) {
+      fail("cannot be closed",
+           rc == Z_ERRNO && errno != 0 ? std::strerror(errno) : "zlib error " + std::to_string(rc));
+    }
   }
   std::string read_all() {
     std::string text;
@@ -61,17 +75,30 @@ class GzFile {
     int n = 0;
     while ((n = gzread(file_, buffer, sizeof buffer)) > 0)
       text.append(buffer, static_cast<std::size_t>(n));
-    if (n < 0) throw std::runtime_error(name_ + ": read failed: " + error());
+    if (n < 0) fail("cannot be read", error());
     return text;
   }
 
  private:
+  [[noreturn]] void fail(const std::string& what, const std::string& reason) const {
+    throw Error(kind_, {{"", name_ + " " + what, ""}, {"", reason, ""}});
+  }
+  // zlib's reason for the last failure (the system's where zlib says Z_ERRNO).
   std::string error() {
     int code = 0;
     const char* message = gzerror(file_, &code);
-    return message ? message : "unknown";
+    if (code == Z_ERRNO && errno != 0) return std::strerror(errno);
+    if (message == nullptr || *message == '\0') return "zlib error " + std::to_string(code);
+    // zlib writes "PATH: MESSAGE" (PATH "<fd:N>" for standard output); the file is named
+    // in the first field already.
+    std::string text = message;
+    const std::string prefix = path_ == "-" ? text.substr(0, text.find(">: ") + 1) : path_;
+    if (text.compare(0, prefix.size() + 2, prefix + ": ") == 0) text.erase(0, prefix.size() + 2);
+    return text;
   }
   std::string name_;
+  std::string path_;  // as zlib was given it
+  ErrorKind kind_;
   gzFile file_ = nullptr;
 };
 
@@ -294,9 +321,11 @@ ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const 
   std::vector<results::SweepRecord> sweeps;
   if (sweep_id != 0) {
     const auto sweep = store.queue().sweep(sweep_id);
-    if (!sweep)
-      throw std::runtime_error("--sweep " + std::to_string(sweep_id) +
-                               ": no such sweep in the store");
+    if (!sweep) {
+      throw Error(ErrorKind::refused, "",
+                  "--sweep " + std::to_string(sweep_id) + ": no such sweep in the store",
+                  "the id of a sweep in the store");
+    }
     sweeps.push_back(*sweep);
   } else {
     for (std::int64_t after = 0;;) {
@@ -352,8 +381,8 @@ ExportContents read_export(const std::string& file) {
   try {
     GzFile in(file, "rb");
     text = in.read_all();
-  } catch (const std::runtime_error& e) {
-    throw ImportRefused(e.what());
+  } catch (const Error& e) {
+    throw ImportRefused(e);  // the file, then the reason, as they are
   }
   return parse_file(file, text);
 }

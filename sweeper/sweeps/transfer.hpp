@@ -35,7 +35,8 @@ struct ExportSummary {
 };
 
 // Writes sweep `sweep_id` (0: every sweep) of `store` to `file` ("-": standard output).
-// Throws std::runtime_error for a file that cannot be written or a sweep that is not there.
+// Throws Error: kind failed for a file that cannot be written (the file, then the reason),
+// refused for a sweep that is not there.
 ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const std::string& file);
 
 struct ImportSummary {
