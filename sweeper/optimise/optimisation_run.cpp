@@ -28,7 +28,8 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-constexpr auto kWatchInterval = std::chrono::milliseconds(250);
+// How often the watcher looks for a halt (a signal, the optimisation cancelled).
+constexpr auto kHaltWatchInterval = std::chrono::milliseconds(250);
 // A result constraint counts as met within this fraction of its bound's size (or
 // absolutely, for a bound of 0): COBYLA ends on the boundary up to rounding.
 constexpr double kConstraintTolerance = 1e-6;
@@ -667,7 +668,7 @@ class Watcher {
               cancelled = true;
               halt = true;
             }
-            changed_.wait_for(lock, kWatchInterval);
+            changed_.wait_for(lock, kHaltWatchInterval);
           }
         }) {}
   ~Watcher() {

@@ -30,7 +30,6 @@ using namespace std::chrono_literals;
 // it looks for work again (a job of another worker may still fail back to the queue).
 constexpr auto kWatchInterval = 250ms;
 constexpr auto kIdleWait = 200ms;
-constexpr auto kProgressInterval = 500ms;
 
 std::string host_name() {
   char name[256] = {};

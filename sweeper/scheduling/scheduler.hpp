@@ -4,6 +4,7 @@
 // the outcome back, so a cluster backend (Slurm) can replace the local pool by
 // implementing the same interface.
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -43,6 +44,8 @@ struct SweepProgress {
 // 2 % of done + left.
 double time_left_s(double elapsed_s, double done_cpu_s, double left_cpu_s);
 using ProgressCallback = std::function<void(const SweepProgress&)>;
+// How often a scheduler calls its ProgressCallback while jobs run (every backend alike).
+inline constexpr std::chrono::milliseconds kProgressInterval{500};
 
 enum class RunEnd {
   finished,   // no job of the sweep is queued or running

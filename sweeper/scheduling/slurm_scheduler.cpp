@@ -36,7 +36,6 @@ constexpr std::size_t kMaxArrayTasks = 1000;
 constexpr std::size_t kMaxClaimsPerRound = 4000;
 constexpr std::size_t kIdsPerCommand = 200;  // job ids on one squeue or scancel line
 constexpr std::size_t kLogTailBytes = 2000;  // of a lost task's log, in the job's error
-constexpr auto kProgressInterval = std::chrono::milliseconds(500);
 
 // The spool directory's layout. Settle keys and job ids are hex and digits: safe names.
 struct Spool {
