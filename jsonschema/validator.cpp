@@ -236,15 +236,10 @@ std::uint64_t count_value(const json& value) {
 // ---------------------------------------------------------------------------
 // Message pieces
 
-// A value as a message shows it: compact JSON, cut after `max_chars` code points.
-std::string quote(const json& value, std::size_t max_chars = 60) {
-  const std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
-  std::size_t chars = 0;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const bool starts_code_point = (static_cast<unsigned char>(text[i]) & 0xC0u) != 0x80u;
-    if (starts_code_point && chars++ == max_chars) return text.substr(0, i) + "...";
-  }
-  return text;
+// A value as a message shows it: compact JSON, echoed (engine/error.hpp: a value of a
+// megabyte is shown by its first characters and its size).
+std::string quote(const json& value, std::size_t max_chars = kMaxEchoedChars) {
+  return echoed(value.dump(-1, ' ', false, json::error_handler_t::replace), max_chars);
 }
 
 std::string kind_of(const json& value) {
@@ -414,7 +409,7 @@ std::vector<const json*> same_location_subschemas(const json& root, const json& 
   return subschemas;
 }
 
-// Rejects, with std::invalid_argument naming the schema location, any schema
+// Rejects, with an Error at the schema location, any schema
 // this validator could not evaluate as draft-07 prescribes: unknown keywords
 // (so a misspelt "maximun" is an error, not a silently missing bound),
 // malformed keyword values, bad patterns, non-local or dangling $ref, and
@@ -431,7 +426,8 @@ class SchemaChecker {
 
  private:
   [[noreturn]] static void reject(const std::string& at, const std::string& what) {
-    throw std::invalid_argument("invalid schema at \"" + at + "\": " + what);
+    // Kind failed: a schema is the installation's, never a user's input.
+    throw Error(ErrorKind::failed, at, what);
   }
 
   void check(const json& schema, const std::string& at) {
