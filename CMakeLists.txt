@@ -71,6 +71,18 @@ if(GRANUDAMP_FUZZ)
   return()
 endif()
 add_subdirectory(app)
+# A unity build of the binary and its libraries (scripts/quickstart.sh turns it on for a
+# newcomer's first build): their sources compiled in batches of 8, so that nlohmann-json's
+# and Eigen's templates are parsed and instantiated once a batch, not once a file. A cold
+# build of the binary took 184 CPU-seconds instead of 417 (README.md, how long the first
+# command takes); a changed source recompiles its batch, so a developer's build keeps it
+# off. The tests are not batched either way.
+option(GRANUDAMP_UNITY_BUILD "Compile the granudamp binary and its libraries as unity batches" OFF)
+if(GRANUDAMP_UNITY_BUILD)
+  set_target_properties(granudamp_jsonschema granudamp_engine granudamp_scene_io
+                        granudamp_results granudamp_sweeper granudamp_server granudamp
+                        PROPERTIES UNITY_BUILD ON)
+endif()
 add_subdirectory(bench)
 
 enable_testing()

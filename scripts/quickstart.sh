@@ -12,7 +12,8 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 # Only what the main job needs: the build's packages and the granudamp binary. The test
 # command (scripts/test.sh) installs the suite's packages and builds the tests.
 "$top/scripts/install-deps.sh" --build
-"$top/scripts/build.sh" "$top/build" --target granudamp
+# A unity build: about half the compilers' CPU time of a file-by-file one (CMakeLists.txt).
+"$top/scripts/build.sh" "$top/build" --target granudamp -DGRANUDAMP_UNITY_BUILD=ON
 mkdir -p "$top/out"
 if [[ "${1:-}" == "--server" ]]; then
   exec "$top/build/app/granudamp" sweep "$top/examples/sweeps/demo.json" --server "${2:?--server needs an address}"
