@@ -51,8 +51,9 @@ void add_worker_command(CLI::App& app, Action& action);
 void add_transfer_commands(CLI::App& app, Action& action);
 // `plan SCENE|SWEEP|OPTIMISATION [--format text|json] [--allow-bed-changes]` (plan_command.cpp).
 void add_plan_command(CLI::App& app, Action& action);
-// `characterise SCENE --frequencies .. --accelerations .. --out MAP.json` and
-// `predict SCENE --map MAP.json` (design_curve_commands.cpp, docs/design-curves.md).
+// `characterise SCENE --frequencies .. --accelerations .. [--db FILE] [--out MAP.json]` and
+// `predict SCENE --map MAP.json` / `predict --db FILE --map ID --scene SCENE`
+// (design_curve_commands.cpp, docs/design-curves.md).
 void add_design_curve_commands(CLI::App& app, Action& action);
 // Throws BadInput naming --db unless `db` is an existing file (results_command.cpp): the
 // commands that read a store must not create an empty one.

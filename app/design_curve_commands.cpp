@@ -1,11 +1,15 @@
 // granudamp characterise SCENE [--set PATH=VALUE]... --frequencies F1,F2,.. --accelerations
-//     A1,A2,.. --out MAP.json [--threads N]
-// granudamp predict --map MAP.json SCENE [--set PATH=VALUE]... [--format json|text]
+//     A1,A2,.. [--db FILE] [--out MAP.json] [--threads N] [--format json|text]
+// granudamp predict SCENE --map MAP.json [--set PATH=VALUE]... [--format json|text]
+// granudamp predict --db FILE --map ID --scene SCENE [--set PATH=VALUE]... [--format json|text]
 //
 // Design curves (docs/design-curves.md): the scene's bed characterised once on the
-// prescribed rig by its apparent mass M(f, A), written as a map file; then any link and
-// excitation of a scene answered from the map by the link's closed form, in milliseconds.
+// prescribed rig by its apparent mass M(f, A), stored in a results store under the bed's
+// identity (reused when the same bed on the same grid is asked for again) and/or written as
+// a map file; then any link and excitation of a scene answered from the map by the link's
+// closed form, in milliseconds.
 #include <CLI/CLI.hpp>
+#include <charconv>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -23,14 +27,13 @@
 #include "engine/io/result_json.hpp"
 #include "engine/io/scene_json.hpp"
 #include "progress.hpp"
+#include "results/store.hpp"
+#include "sweeper/design_curves/maps.hpp"
 
 namespace granudamp::cli {
 namespace {
 
 using nlohmann::json;
-
-constexpr const char* kMapFormat = "granudamp-apparent-mass-map";
-constexpr int kMapFormatVersion = 1;
 
 // The scene's Error goes up as it is: its kind picks the exit code (main.cpp), so that an
 // unusable installed schema is a failure (1), not the scene's fault (2).
@@ -43,109 +46,6 @@ DamperScene load_damper(const std::filesystem::path& file, const std::vector<std
     throw BadInput("SCENE " + file.string() + " is a particle scene", "a damper scene");
   }
   return *damper;
-}
-
-// The map file: the grid, one point per (frequency, acceleration) with M's two parts and
-// the window-to-window spread, and what identifies the bed: the canonical rig scene it ran
-// (granules, packing, bore, friction, restitution, numerics) and the engine version.
-json map_to_json(const Characterisation& c, const DamperScene& rig) {
-  json points = json::array();
-  for (const CharacterisedPoint& p : c.points) {
-    points.push_back({{"frequency_Hz", p.frequency_Hz},
-                      {"acceleration_m_s2", p.acceleration_m_s2},
-                      {"in_phase_kg", p.mass_kg.real()},
-                      {"dissipative_kg", -p.mass_kg.imag()},
-                      {"uncertainty_kg", std::isfinite(p.uncertainty_kg) ? json(p.uncertainty_kg)
-                                                                         : json(nullptr)},
-                      {"dissipated_power_W", p.result.dissipated_power_W.value_or(0.0)},
-                      {"steady_state_reached", p.result.steady_state_reached},
-                      {"stop", {{"reason", p.result.stop.reason}, {"time_s", p.result.stop.time_s}}},
-                      {"wall_time_s", p.result.stats.wall_time_s}});
-  }
-  const ApparentMassMap map = c.map();
-  return {{"format", kMapFormat},
-          {"format_version", kMapFormatVersion},
-          {"engine_version", kEngineVersion},
-          {"bed", json::parse(io::canonical_scene_json(rig))},
-          {"granule_count", c.points.empty() ? 0 : c.points.front().result.granule_count},
-          {"granule_mass_kg", c.points.empty() ? 0.0 : c.points.front().result.granule_mass_kg},
-          {"frequencies_Hz", map.frequencies_Hz()},
-          {"accelerations_m_s2", map.accelerations_m_s2()},
-          {"points", points},
-          {"settle", {{"steps", c.settle.steps}, {"settle_time_s", c.settle.settle_time_s},
-                      {"criterion_met", c.settle.criterion_met}}},
-          {"wall_time_s", c.wall_time_s}};
-}
-
-ApparentMassMap map_from_json(const json& doc, const std::string& file) {
-  auto refuse = [&](const std::string& pointer, const std::string& what, const std::string& accepted) {
-    throw BadInput(Error(ErrorKind::refused, pointer, "--map " + file + ": " + what, accepted));
-  };
-  // Compared as JSON values, so that a format of another type is refused, not thrown as a
-  // type error.
-  if (!doc.is_object() || !doc.contains("format") || doc.at("format") != kMapFormat) {
-    refuse("/format", "is not a map file", std::string("a file `granudamp characterise` wrote (format ") +
-                                               kMapFormat + ")");
-  }
-  if (!doc.contains("format_version") || doc.at("format_version") != kMapFormatVersion) {
-    refuse("/format_version", "has another format version",
-           "format_version " + std::to_string(kMapFormatVersion));
-  }
-  // Every value is read where its pointer is known, so that a wrong one is refused by name
-  // (never as a JSON library's message without a place).
-  auto number = [&](const json& object, const std::string& at, const char* key) {
-    const auto value = object.find(key);
-    if (value == object.end()) refuse(at + "/" + key, "is missing", "a number");
-    if (!value->is_number()) {
-      refuse(at + "/" + key, std::string("is a JSON ") + value->type_name(), "a number");
-    }
-    return value->get<double>();
-  };
-  auto numbers = [&](const char* key) {
-    const std::string at = std::string("/") + key;
-    const auto list = doc.find(key);
-    if (list == doc.end() || !list->is_array()) refuse(at, "is not a list", "a list of numbers");
-    std::vector<double> values;
-    for (std::size_t i = 0; i < list->size(); ++i) {
-      if (!(*list)[i].is_number())
-        refuse(at + "/" + std::to_string(i), "is not a number", "a number");
-      values.push_back((*list)[i].get<double>());
-    }
-    return values;
-  };
-  const std::vector<double> frequencies = numbers("frequencies_Hz");
-  const std::vector<double> accelerations = numbers("accelerations_m_s2");
-  const auto points = doc.find("points");
-  if (points == doc.end() || !points->is_array()) {
-    refuse("/points", "is not a list", "the points as `granudamp characterise` wrote them");
-  }
-  std::vector<std::complex<double>> mass;
-  std::vector<double> uncertainty;
-  for (std::size_t i = 0; i < points->size(); ++i) {
-    const json& p = (*points)[i];
-    const std::string at = "/points/" + std::to_string(i);
-    if (!p.is_object())
-      refuse(at, "is not an object", "a point as `granudamp characterise` wrote it");
-    // Points are frequency major; each must sit where the grid puts it.
-    const std::size_t f = i / std::max<std::size_t>(1, accelerations.size());
-    const std::size_t a = i % std::max<std::size_t>(1, accelerations.size());
-    if (f >= frequencies.size() || number(p, at, "frequency_Hz") != frequencies[f] ||
-        number(p, at, "acceleration_m_s2") != accelerations[a]) {
-      refuse(at, "is not the grid's point in frequency-major order",
-             "the points as `granudamp characterise` wrote them");
-    }
-    mass.emplace_back(number(p, at, "in_phase_kg"), -number(p, at, "dissipative_kg"));
-    const auto spread = p.find("uncertainty_kg");
-    uncertainty.push_back(spread != p.end() && spread->is_null() ? 0.0
-                                                                 : number(p, at, "uncertainty_kg"));
-  }
-  try {
-    return ApparentMassMap(frequencies, accelerations, mass, uncertainty);
-  } catch (const Error& e) {
-    // The map's own check (a grid that is not increasing, points that do not fill it): its
-    // fields, with their pointers into the map file, travel as the cause.
-    throw BadInput(with_cause(e, "", "--map " + file + " is refused", ""));
-  }
 }
 
 std::vector<double> parse_list(const std::string& text, const char* option) {
@@ -177,12 +77,18 @@ std::vector<double> parse_list(const std::string& text, const char* option) {
 
 struct CharacteriseArguments {
   std::filesystem::path scene, out;
+  std::string db;
   std::vector<std::string> sets;
   std::string frequencies, accelerations;
+  std::string format = "json";
   int threads = 0;
 };
 
 int characterise(const CharacteriseArguments& args) {
+  if (args.db.empty() && args.out.empty()) {
+    throw BadInput("characterise: neither --db nor --out is given: the map would be lost",
+                   "--db FILE (store it, reused when asked for again), --out MAP.json, or both");
+  }
   const DamperScene scene = load_damper(args.scene, args.sets);
   const CharacteriseGrid grid{parse_list(args.frequencies, "--frequencies"),
                               parse_list(args.accelerations, "--accelerations")};
@@ -192,73 +98,116 @@ int characterise(const CharacteriseArguments& args) {
   options.threads = args.threads;
   options.cancel = cancel.flag();
   options.on_progress = [&progress](const Progress& p) { progress.report(p); };
-  DamperScene rig = scene;
-  rig.link.model = LinkModel::prescribed;
-  const Characterisation c = characterise_bed(
-      rig, grid, options, [](std::size_t i, std::size_t n, const CharacterisedPoint& p) {
-        std::cerr << "granudamp: characterise: point " << i + 1 << "/" << n << ": "
-                  << p.frequency_Hz << " Hz, " << p.acceleration_m_s2 << " m/s^2: in phase "
-                  << p.mass_kg.real() << " kg, dissipative " << -p.mass_kg.imag() << " kg ("
-                  << p.result.stats.wall_time_s << " s)\n";
-      });
-  const json doc = map_to_json(c, rig);
-  io::write_text(args.out, doc.dump(2) + "\n");
-  std::cout << json({{"map", args.out.string()},
-                     {"points", c.points.size()},
-                     {"wall_time_s", c.wall_time_s}})
-                   .dump(2)
-            << '\n';
+  const auto tell = [](std::size_t i, std::size_t n, const CharacterisedPoint& p) {
+    std::cerr << "granudamp: characterise: point " << i + 1 << "/" << n << ": " << p.frequency_Hz
+              << " Hz, " << p.acceleration_m_s2 << " m/s^2: in phase " << p.mass_kg.real()
+              << " kg, dissipative " << -p.mass_kg.imag() << " kg (" << p.result.stats.wall_time_s
+              << " s)\n";
+  };
+  json answer;
+  json doc;
+  if (!args.db.empty()) {
+    results::Store store(args.db);
+    const sweeper::CharacterisedMap made =
+        sweeper::characterise_into(store, scene, grid, options, tell);
+    if (made.reused) {
+      std::cerr << "granudamp: characterise: reused map " << made.map_id << " of " << args.db
+                << " (the same bed on the same grid by the same engine); nothing ran\n";
+    }
+    doc = made.document;
+    answer["map_id"] = made.map_id;
+    answer["reused"] = made.reused;
+    answer["db"] = args.db;
+  } else {
+    const DamperScene bed = sweeper::map_bed(scene, grid);
+    doc = sweeper::map_document(characterise_bed(bed, grid, options, tell), bed);
+  }
+  if (!args.out.empty()) {
+    io::write_text(args.out, doc.dump(2) + "\n");
+    answer["map"] = args.out.string();
+  }
+  answer["points"] = doc.at("points").size();
+  answer["wall_time_s"] = doc.at("wall_time_s");
+  if (args.format == "text") {
+    std::cout << "map" << (answer.contains("map_id") ? " " + answer["map_id"].dump() : "")
+              << (answer.value("reused", false) ? " (reused)" : "") << ": "
+              << answer["points"].get<std::size_t>() << " points, "
+              << answer["wall_time_s"].get<double>() << " s"
+              << (args.out.empty() ? "" : ", written to " + args.out.string()) << "\n";
+  } else {
+    std::cout << answer.dump(2) << '\n';
+  }
   return kExitOk;
 }
 
 struct PredictArguments {
-  std::filesystem::path scene, map;
+  std::filesystem::path scene, scene_option;
+  std::string map, db;
   std::vector<std::string> sets;
   std::string format = "json";
 };
 
-json prediction_json(const LinkPrediction& p) {
-  return {{"transmissibility_dB", p.transmissibility_dB},
-          {"damping_effect_dB", p.damping_effect_dB},
-          {"link_amplitude_m", p.link_amplitude_m},
-          {"link_acceleration_m_s2", p.link_acceleration_m_s2},
-          {"contact_force_amplitude_N", p.contact_force_amplitude_N},
-          {"apparent_mass_kg", {{"in_phase", p.apparent_mass_kg.real()},
-                                {"dissipative", -p.apparent_mass_kg.imag()}}},
-          {"stable", p.stable}};
+// --map ID of a store: a positive integer, or the refusal naming --map.
+std::int64_t map_id_of(const std::string& text, const std::string& db) {
+  std::int64_t id = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+  if (ec != std::errc() || end != text.data() + text.size() || id < 1) {
+    throw BadInput("--map " + text + ": with --db, --map is the id of a stored map",
+                   "a map id (a positive integer) of " + db + ", as `granudamp characterise --db` "
+                   "answers it (map_id)");
+  }
+  return id;
 }
 
 int predict(const PredictArguments& args) {
-  const DamperScene scene = load_damper(args.scene, args.sets);
-  json doc;
-  try {
-    doc = io::read_json(io::read_text(args.map, "map file"), args.map.string());
-  } catch (const Error& e) {
-    throw BadInput(with_cause(e, "", "--map " + args.map.string() + " is refused", ""));
+  if (!args.scene.empty() && !args.scene_option.empty()) {
+    throw BadInput("predict: the scene is given twice (SCENE and --scene)", "one of them");
   }
-  const ApparentMassMap map = map_from_json(doc, args.map.string());
-  std::vector<LinkPrediction> branches;
+  const std::filesystem::path scene_file = args.scene.empty() ? args.scene_option : args.scene;
+  if (scene_file.empty()) throw BadInput("predict: no scene", "SCENE or --scene SCENE");
+  const DamperScene scene = load_damper(scene_file, args.sets);
+  json doc;
+  std::string origin = "--map " + args.map;
+  json where;  // what the answer says of the map it came from
+  if (!args.db.empty()) {
+    const std::int64_t id = map_id_of(args.map, args.db);
+    require_existing_database(args.db);
+    results::Store store(args.db, results::Store::Access::read_only);
+    const std::optional<results::StoredMap> stored = store.design_maps().map(id);
+    if (!stored) {
+      throw BadInput("--map " + args.map + ": no map " + args.map + " in " + args.db,
+                     "the id of a map `granudamp characterise --db " + args.db + "` stored");
+    }
+    doc = json::parse(stored->map_json);
+    where = {{"map_id", id}};
+  } else {
+    try {
+      doc = io::read_json(io::read_text(args.map, "map file"), args.map);
+    } catch (const Error& e) {
+      throw BadInput(with_cause(e, "", origin + " is refused", ""));
+    }
+    where = {{"map", args.map}};
+  }
+  json out;
   try {
-    branches = predict_link(scene.link, scene.excitation, map);
+    const ApparentMassMap map = sweeper::map_of_document(doc, origin);
+    const auto engine = doc.find("engine_version");
+    out = sweeper::prediction_answer(scene, map,
+                                     engine != doc.end() && engine->is_string() ? *engine : json(""));
   } catch (const Error& e) {
     throw BadInput(e);
   }
-  json out = prediction_json(branches.front());
-  out["branches"] = json::array();
-  for (const LinkPrediction& p : branches) out["branches"].push_back(prediction_json(p));
-  out["bare_transmissibility_dB"] = bare_transmissibility_dB(scene.link, scene.excitation.frequency_Hz);
-  out["frequency_Hz"] = scene.excitation.frequency_Hz;
-  out["source"] = "design-curve";
-  out["map"] = args.map.string();
-  const auto engine = doc.find("engine_version");
-  out["map_engine_version"] = engine != doc.end() && engine->is_string() ? *engine : json("");
+  out.update(where);
   if (args.format == "text") {
-    std::cout << "f = " << scene.excitation.frequency_Hz << " Hz, " << branches.size()
-              << " branch(es) (design curve, " << args.map.string() << ")\n";
-    for (const LinkPrediction& p : branches) {
-      std::cout << "  T " << p.transmissibility_dB << " dB, D " << p.damping_effect_dB
-                << " dB, |Z1| " << p.link_amplitude_m << " m, force "
-                << p.contact_force_amplitude_N << " N" << (p.stable ? "" : " (unstable)") << "\n";
+    std::cout << "f = " << out["frequency_Hz"].get<double>() << " Hz, " << out["branches"].size()
+              << " branch(es) (design curve, "
+              << (args.db.empty() ? args.map : "map " + args.map + " of " + args.db) << ")\n";
+    for (const json& p : out["branches"]) {
+      std::cout << "  T " << p["transmissibility_dB"].get<double>() << " dB, D "
+                << p["damping_effect_dB"].get<double>() << " dB, |Z1| "
+                << p["link_amplitude_m"].get<double>() << " m, force "
+                << p["contact_force_amplitude_N"].get<double>() << " N"
+                << (p["stable"].get<bool>() ? "" : " (unstable)") << "\n";
     }
   } else {
     std::cout << out.dump(2) << '\n';
@@ -271,7 +220,8 @@ int predict(const PredictArguments& args) {
 void add_design_curve_commands(CLI::App& app, Action& action) {
   auto c = std::make_shared<CharacteriseArguments>();
   CLI::App* ch = app.add_subcommand(
-      "characterise", "Measure a bed's apparent mass M(f, A) on the prescribed rig; write a map");
+      "characterise",
+      "Measure a bed's apparent mass M(f, A) on the prescribed rig; store and/or write the map");
   ch->add_option("scene", c->scene, "Damper scene whose bed is characterised")->required();
   ch->add_option("--set", c->sets, "Override a scene field (repeatable)")
       ->type_name("PATH=VALUE")
@@ -281,15 +231,23 @@ void add_design_curve_commands(CLI::App& app, Action& action) {
   ch->add_option("--accelerations", c->accelerations,
                  "Link acceleration amplitudes (m/s^2), comma-separated")
       ->required();
-  ch->add_option("--out", c->out, "The map file to write (JSON)")->required();
+  ch->add_option("--db", c->db,
+                 "Results database to store the map in (reused if it holds this bed on this grid)");
+  ch->add_option("--out", c->out, "The map file to write (JSON)");
   ch->add_option("--threads", c->threads, "Worker threads")->check(CLI::Range(1, 1 << 16));
+  ch->add_option("--format", c->format, "json (default) or text")
+      ->check(CLI::IsMember({"json", "text"}));
   ch->callback([c, &action] { action = [c] { return characterise(*c); }; });
 
   auto p = std::make_shared<PredictArguments>();
   CLI::App* pr = app.add_subcommand(
       "predict", "Answer a scene's link and excitation from a bed's map, by closed form");
-  pr->add_option("scene", p->scene, "Damper scene: its link and excitation are used")->required();
-  pr->add_option("--map", p->map, "A map file `granudamp characterise` wrote")->required();
+  pr->add_option("scene", p->scene, "Damper scene: its link and excitation are used");
+  pr->add_option("--scene", p->scene_option, "The same, as an option");
+  pr->add_option("--map", p->map,
+                 "A map file `granudamp characterise` wrote; with --db, a stored map's id")
+      ->required();
+  pr->add_option("--db", p->db, "Results database holding the map (then --map is its id)");
   pr->add_option("--set", p->sets, "Override a scene field (repeatable)")
       ->type_name("PATH=VALUE")
       ->allow_extra_args(false);

@@ -35,7 +35,8 @@ int run_export(const TransferArguments& args) {
     throw BadInput(e.what());  // the file named by --out cannot be written, or no such sweep
   }
   std::cerr << "exported " << summary.sweeps << " sweep(s), " << summary.jobs << " job(s), "
-            << summary.results << " result(s)" << (args.file == "-" ? "" : " to " + args.file)
+            << summary.results << " result(s), " << summary.maps << " design map(s)"
+            << (args.file == "-" ? "" : " to " + args.file)
             << "\n";
   return kExitOk;
 }
@@ -52,7 +53,8 @@ int run_import(const TransferArguments& args) {
     std::cout << "imported " << summary.sweeps << " sweep(s), " << summary.jobs
               << " job(s): " << summary.results_written << " result(s) stored, "
               << summary.already_there << " already in the store, " << summary.left_queued
-              << " left queued\n";
+              << " left queued; " << summary.maps_written << " design map(s) stored, "
+              << summary.maps_already_there << " already in the store\n";
   } catch (const sweeper::ImportRefused& e) {
     std::vector<ErrorField> fields = e.fields();
     fields.front().message = "import refused: " + fields.front().message;

@@ -293,6 +293,35 @@ ALTER TABLE optimisation_iterations ADD COLUMN stage TEXT NOT NULL DEFAULT ''
 ALTER TABLE optimisation_iterations ADD COLUMN planned_cpu_s REAL NOT NULL DEFAULT 0 CHECK (planned_cpu_s >= 0);
 )sql";
 
+// Version 13: design maps (docs/design-curves.md "Stored maps"): each bed's apparent-mass
+// map as `granudamp characterise` wrote it, under its identity (the hash of the canonical
+// rig scene, the engine version and the grid), so that characterising the same bed on the
+// same grid again answers the stored map. The document holds the grid and the points;
+// design_map_points reads them out of it for the sqlite3 shell, so the two cannot disagree.
+constexpr std::string_view kDesignMaps = R"sql(
+CREATE TABLE design_maps (
+  id             INTEGER PRIMARY KEY,
+  identity       TEXT NOT NULL UNIQUE CHECK (identity <> ''),
+  engine_version TEXT NOT NULL,
+  map_json       TEXT NOT NULL CONSTRAINT map_json_is_json CHECK (json_valid(map_json)),
+  map_sha256     TEXT NOT NULL,  -- granudamp_sha256(map_json), checked when it is read
+  created_unix_s REAL NOT NULL
+);
+CREATE VIEW design_map_points AS
+SELECT
+  m.id AS map_id,
+  CAST(p.key AS INTEGER) AS point,
+  json_extract(p.value, '$.frequency_Hz') AS frequency_Hz,
+  json_extract(p.value, '$.acceleration_m_s2') AS acceleration_m_s2,
+  json_extract(p.value, '$.in_phase_kg') AS in_phase_kg,
+  json_extract(p.value, '$.dissipative_kg') AS dissipative_kg,
+  json_extract(p.value, '$.uncertainty_kg') AS uncertainty_kg,
+  json_extract(p.value, '$.dissipated_power_W') AS dissipated_power_W,
+  json_extract(p.value, '$.steady_state_reached') AS steady_state_reached,
+  json_extract(p.value, '$.wall_time_s') AS wall_time_s
+FROM design_maps AS m, json_each(m.map_json, '$.points') AS p;
+)sql";
+
 }  // namespace
 
 std::string results_view_from_field_list() {
@@ -305,7 +334,7 @@ std::span<const Migration> migrations() {
   // columns of version 6. Later changes to the list need no step of their own: Store
   // remakes the view from the list when it opens a file whose view differs.
   static const std::string view_v8 = results_view_from_field_list();
-  static const std::array<Migration, 12> all = {{
+  static const std::array<Migration, 13> all = {{
       {1, "create the tables", kTables},
       {2, "create results_view", kResultsView},
       {3, "create idempotency_keys", kIdempotencyKeys},
@@ -318,6 +347,7 @@ std::span<const Migration> migrations() {
       {10, "create checkpoints", kCheckpoints},
       {11, "each result's warnings", kWarnings},
       {12, "optimisation evaluations: uncertainty, fidelity, repeats, stage", kIterationNoise},
+      {13, "create design_maps", kDesignMaps},
   }};
   return all;
 }

@@ -1,7 +1,8 @@
 // The store's file (results/store.hpp): opening and migrating it (internal::Connection), and
 // the Store that hands out its parts. The parts are in store_queue.cpp, store_queries.cpp,
 // store_slurm.cpp (the job queue), store_results.cpp, store_sweep_columns.cpp,
-// store_transfer.cpp (results), store_optimisations.cpp and store_settled_beds.cpp.
+// store_transfer.cpp (results), store_optimisations.cpp, store_settled_beds.cpp and
+// store_design_maps.cpp.
 #include "results/store.hpp"
 
 #include <sqlite3.h>
@@ -222,7 +223,8 @@ Store::Store(const std::string& path, Access access)
       results_(connection_.get()),
       optimisations_(connection_.get()),
       settled_beds_(connection_.get()),
-      checkpoints_(connection_.get()) {}
+      checkpoints_(connection_.get()),
+      design_maps_(connection_.get()) {}
 
 Store::~Store() = default;
 

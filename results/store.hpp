@@ -4,10 +4,11 @@
 // PRAGMA user_version and migrated on open. Every method is one transaction: a process
 // killed at any instant (kill -9) leaves either the state before or after the call.
 //
-// A Store is the open file; what it keeps is in five parts, each with its own interface:
+// A Store is the open file; what it keeps is in six parts, each with its own interface:
 // the job queue (queue(): sweeps, jobs, leases, listings), the results of finished jobs
-// (results()), design optimisations (optimisations()), settled beds (settled_beds()) and
-// the checkpoints of unfinished jobs (checkpoints()).
+// (results()), design optimisations (optimisations()), settled beds (settled_beds()), the
+// checkpoints of unfinished jobs (checkpoints()) and the design maps of characterised beds
+// (design_maps()).
 // A layer that keeps a table of its own in the file (the server's idempotency keys) runs
 // its SQL through in_transaction.
 //
@@ -21,6 +22,7 @@
 #include <string>
 
 #include "results/checkpoints.hpp"
+#include "results/design_maps.hpp"
 #include "results/error.hpp"
 #include "results/job_queue.hpp"
 #include "results/job_results.hpp"
@@ -54,6 +56,7 @@ class Store {
   Optimisations& optimisations() { return optimisations_; }
   SettledBeds& settled_beds() { return settled_beds_; }
   Checkpoints& checkpoints() { return checkpoints_; }
+  DesignMaps& design_maps() { return design_maps_; }
 
   // For a layer that keeps a table of its own in this file: runs `f` on the connection
   // under this Store's lock, inside one transaction (a read for Access::read_only, else a
@@ -68,6 +71,7 @@ class Store {
   Optimisations optimisations_;
   SettledBeds settled_beds_;
   Checkpoints checkpoints_;
+  DesignMaps design_maps_;
 };
 
 }  // namespace granudamp::results

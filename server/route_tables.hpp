@@ -34,5 +34,7 @@ void get_sweep_columns(const httplib::Request& req, httplib::Response& res, Cont
 std::vector<RouteHandler> sweep_routes();
 // The routes of design optimisations (optimisation_routes.cpp).
 std::vector<RouteHandler> optimisation_routes();
+// The routes of design maps (map_routes.cpp).
+std::vector<RouteHandler> map_routes();
 
 }  // namespace granudamp::server

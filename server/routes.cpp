@@ -544,6 +544,7 @@ const std::vector<RouteHandler>& route_handlers() {
   static const std::vector<RouteHandler> table = [] {
     std::vector<RouteHandler> all = sweep_routes();
     for (RouteHandler& route : optimisation_routes()) all.push_back(std::move(route));
+    for (RouteHandler& route : map_routes()) all.push_back(std::move(route));
     return all;
   }();
   return table;

@@ -312,8 +312,10 @@ TEST(StoreMigration, FreshFileReachesTheCurrentVersionInWalMode) {
   // 5: slurm_tasks; 6: results_view with the mass/dissipation split; 7: the per-result
   // checksum; 8: results_view made from the field list; 9: jobs.predicted_cpu_s;
   // 10: checkpoints; 11: results.warnings; 12: an optimisation evaluation's uncertainty,
-  // fidelity, repeats, stage and planned CPU time
-  EXPECT_EQ(Store::schema_version(), 12);
+  // fidelity, repeats, stage and planned CPU time; 13: design_maps and design_map_points
+  EXPECT_EQ(Store::schema_version(), 13);
+  EXPECT_FALSE(raw.rows("SELECT 1 FROM sqlite_master WHERE name = 'design_maps'").empty());
+  EXPECT_FALSE(raw.rows("SELECT 1 FROM sqlite_master WHERE name = 'design_map_points'").empty());
   for (const char* column : {"uncertainty", "fidelity", "repeats", "stage", "planned_cpu_s"}) {
     EXPECT_FALSE(raw.rows(std::string("SELECT 1 FROM pragma_table_info('optimisation_iterations') "
                                       "WHERE name = '") +

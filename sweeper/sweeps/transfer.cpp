@@ -14,6 +14,7 @@
 #include "engine/io/json_text.hpp"
 #include "engine/scene.hpp"
 #include "results/digest.hpp"
+#include "sweeper/design_curves/maps.hpp"
 
 namespace granudamp::sweeper {
 namespace {
@@ -190,6 +191,38 @@ void check_header(const std::string& file, const json& header) {
   }
 }
 
+// A design map's line: its identity must be the one its document gives (the bed, the
+// engine version and the grid, sweeper/design_curves/maps.hpp), else a map would be reused
+// for another bed; a map characterised by a newer engine is refused as a result is.
+ExportContents::Map map_line(const std::string& file, std::size_t number, const json& record) {
+  ExportContents::Map map;
+  map.identity = text_at(record, "/map/identity");
+  map.engine_version = text_at(record, "/map/engine_version");
+  map.map_json = text_at(record, "/map/map_json");
+  const json document = json::parse(map.map_json, nullptr, false);
+  if (document.is_discarded()) {
+    throw Error(ErrorKind::refused, "/map/map_json", "is not JSON", "a map document");
+  }
+  if (engine_is_newer(map.engine_version)) {
+    refuse(file, number,
+           "the design map " + map.identity + " was characterised by " + map.engine_version +
+               ", newer than this build's " + kEngineVersion);
+  }
+  std::string identity;
+  try {
+    identity = map_identity(document);
+  } catch (const Error& e) {
+    throw e.within("/map/map_json");
+  }
+  if (identity != map.identity || document.value("engine_version", "") != map.engine_version) {
+    refuse(file, number,
+           "the design map " + map.identity +
+               ": its identity is not the hash of its bed, engine version and grid; the file was "
+               "edited or damaged, nothing was imported");
+  }
+  return map;
+}
+
 ExportContents parse_file(const std::string& file, const std::string& text) {
   ExportContents parsed;
   std::istringstream lines(text);
@@ -247,8 +280,10 @@ ExportContents parse_file(const std::string& file, const std::string& text) {
                      " numbers, not whole samples of 6 (t, z1, z2, floor, ceiling, wall)");
         }
         parsed.results[identity] = std::move(output);
+      } else if (record.contains("map")) {
+        parsed.maps.push_back(map_line(file, number, record));
       } else {
-        refuse(file, number, "a line that is none of sweep, job, result");
+        refuse(file, number, "a line that is none of sweep, job, result, map");
       }
     } catch (const ImportRefused&) {
       throw;
@@ -343,6 +378,19 @@ ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const 
       ++summary.results;
     }
   }
+  // The maps belong to no sweep: a whole store's export carries them all.
+  for (std::int64_t after = 0; sweep_id == 0;) {
+    const auto page = store.design_maps().maps_after(after, 100);
+    if (page.empty()) break;
+    for (const results::StoredMap& map : page) {
+      out.write_line({{"map",
+                       {{"identity", map.identity},
+                        {"engine_version", map.engine_version},
+                        {"map_json", map.map_json}}}});
+      ++summary.maps;
+    }
+    after = page.back().map_id;
+  }
   out.close();
   return summary;
 }
@@ -382,6 +430,10 @@ ImportSummary import_sweeps(results::Store& store, const ExportContents& parsed)
       }
       ++summary.results_written;
     }
+  }
+  for (const ExportContents::Map& map : parsed.maps) {
+    const bool stored = store.design_maps().put(map.identity, map.engine_version, map.map_json).stored;
+    ++(stored ? summary.maps_written : summary.maps_already_there);
   }
   return summary;
 }

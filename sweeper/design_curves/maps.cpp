@@ -1,0 +1,217 @@
+#include "sweeper/design_curves/maps.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/error.hpp"
+#include "engine/io/scene_json.hpp"
+#include "engine/simulate.hpp"
+#include "results/digest.hpp"
+
+namespace granudamp::sweeper {
+namespace {
+
+using json = nlohmann::json;
+
+json prediction_json(const LinkPrediction& p) {
+  return {{"transmissibility_dB", p.transmissibility_dB},
+          {"damping_effect_dB", p.damping_effect_dB},
+          {"link_amplitude_m", p.link_amplitude_m},
+          {"link_acceleration_m_s2", p.link_acceleration_m_s2},
+          {"contact_force_amplitude_N", p.contact_force_amplitude_N},
+          {"apparent_mass_kg", {{"in_phase", p.apparent_mass_kg.real()},
+                                {"dissipative", -p.apparent_mass_kg.imag()}}},
+          {"stable", p.stable}};
+}
+
+json grid_json(const CharacteriseGrid& grid) {
+  return {{"frequencies_Hz", grid.frequencies_Hz}, {"accelerations_m_s2", grid.accelerations_m_s2}};
+}
+
+}  // namespace
+
+DamperScene map_bed(const DamperScene& scene, const CharacteriseGrid& grid) {
+  DamperScene bed = scene;
+  bed.link.model = LinkModel::prescribed;
+  if (!grid.frequencies_Hz.empty() && !grid.accelerations_m_s2.empty()) {
+    bed.excitation.frequency_Hz = grid.frequencies_Hz.front();
+    bed.excitation.acceleration_m_s2 = grid.accelerations_m_s2.front();
+    bed.excitation.amplitude_m.reset();
+  }
+  return bed;
+}
+
+std::string map_identity(const json& bed, const std::string& engine_version,
+                         const CharacteriseGrid& grid) {
+  // json's dump of an object is sorted and compact: the bed parsed from its canonical text
+  // dumps to that text again, so a map read back from a file or a store has the identity
+  // it was made with.
+  return results::sha256_hex(bed.dump() + "\n" + engine_version + "\n" + grid_json(grid).dump());
+}
+
+std::string map_identity(const json& document) {
+  auto field = [&](const char* key, bool (json::*is_type)() const noexcept, const char* accepted) {
+    const auto value = document.is_object() ? document.find(key) : document.end();
+    if (!document.is_object() || value == document.end()) {
+      throw Error(ErrorKind::refused, std::string("/") + key, "is missing", accepted);
+    }
+    if (!((*value).*is_type)()) {
+      throw Error(ErrorKind::refused, std::string("/") + key,
+                  std::string("is a JSON ") + value->type_name(), accepted);
+    }
+    return *value;
+  };
+  auto numbers = [&](const char* key) {
+    const json list = field(key, &json::is_array, "a list of numbers");
+    std::vector<double> values;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      if (!list[i].is_number()) {
+        throw Error(ErrorKind::refused, std::string("/") + key + "/" + std::to_string(i),
+                    "is not a number", "a number");
+      }
+      values.push_back(list[i].get<double>());
+    }
+    return values;
+  };
+  const json bed = field("bed", &json::is_object, "the canonical rig scene");
+  const std::string engine = field("engine_version", &json::is_string, "an engine version");
+  return map_identity(bed, engine, {numbers("frequencies_Hz"), numbers("accelerations_m_s2")});
+}
+
+json map_document(const Characterisation& c, const DamperScene& bed) {
+  json points = json::array();
+  for (const CharacterisedPoint& p : c.points) {
+    points.push_back({{"frequency_Hz", p.frequency_Hz},
+                      {"acceleration_m_s2", p.acceleration_m_s2},
+                      {"in_phase_kg", p.mass_kg.real()},
+                      {"dissipative_kg", -p.mass_kg.imag()},
+                      {"uncertainty_kg", std::isfinite(p.uncertainty_kg) ? json(p.uncertainty_kg)
+                                                                         : json(nullptr)},
+                      {"dissipated_power_W", p.result.dissipated_power_W.value_or(0.0)},
+                      {"steady_state_reached", p.result.steady_state_reached},
+                      {"stop", {{"reason", p.result.stop.reason}, {"time_s", p.result.stop.time_s}}},
+                      {"wall_time_s", p.result.stats.wall_time_s}});
+  }
+  const ApparentMassMap map = c.map();
+  return {{"format", kMapFormat},
+          {"format_version", kMapFormatVersion},
+          {"engine_version", kEngineVersion},
+          {"bed", json::parse(io::canonical_scene_json(bed))},
+          {"granule_count", c.points.empty() ? 0 : c.points.front().result.granule_count},
+          {"granule_mass_kg", c.points.empty() ? 0.0 : c.points.front().result.granule_mass_kg},
+          {"frequencies_Hz", map.frequencies_Hz()},
+          {"accelerations_m_s2", map.accelerations_m_s2()},
+          {"points", points},
+          {"settle", {{"steps", c.settle.steps}, {"settle_time_s", c.settle.settle_time_s},
+                      {"criterion_met", c.settle.criterion_met}}},
+          {"wall_time_s", c.wall_time_s}};
+}
+
+ApparentMassMap map_of_document(const json& doc, const std::string& origin) {
+  auto refuse = [&](const std::string& pointer, const std::string& what, const std::string& accepted) {
+    throw Error(ErrorKind::refused, pointer, origin + ": " + what, accepted);
+  };
+  // Compared as JSON values, so that a format of another type is refused, not thrown as a
+  // type error.
+  if (!doc.is_object() || !doc.contains("format") || doc.at("format") != kMapFormat) {
+    refuse("/format", "is not a map file", std::string("a file `granudamp characterise` wrote (format ") +
+                                               kMapFormat + ")");
+  }
+  if (!doc.contains("format_version") || doc.at("format_version") != kMapFormatVersion) {
+    refuse("/format_version", "has another format version",
+           "format_version " + std::to_string(kMapFormatVersion));
+  }
+  // Every value is read where its pointer is known, so that a wrong one is refused by name
+  // (never as a JSON library's message without a place).
+  auto number = [&](const json& object, const std::string& at, const char* key) {
+    const auto value = object.find(key);
+    if (value == object.end()) refuse(at + "/" + key, "is missing", "a number");
+    if (!value->is_number()) {
+      refuse(at + "/" + key, std::string("is a JSON ") + value->type_name(), "a number");
+    }
+    return value->get<double>();
+  };
+  auto numbers = [&](const char* key) {
+    const std::string at = std::string("/") + key;
+    const auto list = doc.find(key);
+    if (list == doc.end() || !list->is_array()) refuse(at, "is not a list", "a list of numbers");
+    std::vector<double> values;
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      if (!(*list)[i].is_number())
+        refuse(at + "/" + std::to_string(i), "is not a number", "a number");
+      values.push_back((*list)[i].get<double>());
+    }
+    return values;
+  };
+  const std::vector<double> frequencies = numbers("frequencies_Hz");
+  const std::vector<double> accelerations = numbers("accelerations_m_s2");
+  const auto points = doc.find("points");
+  if (points == doc.end() || !points->is_array()) {
+    refuse("/points", "is not a list", "the points as `granudamp characterise` wrote them");
+  }
+  std::vector<std::complex<double>> mass;
+  std::vector<double> uncertainty;
+  for (std::size_t i = 0; i < points->size(); ++i) {
+    const json& p = (*points)[i];
+    const std::string at = "/points/" + std::to_string(i);
+    if (!p.is_object())
+      refuse(at, "is not an object", "a point as `granudamp characterise` wrote it");
+    // Points are frequency major; each must sit where the grid puts it.
+    const std::size_t f = i / std::max<std::size_t>(1, accelerations.size());
+    const std::size_t a = i % std::max<std::size_t>(1, accelerations.size());
+    if (f >= frequencies.size() || number(p, at, "frequency_Hz") != frequencies[f] ||
+        number(p, at, "acceleration_m_s2") != accelerations[a]) {
+      refuse(at, "is not the grid's point in frequency-major order",
+             "the points as `granudamp characterise` wrote them");
+    }
+    mass.emplace_back(number(p, at, "in_phase_kg"), -number(p, at, "dissipative_kg"));
+    const auto spread = p.find("uncertainty_kg");
+    uncertainty.push_back(spread != p.end() && spread->is_null() ? 0.0
+                                                                 : number(p, at, "uncertainty_kg"));
+  }
+  try {
+    return ApparentMassMap(frequencies, accelerations, mass, uncertainty);
+  } catch (const Error& e) {
+    // The map's own check (a grid that is not increasing, points that do not fill it): its
+    // fields, with their pointers into the map document, travel as the cause.
+    throw with_cause(e, "", origin + " is refused", "");
+  }
+}
+
+CharacterisedMap characterise_into(
+    results::Store& store, const DamperScene& scene, const CharacteriseGrid& grid,
+    const RunOptions& options,
+    const std::function<void(std::size_t, std::size_t, const CharacterisedPoint&)>& on_point) {
+  const DamperScene bed = map_bed(scene, grid);
+  const std::string identity =
+      map_identity(json::parse(io::canonical_scene_json(bed)), kEngineVersion, grid);
+  if (const std::optional<results::StoredMap> stored = store.design_maps().map_with_identity(identity)) {
+    return {stored->map_id, true, json::parse(stored->map_json)};
+  }
+  CharacterisedMap made;
+  made.document = map_document(characterise_bed(bed, grid, options, on_point), bed);
+  // Another process may have stored the same bed meanwhile: its map is kept, and answered.
+  const results::DesignMaps::Put put =
+      store.design_maps().put(identity, kEngineVersion, made.document.dump());
+  made.map_id = put.map_id;
+  if (!put.stored) {
+    made.reused = true;
+    made.document = json::parse(store.design_maps().map(put.map_id).value().map_json);
+  }
+  return made;
+}
+
+json prediction_answer(const DamperScene& scene, const ApparentMassMap& map,
+                       const std::string& map_engine_version) {
+  const std::vector<LinkPrediction> branches = predict_link(scene.link, scene.excitation, map);
+  json out = prediction_json(branches.front());
+  out["branches"] = json::array();
+  for (const LinkPrediction& p : branches) out["branches"].push_back(prediction_json(p));
+  out["bare_transmissibility_dB"] = bare_transmissibility_dB(scene.link, scene.excitation.frequency_Hz);
+  out["frequency_Hz"] = scene.excitation.frequency_Hz;
+  out["source"] = "design-curve";
+  out["map_engine_version"] = map_engine_version;
+  return out;
+}
+
+}  // namespace granudamp::sweeper

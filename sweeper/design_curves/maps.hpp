@@ -1,0 +1,68 @@
+#pragma once
+// Design maps as documents and in the store (docs/design-curves.md "The map" and "Stored
+// maps"): a bed's apparent-mass map (engine/design_curve.hpp) written as the JSON document
+// of a map file, read back from one, kept in the store under the bed's identity, and put
+// through a scene's link and excitation. What `granudamp characterise` and `predict` and
+// the HTTP routes /v1/maps share, so that a map from a file and the same map from a store
+// answer the same bytes.
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "engine/design_curve.hpp"
+#include "engine/scene.hpp"
+#include "results/store.hpp"
+
+namespace granudamp::sweeper {
+
+inline constexpr const char* kMapFormat = "granudamp-apparent-mass-map";
+inline constexpr int kMapFormatVersion = 1;
+
+// The bed a grid characterises: `scene` on the prescribed rig, with the excitation of the
+// grid's first point. Every point sets its own excitation, so the scene's has no part in
+// the map; fixing it makes two scenes that differ only there one bed.
+DamperScene map_bed(const DamperScene& scene, const CharacteriseGrid& grid);
+
+// A map's identity, made as a job's is (the canonical scene and the engine version,
+// docs/sweeps.md), with the grid: hex SHA-256 of the bed's canonical JSON, the engine
+// version and the grid's two axes. The same bed on the same grid by the same engine is one
+// map.
+std::string map_identity(const nlohmann::json& bed, const std::string& engine_version,
+                         const CharacteriseGrid& grid);
+// The identity of what a map document says it is (its bed, engine_version and grid);
+// Error (refused) at the field that is missing or of the wrong type.
+std::string map_identity(const nlohmann::json& document);
+
+// The map document (the map file): format, engine_version, bed (the canonical rig scene
+// that ran), granule_count and granule_mass_kg, the grid, one point per (frequency,
+// acceleration) in frequency-major order, the settle report and the wall time.
+nlohmann::json map_document(const Characterisation& c, const DamperScene& bed);
+// The map a document holds. `origin` names the map in messages ("--map out/m.json",
+// "map 3"): Error (refused) at the pointer of the field that is wrong, saying what is
+// accepted; the map's own check of its grid as the cause of one naming `origin`.
+ApparentMassMap map_of_document(const nlohmann::json& document, const std::string& origin);
+
+struct CharacterisedMap {
+  std::int64_t map_id = 0;
+  bool reused = false;  // the store had this bed on this grid: no DEM ran
+  nlohmann::json document;
+};
+// `scene`'s bed characterised on `grid` and stored, or, when the store holds a map with
+// the same identity, that map at once (reused). `on_point` as characterise_bed's.
+CharacterisedMap characterise_into(
+    results::Store& store, const DamperScene& scene, const CharacteriseGrid& grid,
+    const RunOptions& options = {},
+    const std::function<void(std::size_t, std::size_t, const CharacterisedPoint&)>& on_point = {});
+
+// What `predict` answers for `scene`'s link and excitation from `map`: the first branch's
+// transmissibility_dB, damping_effect_dB, link_amplitude_m, link_acceleration_m_s2,
+// contact_force_amplitude_N, apparent_mass_kg and stable, `branches` (every branch, the
+// same fields), bare_transmissibility_dB, frequency_Hz, source "design-curve" and
+// map_engine_version. Error (refused) at /excitation/frequency_Hz or
+// /excitation/acceleration_m_s2 outside the map, naming its range (predict_link).
+nlohmann::json prediction_answer(const DamperScene& scene, const ApparentMassMap& map,
+                                 const std::string& map_engine_version);
+
+}  // namespace granudamp::sweeper

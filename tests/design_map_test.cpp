@@ -1,0 +1,328 @@
+// Design maps in the store (results/design_maps.hpp, sweeper/design_curves/maps.hpp,
+// docs/design-curves.md "Stored maps"): the store's rows byte for byte, and, through real
+// `granudamp` processes on a real SQLite file and a real `granudamp serve` on loopback,
+// identity and reuse, predict from a stored map against the same map as a file, export and
+// import, and the /v1/maps routes with their refusals. The bed is tiny (four 6 mm granules,
+// 0.03 s a point, a 2 x 2 grid: a few seconds of DEM for the whole suite).
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "engine/scene.hpp"
+#include "granudamp_command.hpp"
+#include "results/error.hpp"
+#include "results/store.hpp"
+#include "serve_process.hpp"
+#include "temp_dir_fixture.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace std::chrono_literals;
+using granudamp::results::Store;
+using granudamp::results::StoreError;
+using granudamp::testing::Finished;
+using granudamp::testing::kQuick;
+using granudamp::testing::read_text;
+
+// quick.json made tiny: four granules, a short settle, 0.03 s of excitation a point.
+const std::vector<std::string> kTinyBed = {
+    "--set", "granules.count=4",           "--set", "numerics.duration_s=0.03",
+    "--set", "numerics.settle_max_s=0.005", "--set", "numerics.steady_state_cycles=2"};
+// 220 and 240 Hz around the scenes' 230 Hz; 2 and 20 m/s^2 around the ~10 m/s^2 the
+// calibrated link reaches at 1 m/s^2 of base acceleration (19.8 dB bare).
+const std::vector<std::string> kGrid = {"--frequencies", "220,240", "--accelerations", "2,20"};
+
+std::vector<std::string> characterise_args(const std::string& db, const fs::path& out,
+                                           std::vector<std::string> more = {}) {
+  std::vector<std::string> args = {"characterise", kQuick.string()};
+  args.insert(args.end(), kTinyBed.begin(), kTinyBed.end());
+  args.insert(args.end(), kGrid.begin(), kGrid.end());
+  if (!db.empty()) args.insert(args.end(), {"--db", db});
+  if (!out.empty()) args.insert(args.end(), {"--out", out.string()});
+  args.insert(args.end(), more.begin(), more.end());
+  return args;
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+// The map characterised once for the suite: a store holding it as map 1 and the same map
+// as a file, both written by one `characterise --db --out`.
+class DesignMaps : public granudamp::testing::TempDirTest {
+ protected:
+  DesignMaps() : TempDirTest("granudamp_design_maps_", "maps.sqlite") {}
+
+  static fs::path shared_;
+  static Finished first_;
+
+  static void SetUpTestSuite() {
+    shared_ = fs::temp_directory_path() / ("granudamp_design_maps_shared_" + std::to_string(getpid()));
+    fs::remove_all(shared_);
+    fs::create_directories(shared_);
+    first_ = granudamp::testing::run_granudamp(
+        characterise_args((shared_ / "maps.sqlite").string(), shared_ / "map.json"), shared_, 300s);
+  }
+  static void TearDownTestSuite() { fs::remove_all(shared_); }
+
+  void SetUp() override {
+    TempDirTest::SetUp();
+    ASSERT_EQ(first_.exit_code, 0) << first_.err;
+    fs::copy_file(shared_ / "maps.sqlite", db_);  // the process closed it: no -wal left
+    fs::copy_file(shared_ / "map.json", dir_ / "map.json");
+  }
+
+  Finished granudamp(const std::vector<std::string>& args) {
+    return granudamp::testing::run_granudamp(args, dir_, 300s);
+  }
+  // `predict` of quick.json with `more`, from the stored map `id` or from the map file.
+  Finished predict_stored(const std::string& id, std::vector<std::string> more = {}) {
+    std::vector<std::string> args = {"predict", "--db", db_, "--map", id, "--scene", kQuick.string()};
+    args.insert(args.end(), more.begin(), more.end());
+    return granudamp(args);
+  }
+  Finished predict_file(std::vector<std::string> more = {}) {
+    std::vector<std::string> args = {"predict", kQuick.string(), "--map", (dir_ / "map.json").string()};
+    args.insert(args.end(), more.begin(), more.end());
+    return granudamp(args);
+  }
+};
+
+fs::path DesignMaps::shared_;
+Finished DesignMaps::first_;
+
+TEST_F(DesignMaps, ACharacterisedMapIsStoredWithItsIdentityAndAnsweredWithItsId) {
+  const json answer = json::parse(first_.out);
+  EXPECT_EQ(answer["map_id"], 1);
+  EXPECT_EQ(answer["reused"], false);
+  EXPECT_EQ(answer["points"], 4);
+  EXPECT_EQ(count_of(first_.err, "granudamp: characterise: point "), 4u) << first_.err;
+  Store store(db_, Store::Access::read_only);
+  const auto stored = store.design_maps().map(1);
+  ASSERT_TRUE(stored);
+  // The file and the store hold one document: the same JSON value (the file indented).
+  EXPECT_EQ(json::parse(stored->map_json), json::parse(read_text(dir_ / "map.json")));
+  EXPECT_EQ(stored->engine_version, granudamp::kEngineVersion);
+  EXPECT_EQ(stored->identity.size(), 64u);
+  EXPECT_EQ(json::parse(stored->map_json)["bed"]["link"]["model"], "prescribed");
+}
+
+// The same bed on the same grid again, here from a scene whose excitation differs (every
+// point sets its own, so it is no part of the bed): no DEM runs, map 1 is answered at once
+// and written to --out as stored. Another grid is another map, and runs.
+TEST_F(DesignMaps, CharacterisingTheSameBedAgainRunsNothingAndAnswersTheStoredMap) {
+  const Finished again = granudamp(characterise_args(
+      db_, dir_ / "again.json", {"--set", "excitation.frequency_Hz=250", "--format", "json"}));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const json answer = json::parse(again.out);
+  EXPECT_EQ(answer["map_id"], 1);
+  EXPECT_EQ(answer["reused"], true);
+  EXPECT_EQ(count_of(again.err, "granudamp: characterise: point "), 0u) << "no DEM: " << again.err;
+  EXPECT_NE(again.err.find("reused map 1"), std::string::npos) << again.err;
+  EXPECT_EQ(read_text(dir_ / "again.json"), read_text(dir_ / "map.json")) << "byte for byte";
+
+  const Finished other = granudamp({"characterise", kQuick.string(), kTinyBed[0], kTinyBed[1],
+                                    kTinyBed[2], kTinyBed[3], kTinyBed[4], kTinyBed[5], kTinyBed[6],
+                                    kTinyBed[7], "--frequencies", "230", "--accelerations", "2,20",
+                                    "--db", db_, "--format", "text"});
+  ASSERT_EQ(other.exit_code, 0) << other.err;
+  EXPECT_NE(other.out.find("map 2: 2 points"), std::string::npos) << other.out;
+  EXPECT_EQ(count_of(other.err, "granudamp: characterise: point "), 2u) << other.err;
+}
+
+// The stored map and the same map as a file give the same answer, every number exactly,
+// for the scene as it is and with another link mass and frequency.
+TEST_F(DesignMaps, PredictFromAStoredMapEqualsPredictFromTheSameMapAsAFile) {
+  for (const std::vector<std::string>& sets :
+       {std::vector<std::string>{},
+        std::vector<std::string>{"--set", "link.mass_kg=16", "--set", "excitation.frequency_Hz=225"}}) {
+    const Finished stored = predict_stored("1", sets);
+    const Finished file = predict_file(sets);
+    ASSERT_EQ(stored.exit_code, 0) << stored.err;
+    ASSERT_EQ(file.exit_code, 0) << file.err;
+    json a = json::parse(stored.out), b = json::parse(file.out);
+    EXPECT_EQ(a["map_id"], 1);
+    EXPECT_EQ(b["map"], (dir_ / "map.json").string());
+    a.erase("map_id");
+    b.erase("map");
+    EXPECT_EQ(a, b);
+    EXPECT_EQ(a["source"], "design-curve");
+    EXPECT_GE(a["branches"].size(), 1u);
+  }
+}
+
+TEST_F(DesignMaps, AnUnknownOrMalformedMapIdIsRefusedNamingMap) {
+  const Finished unknown = predict_stored("7");
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.err;
+  EXPECT_NE(unknown.err.find("--map 7: no map 7 in"), std::string::npos) << unknown.err;
+  EXPECT_EQ(unknown.out, "");
+  const Finished word = predict_stored("first");
+  EXPECT_EQ(word.exit_code, 2) << word.err;
+  EXPECT_NE(word.err.find("--map first"), std::string::npos) << word.err;
+  EXPECT_NE(word.err.find("a map id (a positive integer)"), std::string::npos) << word.err;
+}
+
+TEST_F(DesignMaps, AnExcitationOutsideTheStoredMapIsRefusedWithItsRange) {
+  const Finished f = predict_stored("1", {"--set", "excitation.frequency_Hz=250"});
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("/excitation/frequency_Hz"), std::string::npos) << f.err;
+  EXPECT_NE(f.err.find("[220, 240] Hz"), std::string::npos) << f.err;
+  EXPECT_EQ(f.out, "");
+}
+
+// Export the store, import it into another: the map arrives under its identity, byte for
+// byte, and characterising its bed there runs nothing. Importing again adds nothing; an
+// export whose map identity was edited is refused whole.
+TEST_F(DesignMaps, AnExportedMapImportedElsewhereIsReusedByIdentity) {
+  const fs::path file = dir_ / "maps.jsonl.gz";
+  const Finished exported = granudamp({"export", "--db", db_, "--out", file.string()});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  EXPECT_NE(exported.err.find("1 design map(s)"), std::string::npos) << exported.err;
+  const std::string other = (dir_ / "other.sqlite").string();
+  const Finished imported = granudamp({"import", "--db", other, file.string()});
+  ASSERT_EQ(imported.exit_code, 0) << imported.err;
+  EXPECT_NE(imported.out.find("1 design map(s) stored, 0 already in the store"), std::string::npos)
+      << imported.out;
+  {
+    Store a(db_, Store::Access::read_only), b(other, Store::Access::read_only);
+    const auto original = a.design_maps().map(1);
+    const auto copy = b.design_maps().map(1);
+    ASSERT_TRUE(original && copy);
+    EXPECT_EQ(copy->map_json, original->map_json) << "byte for byte";
+    EXPECT_EQ(copy->identity, original->identity);
+  }
+  const Finished reused = granudamp(characterise_args(other, ""));
+  ASSERT_EQ(reused.exit_code, 0) << reused.err;
+  EXPECT_EQ(json::parse(reused.out)["reused"], true);
+  EXPECT_EQ(count_of(reused.err, "granudamp: characterise: point "), 0u) << reused.err;
+  const Finished twice = granudamp({"import", "--db", other, file.string()});
+  ASSERT_EQ(twice.exit_code, 0) << twice.err;
+  EXPECT_NE(twice.out.find("0 design map(s) stored, 1 already in the store"), std::string::npos)
+      << twice.out;
+
+  const fs::path plain = dir_ / "maps.jsonl";
+  ASSERT_EQ(granudamp({"export", "--db", db_, "--out", plain.string()}).exit_code, 0);
+  std::string text = read_text(plain);
+  const std::size_t at = text.find("\"identity\":\"") + 12;
+  text[at] = text[at] == 'a' ? 'b' : 'a';
+  std::ofstream(dir_ / "edited.jsonl") << text;
+  const std::string third = (dir_ / "third.sqlite").string();
+  const Finished refused = granudamp({"import", "--db", third, (dir_ / "edited.jsonl").string()});
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("edited or damaged"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(third)) << "a refused file leaves no new database";
+}
+
+// The store's rows: the document back byte for byte, one row per identity (the first kept),
+// pages in id order, and a changed byte refused as damage, never served.
+TEST_F(DesignMaps, TheStoreKeepsEachMapByteForByteOncePerIdentity) {
+  const std::string db = (dir_ / "rows.sqlite").string();
+  const std::string doc = R"({"points":[{"in_phase_kg":0.1000000000000000055511151231257827}],"x":1.5e-300})";
+  {
+    Store store(db);
+    const auto first = store.design_maps().put("id-a", "granudamp-engine 0.1.0", doc);
+    EXPECT_TRUE(first.stored);
+    const auto again = store.design_maps().put("id-a", "granudamp-engine 0.1.0", "{\"other\":1}");
+    EXPECT_FALSE(again.stored);
+    EXPECT_EQ(again.map_id, first.map_id);
+    const auto second = store.design_maps().put("id-b", "granudamp-engine 0.1.0", "{}");
+    EXPECT_TRUE(second.stored);
+    EXPECT_EQ(store.design_maps().map(first.map_id)->map_json, doc);
+    EXPECT_EQ(store.design_maps().map_with_identity("id-a")->map_id, first.map_id);
+    EXPECT_FALSE(store.design_maps().map(99));
+    const auto page = store.design_maps().maps_after(first.map_id, 10);
+    ASSERT_EQ(page.size(), 1u);
+    EXPECT_EQ(page[0].identity, "id-b");
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &raw), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(raw, "UPDATE design_maps SET map_json = '{\"other\":2}' WHERE identity = 'id-b'",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(raw);
+  Store store(db);
+  try {
+    store.design_maps().map(2);
+    FAIL() << "a changed document must not be served";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.fault(), granudamp::results::StoreFault::damaged);
+    EXPECT_NE(std::string(e.what()).find("map 2"), std::string::npos) << e.what();
+  }
+}
+
+// The routes over a real server on loopback: the listing, the document, a prediction that
+// is exactly the CLI's, and the refusals as problems naming the field.
+TEST_F(DesignMaps, TheMapRoutesListServeAndPredictAsTheCommandLineDoes) {
+  const Finished cli = predict_stored("1", {"--set", "link.mass_kg=16"});
+  ASSERT_EQ(cli.exit_code, 0) << cli.err;
+  granudamp::testing::Server server(dir_, db_);
+  ASSERT_GT(server.port(), 0) << server.errors();
+  auto http = server.client();
+  using granudamp::testing::answer_of;
+
+  const auto list = answer_of(http->Get("/v1/maps"));
+  ASSERT_EQ(list.status, 200) << list.body;
+  ASSERT_EQ(list.doc()["maps"].size(), 1u);
+  EXPECT_EQ(list.doc()["maps"][0]["id"], 1);
+  EXPECT_EQ(list.doc()["maps"][0]["points"], 4);
+  EXPECT_EQ(list.doc()["maps"][0]["frequencies_Hz"], json({220.0, 240.0}));
+  EXPECT_TRUE(list.doc()["next_page_token"].is_null());
+  EXPECT_EQ(answer_of(http->Get("/v1/maps?page_size=0")).status, 400);
+
+  const auto one = answer_of(http->Get("/v1/maps/1"));
+  ASSERT_EQ(one.status, 200) << one.body;
+  json doc = one.doc();
+  EXPECT_EQ(doc["map_id"], 1);
+  for (const char* added : {"map_id", "identity", "created_unix_s", "links"}) doc.erase(added);
+  EXPECT_EQ(doc, json::parse(read_text(dir_ / "map.json"))) << "the document as stored";
+  const auto missing = answer_of(http->Get("/v1/maps/9"));
+  EXPECT_EQ(missing.status, 404);
+  EXPECT_EQ(missing.content_type, "application/problem+json");
+
+  std::ifstream quick(kQuick);
+  const json scene = json::parse(quick);
+  const auto predicted = answer_of(http->Post(
+      "/v1/maps/1/predict", json{{"scene", scene}, {"set", {{"link.mass_kg", 16}}}}.dump(),
+      "application/json"));
+  ASSERT_EQ(predicted.status, 200) << predicted.body;
+  EXPECT_EQ(predicted.doc(), json::parse(cli.out)) << "the same answer, every number exactly";
+
+  const auto outside = answer_of(http->Post(
+      "/v1/maps/1/predict", json{{"scene", scene}, {"set", {{"excitation.frequency_Hz", 250}}}}.dump(),
+      "application/json"));
+  EXPECT_EQ(outside.status, 422) << outside.body;
+  ASSERT_EQ(outside.content_type, "application/problem+json");
+  bool named = false;
+  const json problem = outside.doc();
+  for (const json& e : problem["errors"]) {
+    named = named || (e["pointer"] == "/scene/excitation/frequency_Hz" &&
+                      e["detail"].get<std::string>().find("[220, 240] Hz") != std::string::npos);
+  }
+  EXPECT_TRUE(named) << outside.body;
+
+  const auto no_map = answer_of(http->Post("/v1/maps/9/predict", json{{"scene", scene}}.dump(),
+                                           "application/json"));
+  EXPECT_EQ(no_map.status, 404) << no_map.body;
+  const auto no_scene = answer_of(http->Post("/v1/maps/1/predict", "{}", "application/json"));
+  EXPECT_EQ(no_scene.status, 400) << no_scene.body;
+  EXPECT_NE(no_scene.body.find("\"/scene\""), std::string::npos) << no_scene.body;
+  const auto stray = answer_of(http->Post("/v1/maps/1/predict",
+                                          json{{"scene", scene}, {"sett", json::object()}}.dump(),
+                                          "application/json"));
+  EXPECT_EQ(stray.status, 400) << stray.body;
+  EXPECT_NE(stray.body.find("\"/sett\""), std::string::npos) << stray.body;
+  server.process().signal(SIGTERM);
+  server.process().wait(20s);
+}
+
+}  // namespace
