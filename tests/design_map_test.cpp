@@ -115,6 +115,40 @@ TEST_F(DesignMaps, ACharacterisedMapIsStoredWithItsIdentityAndAnsweredWithItsId)
   EXPECT_EQ(stored->engine_version, granudamp::kEngineVersion);
   EXPECT_EQ(stored->identity.size(), 64u);
   EXPECT_EQ(json::parse(stored->map_json)["bed"]["link"]["model"], "prescribed");
+  // The shell's view of the points reads them out of the document, in its order, each
+  // number through SQLite's own text-to-double conversion (held to 4 ulps, gtest's
+  // DOUBLE_EQ: the view is for reading; the code reads the document itself).
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db_.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* points = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw,
+                               "SELECT point, frequency_Hz, acceleration_m_s2, in_phase_kg, "
+                               "dissipative_kg FROM design_map_points WHERE map_id = 1 ORDER BY point",
+                               -1, &points, nullptr),
+            SQLITE_OK)
+      << sqlite3_errmsg(raw);
+  const json doc = json::parse(stored->map_json);
+  std::size_t n = 0;
+  for (; sqlite3_step(points) == SQLITE_ROW; ++n) {
+    ASSERT_LT(n, doc["points"].size());
+    const json& p = doc["points"][n];
+    EXPECT_EQ(sqlite3_column_int(points, 0), static_cast<int>(n));
+    EXPECT_DOUBLE_EQ(sqlite3_column_double(points, 1), p["frequency_Hz"].get<double>());
+    EXPECT_DOUBLE_EQ(sqlite3_column_double(points, 2), p["acceleration_m_s2"].get<double>());
+    EXPECT_DOUBLE_EQ(sqlite3_column_double(points, 3), p["in_phase_kg"].get<double>());
+    EXPECT_DOUBLE_EQ(sqlite3_column_double(points, 4), p["dissipative_kg"].get<double>());
+  }
+  sqlite3_finalize(points);
+  sqlite3_close(raw);
+  EXPECT_EQ(n, 4u);
+}
+
+// A characterisation with nowhere to keep its map is refused before anything runs.
+TEST_F(DesignMaps, CharacterisingWithNeitherDbNorOutIsRefused) {
+  const Finished f = granudamp(characterise_args("", ""));
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_NE(f.err.find("neither --db nor --out"), std::string::npos) << f.err;
+  EXPECT_EQ(count_of(f.err, "granudamp: characterise: point "), 0u);
 }
 
 // The same bed on the same grid again, here from a scene whose excitation differs (every

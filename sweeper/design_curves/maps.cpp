@@ -190,7 +190,8 @@ CharacterisedMap characterise_into(
   }
   CharacterisedMap made;
   made.document = map_document(characterise_bed(bed, grid, options, on_point), bed);
-  // Another process may have stored the same bed meanwhile: its map is kept, and answered.
+  // Another process may have stored the same bed meanwhile: its map is kept and answered
+  // (reused: the answer is a map stored before this one, although this call ran too).
   const results::DesignMaps::Put put =
       store.design_maps().put(identity, kEngineVersion, made.document.dump());
   made.map_id = put.map_id;

@@ -46,7 +46,9 @@ ApparentMassMap map_of_document(const nlohmann::json& document, const std::strin
 
 struct CharacterisedMap {
   std::int64_t map_id = 0;
-  bool reused = false;  // the store had this bed on this grid: no DEM ran
+  // The answer is the map the store had for this bed on this grid: no DEM ran (unless
+  // another process stored the same map while this call ran; the first stored is kept).
+  bool reused = false;
   nlohmann::json document;
 };
 // `scene`'s bed characterised on `grid` and stored, or, when the store holds a map with
