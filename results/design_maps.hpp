@@ -20,6 +20,17 @@ struct StoredMap {
   double created_unix_s = 0;
 };
 
+// A characterisation asked for over HTTP (table map_requests): the bed's canonical rig
+// scene and the grid as JSON, run by the server one at a time.
+struct MapRequest {
+  std::int64_t request_id = 0;
+  std::string identity, bed_json, grid_json;
+  std::string status;  // queued, running, succeeded, failed
+  std::int64_t map_id = 0;  // once succeeded
+  std::string error;        // once failed
+  double created_unix_s = 0, started_unix_s = 0, finished_unix_s = 0;  // 0: not yet
+};
+
 class DesignMaps : public internal::StorePart {
  public:
   // Stores `map_json` under `identity`, or finds the map already stored under it (which is
@@ -37,6 +48,23 @@ class DesignMaps : public internal::StorePart {
   std::optional<StoredMap> map_with_identity(const std::string& identity);
   // At most `limit` maps with ids above `after_id`, in id order: a page of a listing.
   std::vector<StoredMap> maps_after(std::int64_t after_id, int limit);
+
+  // Queues a characterisation of `bed_json` on `grid_json`, or finds the queued or running
+  // one with the same identity. Returns its id and whether this call queued it.
+  struct Queued {
+    std::int64_t request_id = 0;
+    bool queued = false;
+  };
+  Queued queue_request(const std::string& identity, const std::string& bed_json,
+                       const std::string& grid_json);
+  std::optional<MapRequest> request(std::int64_t request_id);
+  // The oldest queued request, now running; nullopt if none is queued.
+  std::optional<MapRequest> claim_request();
+  // A running request's end: the map it made, or why it failed.
+  void finish_request(std::int64_t request_id, std::int64_t map_id);
+  void fail_request(std::int64_t request_id, const std::string& error);
+  // Running requests back to queued: those of a server that stopped (or died) running them.
+  void requeue_requests();
 
  private:
   friend class Store;

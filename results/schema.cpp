@@ -298,6 +298,7 @@ ALTER TABLE optimisation_iterations ADD COLUMN planned_cpu_s REAL NOT NULL DEFAU
 // rig scene, the engine version and the grid), so that characterising the same bed on the
 // same grid again answers the stored map. The document holds the grid and the points;
 // design_map_points reads them out of it for the sqlite3 shell, so the two cannot disagree.
+// map_requests: the characterisations the HTTP API queues.
 constexpr std::string_view kDesignMaps = R"sql(
 CREATE TABLE design_maps (
   id             INTEGER PRIMARY KEY,
@@ -320,6 +321,24 @@ SELECT
   json_extract(p.value, '$.steady_state_reached') AS steady_state_reached,
   json_extract(p.value, '$.wall_time_s') AS wall_time_s
 FROM design_maps AS m, json_each(m.map_json, '$.points') AS p;
+-- Characterisations asked for over HTTP (POST /v1/maps), run one at a time by the server;
+-- at most one queued or running per identity. A succeeded one names the map it made.
+CREATE TABLE map_requests (
+  id              INTEGER PRIMARY KEY,
+  identity        TEXT NOT NULL CHECK (identity <> ''),
+  bed_json        TEXT NOT NULL CONSTRAINT map_request_bed_is_json CHECK (json_valid(bed_json)),
+  grid_json       TEXT NOT NULL CONSTRAINT map_request_grid_is_json CHECK (json_valid(grid_json)),
+  status          TEXT NOT NULL DEFAULT 'queued'
+                  CHECK (status IN ('queued', 'running', 'succeeded', 'failed')),
+  map_id          INTEGER REFERENCES design_maps (id),
+  error           TEXT,
+  created_unix_s  REAL NOT NULL,
+  started_unix_s  REAL,
+  finished_unix_s REAL,
+  CONSTRAINT succeeded_has_map CHECK ((status = 'succeeded') = (map_id IS NOT NULL))
+);
+CREATE UNIQUE INDEX map_requests_open ON map_requests (identity)
+  WHERE status IN ('queued', 'running');
 )sql";
 
 }  // namespace
@@ -347,7 +366,7 @@ std::span<const Migration> migrations() {
       {10, "create checkpoints", kCheckpoints},
       {11, "each result's warnings", kWarnings},
       {12, "optimisation evaluations: uncertainty, fidelity, repeats, stage", kIterationNoise},
-      {13, "create design_maps", kDesignMaps},
+      {13, "create design_maps and map_requests", kDesignMaps},
   }};
   return all;
 }

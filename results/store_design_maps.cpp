@@ -87,4 +87,109 @@ std::vector<StoredMap> DesignMaps::maps_after(std::int64_t after_id, int limit) 
   return list;
 }
 
+namespace {
+
+constexpr std::string_view kRequestColumns =
+    "id, identity, bed_json, grid_json, status, map_id, error, created_unix_s, started_unix_s, "
+    "finished_unix_s";
+
+MapRequest request_record(const Statement& row) {
+  MapRequest r;
+  r.request_id = row.integer(0);
+  r.identity = row.text(1);
+  r.bed_json = row.text(2);
+  r.grid_json = row.text(3);
+  r.status = row.text(4);
+  r.map_id = row.integer(5);
+  r.error = row.text(6);
+  r.created_unix_s = row.real(7);
+  r.started_unix_s = row.real(8);
+  r.finished_unix_s = row.real(9);
+  return r;
+}
+
+}  // namespace
+
+DesignMaps::Queued DesignMaps::queue_request(const std::string& identity, const std::string& bed_json,
+                                             const std::string& grid_json) {
+  std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, impl_->path, Transaction::write);
+  Statement open(impl_->db,
+                 "SELECT id FROM map_requests WHERE identity = ?1 AND status IN ('queued', 'running')",
+                 impl_->path);
+  open.bind(1, identity);
+  if (open.step()) return {open.integer(0), false};
+  Statement(impl_->db,
+            "INSERT INTO map_requests (identity, bed_json, grid_json, created_unix_s) "
+            "VALUES (?1, ?2, ?3, ?4)",
+            impl_->path)
+      .bind(1, identity)
+      .bind(2, bed_json)
+      .bind(3, grid_json)
+      .bind(4, now_unix_s())
+      .run();
+  const std::int64_t id = sqlite3_last_insert_rowid(impl_->db);
+  transaction.commit();
+  return {id, true};
+}
+
+std::optional<MapRequest> DesignMaps::request(std::int64_t request_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement row(impl_->db,
+                "SELECT " + std::string(kRequestColumns) + " FROM map_requests WHERE id = ?1",
+                impl_->path);
+  row.bind(1, request_id);
+  if (!row.step()) return std::nullopt;
+  return request_record(row);
+}
+
+std::optional<MapRequest> DesignMaps::claim_request() {
+  std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, impl_->path, Transaction::write);
+  Statement row(impl_->db,
+                "UPDATE map_requests SET status = 'running', started_unix_s = ?1 WHERE id = "
+                "(SELECT id FROM map_requests WHERE status = 'queued' ORDER BY id LIMIT 1) "
+                "RETURNING " + std::string(kRequestColumns),
+                impl_->path);
+  row.bind(1, now_unix_s());
+  if (!row.step()) return std::nullopt;
+  MapRequest claimed = request_record(row);
+  row.run();
+  transaction.commit();
+  return claimed;
+}
+
+void DesignMaps::finish_request(std::int64_t request_id, std::int64_t map_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement(impl_->db,
+            "UPDATE map_requests SET status = 'succeeded', map_id = ?2, finished_unix_s = ?3 "
+            "WHERE id = ?1 AND status = 'running'",
+            impl_->path)
+      .bind(1, request_id)
+      .bind(2, map_id)
+      .bind(3, now_unix_s())
+      .run();
+}
+
+void DesignMaps::fail_request(std::int64_t request_id, const std::string& error) {
+  std::lock_guard lock(impl_->mutex);
+  Statement(impl_->db,
+            "UPDATE map_requests SET status = 'failed', error = ?2, finished_unix_s = ?3 "
+            "WHERE id = ?1 AND status = 'running'",
+            impl_->path)
+      .bind(1, request_id)
+      .bind(2, error)
+      .bind(3, now_unix_s())
+      .run();
+}
+
+void DesignMaps::requeue_requests() {
+  std::lock_guard lock(impl_->mutex);
+  Statement(impl_->db,
+            "UPDATE map_requests SET status = 'queued', started_unix_s = NULL "
+            "WHERE status = 'running'",
+            impl_->path)
+      .run();
+}
+
 }  // namespace granudamp::results

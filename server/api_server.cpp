@@ -19,6 +19,7 @@
 // Eigen (a parameter of that name), which the engine headers include. (clang-format off:
 // include sorting would move it after them.)
 // clang-format off
+#include "sweeper/design_curves/maps.hpp"
 #include "sweeper/optimise/optimisation.hpp"
 // clang-format on
 
@@ -583,16 +584,25 @@ void ApiServer::serve(const std::atomic<bool>& stop) {
           });
     });
   });
+  // The characterisations asked for with POST /v1/maps, one at a time beside the pool.
+  std::exception_ptr characteriser_error;
+  std::thread characteriser([&] {
+    characteriser_error = restarting_on_store_error("the characteriser", pool_stop, [&] {
+      sweeper::run_map_requests(impl_->settings.db, pool_stop, impl_->settings.threads_per_job);
+    });
+  });
   while (!stop.load() && !pool_over.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   impl_->http.stop();  // no new connections; requests in flight finish
   listener.join();
-  pool_stop = true;  // running jobs are cancelled back to queued, optimisations stop
+  pool_stop = true;  // running jobs and characterisations go back to queued, optimisations stop
   optimiser.join();
+  characteriser.join();
   pool.join();
   if (pool_error) std::rethrow_exception(pool_error);
   if (optimiser_error) std::rethrow_exception(optimiser_error);
+  if (characteriser_error) std::rethrow_exception(characteriser_error);
 }
 
 }  // namespace granudamp::server

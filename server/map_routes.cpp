@@ -1,6 +1,8 @@
-// The design-map endpoints of /v1 (docs/design-curves.md "Stored maps", docs/api.md): the
-// store's maps, one map's document, and a scene's link and excitation answered from a map
-// by the link's closed form. No simulation runs: a prediction takes milliseconds.
+// The design-map endpoints of /v1 (docs/design-curves.md "Stored maps", docs/api.md): a
+// bed's map asked for (answered from the store, or queued for the server's characteriser:
+// sweeper::run_map_requests), the store's maps, one map's document, and a scene's link and
+// excitation answered from a map by the link's closed form (milliseconds, no simulation).
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -72,40 +74,47 @@ void get_map(const httplib::Request& req, httplib::Response& res, Context& ctx) 
   send_json(res, 200, doc);
 }
 
-// {"scene": {...}, "set": {"link.mass_kg": 16, ...}}: the scene's link and excitation
-// (after `set`, as --set) answered from the map, as `granudamp predict --db --map ID
-// --format json` answers them.
-void predict_from_map(const httplib::Request& req, httplib::Response& res, Context& ctx) {
-  const std::int64_t id = path_id(req, 1, "map");
-  json body = parse_body(req);
+// A request body {"scene": {...}, "set": {...}, and the `more` fields}, checked: an object
+// of those fields only, the scene inline and following its schema, `set` an object. Each
+// refusal a 400 (422 for a scene given as a file name) naming the field; `what` names the
+// request in them ("prediction").
+void check_scene_body(const json& body, const std::vector<std::string>& more,
+                      const std::string& what) {
+  std::vector<std::string> fields = {"scene", "set"};
+  fields.insert(fields.end(), more.begin(), more.end());
+  const std::string accepted = join_words(fields, ", ");
+  const std::string title = "Invalid " + what + " request";
   if (!body.is_object()) {
-    throw Problem(400, "invalid-document", "Invalid prediction request",
-                  "the body must be an object {\"scene\": {...}, \"set\": {...}}",
+    throw Problem(400, "invalid-document", title, "the body must be an object of " + accepted,
                   {{"", "", "not an object (accepted: a JSON object)", "a JSON object"}});
   }
   for (const auto& [key, value] : body.items()) {
-    if (key != "scene" && key != "set") {
-      throw Problem(400, "invalid-document", "Invalid prediction request",
-                    "/" + key + ": not a field of a prediction request (accepted: scene, set)",
-                    {{"/" + key, "", "not a field of a prediction request (accepted: scene, set)",
-                      "scene, set"}});
+    if (std::find(fields.begin(), fields.end(), key) == fields.end()) {
+      const std::string pointer = jsonschema::child_pointer("", key);
+      throw Problem(400, "invalid-document", title,
+                    pointer + ": not a field of a " + what + " request (accepted: " + accepted + ")",
+                    {{pointer, "", "not a field of a " + what + " request (accepted: " + accepted + ")",
+                      accepted}});
     }
   }
-  check_inline_scene(body, "prediction");  // a file name (422), the scene schema (400)
+  check_inline_scene(body, what);  // a file name (422), the scene schema (400)
   if (!body.contains("scene") || !body["scene"].is_object()) {
-    throw Problem(400, "invalid-document", "Invalid prediction request",
+    throw Problem(400, "invalid-document", title,
                   "/scene: the scene (schemas/scene.schema.json) is required, as an object",
                   {{"/scene", "", "missing or not an object (accepted: the scene, inline)",
                     "the scene as an inline object"}});
   }
   if (body.contains("set") && !body["set"].is_object()) {
-    throw Problem(400, "invalid-document", "Invalid prediction request",
+    throw Problem(400, "invalid-document", title,
                   "/set: not an object (accepted: {\"dotted.path\": value, ...}, as --set)",
                   {{"/set", "", "not an object (accepted: {\"dotted.path\": value, ...})",
                     "{\"dotted.path\": value, ...}"}});
   }
-  StorePool::Lease store = ctx.stores.get();
-  const results::StoredMap m = map_or_404(*store, id);
+}
+
+// The damper scene of a checked body, `set` applied in order as --set; each refusal as a
+// problem naming its field (/set/PATH, /scene/...).
+DamperScene damper_of_body(json& body, const std::string& what) {
   std::vector<io::Override> overrides;
   if (body.contains("set")) {
     for (const auto& [path, value] : body["set"].items()) {
@@ -113,10 +122,33 @@ void predict_from_map(const httplib::Request& req, httplib::Response& res, Conte
         overrides.push_back(io::make_override(path, value, path + "=" + value.dump()));
       } catch (const Error& e) {
         refuse_description(Error(e.kind(), jsonschema::child_pointer("/set", path), e.message(), ""),
-                           "prediction");
+                           what);
       }
     }
   }
+  try {
+    Scene scene = io::SceneDocument::of(std::move(body["scene"])).load(overrides);
+    auto* damper = std::get_if<DamperScene>(&scene);
+    if (damper == nullptr) {
+      throw Error(ErrorKind::refused, "/kind", "a particle scene has no bed or link",
+                  "a damper scene (kind \"damper\")");
+    }
+    return std::move(*damper);
+  } catch (const Error& e) {
+    refuse_description(e.within("/scene"), what);
+  }
+}
+
+// {"scene": {...}, "set": {"link.mass_kg": 16, ...}}: the scene's link and excitation
+// (after `set`, as --set) answered from the map, as `granudamp predict --db --map ID
+// --format json` answers them.
+void predict_from_map(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const std::int64_t id = path_id(req, 1, "map");
+  json body = parse_body(req);
+  check_scene_body(body, {}, "prediction");
+  StorePool::Lease store = ctx.stores.get();
+  const results::StoredMap m = map_or_404(*store, id);
+  const DamperScene scene = damper_of_body(body, "prediction");
   // A stored map that cannot be read is the store's fault, not the request's: a 500.
   const ApparentMassMap map = [&] {
     try {
@@ -127,13 +159,7 @@ void predict_from_map(const httplib::Request& req, httplib::Response& res, Conte
   }();
   json answer;
   try {
-    const Scene scene = io::SceneDocument::of(std::move(body["scene"])).load(overrides);
-    const auto* damper = std::get_if<DamperScene>(&scene);
-    if (damper == nullptr) {
-      throw Error(ErrorKind::refused, "/kind", "a particle scene has no link to predict",
-                  "a damper scene (kind \"damper\")");
-    }
-    answer = sweeper::prediction_answer(*damper, map, m.engine_version);
+    answer = sweeper::prediction_answer(scene, map, m.engine_version);
   } catch (const Error& e) {
     refuse_description(e.within("/scene"), "prediction");
   }
@@ -141,13 +167,101 @@ void predict_from_map(const httplib::Request& req, httplib::Response& res, Conte
   send_json(res, 200, answer);
 }
 
+json request_json(const results::MapRequest& r) {
+  const std::string self = "/v1/map-requests/" + std::to_string(r.request_id);
+  json links = {{"self", self}};
+  if (r.map_id > 0) links["map"] = "/v1/maps/" + std::to_string(r.map_id);
+  auto time_or_null = [](double t) { return t > 0 ? json(t) : json(nullptr); };
+  return {{"id", r.request_id},
+          {"identity", r.identity},
+          {"status", r.status},
+          {"map_id", r.map_id > 0 ? json(r.map_id) : json(nullptr)},
+          {"error", r.error.empty() ? json(nullptr) : json(r.error)},
+          {"grid", json::parse(r.grid_json)},
+          {"created_unix_s", r.created_unix_s},
+          {"started_unix_s", time_or_null(r.started_unix_s)},
+          {"finished_unix_s", time_or_null(r.finished_unix_s)},
+          {"links", links}};
+}
+
+// {"scene", "set", "frequencies_Hz", "accelerations_m_s2"}: the map of the scene's bed on
+// that grid. Stored already (this bed, grid and engine): 200 with it, reused. Else the
+// characterisation is queued for the server's characteriser (one at a time, minutes of
+// DEM): 202 with the request to follow (Location: /v1/map-requests/{id}); the same asked
+// again while it waits or runs is that request.
+void post_map(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  json body = parse_body(req);
+  check_scene_body(body, {"frequencies_Hz", "accelerations_m_s2"}, "characterisation");
+  CharacteriseGrid grid;
+  for (auto [key, axis] : {std::pair{"frequencies_Hz", &grid.frequencies_Hz},
+                           std::pair{"accelerations_m_s2", &grid.accelerations_m_s2}}) {
+    const std::string pointer = std::string("/") + key;
+    const auto list = body.find(key);
+    if (list == body.end() || !list->is_array()) {
+      throw Problem(400, "invalid-document", "Invalid characterisation request",
+                    pointer + ": missing or not a list (accepted: numbers > 0 in increasing order)",
+                    {{pointer, "", "missing or not a list (accepted: numbers > 0 in increasing order)",
+                      "numbers > 0 in increasing order"}});
+    }
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      if (!(*list)[i].is_number()) {
+        const std::string at = jsonschema::child_pointer(pointer, i);
+        throw Problem(400, "invalid-document", "Invalid characterisation request",
+                      at + ": not a number (accepted: a number > 0)",
+                      {{at, "", "not a number (accepted: a number > 0)", "a number > 0"}});
+      }
+      axis->push_back((*list)[i].get<double>());
+    }
+  }
+  const long long points = static_cast<long long>(grid.frequencies_Hz.size()) *
+                           static_cast<long long>(grid.accelerations_m_s2.size());
+  if (points > ctx.settings.max_jobs_per_request) {
+    refuse_description(Error(ErrorKind::too_many_jobs, "/frequencies_Hz",
+                             "the grid is " + std::to_string(points) +
+                                 " points, each a DEM run, more than this server queues for one "
+                                 "request, " + std::to_string(ctx.settings.max_jobs_per_request),
+                             "fewer frequencies or accelerations"),
+                       "characterisation");
+  }
+  const DamperScene scene = damper_of_body(body, "characterisation");
+  StorePool::Lease store = ctx.stores.get();
+  sweeper::MapAsked asked;
+  try {
+    asked = sweeper::ask_for_map(*store, scene, grid);
+  } catch (const Error& e) {
+    refuse_description(e, "characterisation");  // the grid, checked as a map's
+  }
+  if (asked.map_id > 0) {
+    res.set_header("Location", "/v1/maps/" + std::to_string(asked.map_id));
+    json answer = map_summary(store->design_maps().map(asked.map_id).value());
+    answer["reused"] = true;
+    send_json(res, 200, answer);
+    return;
+  }
+  res.set_header("Location", "/v1/map-requests/" + std::to_string(asked.request_id));
+  send_json(res, 202, request_json(store->design_maps().request(asked.request_id).value()));
+}
+
+void get_map_request(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const std::int64_t id = path_id(req, 1, "map request");
+  StorePool::Lease store = ctx.stores.get();
+  const std::optional<results::MapRequest> r = store->design_maps().request(id);
+  if (!r) {
+    throw Problem(404, "not-found", "No such map request",
+                  "there is no map request " + std::to_string(id));
+  }
+  send_json(res, 200, request_json(*r));
+}
+
 }  // namespace
 
 std::vector<RouteHandler> map_routes() {
   return {
+      {"POST", "/v1/maps", post_map},
       {"GET", "/v1/maps", list_maps, {"page_size", "page_token"}},
       {"GET", "/v1/maps/{id}", get_map},
       {"POST", "/v1/maps/{id}/predict", predict_from_map},
+      {"GET", "/v1/map-requests/{id}", get_map_request},
   };
 }
 

@@ -8,6 +8,7 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -357,6 +358,66 @@ TEST_F(DesignMaps, TheMapRoutesListServeAndPredictAsTheCommandLineDoes) {
   EXPECT_NE(stray.body.find("\"/sett\""), std::string::npos) << stray.body;
   server.process().signal(SIGTERM);
   server.process().wait(20s);
+}
+
+// POST /v1/maps on a store without the map: queued (202) for the server's characteriser,
+// followed at its request until it succeeds, then the same request is answered from the
+// store (200, reused); the command line's characterisation of the same bed on the same
+// grid is the same identity, so it runs nothing. A grid the map would refuse is refused.
+TEST_F(DesignMaps, AMapAskedForOverHttpIsCharacterisedByTheServerAndThenReused) {
+  const std::string db = (dir_ / "served.sqlite").string();
+  granudamp::testing::Server server(dir_, db);
+  ASSERT_GT(server.port(), 0) << server.errors();
+  auto http = server.client();
+  using granudamp::testing::answer_of;
+  std::ifstream quick(kQuick);
+  const json ask = {{"scene", json::parse(quick)},
+                    {"set",
+                     {{"granules.count", 4},
+                      {"numerics.duration_s", 0.03},
+                      {"numerics.settle_max_s", 0.005},
+                      {"numerics.steady_state_cycles", 2}}},
+                    {"frequencies_Hz", {220, 240}},
+                    {"accelerations_m_s2", {2, 20}}};
+  const auto queued = answer_of(http->Post("/v1/maps", ask.dump(), "application/json"));
+  ASSERT_EQ(queued.status, 202) << queued.body;
+  EXPECT_EQ(queued.location, "/v1/map-requests/1");
+  EXPECT_EQ(queued.doc()["id"], 1);
+  json request;
+  const auto deadline = std::chrono::steady_clock::now() + 120s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    request = answer_of(http->Get("/v1/map-requests/1")).doc();
+    if (request["status"] == "succeeded" || request["status"] == "failed") break;
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_EQ(request["status"], "succeeded") << request.dump();
+  EXPECT_EQ(request["map_id"], 1);
+  const auto reused = answer_of(http->Post("/v1/maps", ask.dump(), "application/json"));
+  ASSERT_EQ(reused.status, 200) << reused.body;
+  EXPECT_EQ(reused.doc()["id"], 1);
+  EXPECT_EQ(reused.doc()["reused"], true);
+  EXPECT_EQ(reused.location, "/v1/maps/1");
+  EXPECT_EQ(answer_of(http->Get("/v1/maps/1")).doc()["points"].size(), 4u);
+
+  const Finished cli = granudamp(characterise_args(db, ""));
+  ASSERT_EQ(cli.exit_code, 0) << cli.err;
+  EXPECT_EQ(json::parse(cli.out)["map_id"], 1);
+  EXPECT_EQ(json::parse(cli.out)["reused"], true) << "one identity over HTTP and the command line";
+  EXPECT_EQ(count_of(cli.err, "granudamp: characterise: point "), 0u) << cli.err;
+
+  json inverted = ask;
+  inverted["frequencies_Hz"] = {240, 220};
+  const auto refused = answer_of(http->Post("/v1/maps", inverted.dump(), "application/json"));
+  EXPECT_EQ(refused.status, 422) << refused.body;
+  EXPECT_NE(refused.body.find("\"/frequencies_Hz\""), std::string::npos) << refused.body;
+  json word = ask;
+  word["accelerations_m_s2"] = "high";
+  const auto malformed = answer_of(http->Post("/v1/maps", word.dump(), "application/json"));
+  EXPECT_EQ(malformed.status, 400) << malformed.body;
+  EXPECT_NE(malformed.body.find("\"/accelerations_m_s2\""), std::string::npos) << malformed.body;
+  EXPECT_EQ(answer_of(http->Get("/v1/map-requests/9")).status, 404);
+  server.process().signal(SIGTERM);
+  EXPECT_EQ(server.process().wait(20s), 0) << server.errors();
 }
 
 }  // namespace

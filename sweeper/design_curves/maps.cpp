@@ -1,7 +1,9 @@
 #include "sweeper/design_curves/maps.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "engine/error.hpp"
 #include "engine/io/scene_json.hpp"
@@ -200,6 +202,55 @@ CharacterisedMap characterise_into(
     made.document = json::parse(store.design_maps().map(put.map_id).value().map_json);
   }
   return made;
+}
+
+MapAsked ask_for_map(results::Store& store, const DamperScene& scene, const CharacteriseGrid& grid) {
+  // The map's own check of a grid, so that a request is refused as a map would be.
+  const std::size_t n = grid.frequencies_Hz.size() * grid.accelerations_m_s2.size();
+  ApparentMassMap(grid.frequencies_Hz, grid.accelerations_m_s2,
+                  std::vector<std::complex<double>>(n), std::vector<double>(n));
+  const DamperScene bed = map_bed(scene, grid);
+  const std::string bed_json = io::canonical_scene_json(bed);
+  const std::string identity = map_identity(json::parse(bed_json), kEngineVersion, grid);
+  MapAsked asked;
+  if (const auto stored = store.design_maps().map_with_identity(identity)) {
+    asked.map_id = stored->map_id;
+    return asked;
+  }
+  const results::DesignMaps::Queued q =
+      store.design_maps().queue_request(identity, bed_json, grid_json(grid).dump());
+  asked.request_id = q.request_id;
+  asked.queued = q.queued;
+  return asked;
+}
+
+void run_map_requests(const std::string& db_path, const std::atomic<bool>& stop, int threads) {
+  results::Store store(db_path);
+  store.design_maps().requeue_requests();
+  while (!stop.load()) {
+    const std::optional<results::MapRequest> request = store.design_maps().claim_request();
+    if (!request) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      continue;
+    }
+    try {
+      const json grid_doc = json::parse(request->grid_json);
+      const CharacteriseGrid grid{grid_doc.at("frequencies_Hz").get<std::vector<double>>(),
+                                  grid_doc.at("accelerations_m_s2").get<std::vector<double>>()};
+      const DamperScene bed = std::get<DamperScene>(io::parse_scene(request->bed_json));
+      RunOptions options;
+      options.threads = threads;
+      options.cancel = &stop;
+      const CharacterisedMap made = characterise_into(store, bed, grid, options);
+      store.design_maps().finish_request(request->request_id, made.map_id);
+    } catch (const Cancelled&) {
+      store.design_maps().requeue_requests();  // this server's one running request
+    } catch (const results::StoreError&) {
+      throw;  // the store's fault: the server starts this loop over, the request requeued
+    } catch (const std::exception& e) {
+      store.design_maps().fail_request(request->request_id, e.what());
+    }
+  }
 }
 
 json prediction_answer(const DamperScene& scene, const ApparentMassMap& map,

@@ -5,6 +5,7 @@
 // through a scene's link and excitation. What `granudamp characterise` and `predict` and
 // the HTTP routes /v1/maps share, so that a map from a file and the same map from a store
 // answer the same bytes.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -57,6 +58,24 @@ CharacterisedMap characterise_into(
     results::Store& store, const DamperScene& scene, const CharacteriseGrid& grid,
     const RunOptions& options = {},
     const std::function<void(std::size_t, std::size_t, const CharacterisedPoint&)>& on_point = {});
+
+// A characterisation asked for where it cannot wait (POST /v1/maps): the stored map with
+// the bed's identity at once, or a request queued (or the one already queued or running)
+// for run_map_requests. The grid is checked as a map's (Error at /frequencies_Hz or
+// /accelerations_m_s2) before anything is stored.
+struct MapAsked {
+  std::int64_t map_id = 0;      // the stored map, 0 if none yet
+  std::int64_t request_id = 0;  // else the request that will make it
+  bool queued = false;          // this call queued that request
+};
+MapAsked ask_for_map(results::Store& store, const DamperScene& scene, const CharacteriseGrid& grid);
+
+// Runs the queued requests one at a time until `stop` (checked every 100 ms between them,
+// and by the engine within a run): each bed characterised on its grid into the store (or
+// answered by the map of its identity, stored meanwhile), the request then succeeded with
+// the map's id or failed with the error. Requests left running by a server that stopped or
+// died are queued again first; one running when `stop` rises goes back to queued.
+void run_map_requests(const std::string& db_path, const std::atomic<bool>& stop, int threads);
 
 // What `predict` answers for `scene`'s link and excitation from `map`: the first branch's
 // transmissibility_dB, damping_effect_dB, link_amplitude_m, link_acceleration_m_s2,
