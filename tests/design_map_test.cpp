@@ -420,4 +420,53 @@ TEST_F(DesignMaps, AMapAskedForOverHttpIsCharacterisedByTheServerAndThenReused) 
   EXPECT_EQ(server.process().wait(20s), 0) << server.errors();
 }
 
+// A characterisation running when the server gets SIGTERM goes back to queued (the server
+// exits 0), and the next server on the store runs it to its map. Points of 1 s of
+// excitation (about 1.2 s of one core each, tests/api_test.cpp's measure) keep it running
+// long enough to be stopped.
+TEST_F(DesignMaps, ACharacterisationStoppedBySigtermIsQueuedAgainAndTheNextServerFinishesIt) {
+  const std::string db = (dir_ / "stopped.sqlite").string();
+  std::ifstream quick(kQuick);
+  const json ask = {{"scene", json::parse(quick)},
+                    {"set",
+                     {{"granules.count", 4},
+                      {"numerics.duration_s", 1.0},
+                      {"numerics.settle_max_s", 0.005},
+                      {"numerics.steady_state_cycles", 2}}},
+                    {"frequencies_Hz", {220, 240}},
+                    {"accelerations_m_s2", {2, 20}}};
+  using granudamp::testing::answer_of;
+  auto status_of_request = [&](granudamp::testing::Server& server) {
+    return answer_of(server.client()->Get("/v1/map-requests/1")).doc()["status"].get<std::string>();
+  };
+  {
+    granudamp::testing::Server server(dir_, db);
+    ASSERT_GT(server.port(), 0) << server.errors();
+    ASSERT_EQ(answer_of(server.client()->Post("/v1/maps", ask.dump(), "application/json")).status, 202);
+    const auto deadline = std::chrono::steady_clock::now() + 60s;
+    while (std::chrono::steady_clock::now() < deadline && status_of_request(server) != "running") {
+      std::this_thread::sleep_for(20ms);
+    }
+    ASSERT_EQ(status_of_request(server), "running");
+    std::this_thread::sleep_for(500ms);
+    server.process().signal(SIGTERM);
+    ASSERT_EQ(server.process().wait(30s), 0) << server.errors();
+  }
+  {
+    Store store(db, Store::Access::read_only);
+    EXPECT_EQ(store.design_maps().request(1)->status, "queued");
+    EXPECT_FALSE(store.design_maps().map(1)) << "the stopped characterisation stored nothing";
+  }
+  granudamp::testing::Server again(dir_, db);
+  ASSERT_GT(again.port(), 0) << again.errors();
+  const auto deadline = std::chrono::steady_clock::now() + 120s;
+  while (std::chrono::steady_clock::now() < deadline && status_of_request(again) != "succeeded") {
+    std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_EQ(status_of_request(again), "succeeded") << again.errors();
+  EXPECT_EQ(answer_of(again.client()->Get("/v1/maps/1")).doc()["points"].size(), 4u);
+  again.process().signal(SIGTERM);
+  EXPECT_EQ(again.process().wait(20s), 0) << again.errors();
+}
+
 }  // namespace
