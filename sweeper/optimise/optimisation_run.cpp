@@ -29,7 +29,8 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-constexpr auto kWatchInterval = std::chrono::milliseconds(250);
+// How often the watcher looks for a halt (a signal, the optimisation cancelled).
+constexpr auto kHaltWatchInterval = std::chrono::milliseconds(250);
 // A result constraint counts as met within this fraction of its bound's size (or
 // absolutely, for a bound of 0): COBYLA ends on the boundary up to rounding.
 constexpr double kConstraintTolerance = 1e-6;
@@ -155,6 +156,11 @@ class OptimisationRun {
   bool has_best() const { return best_.has_value(); }
   const std::string& last_error() const { return last_error_; }
   std::int64_t running_sweep() const { return running_sweep_; }
+  // " at the top fidelity (NAME)" where there is a ladder: only that rung's answer counts.
+  std::string at_the_top() const {
+    return opt_.fidelities.empty() ? std::string()
+                                   : " at the top fidelity (" + opt_.fidelities.back().name + ")";
+  }
 
  private:
   struct Best {
@@ -555,6 +561,7 @@ class OptimisationRun {
     p.max_evaluations = opt_.max_evaluations;
     if (best_) p.best_objective = minimised(best_->minimised);
     p.replayed = replayed_;
+    p.stage = stage_;
     p.elapsed_s = std::chrono::duration<double>(Clock::now() - started_).count();
     p.done = done;
     progress_(p);
@@ -601,6 +608,7 @@ class OptimisationRun {
   // when the budget cut the batch short.
   std::vector<const Evaluation*> evaluate_points(std::vector<Point> points, int base_fidelity,
                                                  bool with_base = false) {
+    if (!points.empty()) set_stage(points.front());
     const int room = std::max(0, evaluation_limit() - evaluations_);
     const bool cut = points.size() > static_cast<std::size_t>(room);
     if (cut) points.resize(static_cast<std::size_t>(room));
@@ -657,6 +665,12 @@ class OptimisationRun {
     }
     if (cut || short_of_cpu) throw BudgetSpent{};
     return out;
+  }
+  void set_stage(const Point& p) {
+    const std::string fidelity =
+        opt_.fidelities.empty() ? std::string("the scene")
+                                : opt_.fidelities[static_cast<std::size_t>(p.fidelity)].name;
+    stage_ = (p.stage == "promoted" ? "promoted to " : p.stage + " at ") + fidelity;
   }
   static std::size_t count_known(const std::vector<std::optional<Evaluation>>& known,
                                  std::size_t before) {
@@ -854,6 +868,7 @@ class OptimisationRun {
   double spent_cpu_s_ = 0, reserved_cpu_s_ = 0;  // predicted CPU time charged, kept aside
   bool confirming_ = false, best_is_confirmed_ = false;
   int steps_inside_noise_ = 0;
+  std::string stage_;  // what the run is doing, for its progress
   int grid_per_axis_ = 2;
   std::optional<Best> best_;
   std::optional<double> worst_, best_any_;  // minimised objective values seen
@@ -883,7 +898,7 @@ class Watcher {
               cancelled = true;
               halt = true;
             }
-            changed_.wait_for(lock, kWatchInterval);
+            changed_.wait_for(lock, kHaltWatchInterval);
           }
         }) {}
   ~Watcher() {
@@ -975,7 +990,7 @@ OptimisationEnd run_optimisation(const std::string& db_path, std::int64_t optimi
   if (!run.has_best()) {
     store.optimisations().set_optimisation_status(
         optimisation_id, results::JobStatus::failed,
-        "no evaluation gave a feasible design" +
+        "no evaluation" + run.at_the_top() + " gave a feasible design" +
             (run.last_error().empty() ? std::string() : " (last error: " + run.last_error() + ")"));
     return OptimisationEnd::failed;
   }

@@ -33,14 +33,21 @@ struct Estimate {
   std::optional<double> largest_promised_error_dB;  // over planned jobs
   int unplanned_jobs = 0;                           // damper jobs without numerics.accuracy_dB
   std::vector<RungPlan> rungs;                      // an optimisation's, in the order run
+  int workers = 1;  // what the wall times of an optimisation's rungs are for (rung_wall_s)
   std::string note;
 };
 
 // Reads a scene, sweep or optimisation file (told apart by its fields: "kind" is a scene,
 // "objective" an optimisation, else a sweep) and estimates it. Errors as their loaders.
-Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes = false);
+Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes = false,
+                       int workers = 1);
 // The same for a checked sweep (the HTTP API's dry run).
 Estimate estimate_sweep(const Sweep& sweep, bool allow_bed_changes = false);
+struct Optimisation;
+// The same for a checked optimisation: the base job at its top fidelity, and the plan per
+// rung with wall times on `workers` workers (POST /v1/optimisations?dry_run=true).
+Estimate estimate_optimisation(const Optimisation& optimisation, bool allow_bed_changes = false,
+                               int workers = 1);
 
 nlohmann::json estimate_json(const Estimate& estimate);
 // For a damper scene with numerics.accuracy_dB (already planned by the loader): the plan
