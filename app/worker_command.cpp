@@ -10,12 +10,8 @@
 // failed (its error is in the result file), 2 for a wrong argument or task file, 128 + the
 // signal when it stopped on one.
 //
-// For tests (docs/cluster.md "The single-node test cluster"):
-// GRANUDAMP_WORKER_PAUSE_FILE=FILE pauses a worker at a step it has reached, whatever the
-// machine's load: the first worker to write a checkpoint past step 0 (in the phase
-// GRANUDAMP_WORKER_PAUSE_PHASE names, "settle" or "excite", if set) creates FILE, writes its pid
-// and the checkpoint's step and phase into it, and stops itself (SIGSTOP) until it is continued
-// (SIGCONT, which Slurm sends with any signal); a worker that finds FILE there goes on.
+// For tests, GRANUDAMP_WORKER_PAUSE_FILE pauses a worker at a step it has reached
+// (sweeper::pause_after_checkpoint, sweeper/scheduling/job_runner.hpp).
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -31,6 +27,7 @@
 #include "cancel_on_signal.hpp"
 #include "commands.hpp"
 #include "engine/error.hpp"
+#include "sweeper/scheduling/job_runner.hpp"
 #include "sweeper/scheduling/slurm_spool.hpp"
 
 namespace granudamp::cli {
@@ -56,32 +53,6 @@ std::string task_file_of(const WorkerArguments& args) {
   return line;
 }
 
-// The pause that GRANUDAMP_WORKER_PAUSE_FILE asks for (see the top of this file), called
-// after each checkpoint the task writes; nothing if it is not set.
-std::function<void(const CheckpointInfo&)> pause_after_checkpoint() {
-  const char* file = std::getenv("GRANUDAMP_WORKER_PAUSE_FILE");
-  if (file == nullptr || *file == '\0') return {};
-  const char* phase = std::getenv("GRANUDAMP_WORKER_PAUSE_PHASE");
-  const std::string wanted = phase != nullptr ? phase : "";
-  const std::string path = file;
-  return [path, wanted](const CheckpointInfo& info) {
-    if (info.step <= 0 || (!wanted.empty() && info.phase != wanted)) return;
-    // O_EXCL: only the first worker that gets here pauses (a resumed task goes on).
-    const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
-    if (fd < 0) return;
-    const std::string said =
-        std::to_string(getpid()) + " " + std::to_string(info.step) + " " + info.phase + "\n";
-    const bool written = write(fd, said.data(), said.size()) == static_cast<ssize_t>(said.size());
-    close(fd);
-    if (!written) return;
-    std::fprintf(stderr,
-                 "granudamp worker: paused after its checkpoint at step %ld (%s), as "
-                 "GRANUDAMP_WORKER_PAUSE_FILE asks\n",
-                 info.step, info.phase.c_str());
-    raise(SIGSTOP);
-  };
-}
-
 int work(const WorkerArguments& args) {
   const std::string file = task_file_of(args);
   sweeper::slurm::TaskFile task;
@@ -94,7 +65,7 @@ int work(const WorkerArguments& args) {
                task.kind == sweeper::slurm::TaskFile::Kind::run ? "running" : "settling the bed",
                static_cast<long long>(task.job_id), file.c_str());
   const CancelOnSignal signals({SIGUSR1});
-  const bool ok = sweeper::slurm::run_task(task, signals.flag(), pause_after_checkpoint());
+  const bool ok = sweeper::slurm::run_task(task, signals.flag(), sweeper::pause_after_checkpoint());
   const int signal = CancelOnSignal::signal_received();
   if (!ok && signal != 0) {
     const std::optional<sweeper::slurm::TaskOutcome> outcome =

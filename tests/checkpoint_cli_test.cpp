@@ -9,6 +9,8 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -214,30 +216,52 @@ TEST_F(CheckpointCli, ACheckpointWithAChangedByteIsDroppedAndTheJobRunsFromItsSt
 }
 
 // granudamp serve's pool is the sweep's LocalScheduler: SIGTERM of the server writes the
-// running job's checkpoint, and the server started again resumes the job from it.
+// running job's checkpoint, and the server started again resumes the job from it. The signal
+// comes at a step the job has reached, whatever the machine's load: the server stops itself
+// after its first checkpoint in the excitation (GRANUDAMP_WORKER_PAUSE_FILE,
+// sweeper/scheduling/job_runner.hpp; checkpoints every 0.05 s), and is signalled stopped.
+// (It slept 40 % of the reference's wall time before, and under the sanitizers on a loaded
+// machine the job once ended first.)
 TEST_F(CheckpointCli, SigtermOfServeWritesACheckpointThatTheRestartedServerResumesFrom) {
   run_reference();
-  const double job_s = reference_.at("wall_time_s").get<double>();
+  const fs::path pause_file = dir_ / "paused";
+  long paused_step = 0;
   {
-    granudamp::testing::Server server(dir_, db_);
+    setenv("GRANUDAMP_WORKER_PAUSE_FILE", pause_file.c_str(), 1);
+    setenv("GRANUDAMP_WORKER_PAUSE_PHASE", "excite", 1);
+    granudamp::testing::Server server(dir_, db_, {"--checkpoint-interval-s", "0.05"});
+    unsetenv("GRANUDAMP_WORKER_PAUSE_FILE");
+    unsetenv("GRANUDAMP_WORKER_PAUSE_PHASE");
     ASSERT_GT(server.port(), 0) << server.errors();
     const httplib::Result posted =
         server.client()->Post("/v1/sweeps", one_job_sweep().dump(), "application/json");
     ASSERT_TRUE(posted);
     ASSERT_EQ(posted->status, 201) << posted->body;
-    const auto deadline = Clock::now() + 120s;
-    while (Clock::now() < deadline) {
-      Store store(db_);
-      const auto job = store.queue().job(1);
-      if (job && job->status == JobStatus::running) break;
+    // Paused: the file says where, and /proc says the process is stopped (state T).
+    const auto deadline = Clock::now() + 240s;
+    bool stopped = false;
+    while (Clock::now() < deadline && !stopped) {
       std::this_thread::sleep_for(10ms);
+      if (!fs::exists(pause_file)) continue;
+      const std::string stat =
+          read_text(fs::path("/proc") / std::to_string(server.process().pid()) / "stat");
+      const std::size_t name_end = stat.rfind(')');
+      stopped = name_end != std::string::npos && stat.compare(name_end, 3, ") T") == 0;
     }
-    std::this_thread::sleep_for(std::chrono::duration<double>(0.4 * job_s));
-    server.process().signal(SIGTERM);
-    ASSERT_EQ(server.process().wait(20s), 0) << server.errors();
+    ASSERT_TRUE(stopped) << "the server did not pause after a checkpoint: " << server.errors();
+    std::istringstream said(read_text(pause_file));
+    long pid = 0;
+    said >> pid >> paused_step;
+    ASSERT_EQ(pid, server.process().pid());
+    ASSERT_GT(paused_step, 0);
+    server.process().signal(SIGTERM);  // pending while stopped,
+    server.process().signal(SIGCONT);  // handled once it goes on
+    ASSERT_EQ(server.process().wait(60s), 0) << server.errors();
   }
   const std::optional<StoredCheckpoint> at_stop = stored_checkpoint();
-  ASSERT_TRUE(at_stop) << "the job ended before the signal?";
+  ASSERT_TRUE(at_stop) << "no checkpoint after SIGTERM of the server";
+  EXPECT_GE(at_stop->step, paused_step) << "the signal's checkpoint is at or past the pause";
+  EXPECT_EQ(at_stop->phase, "excite");
   RecordProperty("checkpoint_phase", at_stop->phase);
   {
     granudamp::testing::Server again(dir_, db_);

@@ -1,6 +1,12 @@
 #include "sweeper/scheduling/job_runner.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "engine/error.hpp"
@@ -42,6 +48,30 @@ double settle_share(const Scene& scene) {
 }
 
 }  // namespace
+
+std::function<void(const CheckpointInfo&)> pause_after_checkpoint() {
+  const char* file = std::getenv("GRANUDAMP_WORKER_PAUSE_FILE");
+  if (file == nullptr || *file == '\0') return {};
+  const char* phase = std::getenv("GRANUDAMP_WORKER_PAUSE_PHASE");
+  const std::string wanted = phase != nullptr ? phase : "";
+  const std::string path = file;
+  return [path, wanted](const CheckpointInfo& info) {
+    if (info.step <= 0 || (!wanted.empty() && info.phase != wanted)) return;
+    // O_EXCL: only the first that gets here pauses (a resumed job goes on).
+    const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+    if (fd < 0) return;
+    const std::string said =
+        std::to_string(getpid()) + " " + std::to_string(info.step) + " " + info.phase + "\n";
+    const bool written = write(fd, said.data(), said.size()) == static_cast<ssize_t>(said.size());
+    close(fd);
+    if (!written) return;
+    std::fprintf(stderr,
+                 "granudamp: paused after its checkpoint at step %ld (%s), as "
+                 "GRANUDAMP_WORKER_PAUSE_FILE asks\n",
+                 info.step, info.phase.c_str());
+    raise(SIGSTOP);
+  };
+}
 
 // The engine's checkpoint options for a job: its checkpoint to resume from if it passes the
 // engine's checks (else said and left out), and the wall-clock interval between two.

@@ -12,6 +12,16 @@
 
 namespace granudamp::sweeper {
 
+// For tests (docs/cluster.md "The single-node test cluster", docs/reliability.md): with
+// GRANUDAMP_WORKER_PAUSE_FILE=FILE in the environment, the first job of any process to write
+// a checkpoint past step 0 (in the phase GRANUDAMP_WORKER_PAUSE_PHASE names, "settle" or
+// "excite", if set) creates FILE, writes its process id and the checkpoint's step and phase
+// into it, and stops its whole process (SIGSTOP) until it is continued (SIGCONT; Slurm sends
+// one with any signal): a test can then signal it at a step it has reached, whatever the
+// machine's load. A job that finds FILE there goes on. Without the variable: nothing.
+// Called after each checkpoint a `granudamp worker` task or a local pool's job stores.
+std::function<void(const CheckpointInfo&)> pause_after_checkpoint();
+
 struct JobSettings {
   int threads = 1;                 // engine threads for this job (RunOptions::threads)
   bool share_settled_beds = true;  // false: every job settles its own bed

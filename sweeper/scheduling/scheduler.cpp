@@ -243,6 +243,8 @@ void work(Pool& pool, int index) {
       settings.stopping = [&pool] { return pool.stop_requested(); };
       settings.save_checkpoint = [&](const std::string& blob, const CheckpointInfo& info) {
         store.checkpoints().put(job->job_id, worker, {blob, info.phase, info.step, worker, 0});
+        static const std::function<void(const CheckpointInfo&)> pause = pause_after_checkpoint();
+        if (pause) pause(info);  // tests only (job_runner.hpp)
       };
       if (std::optional<results::StoredCheckpoint> latest = store.checkpoints().find(job->job_id))
         settings.resume_checkpoint = std::move(latest->blob);

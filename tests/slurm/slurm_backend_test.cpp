@@ -637,7 +637,7 @@ TEST_F(SlurmCheckpoints,
   const long step = step_after(first_log, "job 1 stopped on signal " + std::to_string(SIGUSR1) +
                                               " with its checkpoint at step ");
   ASSERT_GE(step, paused.step) << first_log;
-  EXPECT_NE(first_log.find("granudamp worker: paused after its checkpoint at step " +
+  EXPECT_NE(first_log.find("paused after its checkpoint at step " +
                            std::to_string(paused.step) + " (excite)"),
             std::string::npos)
       << first_log;
