@@ -288,27 +288,34 @@ TEST_F(OptimiseTest, AConstraintOnADerivedSceneValueIsCheckedOnTheResult) {
   EXPECT_LE(doc["best"]["constraints"]["excitation_amplitude_m"].get<double>(), cap_m * (1 + 1e-6));
 }
 
+// No evaluation starts once max_wall_time_s has passed; the one running then ends. The
+// limit is crossed by construction, not by the machine's speed: the base scene and the
+// first two evaluations (closed forms, well under a second even under the sanitizers) run
+// at once, the third sleeps past the 5 s limit, so exactly three evaluations are stored
+// and no fourth starts. (It used to set 0.5 s against evaluations made to take 0.1 s and
+// assert the run's wall time; under the sanitizers on a loaded machine the base scene
+// alone took longer.)
 TEST_F(OptimiseTest, TheWallTimeLimitEndsTheRunWithTheBestSoFar) {
-  // Evaluations made slow (0.1 s each) and a limit of 0.5 s: about 5 of the 100 budgeted.
+  constexpr double kLimit_s = 5;
   json description = bare_link_optimisation("LN_SBPLX", 100);
-  description["max_wall_time_s"] = 0.5;
+  description["max_wall_time_s"] = kLimit_s;
   const sweeper::Optimisation opt = sweeper::parse_optimisation(description.dump(), dir_);
   Store store(db_);
   const std::int64_t id = sweeper::queue_optimisation(store, opt);
   const std::string db = db_;
-  const sweeper::SweepRunner slow = [db](std::int64_t sweep_id, const std::atomic<bool>& stop) {
-    std::this_thread::sleep_for(100ms);
+  int sweeps = 0;
+  const sweeper::SweepRunner slow = [db, &sweeps](std::int64_t sweep_id,
+                                                  const std::atomic<bool>& stop) {
+    // Sweep 1 is the base scene, sweep 4 the third evaluation.
+    if (++sweeps == 4) std::this_thread::sleep_for(std::chrono::duration<double>(kLimit_s + 0.5));
     return run_in_this_thread(db, sweep_id, stop);
   };
-  const auto started = Clock::now();
   EXPECT_EQ(sweeper::run_optimisation(db_, id, slow, nullptr), sweeper::OptimisationEnd::succeeded);
-  // The limit, plus the base scene's and the last started evaluation (0.1 s each), plus
-  // margin for a loaded machine.
-  EXPECT_LT(Clock::now() - started, 2s);
   const json doc = json::parse(sweeper::optimisation_json(store, id));
-  EXPECT_GE(doc["evaluations"].get<int>(), 2);
-  EXPECT_LE(doc["evaluations"].get<int>(), 6);
+  EXPECT_EQ(doc["evaluations"].get<int>(), 3) << "the one running at the limit ends; none starts";
+  EXPECT_EQ(sweeps, 4);
   EXPECT_FALSE(doc["best"].is_null());
+  EXPECT_EQ(doc["status"], "succeeded");
 }
 
 TEST_F(OptimiseTest, WithMoreVariablesThanTheBudgetGridsTheFirstPhaseIsALatinHypercube) {
