@@ -60,9 +60,11 @@ std::string number_or_dash(const json& value) {
 // place, otherwise a line every few seconds and at the end.
 class OptimisationProgressLine {
  public:
-  OptimisationProgressLine(std::string name, std::string quantity)
+  // `ladder`: the optimisation has fidelities (its best counts at the top one only).
+  OptimisationProgressLine(std::string name, std::string quantity, bool ladder)
       : name_(std::move(name)),
         quantity_(std::move(quantity)),
+        ladder_(ladder),
         terminal_(isatty(fileno(stderr)) == 1) {}
   ~OptimisationProgressLine() {
     if (line_open_) std::fputc('\n', stderr);
@@ -89,13 +91,12 @@ class OptimisationProgressLine {
     last_line_ = now;
     const sweeper::OptimisationProgress& p = last_;
     // With a fidelity ladder only the top fidelity's designs count as the best.
-    const bool ladder = !p.stage.empty() && !p.stage.ends_with("the scene");
     const std::string best = p.best_objective ? "best " + quantity_ + " " + number(*p.best_objective)
-                             : ladder         ? "no feasible design at the top fidelity yet"
+                             : ladder_        ? "no feasible design at the top fidelity yet"
                                               : "no feasible design yet";
     // The rung it is on, where there is more than the one (a ladder, or the confirmation).
     const std::string stage =
-        ladder || p.stage.starts_with("confirm") ? " (" + p.stage + ")" : std::string();
+        ladder_ || p.stage.starts_with("confirm") ? " (" + p.stage + ")" : std::string();
     const std::string replayed =
         p.replayed > 0 ? " (" + std::to_string(p.replayed) + " from the store)" : "";
     std::string running;
@@ -121,6 +122,7 @@ class OptimisationProgressLine {
   }
 
   std::string name_, quantity_;
+  bool ladder_;
   bool terminal_;
   bool line_open_ = false;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
@@ -238,7 +240,8 @@ int run(const OptimiseArguments& args) {
   const CancelOnSignal cancel;
   sweeper::OptimisationEnd end;
   {
-    OptimisationProgressLine line(optimisation.name, optimisation.objective.quantity);
+    OptimisationProgressLine line(optimisation.name, optimisation.objective.quantity,
+                                  !optimisation.fidelities.empty());
     line.report({0, optimisation.max_evaluations, std::nullopt, 0, 0, false});
     const sweeper::SweepRunner run_sweep =
         [&db, &settings, &line, &scheduler](std::int64_t sweep_id, const std::atomic<bool>& stop) {

@@ -140,9 +140,6 @@ std::optional<std::string> uncertainty_quantity(const std::string& quantity) {
 
 std::vector<RungPlan> plan_rungs(const Optimisation& o) {
   const int top = std::max<int>(1, static_cast<int>(o.fidelities.size())) - 1;
-  const auto name_of = [&](int f) {
-    return o.fidelities.empty() ? std::string("the scene") : o.fidelities[f].name;
-  };
   // Each job costed as the base scene at that fidelity (the design values change it).
   const auto job_cpu_s = [&](int f) {
     const Scene scene =
@@ -162,29 +159,29 @@ std::vector<RungPlan> plan_rungs(const Optimisation& o) {
     return r;
   };
   std::vector<RungPlan> plan;
-  plan.push_back(rung("base scene at " + name_of(top), top, 1, o.repeats));
+  plan.push_back(rung("base scene at " + fidelity_name(o, top), top, 1, o.repeats));
   plan.back().evaluations = 0;  // not counted against the budget
   const int search = o.max_evaluations - o.confirm_designs;
   int left = search;
   int n = std::min<int>(left, static_cast<int>(default_grid(o).points.size()));
   if (o.algorithm != "default") {
-    plan.push_back(rung(o.algorithm + " at " + name_of(0), 0, search, o.repeats));
+    plan.push_back(rung(o.algorithm + " at " + fidelity_name(o, 0), 0, search, o.repeats));
     plan.back().one_at_a_time = true;
     left = 0;
   } else {
-    plan.push_back(rung("grid at " + name_of(0), 0, n, o.repeats));
+    plan.push_back(rung("grid at " + fidelity_name(o, 0), 0, n, o.repeats));
     left -= n;
     for (int f = 1; f <= top; ++f) {
       n = std::min(left, std::max(1, static_cast<int>(std::ceil(o.fidelities[f - 1].keep * n - 1e-9))));
-      plan.push_back(rung("promoted to " + name_of(f), f, n, o.repeats));
+      plan.push_back(rung("promoted to " + fidelity_name(o, f), f, n, o.repeats));
       left -= n;
     }
-    plan.push_back(rung("polish at " + name_of(top) + " (at most)", top, left, o.repeats));
+    plan.push_back(rung("polish at " + fidelity_name(o, top) + " (at most)", top, left, o.repeats));
     plan.back().one_at_a_time = true;
   }
   if (o.confirm_designs > 0) {
     // The first `repeats` runs of each are the ones it had: reused, not run again.
-    plan.push_back(rung("confirm at " + name_of(top), top, o.confirm_designs,
+    plan.push_back(rung("confirm at " + fidelity_name(o, top), top, o.confirm_designs,
                         o.confirm_repeats - o.repeats));
   }
   return plan;
@@ -633,8 +630,9 @@ std::string optimisation_json(results::Store& store, std::int64_t optimisation_i
       const double best_value = *b->objective, best_u = b->uncertainty.value_or(0);
       std::vector<int> members;
       for (const auto& [design, it] : latest) {
-        const double behind = maximise ? best_value - *it->objective : *it->objective - best_value;
-        if (behind <= kCoverageFactor * std::hypot(best_u, it->uncertainty.value_or(0))) {
+        const auto minimised = [maximise](double v) { return maximise ? -v : v; };
+        if (!better_beyond_noise(minimised(best_value), best_u, minimised(*it->objective),
+                                 it->uncertainty.value_or(0))) {
           members.push_back(it->evaluation);
         }
       }

@@ -1,6 +1,7 @@
 #pragma once
 // What optimisation.cpp (descriptions) and optimisation_run.cpp (the run) share. Not for
 // use outside sweeper/.
+#include <cmath>
 #include <optional>
 #include <set>
 #include <string>
@@ -37,6 +38,17 @@ Grid default_grid(const Optimisation& optimisation);
 // combined standard uncertainties: 2, the coverage factor of the error bars (about 95 %
 // for a normal difference; docs/accuracy.md "The error bar" measured 96 % coverage).
 inline constexpr double kCoverageFactor = 2;
+// Whether `a` is better than `b` (both minimised) by more than that: the one test of "told
+// apart" for the run's promotion and polish and for the optimum set the document lists.
+inline bool better_beyond_noise(double a, double u_a, double b, double u_b) {
+  return b - a > kCoverageFactor * std::hypot(u_a, u_b);
+}
+
+// The name tables and progress give fidelity `f`: its name, or "the scene" without a ladder.
+inline std::string fidelity_name(const Optimisation& o, int f) {
+  return o.fidelities.empty() ? std::string("the scene")
+                              : o.fidelities[static_cast<std::size_t>(f)].name;
+}
 
 // The result scalar that holds `quantity`'s standard uncertainty, where the result has one
 // ("damping_effect_dB" -> "damping_effect_uncertainty_dB"), else nothing.

@@ -45,7 +45,7 @@ struct InsideTheNoise {};
 // A design point to evaluate: where, at which fidelity, with how many runs, and why.
 struct Point {
   std::vector<double> unit;  // each variable's u in [0, 1]
-  std::vector<double> design = {};  // its design where already known (else from `unit`)
+  std::vector<double> design = {};  // design_of(unit), or the design evaluated at a lower rung
   int fidelity = 0;
   int repeats = 1;
   std::string stage;  // "grid", "promoted", "polish", "confirm"
@@ -64,11 +64,6 @@ struct Evaluation {
   std::string stage;
   double planned_cpu_s = 0;  // the cost model's CPU time of the jobs it queued
 };
-
-// Whether `a` is better than `b` (both minimised) by more than their noise.
-bool better_beyond_noise(double a, double u_a, double b, double u_b) {
-  return b - a > kCoverageFactor * std::hypot(u_a, u_b);
-}
 
 double sample_deviation(const std::vector<double>& values) {
   if (values.size() < 2) return 0;
@@ -616,11 +611,11 @@ class OptimisationRun {
     std::vector<std::optional<Evaluation>> known(points.size());
     std::vector<Point> to_run;
     const int first_number = evaluations_ + 1;
+    int number = first_number;  // each point not seen in this run takes the next
     for (std::size_t p = 0; p < points.size(); ++p) {
       const auto found = seen_.find(key_of(points[p].design, points[p]));
       if (found != seen_.end()) continue;  // this run's: not counted again
-      known[p] = replay(first_number + static_cast<int>(to_run.size() + count_known(known, p)),
-                        points[p].design, points[p]);
+      known[p] = replay(number++, points[p].design, points[p]);
       if (!known[p]) to_run.push_back(points[p]);
     }
     std::vector<Evaluation> fresh;
@@ -629,7 +624,7 @@ class OptimisationRun {
       std::vector<Point> batch = to_run;
       if (with_base) batch.insert(batch.begin(), Point{{}, {}, base_fidelity, opt_.repeats, ""});
       std::string what = points.empty() ? "" : points.front().stage;
-      if (what == "promoted") what = "promoted to " + opt_.fidelities[points.front().fidelity].name;
+      if (what == "promoted") what = "promoted to " + fidelity_name(opt_, points.front().fidelity);
       const std::string name =
           "optimisation " + opt_.name + ": " + (with_base ? std::string("base scene") : "") +
           (with_base && !to_run.empty() ? " and " : "") +
@@ -667,16 +662,8 @@ class OptimisationRun {
     return out;
   }
   void set_stage(const Point& p) {
-    const std::string fidelity =
-        opt_.fidelities.empty() ? std::string("the scene")
-                                : opt_.fidelities[static_cast<std::size_t>(p.fidelity)].name;
-    stage_ = (p.stage == "promoted" ? "promoted to " : p.stage + " at ") + fidelity;
-  }
-  static std::size_t count_known(const std::vector<std::optional<Evaluation>>& known,
-                                 std::size_t before) {
-    return static_cast<std::size_t>(
-        std::count_if(known.begin(), known.begin() + static_cast<std::ptrdiff_t>(before),
-                      [](const std::optional<Evaluation>& k) { return k.has_value(); }));
+    stage_ = (p.stage == "promoted" ? "promoted to " : p.stage + " at ") +
+             fidelity_name(opt_, p.fidelity);
   }
   using Key = std::tuple<std::vector<double>, int, int>;  // design, fidelity, runs
   static Key key_of(const std::vector<double>& design, const Point& p) {
