@@ -11,6 +11,7 @@
 
 #include "description_fixtures.hpp"
 #include "engine/error.hpp"
+#include "engine/io/files.hpp"
 #include "engine/io/json_text.hpp"
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
@@ -346,3 +347,23 @@ TEST_F(HostileHttp, RepeatedKeysAreRefusedAsTheCommandLineRefusesThem) {
 }
 
 }  // namespace
+
+// A file name longer than the system takes (NAME_MAX 255 on Linux) made
+// std::filesystem::is_regular_file throw filesystem_error past every caller, which ended the
+// process (found by Fuzz.sweep_reader). Such a name is a file that is not there: refused at
+// its field, the name cut in the message (engine/error.hpp echoed).
+TEST(HostilePaths, AFileNameTooLongForTheSystemIsRefusedAtItsField) {
+  const std::string name(4000, 'x');
+  const auto refused_at = [](auto&& read) {
+    try {
+      read();
+    } catch (const granudamp::Error& e) {
+      EXPECT_LT(std::string(e.what()).size(), 1000u) << "the name is echoed cut";
+      return e.pointer();
+    }
+    return std::string("accepted");
+  };
+  const nlohmann::json sweep = {{"name", "long"}, {"scene", name}};
+  EXPECT_EQ(refused_at([&] { granudamp::sweeper::parse_sweep(sweep.dump(), "/tmp"); }), "/scene");
+  EXPECT_EQ(refused_at([&] { granudamp::io::read_text("/tmp/" + name, "scene file"); }), "");
+}

@@ -27,9 +27,14 @@ std::string schema_dir() {
 std::string read_text(const std::filesystem::path& file, std::string_view what) {
   std::ifstream in(file, std::ios::binary);
   std::ostringstream text;
-  if (in && std::filesystem::is_regular_file(file)) text << in.rdbuf();
-  if (!in || in.bad() || !std::filesystem::is_regular_file(file)) {
-    throw Error(ErrorKind::refused, "", "cannot read " + std::string(what) + " " + file.string(),
+  // The error_code form: a name the system refuses (too long, say) is a file that cannot be
+  // read, not a filesystem_error thrown past every caller.
+  std::error_code unreadable;
+  const bool regular = std::filesystem::is_regular_file(file, unreadable);
+  if (in && regular) text << in.rdbuf();
+  if (!in || in.bad() || !regular) {
+    throw Error(ErrorKind::refused, "",
+                "cannot read " + std::string(what) + " " + echoed(file.string()),
                 "a readable file");
   }
   return std::move(text).str();

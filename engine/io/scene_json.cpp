@@ -472,7 +472,8 @@ void resolve_packing_file(std::string& packing_file, const std::filesystem::path
   if (packing_file.empty()) return;
   std::filesystem::path path(packing_file);
   if (path.is_relative()) path = (base_dir / path).lexically_normal();
-  if (!std::filesystem::is_regular_file(path)) {
+  std::error_code unreadable;  // a name the system refuses (too long) is not a file either
+  if (!std::filesystem::is_regular_file(path, unreadable)) {
     throw Error(ErrorKind::refused, "/granules/packing_file",
                 echoed(path.string()) + " is not a file",
                 "a readable file, relative to the scene file's directory");

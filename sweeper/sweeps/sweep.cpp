@@ -286,8 +286,9 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
   if (doc["scene"].is_string()) {
     std::filesystem::path file = doc["scene"].get<std::string>();
     if (file.is_relative()) file = (base_dir / file).lexically_normal();
-    if (!std::filesystem::is_regular_file(file)) {
-      throw Error(ErrorKind::refused, "/scene", file.string() + " is not a file",
+    std::error_code unreadable;  // a name the system refuses (too long) is not a file either
+    if (!std::filesystem::is_regular_file(file, unreadable)) {
+      throw Error(ErrorKind::refused, "/scene", echoed(file.string()) + " is not a file",
                   "a scene file, relative to the sweep file's directory, or an inline scene "
                   "object");
     }
