@@ -2,6 +2,7 @@
 //     A1,A2,.. [--db FILE] [--out MAP.json] [--threads N] [--format json|text]
 // granudamp predict SCENE --map MAP.json [--set PATH=VALUE]... [--format json|text]
 // granudamp predict --db FILE --map ID --scene SCENE [--set PATH=VALUE]... [--format json|text]
+// granudamp validate-map --db FILE --map ID [--format json|text]
 //
 // Design curves (docs/design-curves.md): the scene's bed characterised once on the
 // prescribed rig by its apparent mass M(f, A), stored in a results store under the bed's
@@ -11,6 +12,7 @@
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -28,6 +30,7 @@
 #include "engine/io/scene_json.hpp"
 #include "progress.hpp"
 #include "results/store.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 #include "sweeper/design_curves/maps.hpp"
 
 namespace granudamp::cli {
@@ -215,6 +218,59 @@ int predict(const PredictArguments& args) {
   return kExitOk;
 }
 
+struct ValidateArguments {
+  std::string db, map;
+  std::string format = "json";
+};
+
+// The stored map against the coupled runs of its bed in the same store
+// (docs/design-curves.md "Checked against coupled runs"): per run the coupled and the
+// predicted damping effect and their difference; the largest and the RMS; what the runs
+// and the map cost.
+int validate_map(const ValidateArguments& args) {
+  const std::int64_t id = map_id_of(args.map, args.db);
+  require_existing_database(args.db);
+  results::Store store(args.db, results::Store::Access::read_only);
+  json out;
+  try {
+    out = sweeper::validation_json(sweeper::design_curve_source(store, id, "--map").validation);
+  } catch (const Error& e) {
+    throw BadInput(e);
+  }
+  out["map_id"] = id;
+  if (args.format != "text") {
+    std::cout << out.dump(2) << '\n';
+    return kExitOk;
+  }
+  const auto number = [](const json& v, int precision) {
+    if (!v.is_number()) return std::string("-");
+    std::ostringstream text;
+    text.setf(std::ios::fixed);
+    text.precision(precision);
+    text << v.get<double>();
+    return text.str();
+  };
+  std::cout << "map " << id << " against " << out["runs"].get<int>()
+            << " coupled run(s) of its bed, " << out["compared"].get<int>() << " inside the map\n";
+  std::cout << "  job  model         f_Hz  a_m_s2  coupled_D_dB  predicted_D_dB  error_dB\n";
+  for (const json& p : out["points"]) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  %3lld  %-12s %5.0f  %6.3g  %12s  %14s  %8s",
+                  static_cast<long long>(p["job_id"].get<std::int64_t>()),
+                  p["link_model"].get<std::string>().c_str(), p["frequency_Hz"].get<double>(),
+                  p["acceleration_m_s2"].get<double>(),
+                  number(p["coupled_damping_effect_dB"], 3).c_str(),
+                  number(p["predicted_damping_effect_dB"], 3).c_str(),
+                  number(p["error_dB"], 3).c_str());
+    std::cout << line << (p.contains("refused") ? "  (outside the map)" : "") << '\n';
+  }
+  std::cout << "  largest |error| " << number(out["max_abs_error_dB"], 3) << " dB, RMS "
+            << number(out["rms_error_dB"], 3) << " dB; the compared runs took "
+            << number(out["coupled_wall_time_s"], 0) << " s, the map "
+            << number(out["map_wall_time_s"], 0) << " s\n";
+  return kExitOk;
+}
+
 }  // namespace
 
 void add_design_curve_commands(CLI::App& app, Action& action) {
@@ -254,6 +310,15 @@ void add_design_curve_commands(CLI::App& app, Action& action) {
   pr->add_option("--format", p->format, "json (default) or text")
       ->check(CLI::IsMember({"json", "text"}));
   pr->callback([p, &action] { action = [p] { return predict(*p); }; });
+
+  auto v = std::make_shared<ValidateArguments>();
+  CLI::App* va = app.add_subcommand(
+      "validate-map", "Measure a stored map against the coupled runs of its bed in the store");
+  va->add_option("--db", v->db, "Results database holding the map and the coupled runs")->required();
+  va->add_option("--map", v->map, "The stored map's id")->required();
+  va->add_option("--format", v->format, "json (default) or text")
+      ->check(CLI::IsMember({"json", "text"}));
+  va->callback([v, &action] { action = [v] { return validate_map(*v); }; });
 }
 
 }  // namespace granudamp::cli

@@ -34,6 +34,7 @@
 #include "sweeper/sweeps/description_json.hpp"
 #include "sweeper/sweeps/result_tables.hpp"
 #include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 #include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::cli {
@@ -141,13 +142,19 @@ int run(const SweepArguments& args) {
     throw with_cause(e, "", args.sweep.string() + " is refused", "");
   }
   const std::string db = args.db;
-  std::vector<results::NewJob> records;
-  records.reserve(jobs.size());
-  for (sweeper::Job& job : jobs) records.push_back(std::move(job.record));
-
   std::int64_t sweep_id = 0;
   {
     results::Store store(db);
+    if (!store.queue().find_sweep(sweep.name, sweep.description_json)) {
+      try {
+        sweeper::answer_design_curve_jobs(store, sweep, jobs);
+      } catch (const Error& e) {
+        throw with_cause(e, "", args.sweep.string() + " is refused", "");
+      }
+    }
+    std::vector<results::NewJob> records;
+    records.reserve(jobs.size());
+    for (sweeper::Job& job : jobs) records.push_back(std::move(job.record));
     sweep_id = store.queue().create_sweep(sweep.name, sweep.description_json, records);
     const results::SweepCounts c = store.queue().counts(sweep_id);
     int reused = 0;

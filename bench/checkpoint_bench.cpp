@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   std::filesystem::remove(db);
   results::Store store(db.string());
   const auto sweep = store.queue().create_sweep(
-      "bench", "{}", {results::NewJob{"bench", io::canonical_scene_json(scene), "", {}, 0, 0}});
+      "bench", "{}", {results::NewJob{"bench", io::canonical_scene_json(scene), "", {}, 0, 0, std::nullopt}});
   const auto job = store.queue().claim_job("bench", 3600, sweep);
 
   std::atomic<bool> cancel{false};

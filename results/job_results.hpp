@@ -43,6 +43,17 @@ class JobResults : public internal::StorePart {
   // A succeeded job's output (a reused job answers with its source's); nullopt if none.
   std::optional<JobOutput> job_output(std::int64_t job_id);
 
+  // The runs of one bed: every succeeded job with settle key `settle_key` that ran itself
+  // (not reused), with its canonical scene, result and wall time, in job order. What a
+  // design map is checked against (sweeper/design_curves/fast_path.hpp): the coupled runs
+  // of the bed it characterises.
+  struct BedRun {
+    std::int64_t job_id = 0;
+    std::string scene_json, result_json;
+    double wall_time_s = 0;
+  };
+  std::vector<BedRun> runs_of_bed(const std::string& settle_key);
+
  private:
   friend class Store;
   using StorePart::StorePart;

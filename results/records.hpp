@@ -18,6 +18,17 @@ namespace granudamp::results {
 // and back on the way (sweeper/sweeps/result_tables.hpp writes each kind once, at the end).
 using Cell = std::variant<std::monostate, std::int64_t, double, std::string>;
 
+// A finished job's output. `scalars` are every scalar of the engine's result (dotted
+// names, e.g. "transmissibility_dB", "energy.dissipated_normal_J"; booleans as 0/1).
+// results_view reads transmissibility_dB, bare_transmissibility_dB, damping_effect_dB,
+// steps, granule_mass_kg and granule_count among them.
+struct JobOutput {
+  std::string result_json;
+  std::vector<std::pair<std::string, double>> scalars;
+  std::vector<double> series;  // row-major t,z1,z2,floor,ceiling,wall (6 per sample)
+  double wall_time_s = 0;
+};
+
 // One job of a sweep as the sweeper hands it over: a complete scene, its identity.
 struct NewJob {
   std::string identity;    // hex hash of canonical scene JSON + engine model version
@@ -28,6 +39,10 @@ struct NewJob {
   int repeat = 0;  // 0 .. repeats-1
   // The cost model's CPU time for the job (0: not predicted); weighs it in the time left.
   double predicted_cpu_s = 0;
+  // The job's output where it was answered before it was queued (a sweep answered from a
+  // design map, sweeper/design_curves/fast_path.hpp: a closed form, milliseconds): the job
+  // is stored succeeded with it, in create_sweep's transaction, so no worker ever claims it.
+  std::optional<JobOutput> answered;
 };
 
 struct JobRecord {
@@ -50,17 +65,6 @@ struct JobRecord {
 struct SweepCounts {
   int queued = 0, running = 0, succeeded = 0, failed = 0, cancelled = 0;
   int total() const { return queued + running + succeeded + failed + cancelled; }
-};
-
-// A finished job's output. `scalars` are every scalar of the engine's result (dotted
-// names, e.g. "transmissibility_dB", "energy.dissipated_normal_J"; booleans as 0/1).
-// results_view reads transmissibility_dB, bare_transmissibility_dB, damping_effect_dB,
-// steps, granule_mass_kg and granule_count among them.
-struct JobOutput {
-  std::string result_json;
-  std::vector<std::pair<std::string, double>> scalars;
-  std::vector<double> series;  // row-major t,z1,z2,floor,ceiling,wall (6 per sample)
-  double wall_time_s = 0;
 };
 
 // A job's Slurm task as the store owner submitted it (sweeper/scheduling/slurm_scheduler.hpp).

@@ -18,6 +18,13 @@ using namespace internal;
 
 std::int64_t JobQueue::create_sweep(const std::string& name, const std::string& description_json,
                                     const std::vector<NewJob>& jobs) {
+  // Everything that can be refused is checked before the transaction starts.
+  std::vector<std::string> answered_series(jobs.size());
+  for (std::size_t index = 0; index < jobs.size(); ++index) {
+    if (!jobs[index].answered) continue;
+    check_output(impl_->path, 0, *jobs[index].answered);
+    answered_series[index] = encode_series(jobs[index].answered->series, kSeriesColumns);
+  }
   std::lock_guard lock(impl_->mutex);
   const std::string hash = sha256_hex(description_json);
   Transaction transaction(impl_->db, impl_->path, Transaction::write);
@@ -46,6 +53,8 @@ std::int64_t JobQueue::create_sweep(const std::string& name, const std::string& 
   for (std::size_t index = 0; index < jobs.size(); ++index) {
     const NewJob& new_job = jobs[index];
     const std::int64_t source = impl_->reuse_source(new_job.identity);
+    // Answered before it was queued (and not reused): succeeded with its own output.
+    const bool answered = !source && new_job.answered.has_value();
     job.reset();
     job.bind(1, sweep_id)
         .bind(2, static_cast<std::int64_t>(index))
@@ -53,14 +62,19 @@ std::int64_t JobQueue::create_sweep(const std::string& name, const std::string& 
         .bind(4, new_job.identity)
         .bind(5, new_job.scene_json)
         .bind_text_or_null(6, new_job.settle_key)
-        .bind(7, source ? "succeeded" : "queued")
-        .bind(8, source ? 1.0 : 0.0)
+        .bind(7, source || answered ? "succeeded" : "queued")
+        .bind(8, source || answered ? 1.0 : 0.0)
         .bind(9, source ? 1 : 0)
         .bind(11, now);
-    if (source) job.bind(10, source).bind(12, now);
+    if (source) job.bind(10, source);
+    if (source || answered) job.bind(12, now);
     if (new_job.predicted_cpu_s > 0) job.bind(13, new_job.predicted_cpu_s);
     job.run();
     const std::int64_t job_id = sqlite3_last_insert_rowid(impl_->db);
+    if (answered) {
+      insert_output(impl_->db, impl_->path, job_id, new_job.identity, *new_job.answered,
+                    answered_series[index], now);
+    }
     for (std::size_t position = 0; position < new_job.parameters.size(); ++position) {
       const auto& [path, value] = new_job.parameters[position];
       parameter.reset();

@@ -27,6 +27,28 @@ std::optional<std::string> JobResults::result_json(std::int64_t job_id) {
   return text;
 }
 
+std::vector<JobResults::BedRun> JobResults::runs_of_bed(const std::string& settle_key) {
+  std::lock_guard lock(impl_->mutex);
+  Statement runs(impl_->db,
+                 "SELECT j.id, j.scene_json, r.result_json, r.result_sha256, r.wall_time_s "
+                 "FROM jobs AS j JOIN results AS r ON r.job_id = j.id "
+                 "WHERE j.settle_key = ?1 AND j.status = 'succeeded' AND j.reused = 0 "
+                 "ORDER BY j.id",
+                 impl_->path);
+  runs.bind(1, settle_key);
+  std::vector<BedRun> out;
+  while (runs.step()) {
+    BedRun run;
+    run.job_id = runs.integer(0);
+    run.scene_json = runs.text(1);
+    run.result_json = runs.text(2);
+    internal::check_checksum(impl_->path, run.job_id, "result", run.result_json, runs.text(3));
+    run.wall_time_s = runs.real(4);
+    out.push_back(std::move(run));
+  }
+  return out;
+}
+
 std::vector<double> JobResults::series(std::int64_t job_id) {
   std::lock_guard lock(impl_->mutex);
   Statement series(impl_->db,

@@ -19,6 +19,7 @@
 #include "sweeper/planning/plan_estimate.hpp"
 #include "sweeper/sweeps/result_tables.hpp"
 #include "sweeper/scheduling/scheduler.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 #include "sweeper/sweeps/sweep.hpp"
 
 namespace granudamp::server {
@@ -186,7 +187,7 @@ namespace {
 // A sweep description from a client, checked and expanded; nothing is queued.
 struct CheckedSweep {
   sweeper::Sweep sweep;
-  std::vector<results::NewJob> records;
+  std::vector<sweeper::Job> jobs;
 };
 
 // `doc` parsed once by parse_body; its scene checked against the scene schema here and the
@@ -196,7 +197,7 @@ CheckedSweep check_sweep(json doc, const std::string& what, int most_jobs,
                          const std::string& scene_at = "/scene") {
   check_inline_scene(doc, what, scene_at);
   CheckedSweep checked;
-  std::vector<sweeper::Job> jobs;
+  std::vector<sweeper::Job>& jobs = checked.jobs;
   try {
     checked.sweep = sweeper::parse_sweep(sweeper::description_of(std::move(doc)),
                                          std::filesystem::path(), most_jobs);
@@ -210,24 +211,33 @@ CheckedSweep check_sweep(json doc, const std::string& what, int most_jobs,
   } catch (const Error& e) {
     refuse_description(e, what);
   }
-  checked.records.reserve(jobs.size());
-  for (sweeper::Job& job : jobs) checked.records.push_back(std::move(job.record));
   return checked;
 }
 
 // Queues a checked sweep, or finds it queued already (the same name and description):
-// its id and whether it is new.
-std::pair<std::int64_t, bool> queue(Store& store, const CheckedSweep& checked) {
+// its id and whether it is new. A sweep with a design map has its jobs answered from the
+// store's map first (422 at /design_map or the axis the map refuses).
+std::pair<std::int64_t, bool> queue(Store& store, CheckedSweep& checked) {
   const bool existed =
       store.queue().find_sweep(checked.sweep.name, checked.sweep.description_json).has_value();
-  const std::int64_t id = store.queue().create_sweep(
-      checked.sweep.name, checked.sweep.description_json, checked.records);
+  if (!existed) {
+    try {
+      sweeper::answer_design_curve_jobs(store, checked.sweep, checked.jobs);
+    } catch (const Error& e) {
+      refuse_description(e, "sweep");
+    }
+  }
+  std::vector<results::NewJob> records;
+  records.reserve(checked.jobs.size());
+  for (sweeper::Job& job : checked.jobs) records.push_back(std::move(job.record));
+  const std::int64_t id =
+      store.queue().create_sweep(checked.sweep.name, checked.sweep.description_json, records);
   return {id, !existed};
 }
 
 void post_sweep(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   const bool estimate_only = dry_run(req);
-  const CheckedSweep checked =
+  CheckedSweep checked =
       check_sweep(parse_body(req), "sweep", ctx.settings.max_jobs_per_request);
   if (estimate_only) {  // the estimate only; nothing is stored
     send_json(res, 200, sweeper::estimate_json(sweeper::estimate_sweep(checked.sweep)));

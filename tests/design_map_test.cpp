@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "engine/scene.hpp"
+#include "design_map_fixture.hpp"
 #include "granudamp_command.hpp"
 #include "results/error.hpp"
 #include "results/store.hpp"
@@ -33,74 +34,11 @@ using granudamp::testing::Finished;
 using granudamp::testing::kQuick;
 using granudamp::testing::read_text;
 
-// quick.json made tiny: four granules, a short settle, 0.03 s of excitation a point.
-const std::vector<std::string> kTinyBed = {
-    "--set", "granules.count=4",           "--set", "numerics.duration_s=0.03",
-    "--set", "numerics.settle_max_s=0.005", "--set", "numerics.steady_state_cycles=2"};
-// 220 and 240 Hz around the scenes' 230 Hz; 2 and 20 m/s^2 around the ~10 m/s^2 the
-// calibrated link reaches at 1 m/s^2 of base acceleration (19.8 dB bare).
-const std::vector<std::string> kGrid = {"--frequencies", "220,240", "--accelerations", "2,20"};
-
-std::vector<std::string> characterise_args(const std::string& db, const fs::path& out,
-                                           std::vector<std::string> more = {}) {
-  std::vector<std::string> args = {"characterise", kQuick.string()};
-  args.insert(args.end(), kTinyBed.begin(), kTinyBed.end());
-  args.insert(args.end(), kGrid.begin(), kGrid.end());
-  if (!db.empty()) args.insert(args.end(), {"--db", db});
-  if (!out.empty()) args.insert(args.end(), {"--out", out.string()});
-  args.insert(args.end(), more.begin(), more.end());
-  return args;
-}
-
-std::size_t count_of(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
-
-// The map characterised once for the suite: a store holding it as map 1 and the same map
-// as a file, both written by one `characterise --db --out`.
-class DesignMaps : public granudamp::testing::TempDirTest {
- protected:
-  DesignMaps() : TempDirTest("granudamp_design_maps_", "maps.sqlite") {}
-
-  static fs::path shared_;
-  static Finished first_;
-
-  static void SetUpTestSuite() {
-    shared_ = fs::temp_directory_path() / ("granudamp_design_maps_shared_" + std::to_string(getpid()));
-    fs::remove_all(shared_);
-    fs::create_directories(shared_);
-    first_ = granudamp::testing::run_granudamp(
-        characterise_args((shared_ / "maps.sqlite").string(), shared_ / "map.json"), shared_, 300s);
-  }
-  static void TearDownTestSuite() { fs::remove_all(shared_); }
-
-  void SetUp() override {
-    TempDirTest::SetUp();
-    ASSERT_EQ(first_.exit_code, 0) << first_.err;
-    fs::copy_file(shared_ / "maps.sqlite", db_);  // the process closed it: no -wal left
-    fs::copy_file(shared_ / "map.json", dir_ / "map.json");
-  }
-
-  Finished granudamp(const std::vector<std::string>& args) {
-    return granudamp::testing::run_granudamp(args, dir_, 300s);
-  }
-  // `predict` of quick.json with `more`, from the stored map `id` or from the map file.
-  Finished predict_stored(const std::string& id, std::vector<std::string> more = {}) {
-    std::vector<std::string> args = {"predict", "--db", db_, "--map", id, "--scene", kQuick.string()};
-    args.insert(args.end(), more.begin(), more.end());
-    return granudamp(args);
-  }
-  Finished predict_file(std::vector<std::string> more = {}) {
-    std::vector<std::string> args = {"predict", kQuick.string(), "--map", (dir_ / "map.json").string()};
-    args.insert(args.end(), more.begin(), more.end());
-    return granudamp(args);
-  }
-};
-
-fs::path DesignMaps::shared_;
-Finished DesignMaps::first_;
+using granudamp::testing::count_of;
+using granudamp::testing::DesignMaps;
+using granudamp::testing::characterise_args;
+using granudamp::testing::kGrid;
+using granudamp::testing::kTinyBed;
 
 TEST_F(DesignMaps, ACharacterisedMapIsStoredWithItsIdentityAndAnsweredWithItsId) {
   const json answer = json::parse(first_.out);

@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <numeric>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <variant>
@@ -20,6 +21,7 @@
 #include "jsonschema/pointer.hpp"
 #include "jsonschema/validator.hpp"
 #include "results/fields.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 #include "sweeper/sweeps/description_json.hpp"
 #include "sweeper/optimise/optimisation_internal.hpp"
 
@@ -41,6 +43,57 @@ void flatten_names(const json& value, const std::string& name, std::set<std::str
 
 std::string at_variable(std::size_t i, const char* field) {
   return "/variables/" + std::to_string(i) + "/" + field;
+}
+
+// What a design map's answer holds that an objective or a constraint may name
+// (sweeper/design_curves/fast_path.hpp): the link's response, not the bed's inner state.
+const std::vector<std::string>& design_curve_quantities() {
+  static const std::vector<std::string> names = {
+      "damping_effect_dB",         "transmissibility_dB",       "bare_transmissibility_dB",
+      "link_amplitude_m",          "link_acceleration_m_s2",    "contact_force_amplitude_N",
+      "apparent_mass_kg.in_phase", "apparent_mass_kg.dissipative"};
+  return names;
+}
+
+// An optimisation answered from a design map: only the link and the excitation vary, once
+// each (no fidelities, repeats or confirmation: a closed form has no noise to average), and
+// it asks only for what a map's answer holds.
+void check_design_curve_optimisation(const Optimisation& opt, const json& doc) {
+  const std::string map = "design map " + std::to_string(opt.design_map);
+  const std::vector<std::string>& fields = design_curve_fields();
+  std::vector<std::string> names;
+  for (const std::string& field : fields) names.push_back(dotted_path(field));
+  for (std::size_t i = 0; i < opt.variables.size(); ++i) {
+    if (std::find(fields.begin(), fields.end(), opt.variables[i].pointer) == fields.end()) {
+      throw Error(ErrorKind::refused, at_variable(i, "path"),
+                  echoed(opt.variables[i].path) + " is no field of the link or the excitation, and " +
+                      map + " answers only those",
+                  "with design_map, variables among " + join_words(names, ", ") +
+                      "; a field of the bed is another map (granudamp characterise)");
+    }
+  }
+  for (const char* field : {"fidelities", "confirm"}) {
+    if (doc.contains(field)) {
+      throw Error(ErrorKind::refused, std::string("/") + field,
+                  std::string("is of DEM runs; ") + map + " answers by closed form",
+                  std::string("no ") + field + " with design_map");
+    }
+  }
+  if (opt.repeats > 1) {
+    throw Error(ErrorKind::refused, "/repeats",
+                std::to_string(opt.repeats) + " repeats of a closed form would be one answer as many times",
+                "repeats 1 (or none) with design_map");
+  }
+  const std::vector<std::string>& quantities = design_curve_quantities();
+  const auto check = [&](const std::string& quantity, const std::string& at) {
+    if (std::find(quantities.begin(), quantities.end(), quantity) != quantities.end()) return;
+    throw Error(ErrorKind::refused, at, echoed(quantity) + " is not in the answer of " + map,
+                "with design_map, one of " + join_words(quantities, ", "));
+  };
+  check(opt.objective.quantity, "/objective/quantity");
+  for (std::size_t i = 0; i < opt.constraints.size(); ++i) {
+    check(opt.constraints[i].quantity, "/constraints/" + std::to_string(i) + "/path");
+  }
 }
 
 }  // namespace
@@ -502,6 +555,12 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
     }
   }
 
+  if (doc.contains("design_map")) {
+    opt.design_map = io::checked_integer(doc["design_map"], "/design_map", 1,
+                                         std::numeric_limits<std::int64_t>::max());
+    check_design_curve_optimisation(opt, doc);
+  }
+
   // The normal form: a valid description itself, so parse_optimisation reproduces it.
   json normal = doc;
   normal.erase("description");
@@ -537,6 +596,16 @@ Optimisation load_optimisation(const std::filesystem::path& file) {
 }
 
 std::int64_t queue_optimisation(results::Store& store, const Optimisation& optimisation) {
+  if (optimisation.design_map != 0) {
+    // The map, and that it answers the base scene (its bed, its excitation), before anything
+    // is stored: the same checks a sweep of the base scene with the map has.
+    Sweep base;
+    base.name = optimisation.name;
+    base.scene = optimisation.base_scene;
+    base.design_map = optimisation.design_map;
+    std::vector<Job> jobs = expand(base);
+    answer_design_curve_jobs(store, base, jobs);
+  }
   return store.optimisations().create_optimisation(optimisation.name,
                                                    optimisation.description_json);
 }

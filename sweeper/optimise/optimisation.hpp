@@ -90,6 +90,10 @@ struct Optimisation {
   // `confirm_repeats` runs each (0: no confirmation).
   int confirm_designs = 0, confirm_repeats = 1;
   double max_cpu_hours = 0;  // the cost model's CPU time budget; 0: none
+  // The stored design map every evaluation is answered from by closed form (0: none;
+  // docs/design-curves.md "The fast path"): variables of the link and the excitation only,
+  // one fidelity, one repeat, no confirmation.
+  std::int64_t design_map = 0;
   // The description in normal form: scene inline and after `set`, every default written.
   // What the store compares to resume, and what run_optimisation reads back (it is
   // itself a valid description).

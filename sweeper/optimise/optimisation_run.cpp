@@ -20,6 +20,7 @@
 #include <tuple>
 
 #include "results/digest.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 #include "sweeper/optimise/optimisation.hpp"
 #include "sweeper/optimise/optimisation_internal.hpp"
 
@@ -130,6 +131,7 @@ class OptimisationRun {
     for (results::IterationRecord& it : store_.optimisations().iterations(id_)) {
       stored_[it.evaluation] = std::move(it);
     }
+    if (opt_.design_map != 0) design_map_ = design_curve_source(store_, opt_.design_map);
   }
 
   // The whole run; throws Halted when stopped or cancelled.
@@ -165,6 +167,9 @@ class OptimisationRun {
   };
 
   int top() const { return std::max<int>(1, static_cast<int>(opt_.fidelities.size())) - 1; }
+
+  // The map every evaluation is answered from (Optimisation::design_map), read once.
+  std::optional<DesignCurveSource> design_map_;
 
   // A named algorithm from its start at the top fidelity; the default's grid at the lowest
   // fidelity, promoted rung by rung, then polished at the top (docs/optimise.md).
@@ -372,6 +377,7 @@ class OptimisationRun {
       const std::size_t begin = records.size();
       try {
         std::vector<Job> jobs = expand(point);
+        if (design_map_) answer_from_map(point, jobs, *design_map_);
         double cpu_s = 0;
         for (const Job& job : jobs) cpu_s += job.record.predicted_cpu_s;
         if (!cpu_budget_fits(batch_cpu_s + cpu_s)) {

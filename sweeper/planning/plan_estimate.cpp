@@ -58,6 +58,19 @@ Estimate sweep_estimate(const Sweep& sweep, bool allow_bed_changes) {
   estimate.kind = "sweep";
   estimate.name = sweep.name;
   const std::vector<Job> jobs = expand(sweep);
+  if (sweep.design_map != 0) {
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      JobEstimate job;
+      job.index = static_cast<int>(i);
+      job.design_curve = true;
+      estimate.jobs.push_back(std::move(job));
+    }
+    estimate.job_count = static_cast<int>(jobs.size());
+    estimate.note = "every job is answered from design map " + std::to_string(sweep.design_map) +
+                    " by the link's closed form (milliseconds, no DEM run); its error bar is the "
+                    "map's, measured against the coupled runs of its bed in the store";
+    return estimate;
+  }
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     add(estimate, estimate_job(static_cast<int>(i), jobs[i].scene, allow_bed_changes));
   }
@@ -167,7 +180,8 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
 json estimate_json(const Estimate& e) {
   json jobs = json::array();
   for (const JobEstimate& j : e.jobs) {
-    json job = plan_json(j.plan);
+    json job = j.design_curve ? json{{"predicted_cpu_s", 0}, {"source", "design-curve"}}
+                              : plan_json(j.plan);
     job["index"] = j.index;
     job["closed_form"] = j.closed_form;
     if (j.bed_shortcut) job["bed_shortcut"] = plan_json(*j.bed_shortcut);
@@ -225,6 +239,10 @@ std::string estimate_text(const Estimate& e) {
     out << "  job " << j.index << ": ";
     if (j.closed_form) {
       out << "no granules: closed form, no DEM\n";
+      continue;
+    }
+    if (j.design_curve) {
+      out << "design map: closed form, no DEM\n";
       continue;
     }
     const AccuracyPlan& p = j.plan;

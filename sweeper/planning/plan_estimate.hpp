@@ -19,6 +19,7 @@ namespace granudamp::sweeper {
 struct JobEstimate {
   int index = 0;
   bool closed_form = false;  // no granules: answered without DEM, costs nothing
+  bool design_curve = false;  // answered from the sweep's design map: no DEM, costs nothing
   AccuracyPlan plan;         // planned = false: the scene's own settings
   // With allow_bed_changes: the cheapest bed shortcut meeting the target, if cheaper.
   std::optional<AccuracyPlan> bed_shortcut;

@@ -20,21 +20,6 @@ namespace {
 
 using nlohmann::json;
 
-// Every number and boolean of a result, by dotted name ("energy.dissipated_normal_J");
-// strings, nulls and arrays (warnings) are not scalars.
-void flatten(const json& value, const std::string& name,
-             std::vector<std::pair<std::string, double>>& out) {
-  if (value.is_object()) {
-    for (const auto& [key, member] : value.items()) {
-      flatten(member, name.empty() ? key : name + "." + key, out);
-    }
-  } else if (value.is_boolean()) {
-    out.emplace_back(name, value.get<bool>() ? 1.0 : 0.0);
-  } else if (value.is_number()) {
-    out.emplace_back(name, value.get<double>());
-  }
-}
-
 // Settling is the first part of a job that settles its own bed. Steps cost alike in both
 // phases (the same granules, the same step), so settling's share of the job is its
 // longest time over the whole: settle_max_s / (settle_max_s + duration_s). A bed that
@@ -48,6 +33,27 @@ double settle_share(const Scene& scene) {
 }
 
 }  // namespace
+
+namespace {
+void flatten(const json& value, const std::string& name,
+             std::vector<std::pair<std::string, double>>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, member] : value.items()) {
+      flatten(member, name.empty() ? key : name + "." + key, out);
+    }
+  } else if (value.is_boolean()) {
+    out.emplace_back(name, value.get<bool>() ? 1.0 : 0.0);
+  } else if (value.is_number()) {
+    out.emplace_back(name, value.get<double>());
+  }
+}
+}  // namespace
+
+std::vector<std::pair<std::string, double>> result_scalars(const json& result) {
+  std::vector<std::pair<std::string, double>> out;
+  flatten(result, "", out);
+  return out;
+}
 
 std::function<void(const CheckpointInfo&)> pause_after_checkpoint() {
   const char* file = std::getenv("GRANUDAMP_WORKER_PAUSE_FILE");
@@ -213,7 +219,7 @@ results::JobOutput run_job(const results::JobRecord& job, const BedSource& beds,
   output.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   result["wall_time_s"] = output.wall_time_s;
-  flatten(result, "", output.scalars);
+  output.scalars = result_scalars(result);
   output.result_json = result.dump();
   output.series.reserve(6 * series.size());
   for (const SeriesSample& s : series) {

@@ -5,7 +5,10 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "results/store.hpp"
 #include "sweeper/sweeps/settled_beds.hpp"
@@ -21,6 +24,11 @@ namespace granudamp::sweeper {
 // machine's load. A job that finds FILE there goes on. Without the variable: nothing.
 // Called after each checkpoint a `granudamp worker` task or a local pool's job stores.
 std::function<void(const CheckpointInfo&)> pause_after_checkpoint();
+
+// Every number and boolean of a result, by dotted name ("energy.dissipated_normal_J"),
+// booleans as 0/1; strings, nulls and arrays (warnings, branches) are not scalars: what the
+// store keeps as a job's scalars.
+std::vector<std::pair<std::string, double>> result_scalars(const nlohmann::json& result);
 
 struct JobSettings {
   int threads = 1;                 // engine threads for this job (RunOptions::threads)

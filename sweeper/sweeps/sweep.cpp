@@ -164,6 +164,36 @@ void check_axis_form(const json& axis, const std::string& at) {
   }
 }
 
+// A sweep answered from a design map (docs/design-curves.md "The fast path"): only the
+// link's and the excitation's fields swept, and one repeat. (`set` may hold anything: what
+// it does to the bed is checked against the map's bed when the jobs are answered.)
+void check_design_curve_sweep(const Sweep& sweep) {
+  const std::vector<std::string>& fields = design_curve_fields();
+  std::vector<std::string> names;
+  for (const std::string& field : fields) names.push_back(dotted_path(field));
+  const std::string accepted =
+      "with design_map, only " + join_words(names, ", ") +
+      "; a field of the bed is another map (granudamp characterise), and the numerics have no "
+      "part in a closed form";
+  const auto refuse = [&](const std::string& at, const std::string& pointer) {
+    if (std::find(fields.begin(), fields.end(), pointer) != fields.end()) return;
+    throw Error(ErrorKind::refused, at,
+                echoed(dotted_path(pointer)) + " is no field of the link or the excitation, " +
+                    "and design map " + std::to_string(sweep.design_map) +
+                    " answers only those",
+                accepted);
+  };
+  for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
+    refuse("/axes/" + std::to_string(i) + "/path", sweep.axes[i].pointer);
+  }
+  if (sweep.repeats > 1) {
+    throw Error(ErrorKind::refused, "/repeats",
+                std::to_string(sweep.repeats) +
+                    " repeats of a closed form would be one answer as many times",
+                "repeats 1 (or none) with design_map");
+  }
+}
+
 }  // namespace
 
 json value_json(double value) {
@@ -444,13 +474,18 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
       }
     }
   }
-  sweep.description_json = json{
-      {"name", sweep.name},
-      {"scene", base_json},
-      {"axes", axes_out},
-      {"combine", sweep.combine == Combine::zip ? "zip" : "grid"},
-      {"repeats",
-       sweep.repeats}}.dump();
+  json description = {{"name", sweep.name},
+                      {"scene", base_json},
+                      {"axes", axes_out},
+                      {"combine", sweep.combine == Combine::zip ? "zip" : "grid"},
+                      {"repeats", sweep.repeats}};
+  if (doc.contains("design_map")) {
+    sweep.design_map = io::checked_integer(doc["design_map"], "/design_map", 1,
+                                           std::numeric_limits<std::int64_t>::max());
+    check_design_curve_sweep(sweep);
+    description["design_map"] = sweep.design_map;  // absent otherwise: old hashes hold
+  }
+  sweep.description_json = description.dump();
   return sweep;
 }
 
@@ -564,6 +599,23 @@ void check_runnable(const Sweep& sweep, const std::vector<Job>& jobs) {
     try {
       std::visit([](const auto& scene) { granudamp::check_runnable(scene); }, jobs[j].scene);
     } catch (const Error& e) {
+      throw blamed_on_sweep(sweep, jobs, j, e, "cannot run; nothing was queued");
+    }
+  }
+}
+
+const std::vector<std::string>& design_curve_fields() {
+  static const std::vector<std::string> fields = {
+      "/link/mass_kg",          "/link/stiffness_N_per_m",       "/link/damping_Ns_per_m",
+      "/link/model",            "/excitation/frequency_Hz",      "/excitation/acceleration_m_s2",
+      "/excitation/amplitude_m"};
+  return fields;
+}
+
+Error blamed_on_sweep(const Sweep& sweep, const std::vector<Job>& jobs, std::size_t j,
+                      const Error& e, const std::string& what) {
+  {
+    {
       // Blame what set the field: an axis, then a `set` entry, else the base scene.
       std::string at = "/scene" + e.pointer();
       for (std::size_t i = sweep.set.size(); i-- > 0;) {
@@ -585,11 +637,10 @@ void check_runnable(const Sweep& sweep, const std::vector<Job>& jobs) {
         });
         if (swept) point += (point.empty() ? "" : ", ") + path + " = " + number_text(value);
       }
-      throw with_cause(e, at,
-                       "job " + std::to_string(j + 1) + " of " + std::to_string(jobs.size()) +
-                           (point.empty() ? "" : " (" + point + ")") +
-                           " cannot run; nothing was queued",
-                       "/scene");
+      return with_cause(e, at,
+                        "job " + std::to_string(j + 1) + " of " + std::to_string(jobs.size()) +
+                            (point.empty() ? "" : " (" + point + ")") + " " + what,
+                        "/scene");
     }
   }
 }

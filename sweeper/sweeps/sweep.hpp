@@ -65,6 +65,10 @@ struct Sweep {
   Combine combine = Combine::grid;
   int repeats = 1;
   int max_jobs = kDefaultMaxJobs;
+  // The stored design map every job is answered from instead of a DEM run (0: none;
+  // sweeper/design_curves/fast_path.hpp, docs/design-curves.md "The fast path"). Such a
+  // sweep's axes are only of the link and the excitation, and it has one repeat.
+  std::int64_t design_map = 0;
   std::size_t job_count = 0;
   // What the store compares to resume: name, the base scene after `set` in canonical
   // form, axes laid out, combine and repeats. Editing the scene file changes it.
@@ -95,6 +99,18 @@ struct Job {
 // The jobs in their fixed order: grid with the last axis fastest (or zipped), each point's
 // repeats side by side. The same Sweep always gives the same jobs in the same order.
 std::vector<Job> expand(const Sweep& sweep);
+
+// The fields a sweep answered from a design map may sweep (pointers): the link's mass,
+// stiffness, damping and model, and the excitation. Everything else is of the bed (another
+// map) or of the numerics (no part in a closed form).
+const std::vector<std::string>& design_curve_fields();
+
+// `e`, an Error at a pointer into job j's scene, as the sweep's own: at the axis, the `set`
+// entry or the base scene field that set that field, naming the job and its point, with
+// `what` ("cannot run; nothing was queued") after them. check_runnable's blame, shared
+// with the jobs a design map answers.
+Error blamed_on_sweep(const Sweep& sweep, const std::vector<Job>& jobs, std::size_t j,
+                      const Error& e, const std::string& what);
 
 // What the engine would refuse before a job's first step (granules that do not fit, a
 // time step above the stability bound; engine check_runnable), for every job, so that a
