@@ -14,6 +14,7 @@
 #include "jsonschema/pointer.hpp"
 #include "server/http_support.hpp"
 #include "server/route_tables.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 
 namespace granudamp::server {
 namespace {
@@ -30,7 +31,7 @@ results::StoredMap map_or_404(results::Store& store, std::int64_t id) {
 
 json links_of(std::int64_t id) {
   const std::string self = "/v1/maps/" + std::to_string(id);
-  return {{"self", self}, {"predict", self + "/predict"}};
+  return {{"self", self}, {"predict", self + "/predict"}, {"validation", self + "/validation"}};
 }
 
 // A listing's entry: what identifies the map and its grid, without the points.
@@ -72,6 +73,16 @@ void get_map(const httplib::Request& req, httplib::Response& res, Context& ctx) 
   doc["created_unix_s"] = m.created_unix_s;
   doc["links"] = links_of(m.map_id);
   send_json(res, 200, doc);
+}
+
+// The map measured against the coupled runs of its bed in the store, as `granudamp
+// validate-map --db --map ID` prints it (docs/design-curves.md "The fast path").
+void get_map_validation(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  StorePool::Lease store = ctx.stores.get();
+  const results::StoredMap m = map_or_404(*store, path_id(req, 1, "map"));
+  json out = sweeper::validation_json(sweeper::design_curve_source(*store, m.map_id).validation);
+  out["map_id"] = m.map_id;
+  send_json(res, 200, out);
 }
 
 // A request body {"scene": {...}, "set": {...}, and the `more` fields}, checked: an object
@@ -261,6 +272,7 @@ std::vector<RouteHandler> map_routes() {
       {"GET", "/v1/maps", list_maps, {"page_size", "page_token"}},
       {"GET", "/v1/maps/{id}", get_map},
       {"POST", "/v1/maps/{id}/predict", predict_from_map},
+      {"GET", "/v1/maps/{id}/validation", get_map_validation},
       {"GET", "/v1/map-requests/{id}", get_map_request},
   };
 }

@@ -184,7 +184,8 @@ TEST_F(FastPath, TheMapsErrorAgainstTheCoupledRunsOfItsBedIsMeasuredAndCarried) 
 
 // Over HTTP: POST /v1/sweeps with design_map is created with every job succeeded at once
 // (answered, not queued), the same numbers as the command line's; a map the store lacks
-// is 422 at /design_map; the dry run costs nothing and says why.
+// is 422 at /design_map; the dry run costs nothing and says why; GET /v1/maps/{id}/validation
+// answers what `validate-map` prints.
 TEST_F(FastPath, TheServerAnswersADesignMapSweepAtOnceAndRefusesAnUnknownMap) {
   granudamp::testing::Server server(dir_, db_);
   ASSERT_GT(server.port(), 0) << server.errors();
@@ -215,6 +216,14 @@ TEST_F(FastPath, TheServerAnswersADesignMapSweepAtOnceAndRefusesAnUnknownMap) {
     EXPECT_EQ(result["damping_effect_dB"],
               predicted({"link.mass_kg=" + std::string(i == 0 ? "15" : "17")})["damping_effect_dB"]);
   }
+
+  // The map's validation over HTTP is the command line's, every number exactly.
+  const Finished cli = granudamp({"validate-map", "--db", db_, "--map", "1"});
+  ASSERT_EQ(cli.exit_code, 0) << cli.err;
+  const auto validation = answer_of(http->Get("/v1/maps/1/validation"));
+  ASSERT_EQ(validation.status, 200) << validation.body;
+  EXPECT_EQ(validation.doc(), json::parse(cli.out));
+  EXPECT_EQ(answer_of(http->Get("/v1/maps/9/validation")).status, 404);
 
   doc["name"] = "unknown-map";
   doc["design_map"] = 7;
