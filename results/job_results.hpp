@@ -43,16 +43,17 @@ class JobResults : public internal::StorePart {
   // A succeeded job's output (a reused job answers with its source's); nullopt if none.
   std::optional<JobOutput> job_output(std::int64_t job_id);
 
-  // The runs of one bed: every succeeded job with settle key `settle_key` that ran itself
-  // (not reused), with its canonical scene, result and wall time, in job order. What a
-  // design map is checked against (sweeper/design_curves/fast_path.hpp): the coupled runs
-  // of the bed it characterises.
+  // Every succeeded job that ran itself (not reused) and settled a bed (a settle key)
+  // whose scene has `value_json` at `json_path` (SQLite's json_extract of the canonical
+  // scene, e.g. "$.granules": the same text for the same field in canonical form), with its
+  // scene, result and wall time, in job order. What a design map is checked against
+  // (sweeper/design_curves/fast_path.hpp): the coupled runs of the bed it characterises.
   struct BedRun {
     std::int64_t job_id = 0;
     std::string scene_json, result_json;
     double wall_time_s = 0;
   };
-  std::vector<BedRun> runs_of_bed(const std::string& settle_key);
+  std::vector<BedRun> runs_where_scene(const std::string& json_path, const std::string& value_json);
 
  private:
   friend class Store;

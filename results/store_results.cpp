@@ -27,15 +27,17 @@ std::optional<std::string> JobResults::result_json(std::int64_t job_id) {
   return text;
 }
 
-std::vector<JobResults::BedRun> JobResults::runs_of_bed(const std::string& settle_key) {
+std::vector<JobResults::BedRun> JobResults::runs_where_scene(const std::string& json_path,
+                                                             const std::string& value_json) {
   std::lock_guard lock(impl_->mutex);
   Statement runs(impl_->db,
                  "SELECT j.id, j.scene_json, r.result_json, r.result_sha256, r.wall_time_s "
                  "FROM jobs AS j JOIN results AS r ON r.job_id = j.id "
-                 "WHERE j.settle_key = ?1 AND j.status = 'succeeded' AND j.reused = 0 "
+                 "WHERE j.status = 'succeeded' AND j.reused = 0 AND j.settle_key IS NOT NULL "
+                 "AND j.settle_key <> '' AND json_extract(j.scene_json, ?1) = json(?2) "
                  "ORDER BY j.id",
                  impl_->path);
-  runs.bind(1, settle_key);
+  runs.bind(1, json_path).bind(2, value_json);
   std::vector<BedRun> out;
   while (runs.step()) {
     BedRun run;

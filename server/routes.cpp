@@ -239,8 +239,11 @@ void post_sweep(const httplib::Request& req, httplib::Response& res, Context& ct
   const bool estimate_only = dry_run(req);
   CheckedSweep checked =
       check_sweep(parse_body(req), "sweep", ctx.settings.max_jobs_per_request);
-  if (estimate_only) {  // the estimate only; nothing is stored
-    send_json(res, 200, sweeper::estimate_json(sweeper::estimate_sweep(checked.sweep)));
+  if (estimate_only) {  // the estimate only, with the store's maps that would answer it
+    sweeper::Estimate estimate = sweeper::estimate_sweep(checked.sweep);
+    StorePool::Lease store = ctx.stores.get();
+    sweeper::add_design_map_offers(estimate, *store, checked.sweep);
+    send_json(res, 200, sweeper::estimate_json(estimate));
     return;
   }
   StorePool::Lease store = ctx.stores.get();

@@ -64,17 +64,33 @@ double base_acceleration_m_s2(const ExcitationSpec& e) {
   return e.displacement_amplitude_m() * w * w;
 }
 
+// bed_key's JSON.
+json bed_json(const DamperScene& scene) {
+  DamperScene bed = settle_inputs(scene);
+  bed.numerics = Numerics{};
+  return json::parse(io::canonical_scene_json(bed));
+}
+
 }  // namespace
+
+std::string bed_key(const Scene& scene) {
+  const auto* damper = std::get_if<DamperScene>(&scene);
+  return damper == nullptr ? "" : bed_json(*damper).dump();
+}
 
 MapValidation validate_map(results::Store& store, const ApparentMassMap& map, const json& document) {
   MapValidation v;
   v.map_wall_time_s = number_or(document, "wall_time_s", 0);
   const Scene bed = io::parse_scene(document.at("bed").dump());
+  const std::string key = bed_key(bed);
+  const json granules = json::parse(io::canonical_scene_json(bed)).at("granules");
   double sum_sq = 0;
-  for (const results::JobResults::BedRun& run : store.results().runs_of_bed(settle_key(bed))) {
+  for (const results::JobResults::BedRun& run :
+       store.results().runs_where_scene("$.granules", granules.dump())) {
     const Scene scene = io::parse_scene(run.scene_json);
     const auto* damper = std::get_if<DamperScene>(&scene);
     if (damper == nullptr || damper->link.model == LinkModel::prescribed) continue;
+    if (bed_key(scene) != key) continue;  // the granules alike, the bore or walls not
     const json result = json::parse(run.result_json);
     if (result.contains("source")) continue;  // not a DEM run
     ValidationPoint point;
@@ -150,11 +166,11 @@ DesignCurveSource design_curve_source(results::Store& store, std::int64_t map_id
   DesignCurveSource source{.map_id = map_id,
                            .identity = stored->identity,
                            .engine_version = stored->engine_version,
-                           .bed_settle_key = "",
+                           .bed_key = "",
                            .bed = document.at("bed"),
                            .map = map_of_document(document, map_words(map_id)),
                            .validation = {}};
-  source.bed_settle_key = settle_key(io::parse_scene(source.bed.dump()));
+  source.bed_key = bed_key(io::parse_scene(source.bed.dump()));
   source.validation = validate_map(store, source.map, document);
   return source;
 }
@@ -199,8 +215,7 @@ json design_curve_result(const DamperScene& scene, const DesignCurveSource& sour
 }
 
 void answer_from_map(const Sweep& sweep, std::vector<Job>& jobs, const DesignCurveSource& source) {
-  const auto bed_of = [](const DamperScene& s) { return json::parse(io::canonical_scene_json(settle_inputs(s))); };
-  const json map_bed_inputs = bed_of(std::get<DamperScene>(io::parse_scene(source.bed.dump())));
+  const json map_bed_inputs = json::parse(source.bed_key);
   const std::string validation_key = validation_json(source.validation).dump();
   for (std::size_t j = 0; j < jobs.size(); ++j) {
     Job& job = jobs[j];
@@ -209,8 +224,8 @@ void answer_from_map(const Sweep& sweep, std::vector<Job>& jobs, const DesignCur
       throw Error(ErrorKind::refused, "/scene", "is a particle scene, and a design map answers a damper's link",
                   "a damper scene with the map's bed");
     }
-    if (settle_key(job.scene) != source.bed_settle_key) {
-      const json mine = bed_of(*damper);
+    if (bed_key(job.scene) != source.bed_key) {
+      const json mine = bed_json(*damper);
       const std::string differs = first_difference(map_bed_inputs, mine);
       throw Error(ErrorKind::refused, "/design_map",
                   map_words(source.map_id) + " is of another bed" +

@@ -33,9 +33,8 @@ struct ValidationPoint {
   std::string refused;
 };
 
-// A map measured against the coupled runs of its bed in a store: every succeeded DEM job
-// with the bed's settle key (the granules, packing, bore and length, friction, restitution
-// and settle numerics: what the bed is), on a base-excited or two-isolator link.
+// A map measured against the coupled runs of its bed in a store: every succeeded DEM job of
+// the same bed (bed_key), on a base-excited or two-isolator link.
 struct MapValidation {
   std::vector<ValidationPoint> points;
   int compared = 0;                         // points the map answered
@@ -45,11 +44,19 @@ struct MapValidation {
   double map_wall_time_s = 0;               // what the map cost
 };
 
-// A stored map ready to answer jobs: what it is, its bed's settle key, and its validation.
+// What a bed is, for the fast path: the scene reduced to what settling depends on
+// (engine/simulate.hpp settle_inputs: granules, packing, bore and length, walls, friction,
+// restitution, effects, contact) without its numerics (seed, time step, settle numerics),
+// as canonical scene JSON. Two scenes with one bed_key hold the same bed up to its random
+// realisation and the numerics that ran it: a map of one answers the other, and their
+// coupled runs measure it, their seed scatter and setting error counted in that measure.
+std::string bed_key(const Scene& scene);
+
+// A stored map ready to answer jobs: what it is, its bed, and its validation.
 struct DesignCurveSource {
   std::int64_t map_id = 0;
   std::string identity, engine_version;
-  std::string bed_settle_key;
+  std::string bed_key;
   nlohmann::json bed;  // the canonical rig scene the map ran
   ApparentMassMap map;
   MapValidation validation;

@@ -9,6 +9,7 @@
 
 #include "engine/io/scene_json.hpp"
 #include "engine/simulate.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 #include "sweeper/optimise/optimisation.hpp"
 #include "sweeper/sweeps/sweep.hpp"
 
@@ -177,6 +178,44 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
   return sweep_estimate(load_sweep(file), allow_bed_changes);
 }
 
+void add_design_map_offers(Estimate& estimate, results::Store& store, const Sweep& sweep) {
+  if (sweep.design_map != 0) return;
+  const std::vector<std::string>& fields = design_curve_fields();
+  for (const Axis& axis : sweep.axes) {
+    if (std::find(fields.begin(), fields.end(), axis.pointer) == fields.end()) return;
+  }
+  const std::vector<Job> jobs = expand(sweep);
+  if (jobs.empty() || sweep.repeats > 1) return;
+  const std::string bed = bed_key(jobs.front().scene);
+  const auto* damper = std::get_if<DamperScene>(&jobs.front().scene);
+  if (bed.empty() || damper == nullptr || settle_key(jobs.front().scene).empty()) return;
+  for (std::int64_t after = 0;;) {
+    const std::vector<results::StoredMap> page = store.design_maps().maps_after(after, 100);
+    if (page.empty()) break;
+    after = page.back().map_id;
+    for (const results::StoredMap& m : page) {
+      const json doc = json::parse(m.map_json);
+      if (!doc.contains("bed") || bed_key(io::parse_scene(doc["bed"].dump())) != bed) continue;
+      Sweep answered = sweep;
+      answered.design_map = m.map_id;
+      std::vector<Job> copy = jobs;
+      DesignMapOffer offer;
+      try {
+        const DesignCurveSource source = design_curve_source(store, m.map_id);
+        answer_from_map(answered, copy, source);  // every point inside the map
+        offer.compared = source.validation.compared;
+        offer.max_abs_error_dB = source.validation.max_abs_error_dB;
+      } catch (const Error&) {
+        continue;  // a point outside it, or another bed after all: no offer
+      }
+      offer.map_id = m.map_id;
+      offer.target_dB = damper->numerics.accuracy_dB;
+      offer.fits = offer.max_abs_error_dB && offer.target_dB && *offer.max_abs_error_dB <= *offer.target_dB;
+      estimate.design_map_offers.push_back(offer);
+    }
+  }
+}
+
 json estimate_json(const Estimate& e) {
   json jobs = json::array();
   for (const JobEstimate& j : e.jobs) {
@@ -199,6 +238,18 @@ json estimate_json(const Estimate& e) {
   out["largest_promised_error_dB"] =
       e.largest_promised_error_dB ? json(*e.largest_promised_error_dB) : json(nullptr);
   if (!e.note.empty()) out["note"] = e.note;
+  if (!e.design_map_offers.empty()) {
+    const auto optional = [](const std::optional<double>& x) { return x ? json(*x) : json(nullptr); };
+    json offers = json::array();
+    for (const DesignMapOffer& o : e.design_map_offers) {
+      offers.push_back({{"map_id", o.map_id},
+                        {"compared", o.compared},
+                        {"max_abs_error_dB", optional(o.max_abs_error_dB)},
+                        {"target_dB", optional(o.target_dB)},
+                        {"fits", o.fits}});
+    }
+    out["design_map_offers"] = offers;
+  }
   if (!e.rungs.empty()) {
     json rungs = json::array();
     for (const RungPlan& r : e.rungs) {
@@ -284,6 +335,21 @@ std::string estimate_text(const Estimate& e) {
         << " worker(s)\n";
   }
   if (!e.note.empty()) out << "note: " << e.note << "\n";
+  for (const DesignMapOffer& o : e.design_map_offers) {
+    out << "fast path: design map " << o.map_id << " answers every job by closed form; ";
+    if (o.compared == 0) {
+      out << "its error is not measured (no coupled run of its bed in the store)";
+    } else {
+      out << "its error against " << o.compared << " coupled run(s) of its bed is at most "
+          << short_text(*o.max_abs_error_dB) << " dB";
+      if (o.target_dB) {
+        out << (o.fits ? ", within" : ", above") << " numerics.accuracy_dB = "
+            << short_text(*o.target_dB) << " dB";
+      }
+    }
+    out << (o.fits ? "; add \"design_map\": " + std::to_string(o.map_id) + " to the sweep" : "")
+        << "\n";
+  }
   out << "cost model: " << cost_model().origin << "\n";
   return out.str();
 }

@@ -3,6 +3,7 @@
 // POST /v1/sweeps?dry_run=true; docs/accuracy.md "The planner"): per job the settings
 // (the accuracy planner's choice where the scene sets numerics.accuracy_dB), the promised
 // error and the predicted CPU time from the cost model; and the total.
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "engine/accuracy_plan.hpp"
+#include "results/store.hpp"
 #include "sweeper/optimise/rung_plan.hpp"
 #include "sweeper/sweeps/sweep.hpp"
 
@@ -25,6 +27,17 @@ struct JobEstimate {
   std::optional<AccuracyPlan> bed_shortcut;
 };
 
+// A stored design map that could answer a sweep instead of DEM runs (add_design_map_offers):
+// its measured error against the coupled runs of its bed, and whether that fits the
+// accuracy the sweep's scene asks for (numerics.accuracy_dB).
+struct DesignMapOffer {
+  std::int64_t map_id = 0;
+  int compared = 0;                        // coupled runs it was measured against
+  std::optional<double> max_abs_error_dB;  // over them
+  std::optional<double> target_dB;         // the scene's numerics.accuracy_dB, if any
+  bool fits = false;                       // measured, and max_abs_error_dB <= target_dB
+};
+
 struct Estimate {
   std::string kind;  // "scene", "sweep" or "optimisation"
   std::string name;
@@ -36,6 +49,7 @@ struct Estimate {
   std::vector<RungPlan> rungs;                      // an optimisation's, in the order run
   int workers = 1;  // what the wall times of an optimisation's rungs are for (rung_wall_s)
   std::string note;
+  std::vector<DesignMapOffer> design_map_offers;  // a sweep's, where a store was looked in
 };
 
 // Reads a scene, sweep or optimisation file (told apart by its fields: "kind" is a scene,
@@ -49,6 +63,13 @@ struct Optimisation;
 // rung with wall times on `workers` workers (POST /v1/optimisations?dry_run=true).
 Estimate estimate_optimisation(const Optimisation& optimisation, bool allow_bed_changes = false,
                                int workers = 1);
+
+// The stored maps of `store` that answer every job of `sweep` (a DEM sweep whose axes are
+// only of the link and the excitation, whose bed a map characterised and whose points lie
+// inside it), each with its measured error, into `estimate.design_map_offers`: the
+// accuracy planner's offer of the fast path (docs/design-curves.md "The fast path").
+// Nothing for a sweep that has a design map already or sweeps anything else.
+void add_design_map_offers(Estimate& estimate, results::Store& store, const Sweep& sweep);
 
 nlohmann::json estimate_json(const Estimate& estimate);
 // For a damper scene with numerics.accuracy_dB (already planned by the loader): the plan
