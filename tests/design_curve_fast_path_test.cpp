@@ -182,6 +182,38 @@ TEST_F(FastPath, TheMapsErrorAgainstTheCoupledRunsOfItsBedIsMeasuredAndCarried) 
                    std::hypot(r["uncertainty"]["map_dB"].get<double>(), v["rms_error_dB"].get<double>()));
 }
 
+// The accuracy planner's offer (plan --db): a DEM sweep of the map's bed over the link is
+// offered map 1 with its measured error (the validation's largest), said to fit a
+// numerics.accuracy_dB above it and not one below it; a sweep of the bed itself gets no
+// offer.
+TEST_F(FastPath, ThePlannerOffersAMapOfTheSweepsBedWithItsMeasuredError) {
+  const json coupled = {{"name", "coupled"}, {"scene", kQuick.string()}, {"set", tiny_set()},
+                        {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {225, 235}}}}}};
+  ASSERT_EQ(granudamp({"sweep", file("coupled.json", coupled.dump()).string(), "--db", db_}).exit_code, 0);
+  const json v = json::parse(granudamp({"validate-map", "--db", db_, "--map", "1"}).out);
+  const double largest = v["max_abs_error_dB"].get<double>();
+  ASSERT_GT(largest, 0);
+  const auto offers = [&](double accuracy_dB, const std::string& axis) {
+    json dem = {{"name", "dem"}, {"scene", kQuick.string()}, {"set", tiny_set()},
+                {"axes", {{{"path", axis}, {"values", {14, 16}}}}}};
+    if (axis == "granules.count") dem["axes"][0]["values"] = {4, 5};
+    dem["set"]["numerics.accuracy_dB"] = accuracy_dB;
+    const Finished f = granudamp({"plan", file("dem.json", dem.dump()).string(), "--db", db_, "--format", "json"});
+    EXPECT_EQ(f.exit_code, 0) << f.err;
+    return json::parse(f.out).value("design_map_offers", json::array());
+  };
+  const json fits = offers(largest * 2, "link.mass_kg");
+  ASSERT_EQ(fits.size(), 1u) << fits.dump();
+  EXPECT_EQ(fits[0]["map_id"], 1);
+  EXPECT_EQ(fits[0]["compared"], 2);
+  EXPECT_EQ(fits[0]["max_abs_error_dB"].get<double>(), largest);
+  EXPECT_TRUE(fits[0]["fits"].get<bool>());
+  const json above = offers(largest / 2, "link.mass_kg");
+  ASSERT_EQ(above.size(), 1u);
+  EXPECT_FALSE(above[0]["fits"].get<bool>());
+  EXPECT_TRUE(offers(largest * 2, "granules.count").empty()) << "an axis of the bed: no offer";
+}
+
 // Over HTTP: POST /v1/sweeps with design_map is created with every job succeeded at once
 // (answered, not queued), the same numbers as the command line's; a map the store lacks
 // is 422 at /design_map; the dry run costs nothing and says why; GET /v1/maps/{id}/validation
