@@ -96,6 +96,7 @@ MapValidation validate_map(results::Store& store, const ApparentMassMap& map, co
     ValidationPoint point;
     point.job_id = run.job_id;
     point.link_model = link_model_of(scene);
+    point.link_mass_kg = damper->link.mass_kg;
     point.frequency_Hz = damper->excitation.frequency_Hz;
     point.acceleration_m_s2 = base_acceleration_m_s2(damper->excitation);
     point.coupled_damping_effect_dB = number_or(result, "damping_effect_dB", 0);
@@ -133,6 +134,7 @@ json validation_json(const MapValidation& v) {
   for (const ValidationPoint& p : v.points) {
     json point = {{"job_id", p.job_id},
                   {"link_model", p.link_model},
+                  {"link_mass_kg", p.link_mass_kg},
                   {"frequency_Hz", p.frequency_Hz},
                   {"acceleration_m_s2", p.acceleration_m_s2},
                   {"coupled_damping_effect_dB", p.coupled_damping_effect_dB},

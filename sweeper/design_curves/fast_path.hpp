@@ -21,6 +21,7 @@ namespace granudamp::sweeper {
 struct ValidationPoint {
   std::int64_t job_id = 0;
   std::string link_model;
+  double link_mass_kg = 0;
   double frequency_Hz = 0, acceleration_m_s2 = 0;  // the run's excitation
   double coupled_damping_effect_dB = 0, coupled_link_amplitude_m = 0;
   double coupled_wall_time_s = 0;

@@ -1,7 +1,8 @@
 // The dashboard in a real browser against a real server (docs/dashboard.md): submit a
 // sweep and watch it finish, count the points plotted, see a schema error on its line,
 // cancel a running sweep, follow a job's trace, walk a table with the keyboard, follow an
-// optimisation with its error bars and optimum set, and give a token once.
+// optimisation with its error bars and optimum set, read a design map's curves over the
+// coupled runs of its bed, and give a token once.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { startServer, startBrowser, openPage, screenshot, apiCall } from './harness.js';
@@ -346,6 +347,52 @@ test('an optimisation shows its error bars and its optimum set', async () => {
   const marked = await page.locator('section:has(#hist-title) table.data tbody tr', { hasText: 'member' }).count();
   assert.equal(marked, done.optimum_set.length, 'each member of the set marked, and no other row');
   await screenshot(page.locator('section:has(#conv-title)'), 'optimisation-error-bars');
+  assertNoProblems(page);
+  await page.close();
+});
+
+test('a design map shows its two curves and its prediction over the coupled runs of its bed', async () => {
+  // A tiny bed no other test runs (five granules: the other tests' runs of four would be
+  // coupled runs of the same bed too), characterised by the server on a 2 x 2 grid, then
+  // two coupled runs of it.
+  const bed = { ...tinyDem(0.03), granules: { ...tinyDem(0.03).granules, count: 5 } };
+  const grid = { frequencies_Hz: [220, 240], accelerations_m_s2: [2, 20] };
+  const asked = await apiCall(server.url, '/v1/maps', { method: 'POST', body: { scene: bed, ...grid } });
+  assert.ok(asked.status === 202 || asked.status === 200, JSON.stringify(asked.body));
+  const mapId = asked.status === 200 ? asked.body.map_id : (await until('the characterisation', async () => {
+    const r = (await apiCall(server.url, `/v1/map-requests/${asked.body.id}`)).body;
+    assert.notEqual(r.status, 'failed', JSON.stringify(r));
+    return r.status === 'succeeded' ? r : null;
+  }, 120000)).map_id;
+  const coupled = await apiCall(server.url, '/v1/sweeps', {
+    method: 'POST',
+    body: { name: 'map-coupled', scene: bed, axes: [{ path: 'excitation.frequency_Hz', values: [225, 235] }] },
+  });
+  assert.equal(coupled.status, 201, JSON.stringify(coupled.body));
+  await until('the coupled runs', async () => (await apiCall(server.url, `/v1/sweeps/${coupled.body.id}`)).body.counts.succeeded === 2, 120000);
+  const validation = (await apiCall(server.url, `/v1/maps/${mapId}/validation`)).body;
+  assert.equal(validation.compared, 2, JSON.stringify(validation));
+
+  const page = await newPage();
+  await page.goto(`${server.url}/dashboard/#/maps`);
+  await page.locator(`a[href="#/maps/${mapId}"]`).click();
+  await page.waitForFunction((id) => document.body.dataset.ready === `#/maps/${id}`, mapId);
+  // Two frequencies along, a line per acceleration (2): 4 points each, every one with a bar.
+  for (const id of ['#in-phase-chart', '#dissipative-chart']) {
+    const chart = page.locator(id);
+    assert.equal(await chart.getAttribute('data-points'), '4', id);
+    assert.equal(await chart.getAttribute('data-series'), '2', id);
+    await until(`${id}'s error bars`, async () => Number(await chart.getAttribute('data-error-bars')) >= 1);
+  }
+  // The overlay: the coupled runs at 225 and 235 Hz and the map's prediction at both.
+  const overlay = page.locator('#overlay-0');
+  assert.equal(await overlay.getAttribute('data-points'), '4');
+  assert.match(await overlay.innerText(), /predicted from the map/);
+  assert.match(await page.locator('#validation-summary').innerText(), /2 of 2 coupled runs inside the map: largest error/);
+  const rows = page.locator('section:has(#valid-title) table.data tbody tr');
+  assert.equal(await rows.count(), 2);
+  assert.ok((await rows.first().innerText()).includes(String(Number(validation.points[0].error_dB.toPrecision(3)))), 'the first run\'s error, as the table rounds it');
+  await screenshot(page.locator('section:has(#curves-title)'), 'design-map-curves');
   assertNoProblems(page);
   await page.close();
 });

@@ -3,6 +3,7 @@ import { showSweeps } from './sweeps.js';
 import { showSweep } from './sweep.js';
 import { showJob } from './job.js';
 import { showOptimisations, showOptimisation } from './optimisations.js';
+import { showMaps, showMap } from './maps.js';
 import { showHealth } from './health.js';
 import { h } from './format.js';
 import { ApiError } from './api.js';
@@ -13,6 +14,8 @@ const ROUTES = [
   [/^#\/jobs\/(\d+)$/, showJob, 'sweeps'],
   [/^#\/optimisations\/(\d+)$/, showOptimisation, 'optimisations'],
   [/^#\/optimisations$/, showOptimisations, 'optimisations'],
+  [/^#\/maps\/(\d+)$/, showMap, 'maps'],
+  [/^#\/maps$/, showMaps, 'maps'],
   [/^#\/health$/, showHealth, 'health'],
 ];
 
