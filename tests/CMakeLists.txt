@@ -28,7 +28,12 @@ target_link_libraries(granudamp_tests PRIVATE PkgConfig::HTTPLIB nlohmann_json::
 add_test(NAME DashboardBrowser
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh $<TARGET_FILE:granudamp>
                  ${CMAKE_BINARY_DIR}/dashboard-screenshots)
-set_tests_properties(DashboardBrowser PROPERTIES TIMEOUT 300)
+# 300 s, or the sanitizer build's limit: its server runs each DEM job ten times slower.
+if(GRANUDAMP_SANITIZE)
+  set_tests_properties(DashboardBrowser PROPERTIES TIMEOUT ${GRANUDAMP_TEST_TIMEOUT_S})
+else()
+  set_tests_properties(DashboardBrowser PROPERTIES TIMEOUT 300)
+endif()
 
 # The Slurm backend against a real single-node cluster (tests/slurm/). ctest brings the
 # cluster up before these tests (scripts/slurm-up.sh: as root; otherwise it records why

@@ -32,6 +32,7 @@
 #include "results/store.hpp"
 #include "serve_process.hpp"
 #include "server/api_server.hpp"
+#include "stall_guard.hpp"
 #include "temp_dir_fixture.hpp"
 
 namespace {
@@ -102,10 +103,11 @@ class Api : public granudamp::testing::TempDirTest {
     return post(path, body.dump(), headers);
   }
 
-  // Polls GET `path` until `done` holds of its document (at most `timeout`).
+  // Polls GET `path` until `done` holds of its document (at most `timeout`, a stall guard:
+  // ten times that under the address sanitizer, tests/stall_guard.hpp).
   json wait_for(const std::string& path, const std::function<bool(const json&)>& done,
                 std::chrono::seconds timeout = 60s) {
-    const auto deadline = Clock::now() + timeout;
+    const auto deadline = Clock::now() + granudamp::testing::stall_guard(timeout);
     json doc;
     while (Clock::now() < deadline) {
       const Answer a = get(path);
