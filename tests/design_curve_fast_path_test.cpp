@@ -316,4 +316,43 @@ TEST_F(FastPath, AnOptimisationOfTheLinkIsAnsweredFromTheMapAndFindsTheClosedFor
   }
 }
 
+// A band objective on the fast path (issue 37 §2): the largest T over 222-238 Hz minimised
+// over the link's mass, every evaluation answered from the map. Checked against a scan of
+// `predict` over the band at every whole kilogram from 14 to 22: the optimum is no worse
+// than the scan's best (the scan holds the bounds, where the search also looks) and is the
+// band's largest T that `predict` gives at the design it names.
+TEST_F(FastPath, ABandObjectiveIsAnsweredFromTheMapAndIsNoWorseThanAScanOfPredict) {
+  const std::vector<double> band = {222, 226, 230, 234, 238};
+  const json opt = {{"name", "fast-band"},
+                    {"scene", kQuick.string()},
+                    {"set", tiny_set()},
+                    {"design_map", 1},
+                    {"variables", {{{"path", "link.mass_kg"}, {"lower", 14}, {"upper", 22}}}},
+                    {"objective", {{"quantity", "transmissibility_dB"}, {"goal", "minimise"},
+                                   {"band", {{"start", 222}, {"stop", 238}, {"num", 5}}}, {"reduce", "max"}}},
+                    {"max_evaluations", 30}};
+  const Finished f =
+      granudamp({"optimise", file("band.json", opt.dump()).string(), "--db", db_, "--format", "json"});
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  const json out = json::parse(f.out);
+  const auto band_max = [&](double mass) {
+    double worst = -1e300;
+    for (const double hz : band) {
+      worst = std::max(worst, predicted({"link.mass_kg=" + granudamp::sweeper::value_text(mass),
+                                         "excitation.frequency_Hz=" + granudamp::sweeper::value_text(hz)})
+                                  ["transmissibility_dB"].get<double>());
+    }
+    return worst;
+  };
+  double scanned = 1e300;
+  for (int mass = 14; mass <= 22; ++mass) scanned = std::min(scanned, band_max(mass));
+  const double best = out["best"]["objective"].get<double>();
+  EXPECT_LE(best, scanned + 1e-12) << out.dump(2);
+  EXPECT_EQ(best, band_max(out["best"]["design"]["link.mass_kg"].get<double>()));
+  Store store(db_);
+  for (const auto& sweep : store.queue().sweeps_after(0, 1000)) {
+    for (const auto& job : store.queue().jobs(sweep.sweep_id)) EXPECT_EQ(job.attempts, 0);
+  }
+}
+
 }  // namespace
