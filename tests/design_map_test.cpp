@@ -358,12 +358,14 @@ TEST_F(DesignMaps, AMapAskedForOverHttpIsCharacterisedByTheServerAndThenReused) 
   EXPECT_EQ(server.process().wait(20s), 0) << server.errors();
 }
 
-// A characterisation running when the server gets SIGTERM goes back to queued (the server
-// exits 0), and the next server on the store runs it to its map. Points of 1 s of
-// excitation (about 1.2 s of one core each, tests/api_test.cpp's measure) keep it running
-// long enough to be stopped.
-TEST_F(DesignMaps, ACharacterisationStoppedBySigtermIsQueuedAgainAndTheNextServerFinishesIt) {
-  const std::string db = (dir_ / "stopped.sqlite").string();
+// A characterisation running on a server that `signal` stops: SIGTERM ends the server
+// cleanly (exit 0) with the request queued again; SIGKILL leaves it "running" in the store,
+// as a dead server would. Either way nothing is stored, and the next server on the store
+// (requeueing what a dead one left running) finishes it: one map of four points. Points of
+// 1 s of excitation (about 1.2 s of one core each, tests/api_test.cpp's measure) keep it
+// running long enough to be stopped.
+void stopped_characterisation_is_finished_by_the_next_server(const fs::path& dir, int signal) {
+  const std::string db = (dir / "stopped.sqlite").string();
   std::ifstream quick(kQuick);
   const json ask = {{"scene", json::parse(quick)},
                     {"set",
@@ -378,7 +380,7 @@ TEST_F(DesignMaps, ACharacterisationStoppedBySigtermIsQueuedAgainAndTheNextServe
     return answer_of(server.client()->Get("/v1/map-requests/1")).doc()["status"].get<std::string>();
   };
   {
-    granudamp::testing::Server server(dir_, db);
+    granudamp::testing::Server server(dir, db);
     ASSERT_GT(server.port(), 0) << server.errors();
     ASSERT_EQ(answer_of(server.client()->Post("/v1/maps", ask.dump(), "application/json")).status, 202);
     const auto deadline = std::chrono::steady_clock::now() + 60s;
@@ -387,15 +389,15 @@ TEST_F(DesignMaps, ACharacterisationStoppedBySigtermIsQueuedAgainAndTheNextServe
     }
     ASSERT_EQ(status_of_request(server), "running");
     std::this_thread::sleep_for(500ms);
-    server.process().signal(SIGTERM);
-    ASSERT_EQ(server.process().wait(30s), 0) << server.errors();
+    server.process().signal(signal);
+    ASSERT_EQ(server.process().wait(30s), signal == SIGTERM ? 0 : 128 + signal) << server.errors();
   }
   {
     Store store(db, Store::Access::read_only);
-    EXPECT_EQ(store.design_maps().request(1)->status, "queued");
+    EXPECT_EQ(store.design_maps().request(1)->status, signal == SIGTERM ? "queued" : "running");
     EXPECT_FALSE(store.design_maps().map(1)) << "the stopped characterisation stored nothing";
   }
-  granudamp::testing::Server again(dir_, db);
+  granudamp::testing::Server again(dir, db);
   ASSERT_GT(again.port(), 0) << again.errors();
   const auto deadline = std::chrono::steady_clock::now() + 120s;
   while (std::chrono::steady_clock::now() < deadline && status_of_request(again) != "succeeded") {
@@ -405,6 +407,14 @@ TEST_F(DesignMaps, ACharacterisationStoppedBySigtermIsQueuedAgainAndTheNextServe
   EXPECT_EQ(answer_of(again.client()->Get("/v1/maps/1")).doc()["points"].size(), 4u);
   again.process().signal(SIGTERM);
   EXPECT_EQ(again.process().wait(20s), 0) << again.errors();
+}
+
+TEST_F(DesignMaps, ACharacterisationStoppedBySigtermIsQueuedAgainAndTheNextServerFinishesIt) {
+  stopped_characterisation_is_finished_by_the_next_server(dir_, SIGTERM);
+}
+
+TEST_F(DesignMaps, ACharacterisationWhoseServerIsKilledIsRequeuedAndFinishedByTheNextServer) {
+  stopped_characterisation_is_finished_by_the_next_server(dir_, SIGKILL);
 }
 
 }  // namespace
