@@ -84,6 +84,13 @@ set_tests_properties(AccuracyStudyTables PROPERTIES TIMEOUT 300)
 add_test(NAME ErrorBarCoverage
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/error_bar_coverage_test.py)
 
+# The quick bed's design-curve validation (scripts/design_curve_study.py) on its committed
+# export: the 0.3 s map within 0.3 dB of all 26 coupled runs, and docs/design-curves.md's
+# tables against the data.
+add_test(NAME DesignCurveStudy
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/design_curve_study_test.py $<TARGET_FILE:granudamp>)
+set_tests_properties(DesignCurveStudy PROPERTIES TIMEOUT 300)
+
 # Shorter runs' answers read from a long run's series (scripts/duration_from_series.py),
 # against real shorter runs in the accuracy study's export.
 add_test(NAME DurationFromSeries
