@@ -3,6 +3,7 @@
 // granudamp predict SCENE --map MAP.json [--set PATH=VALUE]... [--format json|text]
 // granudamp predict --db FILE --map ID --scene SCENE [--set PATH=VALUE]... [--format json|text]
 // granudamp validate-map --db FILE --map ID [--format json|text]
+// granudamp map-from-sweep --db FILE --sweep ID [--out MAP.json] [--format json|text]
 //
 // Design curves (docs/design-curves.md): the scene's bed characterised once on the
 // prescribed rig by its apparent mass M(f, A), stored in a results store under the bed's
@@ -218,6 +219,41 @@ int predict(const PredictArguments& args) {
   return kExitOk;
 }
 
+struct FromSweepArguments {
+  std::string db;
+  std::int64_t sweep = 0;
+  std::filesystem::path out;
+  std::string format = "json";
+};
+
+// The map a finished sweep of rig runs measured, stored (docs/design-curves.md
+// "Characterising as a sweep").
+int map_from_sweep(const FromSweepArguments& args) {
+  require_existing_database(args.db);
+  results::Store store(args.db);
+  sweeper::CharacterisedMap made;
+  try {
+    made = sweeper::map_from_sweep(store, args.sweep);
+  } catch (const Error& e) {
+    throw BadInput(e);
+  }
+  json answer = {{"map_id", made.map_id}, {"reused", made.reused}, {"db", args.db},
+                 {"points", made.document.at("points").size()},
+                 {"wall_time_s", made.document.at("wall_time_s")}};
+  if (!args.out.empty()) {
+    io::write_text(args.out, made.document.dump(2) + "\n");
+    answer["map"] = args.out.string();
+  }
+  if (args.format == "text") {
+    std::cout << "map " << made.map_id << (made.reused ? " (reused)" : "") << ": "
+              << answer["points"].get<std::size_t>() << " points from sweep " << args.sweep
+              << (args.out.empty() ? "" : ", written to " + args.out.string()) << "\n";
+  } else {
+    std::cout << answer.dump(2) << '\n';
+  }
+  return kExitOk;
+}
+
 struct ValidateArguments {
   std::string db, map;
   std::string format = "json";
@@ -310,6 +346,16 @@ void add_design_curve_commands(CLI::App& app, Action& action) {
   pr->add_option("--format", p->format, "json (default) or text")
       ->check(CLI::IsMember({"json", "text"}));
   pr->callback([p, &action] { action = [p] { return predict(*p); }; });
+
+  auto fs = std::make_shared<FromSweepArguments>();
+  CLI::App* fr = app.add_subcommand(
+      "map-from-sweep", "Store the map a finished sweep of rig runs measured (resumable characterisation)");
+  fr->add_option("--db", fs->db, "Results database holding the sweep")->required();
+  fr->add_option("--sweep", fs->sweep, "The sweep's id")->required()->check(CLI::PositiveNumber);
+  fr->add_option("--out", fs->out, "Also write the map file");
+  fr->add_option("--format", fs->format, "json (default) or text")
+      ->check(CLI::IsMember({"json", "text"}));
+  fr->callback([fs, &action] { action = [fs] { return map_from_sweep(*fs); }; });
 
   auto v = std::make_shared<ValidateArguments>();
   CLI::App* va = app.add_subcommand(

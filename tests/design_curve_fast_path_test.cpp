@@ -182,6 +182,55 @@ TEST_F(FastPath, TheMapsErrorAgainstTheCoupledRunsOfItsBedIsMeasuredAndCarried) 
                    std::hypot(r["uncertainty"]["map_dB"].get<double>(), v["rms_error_dB"].get<double>()));
 }
 
+// Characterising as a sweep: the grid's points as rig jobs of an ordinary sweep (so
+// resumable and schedulable like any), assembled by map-from-sweep into the map that
+// `characterise` makes of the same bed on the same grid: the same identity (characterise
+// into that store then runs nothing) and, at one thread, the same points to the last bit.
+// A sweep that is no grid of rig runs is refused naming --sweep.
+TEST_F(FastPath, ARigSweepMakesTheMapCharacteriseMakesBitForBit) {
+  json rig = {{"name", "rig"}, {"scene", kQuick.string()}, {"set", tiny_set()},
+              {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {240, 220}}},
+                        {{"path", "excitation.acceleration_m_s2"}, {"values", {2, 20}}}}}};
+  rig["set"]["link.model"] = "prescribed";
+  const std::string db = (dir_ / "rig.sqlite").string();
+  ASSERT_EQ(granudamp({"sweep", file("rig.json", rig.dump()).string(), "--db", db, "--threads-per-job", "1"}).exit_code, 0);
+  const Finished made = granudamp({"map-from-sweep", "--db", db, "--sweep", "1", "--out", (dir_ / "from-sweep.json").string()});
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  EXPECT_EQ(json::parse(made.out)["map_id"], 1);
+  std::vector<std::string> args = {"characterise", kQuick.string()};
+  args.insert(args.end(), granudamp::testing::kTinyBed.begin(), granudamp::testing::kTinyBed.end());
+  args.insert(args.end(), granudamp::testing::kGrid.begin(), granudamp::testing::kGrid.end());
+  args.insert(args.end(), {"--threads", "1"});
+  std::vector<std::string> here = args;
+  here.insert(here.end(), {"--db", db});
+  const Finished again = granudamp(here);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_TRUE(json::parse(again.out)["reused"].get<bool>()) << "one identity over both";
+  std::vector<std::string> apart = args;
+  apart.insert(apart.end(), {"--out", (dir_ / "characterised.json").string()});
+  ASSERT_EQ(granudamp(apart).exit_code, 0);
+  const json a = json::parse(granudamp::testing::read_text(dir_ / "characterised.json"));
+  const json b = json::parse(granudamp::testing::read_text(dir_ / "from-sweep.json"));
+  EXPECT_EQ(a["bed"], b["bed"]);
+  EXPECT_EQ(a["frequencies_Hz"], b["frequencies_Hz"]) << "the sweep's 240, 220 in increasing order";
+  ASSERT_EQ(a["points"].size(), b["points"].size());
+  for (std::size_t i = 0; i < a["points"].size(); ++i) {
+    for (const char* q : {"frequency_Hz", "acceleration_m_s2", "in_phase_kg", "dissipative_kg", "uncertainty_kg"}) {
+      EXPECT_EQ(a["points"][i][q], b["points"][i][q]) << "point " << i << " " << q;
+    }
+  }
+  // A sweep that is no grid of rig runs.
+  json coupled = rig;
+  coupled["name"] = "coupled";
+  coupled["set"]["link.model"] = "base-excited";
+  ASSERT_EQ(granudamp({"sweep", file("coupled.json", coupled.dump()).string(), "--db", db}).exit_code, 0);
+  const Finished refused = granudamp({"map-from-sweep", "--db", db, "--sweep", "2"});
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("--sweep"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("not a rig run"), std::string::npos) << refused.err;
+  EXPECT_EQ(granudamp({"map-from-sweep", "--db", db, "--sweep", "9"}).exit_code, 2);
+}
+
 // The accuracy planner's offer (plan --db): a DEM sweep of the map's bed over the link is
 // offered map 1 with its measured error (the validation's largest), said to fit a
 // numerics.accuracy_dB above it and not one below it; a sweep of the bed itself gets no

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
+#include <optional>
+#include <set>
 #include <thread>
 
 #include "engine/error.hpp"
@@ -196,6 +199,109 @@ CharacterisedMap characterise_into(
   // (reused: the answer is a map stored before this one, although this call ran too).
   const results::DesignMaps::Put put =
       store.design_maps().put(identity, kEngineVersion, made.document.dump());
+  made.map_id = put.map_id;
+  if (!put.stored) {
+    made.reused = true;
+    made.document = json::parse(store.design_maps().map(put.map_id).value().map_json);
+  }
+  return made;
+}
+
+CharacterisedMap map_from_sweep(results::Store& store, std::int64_t sweep_id, const std::string& at) {
+  const std::string which = "sweep " + std::to_string(sweep_id);
+  const auto refuse = [&](const std::string& what, const std::string& accepted) {
+    throw Error(ErrorKind::refused, at, which + " " + what, accepted);
+  };
+  const std::string rig_sweep =
+      "a finished sweep with link.model \"prescribed\" whose two axes are "
+      "excitation.frequency_Hz and excitation.acceleration_m_s2 (combine grid, repeats 1)";
+  const std::optional<results::SweepRecord> sweep = store.queue().sweep(sweep_id);
+  if (!sweep) refuse("is not in the store", rig_sweep);
+  const json description = json::parse(sweep->description_json);
+  CharacteriseGrid grid;
+  std::set<std::string> paths;
+  for (const json& axis : description.value("axes", json::array())) {
+    const std::string path = axis.value("path", "");
+    paths.insert(path);
+    std::vector<double> values = axis.value("values", std::vector<double>{});
+    std::sort(values.begin(), values.end());
+    values.erase(std::unique(values.begin(), values.end()), values.end());
+    if (path == "excitation.frequency_Hz") grid.frequencies_Hz = values;
+    if (path == "excitation.acceleration_m_s2") grid.accelerations_m_s2 = values;
+  }
+  if (paths != std::set<std::string>{"excitation.frequency_Hz", "excitation.acceleration_m_s2"} ||
+      description.value("combine", "grid") != "grid" || description.value("repeats", 1) != 1) {
+    refuse("is not a grid of frequencies and link accelerations", rig_sweep);
+  }
+  const std::vector<results::JobRecord> jobs = store.queue().jobs(sweep_id);
+  const std::size_t na = grid.accelerations_m_s2.size();
+  std::vector<const results::JobRecord*> at_point(grid.frequencies_Hz.size() * na, nullptr);
+  Characterisation c;
+  std::optional<json> bed;
+  int unfinished = 0;
+  for (const results::JobRecord& job : jobs) {
+    if (job.status != results::JobStatus::succeeded) {
+      ++unfinished;
+      continue;
+    }
+    const Scene scene = io::parse_scene(job.scene_json);
+    const auto* rig = std::get_if<DamperScene>(&scene);
+    if (rig == nullptr || rig->link.model != LinkModel::prescribed) {
+      refuse("has job " + std::to_string(job.job_id) + ", which is not a rig run", rig_sweep);
+    }
+    const json this_bed = json::parse(io::canonical_scene_json(map_bed(*rig, grid)));
+    if (bed && *bed != this_bed) refuse("holds more than one bed", rig_sweep);
+    bed = this_bed;
+    const auto f = std::find(grid.frequencies_Hz.begin(), grid.frequencies_Hz.end(),
+                             rig->excitation.frequency_Hz);
+    const auto a = std::find(grid.accelerations_m_s2.begin(), grid.accelerations_m_s2.end(),
+                             rig->excitation.acceleration_m_s2.value_or(-1));
+    if (f == grid.frequencies_Hz.end() || a == grid.accelerations_m_s2.end()) {
+      refuse("has job " + std::to_string(job.job_id) + " off its own grid", rig_sweep);
+    }
+    at_point[static_cast<std::size_t>(f - grid.frequencies_Hz.begin()) * na +
+             static_cast<std::size_t>(a - grid.accelerations_m_s2.begin())] = &job;
+  }
+  if (unfinished > 0) {
+    refuse("has " + std::to_string(unfinished) + " of its " + std::to_string(jobs.size()) +
+               " jobs not succeeded",
+           "the sweep run to its end first (granudamp sweep resumes it)");
+  }
+  for (std::size_t i = 0; i < at_point.size(); ++i) {
+    if (at_point[i] == nullptr) refuse("misses a point of its grid", rig_sweep);
+    const json r = json::parse(store.results().result_json(at_point[i]->job_id).value());
+    if (r.value("engine_version", "") != kEngineVersion) {
+      refuse("ran on " + r.value("engine_version", std::string("another engine")),
+             std::string("a sweep this engine (") + kEngineVersion + ") ran");
+    }
+    CharacterisedPoint p;
+    p.frequency_Hz = grid.frequencies_Hz[i / na];
+    p.acceleration_m_s2 = grid.accelerations_m_s2[i % na];
+    p.mass_kg = std::polar(r.value("apparent_mass_kg", 0.0),
+                           r.value("apparent_mass_phase_deg", 0.0) * std::numbers::pi / 180);
+    p.uncertainty_kg = r.contains("apparent_mass_spread_kg") && r["apparent_mass_spread_kg"].is_number()
+                           ? r["apparent_mass_spread_kg"].get<double>()
+                           : std::nan("");
+    p.result.dissipated_power_W = r.value("dissipated_power_W", 0.0);
+    p.result.steady_state_reached = r.value(json::json_pointer("/steady_state/reached"), false);
+    p.result.stop.reason = r.value(json::json_pointer("/stop/reason"), std::string("duration"));
+    p.result.stop.time_s = r.value(json::json_pointer("/stop/time_s"), 0.0);
+    p.result.stats.wall_time_s = r.value("wall_time_s", 0.0);
+    p.result.granule_count = r.value("granule_count", 0);
+    p.result.granule_mass_kg = r.value("granule_mass_kg", 0.0);
+    if (i == 0) {
+      c.settle.steps = r.value(json::json_pointer("/settle/steps"), 0L);
+      c.settle.settle_time_s = r.value(json::json_pointer("/settle/settle_time_s"), 0.0);
+      c.settle.criterion_met = r.value(json::json_pointer("/settle/criterion_met"), false);
+    }
+    c.wall_time_s += p.result.stats.wall_time_s;
+    c.points.push_back(std::move(p));
+  }
+  const Scene bed_scene = io::parse_scene(bed->dump());
+  CharacterisedMap made;
+  made.document = map_document(c, std::get<DamperScene>(bed_scene));
+  const results::DesignMaps::Put put = store.design_maps().put(
+      map_identity(*bed, kEngineVersion, grid), kEngineVersion, made.document.dump());
   made.map_id = put.map_id;
   if (!put.stored) {
     made.reused = true;

@@ -59,6 +59,17 @@ CharacterisedMap characterise_into(
     const RunOptions& options = {},
     const std::function<void(std::size_t, std::size_t, const CharacterisedPoint&)>& on_point = {});
 
+// The map a finished sweep of rig runs measured (docs/design-curves.md "Characterising as
+// a sweep"): a sweep on the prescribed link whose two axes are excitation.frequency_Hz and
+// excitation.acceleration_m_s2 (a grid, one repeat), every job succeeded by this engine.
+// Its jobs are the points `characterise` would run, from one shared settled bed, but
+// scheduled as jobs: resumable after a kill, on a worker pool or a Slurm cluster. The map
+// has the identity `characterise` gives the same bed on the same grid, and is stored under
+// it (or the stored one answered: reused). Error (refused) at `at` naming what is wrong:
+// no such sweep, other axes, a job not succeeded or not on the rig.
+CharacterisedMap map_from_sweep(results::Store& store, std::int64_t sweep_id,
+                                const std::string& at = "--sweep");
+
 // A characterisation asked for where it cannot wait (POST /v1/maps): the stored map with
 // the bed's identity at once, or a request queued (or the one already queued or running)
 // for run_map_requests. The grid is checked as a map's (Error at /frequencies_Hz or
