@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "process.hpp"
+#include "stall_guard.hpp"
 
 namespace granudamp::testing {
 
@@ -86,9 +87,10 @@ inline Answer answer_of(const httplib::Result& r) {
   return a;
 }
 
-// A blocking TCP connection to 127.0.0.1:`port` whose reads give up after `timeout_s`;
-// -1 if it cannot connect.
-inline int connect_to(int port, int timeout_s = 10) {
+// A blocking TCP connection to 127.0.0.1:`port` whose reads give up after `timeout_s`
+// (by default a stall guard of 10 s, ten times as long under the address sanitizer:
+// tests/stall_guard.hpp); -1 if it cannot connect.
+inline int connect_to(int port, int timeout_s = 10 * kStallGuardScale) {
   const int sock = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in address{};
   address.sin_family = AF_INET;
