@@ -147,7 +147,16 @@ int run(const SweepArguments& args) {
     results::Store store(db);
     if (!store.queue().find_sweep(sweep.name, sweep.description_json)) {
       try {
-        sweeper::answer_design_curve_jobs(store, sweep, jobs);
+        const std::int64_t map = sweeper::answer_design_curve_jobs(store, sweep, jobs);
+        if (map != 0) {
+          std::fprintf(stderr, "granudamp: sweep %s: every job answered from design map %lld by "
+                       "the link's closed form (no DEM run)\n", sweep.name.c_str(),
+                       static_cast<long long>(map));
+        } else if (sweep.design_map_auto) {
+          std::fprintf(stderr, "granudamp: sweep %s: no stored map of its bed answers it within "
+                       "numerics.accuracy_dB (granudamp plan --db); its jobs run as DEM\n",
+                       sweep.name.c_str());
+        }
       } catch (const Error& e) {
         throw with_cause(e, "", args.sweep.string() + " is refused", "");
       }

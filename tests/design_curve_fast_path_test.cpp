@@ -263,6 +263,64 @@ TEST_F(FastPath, ThePlannerOffersAMapOfTheSweepsBedWithItsMeasuredError) {
   EXPECT_TRUE(offers(largest * 2, "granules.count").empty()) << "an axis of the bed: no offer";
 }
 
+// "design_map": "auto": the map answers where its measured error fits numerics.accuracy_dB
+// (the same test as the planner's offer), and the jobs run as DEM where it does not (an
+// unmeasured map, a target below its error): issue 37 §2's "the fast path where its
+// validated error fits, else coupled jobs", for sweeps and optimisations alike.
+TEST_F(FastPath, AutoTakesTheMapWhereItsMeasuredErrorFitsAndRunsDemWhereNot) {
+  const auto sweep_auto = [&](const std::string& name, double accuracy_dB) {
+    json doc = sweep_doc(name, {{{"path", "link.mass_kg"}, {"values", {15, 17}}}});
+    doc["design_map"] = "auto";
+    doc["set"]["numerics.accuracy_dB"] = accuracy_dB;
+    return sweep(doc);
+  };
+  const auto answered = [&](std::int64_t sweep_id) {
+    Store store(db_);
+    int from_map = 0;
+    for (const auto& job : store.queue().jobs(sweep_id)) {
+      const json r = json::parse(store.results().result_json(job.job_id).value());
+      from_map += r.value("source", "") == "design-curve" && job.attempts == 0;
+    }
+    return from_map;
+  };
+  const Finished unmeasured = sweep_auto("auto-unmeasured", 5);
+  ASSERT_EQ(unmeasured.exit_code, 0) << unmeasured.err;
+  EXPECT_NE(unmeasured.err.find("its jobs run as DEM"), std::string::npos) << unmeasured.err;
+  EXPECT_EQ(answered(1), 0) << "an unmeasured map is not taken";
+
+  const json coupled = {{"name", "coupled"}, {"scene", kQuick.string()}, {"set", tiny_set()},
+                        {"axes", {{{"path", "excitation.frequency_Hz"}, {"values", {225, 235}}}}}};
+  ASSERT_EQ(granudamp({"sweep", file("coupled.json", coupled.dump()).string(), "--db", db_}).exit_code, 0);
+  const double largest =
+      json::parse(granudamp({"validate-map", "--db", db_, "--map", "1"}).out)["max_abs_error_dB"].get<double>();
+  const Finished fits = sweep_auto("auto-fits", largest * 2);
+  ASSERT_EQ(fits.exit_code, 0) << fits.err;
+  EXPECT_NE(fits.err.find("answered from design map 1"), std::string::npos) << fits.err;
+  EXPECT_EQ(answered(3), 2);
+  const Finished above = sweep_auto("auto-above", largest / 2);
+  ASSERT_EQ(above.exit_code, 0) << above.err;
+  EXPECT_EQ(answered(4), 0) << "a target below the map's error runs DEM";
+
+  json opt = {{"name", "auto-opt"},
+              {"scene", kQuick.string()},
+              {"set", tiny_set()},
+              {"design_map", "auto"},
+              {"variables", {{{"path", "link.mass_kg"}, {"lower", 14}, {"upper", 17}}}},
+              {"objective", {{"quantity", "transmissibility_dB"}, {"goal", "minimise"}}},
+              {"max_evaluations", 8}};
+  opt["set"]["numerics.accuracy_dB"] = largest * 2;
+  const Finished o = granudamp({"optimise", file("opt.json", opt.dump()).string(), "--db", db_, "--format", "json"});
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const json out = json::parse(o.out);
+  ASSERT_GT(out["evaluations"].get<int>(), 0);
+  for (const json& e : out["history"]) {
+    if (!e["sweep_id"].is_number()) continue;
+    const std::int64_t id = e["sweep_id"].get<std::int64_t>();
+    EXPECT_EQ(answered(id), static_cast<int>(Store(db_).queue().jobs(id).size()))
+        << "every job of the evaluation's sweep from the map: " << e.dump();
+  }
+}
+
 // Over HTTP: POST /v1/sweeps with design_map is created with every job succeeded at once
 // (answered, not queued), the same numbers as the command line's; a map the store lacks
 // is 422 at /design_map; the dry run costs nothing and says why; GET /v1/maps/{id}/validation

@@ -263,9 +263,64 @@ void answer_from_map(const Sweep& sweep, std::vector<Job>& jobs, const DesignCur
   }
 }
 
-void answer_design_curve_jobs(results::Store& store, const Sweep& sweep, std::vector<Job>& jobs) {
-  if (sweep.design_map == 0) return;
-  answer_from_map(sweep, jobs, design_curve_source(store, sweep.design_map));
+std::vector<DesignMapOffer> design_map_offers(results::Store& store, const Sweep& sweep) {
+  std::vector<DesignMapOffer> offers;
+  const std::vector<std::string>& fields = design_curve_fields();
+  for (const Axis& axis : sweep.axes) {
+    if (std::find(fields.begin(), fields.end(), axis.pointer) == fields.end()) return offers;
+  }
+  Sweep plain = sweep;
+  plain.design_map = 0;
+  plain.design_map_auto = false;
+  const std::vector<Job> jobs = expand(plain);
+  if (jobs.empty() || sweep.repeats > 1) return offers;
+  const std::string bed = bed_key(jobs.front().scene);
+  const auto* damper = std::get_if<DamperScene>(&jobs.front().scene);
+  if (bed.empty() || damper == nullptr || settle_key(jobs.front().scene).empty()) return offers;
+  for (std::int64_t after = 0;;) {
+    const std::vector<results::StoredMap> page = store.design_maps().maps_after(after, 100);
+    if (page.empty()) break;
+    after = page.back().map_id;
+    for (const results::StoredMap& m : page) {
+      const json doc = json::parse(m.map_json);
+      if (!doc.contains("bed") || bed_key(io::parse_scene(doc["bed"].dump())) != bed) continue;
+      Sweep answered = plain;
+      answered.design_map = m.map_id;
+      std::vector<Job> copy = jobs;
+      DesignMapOffer offer;
+      try {
+        const DesignCurveSource source = design_curve_source(store, m.map_id);
+        answer_from_map(answered, copy, source);  // every point inside the map
+        offer.compared = source.validation.compared;
+        offer.max_abs_error_dB = source.validation.max_abs_error_dB;
+      } catch (const Error&) {
+        continue;  // a point outside it, or another bed after all: no offer
+      }
+      offer.map_id = m.map_id;
+      offer.target_dB = damper->numerics.accuracy_dB;
+      offer.fits = offer.max_abs_error_dB && offer.target_dB && *offer.max_abs_error_dB <= *offer.target_dB;
+      offers.push_back(offer);
+    }
+  }
+  return offers;
+}
+
+std::int64_t answer_design_curve_jobs(results::Store& store, const Sweep& sweep,
+                                      std::vector<Job>& jobs) {
+  std::int64_t map_id = sweep.design_map;
+  if (sweep.design_map_auto) {
+    for (const DesignMapOffer& offer : design_map_offers(store, sweep)) {
+      if (offer.fits) {
+        map_id = offer.map_id;
+        break;
+      }
+    }
+  }
+  if (map_id == 0) return 0;
+  Sweep answered = sweep;
+  answered.design_map = map_id;
+  answer_from_map(answered, jobs, design_curve_source(store, map_id));
+  return map_id;
 }
 
 }  // namespace granudamp::sweeper

@@ -83,8 +83,28 @@ nlohmann::json validation_json(const MapValidation& v);
 void answer_from_map(const Sweep& sweep, std::vector<Job>& jobs, const DesignCurveSource& source);
 
 // Where `sweep` has a design map (Sweep::design_map), its jobs answered from the store's
-// map (design_curve_source, answer_from_map); nothing where it has none.
-void answer_design_curve_jobs(results::Store& store, const Sweep& sweep, std::vector<Job>& jobs);
+// map (design_curve_source, answer_from_map); nothing where it has none. With "auto"
+// (Sweep::design_map_auto): the first offered map that fits (design_map_offers), else
+// nothing (the jobs run as DEM). Returns the map that answered, 0 if none.
+std::int64_t answer_design_curve_jobs(results::Store& store, const Sweep& sweep,
+                                      std::vector<Job>& jobs);
+
+// A stored design map that could answer a sweep instead of DEM runs (design_map_offers):
+// its measured error against the coupled runs of its bed, and whether that fits the
+// accuracy the sweep's scene asks for (numerics.accuracy_dB).
+struct DesignMapOffer {
+  std::int64_t map_id = 0;
+  int compared = 0;                        // coupled runs it was measured against
+  std::optional<double> max_abs_error_dB;  // over them
+  std::optional<double> target_dB;         // the scene's numerics.accuracy_dB, if any
+  bool fits = false;                       // measured, and max_abs_error_dB <= target_dB
+};
+
+// The stored maps of `store` that answer every job of `sweep` (ignoring its own
+// design_map): its axes only of the link and the excitation, one repeat, its bed a map's,
+// every point inside that map; in map order, each with its measured error. None for
+// anything else: the accuracy planner's offer of the fast path, and what "auto" picks from.
+std::vector<DesignMapOffer> design_map_offers(results::Store& store, const Sweep& sweep);
 
 // What a fast-path job's result holds beside prediction_answer's: source, map_id,
 // map_identity, the error bar (damping_effect_uncertainty_dB, transmissibility_

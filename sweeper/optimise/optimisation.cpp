@@ -555,7 +555,9 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
     }
   }
 
-  if (doc.contains("design_map")) {
+  if (doc.contains("design_map") && doc["design_map"] == "auto") {
+    opt.design_map_auto = true;  // nothing to refuse: what no map answers runs as DEM
+  } else if (doc.contains("design_map")) {
     opt.design_map = io::checked_integer(doc["design_map"], "/design_map", 1,
                                          std::numeric_limits<std::int64_t>::max());
     check_design_curve_optimisation(opt, doc);
@@ -593,6 +595,37 @@ Optimisation parse_optimisation(const DescriptionJson& parsed,
 Optimisation load_optimisation(const std::filesystem::path& file) {
   const std::filesystem::path base = file.parent_path().empty() ? "." : file.parent_path();
   return parse_optimisation(io::read_text(file, "optimisation file"), base, file.string());
+}
+
+std::int64_t auto_design_map(results::Store& store, const Optimisation& o) {
+  if (!o.design_map_auto || !o.fidelities.empty() || o.repeats > 1 || o.confirm_designs > 0) return 0;
+  const std::vector<std::string>& quantities = design_curve_quantities();
+  const auto answered = [&](const std::string& q) {
+    return std::find(quantities.begin(), quantities.end(), q) != quantities.end();
+  };
+  if (!answered(o.objective.quantity)) return 0;
+  for (const ResultConstraint& c : o.constraints) {
+    if (!answered(c.quantity)) return 0;
+  }
+  // The design space's corners (and the band): a map that answers them answers every
+  // design between, its grid being a box in frequency and link acceleration... except
+  // where a design between the corners shakes the bed harder or softer than any corner
+  // (a resonance inside the bounds): that design's evaluation is then refused and
+  // recorded as the design's failure, as a DEM job's failure is.
+  Sweep space;
+  space.name = o.name;
+  space.scene = o.base_scene;
+  for (const DesignVariable& v : o.variables) {
+    space.axes.push_back({v.path, v.pointer, {v.lower, v.upper}});
+  }
+  if (o.objective.band) {
+    space.axes.push_back({"excitation.frequency_Hz", "/excitation/frequency_Hz",
+                          band_frequencies(*o.objective.band)});
+  }
+  for (const DesignMapOffer& offer : design_map_offers(store, space)) {
+    if (offer.fits) return offer.map_id;
+  }
+  return 0;
 }
 
 std::int64_t queue_optimisation(results::Store& store, const Optimisation& optimisation) {

@@ -94,6 +94,10 @@ struct Optimisation {
   // docs/design-curves.md "The fast path"): variables of the link and the excitation only,
   // one fidelity, one repeat, no confirmation.
   std::int64_t design_map = 0;
+  // "design_map": "auto": a stored map of the bed that answers the whole design space with a
+  // measured error within numerics.accuracy_dB, where there is one (auto_design_map), else
+  // DEM runs.
+  bool design_map_auto = false;
   // The description in normal form: scene inline and after `set`, every default written.
   // What the store compares to resume, and what run_optimisation reads back (it is
   // itself a valid description).
@@ -119,6 +123,13 @@ std::vector<RungPlan> plan_rungs(const Optimisation& optimisation);
 
 // The NLopt names a description accepts (besides "default"), in the order docs list them.
 const std::vector<std::string>& accepted_algorithms();
+
+// For "design_map": "auto": the stored map that answers every design of `optimisation`
+// (each variable at its bounds, the band's frequencies) with a measured error within its
+// base scene's numerics.accuracy_dB, 0 where none does, or where the optimisation is not
+// one a map can answer (a variable of the bed, fidelities, repeats, a confirmation, an
+// objective or a constraint no map answers).
+std::int64_t auto_design_map(results::Store& store, const Optimisation& optimisation);
 
 // Creates the stored optimisation (queued), or finds the one with the same name and
 // description (resume). Returns its id.

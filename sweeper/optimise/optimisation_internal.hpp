@@ -2,6 +2,8 @@
 // What optimisation.cpp (descriptions) and optimisation_run.cpp (the run) share. Not for
 // use outside sweeper/.
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <set>
 #include <string>
@@ -57,6 +59,22 @@ std::optional<std::string> uncertainty_quantity(const std::string& quantity);
 // The jobs of one run of a design: one per frequency of the band (one without a band).
 inline int jobs_per_run(const Optimisation& o) {
   return o.objective.band ? o.objective.band->num : 1;
+}
+
+// Band frequencies as sweeps lay out a range: equal differences, both ends exact,
+// rounded to 12 significant digits.
+inline std::vector<double> band_frequencies(const Band& band) {
+  std::vector<double> f(static_cast<std::size_t>(band.num));
+  for (int i = 0; i < band.num; ++i) {
+    const double x = band.num == 1 ? band.start_Hz
+                                   : band.start_Hz + (band.stop_Hz - band.start_Hz) * i /
+                                                         static_cast<double>(band.num - 1);
+    char text[32];
+    std::snprintf(text, sizeof text, "%.12g", x);
+    f[static_cast<std::size_t>(i)] = std::strtod(text, nullptr);
+  }
+  if (band.num > 1) f.back() = band.stop_Hz;
+  return f;
 }
 
 }  // namespace granudamp::sweeper

@@ -90,21 +90,6 @@ double reduce(const std::vector<double>& values, Reduce how) {
   return sum / static_cast<double>(values.size());
 }
 
-// Band frequencies as sweeps lay out a range: equal differences, both ends exact,
-// rounded to 12 significant digits.
-std::vector<double> band_frequencies(const Band& band) {
-  std::vector<double> f(static_cast<std::size_t>(band.num));
-  for (int i = 0; i < band.num; ++i) {
-    const double x = band.num == 1 ? band.start_Hz
-                                   : band.start_Hz + (band.stop_Hz - band.start_Hz) * i /
-                                                         static_cast<double>(band.num - 1);
-    char text[32];
-    std::snprintf(text, sizeof text, "%.12g", x);
-    f[static_cast<std::size_t>(i)] = std::strtod(text, nullptr);
-  }
-  if (band.num > 1) f.back() = band.stop_Hz;
-  return f;
-}
 
 // How far a constraint value is on the wrong side of its bounds, relative to the bound's
 // size (<= 0: met).
@@ -131,7 +116,8 @@ class OptimisationRun {
     for (results::IterationRecord& it : store_.optimisations().iterations(id_)) {
       stored_[it.evaluation] = std::move(it);
     }
-    if (opt_.design_map != 0) design_map_ = design_curve_source(store_, opt_.design_map);
+    const std::int64_t map = opt_.design_map_auto ? auto_design_map(store_, opt_) : opt_.design_map;
+    if (map != 0) design_map_ = design_curve_source(store_, map);
   }
 
   // The whole run; throws Halted when stopped or cancelled.

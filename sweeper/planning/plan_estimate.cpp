@@ -180,40 +180,7 @@ Estimate estimate_file(const std::filesystem::path& file, bool allow_bed_changes
 
 void add_design_map_offers(Estimate& estimate, results::Store& store, const Sweep& sweep) {
   if (sweep.design_map != 0) return;
-  const std::vector<std::string>& fields = design_curve_fields();
-  for (const Axis& axis : sweep.axes) {
-    if (std::find(fields.begin(), fields.end(), axis.pointer) == fields.end()) return;
-  }
-  const std::vector<Job> jobs = expand(sweep);
-  if (jobs.empty() || sweep.repeats > 1) return;
-  const std::string bed = bed_key(jobs.front().scene);
-  const auto* damper = std::get_if<DamperScene>(&jobs.front().scene);
-  if (bed.empty() || damper == nullptr || settle_key(jobs.front().scene).empty()) return;
-  for (std::int64_t after = 0;;) {
-    const std::vector<results::StoredMap> page = store.design_maps().maps_after(after, 100);
-    if (page.empty()) break;
-    after = page.back().map_id;
-    for (const results::StoredMap& m : page) {
-      const json doc = json::parse(m.map_json);
-      if (!doc.contains("bed") || bed_key(io::parse_scene(doc["bed"].dump())) != bed) continue;
-      Sweep answered = sweep;
-      answered.design_map = m.map_id;
-      std::vector<Job> copy = jobs;
-      DesignMapOffer offer;
-      try {
-        const DesignCurveSource source = design_curve_source(store, m.map_id);
-        answer_from_map(answered, copy, source);  // every point inside the map
-        offer.compared = source.validation.compared;
-        offer.max_abs_error_dB = source.validation.max_abs_error_dB;
-      } catch (const Error&) {
-        continue;  // a point outside it, or another bed after all: no offer
-      }
-      offer.map_id = m.map_id;
-      offer.target_dB = damper->numerics.accuracy_dB;
-      offer.fits = offer.max_abs_error_dB && offer.target_dB && *offer.max_abs_error_dB <= *offer.target_dB;
-      estimate.design_map_offers.push_back(offer);
-    }
-  }
+  estimate.design_map_offers = design_map_offers(store, sweep);
 }
 
 json estimate_json(const Estimate& e) {

@@ -13,6 +13,7 @@
 
 #include "engine/accuracy_plan.hpp"
 #include "results/store.hpp"
+#include "sweeper/design_curves/fast_path.hpp"
 #include "sweeper/optimise/rung_plan.hpp"
 #include "sweeper/sweeps/sweep.hpp"
 
@@ -25,17 +26,6 @@ struct JobEstimate {
   AccuracyPlan plan;         // planned = false: the scene's own settings
   // With allow_bed_changes: the cheapest bed shortcut meeting the target, if cheaper.
   std::optional<AccuracyPlan> bed_shortcut;
-};
-
-// A stored design map that could answer a sweep instead of DEM runs (add_design_map_offers):
-// its measured error against the coupled runs of its bed, and whether that fits the
-// accuracy the sweep's scene asks for (numerics.accuracy_dB).
-struct DesignMapOffer {
-  std::int64_t map_id = 0;
-  int compared = 0;                        // coupled runs it was measured against
-  std::optional<double> max_abs_error_dB;  // over them
-  std::optional<double> target_dB;         // the scene's numerics.accuracy_dB, if any
-  bool fits = false;                       // measured, and max_abs_error_dB <= target_dB
 };
 
 struct Estimate {

@@ -479,7 +479,10 @@ Sweep parse_sweep(const DescriptionJson& parsed, const std::filesystem::path& ba
                       {"axes", axes_out},
                       {"combine", sweep.combine == Combine::zip ? "zip" : "grid"},
                       {"repeats", sweep.repeats}};
-  if (doc.contains("design_map")) {
+  if (doc.contains("design_map") && doc["design_map"] == "auto") {
+    sweep.design_map_auto = true;  // nothing to refuse: what no map answers runs as DEM
+    description["design_map"] = "auto";
+  } else if (doc.contains("design_map")) {
     sweep.design_map = io::checked_integer(doc["design_map"], "/design_map", 1,
                                            std::numeric_limits<std::int64_t>::max());
     check_design_curve_sweep(sweep);

@@ -69,6 +69,9 @@ struct Sweep {
   // sweeper/design_curves/fast_path.hpp, docs/design-curves.md "The fast path"). Such a
   // sweep's axes are only of the link and the excitation, and it has one repeat.
   std::int64_t design_map = 0;
+  // "design_map": "auto": answered from a stored map of its bed whose measured error fits
+  // its scene's numerics.accuracy_dB where there is one, else run as DEM.
+  bool design_map_auto = false;
   std::size_t job_count = 0;
   // What the store compares to resume: name, the base scene after `set` in canonical
   // form, axes laid out, combine and repeats. Editing the scene file changes it.
