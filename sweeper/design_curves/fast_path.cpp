@@ -91,11 +91,11 @@ MapValidation validate_map(results::Store& store, const ApparentMassMap& map, co
     const auto* damper = std::get_if<DamperScene>(&scene);
     if (damper == nullptr || damper->link.model == LinkModel::prescribed) continue;
     if (bed_key(scene) != key) continue;  // the granules alike, the bore or walls not
+    // A DEM run: a design-curve answer has no settle key, so runs_where_scene has none.
     const json result = json::parse(run.result_json);
-    if (result.contains("source")) continue;  // not a DEM run
     ValidationPoint point;
     point.job_id = run.job_id;
-    point.link_model = link_model_of(scene);
+    point.link_model = result.value("model", "");
     point.link_mass_kg = damper->link.mass_kg;
     point.frequency_Hz = damper->excitation.frequency_Hz;
     point.acceleration_m_s2 = base_acceleration_m_s2(damper->excitation);
@@ -179,7 +179,7 @@ DesignCurveSource design_curve_source(results::Store& store, std::int64_t map_id
 
 json design_curve_result(const DamperScene& scene, const DesignCurveSource& source) {
   const std::vector<LinkPrediction> branches = predict_link(scene.link, scene.excitation, source.map);
-  json out = prediction_answer(scene, source.map, source.engine_version);
+  json out = prediction_answer(scene, branches, source.engine_version);
   out["map_id"] = source.map_id;
   out["map_identity"] = source.identity;
   out["model"] = link_model_of(Scene(scene));
@@ -265,9 +265,8 @@ void answer_from_map(const Sweep& sweep, std::vector<Job>& jobs, const DesignCur
 
 std::vector<DesignMapOffer> design_map_offers(results::Store& store, const Sweep& sweep) {
   std::vector<DesignMapOffer> offers;
-  const std::vector<std::string>& fields = design_curve_fields();
   for (const Axis& axis : sweep.axes) {
-    if (std::find(fields.begin(), fields.end(), axis.pointer) == fields.end()) return offers;
+    if (!is_design_curve_field(axis.pointer)) return offers;
   }
   Sweep plain = sweep;
   plain.design_map = 0;

@@ -361,7 +361,12 @@ void run_map_requests(const std::string& db_path, const std::atomic<bool>& stop,
 
 json prediction_answer(const DamperScene& scene, const ApparentMassMap& map,
                        const std::string& map_engine_version) {
-  const std::vector<LinkPrediction> branches = predict_link(scene.link, scene.excitation, map);
+  return prediction_answer(scene, predict_link(scene.link, scene.excitation, map),
+                           map_engine_version);
+}
+
+json prediction_answer(const DamperScene& scene, const std::vector<LinkPrediction>& branches,
+                       const std::string& map_engine_version) {
   json out = prediction_json(branches.front());
   out["branches"] = json::array();
   for (const LinkPrediction& p : branches) out["branches"].push_back(prediction_json(p));

@@ -96,5 +96,9 @@ void run_map_requests(const std::string& db_path, const std::atomic<bool>& stop,
 // /excitation/acceleration_m_s2 outside the map, naming its range (predict_link).
 nlohmann::json prediction_answer(const DamperScene& scene, const ApparentMassMap& map,
                                  const std::string& map_engine_version);
+// The same from the branches predict_link found already (the fast path, which needs them
+// for its error bar too, solves the fixed point once).
+nlohmann::json prediction_answer(const DamperScene& scene, const std::vector<LinkPrediction>& branches,
+                                 const std::string& map_engine_version);
 
 }  // namespace granudamp::sweeper

@@ -60,17 +60,9 @@ const std::vector<std::string>& design_curve_quantities() {
 // it asks only for what a map's answer holds.
 void check_design_curve_optimisation(const Optimisation& opt, const json& doc) {
   const std::string map = "design map " + std::to_string(opt.design_map);
-  const std::vector<std::string>& fields = design_curve_fields();
-  std::vector<std::string> names;
-  for (const std::string& field : fields) names.push_back(dotted_path(field));
   for (std::size_t i = 0; i < opt.variables.size(); ++i) {
-    if (std::find(fields.begin(), fields.end(), opt.variables[i].pointer) == fields.end()) {
-      throw Error(ErrorKind::refused, at_variable(i, "path"),
-                  echoed(opt.variables[i].path) + " is no field of the link or the excitation, and " +
-                      map + " answers only those",
-                  "with design_map, variables among " + join_words(names, ", ") +
-                      "; a field of the bed is another map (granudamp characterise)");
-    }
+    check_design_curve_field(opt.variables[i].pointer, opt.variables[i].path,
+                             at_variable(i, "path"), map);
   }
   for (const char* field : {"fidelities", "confirm"}) {
     if (doc.contains(field)) {

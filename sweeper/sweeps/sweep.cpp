@@ -168,23 +168,10 @@ void check_axis_form(const json& axis, const std::string& at) {
 // link's and the excitation's fields swept, and one repeat. (`set` may hold anything: what
 // it does to the bed is checked against the map's bed when the jobs are answered.)
 void check_design_curve_sweep(const Sweep& sweep) {
-  const std::vector<std::string>& fields = design_curve_fields();
-  std::vector<std::string> names;
-  for (const std::string& field : fields) names.push_back(dotted_path(field));
-  const std::string accepted =
-      "with design_map, only " + join_words(names, ", ") +
-      "; a field of the bed is another map (granudamp characterise), and the numerics have no "
-      "part in a closed form";
-  const auto refuse = [&](const std::string& at, const std::string& pointer) {
-    if (std::find(fields.begin(), fields.end(), pointer) != fields.end()) return;
-    throw Error(ErrorKind::refused, at,
-                echoed(dotted_path(pointer)) + " is no field of the link or the excitation, " +
-                    "and design map " + std::to_string(sweep.design_map) +
-                    " answers only those",
-                accepted);
-  };
   for (std::size_t i = 0; i < sweep.axes.size(); ++i) {
-    refuse("/axes/" + std::to_string(i) + "/path", sweep.axes[i].pointer);
+    check_design_curve_field(sweep.axes[i].pointer, sweep.axes[i].path,
+                             "/axes/" + std::to_string(i) + "/path",
+                             "design map " + std::to_string(sweep.design_map));
   }
   if (sweep.repeats > 1) {
     throw Error(ErrorKind::refused, "/repeats",
@@ -613,6 +600,24 @@ const std::vector<std::string>& design_curve_fields() {
       "/link/model",            "/excitation/frequency_Hz",      "/excitation/acceleration_m_s2",
       "/excitation/amplitude_m"};
   return fields;
+}
+
+bool is_design_curve_field(const std::string& pointer) {
+  const std::vector<std::string>& fields = design_curve_fields();
+  return std::find(fields.begin(), fields.end(), pointer) != fields.end();
+}
+
+void check_design_curve_field(const std::string& pointer, const std::string& path,
+                              const std::string& at, const std::string& map) {
+  if (is_design_curve_field(pointer)) return;
+  std::vector<std::string> names;
+  for (const std::string& field : design_curve_fields()) names.push_back(dotted_path(field));
+  throw Error(ErrorKind::refused, at,
+              echoed(path) + " is no field of the link or the excitation, and " + map +
+                  " answers only those",
+              "with design_map, only " + join_words(names, ", ") +
+                  "; a field of the bed is another map (granudamp characterise), and the "
+                  "numerics have no part in a closed form");
 }
 
 Error blamed_on_sweep(const Sweep& sweep, const std::vector<Job>& jobs, std::size_t j,

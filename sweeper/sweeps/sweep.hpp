@@ -107,6 +107,11 @@ std::vector<Job> expand(const Sweep& sweep);
 // stiffness, damping and model, and the excitation. Everything else is of the bed (another
 // map) or of the numerics (no part in a closed form).
 const std::vector<std::string>& design_curve_fields();
+bool is_design_curve_field(const std::string& pointer);
+// Error (refused) at `at` unless `pointer` is one of design_curve_fields(); `path` is the
+// field as the description wrote it, `map` the map that answers ("design map 3").
+void check_design_curve_field(const std::string& pointer, const std::string& path,
+                              const std::string& at, const std::string& map);
 
 // `e`, an Error at a pointer into job j's scene, as the sweep's own: at the axis, the `set`
 // entry or the base scene field that set that field, naming the job and its point, with
