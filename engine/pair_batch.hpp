@@ -29,10 +29,13 @@ struct PairBatch {
   alignas(64) double wx[kCapacity], wy[kCapacity], wz[kCapacity];
   alignas(64) double xix[kCapacity], xiy[kCapacity], xiz[kCapacity], prev_overlap[kCapacity];
   // Computed: force and torque on a (b gets minus the force and the same torque: equal
-  // arms), the overlap, and the energy terms of the tallies.
+  // arms), the overlap and its ratio to the radius (the worst-overlap tally's measure,
+  // divided here where eight lanes share one division), and the energy terms of the
+  // tallies.
   alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
   alignas(64) double tx[kCapacity], ty[kCapacity], tz[kCapacity];
-  alignas(64) double overlap[kCapacity], normal_J[kCapacity], work_J[kCapacity],
+  alignas(64) double overlap[kCapacity], overlap_ratio[kCapacity], normal_J[kCapacity],
+      work_J[kCapacity],
       spring_change_J[kCapacity];
 };
 
@@ -92,6 +95,7 @@ void evaluate_batch(PairBatch& q, const PairConstants& p, const ContactScale& s,
     q.ty[c] = torque.y;
     q.tz[c] = torque.z;
     q.overlap[c] = lc.overlap_m;
+    q.overlap_ratio[c] = lc.overlap_m / r_m;
     q.normal_J[c] = f.dissipated_normal_J;
     q.work_J[c] = f.friction_work_J;
     q.spring_change_J[c] = f.friction_spring_change_J;
