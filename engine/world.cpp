@@ -301,11 +301,11 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         if constexpr (kRotation) (j < i_end ? t : t_over)[j] += cf.torque_on_b_Nm;
       }
     };
-    // The walls of row i.
-    auto wall_row = [&](int i) __attribute__((always_inline)) {
+    // Wall wi of row i.
+    auto wall_contact = [&](int i, int wi) __attribute__((always_inline)) {
       const Vec3 xi = x[i];
       const double ri = r[i];
-      for (int wi = 0; wi < nwalls; ++wi) {
+      {
         const Wall& wall = w.walls[wi];
         ContactHistory& h = kHistory ? w.wall_history[wi][i] : no_history;
         const bool exact_gap = kEvents || (kHistory && h.active);
@@ -315,7 +315,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
             return w.uniform_particles ? w.uniform_wall_scale[wi].sqrt_R_star
                                        : std::sqrt(wall_contact_radius_m(wall, ri));
           });
-          continue;
+          return;
         }
         ContactKinematics c;
         c.normal = gap.normal;
@@ -340,6 +340,67 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
         const ContactForce cf = touch(i, -1 - wi, w.wall_pair[wi * M + mat[i]], c, h);
         my.wall_force[wi] -= cf.force_on_a_N;
         my.link_work += cf.force_on_a_N.dot(wall_velocity) * dt;
+      }
+    };
+    // The walls of row i.
+    auto wall_row = [&](int i) __attribute__((always_inline)) {
+      for (int wi = 0; wi < nwalls; ++wi) wall_contact(i, wi);
+    };
+    // The walls of rows [lo, hi) of a uniform bed, in wall_row's order. Most granules
+    // touch no wall, so each wall's gap is first screened for a chunk of rows in a loop
+    // the compiler vectorises; wall_contact then runs only where the screen says the
+    // granule may touch or where its contact was active last step (it may open). The
+    // screen is conservative by a margin far above rounding (1e-9 of the radius): whether
+    // a contact touches is decided by wall_contact's own test, as without the screen, so
+    // the results are the same to the bit. Without the screen a granule's three wall tests
+    // were about 7 % of its step on the reference bed (docs/performance.md).
+    constexpr int kScreenRows = 64, kScreenWalls = 4;
+    auto wall_rows = [&](int lo, int hi, double radius_m) {
+      if (nwalls > kScreenWalls) {
+        for (int i = lo; i < hi; ++i) wall_row(i);
+        return;
+      }
+      const double* xd = x[0].data();
+      alignas(64) unsigned char near[kScreenWalls][kScreenRows];
+      for (int c0 = lo; c0 < hi; c0 += kScreenRows) {
+        const int rows = std::min(kScreenRows, hi - c0);
+        for (int wi = 0; wi < nwalls; ++wi) {
+          const Wall& wall = w.walls[wi];
+          const double nx = wall.normal.x(), ny = wall.normal.y(), nz = wall.normal.z();
+          const double px = wall.point_m.x(), py = wall.point_m.y(),
+                       pz = wall.point_m.z() + (wall.moves_with_link && wall.shape == WallShape::plane
+                                                    ? w.link_z_m
+                                                    : 0.0);
+          unsigned char* out = near[wi];
+          const double* xr = xd + 3 * static_cast<long>(c0);
+          if (wall.shape == WallShape::plane) {
+            // overlap = r - (x - p).n; near: above -1e-9 r
+            const double limit = -1e-9 * radius_m;
+            for (int c = 0; c < rows; ++c) {
+              const double s = radius_m - ((xr[3 * c] - px) * nx + (xr[3 * c + 1] - py) * ny +
+                                           (xr[3 * c + 2] - pz) * nz);
+              out[c] = s > limit;
+            }
+          } else {
+            // |radial|^2 against the free radius squared, less a margin
+            const double free_radius = wall.radius_m - radius_m;
+            const double limit2 = free_radius > 0 ? free_radius * free_radius * (1 - 1e-9) : -1.0;
+            for (int c = 0; c < rows; ++c) {
+              const double rx = xr[3 * c] - px, ry = xr[3 * c + 1] - py, rz = xr[3 * c + 2] - pz;
+              const double a = rx * nx + ry * ny + rz * nz;
+              const double qx = rx - a * nx, qy = ry - a * ny, qz = rz - a * nz;
+              out[c] = qx * qx + qy * qy + qz * qz > limit2;
+            }
+          }
+        }
+        for (int c = 0; c < rows; ++c) {
+          const int i = c0 + c;
+          for (int wi = 0; wi < nwalls; ++wi) {
+            bool visit = near[wi][c];
+            if constexpr (kHistory) visit = visit || w.wall_history[wi][i].active;
+            if (visit) wall_contact(i, wi);
+          }
+        }
       }
     };
 
@@ -409,7 +470,7 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           my.worst_ratio = worst;
         }
         q.count = 0;
-        for (int i = row_lo; i < row_hi; ++i) wall_row(i);
+        wall_rows(row_lo, row_hi, r0);
         row_lo = row_hi;
       };
       for (int i = i_begin; i < i_end; ++i) {
