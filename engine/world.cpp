@@ -483,15 +483,10 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           row_lo = i + 1;
           continue;
         }
-        // Every slot of the row is written into the batch's next place and the place is
-        // kept only where the pair touches (count advances by 0 or 1): whether a slot
-        // touches is a coin toss in a dense bed (about 2 of 5 do), and a branch on it was
-        // mispredicted about half the time (docs/performance.md "Where the time goes").
-        // A slot that does not touch but touched last step (rare, so its branch is
-        // predicted) releases its spring in apart().
         // The row's slots gathered with the batch's count in a register (q.count in
-        // memory would be reloaded after every store into the batch) and the pointers
-        // held locally.
+        // memory would be reloaded after every store into the batch) and the row's own
+        // values and the history pointer held locally. Branch-free versions of this scan
+        // measured slower (docs/performance.md "Levers measured one by one").
         const Vec3 xi = x[i];
         const Vec3 vi = v[i];
         const Vec3 spin_i = r0 * om[i];
