@@ -28,3 +28,11 @@ if(TARGET expansion_bench)
   target_compile_definitions(expansion_bench PRIVATE
                              GRANUDAMP_SOURCE_DIR="${GRANUDAMP_SOURCE_DIR}")
 endif()
+# The roofline bench's multiply-adds are compiled for the engine's target (x86-64-v4 or
+# v3), so its peak is the one the engine's kernel could reach.
+if(TARGET roofline_bench)
+  get_target_property(GRANUDAMP_ENGINE_OPTIONS granudamp_engine COMPILE_OPTIONS)
+  if(GRANUDAMP_ENGINE_OPTIONS)
+    target_compile_options(roofline_bench PRIVATE ${GRANUDAMP_ENGINE_OPTIONS})
+  endif()
+endif()

@@ -1,6 +1,8 @@
 #include "accuracy_plan.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "error.hpp"
 #include "packing.hpp"
@@ -9,15 +11,6 @@
 
 namespace granudamp {
 namespace {
-
-// How many granules the run will move: the packing generator's own count (for a poured
-// bed filled by fill_ratio an upper bound, the lattice's; packing_capacity).
-double granules_of(const DamperScene& s) {
-  if (!s.granules.packing_file.empty()) {
-    return static_cast<double>(read_packing_file(s.granules.packing_file, s.link).size());
-  }
-  return requested_granule_count(s);
-}
 
 // Whether granules_of is a bound, not the count: a fill ratio of a bed that is not poured
 // before it runs.
@@ -34,6 +27,31 @@ void add_cost(const DamperScene& scene, AccuracyPlan& p) {
 
 }  // namespace
 
+double planned_granules(const DamperScene& s) {
+  if (!s.granules.packing_file.empty()) {
+    return static_cast<double>(read_packing_file(s.granules.packing_file, s.link).size());
+  }
+  return requested_granule_count(s);
+}
+
+const StudyBedFamily& study_bed_of(double granules) {
+  const std::vector<StudyBedFamily>& beds = study_beds();
+  const double g = std::max(granules, 1.0);
+  const StudyBedFamily* nearest = &beds.front();
+  double best = std::numeric_limits<double>::infinity();
+  for (const StudyBedFamily& b : beds) {
+    // log distance from the count to the family's range (0 inside it)
+    const double d = g < b.fewest_granules ? std::log(b.fewest_granules / g)
+                     : g > b.most_granules ? std::log(g / b.most_granules)
+                                           : 0.0;
+    if (d < best) {
+      best = d;
+      nearest = &b;
+    }
+  }
+  return *nearest;
+}
+
 double predicted_cpu_s(double granules, double steps) {
   if (!(granules > 0)) return 0;  // no granules: the closed form, no DEM
   const CostModel& m = cost_model();
@@ -47,7 +65,7 @@ AccuracyPlan cost_as_given(const DamperScene& scene) {
   p.time_step_s = scene.numerics.time_step_s.value_or(time_step_bounds(scene).auto_time_step_s);
   p.duration_s = scene.numerics.duration_s;
   p.youngs_modulus_Pa = scene.granules.material.youngs_modulus_Pa;
-  p.granules = granules_of(scene);
+  p.granules = planned_granules(scene);
   p.granules_upper_bound = granules_bounded(scene);
   add_cost(scene, p);
   return p;
@@ -56,8 +74,10 @@ AccuracyPlan cost_as_given(const DamperScene& scene) {
 std::vector<AccuracyPlan> plan_candidates(const DamperScene& scene, double target_dB,
                                           bool allow_bed_changes) {
   std::vector<AccuracyPlan> plans;
-  const double granules = granules_of(scene);
+  const double granules = planned_granules(scene);
+  const StudyBed bed = study_bed_of(granules).bed;
   for (const MeasuredSetting& m : measured_settings()) {
+    if (m.bed != bed) continue;
     const bool changes_bed = m.youngs_modulus_factor != 1.0;
     if (changes_bed && !allow_bed_changes) continue;
     DamperScene s = scene;
@@ -98,9 +118,13 @@ std::optional<AccuracyPlan> apply_accuracy_plan(DamperScene& scene) {
     for (const AccuracyPlan& p : plan_candidates(scene, target)) {
       finest = finest == 0 ? p.promised_error_dB : std::min(finest, p.promised_error_dB);
     }
+    const StudyBedFamily& bed = study_bed_of(planned_granules(scene));
     throw Error(ErrorKind::refused, "/numerics/accuracy_dB",
                 number_text(target) +
-                    " dB is finer than any setting the accuracy study measured (docs/accuracy.md)",
+                    " dB is finer than any setting the accuracy study measured on beds like "
+                    "this one (the " +
+                    bed.name + " beds, " + number_text(bed.fewest_granules) + " to " +
+                    number_text(bed.most_granules) + " granules; docs/accuracy.md)",
                 "a target of at least " + number_text(finest) + " dB");
   }
   scene.numerics.time_step_s = plan->time_step_s;

@@ -11,6 +11,28 @@
 
 namespace granudamp {
 
+// The beds the accuracy study measured its settings on (docs/accuracy.md "The planner"):
+// the quick scene's bed of 6 mm lead and the paper scene's beds of 3 mm lead. How long a
+// bed takes to reach its steady state depends on the bed (the paper's beds creep for the
+// whole 0.5 s, the quick bed is within 0.03 dB by 0.3 s), so a setting's promise holds
+// for beds like the one it was measured on, and each setting names its bed.
+enum class StudyBed { quick, paper };
+struct StudyBedFamily {
+  StudyBed bed;
+  const char* name;
+  double fewest_granules, most_granules;  // the granule counts of the runs measured
+  double seed_scatter_dB;                 // the noise floor every error of its rows includes
+};
+const std::vector<StudyBedFamily>& study_beds();
+// The study bed a scene of `granules` granules is judged by: the one whose measured range
+// holds the count, else the one nearer on a log scale (a bed of 1,000 granules is nearer
+// the quick beds' 582 than the paper beds' 4,654 or more; the two meet at about 1,650).
+const StudyBedFamily& study_bed_of(double granules);
+// How many granules the scene will move, as the planner counts them: the packing
+// generator's own count (for a poured bed filled by fill_ratio an upper bound, the
+// lattice's; packing_capacity).
+double planned_granules(const DamperScene& scene);
+
 // One setting the study measured: the time step as a fraction of the automatic one, the
 // excitation duration, and the granules' Young's modulus as a fraction of the scene's (a
 // bed shortcut: it changes the bed, so a run never applies it; `granudamp plan
@@ -23,14 +45,16 @@ struct MeasuredSetting {
   // Largest |error| of damping_effect_dB against the study's reference over the scenes
   // and frequencies it was measured on (docs/accuracy.md), dB.
   double error_dB;
-  const char* measured_on;  // which study scenes give error_dB
+  const char* measured_on;         // which study scenes give error_dB
+  StudyBed bed = StudyBed::quick;  // the beds it holds for (study_bed_of)
 };
 
 // The settings the planner chooses from, cheapest last is not assumed: it costs each.
 const std::vector<MeasuredSetting>& measured_settings();
 
-// The reference's seed-to-seed scatter that every MeasuredSetting::error_dB includes
-// (a user's packing is one of many): the setting's own error is error_dB minus this.
+// The quick reference's seed-to-seed scatter that every quick MeasuredSetting::error_dB
+// includes (a user's packing is one of many): the setting's own error is error_dB minus
+// this (StudyBedFamily::seed_scatter_dB for the paper's rows).
 double reference_seed_scatter_dB();
 
 // CPU seconds of one core for a run: steps x (seconds_per_step + granules /
@@ -53,16 +77,16 @@ struct AccuracyPlan {
   double time_step_s = 0;
   double duration_s = 0;
   double youngs_modulus_Pa = 0;
-  bool changes_bed = false;  // a bed shortcut was chosen
-  double granules = 0;       // expected count (the cost model's)
+  bool changes_bed = false;           // a bed shortcut was chosen
+  double granules = 0;                // expected count (the cost model's)
   bool granules_upper_bound = false;  // a poured bed filled by fill_ratio: the lattice's
                                       // count, which the pour may not reach (packing_capacity)
-  double steps = 0;          // settle_max_s / dt + duration / dt: an upper bound
+  double steps = 0;                   // settle_max_s / dt + duration / dt: an upper bound
   double predicted_cpu_s = 0;
 };
 
-// What `scene` costs and promises under each measured setting, in the table's order,
-// bed shortcuts included only if `allow_bed_changes`.
+// What `scene` costs and promises under each setting measured on its study bed
+// (study_bed_of), in the table's order, bed shortcuts included only if `allow_bed_changes`.
 std::vector<AccuracyPlan> plan_candidates(const DamperScene& scene, double target_dB,
                                           bool allow_bed_changes = false);
 

@@ -34,9 +34,8 @@ struct PairBatch {
   // tallies.
   alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
   alignas(64) double tx[kCapacity], ty[kCapacity], tz[kCapacity];
-  alignas(64) double overlap[kCapacity], overlap_ratio[kCapacity], normal_J[kCapacity],
-      work_J[kCapacity],
-      spring_change_J[kCapacity];
+  alignas(64) double overlap[kCapacity],
+      overlap_ratio[kCapacity], normal_J[kCapacity], work_J[kCapacity], spring_change_J[kCapacity];
 };
 
 // Evaluates every contact of the batch with the laws of evaluate_lanes<Model>

@@ -579,7 +579,8 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     r.steady_state_time_s = window_end_s[k - 1];
   }
   if (link.model != LinkModel::prescribed) {
-    UncertaintyInputs inputs{dt, bounds.auto_time_step_s, r.stop.time_s, {}, 0, false};
+    UncertaintyInputs inputs{dt, bounds.auto_time_step_s, r.stop.time_s, {}, 0, false,
+                             static_cast<double>(r.granule_count)};
     const double sample_s = static_cast<double>(sampling.stride) * dt;
     if (amplitudes.size() >= 2) {
       for (double a : amplitudes) inputs.window_levels_dB.push_back(20 * std::log10(a));

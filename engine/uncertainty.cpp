@@ -19,19 +19,20 @@ struct SettingTerm {
   std::string name;
 };
 
-// The finest-promising row of the table the run is at least as fine as: a step no larger
-// than the row's fraction of the automatic one, an excitation no shorter than its duration,
-// the bed as given. Its error less the reference's seed scatter is what the step and the
-// duration cost; as a largest error it is a bound, so its standard uncertainty is
-// bound / sqrt(3).
-SettingTerm setting_term(const UncertaintyInputs& in) {
+// The finest-promising row of the table measured on the scene's study bed (study_bed_of)
+// that the run is at least as fine as: a step no larger than the row's fraction of the
+// automatic one, an excitation no shorter than its duration, the bed as given. Its error
+// less that bed's noise floor is what the step and the duration cost; as a largest error
+// it is a bound, so its standard uncertainty is bound / sqrt(3).
+SettingTerm setting_term(const DamperScene& scene, const UncertaintyInputs& in) {
   SettingTerm term;
   if (!(in.auto_time_step_s > 0)) return term;
   const double fraction = in.time_step_s / in.auto_time_step_s;
-  const double seed = reference_seed_scatter_dB();
+  const StudyBedFamily& bed = study_bed_of(in.granules > 0 ? in.granules : planned_granules(scene));
+  const double seed = bed.seed_scatter_dB;
   double best = std::numeric_limits<double>::infinity();
   for (const MeasuredSetting& m : measured_settings()) {
-    if (m.youngs_modulus_factor != 1.0) continue;
+    if (m.youngs_modulus_factor != 1.0 || m.bed != bed.bed) continue;
     if (fraction > m.time_step_fraction_of_auto * (1 + kSettingSlack)) continue;
     if (in.excitation_s < m.duration_s * (1 - kSettingSlack)) continue;
     const double own = std::max(0.0, m.error_dB - seed);
@@ -100,7 +101,7 @@ Uncertainty estimate_uncertainty(const DamperScene& scene, const UncertaintyInpu
   if (levels.size() >= 2) u.drift_dB = std::abs(levels.back() - levels[levels.size() - 2]);
   u.drift_window_s = in.window_s;
   u.drift_over_halves = in.windows_are_halves;
-  const SettingTerm setting = setting_term(in);
+  const SettingTerm setting = setting_term(scene, in);
   u.setting_dB = setting.standard_dB;
   u.setting = setting.name;
   seed_term(scene, u);

@@ -42,6 +42,7 @@ struct UncertaintyInputs {
   std::vector<double> window_levels_dB;
   double window_s = 0;              // the windows' length
   bool windows_are_halves = false;  // the two halves of the excitation, not whole windows
+  double granules = 0;              // the bed's count (0: the planner's, planned_granules)
 };
 Uncertainty estimate_uncertainty(const DamperScene& scene, const UncertaintyInputs& in);
 

@@ -368,9 +368,9 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
           const Wall& wall = w.walls[wi];
           const double nx = wall.normal.x(), ny = wall.normal.y(), nz = wall.normal.z();
           const double px = wall.point_m.x(), py = wall.point_m.y(),
-                       pz = wall.point_m.z() + (wall.moves_with_link && wall.shape == WallShape::plane
-                                                    ? w.link_z_m
-                                                    : 0.0);
+                       pz = wall.point_m.z() +
+                            (wall.moves_with_link && wall.shape == WallShape::plane ? w.link_z_m
+                                                                                    : 0.0);
           unsigned char* out = near[wi];
           const double* xr = xd + 3 * static_cast<long>(c0);
           if (wall.shape == WallShape::plane) {

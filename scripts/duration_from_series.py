@@ -140,6 +140,79 @@ def steady_summary(exports, sweep, min_s):
               f"{within} of {len(unique)} |")
 
 
+def coupled_runs(exports, sweep, min_s, time_step_s=None):
+    """The coupled runs of at least `min_s` with a series, each job once; with
+    `time_step_s`, only those whose scene sets that step (relative 1e-6)."""
+    seen, runs = set(), []
+    for name, jobs in sorted(paper_figures.load(exports).items()):
+        if sweep and name != sweep:
+            continue
+        for job in jobs:
+            if not (job.result and job.series) or job.result.get("model") == "prescribed":
+                continue
+            if job.columns()[0][-1] < min_s - 1e-3 or job.identity in seen:
+                continue
+            step = job.scene["numerics"].get("time_step_s")
+            if time_step_s is not None and not (isinstance(step, (int, float)) and
+                                                abs(step - time_step_s) <= 1e-6 * time_step_s):
+                continue
+            seen.add(job.identity)
+            job.sweep = name
+            runs.append(job)
+    return runs
+
+
+def duration_summary(exports, sweep, min_s, durations, time_step_s, plan_rows=None):
+    """One row per duration T over the coupled runs of at least `min_s` (at `time_step_s`
+    if given): the median and largest |damping effect at T - the full run's|, the run
+    with the largest, and the runs' granule counts. The planner's rows measured on a
+    scene family are read from it (engine/accuracy_table.cpp)."""
+    runs = coupled_runs(exports, sweep, min_s, time_step_s)
+    if not runs:
+        sys.exit(f"duration_from_series.py: no coupled run of at least {min_s} s with a series")
+    counts = sorted(job.result.get("granule_count") or 0 for job in runs)
+    if plan_rows is not None:
+        return print_plan_rows(runs, durations, counts, *plan_rows)
+    step = f" at time_step_s {time_step_s:g}" if time_step_s is not None else ""
+    print(f"{len(runs)} coupled runs of at least {min_s:g} s{step} (each job once), "
+          f"{counts[0]} to {counts[-1]} granules; change = the damping effect at T minus the "
+          "full run's\n")
+    print("| duration T (s) | runs | median abs change (dB) | largest abs change (dB) | "
+          "largest in |")
+    print("|---|---|---|---|---|")
+    tables = [(job, duration_table(job, durations)) for job in runs]
+    for T in durations:
+        changes = []
+        for job, rows in tables:
+            full = rows[-1]
+            at = [r for r in rows[:-1] if abs(r[0] - T) < 1e-9]
+            if at:
+                changes.append((abs(at[0][2] - full[2]), job))
+        if not changes:
+            continue
+        largest = max(changes, key=lambda c: c[0])
+        print(f"| {T:g} | {len(changes)} | {median([c for c, _ in changes]):.3f} | "
+              f"{largest[0]:.3f} | {largest[1].sweep} {largest[1].identity[:12]} |")
+
+
+def print_plan_rows(runs, durations, counts, family, noise_floor_dB, fraction_of_auto):
+    """The planner's rows for a study bed (engine/accuracy_table.cpp, written by
+    scripts/make_accuracy_table.sh): per duration T, the largest |change| over the runs plus
+    the bed's noise floor, at the runs' step as a fraction of the automatic one; then the
+    bed's family line (its runs' fewest and most granules, its noise floor)."""
+    tables = [duration_table(job, durations) for job in runs]
+    for T in durations:
+        changes = [abs(at[0][2] - rows[-1][2]) for rows in tables
+                   for at in [[r for r in rows[:-1] if abs(r[0] - T) < 1e-9]] if at]
+        if len(changes) < len(runs):
+            continue  # a duration some run did not reach is not a row
+        error = round(max(changes) + noise_floor_dB, 3)
+        print(f'      {{"dt {fraction_of_auto:g} x auto, {T:g} s", {fraction_of_auto:g}, {T:g}, 1, '
+              f'{error:.3f}, "{family}", StudyBed::{family}}},')
+    print(f"// family {family} {counts[0]} {counts[-1]} {noise_floor_dB:g} "
+          f"({len(runs)} coupled runs)")
+
+
 def median(xs):
     xs = sorted(xs)
     return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
@@ -193,7 +266,23 @@ def main():
     parser.add_argument("--steady-summary", type=float, metavar="MIN_S",
                         help="instead of the tables: the engine's numerics.stop rule at several "
                              "settings over every coupled run of at least MIN_S s")
+    parser.add_argument("--duration-summary", type=float, metavar="MIN_S",
+                        help="instead of the tables: per duration T, the median and largest "
+                             "change over every coupled run of at least MIN_S s")
+    parser.add_argument("--time-step", type=float, metavar="S",
+                        help="with --duration-summary: only the runs at this time_step_s")
+    parser.add_argument("--plan-rows", nargs=3, metavar=("FAMILY", "NOISE_FLOOR_DB", "FRACTION"),
+                        help="with --duration-summary: print the planner's rows for study bed "
+                             "FAMILY (engine/accuracy_table.cpp) instead, each error plus the "
+                             "bed's noise floor, at FRACTION x the automatic step")
     args = parser.parse_args()
+    if args.duration_summary is not None:
+        plan_rows = None
+        if args.plan_rows:
+            plan_rows = (args.plan_rows[0], float(args.plan_rows[1]), float(args.plan_rows[2]))
+        duration_summary(args.exports, args.sweep, args.duration_summary,
+                         [float(d) for d in args.durations.split(",")], args.time_step, plan_rows)
+        return
     if args.steady_summary is not None:
         steady_summary(args.exports, args.sweep, args.steady_summary)
         return

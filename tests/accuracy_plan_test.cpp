@@ -59,14 +59,19 @@ TEST(AccuracyPlan, ThePredictionIsGranuleStepsOverTheFittedRate) {
   const DamperScene s = small_scene();
   const double auto_dt = time_step_bounds(s).auto_time_step_s;
   const auto candidates = plan_candidates(s, 1.0, false);
-  ASSERT_EQ(candidates.size(), [] {
+  // Every row of the bed's study bed (20 granules: the quick bed's), in the table's order.
+  ASSERT_EQ(study_bed_of(20).bed, StudyBed::quick);
+  const auto candidate_row = [](const MeasuredSetting& m) {
+    return m.youngs_modulus_factor == 1.0 && m.bed == StudyBed::quick;
+  };
+  ASSERT_EQ(candidates.size(), [&] {
     std::size_t n = 0;
-    for (const MeasuredSetting& m : measured_settings()) n += m.youngs_modulus_factor == 1.0;
+    for (const MeasuredSetting& m : measured_settings()) n += candidate_row(m);
     return n;
   }());
   std::size_t i = 0;
   for (const MeasuredSetting& m : measured_settings()) {
-    if (m.youngs_modulus_factor != 1.0) continue;
+    if (!candidate_row(m)) continue;
     const AccuracyPlan& p = candidates[i++];
     EXPECT_EQ(p.setting, std::string(m.name) + " (measured on " + m.measured_on + ")");
     EXPECT_DOUBLE_EQ(p.time_step_s, m.time_step_fraction_of_auto * auto_dt);
@@ -125,7 +130,9 @@ TEST(AccuracyPlan, TheLoaderAppliesTheChoiceAndLoadingItsCanonicalFormAgainChang
 TEST(AccuracyPlan, ATargetFinerThanEveryMeasuredSettingIsRefusedWithTheFinest) {
   double finest = 1e9;
   for (const MeasuredSetting& m : measured_settings()) {
-    if (m.youngs_modulus_factor == 1.0) finest = std::min(finest, m.error_dB);
+    if (m.youngs_modulus_factor == 1.0 && m.bed == StudyBed::quick) {
+      finest = std::min(finest, m.error_dB);
+    }
   }
   try {
     io::parse_scene(small_scene_json(finest / 2).dump());
@@ -135,6 +142,55 @@ TEST(AccuracyPlan, ATargetFinerThanEveryMeasuredSettingIsRefusedWithTheFinest) {
     EXPECT_NE(std::string(e.what()).find(number_text(finest)), std::string::npos) << e.what();
   }
   EXPECT_NO_THROW(io::parse_scene(small_scene_json(finest).dump()));
+}
+
+// A bed is judged by the study bed nearest its granule count on a log scale: the quick
+// study's 582 granules or the paper study's 4,654-22,413; they meet at sqrt(582 x 4654),
+// about 1,646.
+TEST(AccuracyPlan, ABedIsJudgedByTheStudyBedNearestItsGranuleCount) {
+  EXPECT_EQ(study_bed_of(20).bed, StudyBed::quick);
+  EXPECT_EQ(study_bed_of(582).bed, StudyBed::quick);
+  EXPECT_EQ(study_bed_of(1551).bed, StudyBed::quick) << "the quick scene's lattice";
+  EXPECT_EQ(study_bed_of(1640).bed, StudyBed::quick);
+  EXPECT_EQ(study_bed_of(1650).bed, StudyBed::paper);
+  EXPECT_EQ(study_bed_of(16750).bed, StudyBed::paper) << "the paper's central bed";
+  EXPECT_EQ(study_bed_of(1e6).bed, StudyBed::paper);
+  for (const StudyBedFamily& b : study_beds()) {
+    bool has_rows = false;
+    for (const MeasuredSetting& m : measured_settings()) has_rows = has_rows || m.bed == b.bed;
+    EXPECT_TRUE(has_rows) << b.name << " has no measured setting";
+  }
+}
+
+// The paper scene (16,750 granules) is planned from the rows measured on the paper's beds,
+// not the quick bed's: the quick bed's 0.2 s promises 0.061 dB, the paper beds measured up
+// to 0.533 dB at 0.2 s (engine/accuracy_table.cpp).
+TEST(AccuracyPlan, ThePaperSceneIsPlannedFromThePaperBedsRows) {
+  const std::filesystem::path file =
+      std::filesystem::path(GRANUDAMP_SOURCE_DIR) / "examples" / "scenes" / "paper-calibrated.json";
+  const DamperScene paper = std::get<DamperScene>(io::load_scene(file.string()));
+  const auto candidates = plan_candidates(paper, 0.2);
+  ASSERT_FALSE(candidates.empty());
+  for (const AccuracyPlan& p : candidates) {
+    EXPECT_NE(p.setting.find("(measured on paper)"), std::string::npos) << p.setting;
+  }
+  const auto chosen = choose_plan(paper, 0.2);
+  ASSERT_TRUE(chosen);
+  EXPECT_EQ(chosen->duration_s, 0.4) << "0.35 s promises 0.248 dB, 0.4 s 0.151";
+  EXPECT_EQ(chosen->promised_error_dB, 0.151);
+  EXPECT_NEAR(chosen->time_step_s, 0.9 * time_step_bounds(paper).auto_time_step_s, 1e-20);
+  // 0.1 dB is finer than any duration measured there: refused with the finest, 0.121 dB.
+  json scene = io::scene_to_json(Scene(paper));
+  scene["numerics"]["accuracy_dB"] = 0.1;
+  try {
+    io::parse_scene(scene.dump());
+    FAIL() << "0.1 dB accepted on the paper scene";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.pointer(), "/numerics/accuracy_dB");
+    const std::string what = e.what();
+    EXPECT_NE(what.find("paper beds"), std::string::npos) << what;
+    EXPECT_NE(what.find("0.121"), std::string::npos) << what;
+  }
 }
 
 TEST(AccuracyPlan, AParticleSceneWithATargetIsRefused) {

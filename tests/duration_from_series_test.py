@@ -114,5 +114,38 @@ class SteadyStopReplayTest(unittest.TestCase):
         self.assertIsNone(duration_from_series.steady_stop(job, 0.015, 10, 0.0))
 
 
+class PlanRowsTest(unittest.TestCase):
+    """print_plan_rows, the planner's paper rows (engine/accuracy_table.cpp): per duration,
+    the largest change over the runs plus the noise floor. Two closed forms: a constant
+    response (no change at any T) and one that doubles at t0 = 0.25 s (20 log10 2 =
+    6.0206 dB between a window before t0 and the full run's, none for a window after it).
+    The windows are 10 cycles of 230 Hz, 0.0435 s, so the 0.2 s window ends before t0 and
+    the 0.4 s window starts after it."""
+
+    def rows(self, runs, durations, floor):
+        import contextlib
+        import io
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            duration_from_series.print_plan_rows(runs, durations, [1, 2], "paper", floor, 0.9)
+        return out.getvalue().splitlines()
+
+    def test_each_row_is_the_largest_change_plus_the_noise_floor(self):
+        constant = synthetic_job(230.0, lambda t: 1.0, 0.5, 1e-4)
+        doubling = synthetic_job(230.0, lambda t: 1.0 if t < 0.25 else 2.0, 0.5, 1e-4)
+        lines = self.rows([constant, doubling], [0.2, 0.4], 0.01)
+        self.assertEqual(len(lines), 3, lines)
+        first = lines[0].split(", ")
+        self.assertEqual(first[0], '      {"dt 0.9 x auto')
+        self.assertAlmostEqual(float(first[5]), 20 * math.log10(2) + 0.01, delta=0.002,
+                               msg=lines[0])
+        self.assertAlmostEqual(float(lines[1].split(", ")[5]), 0.01, delta=0.002, msg=lines[1])
+        self.assertIn("StudyBed::paper", lines[0])
+        self.assertEqual(lines[2].split()[:6], ["//", "family", "paper", "1", "2", "0.01"])
+        # The constant response alone: every row is the noise floor.
+        for line in self.rows([constant], [0.2, 0.4], 0.01)[:2]:
+            self.assertAlmostEqual(float(line.split(", ")[5]), 0.01, delta=0.002, msg=line)
+
+
 if __name__ == "__main__":
     unittest.main()

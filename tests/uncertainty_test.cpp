@@ -78,7 +78,7 @@ TEST(Uncertainty, TheSettingTermIsTheFinestMeasuredRowTheRunIsAtLeastAsFineAs) {
   u = estimate_uncertainty(s, in);
   double best = 1e9;
   for (const MeasuredSetting& m : measured_settings()) {
-    if (m.youngs_modulus_factor == 1 && m.duration_s <= 0.15 + 1e-12)
+    if (m.youngs_modulus_factor == 1 && m.duration_s <= 0.15 + 1e-12 && m.bed == StudyBed::quick)
       best = std::min(best, m.error_dB);
   }
   EXPECT_NEAR(*u.setting_dB, (best - seed) / std::sqrt(3.0), 1e-12);
