@@ -9,7 +9,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+
+#include "engine/stepper.hpp"
+#include "engine/world.hpp"
 
 namespace granudamp {
 namespace {
@@ -112,19 +116,140 @@ void expect_batch_matches_scalar(const char* name) {
 }
 
 TEST(PairBatch, EveryBatchedModelMatchesTheScalarLaws) {
-  expect_batch_matches_scalar<ContactModel<Hertz, Damping<false>, Friction, NoRollingResistance, true>>(
+  expect_batch_matches_scalar<
+      ContactModel<Hertz, Damping<false>, Friction, NoRollingResistance, true>>(
       "damping (tension allowed), friction, rotation");
-  expect_batch_matches_scalar<ContactModel<Hertz, Damping<true>, Friction, NoRollingResistance, true>>(
+  expect_batch_matches_scalar<
+      ContactModel<Hertz, Damping<true>, Friction, NoRollingResistance, true>>(
       "damping (clipped), friction, rotation");
-  expect_batch_matches_scalar<ContactModel<Hertz, Damping<true>, Friction, NoRollingResistance, false>>(
+  expect_batch_matches_scalar<
+      ContactModel<Hertz, Damping<true>, Friction, NoRollingResistance, false>>(
       "damping (clipped), friction, no rotation");
   expect_batch_matches_scalar<ContactModel<Hertz, NoDamping, Friction, NoRollingResistance, true>>(
       "no damping, friction, rotation");
-  expect_batch_matches_scalar<ContactModel<Hertz, Damping<true>, NoFriction, NoRollingResistance, false>>(
+  expect_batch_matches_scalar<
+      ContactModel<Hertz, Damping<true>, NoFriction, NoRollingResistance, false>>(
       "damping (clipped), no friction");
   expect_batch_matches_scalar<
       ContactModel<LinearSpring, Damping<true>, Friction, NoRollingResistance, true>>(
       "linear spring, damping (clipped), friction, rotation");
+}
+
+// The whole batched force loop (engine/world.cpp: the scan, the batch applied, the walls
+// screened in chunks by a vectorised gap test) against the scalar loop on a bed with walls:
+// 3 mm lead granules jittered on a lattice closer than their diameter in a 20 mm bore with
+// two end caps (one moving with the link), friction, rotation and damping on, some granules
+// placed on the bore within a few 1e-12 m of touching either way, where the screen's margin
+// (1e-9 of the free radius squared, about 4e-12 m) decides whether the exact test runs.
+// Fifty steps of the velocity Verlet stepper each, the link displaced and moving: every
+// granule's force and torque, each wall's force and the energy tallies agree to 1e-12 of
+// their scale (the two paths differ by rounding only, where the compiler fuses a multiply
+// and add in one and not the other), and the same wall contacts are active. The scalar path
+// is the one a bed of two materials takes; here it is taken by giving the World no batch.
+TEST(PairBatch, TheBatchedForceLoopMatchesTheScalarLoopOnABedWithWalls) {
+  const double r = kRadius_m, bore = 10e-3, length = 40e-3, packed = 25e-3;
+  auto make = [&](bool batched) {
+    World w;
+    w.effects = {true, true, true, false};
+    w.contact.normal_tension = NormalTension::clip;
+    w.pair = {make_pair_constants(14e9, 0.39, 14e9, 0.39, 1.118, 0.3, 0)};
+    w.wall_pair = {make_pair_constants(14e9, 0.39, 2.06e11, 0.3, 1.118, 0.3, 0)};
+    Wall tube;
+    tube.shape = WallShape::cylinder_inside;
+    tube.normal = Vec3::UnitZ();
+    tube.radius_m = bore;
+    tube.moves_with_link = true;
+    tube.name = "bore";
+    Wall floor;
+    floor.point_m = Vec3(0, 0, 0);
+    floor.normal = Vec3::UnitZ();
+    floor.moves_with_link = true;
+    floor.name = "floor";
+    Wall ceiling;
+    ceiling.point_m = Vec3(0, 0, length);
+    ceiling.normal = -Vec3::UnitZ();
+    ceiling.name = "ceiling";
+    w.walls = {tube, floor, ceiling};
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> jitter(-0.02 * r, 0.02 * r), unit(-1, 1);
+    const double a = 1.97 * r;  // spacing: neighbours overlap by about 0.03 r
+    for (double z = r * 0.99; z < packed; z += a) {
+      for (double x = -bore + r; x < bore - r; x += a) {
+        for (double y = -bore + r; y < bore - r; y += a) {
+          if (std::hypot(x, y) > bore - 1.02 * r) continue;
+          w.add_particle(Vec3(x + jitter(rng), y + jitter(rng), z + jitter(rng)),
+                         Vec3(unit(rng), unit(rng), unit(rng)) * 0.01,
+                         Vec3(unit(rng), unit(rng), unit(rng)) * 10.0, r, 11400, 0);
+        }
+      }
+    }
+    // On the bore, apart from the lattice and from each other: just touching, just clear,
+    // and within the screen's margin either way.
+    const double z0 = packed + 4 * r;
+    double angle = 0;
+    for (const double gap : {-1e-9, -3e-12, -1e-13, 1e-13, 3e-12, 1e-9, 1e-7}) {
+      const double rho = bore - r - gap;
+      w.add_particle(Vec3(rho * std::cos(angle), rho * std::sin(angle), z0), Vec3::Zero(),
+                     Vec3::Zero(), r, 11400, 0);
+      angle += 0.8;  // 0.8 rad of the bore apart: 6.8 mm, more than a diameter
+    }
+    w.skin_m = 0.1 * 2 * r;
+    w.threads = 1;
+    w.finalise();
+    if (!batched) w.pair_batch_.clear();
+    return w;
+  };
+  World wb = make(true), ws = make(false);
+  ASSERT_GT(wb.size(), 150);
+  LinkOscillator link_b, link_s;
+  for (LinkOscillator* l : {&link_b, &link_s}) {
+    l->enabled = true;
+    l->model = LinkModel::prescribed;
+    l->excited = true;
+    l->amplitude_m = 5e-6;
+    l->omega_rad_s = 2 * 3.141592653589793 * 230;
+  }
+  Stepper sb(wb, link_b, IntegratorKind::velocity_verlet, 1e-7);
+  Stepper ss(ws, link_s, IntegratorKind::velocity_verlet, 1e-7);
+  sb.initialise();
+  ss.initialise();
+  int wall_contacts = 0;
+  for (int step = 0; step < 50; ++step) {
+    sb.step();
+    ss.step();
+    double f_scale = 0, t_scale = 0;
+    for (int i = 0; i < wb.size(); ++i) {
+      f_scale = std::max(f_scale, ws.force_N[i].norm());
+      t_scale = std::max(t_scale, ws.torque_Nm[i].norm());
+    }
+    for (int i = 0; i < wb.size(); ++i) {
+      ASSERT_LE((wb.force_N[i] - ws.force_N[i]).norm(), 1e-12 * f_scale)
+          << "step " << step << " granule " << i;
+      ASSERT_LE((wb.torque_Nm[i] - ws.torque_Nm[i]).norm(), 1e-12 * t_scale)
+          << "step " << step << " granule " << i;
+    }
+    const StepTally &tb = sb.tally(), &ts = ss.tally();
+    for (std::size_t k = 0; k < wb.walls.size(); ++k) {
+      EXPECT_LE((tb.wall_force_N[k] - ts.wall_force_N[k]).norm(), 1e-12 * f_scale * wb.size());
+    }
+    EXPECT_NEAR(tb.dissipated_normal_J, ts.dissipated_normal_J,
+                1e-12 * std::abs(ts.dissipated_normal_J) + 1e-30);
+    EXPECT_NEAR(tb.friction_work_J, ts.friction_work_J,
+                1e-12 * std::abs(ts.friction_work_J) + 1e-30);
+    EXPECT_NEAR(tb.link_work_J, ts.link_work_J, 1e-12 * std::abs(ts.link_work_J) + 1e-30);
+    EXPECT_EQ(tb.worst_particle, ts.worst_particle);
+    wall_contacts = 0;
+    for (std::size_t k = 0; k < wb.walls.size(); ++k) {
+      for (int i = 0; i < wb.size(); ++i) {
+        ASSERT_EQ(wb.wall_history[k][i].active, ws.wall_history[k][i].active)
+            << "step " << step << " wall " << k << " granule " << i;
+        wall_contacts += wb.wall_history[k][i].active;
+      }
+    }
+  }
+  // The bed must exercise both: wall contacts that touch and pair contacts.
+  EXPECT_GT(wall_contacts, 10);
+  EXPECT_GT(sb.tally().dissipated_normal_J, 0);
 }
 
 }  // namespace
