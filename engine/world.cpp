@@ -305,42 +305,40 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
     auto wall_contact = [&](int i, int wi) __attribute__((always_inline)) {
       const Vec3 xi = x[i];
       const double ri = r[i];
-      {
-        const Wall& wall = w.walls[wi];
-        ContactHistory& h = kHistory ? w.wall_history[wi][i] : no_history;
-        const bool exact_gap = kEvents || (kHistory && h.active);
-        const WallGap gap = wall_gap(wall, xi, ri, w.link_z_m, exact_gap);
-        if (gap.overlap_m <= 0) {
-          apart(i, -1 - wi, gap.overlap_m, h, w.wall_pair[wi * M + mat[i]], [&] {
-            return w.uniform_particles ? w.uniform_wall_scale[wi].sqrt_R_star
-                                       : std::sqrt(wall_contact_radius_m(wall, ri));
-          });
-          return;
-        }
-        ContactKinematics c;
-        c.normal = gap.normal;
-        c.overlap_m = gap.overlap_m;
-        c.arm_a_m = ri;
-        c.arm_b_m = 0;
-        const Vec3 wall_velocity = w.wall_velocity(wall);
-        c.relative_velocity_m_s = v[i] - wall_velocity;
-        if constexpr (kRotation) {
-          c.relative_velocity_m_s += (ri * om[i]).cross(c.normal);
-          c.relative_angular_velocity_rad_s = om[i];
-        }
-        if constexpr (Model::rolling::enabled) c.inv_inertia_sum = w.inv_inertia[i];
-        // The bore: Hertz's non-conformal contact with both principal curvatures.
-        ContactScale own;
-        if (w.uniform_particles) {
-          c.scale = &w.uniform_wall_scale[wi];
-        } else {
-          own = ContactScale::of(wall_contact_radius_m(wall, ri), m[i]);
-          c.scale = &own;
-        }
-        const ContactForce cf = touch(i, -1 - wi, w.wall_pair[wi * M + mat[i]], c, h);
-        my.wall_force[wi] -= cf.force_on_a_N;
-        my.link_work += cf.force_on_a_N.dot(wall_velocity) * dt;
+      const Wall& wall = w.walls[wi];
+      ContactHistory& h = kHistory ? w.wall_history[wi][i] : no_history;
+      const bool exact_gap = kEvents || (kHistory && h.active);
+      const WallGap gap = wall_gap(wall, xi, ri, w.link_z_m, exact_gap);
+      if (gap.overlap_m <= 0) {
+        apart(i, -1 - wi, gap.overlap_m, h, w.wall_pair[wi * M + mat[i]], [&] {
+          return w.uniform_particles ? w.uniform_wall_scale[wi].sqrt_R_star
+                                     : std::sqrt(wall_contact_radius_m(wall, ri));
+        });
+        return;
       }
+      ContactKinematics c;
+      c.normal = gap.normal;
+      c.overlap_m = gap.overlap_m;
+      c.arm_a_m = ri;
+      c.arm_b_m = 0;
+      const Vec3 wall_velocity = w.wall_velocity(wall);
+      c.relative_velocity_m_s = v[i] - wall_velocity;
+      if constexpr (kRotation) {
+        c.relative_velocity_m_s += (ri * om[i]).cross(c.normal);
+        c.relative_angular_velocity_rad_s = om[i];
+      }
+      if constexpr (Model::rolling::enabled) c.inv_inertia_sum = w.inv_inertia[i];
+      // The bore: Hertz's non-conformal contact with both principal curvatures.
+      ContactScale own;
+      if (w.uniform_particles) {
+        c.scale = &w.uniform_wall_scale[wi];
+      } else {
+        own = ContactScale::of(wall_contact_radius_m(wall, ri), m[i]);
+        c.scale = &own;
+      }
+      const ContactForce cf = touch(i, -1 - wi, w.wall_pair[wi * M + mat[i]], c, h);
+      my.wall_force[wi] -= cf.force_on_a_N;
+      my.link_work += cf.force_on_a_N.dot(wall_velocity) * dt;
     };
     // The walls of row i.
     auto wall_row = [&](int i) __attribute__((always_inline)) {
@@ -350,9 +348,10 @@ void compute_forces_impl(World& w, double dt, StepTally& tally) {
     // touch no wall, so each wall's gap is first screened for a chunk of rows in a loop
     // the compiler vectorises; wall_contact then runs only where the screen says the
     // granule may touch or where its contact was active last step (it may open). The
-    // screen is conservative by a margin far above rounding (1e-9 of the radius): whether
-    // a contact touches is decided by wall_contact's own test, as without the screen, so
-    // the results are the same to the bit. Without the screen a granule's three wall tests
+    // screen is conservative by a margin far above rounding (1e-9 of the radius for a
+    // plane, of the free radius squared for the bore): whether a contact touches is decided
+    // by wall_contact's own test, as without the screen, so the results are the same to
+    // the bit. Without the screen a granule's three wall tests
     // were about 7 % of its step on the reference bed (docs/performance.md).
     constexpr int kScreenRows = 64, kScreenWalls = 4;
     auto wall_rows = [&](int lo, int hi, double radius_m) {
