@@ -153,7 +153,9 @@ TEST(PairBatch, TheBatchedForceLoopMatchesTheScalarLoopOnABedWithWalls) {
     w.effects = {true, true, true, false};
     w.contact.normal_tension = NormalTension::clip;
     w.pair = {make_pair_constants(14e9, 0.39, 14e9, 0.39, 1.118, 0.3, 0)};
-    w.wall_pair = {make_pair_constants(14e9, 0.39, 2.06e11, 0.3, 1.118, 0.3, 0)};
+    // One granule-wall constant per wall ([wall * material_count + material]).
+    const PairConstants on_wall = make_pair_constants(14e9, 0.39, 2.06e11, 0.3, 1.118, 0.3, 0);
+    w.wall_pair = {on_wall, on_wall, on_wall};
     Wall tube;
     tube.shape = WallShape::cylinder_inside;
     tube.normal = Vec3::UnitZ();
