@@ -110,15 +110,7 @@ def steady_summary(exports, sweep, min_s):
     """One row per `numerics.stop` setting over the coupled runs of at least `min_s`: how
     many would have stopped early, the median share of the run they took, and the median,
     largest and share-within-tolerance of |answer - full run's answer|."""
-    runs = [job for name, jobs in sorted(paper_figures.load(exports).items())
-            if not sweep or name == sweep
-            for job in jobs if job.result and job.series and job.result.get("model") != "prescribed"
-            and job.columns()[0][-1] >= min_s - 1e-3]
-    seen, unique = set(), []
-    for job in runs:
-        if job.identity not in seen:
-            seen.add(job.identity)
-            unique.append(job)
+    unique = coupled_runs(exports, sweep, min_s)
     if not unique:
         sys.exit(f"duration_from_series.py: no coupled run of at least {min_s} s with a series")
     print(f"{len(unique)} coupled runs of at least {min_s:g} s (each job once); change = the "
