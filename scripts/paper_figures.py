@@ -62,12 +62,15 @@ PAPER = {
                   "points": {0.3: {"T": 15.2, "D": 4.6}, 0.6: {"T": 14.0, "D": 5.8},
                              0.9: {"T": 14.0, "D": 5.8}},
                   "text": "saturated at 14.0 dB and 5.8 dB from mu2 = 0.6; lower below it "
-                          "(the 0.9 point is the paper's 'constant at 0.6 or over')."},
+                          "(the 0.9 point takes the paper's saturated value: 'constant at "
+                          "14.0dB and 5.8dB respectively at a friction coefficient of 0.6 "
+                          "or over')."},
     "fig16-mu1": {"axis": "granules.friction_wall", "unit": "-",
                   "points": {0.15: {"T": 15.7, "D": 4.1}, 0.3: {"T": 15.2, "D": 4.6},
                              0.6: {"T": 15.2, "D": 4.6}, 0.9: {"T": 15.2, "D": 4.6}},
                   "text": "saturated at 15.2 dB and 4.6 dB from mu1 = 0.3 (the 0.6 and 0.9 "
-                          "points are the paper's 'constant at 0.3 or over')."},
+                          "points take the paper's saturated value: 'constant at 15.2 and 4.6 "
+                          "respectively at a friction coefficient of 0.3 or over')."},
 }
 FIG8_TOTAL_FORCE_N = {0.1: 8.6, 0.2: 10.2, 0.3: 11.5, 0.4: 11.8, 0.5: 12.0}
 FIG9_LINK_AMPLITUDE_UM = {0.3: 2.78, 0.4: 2.71, 0.5: 2.69}
@@ -845,7 +848,7 @@ def time_figures(by_sweep, svg_dir):
         lines.append(f"The end caps over the last 10 cycles: the floor carries force at "
                      f"{fmt(caps['floor']['in_contact'])} of the samples and the ceiling at "
                      f"{fmt(caps['ceiling']['in_contact'])}, a mean of {fmt(caps['floor']['mean_N'])} and "
-                     f"{fmt(caps['ceiling']['mean_N'])} N (the paper: \"instantaneous contact force acts "
+                     f"{fmt(caps['ceiling']['mean_N'])} N (the paper: \"Instantaneous contact force acts "
                      f"occasionally between the granules and the floor or ceiling\"; the rest of its total is "
                      f"on \"the bottom of the link\", the bore wall here).")
         svg_plot("Paper Fig. 8: contact force amplitude", "time t (s)", "force amplitude (N)",
