@@ -136,4 +136,31 @@ inline SettleReport read_settle_report(ByteReader& in) {
   return s;
 }
 
+// The settle report's measures of the bed (solid fraction to the cap's position), written
+// after it by the formats that carry them (settled beds from version 3, checkpoints from 2).
+inline void write_bed_measures(ByteWriter& out, const SettleReport& s) {
+  out.f64(s.solid_fraction);
+  out.f64(s.coordination_number);
+  out.f64(s.largest_overlap_fraction);
+  out.f64(s.floor_force_N);
+  out.f64(s.ceiling_force_N);
+  out.f64(s.ceiling_z_m);
+  out.flag(s.end_cap_held);
+  out.f64(s.press_force_N);
+  out.f64(s.press_stood_s);
+  out.i64(s.end_cap_held_at_step);
+}
+inline void read_bed_measures(ByteReader& in, SettleReport& s) {
+  s.solid_fraction = in.f64();
+  s.coordination_number = in.f64();
+  s.largest_overlap_fraction = in.f64();
+  s.floor_force_N = in.f64();
+  s.ceiling_force_N = in.f64();
+  s.ceiling_z_m = in.f64();
+  s.end_cap_held = in.flag();
+  s.press_force_N = in.f64();
+  s.press_stood_s = in.f64();
+  s.end_cap_held_at_step = in.i64();
+}
+
 }  // namespace granudamp

@@ -1,7 +1,7 @@
 // Checkpoints of a damper run (engine/checkpoint.hpp, engine/checkpoint_state.hpp).
 //
 // Layout (ByteWriter records, little-endian):
-//   "granudamp-checkpoint 1\n"   format
+//   "granudamp-checkpoint 2\n"   format
 //   text engine version, text identity, text phase, i64 step
 //   u64 payload bytes, payload
 //   u64 checksum: FNV-1a (64 bit) of every byte before it
@@ -19,7 +19,8 @@ namespace {
 
 // Bump when the payload changes shape: a checkpoint of another format is then refused
 // (and the job run from its start) rather than misread.
-constexpr std::string_view kMagic = "granudamp-checkpoint 1\n";
+// Version 2 adds the settle report's bed measures (write_bed_measures) after it.
+constexpr std::string_view kMagic = "granudamp-checkpoint 2\n";
 constexpr std::string_view kWhat = "the checkpoint";
 
 // FNV-1a over the bytes. Why not SHA-256 (results/digest.hpp): the engine links no store
@@ -284,6 +285,7 @@ std::optional<ResumePoint> resume_point(const RunOptions& options, std::string_v
     ByteReader in(o.payload, std::string(kWhat));
     ResumePoint point;
     point.bed.settle = read_settle_report(in);
+    read_bed_measures(in, point.bed.settle);
     point.bed.end_time_s = in.f64();
     point.bed.steps = in.i64();
     point.bed.wall_time_s = in.f64();
@@ -339,6 +341,7 @@ void CheckpointWriter::poll(long k, double elapsed_s, const LoopState& state, bo
   if (!c.due || !c.write || !c.due(cancelling)) return;
   ByteWriter payload;
   write_settle_report(payload, bed_.settle);
+  write_bed_measures(payload, bed_.settle);
   payload.f64(bed_.end_time_s);
   payload.i64(bed_.steps);
   payload.f64(bed_.wall_time_s);

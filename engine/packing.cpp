@@ -23,6 +23,9 @@ namespace {
 constexpr double kLatticeGap = 0.01;      // fraction of the diameter
 constexpr double kWallClearance = 0.005;  // fraction of the diameter
 constexpr int kRandomFailuresToStop = 20000;
+// The densest packing of equal spheres fills pi/sqrt(18) of space (Kepler's conjecture,
+// proved by Hales): no press puts more granules than that into a bore.
+constexpr double kDensestSolidFraction = std::numbers::pi / (3 * std::numbers::sqrt2);
 
 bool inside_bore(const Vec3& c, double r, const LinkSpec& link, double clearance) {
   const double R = 0.5 * link.inner_diameter_m;
@@ -239,6 +242,11 @@ std::vector<Sphere> packing_sites(const LinkSpec& link, double d, PackingMethod 
     case PackingMethod::random:
       s = random_sites(link, d, seed);
       break;
+    // A pressed bed's count is not bounded by these sites (pressed_column builds it); its
+    // fill ratio 1.0 is the lattice's count.
+    case PackingMethod::pressed:
+      s = fcc_sites(link, d);
+      break;
     // As many as the lattice places, so that fill ratio 1.0 is the same mass either way.
     case PackingMethod::poured:
       s = poured_sites(link, d, seed, fcc_sites(link, d).size());
@@ -250,9 +258,10 @@ std::vector<Sphere> packing_sites(const LinkSpec& link, double d, PackingMethod 
 
 int packing_capacity(const LinkSpec& link, double diameter_m, PackingMethod method,
                      std::uint64_t seed) {
-  // The lattice does not depend on the seed, and a poured bed's bound is the lattice's.
+  // The lattice does not depend on the seed, and a poured or pressed bed's capacity (its
+  // fill ratio 1.0) is the lattice's.
   if (method != PackingMethod::random) seed = 0;
-  if (packing_capacity_is_bound(method)) method = PackingMethod::lattice;
+  if (method != PackingMethod::random) method = PackingMethod::lattice;
   // A sweep checks every job and most share a geometry: the answers are kept (a few
   // hundred bytes each).
   using Key = std::tuple<double, double, double, int, std::uint64_t>;
@@ -282,15 +291,24 @@ std::string packing_name(PackingMethod method) {
       return "random";
     case PackingMethod::poured:
       return "poured";
+    case PackingMethod::pressed:
+      return "pressed";
   }
   return "?";
 }
 
 namespace {
 
-int requested_count(const GranulesSpec& g, int most, bool most_is_bound) {
-  const double r = 0.5 * g.diameter_m;
-  const double granule_mass = g.material.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+double granule_volume_m3(double diameter_m) {
+  const double r = 0.5 * diameter_m;
+  return 4.0 / 3.0 * std::numbers::pi * r * r * r;
+}
+
+// What bounds a count, in a refusal's words.
+enum class Bound { sites, lattice_for_pouring, densest_packing };
+
+int requested_count(const GranulesSpec& g, int most, Bound bound) {
+  const double granule_mass = g.material.density_kg_m3 * granule_volume_m3(g.diameter_m);
   // A density or diameter so small that a granule's mass is not a normal double would
   // make any mass_kg an overflowing count.
   if (!(granule_mass >= std::numeric_limits<double>::min()) || !std::isfinite(granule_mass)) {
@@ -320,14 +338,24 @@ int requested_count(const GranulesSpec& g, int most, bool most_is_bound) {
     asked = "fill ratio " + number_text(*g.fill_ratio);
   }
   if (!(count <= most)) {
-    const std::string bound =
-        most_is_bound ? "; that is the lattice's count, which a poured bed may not reach (3 mm "
-                        "lead in a 40 mm bore: about 0.82 of it); what it holds is counted when "
-                        "the job pours it"
-                      : "";
+    const std::string most_text = std::to_string(most) + " granules (" +
+                                  number_text(most * granule_mass) + " kg";
+    if (bound == Bound::densest_packing) {
+      throw Error(pointer, asked + " do not fit in this link: no packing of equal spheres fills "
+                                   "more than pi/sqrt(18) = 0.7405 of the bore (Kepler's bound), " +
+                               most_text + "); the press refuses sooner, where a granule overlap "
+                                           "passes 1 % of the diameter");
+    }
+    const std::string because =
+        bound == Bound::lattice_for_pouring
+            ? "; that is the lattice's count, which a poured bed may not reach (3 mm lead in a "
+              "40 mm bore: about 0.82 of it); what it holds is counted when the job pours it"
+            : "";
     throw Error(pointer, asked + " do not fit in this link: the " + packing_name(g.packing) +
-                             " packing places at most " + std::to_string(most) + " granules (" +
-                             number_text(most * granule_mass) + " kg, fill_ratio 1.0)" + bound);
+                             " packing places at most " + most_text + ", fill_ratio 1.0)" +
+                             because + (g.packing == PackingMethod::lattice
+                                            ? "; packing \"pressed\" presses more into the rod"
+                                            : ""));
   }
   return static_cast<int>(count);
 }
@@ -335,13 +363,79 @@ int requested_count(const GranulesSpec& g, int most, bool most_is_bound) {
 }  // namespace
 
 int requested_granule_count(const GranulesSpec& g, int most) {
-  return requested_count(g, most, false);
+  return requested_count(g, most, Bound::sites);
+}
+
+int densest_granule_count(const LinkSpec& link, double diameter_m) {
+  const double R = 0.5 * link.inner_diameter_m;
+  const double bore_m3 = std::numbers::pi * R * R * link.length_m;
+  return static_cast<int>(
+      std::min(2e9, std::floor(kDensestSolidFraction * bore_m3 / granule_volume_m3(diameter_m))));
+}
+
+void check_end_cap_preload(const GranulesSpec& g) {
+  if (g.end_cap_preload_N && *g.end_cap_preload_N > 0 &&
+      (g.packing != PackingMethod::pressed || !g.packing_file.empty())) {
+    throw Error(ErrorKind::refused, "/granules/end_cap_preload_N",
+                "presses an end cap in, which only packing \"pressed\" does (this scene's bed: " +
+                    (g.packing_file.empty() ? "packing \"" + packing_name(g.packing) + "\""
+                                            : "a packing file") +
+                    ")",
+                "packing \"pressed\" with count, mass_kg or fill_ratio, or no end_cap_preload_N");
+  }
 }
 
 int requested_granule_count(const DamperScene& s) {
   const GranulesSpec& g = s.granules;
+  check_end_cap_preload(g);
   const int most = packing_capacity(s.link, g.diameter_m, g.packing, s.numerics.seed);
-  return requested_count(g, most, packing_capacity_is_bound(g.packing));
+  if (g.packing != PackingMethod::pressed) {
+    return requested_count(g, most, packing_capacity_is_bound(g.packing)
+                                        ? Bound::lattice_for_pouring
+                                        : Bound::sites);
+  }
+  // Pressed: at least the lattice's count (a full rod; fill_ratio 1.0 is that count), at
+  // most Kepler's bound.
+  const int count = g.fill_ratio ? static_cast<int>(std::round(*g.fill_ratio * most))
+                                 : requested_count(g, densest_granule_count(s.link, g.diameter_m),
+                                                   Bound::densest_packing);
+  if (count < most) {
+    const std::string pointer =
+        g.count ? "/granules/count" : g.mass_kg ? "/granules/mass_kg" : "/granules/fill_ratio";
+    throw Error(ErrorKind::refused, pointer,
+                "asks for " + std::to_string(count) +
+                    " granules, fewer than fill a rod: packing \"pressed\" presses a full rod",
+                "at least the lattice's " + std::to_string(most) +
+                    " granules (fill_ratio 1.0), or packing lattice, random or poured for a rod "
+                    "filled in part");
+  }
+  return count;
+}
+
+PressedColumn pressed_column(const LinkSpec& link, double diameter_m, int count) {
+  PressedColumn column;
+  column.column_length_m = link.length_m;
+  std::vector<Sphere> sites = fcc_sites(link, diameter_m);
+  if (static_cast<int>(sites.size()) < count) {
+    // The lattice of a bore long enough for `count`, filled from the floor cap up.
+    LinkSpec longer = link;
+    do {
+      longer.length_m *= 1.05 * count / std::max<double>(1.0, double(sites.size()));
+      sites = fcc_sites(longer, diameter_m);
+    } while (static_cast<int>(sites.size()) < count);
+    std::stable_sort(sites.begin(), sites.end(), [](const Sphere& a, const Sphere& b) {
+      return a.centre_m.z() < b.centre_m.z();
+    });
+    sites.resize(static_cast<std::size_t>(count));
+    for (const Sphere& sp : sites) {
+      column.column_length_m = std::max(column.column_length_m,
+                                        sp.centre_m.z() + sp.radius_m + kWallClearance * diameter_m);
+    }
+  }
+  sites.resize(std::min(sites.size(), static_cast<std::size_t>(count)));
+  sort_lowest_first(sites);
+  column.spheres = std::move(sites);
+  return column;
 }
 
 namespace {

@@ -44,6 +44,23 @@ int requested_granule_count(const GranulesSpec& granules, int most_that_fit);
 // know. For a poured bed the bound is the lattice's count, and a refusal says so.
 int requested_granule_count(const DamperScene& scene);
 
+// Refuses an end_cap_preload_N on a bed that is not pressed (Error naming the field).
+void check_end_cap_preload(const GranulesSpec& granules);
+
+// The most granules of this diameter any packing of equal spheres holds in the bore:
+// pi/sqrt(18) of its volume (Kepler's bound).
+int densest_granule_count(const LinkSpec& link, double diameter_m);
+
+// A pressed bed's starting column (docs/model.md "A pressed bed"): `count` granules on
+// the lattice of a bore as long as they need (at least link.length_m), filled from the
+// floor cap up; column_length_m is where the ceiling end cap starts, link.length_m when
+// the rod's own lattice holds them.
+struct PressedColumn {
+  std::vector<Sphere> spheres;
+  double column_length_m = 0;
+};
+PressedColumn pressed_column(const LinkSpec& link, double diameter_m, int count);
+
 // Reads "x y z radius" per line (CSV or whitespace; a leading id column, as in a LAMMPS
 // `write_dump custom id x y z radius`, is recognised; a header line, LAMMPS ITEM: sections
 // and #-comments are skipped). Throws Error with the line number on a malformed or

@@ -73,6 +73,22 @@ struct SettleReport {
   double threshold_J = 0;
   long steps = 0;
   std::string source;  // "lattice", "random" or the packing file
+  // What the settled bed is, measured at the end of settling (docs/model.md "A pressed
+  // bed"): granule volume over the bore's volume up to the ceiling end cap; granule-granule
+  // contacts per granule (walls not counted); the largest overlap over the diameter (walls
+  // included); the axial force the bed pushes each end cap out with.
+  double solid_fraction = 0, coordination_number = 0, largest_overlap_fraction = 0;
+  double floor_force_N = 0, ceiling_force_N = 0;
+  // Where the ceiling end cap stands (a pressed bed's cap is pressed in to it and held);
+  // 0 in a bed stored before it was recorded: at the link's length.
+  double ceiling_z_m = 0;
+  // A pressed bed's cap has stopped (home with its preload) and is held there: a settling
+  // resumed from a checkpoint goes on holding it.
+  bool end_cap_held = false;
+  // The press's servo while it runs (its averaged force and how long it has held it), so
+  // that a settling resumed from a checkpoint presses on exactly as it would have.
+  double press_force_N = 0, press_stood_s = 0;
+  long end_cap_held_at_step = 0;  // the settle step from which the cap stands bolted
 };
 
 // Axial force amplitude (N) the granules exert on each part of the link at the drive

@@ -101,11 +101,20 @@ double stop_window_level_dB(const Samples& s, std::size_t count, double omega, L
 // The granules' starting spheres: a packing file as it is, or the lattice / random
 // sites the scene asks for; sorted along the tube axis, so each thread's block of
 // granules touches only its neighbour blocks at a thin slice (World::compute_forces).
-std::vector<Sphere> starting_spheres(const DamperScene& s, std::string& source) {
+std::vector<Sphere> starting_spheres(const DamperScene& s, std::string& source,
+                                     double& ceiling_z_m) {
   std::vector<Sphere> spheres;
+  ceiling_z_m = s.link.length_m;
+  check_end_cap_preload(s.granules);
   if (!s.granules.packing_file.empty()) {
     spheres = read_packing_file(s.granules.packing_file, s.link);
     source = s.granules.packing_file;
+  } else if (s.granules.packing == PackingMethod::pressed) {
+    PressedColumn column =
+        pressed_column(s.link, s.granules.diameter_m, requested_granule_count(s));
+    spheres = std::move(column.spheres);
+    ceiling_z_m = column.column_length_m;
+    source = packing_name(s.granules.packing);
   } else {
     spheres = packing_sites(s.link, s.granules.diameter_m, s.granules.packing, s.numerics.seed);
     spheres.resize(requested_granule_count(s.granules, static_cast<int>(spheres.size())));
@@ -143,7 +152,8 @@ void build_damper_world(const DamperScene& s, const SettledBed& bed, const RunOp
   floor.name = "floor";
   floor.normal = Vec3::UnitZ();
   ceiling.name = "ceiling";
-  ceiling.point_m = Vec3(0, 0, s.link.length_m);
+  ceiling.point_m =
+      Vec3(0, 0, bed.settle.ceiling_z_m > 0 ? bed.settle.ceiling_z_m : s.link.length_m);
   ceiling.normal = -Vec3::UnitZ();
   bore.name = "wall";
   bore.shape = WallShape::cylinder_inside;
@@ -262,7 +272,8 @@ namespace {
 // The granules at rest on their starting sites, before settling.
 SettledBed unsettled_bed(const DamperScene& scene) {
   SettledBed bed;
-  const std::vector<Sphere> spheres = starting_spheres(scene, bed.settle.source);
+  const std::vector<Sphere> spheres =
+      starting_spheres(scene, bed.settle.source, bed.settle.ceiling_z_m);
   for (const Sphere& sp : spheres) {
     bed.position_m.push_back(sp.centre_m);
     bed.radius_m.push_back(sp.radius_m);
@@ -273,6 +284,169 @@ SettledBed unsettled_bed(const DamperScene& scene) {
   return bed;
 }
 
+// How fast a pressed bed's ceiling end cap moves in while it is short of home or far from
+// its preload (docs/model.md "A pressed bed"). The press is not quasi-static at any speed
+// one can afford: pressing 18,000 granules of 3 mm into the paper's rod, a granule overlap
+// passed 1 % of the diameter 4.8 mm into the press at 0.5 m/s and 8.1 mm in at 0.1 m/s (a
+// compaction front runs ahead of the cap). 0.1 m/s costs 10 ms of settling a millimetre.
+constexpr double kPressSpeed_m_s = 0.1;
+// The largest granule overlap a press may make, as a fraction of the diameter: Hertz's
+// law, which the contacts follow, assumes a contact radius small against the granule's;
+// at this overlap it is 0.14 of the radius.
+constexpr double kPressOverlapLimit = 0.01;
+// Home, the cap is a servo on its force F against the preload P: it moves in at
+// kPressSpeed_m_s kServoGain (P - F) / P, at most kPressSpeed_m_s, backing off where F > P
+// (as fast at most, and not beyond home), and is bolted once F (averaged over
+// kForceAverage_s) has stayed within kPreloadTolerance of P for kPressStand_s. Under the
+// press the bed flows before it holds (the paper's lattice bed gives way 5 mm past home at
+// 40 N, about 15 N per mm), so a servo without the gain crawled for a tenth of a second. A cap that stopped where F first
+// reached P left a compaction front behind it 15 times the preload (1,559 N for 100 N).
+constexpr double kServoGain = 10;
+constexpr double kPreloadTolerance = 0.05;
+constexpr double kPressStand_s = 0.002;
+constexpr double kForceAverage_s = 2e-4;
+
+// A pressed bed's ceiling end cap: driven in at kPressSpeed_m_s until it is home at the
+// link's length, then to the scene's end_cap_preload_N, then held (bolted) through the rest
+// of settling and the excitation. Its position travels in the settle report, so that a
+// checkpoint of the settling resumes the press where it was.
+class EndCapPress {
+ public:
+  EndCapPress(const DamperScene& s, World& w, SettleReport& report)
+      : s_(s), w_(w), report_(report), preload_N_(s.granules.end_cap_preload_N.value_or(0)) {
+    if (s.granules.packing != PackingMethod::pressed || !s.granules.packing_file.empty()) {
+      report_.end_cap_held = true;
+      return;
+    }
+    if (report_.end_cap_held) return;
+    if (cap().point_m.z() <= length_m() && preload_N_ <= 0) {
+      hold();  // the rod's own lattice: home at once, nothing to press
+      return;
+    }
+    // Short of home at full speed; home, the servo's speed from its force (a resumed press
+    // goes on from the force its checkpoint kept).
+    cap().axial_speed_m_s = cap().point_m.z() > length_m() ? -kPressSpeed_m_s
+                                                           : servo_speed_m_s(report_.press_force_N);
+  }
+  bool pressing() const { return !report_.end_cap_held; }
+  void move(double dt_s) {
+    if (!pressing()) return;
+    double z = cap().point_m.z() + cap().axial_speed_m_s * dt_s;
+    // Home is as far as a press without preload goes, and as far back as a servo backs off.
+    const bool was_out = cap().point_m.z() > length_m();
+    if (preload_N_ <= 0 || !was_out) z = was_out ? std::max(z, length_m()) : std::min(z, length_m());
+    cap().point_m.z() = z;
+    report_.ceiling_z_m = z;
+  }
+  void after_step(const StepTally& t, double dt_s) {
+    if (!pressing()) return;
+    if (0.5 * t.worst_overlap_ratio > kPressOverlapLimit) refuse(t);
+    if (cap().point_m.z() > length_m()) return;
+    if (preload_N_ <= 0) {
+      hold();
+      return;
+    }
+    // The cap's force from step to step is granules hitting it; the servo follows its
+    // average over kForceAverage_s.
+    double& force_N = report_.press_force_N;
+    force_N += (t.wall_force_N[1].z() - force_N) * std::min(1.0, dt_s / kForceAverage_s);
+    const double F = force_N;
+    if (F > preload_N_ && cap().point_m.z() >= length_m()) {
+      hold();  // home already presses harder than asked: no servo backs off beyond home
+      return;
+    }
+    cap().axial_speed_m_s = servo_speed_m_s(F);
+    const bool near = std::abs(preload_N_ - F) <= kPreloadTolerance * preload_N_;
+    double& stood_s = report_.press_stood_s;
+    stood_s = near ? stood_s + dt_s : 0.0;
+    if (stood_s >= kPressStand_s) hold();
+  }
+  // settle_max_s ran out before the cap was held.
+  void refuse_if_pressing() const {
+    if (!pressing()) return;
+    throw Error(ErrorKind::refused, "/numerics/settle_max_s",
+                "ran out while the ceiling end cap was still being pressed in (at z = " +
+                    number_text(cap().point_m.z()) + " m, home at " + number_text(length_m()) +
+                    " m, moving at " + number_text(kPressSpeed_m_s) + " m/s)",
+                "more than " + number_text(s_.numerics.settle_max_s) +
+                    " s: the press's travel at " + number_text(kPressSpeed_m_s) +
+                    " m/s and the time the bed then takes to settle");
+  }
+  // The link's bounds while the cap stands beyond its length (check_state).
+  LinkSpec bounds_link() const {
+    LinkSpec link = s_.link;
+    link.length_m = std::max(link.length_m, cap().point_m.z());
+    return link;
+  }
+
+ private:
+  double servo_speed_m_s(double F) const {
+    return -kPressSpeed_m_s * std::clamp(kServoGain * (preload_N_ - F) / preload_N_, -1.0, 1.0);
+  }
+  Wall& cap() { return w_.walls[1]; }
+  const Wall& cap() const { return w_.walls[1]; }
+  double length_m() const { return s_.link.length_m; }
+  void hold() {
+    cap().axial_speed_m_s = 0;
+    report_.end_cap_held = true;
+    report_.ceiling_z_m = cap().point_m.z();
+  }
+  [[noreturn]] void refuse(const StepTally& t) const {
+    const double z = cap().point_m.z(), L = length_m();
+    const std::string overlap = "a granule overlap reached " +
+                                number_text(100 * 0.5 * t.worst_overlap_ratio) +
+                                " % of the diameter (the press's limit is " +
+                                number_text(100 * kPressOverlapLimit) +
+                                " %: beyond it Hertz's law, which the contacts follow, fails)";
+    if (z > L) {
+      const GranulesSpec& g = s_.granules;
+      const double about = std::floor(w_.size() * L / z);
+      const double granule_kg = w_.mass_kg.empty() ? 0 : w_.mass_kg[0];
+      throw Error(ErrorKind::refused,
+                  g.count ? "/granules/count" : g.mass_kg ? "/granules/mass_kg" : "/granules/fill_ratio",
+                  std::to_string(w_.size()) + " granules cannot be pressed into the " +
+                      number_text(L) + " m rod: with the ceiling end cap at z = " + number_text(z) +
+                      " m, " + number_text(1e3 * (z - L)) + " mm short of home, " + overlap,
+                  "at most about " + number_text(about) + " granules (" +
+                      number_text(about * granule_kg) +
+                      " kg), the count per length of the column where the press stopped");
+    }
+    throw Error(ErrorKind::refused, "/granules/end_cap_preload_N",
+                "asks for " + number_text(preload_N_) + " N, but the bed pushed the ceiling end cap "
+                "out with " + number_text(t.wall_force_N[1].z()) + " N, " +
+                    number_text(1e6 * (L - z)) + " um past home, when " + overlap,
+                "at most about " + number_text(t.wall_force_N[1].z()) + " N for this bed");
+  }
+  const DamperScene& s_;
+  World& w_;
+  SettleReport& report_;
+  double preload_N_;
+};
+
+// The settled bed's measures in the settle report (SettleReport).
+void measure_bed(const World& w, const StepTally& t, const DamperScene& s, SettleReport& r) {
+  const double R = 0.5 * s.link.inner_diameter_m;
+  r.ceiling_z_m = w.walls[1].point_m.z();
+  double granules_m3 = 0;
+  for (double radius : w.radius_m) granules_m3 += 4.0 / 3.0 * std::numbers::pi * std::pow(radius, 3);
+  r.solid_fraction = granules_m3 / (std::numbers::pi * R * R * (r.ceiling_z_m - w.walls[0].point_m.z()));
+  // Touching pairs, from the neighbour list (it holds every pair within reach once each).
+  long touching = 0;
+  const auto& start = w.neighbours.start();
+  const auto& nb = w.neighbours.neighbour();
+  for (int i = 0; i + 1 < static_cast<int>(start.size()); ++i) {
+    for (int k = start[i]; k < start[i + 1]; ++k) {
+      const int j = nb[k];
+      const double reach = w.radius_m[i] + w.radius_m[j];
+      if ((w.position_m[i] - w.position_m[j]).squaredNorm() < reach * reach) ++touching;
+    }
+  }
+  r.coordination_number = w.size() > 0 ? 2.0 * static_cast<double>(touching) / w.size() : 0;
+  r.largest_overlap_fraction = 0.5 * t.worst_overlap_ratio;
+  r.floor_force_N = -t.wall_force_N[0].z();
+  r.ceiling_force_N = t.wall_force_N[1].z();
+}
+
 }  // namespace
 
 SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
@@ -280,8 +454,10 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
   // A checkpoint of this settling replaces the pouring and the steps before it.
   const std::optional<ResumePoint> resumed = resume_point(options, "settle");
   SettledBed bed = resumed ? resumed->bed : unsettled_bed(scene);
-  const bool settle =
-      scene.granules.packing_file.empty() && !bed.radius_m.empty() && scene.effects.gravity;
+  const bool pressed = scene.granules.packing == PackingMethod::pressed &&
+                       scene.granules.packing_file.empty();
+  const bool settle = scene.granules.packing_file.empty() && !bed.radius_m.empty() &&
+                      (scene.effects.gravity || pressed);
   if (!settle) return bed;
   {
     // A step the whole scene cannot run is refused before any work, with the scene's
@@ -314,15 +490,19 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
 
   // Link held still, gravity on, until the mean kinetic energy per granule falls below
   // the threshold (checked every 100 steps, after the first 5 ms: the bed starts at
-  // rest) or settle_max_s passes.
+  // rest; a pressed bed's 5 ms count from when its cap is held) or settle_max_s passes.
   bed.settle.performed = true;
   const long max_steps = std::lround(s.numerics.settle_max_s / dt);
   const long min_steps = std::min(max_steps, std::lround(0.005 / dt));
+  EndCapPress press(s, w, bed.settle);
   for (; k < max_steps; ++k) {
+    if (press.pressing()) bed.settle.end_cap_held_at_step = k + 1;
+    press.move(dt);
     stepper.step();
+    press.after_step(stepper.tally(), dt);
     snapshots.maybe("settle");
-    if (k % kCheckEvery == 0) check_state(w, s.link, bounds);
-    if (k % 100 == 0 && k >= min_steps &&
+    if (k % kCheckEvery == 0) check_state(w, press.bounds_link(), bounds);
+    if (k % 100 == 0 && k >= bed.settle.end_cap_held_at_step + min_steps &&
         w.kinetic_energy_J() / w.size() < s.numerics.settle_kinetic_energy_J) {
       bed.settle.criterion_met = true;
       break;
@@ -330,7 +510,9 @@ SettledBed settle_damper(const DamperScene& scene, const RunOptions& options) {
     const double done = static_cast<double>(k) / static_cast<double>(max_steps);
     checkpoints.around_tick(k, clock, state, [&] { clock.tick(k, "settle", done, w.time_s, done); });
   }
-  check_state(w, s.link, bounds);
+  press.refuse_if_pressing();
+  check_state(w, press.bounds_link(), bounds);
+  measure_bed(w, stepper.tally(), s, bed.settle);
   bed.settle.steps = k;
   bed.settle.settle_time_s = w.time_s;
   bed.settle.kinetic_energy_per_granule_J = w.kinetic_energy_J() / w.size();

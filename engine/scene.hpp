@@ -27,7 +27,7 @@ enum class IntegratorKind { symplectic_euler, velocity_verlet };
 // Whether the damped Hertz normal force may become attractive (tensile) before the
 // overlap closes (docs/model.md "Contacts"). The e -> alpha map depends on it.
 enum class NormalTension { allow, clip };
-enum class PackingMethod { lattice, random, poured };
+enum class PackingMethod { lattice, random, poured, pressed };
 
 // The effects a scene switches on. The contact loop is instantiated for exactly this set.
 struct Effects {
@@ -126,6 +126,11 @@ struct GranulesSpec {
   std::optional<double> fill_ratio;
   std::string packing_file;  // x y z radius per line (LAMMPS dump or CSV); empty: pour
   PackingMethod packing = PackingMethod::lattice;
+  // packing "pressed" only: the axial force the ceiling end cap is pressed in to once it is
+  // home at the link's length (docs/model.md "A pressed bed"); empty or 0: home and no
+  // further. Optional, so that the scenes of other packings keep their canonical text
+  // (and their jobs their identity).
+  std::optional<double> end_cap_preload_N;
   double diameter_m = 3e-3;
   Material material;  // material.friction is friction_granule (mu2)
   double friction_wall = 0.3;  // mu1

@@ -26,6 +26,7 @@ struct Wall {
   Vec3 normal = Vec3::UnitZ();   // plane: towards the particles; cylinder: the axis
   double radius_m = 0;           // cylinder only
   bool moves_with_link = false;  // displaced by the link's z1 along +z
+  double axial_speed_m_s = 0;    // its own speed along +z (a pressing end cap), beyond the link's
   int material = 0;              // index into World::wall_materials
   std::string name;
 };
@@ -126,6 +127,9 @@ struct World {
   LawChoice law_choice() const;
   void allocate_history();
   Vec3 wall_velocity(const Wall& w) const {
+    if (w.axial_speed_m_s != 0) {
+      return Vec3(0, 0, (w.moves_with_link ? link_v_m_s : 0.0) + w.axial_speed_m_s);
+    }
     return w.moves_with_link ? Vec3(0, 0, link_v_m_s) : Vec3::Zero();
   }
 

@@ -119,6 +119,41 @@ TEST(Checkpoint, ResumedMidSettlingGivesTheUninterruptedResultBitForBit) {
   EXPECT_EQ(resumed.stats.resumed_at_step, stopped.info.step);
 }
 
+TEST(Checkpoint, ResumedMidPressGivesTheUninterruptedBedBitForBit) {
+  // A pressed bed (docs/model.md "A pressed bed") stopped while its end cap is being
+  // pressed in: the cap's position and the servo's state come back with the granules.
+  DamperScene s;
+  s.link.damping_Ns_per_m = 2676.485;
+  s.link.length_m = 0.01;
+  s.excitation.frequency_Hz = 230;
+  s.excitation.acceleration_m_s2 = 1.0;
+  s.granules.fill_ratio = 1.0;
+  s.granules.packing = PackingMethod::pressed;
+  s.granules.end_cap_preload_N = 5.0;
+  s.granules.diameter_m = 3e-3;
+  s.granules.material = testing::lead(0.04, 0.3);
+  s.numerics.time_step_s = 2e-7;
+  s.numerics.settle_max_s = 0.03;
+  const SettledBed whole = settle_damper(s);
+  ASSERT_TRUE(whole.settle.end_cap_held);
+  const Stopped stopped = run_until_checkpoint(s, "job-p", "settle", 20);
+  ASSERT_EQ(stopped.info.phase, "settle");
+  ASSERT_GT(stopped.info.step, 0);
+  CheckpointOptions c;
+  c.identity = "job-p";
+  c.resume = stopped.blob;
+  RunOptions options;
+  options.checkpoint = &c;
+  const SettledBed resumed = settle_damper(s, options);
+  EXPECT_EQ(resumed.resumed_at_step, stopped.info.step);
+  ASSERT_EQ(resumed.position_m.size(), whole.position_m.size());
+  for (std::size_t i = 0; i < whole.position_m.size(); ++i) {
+    ASSERT_EQ(resumed.position_m[i], whole.position_m[i]) << "granule " << i;
+  }
+  EXPECT_EQ(resumed.settle.ceiling_z_m, whole.settle.ceiling_z_m);
+  EXPECT_EQ(resumed.settle.ceiling_force_N, whole.settle.ceiling_force_N);
+}
+
 TEST(Checkpoint, ResumedTwiceFromSuccessiveCheckpointsStillGivesTheSameResult) {
   const DamperScene s = scene();
   const DamperResult whole = run_damper(s);

@@ -176,4 +176,139 @@ TEST(PouredPacking, ACheckBoundsTheBedByTheLatticeAndTheRunRefusesWhatThePourCan
       << message;
 }
 
+// A pressed bed (docs/model.md "A pressed bed"): a short rod of 3 mm lead, so that each
+// settling takes seconds. The scene is otherwise the paper's granules.
+granudamp::DamperScene pressed_scene(const nlohmann::json& granules, double settle_max_s = 0.03) {
+  nlohmann::json g = {{"diameter_m", 0.003}, {"restitution", 0.04}, {"packing", "pressed"}};
+  g.update(granules);
+  const nlohmann::json scene = {
+      {"kind", "damper"},
+      {"excitation", {{"acceleration_m_s2", 1.0}, {"frequency_Hz", 230}}},
+      {"link", {{"length_m", 0.02}}},
+      {"granules", g},
+      {"numerics", {{"time_step_s", 2e-7}, {"settle_max_s", settle_max_s}}}};
+  return std::get<granudamp::DamperScene>(granudamp::io::parse_scene(scene.dump()));
+}
+
+// Granule volume over the bore's volume up to the cap, counted by hand.
+double hand_solid_fraction(int count, double diameter_m, const LinkSpec& link, double cap_z_m) {
+  const double granule_m3 = std::numbers::pi * std::pow(diameter_m, 3) / 6;
+  const double R = 0.5 * link.inner_diameter_m;
+  return count * granule_m3 / (std::numbers::pi * R * R * cap_z_m);
+}
+
+std::string refusal_pointer(const granudamp::DamperScene& scene, std::string* message = nullptr) {
+  try {
+    granudamp::settle_damper(scene);
+  } catch (const granudamp::Error& e) {
+    if (message != nullptr) *message = e.what();
+    return e.pointer();
+  }
+  return "<none>";
+}
+
+TEST(PressedPacking, AtTheLatticesCountWithoutPreloadIsTheLatticeBedItself) {
+  // Nothing to press: the cap is home at once, so the bed is the lattice's to the bit.
+  const granudamp::DamperScene pressed = pressed_scene({{"fill_ratio", 1.0}});
+  granudamp::DamperScene lattice = pressed;
+  lattice.granules.packing = PackingMethod::lattice;
+  const granudamp::SettledBed a = granudamp::settle_damper(pressed);
+  const granudamp::SettledBed b = granudamp::settle_damper(lattice);
+  ASSERT_EQ(a.position_m.size(), b.position_m.size());
+  for (std::size_t i = 0; i < a.position_m.size(); ++i) EXPECT_EQ(a.position_m[i], b.position_m[i]);
+  EXPECT_EQ(a.settle.ceiling_z_m, 0.02);
+  EXPECT_EQ(a.settle.source, "pressed");
+  // The report against a hand count (1e-12: the same sum in another order).
+  EXPECT_NEAR(a.settle.solid_fraction,
+              hand_solid_fraction(static_cast<int>(a.radius_m.size()), 0.003, pressed.link, 0.02),
+              1e-12);
+  EXPECT_EQ(a.settle.solid_fraction, b.settle.solid_fraction);
+  // The coordination number against touching pairs counted over all pairs (1e-12: a count
+  // over the same positions, divided alike).
+  long touching = 0;
+  for (std::size_t i = 0; i < a.position_m.size(); ++i)
+    for (std::size_t j = i + 1; j < a.position_m.size(); ++j)
+      touching += (a.position_m[i] - a.position_m[j]).squaredNorm() <
+                  (a.radius_m[i] + a.radius_m[j]) * (a.radius_m[i] + a.radius_m[j]);
+  ASSERT_GT(touching, 0) << "a settled bed rests on itself";
+  EXPECT_NEAR(a.settle.coordination_number,
+              2.0 * static_cast<double>(touching) / static_cast<double>(a.position_m.size()), 1e-12);
+}
+
+TEST(PressedPacking, PressesMoreGranulesThanTheLatticeHoldsHomeAndTheSameSeedGivesTheSameBed) {
+  const LinkSpec link = pressed_scene({{"fill_ratio", 1.0}}).link;
+  const int lattice = granudamp::packing_capacity(link, 0.003, PackingMethod::lattice, 1);
+  // 3 % more than the lattice, which has 1 % gaps: the FCC at contact holds 3.0 % more.
+  const int count = static_cast<int>(std::lround(1.03 * lattice));
+  const granudamp::DamperScene scene = pressed_scene({{"count", count}});
+  EXPECT_EQ(granudamp::requested_granule_count(scene), count);
+  const granudamp::PressedColumn column = granudamp::pressed_column(link, 0.003, count);
+  ASSERT_EQ(static_cast<int>(column.spheres.size()), count);
+  EXPECT_GT(column.column_length_m, link.length_m) << "the rod's lattice does not hold them";
+  const granudamp::SettledBed bed = granudamp::settle_damper(scene);
+  ASSERT_EQ(static_cast<int>(bed.radius_m.size()), count);
+  EXPECT_EQ(bed.settle.ceiling_z_m, link.length_m) << "pressed home, no further";
+  EXPECT_NEAR(bed.settle.solid_fraction, hand_solid_fraction(count, 0.003, link, link.length_m),
+              1e-12);
+  EXPECT_LE(bed.settle.largest_overlap_fraction, 0.01) << "the press's limit";
+  for (const auto& x : bed.position_m) {
+    EXPECT_LE(x.z(), link.length_m);
+    EXPECT_GE(x.z(), 0.0);
+  }
+  // The same scene (and seed) presses the same bed, bit for bit.
+  const granudamp::SettledBed again = granudamp::settle_damper(scene);
+  for (std::size_t i = 0; i < bed.position_m.size(); ++i) {
+    ASSERT_EQ(bed.position_m[i], again.position_m[i]) << "granule " << i;
+  }
+  EXPECT_EQ(bed.settle.floor_force_N, again.settle.floor_force_N);
+}
+
+TEST(PressedPacking, RefusesWhatNoPressCanBuildNamingTheFieldAndTheLimit) {
+  const LinkSpec link = pressed_scene({{"fill_ratio", 1.0}}).link;
+  const int lattice = granudamp::packing_capacity(link, 0.003, PackingMethod::lattice, 1);
+  std::string message;
+  // Fewer than fill the rod: a press needs a full rod.
+  EXPECT_EQ(refusal_pointer(pressed_scene({{"count", lattice - 1}}), &message), "/granules/count");
+  EXPECT_NE(message.find("at least the lattice's " + std::to_string(lattice)), std::string::npos)
+      << message;
+  // Above Kepler's bound, pi/sqrt(18) of the bore: refused before any step.
+  const int densest = granudamp::densest_granule_count(link, 0.003);
+  EXPECT_NEAR(densest,
+              std::numbers::pi / std::sqrt(18.0) * 0.02 * 0.25 * std::numbers::pi * 0.04 * 0.04 /
+                  (std::numbers::pi * 0.003 * 0.003 * 0.003 / 6),
+              1.0);
+  EXPECT_EQ(refusal_pointer(pressed_scene({{"count", densest + 1}}), &message), "/granules/count");
+  EXPECT_NE(message.find("pi/sqrt(18)"), std::string::npos) << message;
+  // A preload is a press: refused on any other packing.
+  granudamp::DamperScene lattice_with_preload = pressed_scene({{"fill_ratio", 1.0}, {"end_cap_preload_N", 5.0}});
+  lattice_with_preload.granules.packing = PackingMethod::lattice;
+  EXPECT_EQ(refusal_pointer(lattice_with_preload, &message), "/granules/end_cap_preload_N");
+  EXPECT_NE(message.find("only packing \"pressed\""), std::string::npos) << message;
+  // 15 % above the lattice, 0.72 of the bore, is below Kepler's bound but above what the
+  // wall lets a bed of 13 diameters reach: the press stops where an overlap passes 1 % of
+  // the diameter and names about how many the rod holds at that limit.
+  const int too_many = static_cast<int>(std::lround(1.15 * lattice));
+  ASSERT_LT(too_many, densest);
+  EXPECT_EQ(refusal_pointer(pressed_scene({{"count", too_many}}), &message), "/granules/count");
+  EXPECT_NE(message.find("the press's limit is 1 %"), std::string::npos) << message;
+  EXPECT_NE(message.find("at most about"), std::string::npos) << message;
+}
+
+TEST(PressedPacking, APreloadIsPressedInAndHeldByTheBoltedCap) {
+  // A 1 cm rod of 3 mm lead jams within a fraction of a millimetre past home.
+  granudamp::DamperScene scene = pressed_scene({{"fill_ratio", 1.0}, {"end_cap_preload_N", 5.0}});
+  scene.link.length_m = 0.01;
+  const granudamp::SettledBed bed = granudamp::settle_damper(scene);
+  EXPECT_TRUE(bed.settle.end_cap_held);
+  EXPECT_LT(bed.settle.ceiling_z_m, scene.link.length_m) << "pressed past home";
+  // Bolted with its averaged force within the servo's 5 % of the preload.
+  EXPECT_NEAR(bed.settle.press_force_N, 5.0, 0.05 * 5.0);
+  // The bed it leaves pushes on the cap (what it keeps at rest is the report's).
+  EXPECT_GT(bed.settle.ceiling_force_N, 0.0);
+  EXPECT_NEAR(bed.settle.solid_fraction,
+              hand_solid_fraction(static_cast<int>(bed.radius_m.size()), 0.003, scene.link,
+                                  bed.settle.ceiling_z_m),
+              1e-12);
+}
+
 }  // namespace

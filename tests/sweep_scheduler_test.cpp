@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "description_fixtures.hpp"
+#include "engine/byte_codec.hpp"
 #include "engine/error.hpp"
 #include "engine/io/result_json.hpp"
 #include "engine/io/scene_json.hpp"
@@ -360,11 +361,29 @@ TEST(SettledBedCache, ContactHistoriesReadBackAndOldBedsStillLoad) {
   EXPECT_EQ(back.contacts[1].b, -3);
   EXPECT_EQ(back.contacts[0].tangential_displacement_m, bed.contacts[0].tangential_displacement_m);
   EXPECT_EQ(back.contacts[1].overlap_m, 1e-8);
-  // The same bed as format 1 wrote it: version 1 in the header, no contact section.
+  // Format 3 carries the bed's measures (the cap's position among them).
+  bed.settle.ceiling_z_m = 0.2931;
+  bed.settle.solid_fraction = 0.643;
+  bed.settle.end_cap_held_at_step = 12345;
+  const SettledBed measured = decode_settled_bed(encode_settled_bed(bed));
+  EXPECT_EQ(measured.settle.ceiling_z_m, 0.2931);
+  EXPECT_EQ(measured.settle.solid_fraction, 0.643);
+  EXPECT_EQ(measured.settle.end_cap_held_at_step, 12345);
+  // The same bed as formats 2 and 1 wrote it: the version in the header, no measures (a
+  // cap at the link's length), and for version 1 no contact section either.
+  ByteWriter measures;
+  write_bed_measures(measures, bed.settle);
   bed.contacts.clear();
-  std::string old = encode_settled_bed(bed);
+  const std::size_t version_at = std::string("granudamp-settled-bed ").size();
+  std::string v2 = encode_settled_bed(bed);
+  v2.resize(v2.size() - measures.out.size());
+  v2[version_at] = '2';
+  const SettledBed loaded_v2 = decode_settled_bed(v2);
+  EXPECT_EQ(loaded_v2.settle.ceiling_z_m, 0.0) << "0: at the link's length";
+  EXPECT_EQ(loaded_v2.position_m, bed.position_m);
+  std::string old = v2;
   old.resize(old.size() - 8);
-  old[std::string("granudamp-settled-bed ").size()] = '1';
+  old[version_at] = '1';
   const SettledBed loaded = decode_settled_bed(old);
   EXPECT_TRUE(loaded.contacts.empty());
   EXPECT_EQ(loaded.position_m, bed.position_m);

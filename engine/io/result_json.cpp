@@ -103,7 +103,15 @@ nlohmann::json result_to_json(const DamperResult& r) {
         {"kinetic_energy_per_granule_J", r.settle.kinetic_energy_per_granule_J},
         {"threshold_J", r.settle.threshold_J},
         {"steps", r.settle.steps},
-        {"source", r.settle.source}}},
+        {"source", r.settle.source},
+        {"solid_fraction", r.settle.solid_fraction},
+        {"coordination_number", r.settle.coordination_number},
+        {"largest_overlap_fraction", r.settle.largest_overlap_fraction},
+        {"end_cap_force_N",
+         {{"floor", r.settle.floor_force_N},
+          {"ceiling", r.settle.ceiling_force_N},
+          {"mean", 0.5 * (r.settle.floor_force_N + r.settle.ceiling_force_N)}}},
+        {"ceiling_z_m", r.settle.ceiling_z_m}}},
       {"energy", energy_json(r.energy)},
   };
   // What a shaker rig measures: only the prescribed model has these.

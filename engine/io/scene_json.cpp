@@ -62,7 +62,8 @@ constexpr Named<NormalTension> kNormalTensions[] = {{NormalTension::allow, "allo
                                                     {NormalTension::clip, "clip"}};
 constexpr Named<PackingMethod> kPackingMethods[] = {{PackingMethod::lattice, "lattice"},
                                                     {PackingMethod::random, "random"},
-                                                    {PackingMethod::poured, "poured"}};
+                                                    {PackingMethod::poured, "poured"},
+                                                    {PackingMethod::pressed, "pressed"}};
 
 template <class S, class T>
 concept Is = std::same_as<std::remove_const_t<S>, T>;
@@ -92,6 +93,7 @@ void visit_fields(S& s, V& v) {
   v("fill_ratio", s.fill_ratio);
   v.optional_text("packing_file", s.packing_file);
   v("packing", s.packing, kPackingMethods);
+  v("end_cap_preload_N", s.end_cap_preload_N);
   v("diameter_m", s.diameter_m);
   v("density_kg_m3", s.material.density_kg_m3);
   v("youngs_modulus_Pa", s.material.youngs_modulus_Pa);

@@ -9,9 +9,12 @@ namespace granudamp::sweeper {
 namespace {
 
 // Bump when SettledBed or SettleReport change shape: an unknown blob is then refused (and
-// the bed settled again) rather than misread. Version 2 appends the contact histories;
-// a version-1 blob still loads, as a bed without histories.
-constexpr std::string_view kMagic = "granudamp-settled-bed 2\n";
+// the bed settled again) rather than misread. Version 2 appends the contact histories,
+// version 3 the bed's measures (solid fraction, end cap forces and position); a version-1
+// blob still loads, as a bed without histories, and versions 1 and 2 without measures
+// (their cap at the link's length, as every bed then had it).
+constexpr std::string_view kMagic = "granudamp-settled-bed 3\n";
+constexpr std::string_view kMagicWithoutMeasures = "granudamp-settled-bed 2\n";
 constexpr std::string_view kMagicWithoutContacts = "granudamp-settled-bed 1\n";
 
 }  // namespace
@@ -36,11 +39,13 @@ std::string encode_settled_bed(const SettledBed& bed) {
     w.vector(c.tangential_displacement_m);
     w.f64(c.overlap_m);
   }
+  write_bed_measures(w, bed.settle);
   return std::move(w.out);
 }
 
 SettledBed decode_settled_bed(std::string_view blob) {
-  const bool with_contacts = blob.starts_with(kMagic);
+  const bool with_measures = blob.starts_with(kMagic);
+  const bool with_contacts = with_measures || blob.starts_with(kMagicWithoutMeasures);
   if (!with_contacts && !blob.starts_with(kMagicWithoutContacts)) {
     throw Error(ErrorKind::failed, "", "a stored settled bed is of another format (expected " +
                         std::string(kMagic.substr(0, kMagic.size() - 1)) + ")");
@@ -73,6 +78,7 @@ SettledBed decode_settled_bed(std::string_view blob) {
       }
     }
   }
+  if (with_measures) read_bed_measures(r, bed.settle);
   if (!r.done()) throw Error(ErrorKind::failed, "", "a stored settled bed has trailing bytes");
   return bed;
 }
