@@ -608,6 +608,16 @@ def d_over_time(job, times):
     return [bare - 20 * math.log10(w[t]["Z1"] / w[t]["Z2"]) if t in w else None for t in times]
 
 
+# What the pressed runs support, by (count, preload N); filled in from their results.
+PRESSED_STATUS = {
+    (17000, 0.0): "supported for D, not for the force: the denser bed (solid fraction 0.638 "
+                  "against 0.628) dissipates about twice as much and raises D by 1.35 dB; the "
+                  "force rises 11 % and stays at 58 % of the paper's",
+    (16750, 100.0): "the preload does not last (bolted at 100 N, the bed at rest keeps 2.1 N on "
+                    "the cap); what the press leaves is compaction (0.643), which raises D by "
+                    "1.56 dB and the force by 15 %",
+}
+
 # The candidate causes of the gap between our damping effect and the paper's
 # (docs/paper.md "Why our damping is smaller: the verdict so far"). Each names the run
 # that tests it, as (variant sweep, baseline sweep, baseline swept value) or None where
@@ -628,8 +638,13 @@ VERDICT = [
      ("paper-fig16-mu1", "paper-fig16-mu1", 0.3), "Fig. 16: D grows with mu1", "refuted as the limit"),
     ("the paper's count: 18,000 granules, denser than our lattice", None,
      "Table 1: \"Number 18,000 (Max.)\"; the figures: 2.9 kg",
-     "open: the packer that builds it is not built"),
-    ("the bed pre-stressed against its end caps", None, "not stated", "open: not run"),
+     "cannot be built: the press (docs/model.md \"A pressed bed\") refuses it where a granule "
+     "overlap passes 1 % of the diameter, 14.3 mm short of home at 0.1 m/s (17.6 mm at 0.5 m/s), "
+     "about 17,200 granules in the rod at that limit"),
+    ("a denser bed: 17,000 granules pressed home", ("pressed", 17000, 0.0),
+     "as above, the most the press builds", PRESSED_STATUS.get((17000, 0.0), "open: running")),
+    ("the bed pre-stressed: the lattice's 16,750 pressed on to 100 N", ("pressed", 16750, 100.0),
+     "not stated", PRESSED_STATUS.get((16750, 100.0), "open: running")),
 ]
 
 
@@ -649,6 +664,18 @@ def verdict_table(by_sweep):
         if run is None:
             rows.append(f"| {cause} | {text} | - | - | - | {status} |")
             continue
+        if run[0] == "pressed":  # at PRESSED_AT_S, against the central job's series then
+            found = {(j.value("granule_count"), j.parameters.get("granules.end_cap_preload_N") or 0.0): w
+                     for _, j, w in pressed_rows(by_sweep)[1:] if w is not None}
+            central = pressed_rows(by_sweep)[:1]
+            v, b = found.get(run[1:]), central[0][2] if central else None
+            if v is None or b is None:
+                rows.append(f"| {cause} | {text} | `{PRESSED}`: not run | - | - | {status} |")
+                continue
+            rows.append(f"| {cause} | {text} | `{PRESSED}` ({run[1]:,} granules, at 0.3 s) | "
+                        f"{fmt(v['D'])} / {fmt(b['D'])} | {fmt(v['total_N'], 1)} / "
+                        f"{fmt(b['total_N'], 1)} | {status} |")
+            continue
         variant, baseline, value = run
         if variant == baseline:  # a swept figure: its top value against its baseline value
             jobs = sorted((j for j in by_sweep.get(variant, []) if j.result),
@@ -666,6 +693,79 @@ def verdict_table(by_sweep):
                  f"{fmt(b.value('contact_force_amplitude_N')['total'], 1)}")
         rows.append(f"| {cause} | {text} | `{variant}` ({v.value('granule_count'):,} granules) | "
                     f"{d} | {force} | {status} |")
+    return rows
+
+
+# Issue 35's pressed beds (docs/model.md "A pressed bed"), run for 0.3 s of excitation and
+# set beside the central job's series at the same time.
+PRESSED = "paper-pressed-central"
+PRESSED_AT_S = 0.3
+
+
+def at_time(job, t_s, cycles=10):
+    """A job's figures over the `cycles` drive cycles ending at t_s of its series: D as
+    Fig. 10 draws it (d_over_time), |Z1| (m), the amplitude of the granules' total force on
+    the link (floor + ceiling + bore wall, N, as the result's contact_force_amplitude_N
+    total), the bore wall's share of the three surfaces' amplitudes, and the apparent mass
+    over that window. None where the window does not fit."""
+    w = windowed(job, cycles, [t_s]).get(t_s)
+    if w is None:
+        return None
+    d = d_over_time(job, [t_s])[0]
+    surfaces = abs(w["floor"]) + abs(w["ceiling"]) + abs(w["wall"])
+    t, z1, _, floor, ceiling, wall = job.columns()
+    omega = 2 * math.pi * job.scene["excitation"]["frequency_Hz"]
+    idx = [i for i, x in enumerate(t) if t_s - cycles / job.scene["excitation"]["frequency_Hz"] < x <= t_s + 1e-12]
+    tw = [t[i] for i in idx]
+    Z1 = fit_phasor(tw, [z1[i] for i in idx], omega)
+    F = fit_phasor(tw, [floor[i] + ceiling[i] + wall[i] for i in idx], omega)
+    m = F / (omega * omega * Z1)
+    return {"D": d, "Z1": abs(w["Z1"]), "total_N": abs(w["total"]),
+            "wall_share": abs(w["wall"]) / surfaces,
+            "in_phase_kg": m.real, "dissipative_kg": -m.imag}
+
+
+def pressed_rows(by_sweep):
+    """The central bed and the pressed beds, each at PRESSED_AT_S: what the bed is (from its
+    settle report) and what it does to the link."""
+    out = []
+    central = next((j for j in by_sweep.get(CENTRAL, []) if j.result), None)
+    if central is not None:
+        out.append(("lattice, as the figures (`paper-00-central`)", central, at_time(central, PRESSED_AT_S)))
+    for j in sorted((j for j in by_sweep.get(PRESSED, []) if j.result),
+                    key=lambda j: (j.value("granule_count"), j.parameters.get("granules.end_cap_preload_N") or 0)):
+        preload = j.parameters.get("granules.end_cap_preload_N") or 0
+        what = f"pressed, {j.value('granule_count'):,} granules" + (
+            f", preload {preload:g} N" if preload else ", home without preload")
+        out.append((what + f" (`{PRESSED}`)", j, at_time(j, PRESSED_AT_S)))
+    return out
+
+
+def pressed_table(by_sweep):
+    rows = ["| bed | granules (kg) | solid fraction | coordination | end cap force: floor / ceiling (N) "
+            "| largest overlap (% of d) | D at 0.3 s (dB) | |Z1| (um) | force amplitude (N), the bore wall's share "
+            "| apparent mass: in phase / dissipative (kg) |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for what, j, w in pressed_rows(by_sweep):
+        st = j.value("settle") or {}
+        caps = st.get("end_cap_force_N")
+        cap_text = f"{fmt(caps['floor'], 1)} / {fmt(caps['ceiling'], 1)}" if caps else "-"
+        frac = lambda k, d=3: fmt(st[k], d) if k in st else "-"
+        if "solid_fraction" not in st:  # a bed settled before it was reported: by count
+            r_m = 0.5 * j.scene["granules"]["diameter_m"]
+            bore_m3 = math.pi * (0.5 * j.scene["link"]["inner_diameter_m"]) ** 2 * j.scene["link"]["length_m"]
+            st = dict(st, solid_fraction=j.value("granule_count") * 4 / 3 * math.pi * r_m ** 3 / bore_m3)
+        overlap = fmt(100 * st["largest_overlap_fraction"], 3) if "largest_overlap_fraction" in st else "-"
+        if w is None:
+            rows.append(f"| {what} | {j.value('granule_count'):,} | {frac('solid_fraction')} | "
+                        f"{frac('coordination_number', 2)} | {cap_text} | {overlap} | - | - | - | - |")
+            continue
+        rows.append(
+            f"| {what} | {j.value('granule_count'):,} ({fmt(j.value('granule_mass_kg'))}) | "
+            f"{frac('solid_fraction')} | {frac('coordination_number', 2)} | {cap_text} | {overlap} | "
+            f"{fmt(w['D'])} | {fmt(1e6 * w['Z1'])} | {fmt(w['total_N'], 1)}, "
+            f"{fmt(100 * w['wall_share'], 0)} % | "
+            f"{fmt(w['in_phase_kg'], 3)} / {fmt(w['dissipative_kg'], 3)} |")
     return rows
 
 
@@ -1034,6 +1134,7 @@ def main():
               for name in list(PAPER) + [PAPER[f]["poured"][len("paper-"):] for f in PAPER if PAPER[f].get("poured")]}
     tables["central"] = lambda: central_table(by_sweep)
     tables["verdict"] = lambda: verdict_table(by_sweep)
+    tables["pressed"] = lambda: pressed_table(by_sweep)
     tables["link-prediction"] = lambda: link_prediction_table(by_sweep)
     tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
     tables["cost-measured"] = lambda: cost_table(by_sweep)

@@ -191,6 +191,28 @@ class LinkClosedFormTest(unittest.TestCase):
             # between its points (10 %).
             self.assertAlmostEqual(mapped[1] / variant.value("link_amplitude_m"), 1.0, delta=0.1)
 
+    def test_a_window_of_the_series_at_the_runs_end_gives_the_runs_own_figures(self):
+        # at_time, which sets the pressed beds (0.3 s runs) beside the central job at 0.3 s
+        # of its series: at each job's own end it must give the engine's D and total force
+        # amplitude. Tolerances: D within 0.01 dB and the force within 2 % (the series'
+        # 1e-4 s samples against the engine's 64 a period; the committed jobs agree to
+        # 1e-5 dB and 0.2 %).
+        export = os.path.join(HERE, "..", "examples", "studies", "paper", "results", "paper.jsonl.gz")
+        by_sweep = paper_figures.load([export])
+        checked = 0
+        for name in (paper_figures.CENTRAL, paper_figures.PRESSED):
+            for j in by_sweep.get(name, []):
+                if not (j.result and j.series):
+                    continue
+                end = j.columns()[0][-1]
+                w = paper_figures.at_time(j, end)
+                self.assertAlmostEqual(w["D"], j.value("damping_effect_dB"), delta=0.01, msg=j.identity)
+                self.assertAlmostEqual(w["total_N"] / j.value("contact_force_amplitude_N")["total"],
+                                       1.0, delta=0.02, msg=j.identity)
+                checked += 1
+        self.assertGreaterEqual(checked, 3)
+
+
 @unittest.skipIf(BINARY is None and len(sys.argv) < 2, "needs the granudamp binary")
 class ExportTest(unittest.TestCase):
     def test_a_real_export_is_drawn_with_its_stored_values(self):
