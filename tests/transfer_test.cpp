@@ -4,6 +4,8 @@
 // schema or format, or with an edited scene, are refused with nothing written.
 #include <gtest/gtest.h>
 
+#include "engine/packing.hpp"
+
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "description_fixtures.hpp"
+#include "engine/packing.hpp"
 #include "granudamp_command.hpp"
 #include "process.hpp"
 #include "results/store.hpp"
@@ -129,6 +132,41 @@ TEST_F(Transfer, RoundTripThroughGzipKeepsJobsResultsAndSeriesExactly) {
     EXPECT_EQ(out_b->wall_time_s, out_a->wall_time_s);
   }
   EXPECT_EQ(copy.results().results_table(1).rows, source.results().results_table(1).rows);
+}
+
+TEST_F(Transfer, AFailedJobIsExportedWithItsError) {
+  // A poured bed asked for the lattice's count in a 5 cm bore of 3 mm lead: accepted at
+  // submission (the check bounds a pour by the lattice), refused when the job pours it
+  // (the pour holds fewer; PouredPacking's test), a few seconds in.
+  granudamp::LinkSpec link;
+  link.length_m = 0.05;
+  const int lattice = granudamp::packing_capacity(link, 0.003, granudamp::PackingMethod::lattice, 1);
+  const json description = {
+      {"name", "refused"},
+      {"scene", kQuick.string()},
+      {"set",
+       {{"link.length_m", 0.05}, {"granules.diameter_m", 0.003}, {"granules.packing", "poured"},
+        {"granules.count", lattice}, {"numerics.duration_s", 0.05}}}};
+  const fs::path sweep = dir_ / "refused.json";
+  std::ofstream(sweep) << description.dump(2);
+  const Finished run = granudamp({"sweep", sweep.string(), "--db", db_});
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  const fs::path file = dir_ / "refused.jsonl";
+  ASSERT_EQ(granudamp({"export", "--db", db_, "--out", file.string()}).exit_code, 0);
+  int failed = 0;
+  for (const std::string& line : lines_of(read_text(file))) {
+    const json record = json::parse(line);
+    if (!record.contains("job")) continue;
+    EXPECT_EQ(record["job"]["status"], "failed");
+    EXPECT_NE(record["job"].value("error", "").find("/granules/count"), std::string::npos) << line;
+    ++failed;
+  }
+  EXPECT_EQ(failed, 1);
+  // Imported, the job is queued again (its error is for the reader, not a result).
+  const Finished imported =
+      granudamp({"import", "--db", (dir_ / "target.sqlite").string(), file.string()});
+  EXPECT_EQ(imported.exit_code, 0) << imported.err;
+  EXPECT_NE(imported.out.find("1 left queued"), std::string::npos) << imported.out;
 }
 
 TEST_F(Transfer, ImportedJobsAreReusedByALaterSweepAndASecondImportAddsNothing) {

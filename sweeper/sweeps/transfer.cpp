@@ -384,15 +384,19 @@ ExportSummary export_sweeps(results::Store& store, std::int64_t sweep_id, const 
                       {"description_json", sweep.description_json}}}});
     ++summary.sweeps;
     for (const results::JobRecord& job : store.queue().jobs(sweep.sweep_id)) {
-      out.write_line({{"job",
-                       {{"sweep", sweep.sweep_id},
-                        {"index", job.index},
-                        {"repeat", job.repeat},
-                        {"identity", job.identity},
-                        {"scene_json", job.scene_json},
-                        {"settle_key", job.settle_key},
-                        {"parameters", pairs_json(store.queue().job_parameters(job.job_id))},
-                        {"status", results::to_string(job.status)}}}});
+      json line = {{"job",
+                    {{"sweep", sweep.sweep_id},
+                     {"index", job.index},
+                     {"repeat", job.repeat},
+                     {"identity", job.identity},
+                     {"scene_json", job.scene_json},
+                     {"settle_key", job.settle_key},
+                     {"parameters", pairs_json(store.queue().job_parameters(job.job_id))},
+                     {"status", results::to_string(job.status)}}}};
+      // A failed job's error is a finding too (a refused bed says what the rod holds); it
+      // is for the reader: an import queues the job again, as without it.
+      if (!job.error.empty()) line["job"]["error"] = job.error;
+      out.write_line(line);
       ++summary.jobs;
       if (job.status != results::JobStatus::succeeded || written[job.identity]) continue;
       const auto output = store.results().job_output(job.job_id);
