@@ -299,8 +299,9 @@ constexpr double kPressOverlapLimit = 0.01;
 // (as fast at most, and not beyond home), and is bolted once F (averaged over
 // kForceAverage_s) has stayed within kPreloadTolerance of P for kPressStand_s. Under the
 // press the bed flows before it holds (the paper's lattice bed gives way 5 mm past home at
-// 40 N, about 15 N per mm), so a servo without the gain crawled for a tenth of a second. A cap that stopped where F first
-// reached P left a compaction front behind it 15 times the preload (1,559 N for 100 N).
+// 40 N, about 15 N per mm), so a servo without the gain crawled for a tenth of a second. A
+// cap that stopped where F first reached P (at 0.5 m/s) left a compaction front behind it
+// 15 times the preload (1,559 N on the cap for 100 N).
 constexpr double kServoGain = 10;
 constexpr double kPreloadTolerance = 0.05;
 constexpr double kPressStand_s = 0.002;
