@@ -332,10 +332,10 @@ class EndCapPress {
   bool pressing() const { return !report_.end_cap_held; }
   void move(double dt_s) {
     if (!pressing()) return;
-    double z = cap().point_m.z() + cap().axial_speed_m_s * dt_s;
-    // Home is as far as a press without preload goes, and as far back as a servo backs off.
     const bool was_out = cap().point_m.z() > length_m();
-    if (preload_N_ <= 0 || !was_out) z = was_out ? std::max(z, length_m()) : std::min(z, length_m());
+    double z = cap().point_m.z() + cap().axial_speed_m_s * dt_s;
+    if (was_out && preload_N_ <= 0) z = std::max(z, length_m());  // home, and no further
+    if (!was_out) z = std::min(z, length_m());  // a servo backs off no further than home
     cap().point_m.z() = z;
     report_.ceiling_z_m = z;
   }
