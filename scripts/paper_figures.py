@@ -645,6 +645,14 @@ VERDICT = [
      "as above, the most the press builds", PRESSED_STATUS.get((17000, 0.0), "open: running")),
     ("the bed pre-stressed: the lattice's 16,750 pressed on to 100 N", ("pressed", 16750, 100.0),
      "not stated", PRESSED_STATUS.get((16750, 100.0), "open: running")),
+    ("the force's \"amplitude\" read as its peak-to-peak swing", ("peak-to-peak",),
+     "Fig. 8: \"The amplitude of the total contact force fP ... 12.0N at 0.5s\"; Fig. 9, of "
+     "the forced displacement: \"1.0m/s2, amplitude: 0.469 µm\"",
+     "not supported by the text: the peak-to-peak swing matches the paper's 12.0 N at 0.5 s "
+     "under our default link (and is 17 % under it with eq. (1) as printed), but the paper uses "
+     "\"amplitude\" for the single amplitude (0.469 um is 0.98 m/s^2 / (2 pi 230 Hz)^2), reads T "
+     "from the single amplitudes of Z1 and Z2, and its force grows by 40 % from 0.1 to 0.5 s "
+     "where ours grows by 2-7 % read either way (the force-reading table)"),
 ]
 
 
@@ -663,6 +671,17 @@ def verdict_table(by_sweep):
     for cause, run, text, status in VERDICT:
         if run is None:
             rows.append(f"| {cause} | {text} | - | - | - | {status} |")
+            continue
+        if run[0] == "peak-to-peak":  # the central job's series at 0.5 s read two ways
+            found = [(label, sweep, cells) for label, sweep, cells in force_reading_rows(by_sweep)[:2]
+                     if cells and 0.5 in cells]
+            if not found:
+                rows.append(f"| {cause} | {text} | `{CENTRAL}`: not run | - | - | {status} |")
+                continue
+            runs = "; ".join(f"`{sweep}`" for _, sweep, _ in found)
+            force = "; ".join(f"{fmt(cells[0.5][1], 1)} / {fmt(cells[0.5][0], 1)}" for _, _, cells in found)
+            rows.append(f"| {cause} | {text} | {runs} (their series at 0.5 s; peak-to-peak against "
+                        f"amplitude) | unchanged | {force} | {status} |")
             continue
         if run[0] == "pressed":  # at PRESSED_AT_S, against the central job's series then
             found = {(j.value("granule_count"), j.parameters.get("granules.end_cap_preload_N") or 0.0): w
@@ -723,6 +742,74 @@ def at_time(job, t_s, cycles=10):
     return {"D": d, "Z1": abs(w["Z1"]), "total_N": abs(w["total"]),
             "wall_share": abs(w["wall"]) / surfaces,
             "in_phase_kg": m.real, "dissipative_kg": -m.imag}
+
+
+def peak_to_peak_N(job, t_s, cycles=10):
+    """The peak-to-peak swing of the granules' total force on the link (floor + ceiling +
+    bore wall, N) in each of the `cycles` drive cycles ending at t_s of the series, their
+    median: the height of the trace one would read off a time history such as the paper's
+    Fig. 8. None where the window does not fit."""
+    t, _, _, floor, ceiling, wall = job.columns()
+    f = job.scene["excitation"]["frequency_Hz"]
+    if not t or t_s - cycles / f < t[0] or t_s > t[-1] + 1e-12:
+        return None
+    swings = []
+    for c in range(cycles):
+        lo, hi = t_s - (c + 1) / f, t_s - c / f
+        v = [floor[i] + ceiling[i] + wall[i] for i, x in enumerate(t) if lo < x <= hi + 1e-12]
+        if v:
+            swings.append(max(v) - min(v))
+    return statistics.median(swings) if swings else None
+
+
+# The jobs at the central point whose series the force-reading table reads: (label, sweep,
+# the parameters that pick the job out of its sweep, or None for its only job).
+FORCE_READING_JOBS = [
+    ("lattice, our default link", "paper-00-central", None),
+    ("lattice, eq. (1) as printed (two isolators)", "paper-link-two-isolator-central", None),
+    ("17,000 granules pressed home, our default link", "paper-pressed-central",
+     {"granules.count": 17000}),
+    ("16,750 pressed on to 100 N, our default link", "paper-pressed-central",
+     {"granules.count": 16750}),
+]
+
+
+def force_reading_rows(by_sweep):
+    """Each central-point job of FORCE_READING_JOBS at every time of Fig. 8 its series
+    reaches: (label, sweep, {t_s: (fundamental amplitude N, peak-to-peak N)})."""
+    rows = []
+    for label, sweep, pick in FORCE_READING_JOBS:
+        job = next((j for j in by_sweep.get(sweep, []) if j.result and j.series and
+                    all(abs((j.parameters.get(k) or 0) - v) < 1e-9 for k, v in (pick or {}).items())), None)
+        if job is None:
+            rows.append((label, sweep, None))
+            continue
+        cells = {}
+        for t_s in FIG8_TOTAL_FORCE_N:
+            w = windowed(job, 10, [t_s]).get(t_s)
+            pp = peak_to_peak_N(job, t_s)
+            if w is not None and pp is not None:
+                cells[t_s] = (abs(w["total"]), pp)
+        rows.append((label, sweep, cells))
+    return rows
+
+
+def force_reading_table(by_sweep):
+    """The total force of the central-point jobs read two ways beside Fig. 8's values: the
+    amplitude of its fundamental (what the result reports) and its peak-to-peak swing."""
+    times = list(FIG8_TOTAL_FORCE_N)
+    rows = [table_row(["job (sweep)"] + [f"{t:g} s: amplitude / peak-to-peak (N)" for t in times]),
+            "|" + "---|" * (len(times) + 1),
+            table_row(["the paper's Fig. 8, \"the amplitude of the total contact force\""] +
+                      [fmt(FIG8_TOTAL_FORCE_N[t], 1) for t in times])]
+    for label, sweep, cells in force_reading_rows(by_sweep):
+        if cells is None:
+            rows.append(table_row([f"{label} (`{sweep}`): not run"] + ["-"] * len(times)))
+            continue
+        rows.append(table_row([f"{label} (`{sweep}`)"] +
+                              [f"{fmt(cells[t][0], 1)} / {fmt(cells[t][1], 1)}" if t in cells else "-"
+                               for t in times]))
+    return rows
 
 
 def pressed_rows(by_sweep):
@@ -1135,6 +1222,7 @@ def main():
     tables["central"] = lambda: central_table(by_sweep)
     tables["verdict"] = lambda: verdict_table(by_sweep)
     tables["pressed"] = lambda: pressed_table(by_sweep)
+    tables["force-reading"] = lambda: force_reading_table(by_sweep)
     tables["link-prediction"] = lambda: link_prediction_table(by_sweep)
     tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
     tables["cost-measured"] = lambda: cost_table(by_sweep)

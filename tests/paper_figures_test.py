@@ -24,6 +24,22 @@ import paper_figures  # noqa: E402
 BINARY = None
 
 
+def sampled(n, dt_s, row):
+    """A flattened series of n samples every dt_s: t, then row(t)'s z1, z2, floor, ceiling, wall."""
+    flat = []
+    for k in range(n):
+        flat += [k * dt_s] + row(k * dt_s)
+    return flat
+
+
+def job_of_series(flat, frequency_Hz):
+    """A job with no result, only a series (t, z1, z2, floor, ceiling, wall flattened) driven
+    at frequency_Hz: what the series readers of paper_figures.py see."""
+    return paper_figures.Job({"identity": "x", "parameters": [],
+                              "scene_json": json.dumps({"excitation": {"frequency_Hz": frequency_Hz}})},
+                             {"result_json": "{}", "series": flat, "wall_time_s": 0})
+
+
 class FitTest(unittest.TestCase):
     def test_the_fit_recovers_a_sinusoid_with_an_offset(self):
         # Closed form: y = a cos(wt) + b sin(wt) + c sampled over 3 whole cycles; the
@@ -44,9 +60,7 @@ class FitTest(unittest.TestCase):
         for x in t:
             flat += [x, (1e-6 + 1e-5 * x) * math.sin(omega * x), 0.5e-6 * math.sin(omega * x),
                      2.0 * math.cos(omega * x), 0.0, 1.0 * math.cos(omega * x)]
-        job = paper_figures.Job({"identity": "x", "scene_json": json.dumps({"excitation": {"frequency_Hz": f}}),
-                                 "parameters": []},
-                                {"result_json": "{}", "series": flat, "wall_time_s": 0})
+        job = job_of_series(flat, f)
         w = paper_figures.windowed(job, 10, [0.1, 0.2, 0.3])
         self.assertEqual(sorted(w), [0.1, 0.2, 0.3])
         for end, v in w.items():
@@ -68,19 +82,37 @@ class EndCapContactTest(unittest.TestCase):
         # so the shares and means are the continuous ones to within a sample: 0.01.
         f = 230.0
         omega = 2 * math.pi * f
-        flat = []
-        for k in range(20001):
-            x = k * 1e-5
+        def row(x):
             c = math.cos(omega * x)
-            flat += [x, 0.0, 0.0, 2.0 * c if c > 0 else 0.0, 1.0 + 0.5 * c, 0.0]
-        job = paper_figures.Job({"identity": "x", "scene_json": json.dumps({"excitation": {"frequency_Hz": f}}),
-                                 "parameters": []},
-                                {"result_json": "{}", "series": flat, "wall_time_s": 0})
+            return [0.0, 0.0, 2.0 * c if c > 0 else 0.0, 1.0 + 0.5 * c, 0.0]
+        job = job_of_series(sampled(20001, 1e-5, row), f)
         caps = paper_figures.end_cap_contact(job)
         self.assertAlmostEqual(caps["floor"]["in_contact"], 0.5, delta=0.01)
         self.assertAlmostEqual(caps["floor"]["mean_N"], 2.0 / math.pi, delta=0.01)
         self.assertEqual(caps["ceiling"]["in_contact"], 1.0)
         self.assertAlmostEqual(caps["ceiling"]["mean_N"], 1.0, delta=0.01)
+
+
+class PeakToPeakTest(unittest.TestCase):
+    def test_the_swing_of_a_sinusoid_is_twice_its_amplitude_and_a_spike_widens_it(self):
+        # Closed form: a total force 3 N cos(wt) + 1 N (split over floor and bore wall) swings
+        # 6 N in every cycle; sampled every 1e-5 s (435 samples in 10 cycles at 230 Hz) the
+        # sampled extremes miss the true ones by at most 1 - cos(w dt / 2) of 3 N, 4e-5 N.
+        # One sample struck to +10 N in one cycle of the ten moves that cycle's swing only,
+        # so the median stays 6 N; the fundamental's amplitude stays near 3 N, half of it.
+        f = 230.0
+        omega = 2 * math.pi * f
+        def row(x):
+            force = 10.0 if abs(x - 0.19) < 1e-9 else 3.0 * math.cos(omega * x) + 1.0
+            return [0.0, 0.0, 0.4 * force, 0.0, 0.6 * force]
+        job = job_of_series(sampled(20001, 1e-5, row), f)
+        self.assertAlmostEqual(paper_figures.peak_to_peak_N(job, 0.2), 6.0, delta=1e-4)
+        # The struck cycle alone: its swing runs from -2 N to the spike's 10 N.
+        t_spike = 0.19
+        one = paper_figures.peak_to_peak_N(job, t_spike + 0.5 / f, cycles=1)
+        self.assertAlmostEqual(one, 12.0, delta=1e-3)
+        # A window reaching back before the series begins is refused.
+        self.assertIsNone(paper_figures.peak_to_peak_N(job, 0.02))
 
 
 class ApparentMassTest(unittest.TestCase):
@@ -96,9 +128,7 @@ class ApparentMassTest(unittest.TestCase):
             x = k * 1e-4
             force = omega ** 2 * A * (m_r * math.cos(omega * x) + m_d * math.sin(omega * x))
             flat += [x, A * math.cos(omega * x), 0.0, 0.5 * force, 0.2 * force, 0.3 * force]
-        job = paper_figures.Job({"identity": "x", "scene_json": json.dumps({"excitation": {"frequency_Hz": f}}),
-                                 "parameters": []},
-                                {"result_json": "{}", "series": flat, "wall_time_s": 0})
+        job = job_of_series(flat, f)
         m = paper_figures.apparent_mass(job)
         self.assertAlmostEqual(m["in_phase_kg"] / m_r, 1.0, delta=1e-9)
         self.assertAlmostEqual(m["dissipative_kg"] / m_d, 1.0, delta=1e-9)
