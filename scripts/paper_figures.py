@@ -953,6 +953,44 @@ def link_prediction_table(by_sweep):
     return rows
 
 
+def with_link_of(job, scene_path):
+    """The job's scene with the link of the scene file at scene_path: a job with no result,
+    whose link closed form (link_transmissibility_dB) is that link's at the job's excitation."""
+    with open(scene_path, encoding="utf-8") as f:
+        link = json.load(f)["link"]
+    scene = dict(job.scene, link=link)
+    return Job({"identity": job.identity, "parameters": [], "scene_json": json.dumps(scene)},
+               {"result_json": "{}", "series": [], "wall_time_s": 0})
+
+
+def band_under_link_table(by_sweep, studies_dir, scene="paper-two-isolator.json"):
+    """Fig. 11's band predicted under another link (examples/scenes/<scene>) at first order:
+    each frequency's bed as its own base-excited run measured it (apparent_mass over the last
+    10 cycles) put through that link's closed form at the same excitation (predicted_under),
+    not run. The predicted link amplitude says how far from the measured one the bed would be
+    moved, which the first order does not follow."""
+    path = os.path.join(studies_dir, "..", "..", "scenes", scene)
+    rows = ["| f (Hz) | the paper | ours, default link: D (dB), \\|Z1\\| (um) | apparent mass: in phase / "
+            "dissipative (kg) | eq. (1) as printed: bare T (dB) | predicted T, D (dB) | predicted \\|Z1\\| (um) |",
+            "|---|---|---|---|---|---|---|"]
+    points = PAPER["fig11-frequency"]["points"]
+    for j in sorted((j for j in by_sweep.get("paper-fig11-frequency", []) if j.result and j.series),
+                    key=lambda j: j.scene["excitation"]["frequency_Hz"]):
+        f = j.scene["excitation"]["frequency_Hz"]
+        v = with_link_of(j, path)
+        m = apparent_mass(j)
+        bare = link_transmissibility_dB(v, 0.0)
+        d = predicted_under(j, v)
+        z2 = j.scene["excitation"]["acceleration_m_s2"] / (2 * math.pi * f) ** 2
+        paper = points.get(int(f), {})
+        rows.append(table_row([
+            f"{f:g}", paper_D_cell(paper) if paper else "-",
+            f"{fmt(j.value('damping_effect_dB'))}, {fmt(j.value('link_amplitude_m') * 1e6)}",
+            f"{fmt(m['in_phase_kg'], 3)} / {fmt(m['dissipative_kg'], 3)}", fmt(bare),
+            f"{fmt(bare - d)}, {fmt(d)}", fmt(10 ** ((bare - d) / 20) * z2 * 1e6)]))
+    return rows
+
+
 def central_table(by_sweep):
     """The central job beside the paper's values (docs/paper.md "The central job")."""
     central = [j for j in by_sweep.get(CENTRAL, []) if j.result]
@@ -1223,6 +1261,7 @@ def main():
     tables["verdict"] = lambda: verdict_table(by_sweep)
     tables["pressed"] = lambda: pressed_table(by_sweep)
     tables["force-reading"] = lambda: force_reading_table(by_sweep)
+    tables["fig11-two-isolator-predicted"] = lambda: band_under_link_table(by_sweep, args.studies)
     tables["link-prediction"] = lambda: link_prediction_table(by_sweep)
     tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
     tables["cost-measured"] = lambda: cost_table(by_sweep)
