@@ -1,5 +1,5 @@
 // granudamp characterise SCENE [--set PATH=VALUE]... --frequencies F1,F2,.. --accelerations
-//     A1,A2,.. [--db FILE] [--out MAP.json] [--threads N] [--format json|text]
+//     A1,A2,.. [--continuation] [--db FILE] [--out MAP.json] [--threads N] [--format json|text]
 // granudamp predict SCENE --map MAP.json [--set PATH=VALUE]... [--format json|text]
 // granudamp predict --db FILE --map ID --scene SCENE [--set PATH=VALUE]... [--format json|text]
 // granudamp validate-map --db FILE --map ID [--format json|text]
@@ -86,6 +86,7 @@ struct CharacteriseArguments {
   std::string frequencies, accelerations;
   std::string format = "json";
   int threads = 0;
+  bool continuation = false;
 };
 
 int characterise(const CharacteriseArguments& args) {
@@ -95,7 +96,7 @@ int characterise(const CharacteriseArguments& args) {
   }
   const DamperScene scene = load_damper(args.scene, args.sets);
   const CharacteriseGrid grid{parse_list(args.frequencies, "--frequencies"),
-                              parse_list(args.accelerations, "--accelerations")};
+                              parse_list(args.accelerations, "--accelerations"), args.continuation};
   const CancelOnSignal cancel;
   ProgressReporter progress(stderr);
   RunOptions options;
@@ -323,6 +324,10 @@ void add_design_curve_commands(CLI::App& app, Action& action) {
   ch->add_option("--accelerations", c->accelerations,
                  "Link acceleration amplitudes (m/s^2), comma-separated")
       ->required();
+  ch->add_flag("--continuation", c->continuation,
+               "One continuous run through the grid: each frequency's accelerations stepped up "
+               "and down again from the bed the step before left, the way down giving each "
+               "point's hysteresis (docs/design-curves.md \"Continuation\")");
   ch->add_option("--db", c->db,
                  "Results database to store the map in (reused if it holds this bed on this grid)");
   ch->add_option("--out", c->out, "The map file to write (JSON)");

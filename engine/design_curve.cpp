@@ -210,30 +210,53 @@ Characterisation characterise_bed(
   DamperScene rig = scene;
   rig.link.model = LinkModel::prescribed;
   Characterisation c;
-  const SettledBed bed = settle_damper(rig, options);
-  c.settle = bed.settle;
-  c.wall_time_s = bed.wall_time_s;
-  const std::size_t total = grid.frequencies_Hz.size() * grid.accelerations_m_s2.size();
+  c.continuation = grid.continuation;
+  const SettledBed settled = settle_damper(rig, options);
+  c.settle = settled.settle;
+  c.wall_time_s = settled.wall_time_s;
+  const std::size_t per_frequency = grid.accelerations_m_s2.size();
+  const std::size_t total = grid.frequencies_Hz.size() * per_frequency;
+  // One step of the rig at (f, A) from `from`; with `left`, where it leaves the bed.
+  auto measure = [&](double f, double A, const SettledBed& from, SettledBed* left) {
+    DamperScene point = rig;
+    point.excitation.frequency_Hz = f;
+    point.excitation.acceleration_m_s2 = A;
+    point.excitation.amplitude_m.reset();
+    CharacterisedPoint p;
+    p.frequency_Hz = f;
+    p.acceleration_m_s2 = A;
+    p.result = run_damper_from(point, from, options, left);
+    p.mass_kg = std::polar(p.result.apparent_mass_kg.value_or(0.0),
+                           p.result.apparent_mass_phase_deg.value_or(0.0) * std::numbers::pi / 180);
+    // The window-to-window spread (NaN where the run holds only one window: unknown,
+    // not zero).
+    p.uncertainty_kg = p.result.apparent_mass_spread_kg.value_or(std::nan(""));
+    c.wall_time_s += p.result.stats.wall_time_s;
+    p.result.series.clear();
+    p.result.series.shrink_to_fit();
+    return p;
+  };
+  SettledBed bed = settled;  // continuation: the bed as the last step left it
   for (double f : grid.frequencies_Hz) {
+    const std::size_t first = c.points.size();
     for (double A : grid.accelerations_m_s2) {
-      DamperScene point = rig;
-      point.excitation.frequency_Hz = f;
-      point.excitation.acceleration_m_s2 = A;
-      point.excitation.amplitude_m.reset();
-      CharacterisedPoint p;
-      p.frequency_Hz = f;
-      p.acceleration_m_s2 = A;
-      p.result = run_damper_from(point, bed, options);
-      p.mass_kg = std::polar(p.result.apparent_mass_kg.value_or(0.0),
-                             p.result.apparent_mass_phase_deg.value_or(0.0) * std::numbers::pi / 180);
-      // The window-to-window spread (NaN where the run holds only one window: unknown,
-      // not zero).
-      p.uncertainty_kg = p.result.apparent_mass_spread_kg.value_or(std::nan(""));
-      c.wall_time_s += p.result.stats.wall_time_s;
-      p.result.series.clear();
-      p.result.series.shrink_to_fit();
-      c.points.push_back(std::move(p));
+      if (!grid.continuation) {
+        c.points.push_back(measure(f, A, settled, nullptr));
+      } else {
+        SettledBed next;
+        c.points.push_back(measure(f, A, bed, &next));
+        bed = std::move(next);
+      }
       if (on_point) on_point(c.points.size() - 1, total, c.points.back());
+    }
+    if (!grid.continuation) continue;
+    // Back down to the lowest acceleration, where the next frequency begins.
+    for (std::size_t j = per_frequency - 1; j-- > 0;) {
+      CharacterisedPoint& up = c.points[first + j];
+      SettledBed next;
+      const CharacterisedPoint down = measure(f, up.acceleration_m_s2, bed, &next);
+      bed = std::move(next);
+      up.hysteresis_kg = std::abs(down.mass_kg - up.mass_kg);
     }
   }
   return c;

@@ -2,6 +2,7 @@
 // Design curves (docs/design-curves.md): a bed characterised once on the prescribed rig by
 // its complex apparent mass M(f, A), then any link and excitation answered by the link's
 // closed form carrying that mass, without another DEM run.
+#include <cmath>
 #include <complex>
 #include <functional>
 #include <vector>
@@ -77,20 +78,30 @@ std::complex<double> link_response(const LinkSpec& link, double frequency_Hz,
                                    std::complex<double> mass_kg);
 
 // Characterising a bed: the scene's bed on the prescribed rig at each (frequency,
-// acceleration) of the grid, one settled bed for all, each point an independent run from
-// it (so the points do not depend on their order). `on_point` (may be empty) is told each
-// point as it is measured: index, of how many.
+// acceleration) of the grid, one settled bed for all. Each point an independent run from
+// it (so the points do not depend on their order), or, with `continuation`, one continuous
+// run through the grid (docs/design-curves.md "Continuation"): for each frequency in
+// turn, the accelerations stepped up and then down again, each step a run from the bed as
+// the step before left it (run_damper_from's `left`), held for the scene's duration or
+// until its numerics.stop rule finds it steady. The map takes the way up (a coupled run
+// rings up to its amplitude from below); the way down measures the hysteresis. `on_point`
+// (may be empty) is told each point as it is measured: index, of how many.
 struct CharacteriseGrid {
   std::vector<double> frequencies_Hz, accelerations_m_s2;
+  bool continuation = false;
 };
 struct CharacterisedPoint {
   double frequency_Hz = 0, acceleration_m_s2 = 0;
   std::complex<double> mass_kg;
   double uncertainty_kg = 0;  // |M over the last window - M over the one before|
-  DamperResult result;        // the rig run (series dropped)
+  // Continuation: |M stepping down - M stepping up| at this point; NaN where it is visited
+  // once (the top acceleration, or every point of independent runs).
+  double hysteresis_kg = std::nan("");
+  DamperResult result;        // the rig run (series dropped); continuation: the way up
 };
 struct Characterisation {
   std::vector<CharacterisedPoint> points;  // frequency major, as the map
+  bool continuation = false;               // as the grid asked
   SettleReport settle;
   double wall_time_s = 0;
   ApparentMassMap map() const;

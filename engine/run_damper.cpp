@@ -583,7 +583,7 @@ DamperResult run_damper(const DamperScene& s, const RunOptions& given_options) {
 }
 
 DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
-                             const RunOptions& options) {
+                             const RunOptions& options, SettledBed* left) {
   RunClock clock(options);
   DamperResult r;
   r.model = model_name(s.link.model);
@@ -796,6 +796,23 @@ DamperResult run_damper_from(const DamperScene& s, const SettledBed& bed,
     if (!std::isfinite(v)) throw Error(ErrorKind::failed, "", "the result is not finite (a numerical failure)");
   }
   add_rigid_mass_split(s.link, r);
+  if (left != nullptr) {
+    // The bed as the link carries it: shifted into the link's frame, its axial velocity
+    // less the link's, so that the next run starts it with the link at rest at z = 0, as
+    // it starts a settled bed. Contact geometry and histories are unchanged by the shift.
+    SettledBed out;
+    out.position_m = w.position_m;
+    out.velocity_m_s = w.velocity_m_s;
+    for (Vec3& x : out.position_m) x.z() -= link.z_m;
+    for (Vec3& v : out.velocity_m_s) v.z() -= link.v_m_s;
+    out.angular_velocity_rad_s = w.angular_velocity_rad_s;
+    out.radius_m = w.radius_m;
+    out.contacts = active_contacts(w);
+    out.settle = bed.settle;
+    out.end_time_s = w.time_s;
+    out.steps = w.step;
+    *left = std::move(out);
+  }
   return r;
 }
 

@@ -67,9 +67,13 @@ struct SettledBed {
 // Places the granules and settles them with the link held still (no excitation).
 SettledBed settle_damper(const DamperScene& scene, const RunOptions& options = {});
 // The excitation phase from a settled bed; `bed` must come from settle_damper on a scene
-// with the same settle_inputs().
+// with the same settle_inputs(), or from an earlier run's `left` (continuation, below).
+// With `left`, the bed as this run leaves it is written there, in the link's frame and as
+// if the link stood still (granule z and axial velocity less the link's, histories
+// kept): the next run of a continuation starts from it as a run starts from a settled bed
+// (docs/design-curves.md "Continuation").
 DamperResult run_damper_from(const DamperScene& scene, const SettledBed& bed,
-                             const RunOptions& options = {});
+                             const RunOptions& options = {}, SettledBed* left = nullptr);
 // The scene reduced to what settling depends on (granules, bore geometry, wall, effects,
 // contact, the seed and the settle numerics); everything else set to its default. Two
 // scenes with equal settle_inputs() settle identically.

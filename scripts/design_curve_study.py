@@ -98,8 +98,13 @@ def study(store, granudamp, ids):
                     b = predicted(granudamp, json.dumps(scene), path, p["coupled_link_amplitude_m"])
                     table[(name, job)] = None if b is None else b["damping_effect_dB"]
         bed = doc["bed"]
-        lines.append(f"### Map {map_id}: {len(fs)} frequencies x {len(accs)} link accelerations, "
-                     f"{bed['numerics']['duration_s']} s a point")
+        stop = bed["numerics"].get("stop")
+        how = (f"by continuation, at most {bed['numerics']['duration_s']} s a step"
+               if doc.get("continuation") else f"{bed['numerics']['duration_s']} s a point")
+        if stop:
+            how += (f", stopped when steady ({stop['tolerance_dB']} dB over {stop['window_cycles']} "
+                    f"cycles, at least {stop['min_duration_s']} s)")
+        lines.append(f"### Map {map_id}: {len(fs)} frequencies x {len(accs)} link accelerations, {how}")
         lines.append("")
         lines.append(f"Grid {fs} Hz x {accs} m/s^2; {doc['granule_count']} granules "
                      f"({doc['granule_mass_kg']:.3f} kg); the map took {doc['wall_time_s']:.0f} s of "
@@ -129,6 +134,17 @@ def study(store, granudamp, ids):
                          f"{scene['numerics']['seed']} | {p['coupled_damping_effect_dB']:.3f} | "
                          + " | ".join(cells) + " |")
         lines.append("")
+        hysteresis = [p["hysteresis_kg"] for p in doc["points"] if p.get("hysteresis_kg") is not None]
+        if hysteresis:
+            spread = [p["uncertainty_kg"] for p in doc["points"] if p.get("uncertainty_kg") is not None]
+            stopped = [p["stop"]["time_s"] for p in doc["points"]]
+            lines.append(f"Hysteresis (|M stepping down - M stepping up|, {len(hysteresis)} points "
+                         f"visited twice): median {statistics.median(hysteresis):.4f} kg, largest "
+                         f"{max(hysteresis):.4f} kg; the points' window-to-window spread: median "
+                         + (f"{statistics.median(spread):.4f} kg" if spread else "-") +
+                         f". Each step on the way up lasted {min(stopped):.3f}-{max(stopped):.3f} s "
+                         f"(median {statistics.median(stopped):.3f}).")
+            lines.append("")
         scatter = [statistics.stdev(g) for g in groups.values() if len(g) > 1]
         lines.append("| map | points | wall time (s) | runs answered | largest error (dB) | RMS error (dB) |")
         lines.append("|---|---|---|---|---|---|")

@@ -195,14 +195,14 @@ json request_json(const results::MapRequest& r) {
           {"links", links}};
 }
 
-// {"scene", "set", "frequencies_Hz", "accelerations_m_s2"}: the map of the scene's bed on
-// that grid. Stored already (this bed, grid and engine): 200 with it, reused. Else the
+// {"scene", "set", "frequencies_Hz", "accelerations_m_s2", "continuation"}: the map of the
+// scene's bed on that grid (continuation optional, false by default). Stored already (this bed, grid and engine): 200 with it, reused. Else the
 // characterisation is queued for the server's characteriser (one at a time, minutes of
 // DEM): 202 with the request to follow (Location: /v1/map-requests/{id}); the same asked
 // again while it waits or runs is that request.
 void post_map(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   json body = parse_body(req);
-  check_scene_body(body, {"frequencies_Hz", "accelerations_m_s2"}, "characterisation");
+  check_scene_body(body, {"frequencies_Hz", "accelerations_m_s2", "continuation"}, "characterisation");
   CharacteriseGrid grid;
   for (auto [key, axis] : {std::pair{"frequencies_Hz", &grid.frequencies_Hz},
                            std::pair{"accelerations_m_s2", &grid.accelerations_m_s2}}) {
@@ -223,6 +223,14 @@ void post_map(const httplib::Request& req, httplib::Response& res, Context& ctx)
       }
       axis->push_back((*list)[i].get<double>());
     }
+  }
+  if (const auto continuation = body.find("continuation"); continuation != body.end()) {
+    if (!continuation->is_boolean()) {
+      throw Problem(400, "invalid-document", "Invalid characterisation request",
+                    "/continuation: not true or false (accepted: a boolean)",
+                    {{"/continuation", "", "not true or false (accepted: a boolean)", "a boolean"}});
+    }
+    grid.continuation = continuation->get<bool>();
   }
   const long long points = static_cast<long long>(grid.frequencies_Hz.size()) *
                            static_cast<long long>(grid.accelerations_m_s2.size());

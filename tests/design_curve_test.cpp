@@ -175,5 +175,82 @@ TEST(DesignCurve, AHeldGranuleCharacterisedOnTheRigPredictsTheRigidClosedForm) {
               rigid_mass_transmissibility_dB(calibrated_link(), 230, 2.0), 0.01);
 }
 
+// run_damper_from's `left` (continuation): the bed as a rig run leaves it, in the link's
+// frame and as if the link stood still. The held granule moves with the link (its contact
+// springs deflect by nanometres at 20 m/s^2), so in that frame it is where it was settled,
+// within 1e-8 m, and at rest within 1e-4 m/s. The run ends an eighth of a cycle past a
+// half cycle, where the link is 0.71 of its 9.6 um amplitude away from home and moving at
+// 0.71 of its 6.6 mm/s: without the shift the granule would be microns off and moving at
+// millimetres a second. Its contacts with both end caps are kept with their histories.
+TEST(DesignCurve, ARigRunLeavesTheBedInTheLinksFrameForTheNextStep) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("granudamp_left_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  DamperScene scene = testing::held_granule_scene(dir, 0.05 + 0.125 / 230, 0.5);
+  scene.link.model = LinkModel::prescribed;
+  scene.excitation.acceleration_m_s2 = 20;
+  scene.output.sample_interval_s = 1e-5;
+  RunOptions options;
+  options.threads = 1;
+  const SettledBed bed = settle_damper(scene, options);  // reads the packing file
+  std::filesystem::remove_all(dir);
+  SettledBed left;
+  const DamperResult r = run_damper_from(scene, bed, options, &left);
+  ASSERT_GE(r.series.size(), 2u);
+  const SeriesSample& last = r.series.back();
+  const SeriesSample& before = r.series[r.series.size() - 2];
+  ASSERT_GT(std::abs(last.z1_m), 5e-6) << "the link is away from home at the end";
+  ASSERT_GT(std::abs((last.z1_m - before.z1_m) / (last.t_s - before.t_s)), 3e-3)
+      << "and moving";
+  ASSERT_EQ(left.position_m.size(), 1u);
+  EXPECT_NEAR(left.position_m[0].z(), bed.position_m[0].z(), 1e-8);
+  EXPECT_NEAR(left.velocity_m_s[0].z(), 0.0, 1e-4);
+  EXPECT_EQ(left.radius_m, bed.radius_m);
+  EXPECT_EQ(left.contacts.size(), 2u) << "floor and ceiling";
+  EXPECT_EQ(left.end_time_s, r.stats.simulated_time_s);
+  // The next step from it starts as a run from a settled bed does, and measures the same
+  // rigid 2 kg (the tolerance of the characterisation test below).
+  const DamperResult next = run_damper_from(scene, left, options);
+  EXPECT_NEAR(next.apparent_mass_kg.value_or(0.0), 2.0, 2e-3);
+}
+
+// Continuation through the grid on the held granule: each frequency's accelerations up
+// and down again, each step from the bed the step before left. A rigid bed has no memory,
+// so the way down measures what the way up did: M = 2 kg at every point (2e-3, as above)
+// and a hysteresis under 2e-3 kg where a point is visited twice; the top acceleration,
+// visited once, has none (NaN, unknown). on_point is told the map's four points, in order.
+TEST(DesignCurve, AContinuationStepsUpAndDownAndMeasuresTheHysteresis) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("granudamp_cont_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const DamperScene scene = testing::held_granule_scene(dir, 0.05, 0.5);
+  RunOptions options;
+  options.threads = 1;
+  std::size_t told = 0;
+  CharacteriseGrid grid{{220, 240}, {2, 20}};
+  grid.continuation = true;
+  const Characterisation c = characterise_bed(
+      scene, grid, options, [&](std::size_t index, std::size_t total, const CharacterisedPoint&) {
+        EXPECT_EQ(index, told++);
+        EXPECT_EQ(total, 4u);
+      });
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(told, 4u);
+  EXPECT_TRUE(c.continuation);
+  ASSERT_EQ(c.points.size(), 4u);
+  for (const CharacterisedPoint& p : c.points) {
+    EXPECT_NEAR(p.mass_kg.real(), 2.0, 2e-3) << p.frequency_Hz << " Hz, " << p.acceleration_m_s2;
+    EXPECT_NEAR(p.mass_kg.imag(), 0.0, 2e-3);
+    if (p.acceleration_m_s2 == 2) {
+      EXPECT_LT(p.hysteresis_kg, 2e-3) << p.frequency_Hz << " Hz";
+    } else {
+      EXPECT_TRUE(std::isnan(p.hysteresis_kg)) << "the top is visited once";
+    }
+  }
+  // Each step starts where the one before ended: the 240 Hz points come after the 220 Hz
+  // way up and down, three steps of 0.05 s (plus the settle).
+  EXPECT_GT(c.points[2].result.stats.simulated_time_s, c.points[1].result.stats.simulated_time_s + 0.09);
+}
+
 }  // namespace
 }  // namespace granudamp

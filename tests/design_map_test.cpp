@@ -113,6 +113,36 @@ TEST_F(DesignMaps, CharacterisingTheSameBedAgainRunsNothingAndAnswersTheStoredMa
   EXPECT_EQ(count_of(other.err, "granudamp: characterise: point "), 2u) << other.err;
 }
 
+// The same bed on the same grid by continuation (docs/design-curves.md "Continuation") is
+// another map: another identity (map 2 beside the suite's map 1 of independent runs),
+// `continuation: true`, each point's hysteresis (a number where the point is visited on
+// the way up and down, null at the top acceleration), and reused when asked for again.
+TEST_F(DesignMaps, AContinuationIsAnotherMapWithItsHysteresisAndIsReusedByItsIdentity) {
+  const Finished made = granudamp(characterise_args(db_, dir_ / "continued.json", {"--continuation"}));
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  EXPECT_EQ(json::parse(made.out)["map_id"], 2);
+  EXPECT_EQ(json::parse(made.out)["reused"], false);
+  EXPECT_EQ(count_of(made.err, "granudamp: characterise: point "), 4u) << made.err;
+  const json map = json::parse(read_text(dir_ / "continued.json"));
+  EXPECT_EQ(map["continuation"], true);
+  ASSERT_EQ(map["points"].size(), 4u);
+  for (const json& p : map["points"]) {
+    if (p["acceleration_m_s2"] == 2) {
+      EXPECT_TRUE(p["hysteresis_kg"].is_number()) << p.dump();
+      EXPECT_GE(p["hysteresis_kg"].get<double>(), 0.0);
+    } else {
+      EXPECT_TRUE(p["hysteresis_kg"].is_null()) << p.dump();
+    }
+  }
+  EXPECT_FALSE(json::parse(read_text(dir_ / "map.json")).contains("continuation"))
+      << "a map of independent runs says nothing of it";
+  const Finished again = granudamp(characterise_args(db_, "", {"--continuation"}));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(json::parse(again.out)["map_id"], 2);
+  EXPECT_EQ(json::parse(again.out)["reused"], true);
+  EXPECT_EQ(count_of(again.err, "granudamp: characterise: point "), 0u) << again.err;
+}
+
 // The stored map and the same map as a file give the same answer, every number exactly,
 // for the scene as it is and with another link mass and frequency.
 TEST_F(DesignMaps, PredictFromAStoredMapEqualsPredictFromTheSameMapAsAFile) {
@@ -353,6 +383,11 @@ TEST_F(DesignMaps, AMapAskedForOverHttpIsCharacterisedByTheServerAndThenReused) 
   const auto malformed = answer_of(http->Post("/v1/maps", word.dump(), "application/json"));
   EXPECT_EQ(malformed.status, 400) << malformed.body;
   EXPECT_NE(malformed.body.find("\"/accelerations_m_s2\""), std::string::npos) << malformed.body;
+  json yes = ask;
+  yes["continuation"] = "yes";
+  const auto not_boolean = answer_of(http->Post("/v1/maps", yes.dump(), "application/json"));
+  EXPECT_EQ(not_boolean.status, 400) << not_boolean.body;
+  EXPECT_NE(not_boolean.body.find("\"/continuation\""), std::string::npos) << not_boolean.body;
   EXPECT_EQ(answer_of(http->Get("/v1/map-requests/9")).status, 404);
   server.process().signal(SIGTERM);
   EXPECT_EQ(server.process().wait(20s), 0) << server.errors();

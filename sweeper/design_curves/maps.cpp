@@ -29,8 +29,12 @@ json prediction_json(const LinkPrediction& p) {
           {"stable", p.stable}};
 }
 
+// The grid as identity and requests spell it; `continuation` only where it is on, so that
+// a map of independent runs keeps the identity it had before continuation existed.
 json grid_json(const CharacteriseGrid& grid) {
-  return {{"frequencies_Hz", grid.frequencies_Hz}, {"accelerations_m_s2", grid.accelerations_m_s2}};
+  json g = {{"frequencies_Hz", grid.frequencies_Hz}, {"accelerations_m_s2", grid.accelerations_m_s2}};
+  if (grid.continuation) g["continuation"] = true;
+  return g;
 }
 
 }  // namespace
@@ -80,7 +84,11 @@ std::string map_identity(const json& document) {
   };
   const json bed = field("bed", &json::is_object, "the canonical rig scene");
   const std::string engine = field("engine_version", &json::is_string, "an engine version");
-  return map_identity(bed, engine, {numbers("frequencies_Hz"), numbers("accelerations_m_s2")});
+  CharacteriseGrid grid{numbers("frequencies_Hz"), numbers("accelerations_m_s2")};
+  if (document.contains("continuation")) {
+    grid.continuation = field("continuation", &json::is_boolean, "true or false").get<bool>();
+  }
+  return map_identity(bed, engine, grid);
 }
 
 json map_document(const Characterisation& c, const DamperScene& bed) {
@@ -96,9 +104,13 @@ json map_document(const Characterisation& c, const DamperScene& bed) {
                       {"steady_state_reached", p.result.steady_state_reached},
                       {"stop", {{"reason", p.result.stop.reason}, {"time_s", p.result.stop.time_s}}},
                       {"wall_time_s", p.result.stats.wall_time_s}});
+    if (c.continuation) {
+      points.back()["hysteresis_kg"] =
+          std::isfinite(p.hysteresis_kg) ? json(p.hysteresis_kg) : json(nullptr);
+    }
   }
   const ApparentMassMap map = c.map();
-  return {{"format", kMapFormat},
+  json doc = {{"format", kMapFormat},
           {"format_version", kMapFormatVersion},
           {"engine_version", kEngineVersion},
           {"bed", json::parse(io::canonical_scene_json(bed))},
@@ -110,6 +122,8 @@ json map_document(const Characterisation& c, const DamperScene& bed) {
           {"settle", {{"steps", c.settle.steps}, {"settle_time_s", c.settle.settle_time_s},
                       {"criterion_met", c.settle.criterion_met}}},
           {"wall_time_s", c.wall_time_s}};
+  if (c.continuation) doc["continuation"] = true;
+  return doc;
 }
 
 ApparentMassMap map_of_document(const json& doc, const std::string& origin) {
@@ -342,7 +356,8 @@ void run_map_requests(const std::string& db_path, const std::atomic<bool>& stop,
     try {
       const json grid_doc = json::parse(request->grid_json);
       const CharacteriseGrid grid{grid_doc.at("frequencies_Hz").get<std::vector<double>>(),
-                                  grid_doc.at("accelerations_m_s2").get<std::vector<double>>()};
+                                  grid_doc.at("accelerations_m_s2").get<std::vector<double>>(),
+                                  grid_doc.value("continuation", false)};
       const DamperScene bed = std::get<DamperScene>(io::parse_scene(request->bed_json));
       RunOptions options;
       options.threads = threads;

@@ -38,7 +38,8 @@ std::string map_identity(const nlohmann::json& document);
 
 // The map document (the map file): format, engine_version, bed (the canonical rig scene
 // that ran), granule_count and granule_mass_kg, the grid, one point per (frequency,
-// acceleration) in frequency-major order, the settle report and the wall time.
+// acceleration) in frequency-major order, the settle report and the wall time; for a
+// continuation, `continuation: true` and each point's hysteresis_kg.
 nlohmann::json map_document(const Characterisation& c, const DamperScene& bed);
 // The map a document holds. `origin` names the map in messages ("--map out/m.json",
 // "map 3"): Error (refused) at the pointer of the field that is wrong, saying what is
