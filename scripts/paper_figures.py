@@ -634,6 +634,9 @@ VERDICT = [
      ("paper-restitution-alpha-0p75kg", "paper-fig12-mass", 0.75),
      "Table 1: \"Restitution coefficient 0.04\"; eq. (9)'s \"alpha is a dimensionless constant "
      "used as the restitution coefficient\"", "refuted at 230 Hz on this bed"),
+    ("Table 1's 0.04 as alpha, the central bed either side of 230 Hz",
+     ("at-time", "paper-restitution-alpha-central", "paper-fig11-frequency", "excitation.frequency_Hz", 0.3),
+     "as above", "open: running"),
     ("the wall's friction limits the bed (mu1 0.3 -> 0.9)",
      ("paper-fig16-mu1", "paper-fig16-mu1", 0.3), "Fig. 16: D grows with mu1", "refuted as the limit"),
     ("the paper's count: 18,000 granules, denser than our lattice", None,
@@ -671,6 +674,26 @@ def verdict_table(by_sweep):
     for cause, run, text, status in VERDICT:
         if run is None:
             rows.append(f"| {cause} | {text} | - | - | - | {status} |")
+            continue
+        if run[0] == "at-time":  # each job of a variant sweep against its twin, both at t_s
+            _, variant, baseline, axis, t_s = run
+            pairs = []
+            for v in sorted((j for j in by_sweep.get(variant, []) if j.result and j.series),
+                            key=lambda j: j.parameters.get(axis) or 0):
+                b = next((j for j in by_sweep.get(baseline, []) if j.result and j.series and
+                          abs((j.parameters.get(axis) or 0) - (v.parameters.get(axis) or 0)) < 1e-9), None)
+                wv, wb = at_time(v, t_s), at_time(b, t_s) if b else None
+                if wv and wb:
+                    pairs.append((v.parameters.get(axis), wv, wb))
+            if not pairs:
+                rows.append(f"| {cause} | {text} | `{variant}`: not run | - | - | {status} |")
+                continue
+            unit = {"excitation.frequency_Hz": " Hz"}.get(axis, "")
+            at = "; ".join(f"{x:g}{unit}" for x, _, _ in pairs)
+            d = "; ".join(f"{fmt(wv['D'])} / {fmt(wb['D'])}" for _, wv, wb in pairs)
+            force = "; ".join(f"{fmt(wv['total_N'], 1)} / {fmt(wb['total_N'], 1)}" for _, wv, wb in pairs)
+            rows.append(f"| {cause} | {text} | `{variant}` ({at}, at {t_s:g} s, against `{baseline}` "
+                        f"then) | {d} | {force} | {status} |")
             continue
         if run[0] == "peak-to-peak":  # the central job's series at 0.5 s read two ways
             found = [(label, sweep, cells) for label, sweep, cells in force_reading_rows(by_sweep)[:2]

@@ -272,6 +272,29 @@ void get_map_request(const httplib::Request& req, httplib::Response& res, Contex
   send_json(res, 200, request_json(*r));
 }
 
+// The map a finished sweep of rig runs measured, stored under its identity, as `granudamp
+// map-from-sweep --db --sweep ID` makes it (docs/design-curves.md "Characterising as a
+// sweep"): 201 with the stored map, or 200 with the map the store had for that bed on that
+// grid (reused). No DEM runs: the sweep's jobs are its points. 404 for an unknown sweep;
+// 422 naming what is wrong for one that is not a finished grid of rig runs.
+void post_sweep_map(const httplib::Request& req, httplib::Response& res, Context& ctx) {
+  const std::int64_t id = path_id(req, 1, "sweep");
+  StorePool::Lease store = ctx.stores.get();
+  if (!store->queue().sweep(id)) {
+    throw Problem(404, "not-found", "No such sweep", "there is no sweep " + std::to_string(id));
+  }
+  sweeper::CharacterisedMap made;
+  try {
+    made = sweeper::map_from_sweep(*store, id, "/sweep");
+  } catch (const Error& e) {
+    refuse_description(e, "map of the sweep");
+  }
+  res.set_header("Location", "/v1/maps/" + std::to_string(made.map_id));
+  json answer = map_summary(store->design_maps().map(made.map_id).value());
+  answer["reused"] = made.reused;
+  send_json(res, made.reused ? 200 : 201, answer);
+}
+
 }  // namespace
 
 std::vector<RouteHandler> map_routes() {
@@ -282,6 +305,7 @@ std::vector<RouteHandler> map_routes() {
       {"POST", "/v1/maps/{id}/predict", predict_from_map},
       {"GET", "/v1/maps/{id}/validation", get_map_validation},
       {"GET", "/v1/map-requests/{id}", get_map_request},
+      {"POST", "/v1/sweeps/{id}/map", post_sweep_map},
   };
 }
 

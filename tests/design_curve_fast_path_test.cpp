@@ -194,6 +194,28 @@ TEST_F(FastPath, ARigSweepMakesTheMapCharacteriseMakesBitForBit) {
   rig["set"]["link.model"] = "prescribed";
   const std::string db = (dir_ / "rig.sqlite").string();
   ASSERT_EQ(granudamp({"sweep", file("rig.json", rig.dump()).string(), "--db", db, "--threads-per-job", "1"}).exit_code, 0);
+  // Over REST, on a copy of the store: POST /v1/sweeps/1/map stores the map (201), then
+  // answers it again (200, reused); an unknown sweep is a 404.
+  const std::string served_db = (dir_ / "rig-served.sqlite").string();
+  std::filesystem::copy_file(db, served_db);
+  json served;
+  {
+    granudamp::testing::Server server(dir_, served_db);
+    ASSERT_GT(server.port(), 0) << server.errors();
+    auto http = server.client();
+    using granudamp::testing::answer_of;
+    const auto stored = answer_of(http->Post("/v1/sweeps/1/map", "", "application/json"));
+    ASSERT_EQ(stored.status, 201) << stored.body;
+    EXPECT_EQ(stored.location, "/v1/maps/1");
+    EXPECT_EQ(stored.doc()["reused"], false);
+    const auto again = answer_of(http->Post("/v1/sweeps/1/map", "", "application/json"));
+    EXPECT_EQ(again.status, 200) << again.body;
+    EXPECT_EQ(again.doc()["reused"], true);
+    EXPECT_EQ(answer_of(http->Post("/v1/sweeps/9/map", "", "application/json")).status, 404);
+    served = answer_of(http->Get("/v1/maps/1")).doc();
+    server.process().signal(SIGTERM);
+    server.process().wait(20s);
+  }
   const Finished made = granudamp({"map-from-sweep", "--db", db, "--sweep", "1", "--out", (dir_ / "from-sweep.json").string()});
   ASSERT_EQ(made.exit_code, 0) << made.err;
   EXPECT_EQ(json::parse(made.out)["map_id"], 1);
@@ -213,6 +235,7 @@ TEST_F(FastPath, ARigSweepMakesTheMapCharacteriseMakesBitForBit) {
   const json b = json::parse(granudamp::testing::read_text(dir_ / "from-sweep.json"));
   EXPECT_EQ(a["bed"], b["bed"]);
   EXPECT_EQ(a["frequencies_Hz"], b["frequencies_Hz"]) << "the sweep's 240, 220 in increasing order";
+  EXPECT_EQ(served["points"], b["points"]) << "the map over REST is the command line's";
   ASSERT_EQ(a["points"].size(), b["points"].size());
   for (std::size_t i = 0; i < a["points"].size(); ++i) {
     for (const char* q : {"frequency_Hz", "acceleration_m_s2", "in_phase_kg", "dissipative_kg", "uncertainty_kg"}) {
