@@ -232,6 +232,7 @@ Characterisation characterise_bed(
     // not zero).
     p.uncertainty_kg = p.result.apparent_mass_spread_kg.value_or(std::nan(""));
     c.wall_time_s += p.result.stats.wall_time_s;
+    c.excitation_s += p.result.stop.time_s;
     p.result.series.clear();
     p.result.series.shrink_to_fit();
     return p;

@@ -102,6 +102,7 @@ struct CharacterisedPoint {
 struct Characterisation {
   std::vector<CharacterisedPoint> points;  // frequency major, as the map
   bool continuation = false;               // as the grid asked
+  double excitation_s = 0;                 // simulated rig excitation of every run, summed
   SettleReport settle;
   double wall_time_s = 0;
   ApparentMassMap map() const;

@@ -250,6 +250,8 @@ TEST(DesignCurve, AContinuationStepsUpAndDownAndMeasuresTheHysteresis) {
   // Each step starts where the one before ended: the 240 Hz points come after the 220 Hz
   // way up and down, three steps of 0.05 s (plus the settle).
   EXPECT_GT(c.points[2].result.stats.simulated_time_s, c.points[1].result.stats.simulated_time_s + 0.09);
+  // Its cost: six steps of the full 0.05 s (no stop rule), the two ways down included.
+  EXPECT_NEAR(c.excitation_s, 6 * 0.05, 1e-9);
 }
 
 }  // namespace

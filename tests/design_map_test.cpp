@@ -136,6 +136,9 @@ TEST_F(DesignMaps, AContinuationIsAnotherMapWithItsHysteresisAndIsReusedByItsIde
   }
   EXPECT_FALSE(json::parse(read_text(dir_ / "map.json")).contains("continuation"))
       << "a map of independent runs says nothing of it";
+  // What each cost in rig excitation: four points, or four up and two down, of 0.03 s.
+  EXPECT_NEAR(json::parse(read_text(dir_ / "map.json"))["excitation_s"].get<double>(), 4 * 0.03, 1e-9);
+  EXPECT_NEAR(map["excitation_s"].get<double>(), 6 * 0.03, 1e-9);
   const Finished again = granudamp(characterise_args(db_, "", {"--continuation"}));
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(json::parse(again.out)["map_id"], 2);

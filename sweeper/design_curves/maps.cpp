@@ -123,6 +123,9 @@ json map_document(const Characterisation& c, const DamperScene& bed) {
                       {"criterion_met", c.settle.criterion_met}}},
           {"wall_time_s", c.wall_time_s}};
   if (c.continuation) doc["continuation"] = true;
+  // What the map cost in simulated excitation, the ways down included (a figure that does
+  // not depend on the machine's load, as wall time does).
+  doc["excitation_s"] = c.excitation_s;
   return doc;
 }
 
@@ -309,6 +312,7 @@ CharacterisedMap map_from_sweep(results::Store& store, std::int64_t sweep_id, co
       c.settle.criterion_met = r.value(json::json_pointer("/settle/criterion_met"), false);
     }
     c.wall_time_s += p.result.stats.wall_time_s;
+    c.excitation_s += p.result.stop.time_s;
     c.points.push_back(std::move(p));
   }
   const Scene bed_scene = io::parse_scene(bed->dump());
