@@ -79,9 +79,11 @@ def study(store, granudamp, ids):
         v = validation(granudamp, store, map_id)
         fs, accs = doc["frequencies_Hz"], doc["accelerations_m_s2"]
         variants = [("the map", fs, accs)]
-        if len(accs) > 2:
+        # Part of a continuation's grid is not what a smaller continuation would have
+        # measured (its points came on the way through the whole grid): no coarser maps.
+        if len(accs) > 2 and not doc.get("continuation"):
             variants.append(("every other acceleration", fs, accs[::2] if len(accs) % 2 else accs[::2] + [accs[-1]]))
-        if len(fs) > 3:
+        if len(fs) > 3 and not doc.get("continuation"):
             variants.append(("three frequencies", [fs[0], fs[len(fs) // 2], fs[-1]], accs))
         runs = {}
         for p in v["points"]:
@@ -146,12 +148,20 @@ def study(store, granudamp, ids):
                          f"(median {statistics.median(stopped):.3f}).")
             lines.append("")
         scatter = [statistics.stdev(g) for g in groups.values() if len(g) > 1]
-        lines.append("| map | points | wall time (s) | runs answered | largest error (dB) | RMS error (dB) |")
-        lines.append("|---|---|---|---|---|---|")
+        lines.append("| map | points | rig excitation (s) | wall time (s) | runs answered | "
+                     "largest error (dB) | RMS error (dB) |")
+        lines.append("|---|---|---|---|---|---|---|")
         for n, vf, va in variants:
             e = errors[n]
             sub = sub_map(doc, vf, va)
-            lines.append(f"| {n} | {len(sub['points'])} | {sub['wall_time_s']:.0f} | {len(e)} | "
+            whole = n == "the map"
+            # The map's own total where it has one (a continuation's ways down are in it);
+            # else its points' (independent runs: each point is its whole cost).
+            excitation = doc.get("excitation_s") if whole else None
+            if excitation is None and not doc.get("continuation"):
+                excitation = sum(p["stop"]["time_s"] for p in sub["points"])
+            wall = doc["wall_time_s"] if whole else sub["wall_time_s"]
+            lines.append(f"| {n} | {len(sub['points'])} | {number(excitation, 1)} | {wall:.0f} | {len(e)} | "
                          f"{number(max(map(abs, e)) if e else None)} | "
                          f"{number(math.sqrt(sum(x * x for x in e) / len(e)) if e else None)} |")
         lines.append("")
