@@ -636,7 +636,9 @@ VERDICT = [
      "used as the restitution coefficient\"", "refuted at 230 Hz on this bed"),
     ("Table 1's 0.04 as alpha, the central bed either side of 230 Hz",
      ("at-time", "paper-restitution-alpha-central", "paper-fig11-frequency", "excitation.frequency_Hz", 0.3),
-     "as above", "open: running"),
+     "as above", "refuted: it moves D by +0.30 dB at 210 Hz and -0.36 dB at 250 Hz (less of the bed "
+     "moves in phase, 0.52 against 0.70 kg at 210 Hz, which shifts the band a little down), D at "
+     "210 Hz stays below zero where the paper's is above, and the force falls by 10-17 %"),
     ("the wall's friction limits the bed (mu1 0.3 -> 0.9)",
      ("paper-fig16-mu1", "paper-fig16-mu1", 0.3), "Fig. 16: D grows with mu1", "refuted as the limit"),
     ("the paper's count: 18,000 granules, denser than our lattice", None,
