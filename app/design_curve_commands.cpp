@@ -1,5 +1,5 @@
 // granudamp characterise SCENE [--set PATH=VALUE]... --frequencies F1,F2,.. --accelerations
-//     A1,A2,.. [--continuation] [--db FILE] [--out MAP.json] [--threads N] [--format json|text]
+//     A1,A2,.. [--continuation [--step-s S]] [--db FILE] [--out MAP.json] [--threads N] [--format json|text]
 // granudamp predict SCENE --map MAP.json [--set PATH=VALUE]... [--format json|text]
 // granudamp predict --db FILE --map ID --scene SCENE [--set PATH=VALUE]... [--format json|text]
 // granudamp validate-map --db FILE --map ID [--format json|text]
@@ -87,6 +87,7 @@ struct CharacteriseArguments {
   std::string format = "json";
   int threads = 0;
   bool continuation = false;
+  double step_s = 0;
 };
 
 int characterise(const CharacteriseArguments& args) {
@@ -96,7 +97,13 @@ int characterise(const CharacteriseArguments& args) {
   }
   const DamperScene scene = load_damper(args.scene, args.sets);
   const CharacteriseGrid grid{parse_list(args.frequencies, "--frequencies"),
-                              parse_list(args.accelerations, "--accelerations"), args.continuation};
+                              parse_list(args.accelerations, "--accelerations"), args.continuation,
+                              args.step_s};
+  if (args.step_s > 0 && !args.continuation) {
+    throw BadInput("--step-s without --continuation: independent points each last the scene's "
+                   "numerics.duration_s",
+                   "--continuation --step-s S, or numerics.duration_s for independent points");
+  }
   const CancelOnSignal cancel;
   ProgressReporter progress(stderr);
   RunOptions options;
@@ -328,6 +335,10 @@ void add_design_curve_commands(CLI::App& app, Action& action) {
                "One continuous run through the grid: each frequency's accelerations stepped up "
                "and down again from the bed the step before left, the way down giving each "
                "point's hysteresis (docs/design-curves.md \"Continuation\")");
+  ch->add_option("--step-s", c->step_s,
+                 "With --continuation: hold each step after the first this long (s; default: the "
+                 "scene's numerics.duration_s, as the first)")
+      ->check(CLI::PositiveNumber);
   ch->add_option("--db", c->db,
                  "Results database to store the map in (reused if it holds this bed on this grid)");
   ch->add_option("--out", c->out, "The map file to write (JSON)");

@@ -207,18 +207,29 @@ Characterisation characterise_bed(
     const std::function<void(std::size_t, std::size_t, const CharacterisedPoint&)>& on_point) {
   check_axis(grid.frequencies_Hz, "/frequencies_Hz", true);
   check_axis(grid.accelerations_m_s2, "/accelerations_m_s2", true);
+  if (!(grid.step_s >= 0) || (grid.step_s > 0 && !grid.continuation)) {
+    throw Error(ErrorKind::refused, "/step_s",
+                "a step of " + std::to_string(grid.step_s) + " s" +
+                    (grid.continuation ? "" : " without continuation"),
+                "0 (each step as long as the scene's duration) or a positive time, with continuation");
+  }
   DamperScene rig = scene;
   rig.link.model = LinkModel::prescribed;
   Characterisation c;
   c.continuation = grid.continuation;
+  c.step_s = grid.step_s;
   const SettledBed settled = settle_damper(rig, options);
   c.settle = settled.settle;
   c.wall_time_s = settled.wall_time_s;
   const std::size_t per_frequency = grid.accelerations_m_s2.size();
   const std::size_t total = grid.frequencies_Hz.size() * per_frequency;
   // One step of the rig at (f, A) from `from`; with `left`, where it leaves the bed.
+  // A continuation's steps after its first are held for step_s, where given.
+  bool first_step = true;
   auto measure = [&](double f, double A, const SettledBed& from, SettledBed* left) {
     DamperScene point = rig;
+    if (left != nullptr && !first_step && grid.step_s > 0) point.numerics.duration_s = grid.step_s;
+    first_step = false;
     point.excitation.frequency_Hz = f;
     point.excitation.acceleration_m_s2 = A;
     point.excitation.amplitude_m.reset();

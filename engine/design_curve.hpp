@@ -89,6 +89,10 @@ std::complex<double> link_response(const LinkSpec& link, double frequency_Hz,
 struct CharacteriseGrid {
   std::vector<double> frequencies_Hz, accelerations_m_s2;
   bool continuation = false;
+  // Continuation: how long each step after the first is held (s; 0: the scene's duration,
+  // as the first). The first step takes the settled bed to its shaken state, which takes
+  // as long as an independent point; a bed already shaken needs less.
+  double step_s = 0;
 };
 struct CharacterisedPoint {
   double frequency_Hz = 0, acceleration_m_s2 = 0;
@@ -102,6 +106,7 @@ struct CharacterisedPoint {
 struct Characterisation {
   std::vector<CharacterisedPoint> points;  // frequency major, as the map
   bool continuation = false;               // as the grid asked
+  double step_s = 0;                       // as the grid asked
   double excitation_s = 0;                 // simulated rig excitation of every run, summed
   SettleReport settle;
   double wall_time_s = 0;

@@ -195,14 +195,15 @@ json request_json(const results::MapRequest& r) {
           {"links", links}};
 }
 
-// {"scene", "set", "frequencies_Hz", "accelerations_m_s2", "continuation"}: the map of the
-// scene's bed on that grid (continuation optional, false by default). Stored already (this bed, grid and engine): 200 with it, reused. Else the
+// {"scene", "set", "frequencies_Hz", "accelerations_m_s2", "continuation", "step_s"}: the map
+// of the scene's bed on that grid (continuation optional, false by default; step_s with it). Stored already (this bed, grid and engine): 200 with it, reused. Else the
 // characterisation is queued for the server's characteriser (one at a time, minutes of
 // DEM): 202 with the request to follow (Location: /v1/map-requests/{id}); the same asked
 // again while it waits or runs is that request.
 void post_map(const httplib::Request& req, httplib::Response& res, Context& ctx) {
   json body = parse_body(req);
-  check_scene_body(body, {"frequencies_Hz", "accelerations_m_s2", "continuation"}, "characterisation");
+  check_scene_body(body, {"frequencies_Hz", "accelerations_m_s2", "continuation", "step_s"},
+                   "characterisation");
   CharacteriseGrid grid;
   for (auto [key, axis] : {std::pair{"frequencies_Hz", &grid.frequencies_Hz},
                            std::pair{"accelerations_m_s2", &grid.accelerations_m_s2}}) {
@@ -231,6 +232,21 @@ void post_map(const httplib::Request& req, httplib::Response& res, Context& ctx)
                     {{"/continuation", "", "not true or false (accepted: a boolean)", "a boolean"}});
     }
     grid.continuation = continuation->get<bool>();
+  }
+  if (const auto step = body.find("step_s"); step != body.end()) {
+    if (!step->is_number() || !(step->get<double>() > 0)) {
+      throw Problem(400, "invalid-document", "Invalid characterisation request",
+                    "/step_s: not a number > 0 (accepted: seconds, with continuation)",
+                    {{"/step_s", "", "not a number > 0 (accepted: seconds, with continuation)",
+                      "a number > 0"}});
+    }
+    grid.step_s = step->get<double>();
+    if (!grid.continuation) {
+      throw Problem(422, "cannot-run", "The characterisation cannot run",
+                    "/step_s: given without continuation (independent points each last the "
+                    "scene's numerics.duration_s)",
+                    {{"/step_s", "", "given without continuation", "\"continuation\": true beside it"}});
+    }
   }
   const long long points = static_cast<long long>(grid.frequencies_Hz.size()) *
                            static_cast<long long>(grid.accelerations_m_s2.size());

@@ -234,7 +234,6 @@ TEST(DesignCurve, AContinuationStepsUpAndDownAndMeasuresTheHysteresis) {
         EXPECT_EQ(index, told++);
         EXPECT_EQ(total, 4u);
       });
-  std::filesystem::remove_all(dir);
   EXPECT_EQ(told, 4u);
   EXPECT_TRUE(c.continuation);
   ASSERT_EQ(c.points.size(), 4u);
@@ -252,6 +251,24 @@ TEST(DesignCurve, AContinuationStepsUpAndDownAndMeasuresTheHysteresis) {
   EXPECT_GT(c.points[2].result.stats.simulated_time_s, c.points[1].result.stats.simulated_time_s + 0.09);
   // Its cost: six steps of the full 0.05 s (no stop rule), the two ways down included.
   EXPECT_NEAR(c.excitation_s, 6 * 0.05, 1e-9);
+
+  // step_s holds every step after the first that long: 0.05 s, then five of 0.046 s (the
+  // measurement window of 10 cycles at 220 Hz fits in it); the same rigid 2 kg.
+  grid.step_s = 0.046;
+  const Characterisation held = characterise_bed(scene, grid, options);
+  EXPECT_NEAR(held.excitation_s, 0.05 + 5 * 0.046, 1e-9);
+  EXPECT_NEAR(held.points[0].result.stop.time_s, 0.05, 1e-12) << "the first step is the scene's";
+  EXPECT_NEAR(held.points[3].result.stop.time_s, 0.046, 1e-12);
+  for (const CharacterisedPoint& p : held.points) EXPECT_NEAR(p.mass_kg.real(), 2.0, 2e-3);
+  // Without continuation a step_s has no step to hold: refused at its field.
+  grid.continuation = false;
+  try {
+    characterise_bed(scene, grid, options);
+    FAIL() << "step_s without continuation";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.pointer(), "/step_s") << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

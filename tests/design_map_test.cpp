@@ -144,6 +144,17 @@ TEST_F(DesignMaps, AContinuationIsAnotherMapWithItsHysteresisAndIsReusedByItsIde
   EXPECT_EQ(json::parse(again.out)["map_id"], 2);
   EXPECT_EQ(json::parse(again.out)["reused"], true);
   EXPECT_EQ(count_of(again.err, "granudamp: characterise: point "), 0u) << again.err;
+  // Steps after the first held 0.02 s: a third map; --step-s alone is refused by name.
+  const Finished shorter = granudamp(
+      characterise_args(db_, dir_ / "shorter.json", {"--continuation", "--step-s", "0.02"}));
+  ASSERT_EQ(shorter.exit_code, 0) << shorter.err;
+  EXPECT_EQ(json::parse(shorter.out)["map_id"], 3);
+  const json held = json::parse(read_text(dir_ / "shorter.json"));
+  EXPECT_EQ(held["step_s"], 0.02);
+  EXPECT_NEAR(held["excitation_s"].get<double>(), 0.03 + 5 * 0.02, 1e-9);
+  const Finished alone = granudamp(characterise_args(db_, "", {"--step-s", "0.02"}));
+  EXPECT_EQ(alone.exit_code, 2) << alone.err;
+  EXPECT_NE(alone.err.find("--step-s"), std::string::npos) << alone.err;
 }
 
 // The stored map and the same map as a file give the same answer, every number exactly,
@@ -391,6 +402,11 @@ TEST_F(DesignMaps, AMapAskedForOverHttpIsCharacterisedByTheServerAndThenReused) 
   const auto not_boolean = answer_of(http->Post("/v1/maps", yes.dump(), "application/json"));
   EXPECT_EQ(not_boolean.status, 400) << not_boolean.body;
   EXPECT_NE(not_boolean.body.find("\"/continuation\""), std::string::npos) << not_boolean.body;
+  json step = ask;
+  step["step_s"] = 0.02;
+  const auto without = answer_of(http->Post("/v1/maps", step.dump(), "application/json"));
+  EXPECT_EQ(without.status, 422) << without.body;
+  EXPECT_NE(without.body.find("\"/step_s\""), std::string::npos) << without.body;
   EXPECT_EQ(answer_of(http->Get("/v1/map-requests/9")).status, 404);
   server.process().signal(SIGTERM);
   EXPECT_EQ(server.process().wait(20s), 0) << server.errors();

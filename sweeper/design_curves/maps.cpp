@@ -34,6 +34,7 @@ json prediction_json(const LinkPrediction& p) {
 json grid_json(const CharacteriseGrid& grid) {
   json g = {{"frequencies_Hz", grid.frequencies_Hz}, {"accelerations_m_s2", grid.accelerations_m_s2}};
   if (grid.continuation) g["continuation"] = true;
+  if (grid.step_s > 0) g["step_s"] = grid.step_s;
   return g;
 }
 
@@ -88,6 +89,9 @@ std::string map_identity(const json& document) {
   if (document.contains("continuation")) {
     grid.continuation = field("continuation", &json::is_boolean, "true or false").get<bool>();
   }
+  if (document.contains("step_s")) {
+    grid.step_s = field("step_s", &json::is_number, "a time in seconds").get<double>();
+  }
   return map_identity(bed, engine, grid);
 }
 
@@ -123,6 +127,7 @@ json map_document(const Characterisation& c, const DamperScene& bed) {
                       {"criterion_met", c.settle.criterion_met}}},
           {"wall_time_s", c.wall_time_s}};
   if (c.continuation) doc["continuation"] = true;
+  if (c.step_s > 0) doc["step_s"] = c.step_s;
   // What the map cost in simulated excitation, the ways down included (a figure that does
   // not depend on the machine's load, as wall time does).
   doc["excitation_s"] = c.excitation_s;
@@ -361,7 +366,8 @@ void run_map_requests(const std::string& db_path, const std::atomic<bool>& stop,
       const json grid_doc = json::parse(request->grid_json);
       const CharacteriseGrid grid{grid_doc.at("frequencies_Hz").get<std::vector<double>>(),
                                   grid_doc.at("accelerations_m_s2").get<std::vector<double>>(),
-                                  grid_doc.value("continuation", false)};
+                                  grid_doc.value("continuation", false),
+                                  grid_doc.value("step_s", 0.0)};
       const DamperScene bed = std::get<DamperScene>(io::parse_scene(request->bed_json));
       RunOptions options;
       options.threads = threads;
