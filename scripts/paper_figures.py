@@ -1016,6 +1016,59 @@ def band_under_link_table(by_sweep, studies_dir, scene="paper-two-isolator.json"
     return rows
 
 
+# Issue 35's run 4: the central bed on the prescribed rig at 230 Hz (rig-central.json), and
+# the coupled central runs its map answers, each at RIG_AT_S of its series.
+RIG = "paper-rig-central"
+RIG_AT_S = 0.3
+RIG_ANSWERS = [("our default link", CENTRAL), ("eq. (1) as printed", "paper-link-two-isolator-central")]
+
+
+def rig_points(by_sweep):
+    """The rig runs of the central bed as (link amplitude m, acceleration m/s^2, apparent
+    mass, the run), in order of amplitude: M = F / (w^2 Z) over the last 10 cycles, Z the
+    rig's (prescribed) displacement."""
+    out = []
+    for j in by_sweep.get(RIG, []):
+        m = apparent_mass(j) if j.result and j.series else None
+        if m is None:
+            continue
+        f = j.scene["excitation"]["frequency_Hz"]
+        a = j.scene["excitation"]["acceleration_m_s2"]
+        out.append((a / (2 * math.pi * f) ** 2, a, complex(m["in_phase_kg"], -m["dissipative_kg"]), j))
+    return sorted(out, key=lambda p: p[0])
+
+
+def rig_table(by_sweep):
+    """The bed's apparent mass on the rig, and each coupled central run against the map of
+    those points (predicted_from_map, the design-curve fast path), both at RIG_AT_S."""
+    points = rig_points(by_sweep)
+    if not points:
+        return [f"The rig runs (`{RIG}`) have not run yet (`scripts/paper_study.sh rig-central`)."]
+    rows = ["| on the rig at 230 Hz | link acceleration (m/s^2) | \\|Z\\| (um) | apparent mass: in phase / "
+            "dissipative (kg) | window spread (kg) |", "|---|---|---|---|---|"]
+    for z, a, m, j in points:
+        spread = j.value("apparent_mass_spread_kg")
+        rows.append(f"| `{RIG}` | {a:g} | {fmt(z * 1e6)} | {fmt(m.real, 3)} / {fmt(-m.imag, 3)} | "
+                    f"{fmt(spread, 3) if spread is not None else '-'} |")
+    rows += ["", "| coupled run at 0.3 s (sweep) | its link: acceleration (m/s^2), \\|Z1\\| (um) | "
+                 "its own apparent mass (kg) | D run (dB) | the rig's map: \\|Z1\\| (um), D (dB) | "
+                 "map - run (dB) |", "|---|---|---|---|---|---|"]
+    for label, sweep in RIG_ANSWERS:
+        v = next((j for j in by_sweep.get(sweep, []) if j.result and j.series), None)
+        w = at_time(v, RIG_AT_S) if v else None
+        if w is None:
+            continue
+        omega = 2 * math.pi * v.scene["excitation"]["frequency_Hz"]
+        mapped = predicted_from_map([(z, m) for z, _, m, _ in points], v)
+        inside = points[0][0] <= w["Z1"] <= points[-1][0]
+        cell = (f"{fmt(mapped[1] * 1e6)}, {fmt(mapped[0])}" if mapped else "-")
+        diff = (f"{mapped[0] - w['D']:+.2f}" if mapped else "-") + ("" if inside else " (outside the rig's range)")
+        rows.append(f"| {label} (`{sweep}`) | {fmt(w['Z1'] * omega ** 2)}, {fmt(w['Z1'] * 1e6)} | "
+                    f"{fmt(w['in_phase_kg'], 3)} / {fmt(w['dissipative_kg'], 3)} | {fmt(w['D'])} | "
+                    f"{cell} | {diff} |")
+    return rows
+
+
 def central_table(by_sweep):
     """The central job beside the paper's values (docs/paper.md "The central job")."""
     central = [j for j in by_sweep.get(CENTRAL, []) if j.result]
@@ -1287,6 +1340,7 @@ def main():
     tables["pressed"] = lambda: pressed_table(by_sweep)
     tables["force-reading"] = lambda: force_reading_table(by_sweep)
     tables["fig11-two-isolator-predicted"] = lambda: band_under_link_table(by_sweep, args.studies)
+    tables["rig-central"] = lambda: rig_table(by_sweep)
     tables["link-prediction"] = lambda: link_prediction_table(by_sweep)
     tables["packing-2.175kg"] = lambda: packing_table(by_sweep)
     tables["cost-measured"] = lambda: cost_table(by_sweep)
