@@ -32,7 +32,8 @@ json prediction_json(const LinkPrediction& p) {
 // The grid as identity and requests spell it; `continuation` only where it is on, so that
 // a map of independent runs keeps the identity it had before continuation existed.
 json grid_json(const CharacteriseGrid& grid) {
-  json g = {{"frequencies_Hz", grid.frequencies_Hz}, {"accelerations_m_s2", grid.accelerations_m_s2}};
+  json g = {{"frequencies_Hz", grid.frequencies_Hz},
+            {"accelerations_m_s2", grid.accelerations_m_s2}};
   if (grid.continuation) g["continuation"] = true;
   if (grid.step_s > 0) g["step_s"] = grid.step_s;
   return g;
@@ -115,17 +116,18 @@ json map_document(const Characterisation& c, const DamperScene& bed) {
   }
   const ApparentMassMap map = c.map();
   json doc = {{"format", kMapFormat},
-          {"format_version", kMapFormatVersion},
-          {"engine_version", kEngineVersion},
-          {"bed", json::parse(io::canonical_scene_json(bed))},
-          {"granule_count", c.points.empty() ? 0 : c.points.front().result.granule_count},
-          {"granule_mass_kg", c.points.empty() ? 0.0 : c.points.front().result.granule_mass_kg},
-          {"frequencies_Hz", map.frequencies_Hz()},
-          {"accelerations_m_s2", map.accelerations_m_s2()},
-          {"points", points},
-          {"settle", {{"steps", c.settle.steps}, {"settle_time_s", c.settle.settle_time_s},
-                      {"criterion_met", c.settle.criterion_met}}},
-          {"wall_time_s", c.wall_time_s}};
+               {"format_version", kMapFormatVersion},
+               {"engine_version", kEngineVersion},
+               {"bed", json::parse(io::canonical_scene_json(bed))},
+               {"granule_count", c.points.empty() ? 0 : c.points.front().result.granule_count},
+               {"granule_mass_kg",
+                c.points.empty() ? 0.0 : c.points.front().result.granule_mass_kg},
+               {"frequencies_Hz", map.frequencies_Hz()},
+               {"accelerations_m_s2", map.accelerations_m_s2()},
+               {"points", points},
+               {"settle", {{"steps", c.settle.steps}, {"settle_time_s", c.settle.settle_time_s},
+                           {"criterion_met", c.settle.criterion_met}}},
+               {"wall_time_s", c.wall_time_s}};
   if (c.continuation) doc["continuation"] = true;
   if (c.step_s > 0) doc["step_s"] = c.step_s;
   // What the map cost in simulated excitation, the ways down included (a figure that does
