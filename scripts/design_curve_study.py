@@ -103,6 +103,9 @@ def study(store, granudamp, ids):
         stop = bed["numerics"].get("stop")
         how = (f"by continuation, at most {bed['numerics']['duration_s']} s a step"
                if doc.get("continuation") else f"{bed['numerics']['duration_s']} s a point")
+        if doc.get("step_s"):
+            how = (f"by continuation, the first step {bed['numerics']['duration_s']} s, each after "
+                   f"it {doc['step_s']} s")
         if stop:
             how += (f", stopped when steady ({stop['tolerance_dB']} dB over {stop['window_cycles']} "
                     f"cycles, at least {stop['min_duration_s']} s)")
