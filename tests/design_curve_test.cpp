@@ -180,7 +180,7 @@ TEST(DesignCurve, AHeldGranuleCharacterisedOnTheRigPredictsTheRigidClosedForm) {
 // springs deflect by nanometres at 20 m/s^2), so in that frame it is where it was settled,
 // within 1e-8 m, and at rest within 1e-4 m/s. The run ends an eighth of a cycle past a
 // half cycle, where the link is 0.71 of its 9.6 um amplitude away from home and moving at
-// 0.71 of its 6.6 mm/s: without the shift the granule would be microns off and moving at
+// 0.71 of its 13.8 mm/s: without the shift the granule would be microns off and moving at
 // millimetres a second. Its contacts with both end caps are kept with their histories.
 TEST(DesignCurve, ARigRunLeavesTheBedInTheLinksFrameForTheNextStep) {
   const std::filesystem::path dir =
