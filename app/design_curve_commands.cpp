@@ -1,5 +1,6 @@
 // granudamp characterise SCENE [--set PATH=VALUE]... --frequencies F1,F2,.. --accelerations
-//     A1,A2,.. [--continuation [--step-s S]] [--db FILE] [--out MAP.json] [--threads N] [--format json|text]
+//     A1,A2,.. [--continuation [--step-s S]] [--db FILE] [--out MAP.json] [--threads N]
+//     [--format json|text]
 // granudamp predict SCENE --map MAP.json [--set PATH=VALUE]... [--format json|text]
 // granudamp predict --db FILE --map ID --scene SCENE [--set PATH=VALUE]... [--format json|text]
 // granudamp validate-map --db FILE --map ID [--format json|text]

@@ -196,7 +196,8 @@ json request_json(const results::MapRequest& r) {
 }
 
 // {"scene", "set", "frequencies_Hz", "accelerations_m_s2", "continuation", "step_s"}: the map
-// of the scene's bed on that grid (continuation optional, false by default; step_s with it). Stored already (this bed, grid and engine): 200 with it, reused. Else the
+// of the scene's bed on that grid (continuation optional, false by default; step_s with
+// it). Stored already (this bed, grid and engine): 200 with it, reused. Else the
 // characterisation is queued for the server's characteriser (one at a time, minutes of
 // DEM): 202 with the request to follow (Location: /v1/map-requests/{id}); the same asked
 // again while it waits or runs is that request.
