@@ -8,6 +8,7 @@ paper's central job (a small, short version of it) run by the real binary, expor
 and drawn: the drawn values must be the stored ones, in the figure tables and in the
 prose sections' tables alike.
 """
+import cmath
 import copy
 import json
 import math
@@ -186,9 +187,21 @@ class LinkClosedFormTest(unittest.TestCase):
         # The link's closed form here is the engine's, to rounding (1e-9 dB).
         export = os.path.join(HERE, "..", "examples", "studies", "paper", "results", "paper.jsonl.gz")
         checked = 0
+        rigs = 0
         for jobs in paper_figures.load([export]).values():
             for j in jobs:
                 if not (j.result and j.series):
+                    continue
+                if j.scene["link"].get("model") == "prescribed":
+                    # The rig has no link to close the loop with: the apparent mass read from
+                    # its series is the one the engine measured, within 0.5 % (the same last
+                    # 10 cycles, fitted every step and every 1e-4 s; measured 0.07 % at most).
+                    m = paper_figures.apparent_mass(j)
+                    engine = cmath.rect(j.value("apparent_mass_kg"),
+                                        math.radians(j.value("apparent_mass_phase_deg")))
+                    self.assertLess(abs(complex(m["in_phase_kg"], -m["dissipative_kg"]) - engine),
+                                    0.005 * abs(engine), msg=j.identity)
+                    rigs += 1
                     continue
                 self.assertAlmostEqual(paper_figures.link_transmissibility_dB(j, 0.0),
                                        j.value("bare_transmissibility_dB"), delta=1e-9)
@@ -199,6 +212,7 @@ class LinkClosedFormTest(unittest.TestCase):
                                        msg=j.identity)
                 checked += 1
         self.assertGreaterEqual(checked, 43)
+        self.assertGreaterEqual(rigs, 2)
 
 
     def test_a_bed_measured_under_one_link_predicts_it_under_another(self):
