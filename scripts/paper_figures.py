@@ -630,6 +630,13 @@ VERDICT = [
     ("the link, central bed at 0.5 s", ("paper-link-two-isolator-central", CENTRAL, None),
      "as above", "explains D (5.35 against the paper's 4.6, 0.75 dB over where our default is "
      "1.9 dB under); the force stays at 42 % of the paper's"),
+    ("the link, Fig. 12's 1.45 kg: the mass step", ("paper-link-two-isolator-fig12", "paper-fig12-mass", 1.45),
+     "Fig. 12: \"The damping effect was 4.6dB at a granule filling ratio of 100% (mass of "
+     "granules: 2.9kg) and 1.8dB at a ratio of 50% (mass of granules: 1.45kg)\"",
+     "supported for the step, not for the level: from 1.45 kg to the central bed D rises by "
+     "+2.85 dB (2.50 to 5.35), the paper's +2.8, where our default link gives +1.42 (1.30 to "
+     "2.72); at 1.45 kg D is 0.7 dB over the paper's 1.8, as at the central bed it is 0.75 dB "
+     "over"),
     ("Table 1's 0.04 as the damping constant alpha, not e",
      ("paper-restitution-alpha-0p75kg", "paper-fig12-mass", 0.75),
      "Table 1: \"Restitution coefficient 0.04\"; eq. (9)'s \"alpha is a dimensionless constant "
@@ -727,7 +734,8 @@ def verdict_table(by_sweep):
             v = jobs[-1] if jobs else None
             b = job_of(baseline, value, "granules.friction_wall")
         else:
-            v = job_of(variant)
+            # The variant's job of the same mass where the variant sweeps the mass too.
+            v = (job_of(variant, value, "granules.mass_kg") if value is not None else None) or job_of(variant)
             b = job_of(baseline, value, "granules.mass_kg") if value is not None else job_of(baseline)
         if v is None or b is None:
             rows.append(f"| {cause} | {text} | `{variant}`: not run | - | - | {status} |")
